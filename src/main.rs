@@ -1,0 +1,296 @@
+//! The caudal command line: parse, call the library, print.
+
+use anyhow::{Context, Result, bail};
+use caudal::data::run::write_dir_atomically;
+use caudal::design::Design;
+use caudal::model::swimmer::Mode;
+use caudal::simulate::{SimConfig, rest_state, simulate, summarize, to_run};
+use clap::{Parser, Subcommand};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Design, simulate and identify compliant thunniform swimmers (Wahab 2008).
+#[derive(Parser)]
+#[command(name = "caudal", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a design's derived quantities: volume, mass, centres of mass and buoyancy, inertia,
+    /// the 6x6 added-mass matrix and each fin's planform and lift slope.
+    Inspect {
+        /// Design file (TOML). Default: the built-in McMasterCarp (designs/mcmastercarp.toml).
+        design: Option<PathBuf>,
+        /// Print one JSON object (SI units, `added_mass` as six rows of six).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate one swimmer from rest and write a swimmer-run/1 run, summary.json and a plot.
+    Simulate {
+        /// Design file (TOML). Default: the built-in McMasterCarp.
+        design: Option<PathBuf>,
+        /// Tail beat frequency (Hz). Default: the design's [tail] freq_hz.
+        #[arg(long)]
+        freq_hz: Option<f64>,
+        /// Tail plate amplitude (deg). Default: the design's [tail] amp_deg.
+        #[arg(long)]
+        amp_deg: Option<f64>,
+        /// Tail plate bias (deg; + turns the fin's chord towards +b y). Default: the design's.
+        #[arg(long)]
+        bias_deg: Option<f64>,
+        /// Simulated time (s).
+        #[arg(long, default_value_t = 30.0)]
+        duration_s: f64,
+        /// RK4 step (s); rounded down so whole steps span a frame.
+        #[arg(long, default_value_t = 0.002)]
+        dt_s: f64,
+        /// Output frame rate (Hz).
+        #[arg(long, default_value_t = 30.0)]
+        frame_rate_hz: f64,
+        /// Hold heave, roll and pitch (surge, sway and yaw only), as in the thesis' tank.
+        #[arg(long)]
+        planar: bool,
+        /// Initial heading (deg from i x).
+        #[arg(long, default_value_t = 0.0)]
+        heading_deg: f64,
+        /// Output run directory (replaced atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn load_design(path: &Option<PathBuf>) -> Result<Design> {
+    Ok(match path {
+        Some(p) => Design::load(p)?,
+        None => Design::mcmastercarp(),
+    })
+}
+
+fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+    if !(v.is_finite() && v >= lo && v <= hi) {
+        bail!("--{name} = {v}: expected a number in [{lo}, {hi}]");
+    }
+    Ok(())
+}
+
+fn print_inspection(d: &Design, out: &mut impl Write) -> Result<()> {
+    let i = d.inspect();
+    writeln!(out, "design {}", i.name)?;
+    writeln!(
+        out,
+        "  volume            {:.4e} m³  (displaces {:.4} kg)",
+        i.volume_m3, i.displaced_mass_kg
+    )?;
+    writeln!(out, "  mass              {:.4} kg", i.mass_kg)?;
+    let v3 = |v: [f64; 3]| format!("({:+.5}, {:+.5}, {:+.5}) m", v[0], v[1], v[2]);
+    writeln!(out, "  centre of mass    {}", v3(i.centre_of_mass_m))?;
+    writeln!(out, "  centre of buoy.   {}", v3(i.centre_of_buoyancy_m))?;
+    writeln!(out, "  wetted area       {:.4e} m²", i.wetted_area_m2)?;
+    writeln!(out, "  inertia about O_b [kg·m²]")?;
+    for r in i.inertia_kg_m2 {
+        writeln!(out, "    {:>11.4e} {:>11.4e} {:>11.4e}", r[0], r[1], r[2])?;
+    }
+    writeln!(
+        out,
+        "  equivalent spheroid a = {:.4} m, b = {:.4} m; Lamb k1 = {:.4}, k2 = {:.4}, k' = {:.4}",
+        i.equivalent_spheroid_m[0],
+        i.equivalent_spheroid_m[1],
+        i.lamb_k1_k2_kprime[0],
+        i.lamb_k1_k2_kprime[1],
+        i.lamb_k1_k2_kprime[2]
+    )?;
+    writeln!(out, "  added mass (u v w p q r; kg, kg·m, kg·m²)")?;
+    for r in i.added_mass {
+        writeln!(
+            out,
+            "    {}",
+            r.iter()
+                .map(|x| format!("{x:>11.4e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )?;
+    }
+    writeln!(out, "  tail length       {:.4} m", i.tail_length_m)?;
+    for (name, f) in [
+        ("caudal fin", Some(&i.caudal_fin)),
+        ("pectoral fins", i.pectoral_fins.as_ref()),
+    ] {
+        let Some(f) = f else { continue };
+        writeln!(
+            out,
+            "  {name}: S = {:.4e} m², b = {:.4} m, AR = {:.3}, taper = {:.3}, t/c = {:.2}",
+            f.area_m2, f.span_m, f.aspect_ratio, f.taper, f.thickness
+        )?;
+        writeln!(
+            out,
+            "    c_r = {:.4} m, c_t = {:.4} m, MAC = {:.4} m at {:.4} m from the root",
+            f.root_chord_m, f.tip_chord_m, f.mac_m, f.mac_span_station_m
+        )?;
+        writeln!(
+            out,
+            "    sweep LE {:.2}°, half chord {:.2}°, lift slope {:.4} /rad",
+            f.sweep_le_deg, f.sweep_half_chord_deg, f.lift_slope_per_rad
+        )?;
+    }
+    Ok(())
+}
+
+fn run() -> Result<()> {
+    let cli = Cli::parse();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    match cli.command {
+        Command::Inspect { design, json } => {
+            let d = load_design(&design)?;
+            if json {
+                writeln!(out, "{}", serde_json::to_string_pretty(&d.inspect())?)?;
+            } else {
+                print_inspection(&d, &mut out)?;
+            }
+        }
+        Command::Simulate {
+            design,
+            freq_hz,
+            amp_deg,
+            bias_deg,
+            duration_s,
+            dt_s,
+            frame_rate_hz,
+            planar,
+            heading_deg,
+            out: out_dir,
+        } => {
+            let d = load_design(&design)?;
+            let mut inputs = d.default_inputs();
+            if let Some(f) = freq_hz {
+                check("freq-hz", f, 0.0, 20.0)?;
+                inputs.tail.freq_hz = f;
+            }
+            if let Some(a) = amp_deg {
+                check("amp-deg", a, 0.0, 80.0)?;
+                inputs.tail.amp_rad = a.to_radians();
+            }
+            if let Some(b) = bias_deg {
+                check("bias-deg", b, -80.0, 80.0)?;
+                inputs.tail.bias_rad = b.to_radians();
+            }
+            check("duration-s", duration_s, 1e-3, 1e5)?;
+            check("dt-s", dt_s, 1e-6, 0.1)?;
+            check("frame-rate-hz", frame_rate_hz, 0.1, 1e4)?;
+            let mut initial = rest_state();
+            initial[caudal::model::swimmer::idx::PSI] = heading_deg.to_radians();
+            let cfg = SimConfig {
+                duration_s,
+                dt_s,
+                frame_rate_hz,
+                mode: if planar { Mode::Planar } else { Mode::SixDof },
+                inputs,
+                initial,
+            };
+            let sw = d.swimmer();
+            let started = std::time::Instant::now();
+            let tr = simulate(&sw, &cfg);
+            let wall = started.elapsed().as_secs_f64();
+            let summary = summarize(&d, &sw, &cfg, &tr);
+            let name = out_dir
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "run".into());
+            let run = to_run(&d, &sw, &cfg, &tr, &name);
+            let title = format!(
+                "{}: {:.3} Hz, amplitude {:.2}°, bias {:.2}° ({})",
+                d.name,
+                cfg.inputs.tail.freq_hz,
+                cfg.inputs.tail.amp_rad.to_degrees(),
+                cfg.inputs.tail.bias_rad.to_degrees(),
+                summary.mode
+            );
+            let png = caudal::plot::trajectory_png(&tr, &title)?;
+            let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+            files.insert("run.toml", run.meta.to_toml().into_bytes());
+            files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
+            files.insert(
+                "summary.json",
+                (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
+            );
+            files.insert("trajectory.png", png);
+            write_dir_atomically(&out_dir, &files)
+                .with_context(|| format!("writing {}", out_dir.display()))?;
+            print_summary(&summary, &out_dir, wall, &mut out)?;
+        }
+    }
+    Ok(())
+}
+
+fn print_summary(
+    s: &caudal::simulate::Summary,
+    dir: &Path,
+    wall: f64,
+    out: &mut impl Write,
+) -> Result<()> {
+    writeln!(
+        out,
+        "{} ({}): {:.3} Hz, tail plate {:.2}° ± bias {:.2}°, fin heave H = {:.4} m",
+        s.design, s.mode, s.freq_hz, s.amp_deg, s.bias_deg, s.heave_amplitude_m
+    )?;
+    writeln!(
+        out,
+        "  steady surge speed   {:.4} m/s = {:.3} BL/s  (mean over the last {:.2} s{})",
+        s.steady_surge_speed_m_s,
+        s.steady_surge_speed_bl_s,
+        s.window_s,
+        if s.steady { "" } else { "; NOT yet steady" }
+    )?;
+    writeln!(
+        out,
+        "  Strouhal            H·ω/u = {:.3} (thesis eq. 3.47); 2fH/U = {:.3} (conventional)",
+        s.strouhal_thesis, s.strouhal_conventional
+    )?;
+    writeln!(out, "  Reynolds (length)   {:.0}", s.reynolds_length)?;
+    if let Some(r) = s.turning_radius_m {
+        writeln!(
+            out,
+            "  turning radius      {:.3} m (mean yaw rate {:.2}°/s)",
+            r,
+            s.mean_yaw_rate_rad_s.to_degrees()
+        )?;
+    }
+    if let Some(t) = s.time_to_90pct_s {
+        writeln!(out, "  90 % of steady at   {t:.2} s")?;
+    }
+    writeln!(
+        out,
+        "  max angle of attack {:.1}°",
+        s.max_angle_of_attack_deg
+    )?;
+    if let Some(f) = &s.failure {
+        writeln!(out, "  STOPPED EARLY {f}")?;
+    }
+    writeln!(
+        out,
+        "  wrote {}/{{run.toml, kinematics.csv, summary.json, trajectory.png}} ({:.2} s)",
+        dir.display(),
+        wall
+    )?;
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        // A closed pipe (e.g. `caudal inspect | head`) is a clean stop.
+        if let Some(io) = e.downcast_ref::<std::io::Error>()
+            && io.kind() == std::io::ErrorKind::BrokenPipe
+        {
+            std::process::exit(0);
+        }
+        let _ = writeln!(std::io::stderr(), "error: {e}");
+        for cause in e.chain().skip(1) {
+            let _ = writeln!(std::io::stderr(), "  caused by: {cause}");
+        }
+        std::process::exit(2);
+    }
+}

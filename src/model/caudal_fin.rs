@@ -1,0 +1,292 @@
+//! The caudal fin: a swept, tapered lifting surface driven in heave and pitch (thesis section
+//! 3.6), and the transmission that turns tail plate motion into those fin motions.
+//!
+//! ## Kinematics (eq. 3.44-3.46)
+//!
+//! The tail command drives the tail plate angle `θ_TP = A·sin φ + B` with the tail phase
+//! `φ̇ = 2π f`. The default [`LinearTransmission`] (section 3.6.2) turns it into the fin's
+//! heave at its hydrodynamic centre and its pitch:
+//!
+//! ```text
+//! h_T = −L_t·θ_TP = H_To·sin(φ + π) + h_Tb      H_To = L_t·A,  h_Tb = −L_t·B
+//! θ_T = −κ·A·sin(φ + φ_T) + g_b·B
+//! ```
+//!
+//! with `L_t` the tail length (tail plate to fin hydrodynamic centre), `κ` the pitch/heave
+//! ratio (pitch amplitude over heave amplitude in tail lengths, Θ_To = κ·H_To/L_t) and `φ_T` the
+//! phase by which pitch leads heave (about 90°). Signs follow the run format: θ is the angle of
+//! the forward-pointing chord from b x, positive towards +b y, so a tail bent towards +b y has
+//! h > 0 and θ < 0, and a rigid tail held at a bias has θ_T = B (g_b = 1).
+//!
+//! ## Loads
+//!
+//! The fin's hydrodynamic centre at `(x_T, h_T)` moves through the water with
+//! `V = (u − r·h_T, v + r·x_T + ḣ_T)`: the body's sway and yaw rate at the fin's station plus the
+//! heave rate. Its path angle is `β = atan2(V_y, V_x)` and the angle of attack
+//! `α = θ_T − β`, which for V_x = u and small r is eq. 3.46, `−atan(ḣ/u) + θ`. Quasi-steady lift
+//! `C_L = a·α` (eq. 3.51-3.52) acts normal to V, drag `C_D0 + C_L²/(π·AR·e)` (eq. 3.53) along
+//! −V, both on `½ρ|V|²S`. Projected onto the body axes the force acts at the hydrodynamic
+//! centre, so its yaw moment about O_b is `N = x_T·F_y − h_T·F_x`: the recoil that yaws the
+//! body. The fin is a vertical surface; flow along its span (heave w, pitch q) is ignored.
+//!
+//! ## Reference
+//!
+//! Wahab (2008), sections 3.6.2-3.6.3 and 5.4 (figure 5-15).
+
+use super::lifting_surface::induced_drag_coefficient;
+
+/// The pilot's tail command.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TailCommand {
+    /// Tail beat frequency f (Hz, ≥ 0).
+    pub freq_hz: f64,
+    /// Tail plate amplitude A (rad).
+    pub amp_rad: f64,
+    /// Tail plate bias B (rad).
+    pub bias_rad: f64,
+}
+
+/// The fin's motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FinMotion {
+    /// Tail plate angle θ_TP (rad).
+    pub theta_tp: f64,
+    /// Heave h_T of the fin's hydrodynamic centre (m).
+    pub h: f64,
+    /// Heave rate ḣ_T (m/s).
+    pub h_dot: f64,
+    /// Pitch θ_T (rad).
+    pub theta: f64,
+}
+
+/// The linear transmission of section 3.6.2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTransmission {
+    /// Tail length L_t from the tail plate to the fin's hydrodynamic centre (m, > 0).
+    pub tail_length_m: f64,
+    /// Pitch/heave ratio κ = Θ_To/(H_To/L_t) (dimensionless, ≥ 0).
+    pub pitch_heave_ratio: f64,
+    /// Phase φ_T by which pitch leads heave (rad).
+    pub pitch_phase_rad: f64,
+    /// Static pitch per unit tail plate bias g_b (1 for a rigid tail).
+    pub pitch_bias_gain: f64,
+}
+
+/// Turns tail plate motion into caudal fin heave and pitch; swappable (a later issue adds the
+/// identified Volterra transmission).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transmission {
+    /// Section 3.6.2.
+    Linear(LinearTransmission),
+}
+
+impl Transmission {
+    /// The fin motion for tail phase `phase` (rad) under `cmd`.
+    #[inline]
+    pub fn motion(&self, cmd: &TailCommand, phase: f64) -> FinMotion {
+        match self {
+            Transmission::Linear(t) => {
+                let (s, c) = phase.sin_cos();
+                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                let theta_tp = cmd.amp_rad * s + cmd.bias_rad;
+                FinMotion {
+                    theta_tp,
+                    h: -t.tail_length_m * theta_tp,
+                    h_dot: -t.tail_length_m * cmd.amp_rad * omega * c,
+                    theta: -t.pitch_heave_ratio * cmd.amp_rad * (phase + t.pitch_phase_rad).sin()
+                        + t.pitch_bias_gain * cmd.bias_rad,
+                }
+            }
+        }
+    }
+
+    /// Heave amplitude H_To (m) for a tail plate amplitude `amp_rad`.
+    pub fn heave_amplitude_m(&self, amp_rad: f64) -> f64 {
+        match self {
+            Transmission::Linear(t) => t.tail_length_m * amp_rad.abs(),
+        }
+    }
+}
+
+/// The caudal fin's precomputed constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaudalFin {
+    /// Body-frame x of the hydrodynamic centre x_T (m, negative: behind O_b).
+    pub x_m: f64,
+    /// ½ρS (kg/m).
+    pub half_rho_s: f64,
+    /// Lift-curve slope a (per rad, eq. 3.51), times the design's lift-slope scale.
+    pub lift_slope_per_rad: f64,
+    /// Aspect ratio.
+    pub aspect_ratio: f64,
+    /// Oswald factor e in (0, 1].
+    pub oswald: f64,
+    /// Zero-lift (profile) drag coefficient C_D0 (≥ 0).
+    pub cd0: f64,
+}
+
+/// The fin's forces with the quantities the summaries need.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FinLoad {
+    /// Force along b x (N).
+    pub fx: f64,
+    /// Force along b y (N).
+    pub fy: f64,
+    /// Yaw moment about O_b (N·m).
+    pub n: f64,
+    /// Angle of attack α (rad).
+    pub alpha: f64,
+}
+
+impl CaudalFin {
+    /// Loads for body velocities u, v, yaw rate r and the fin motion `m`.
+    #[inline]
+    pub fn load(&self, u: f64, v: f64, r: f64, m: &FinMotion) -> FinLoad {
+        let vx = u - r * m.h;
+        let vy = v + r * self.x_m + m.h_dot;
+        let v2 = vx * vx + vy * vy;
+        if v2 < 1e-24 {
+            return FinLoad::default();
+        }
+        let speed = v2.sqrt();
+        let (ex, ey) = (vx / speed, vy / speed);
+        let beta = vy.atan2(vx);
+        // Wrap θ − β to (−π, π] so a fin moving backwards meets its trailing edge first.
+        let mut alpha = m.theta - beta;
+        if alpha > std::f64::consts::PI {
+            alpha -= 2.0 * std::f64::consts::PI;
+        } else if alpha < -std::f64::consts::PI {
+            alpha += 2.0 * std::f64::consts::PI;
+        }
+        let cl = self.lift_slope_per_rad * alpha;
+        let cd = self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
+        let q = self.half_rho_s * v2;
+        // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e.
+        let fx = q * (-cl * ey - cd * ex);
+        let fy = q * (cl * ex - cd * ey);
+        FinLoad {
+            fx,
+            fy,
+            n: self.x_m * fy - m.h * fx,
+            alpha,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    fn fin() -> CaudalFin {
+        CaudalFin {
+            x_m: -0.15,
+            half_rho_s: 0.5 * 1000.0 * 0.0012,
+            lift_slope_per_rad: 4.35,
+            aspect_ratio: 7.2,
+            oswald: 0.8,
+            cd0: 0.0,
+        }
+    }
+
+    /// Eq. 3.46: α = −atan(ḣ/u) + θ when the body neither sways nor yaws.
+    #[test]
+    fn angle_of_attack_is_eq_3_46() {
+        let m = FinMotion {
+            theta_tp: 0.0,
+            h: 0.01,
+            h_dot: 0.08,
+            theta: 0.3,
+        };
+        let l = fin().load(0.1, 0.0, 0.0, &m);
+        assert_relative_eq!(
+            l.alpha,
+            -(0.08_f64 / 0.1).atan() + 0.3,
+            max_relative = 1e-14
+        );
+    }
+
+    /// Lift is normal to the fin's velocity and the drag opposes it: the fin's force does
+    /// negative work on the fluid-relative motion, F·V = −D·|V|.
+    #[test]
+    fn lift_normal_drag_along() {
+        let m = FinMotion {
+            theta_tp: 0.0,
+            h: -0.02,
+            h_dot: -0.1,
+            theta: 0.4,
+        };
+        let (u, v, r) = (0.07, 0.01, -0.3);
+        let f = fin();
+        let l = f.load(u, v, r, &m);
+        let vx = u - r * m.h;
+        let vy = v + r * f.x_m + m.h_dot;
+        let speed = (vx * vx + vy * vy).sqrt();
+        let cl = f.lift_slope_per_rad * l.alpha;
+        let drag = f.half_rho_s * speed * speed * induced_drag_coefficient(cl, 7.2, 0.8);
+        assert_relative_eq!(l.fx * vx + l.fy * vy, -drag * speed, max_relative = 1e-12);
+        assert_relative_eq!(l.n, f.x_m * l.fy - m.h * l.fx);
+    }
+
+    /// A heaving fin with pitch leading by 90° and feathering below the path angle thrusts
+    /// on average (Read, Hover & Triantafyllou 2003).
+    #[test]
+    fn pitch_leading_heave_thrusts() {
+        let t = Transmission::Linear(LinearTransmission {
+            tail_length_m: 0.0856,
+            pitch_heave_ratio: 2.0,
+            pitch_phase_rad: PI / 2.0,
+            pitch_bias_gain: 1.0,
+        });
+        let cmd = TailCommand {
+            freq_hz: 1.0,
+            amp_rad: 0.3,
+            bias_rad: 0.0,
+        };
+        let f = fin();
+        let n = 1000;
+        let mut fx = 0.0;
+        let mut fy = 0.0;
+        for k in 0..n {
+            let m = t.motion(&cmd, 2.0 * PI * k as f64 / n as f64);
+            let l = f.load(0.1, 0.0, 0.0, &m);
+            fx += l.fx / n as f64;
+            fy += l.fy / n as f64;
+        }
+        assert!(fx > 0.0, "mean thrust {fx}");
+        assert!(fy.abs() < 1e-9 * fx.abs().max(1.0), "mean side force {fy}");
+    }
+
+    #[test]
+    fn linear_transmission_signs() {
+        let t = Transmission::Linear(LinearTransmission {
+            tail_length_m: 0.1,
+            pitch_heave_ratio: 1.5,
+            pitch_phase_rad: PI / 2.0,
+            pitch_bias_gain: 1.0,
+        });
+        // A static bias towards +y of the forward tangent (tail to −y): h < 0, θ = B.
+        let m = t.motion(
+            &TailCommand {
+                freq_hz: 0.0,
+                amp_rad: 0.0,
+                bias_rad: 0.2,
+            },
+            0.7,
+        );
+        assert_relative_eq!(m.h, -0.02);
+        assert_relative_eq!(m.theta, 0.2);
+        assert_relative_eq!(t.heave_amplitude_m(-0.3), 0.03);
+        // ḣ is the derivative of h along the phase.
+        let cmd = TailCommand {
+            freq_hz: 0.9,
+            amp_rad: 0.25,
+            bias_rad: 0.05,
+        };
+        let (p, d) = (1.1, 1e-6);
+        let w = 2.0 * PI * cmd.freq_hz;
+        let dh = (t.motion(&cmd, p + d).h - t.motion(&cmd, p - d).h) / (2.0 * d) * w;
+        assert_relative_eq!(t.motion(&cmd, p).h_dot, dh, max_relative = 1e-8);
+    }
+}

@@ -1,0 +1,13 @@
+//! The physics of thesis chapter 3, one concept a file. Never imports batch, data, I/O or CLI
+//! code.
+
+pub mod added_mass;
+pub mod caudal_fin;
+pub mod drag;
+pub mod frames;
+pub mod hull;
+pub mod hydrostatics;
+pub mod lifting_surface;
+pub mod pectoral_fin;
+pub mod rigid_body;
+pub mod swimmer;

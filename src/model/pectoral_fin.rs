@@ -1,0 +1,154 @@
+//! Pectoral fins: rigid lifting surfaces pitched about their span axis by collective and
+//! differential commands, at their hydrodynamic centres (thesis section 3.7, eq. 3.54-3.55).
+//!
+//! Each fin sits at `(x_P, ±y_P, 0)` and sees the body's motion there,
+//! `u_k = u − r·y_k`, `w_k = w + p·y_k − q·x_P`. The flow angle `α_f = atan2(w_k, u_k)`, and the
+//! fin, pitched nose-up by `δ_k`, meets the flow at `α = δ_k + α_f`. Lift `C_L = a·α`, drag
+//! the composite of section 3.7: a flat plate on the fin's area projected normal to the flow,
+//! `C_D,plate·|sin α|`, plus the induced drag `C_L²/(π·AR·e)` (eq. 3.53) and a profile term
+//! C_D0. With `q_k = ½ρ(u_k² + w_k²)` on each fin's area S/2 (eq. 3.54-3.55):
+//!
+//! ```text
+//! X_k = q_k·S/2·(C_L sin α_f − C_D cos α_f)     Z_k = q_k·S/2·(−C_L cos α_f − C_D sin α_f)
+//! ```
+//!
+//! no lateral load (no dihedral, sideslip taken as zero), and moments r_k × F about O_b:
+//! `K = y_k·Z_k`, `M = −x_P·Z_k`, `N = −y_k·X_k`. The right fin (+b y) is pitched by
+//! collective + differential, the left by collective − differential. The lift slope uses the
+//! aspect ratio of the pair (the Table 4.1 convention: span tip to tip).
+//!
+//! ## Reference
+//!
+//! Wahab (2008), sections 3.7-3.8.
+
+use super::lifting_surface::induced_drag_coefficient;
+
+/// The pectoral fin command.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PectoralCommand {
+    /// Collective pitch (rad, nose up positive).
+    pub collective_rad: f64,
+    /// Differential pitch (rad): right fin +, left fin −.
+    pub differential_rad: f64,
+}
+
+/// The pectoral pair's precomputed constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PectoralFins {
+    /// Body-frame x of the hydrodynamic centres (m).
+    pub x_m: f64,
+    /// Lateral offset |y| of each fin's hydrodynamic centre (m).
+    pub y_m: f64,
+    /// ½ρ·S/2 per fin (kg/m).
+    pub half_rho_s_each: f64,
+    /// Lift-curve slope a (per rad).
+    pub lift_slope_per_rad: f64,
+    /// Aspect ratio of the pair.
+    pub aspect_ratio: f64,
+    /// Oswald factor.
+    pub oswald: f64,
+    /// Flat-plate normal-force drag coefficient (on projected area).
+    pub plate_cd: f64,
+    /// Profile drag coefficient at zero lift.
+    pub cd0: f64,
+}
+
+impl PectoralFins {
+    /// Six-axis loads for ν = (u, v, w, p, q, r).
+    #[inline]
+    pub fn load(&self, v: [f64; 3], w: [f64; 3], cmd: &PectoralCommand) -> [f64; 6] {
+        let mut out = [0.0; 6];
+        for (y_k, delta) in [
+            (self.y_m, cmd.collective_rad + cmd.differential_rad),
+            (-self.y_m, cmd.collective_rad - cmd.differential_rad),
+        ] {
+            let uk = v[0] - w[2] * y_k;
+            let wk = v[2] + w[0] * y_k - w[1] * self.x_m;
+            let v2 = uk * uk + wk * wk;
+            if v2 < 1e-24 {
+                continue;
+            }
+            let af = wk.atan2(uk);
+            let alpha = delta + af;
+            let cl = self.lift_slope_per_rad * alpha;
+            let cd = self.cd0
+                + self.plate_cd * alpha.sin().abs()
+                + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
+            let q = self.half_rho_s_each * v2;
+            let (s, c) = af.sin_cos();
+            let fx = q * (cl * s - cd * c);
+            let fz = q * (-cl * c - cd * s);
+            out[0] += fx;
+            out[2] += fz;
+            out[3] += y_k * fz;
+            out[4] -= self.x_m * fz;
+            out[5] -= y_k * fx;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn fins() -> PectoralFins {
+        PectoralFins {
+            x_m: 0.042,
+            y_m: 0.029,
+            half_rho_s_each: 0.0,
+            lift_slope_per_rad: 3.956,
+            aspect_ratio: 5.8,
+            oswald: 0.8,
+            plate_cd: 1.2,
+            cd0: 0.0,
+        }
+        .with_area(0.0126)
+    }
+
+    impl PectoralFins {
+        fn with_area(mut self, s: f64) -> Self {
+            self.half_rho_s_each = 0.5 * 1000.0 * s / 2.0;
+            self
+        }
+    }
+
+    /// Nose-up collective at forward speed lifts (−z) and drags; no roll or yaw moment.
+    #[test]
+    fn collective_lifts() {
+        let f = fins();
+        let cmd = PectoralCommand {
+            collective_rad: 0.1,
+            differential_rad: 0.0,
+        };
+        let l = f.load([0.2, 0.0, 0.0], [0.0; 3], &cmd);
+        let q = 2.0 * f.half_rho_s_each * 0.04;
+        let cl = 0.3956;
+        assert_relative_eq!(l[2], -q * cl, max_relative = 1e-12);
+        assert!(l[0] < 0.0);
+        assert!(l[3].abs() < 1e-15 && l[5].abs() < 1e-15);
+    }
+
+    /// Differential rolls; rolling is damped (a roll rate meets a resisting moment).
+    #[test]
+    fn differential_rolls_and_roll_is_damped() {
+        let f = fins();
+        let diff = PectoralCommand {
+            collective_rad: 0.0,
+            differential_rad: 0.1,
+        };
+        let l = f.load([0.2, 0.0, 0.0], [0.0; 3], &diff);
+        // Right fin lifts (−z at +y): K = y·Z < 0 rolls port side down.
+        assert!(l[3] < 0.0);
+        let l = f.load(
+            [0.2, 0.0, 0.0],
+            [0.5, 0.0, 0.0],
+            &PectoralCommand::default(),
+        );
+        assert!(l[3] < 0.0, "roll damping {}", l[3]);
+        // Pure heave is resisted.
+        let l = f.load([0.2, 0.0, 0.05], [0.0; 3], &PectoralCommand::default());
+        assert!(l[2] < 0.0);
+    }
+}

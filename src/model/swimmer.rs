@@ -1,0 +1,307 @@
+//! The assembled swimmer (thesis section 3.8, eq. 3.56-3.61) and its 6-DOF equations of motion,
+//! integrated by fixed-step RK4.
+//!
+//! Each load is a separate term with its own coefficients, summed in one place
+//! ([`Swimmer::loads`]): hydrostatics (eq. 3.32), body drag (eq. 3.40), the caudal fin
+//! (section 3.6) and the pectoral fins (section 3.7); the Coriolis terms of the rigid body
+//! (eq. 3.14-3.21) and the Kirchhoff terms of the added mass (eq. 3.33-3.34) join them on the
+//! right-hand side. The apparent mass matrix `M = M_RB + M_A` is inverted once, so the added
+//! mass acts on the current acceleration (implicitly), never on the last step's:
+//!
+//! ```text
+//! M·ν̇ = τ_hydrostatic + τ_drag + τ_caudal + τ_pectoral − C_RB(ν)ν − C_A(ν)ν
+//! ⁱṙ = ᵇR_iᵀ·v      φ̇ = L⁻¹·ω (eq. 3.10)      phasė = 2π·f
+//! ```
+//!
+//! **Planar mode** is the same model with heave, roll and pitch held (w = p = q = 0, z, φ, θ
+//! fixed): the free rows (surge, sway, yaw) of the same equations, solved with the inverse of
+//! the matching 3x3 block of M, as in the thesis' experiments.
+//!
+//! The state is `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase]` (see [`idx`]).
+//!
+//! ## Reference
+//!
+//! Wahab (2008), sections 3.2-3.8.
+
+use super::added_mass::AddedMass;
+use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission};
+use super::drag::BodyDrag;
+use super::frames;
+use super::hydrostatics::Hydrostatics;
+use super::pectoral_fin::{PectoralCommand, PectoralFins};
+use super::rigid_body::MassProperties;
+
+/// Indices into the state vector.
+pub mod idx {
+    /// Inertial x (m).
+    pub const X: usize = 0;
+    /// Inertial y (m).
+    pub const Y: usize = 1;
+    /// Inertial z (m, down).
+    pub const Z: usize = 2;
+    /// Roll φ (rad).
+    pub const PHI: usize = 3;
+    /// Pitch θ (rad).
+    pub const THETA: usize = 4;
+    /// Heading ψ (rad).
+    pub const PSI: usize = 5;
+    /// Surge u (m/s).
+    pub const U: usize = 6;
+    /// Sway v (m/s).
+    pub const V: usize = 7;
+    /// Heave w (m/s).
+    pub const W: usize = 8;
+    /// Roll rate p (rad/s).
+    pub const P: usize = 9;
+    /// Pitch rate q (rad/s).
+    pub const Q: usize = 10;
+    /// Yaw rate r (rad/s).
+    pub const R: usize = 11;
+    /// Tail phase φ_tail (rad).
+    pub const PHASE: usize = 12;
+}
+
+/// Length of the state vector.
+pub const STATE_LEN: usize = 13;
+
+/// The state `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase]`.
+pub type State = [f64; STATE_LEN];
+
+/// Which degrees of freedom are free.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// All six.
+    #[default]
+    SixDof,
+    /// Surge, sway and yaw; heave, roll and pitch held.
+    Planar,
+}
+
+/// The commands at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// Tail command.
+    pub tail: TailCommand,
+    /// Pectoral fin command.
+    pub pectoral: PectoralCommand,
+}
+
+/// Why a step could not be taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// |pitch| passed 85° (see [`frames`]).
+    #[error("pitch passed ±85°, where the Euler-angle state and the model stop being valid")]
+    GimbalLock,
+    /// A state value became NaN or infinite.
+    #[error("the state became non-finite (the simulation diverged)")]
+    NonFinite,
+}
+
+/// Everything a step needs, computed once from the design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Swimmer {
+    /// Rigid-body mass properties.
+    pub mass: MassProperties,
+    /// Added mass.
+    pub added_mass: AddedMass,
+    /// Weight and buoyancy.
+    pub hydrostatics: Hydrostatics,
+    /// Body drag.
+    pub body_drag: BodyDrag,
+    /// Caudal fin.
+    pub caudal_fin: CaudalFin,
+    /// Tail plate to fin transmission.
+    pub transmission: Transmission,
+    /// Pectoral fins, if the design has them.
+    pub pectoral_fins: Option<PectoralFins>,
+    /// Body length (m), for BL/s and the Reynolds number.
+    pub length_m: f64,
+    /// Kinematic viscosity (m²/s).
+    pub nu_m2_s: f64,
+    m_inv: [[f64; 6]; 6],
+    m_inv_planar: [[f64; 3]; 3],
+}
+
+/// The loads of one evaluation, by term.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    /// The sum of all terms (right-hand side of M·ν̇).
+    pub total: [f64; 6],
+    /// The caudal fin's load.
+    pub fin: FinLoad,
+    /// The fin's motion.
+    pub motion: FinMotion,
+}
+
+/// The free rows in planar mode.
+const PLANAR: [usize; 3] = [0, 1, 5];
+
+impl Swimmer {
+    /// Assembles the swimmer and inverts its apparent mass matrix; `None` if that matrix is
+    /// not positive definite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        mass: MassProperties,
+        added_mass: AddedMass,
+        hydrostatics: Hydrostatics,
+        body_drag: BodyDrag,
+        caudal_fin: CaudalFin,
+        transmission: Transmission,
+        pectoral_fins: Option<PectoralFins>,
+        length_m: f64,
+        nu_m2_s: f64,
+    ) -> Option<Self> {
+        let m = apparent_mass(&mass, &added_mass);
+        let full = nalgebra::SMatrix::<f64, 6, 6>::from_fn(|i, j| m[i][j]);
+        // Symmetrise: M_RB and M_A are symmetric in exact arithmetic.
+        let full = (full + full.transpose()) * 0.5;
+        let chol = full.cholesky()?;
+        let inv = chol.inverse();
+        let planar = nalgebra::Matrix3::from_fn(|i, j| full[(PLANAR[i], PLANAR[j])]);
+        let inv_p = planar.cholesky()?.inverse();
+        Some(Self {
+            mass,
+            added_mass,
+            hydrostatics,
+            body_drag,
+            caudal_fin,
+            transmission,
+            pectoral_fins,
+            length_m,
+            nu_m2_s,
+            m_inv: std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)])),
+            m_inv_planar: std::array::from_fn(|i| std::array::from_fn(|j| inv_p[(i, j)])),
+        })
+    }
+
+    /// The apparent mass matrix M_RB + M_A.
+    pub fn apparent_mass(&self) -> [[f64; 6]; 6] {
+        apparent_mass(&self.mass, &self.added_mass)
+    }
+
+    /// Every load term at state `s`, summed (eq. 3.56-3.61 with 3.14-3.15 and 3.33-3.34).
+    #[inline]
+    pub fn loads(&self, s: &State, inp: &Inputs, mode: Mode, rot: &frames::Mat3) -> Loads {
+        let v = [s[idx::U], s[idx::V], s[idx::W]];
+        let w = [s[idx::P], s[idx::Q], s[idx::R]];
+        let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
+        let fin = self.caudal_fin.load(v[0], v[1], w[2], &motion);
+        let mut total = match mode {
+            Mode::Planar => {
+                let [x, y, n] = self.body_drag.load_planar(v[0], v[1], w[2]);
+                [x, y, 0.0, 0.0, 0.0, n]
+            }
+            Mode::SixDof => {
+                let d = self.body_drag.load(v, w);
+                let h = self.hydrostatics.load(rot);
+                std::array::from_fn(|k| d[k] + h[k])
+            }
+        };
+        total[0] += fin.fx;
+        total[1] += fin.fy;
+        total[5] += fin.n;
+        if let Some(p) = &self.pectoral_fins {
+            let l = p.load(v, w, &inp.pectoral);
+            for k in 0..6 {
+                total[k] += l[k];
+            }
+        }
+        let c = self.mass.coriolis(v, w);
+        let k = self.added_mass.kirchhoff(v, w);
+        for j in 0..6 {
+            total[j] += k[j] - c[j];
+        }
+        Loads { total, fin, motion }
+    }
+
+    /// The time derivative of the state.
+    #[inline]
+    pub fn derivative(&self, s: &State, inp: &Inputs, mode: Mode) -> Result<State, StepError> {
+        let mut d = [0.0; STATE_LEN];
+        d[idx::PHASE] = 2.0 * std::f64::consts::PI * inp.tail.freq_hz;
+        match mode {
+            Mode::Planar => {
+                let loads = self.loads(s, inp, mode, &IDENTITY);
+                let f = [loads.total[0], loads.total[1], loads.total[5]];
+                for (i, &row) in PLANAR.iter().enumerate() {
+                    let m = &self.m_inv_planar[i];
+                    d[idx::U + row] = m[0] * f[0] + m[1] * f[1] + m[2] * f[2];
+                }
+                let (sp, cp) = s[idx::PSI].sin_cos();
+                let (u, v) = (s[idx::U], s[idx::V]);
+                d[idx::X] = u * cp - v * sp;
+                d[idx::Y] = u * sp + v * cp;
+                d[idx::PSI] = s[idx::R];
+            }
+            Mode::SixDof => {
+                let rot = frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
+                let loads = self.loads(s, inp, mode, &rot);
+                for i in 0..6 {
+                    let m = &self.m_inv[i];
+                    d[idx::U + i] = (0..6).map(|j| m[j] * loads.total[j]).sum();
+                }
+                let p = frames::mul_transpose(&rot, [s[idx::U], s[idx::V], s[idx::W]]);
+                d[idx::X..idx::X + 3].copy_from_slice(&p);
+                let e = frames::euler_rates(
+                    s[idx::PHI],
+                    s[idx::THETA],
+                    [s[idx::P], s[idx::Q], s[idx::R]],
+                )
+                .ok_or(StepError::GimbalLock)?;
+                d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
+            }
+        }
+        Ok(d)
+    }
+
+    /// One classical RK4 step of `dt` seconds with the inputs held over the step.
+    #[inline]
+    pub fn step_rk4(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+        dt: f64,
+    ) -> Result<State, StepError> {
+        let k1 = self.derivative(s, inp, mode)?;
+        let k2 = self.derivative(&axpy(s, 0.5 * dt, &k1), inp, mode)?;
+        let k3 = self.derivative(&axpy(s, 0.5 * dt, &k2), inp, mode)?;
+        let k4 = self.derivative(&axpy(s, dt, &k3), inp, mode)?;
+        let mut out = *s;
+        let h6 = dt / 6.0;
+        for i in 0..STATE_LEN {
+            out[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+        if out.iter().all(|x| x.is_finite()) {
+            Ok(out)
+        } else {
+            Err(StepError::NonFinite)
+        }
+    }
+
+    /// Kinetic energy of body and entrained fluid, ½νᵀ(M_RB + M_A)ν (J).
+    pub fn kinetic_energy(&self, s: &State) -> f64 {
+        let m = self.apparent_mass();
+        let nu = &s[idx::U..idx::U + 6];
+        let mut e = 0.0;
+        for i in 0..6 {
+            for j in 0..6 {
+                e += nu[i] * m[i][j] * nu[j];
+            }
+        }
+        0.5 * e
+    }
+}
+
+const IDENTITY: frames::Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+fn apparent_mass(mass: &MassProperties, added: &AddedMass) -> [[f64; 6]; 6] {
+    let rb = mass.mass_matrix();
+    std::array::from_fn(|i| std::array::from_fn(|j| rb[i][j] + added.m[i][j]))
+}
+
+#[inline]
+fn axpy(s: &State, h: f64, k: &State) -> State {
+    std::array::from_fn(|i| s[i] + h * k[i])
+}

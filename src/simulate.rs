@@ -1,0 +1,293 @@
+//! Single-swimmer simulation: fixed-step RK4 from rest, frames sampled at the run's frame
+//! rate, the steady-swimming summary, and the conversion to a swimmer-run/1 run.
+
+use crate::data::run::{Kinematics, Run, RunFluid, RunMeta};
+use crate::design::Design;
+use crate::model::caudal_fin::FinMotion;
+use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, StepError, Swimmer, idx};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// What to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Simulated time (s, > 0).
+    pub duration_s: f64,
+    /// Requested RK4 step (s); adjusted down so a whole number of steps spans a frame.
+    pub dt_s: f64,
+    /// Output frame rate (Hz, default 30 as the thesis' camera).
+    pub frame_rate_hz: f64,
+    /// Degrees of freedom.
+    pub mode: Mode,
+    /// Commands, held for the whole run.
+    pub inputs: Inputs,
+    /// Initial state (default: at rest at the origin, heading along i x).
+    pub initial: State,
+}
+
+impl SimConfig {
+    /// RK4 steps per output frame and the step actually used (s).
+    pub fn steps_per_frame(&self) -> (usize, f64) {
+        let frame = 1.0 / self.frame_rate_hz;
+        let n = (frame / self.dt_s).ceil().max(1.0) as usize;
+        (n, frame / n as f64)
+    }
+}
+
+/// A simulated trajectory, one entry per frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Frame times (s).
+    pub t: Vec<f64>,
+    /// States.
+    pub states: Vec<State>,
+    /// Fin motions.
+    pub motions: Vec<FinMotion>,
+    /// `Some((t, why))` if the run stopped early.
+    pub failure: Option<(f64, StepError)>,
+    /// RK4 step used (s).
+    pub dt_s: f64,
+}
+
+/// Runs the simulation; a step that fails ends the trajectory and is recorded, not raised.
+pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
+    let (per_frame, dt) = cfg.steps_per_frame();
+    let frames = (cfg.duration_s * cfg.frame_rate_hz).round() as usize;
+    let mut t = Vec::with_capacity(frames + 1);
+    let mut states = Vec::with_capacity(frames + 1);
+    let mut motions = Vec::with_capacity(frames + 1);
+    let mut s = cfg.initial;
+    let mut failure = None;
+    let motion = |s: &State| sw.transmission.motion(&cfg.inputs.tail, s[idx::PHASE]);
+    t.push(0.0);
+    states.push(s);
+    motions.push(motion(&s));
+    'frames: for f in 1..=frames {
+        for k in 0..per_frame {
+            match sw.step_rk4(&s, &cfg.inputs, cfg.mode, dt) {
+                Ok(n) => s = n,
+                Err(e) => {
+                    failure = Some((((f - 1) * per_frame + k) as f64 * dt, e));
+                    break 'frames;
+                }
+            }
+        }
+        t.push(f as f64 / cfg.frame_rate_hz);
+        states.push(s);
+        motions.push(motion(&s));
+    }
+    Trajectory {
+        t,
+        states,
+        motions,
+        failure,
+        dt_s: dt,
+    }
+}
+
+/// The steady-swimming summary of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Design name.
+    pub design: String,
+    /// "6dof" or "planar".
+    pub mode: String,
+    /// Tail command.
+    pub freq_hz: f64,
+    /// Tail plate amplitude (deg).
+    pub amp_deg: f64,
+    /// Tail plate bias (deg).
+    pub bias_deg: f64,
+    /// Caudal fin heave amplitude H_To (m).
+    pub heave_amplitude_m: f64,
+    /// Simulated time (s) and the RK4 step used (s).
+    pub duration_s: f64,
+    /// RK4 step (s).
+    pub dt_s: f64,
+    /// The averaging window at the end of the run (s), whole tail beats.
+    pub window_s: f64,
+    /// Mean surge speed u over the window (m/s).
+    pub steady_surge_speed_m_s: f64,
+    /// The same in body lengths per second.
+    pub steady_surge_speed_bl_s: f64,
+    /// Whether the mean over the window differs from the window before by under 2 %.
+    pub steady: bool,
+    /// Mean speed over ground |ⁱṙ| in the window (m/s).
+    pub mean_speed_m_s: f64,
+    /// The thesis' Strouhal number H_To·ω/ū (eq. 3.47).
+    pub strouhal_thesis: f64,
+    /// The conventional Strouhal number 2·f·H_To/ū (peak-to-peak excursion).
+    pub strouhal_conventional: f64,
+    /// Body Reynolds number ū·l/ν.
+    pub reynolds_length: f64,
+    /// Mean yaw rate in the window (rad/s; positive turns to starboard, +b y).
+    pub mean_yaw_rate_rad_s: f64,
+    /// Mean turning radius, mean speed over |mean yaw rate| (m), for biased runs.
+    pub turning_radius_m: Option<f64>,
+    /// Time at which u first reaches 90 % of the steady speed (s).
+    pub time_to_90pct_s: Option<f64>,
+    /// Peak |angle of attack| of the caudal fin in the window (deg).
+    pub max_angle_of_attack_deg: f64,
+    /// `null`, or why and when the run stopped early.
+    pub failure: Option<String>,
+}
+
+fn mean(x: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = x.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { s / n as f64 }
+}
+
+/// Summarises a trajectory.
+pub fn summarize(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory) -> Summary {
+    let f = cfg.inputs.tail.freq_hz;
+    let total = *tr.t.last().unwrap_or(&0.0);
+    // Five whole tail beats at the end, at most a third of the run.
+    let mut window = total / 3.0;
+    if f > 0.0 {
+        let beats = (5.0_f64).min((total / 3.0 * f).floor()).max(1.0);
+        window = (beats / f).min(total / 2.0);
+    }
+    let in_window = |t: f64, lo: f64, hi: f64| t > lo - 1e-9 && t <= hi + 1e-9;
+    let sel = |lo: f64, hi: f64, k: usize| {
+        tr.t.iter()
+            .zip(&tr.states)
+            .filter(move |(t, _)| in_window(**t, lo, hi))
+            .map(move |(_, s)| s[k])
+    };
+    let u_mean = mean(sel(total - window, total, idx::U));
+    let u_prev = mean(sel(total - 2.0 * window, total - window, idx::U));
+    let r_mean = mean(sel(total - window, total, idx::R));
+    let speed = mean(
+        tr.t.iter()
+            .zip(&tr.states)
+            .filter(|(t, _)| in_window(**t, total - window, total))
+            .map(|(_, s)| s[idx::U].hypot(s[idx::V])),
+    );
+    let h = sw.transmission.heave_amplitude_m(cfg.inputs.tail.amp_rad);
+    let alpha_max =
+        tr.t.iter()
+            .zip(tr.states.iter().zip(&tr.motions))
+            .filter(|(t, _)| in_window(**t, total - window, total))
+            .map(|(_, (s, m))| {
+                sw.caudal_fin
+                    .load(s[idx::U], s[idx::V], s[idx::R], m)
+                    .alpha
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+    let t90 =
+        tr.t.iter()
+            .zip(&tr.states)
+            .find(|(_, s)| u_mean > 0.0 && s[idx::U] >= 0.9 * u_mean)
+            .map(|(t, _)| *t);
+    let biased = cfg.inputs.tail.bias_rad != 0.0 || cfg.inputs.pectoral.differential_rad != 0.0;
+    Summary {
+        design: design.name.clone(),
+        mode: match cfg.mode {
+            Mode::SixDof => "6dof".into(),
+            Mode::Planar => "planar".into(),
+        },
+        freq_hz: f,
+        amp_deg: cfg.inputs.tail.amp_rad.to_degrees(),
+        bias_deg: cfg.inputs.tail.bias_rad.to_degrees(),
+        heave_amplitude_m: h,
+        duration_s: total,
+        dt_s: tr.dt_s,
+        window_s: window,
+        steady_surge_speed_m_s: u_mean,
+        steady_surge_speed_bl_s: u_mean / sw.length_m,
+        steady: ((u_mean - u_prev) / u_mean).abs() < 0.02,
+        mean_speed_m_s: speed,
+        strouhal_thesis: h * 2.0 * PI * f / u_mean,
+        strouhal_conventional: 2.0 * f * h / u_mean,
+        reynolds_length: u_mean * sw.length_m / sw.nu_m2_s,
+        mean_yaw_rate_rad_s: r_mean,
+        turning_radius_m: (biased && r_mean.abs() > 1e-9).then(|| speed / r_mean.abs()),
+        time_to_90pct_s: t90,
+        max_angle_of_attack_deg: alpha_max.to_degrees(),
+        failure: tr.failure.map(|(t, e)| format!("at t = {t:.4} s: {e}")),
+    }
+}
+
+/// The trajectory as a swimmer-run/1 run. θ_CF is the fin pitch; h_CF is the lateral
+/// displacement of marker 7 (on the fin's rigid core, ahead of its hydrodynamic centre) when
+/// the design lists markers, else of the hydrodynamic centre; h_TP is 0, since the model's
+/// anterior body is rigid and the tail plate turns about its own station. The body velocities
+/// (and in 6-DOF, depth, roll and pitch) are written as extra columns.
+pub fn to_run(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory, name: &str) -> Run {
+    let markers = design.markers.as_ref().map(|m| m.body_x_m.clone());
+    let d7 = markers.as_ref().map_or(0.0, |m| m[6] - sw.caudal_fin.x_m);
+    let col = |k: usize| tr.states.iter().map(|s| s[k]).collect::<Vec<f64>>();
+    let mut columns = vec![
+        ("t_s".to_string(), tr.t.clone()),
+        ("x_m".into(), col(idx::X)),
+        ("y_m".into(), col(idx::Y)),
+        ("psi_rad".into(), col(idx::PSI)),
+        (
+            "theta_tp_rad".into(),
+            tr.motions.iter().map(|m| m.theta_tp).collect(),
+        ),
+        ("h_tp_m".into(), vec![0.0; tr.t.len()]),
+        (
+            "theta_cf_rad".into(),
+            tr.motions.iter().map(|m| m.theta).collect(),
+        ),
+        (
+            "h_cf_m".into(),
+            tr.motions
+                .iter()
+                .map(|m| m.h + d7 * m.theta.sin())
+                .collect(),
+        ),
+        (
+            "cmd_freq_hz".into(),
+            vec![cfg.inputs.tail.freq_hz; tr.t.len()],
+        ),
+        (
+            "cmd_amp_rad".into(),
+            vec![cfg.inputs.tail.amp_rad; tr.t.len()],
+        ),
+        (
+            "cmd_bias_rad".into(),
+            vec![cfg.inputs.tail.bias_rad; tr.t.len()],
+        ),
+        ("u_m_s".into(), col(idx::U)),
+        ("v_m_s".into(), col(idx::V)),
+        ("r_rad_s".into(), col(idx::R)),
+    ];
+    if cfg.mode == Mode::SixDof {
+        columns.push(("z_m".into(), col(idx::Z)));
+        columns.push(("roll_rad".into(), col(idx::PHI)));
+        columns.push(("pitch_rad".into(), col(idx::THETA)));
+    }
+    Run {
+        meta: RunMeta {
+            name: name.to_string(),
+            design: Some(design.name.clone()),
+            frame_rate_hz: cfg.frame_rate_hz,
+            fluid: RunFluid {
+                density_kg_m3: design.fluid.density_kg_m3,
+                kinematic_viscosity_m2_s: design.fluid.kinematic_viscosity_m2_s,
+            },
+            tank: None,
+            marker_body_x_m: markers,
+            notes: Some(format!(
+                "simulated by caudal {} ({} RK4, dt = {} s)",
+                env!("CARGO_PKG_VERSION"),
+                if cfg.mode == Mode::Planar {
+                    "planar"
+                } else {
+                    "6-DOF"
+                },
+                tr.dt_s
+            )),
+            extra: toml::Table::new(),
+        },
+        kinematics: Kinematics { columns },
+    }
+}
+
+/// At rest at the origin, heading along i x, tail phase 0.
+pub fn rest_state() -> State {
+    [0.0; STATE_LEN]
+}
