@@ -1,0 +1,176 @@
+//! The command line as a user meets it.
+
+use std::path::Path;
+use std::process::Command;
+
+fn caudal() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_caudal"))
+}
+
+#[test]
+fn inspect_json_has_the_documented_fields() {
+    let out = caudal()
+        .args(["inspect", "designs/mcmastercarp.toml", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "volume_m3",
+        "mass_kg",
+        "centre_of_mass_m",
+        "centre_of_buoyancy_m",
+        "inertia_kg_m2",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let am = v["added_mass"].as_array().unwrap();
+    assert_eq!(am.len(), 6);
+    assert!(am.iter().all(|r| r.as_array().unwrap().len() == 6));
+    for fin in ["caudal_fin", "pectoral_fins"] {
+        for key in [
+            "area_m2",
+            "aspect_ratio",
+            "taper",
+            "mac_m",
+            "sweep_half_chord_deg",
+            "lift_slope_per_rad",
+        ] {
+            assert!(v[fin][key].is_number(), "{fin}.{key}");
+        }
+    }
+    assert!((v["mass_kg"].as_f64().unwrap() - 0.325).abs() < 1e-12);
+    // The embedded default is the same design.
+    let out2 = caudal().args(["inspect", "--json"]).output().unwrap();
+    assert_eq!(out.stdout, out2.stdout);
+}
+
+#[test]
+fn simulate_writes_a_run_a_summary_and_a_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("straight");
+    let out = caudal()
+        .args([
+            "simulate",
+            "--freq-hz",
+            "0.85",
+            "--amp-deg",
+            "18.27",
+            "--duration-s",
+            "12",
+            "--planar",
+            "--out",
+        ])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("steady surge speed") && text.contains("Strouhal"),
+        "{text}"
+    );
+    for f in [
+        "run.toml",
+        "kinematics.csv",
+        "summary.json",
+        "trajectory.png",
+    ] {
+        assert!(run.join(f).is_file(), "{f} missing");
+    }
+    let png = std::fs::read(run.join("trajectory.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
+    let u = s["steady_surge_speed_m_s"].as_f64().unwrap();
+    assert!(u > 0.0);
+    let bl = s["steady_surge_speed_bl_s"].as_f64().unwrap();
+    assert!((bl - u / 0.265).abs() < 1e-12);
+    // The two Strouhal numbers differ by exactly π (H·ω/u against 2·f·H/u).
+    let (st_t, st_c) = (
+        s["strouhal_thesis"].as_f64().unwrap(),
+        s["strouhal_conventional"].as_f64().unwrap(),
+    );
+    assert!((st_t / st_c - std::f64::consts::PI).abs() < 1e-12);
+    assert!(
+        s["turning_radius_m"].is_null(),
+        "no bias, no turning radius"
+    );
+    caudal::data::run::Run::load(&run).unwrap();
+
+    let turn = dir.path().join("turn");
+    let out = caudal()
+        .args([
+            "simulate",
+            "--bias-deg",
+            "10",
+            "--duration-s",
+            "20",
+            "--planar",
+            "--out",
+        ])
+        .arg(&turn)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(turn.join("summary.json")).unwrap()).unwrap();
+    assert!(s["turning_radius_m"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_input_is_a_clear_error_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("never");
+    let out = caudal()
+        .args(["simulate", "--amp-deg", "100", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--amp-deg") && err.contains("[0, 80]"),
+        "{err}"
+    );
+    assert!(!run.exists());
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        caudal::design::MCMASTERCARP_TOML.replace("taper = 0.24", "taper = 2.0"),
+    )
+    .unwrap();
+    let out = caudal()
+        .arg("simulate")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("caudal_fin.taper"),
+        "{err}"
+    );
+    assert!(!run.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only bad.toml is left"
+    );
+
+    let out = caudal().args(["inspect", "no/such.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.toml"));
+    assert!(Path::new("designs/mcmastercarp.toml").exists());
+}

@@ -1,0 +1,342 @@
+//! Every validation error path of the design file names the file, the key, the value and
+//! what is allowed.
+
+use caudal::design::{Design, MCMASTERCARP_TOML};
+use std::path::Path;
+
+/// Writes `text` to a temporary design file and loads it; returns the error message.
+fn error_of(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let e = Design::load(&path)
+        .expect_err("the design should be refused")
+        .to_string();
+    assert!(e.contains("bad.toml"), "error does not name the file: {e}");
+    e
+}
+
+fn replaced(from: &str, to: &str) -> String {
+    assert!(
+        MCMASTERCARP_TOML.contains(from),
+        "fixture text `{from}` not found"
+    );
+    MCMASTERCARP_TOML.replacen(from, to, 1)
+}
+
+fn expect(text: &str, parts: &[&str]) {
+    let e = error_of(text);
+    for p in parts {
+        assert!(e.contains(p), "error `{e}` lacks `{p}`");
+    }
+}
+
+#[test]
+fn the_embedded_design_is_valid() {
+    let d = Design::parse(MCMASTERCARP_TOML, Path::new("designs/mcmastercarp.toml")).unwrap();
+    // Table 4.1 derived values (REFERENCES.md): AR 7.2 at span 0.353 BL, root chord ≈ 0.08 BL.
+    let i = d.inspect();
+    assert!((i.caudal_fin.root_chord_m / 0.265 - 0.0791).abs() < 5e-4);
+    assert!((i.caudal_fin.mac_m / 0.265 - 0.0552).abs() < 5e-4);
+    assert!((i.caudal_fin.sweep_half_chord_deg - 27.9).abs() < 0.05);
+    assert!((i.caudal_fin.lift_slope_per_rad - 4.354).abs() < 1e-3);
+    assert!((i.pectoral_fins.unwrap().lift_slope_per_rad - 3.956).abs() < 1e-3);
+    // The written form reads back as the same design.
+    let again = Design::parse(&d.to_toml(), Path::new("again.toml")).unwrap();
+    assert_eq!(d, again);
+}
+
+#[test]
+fn missing_file() {
+    let e = Design::load(Path::new("no/such/design.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no/such/design.toml") && e.contains("cannot read"),
+        "{e}"
+    );
+}
+
+#[test]
+fn syntax_error_names_the_line() {
+    expect(&replaced("[drag]", "[drag"), &["line"]);
+}
+
+#[test]
+fn unknown_key() {
+    expect(
+        &replaced("[drag]\n", "[drag]\ncolour = 3\n"),
+        &["unknown field `colour`"],
+    );
+}
+
+#[test]
+fn missing_key() {
+    expect(
+        &replaced("mass_kg = 0.325\n", ""),
+        &["missing field `mass_kg`"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    expect(
+        &replaced("aspect_ratio = 7.2", "aspect_ratio = \"big\""),
+        &["invalid type"],
+    );
+}
+
+#[test]
+fn wrong_format_version() {
+    expect(
+        &replaced("caudal-design/1", "caudal-design/9"),
+        &["`format`", "caudal-design/1"],
+    );
+}
+
+#[test]
+fn out_of_range_values() {
+    let cases = [
+        (
+            "density_kg_m3 = 998.2",
+            "density_kg_m3 = 9.0",
+            "fluid.density_kg_m3",
+        ),
+        (
+            "kinematic_viscosity_m2_s = 1.004e-6",
+            "kinematic_viscosity_m2_s = -1.0",
+            "fluid.kinematic_viscosity_m2_s",
+        ),
+        (
+            "gravity_m_s2 = 9.81",
+            "gravity_m_s2 = 99.0",
+            "fluid.gravity_m_s2",
+        ),
+        ("length_m = 0.265", "length_m = -0.265", "body.length_m"),
+        ("nose_x_m = 0.100", "nose_x_m = 0.5", "body.nose_x_m"),
+        (
+            "max_width_m = 0.051675",
+            "max_width_m = 0.0",
+            "body.max_width_m",
+        ),
+        (
+            "max_height_m = 0.07155",
+            "max_height_m = 1.0",
+            "body.max_height_m",
+        ),
+        ("slices = 400", "slices = 4", "body.slices"),
+        ("mass_kg = 0.325", "mass_kg = -1.0", "mass.mass_kg"),
+        (
+            "mass_kg = 0.0812",
+            "mass_kg = -0.0812",
+            "mass.points[0].mass_kg",
+        ),
+        (
+            "position_m = [0.0, 0.0, 0.008]",
+            "position_m = [0.0, 0.0, 8.0]",
+            "mass.points[0].position_m[2]",
+        ),
+        (
+            "scale = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
+            "scale = [1.0, -1.0, 1.0, 1.0, 1.0, 1.0]",
+            "added_mass.scale[1]",
+        ),
+        (
+            "lateral_scale = 1.0",
+            "lateral_scale = -2.0",
+            "drag.lateral_scale",
+        ),
+        (
+            "axial_scale = 1.0",
+            "axial_scale = 1000.0",
+            "drag.axial_scale",
+        ),
+        (
+            "plate_x_m = -0.060155",
+            "plate_x_m = 0.05",
+            "tail.plate_x_m",
+        ),
+        (
+            "pitch_heave_ratio = 2.2",
+            "pitch_heave_ratio = -1.0",
+            "tail.pitch_heave_ratio",
+        ),
+        (
+            "pitch_phase_deg = 90.0",
+            "pitch_phase_deg = 400.0",
+            "tail.pitch_phase_deg",
+        ),
+        (
+            "pitch_bias_gain = 1.0",
+            "pitch_bias_gain = 9.0",
+            "tail.pitch_bias_gain",
+        ),
+        ("freq_hz = 0.85", "freq_hz = -0.85", "tail.freq_hz"),
+        ("amp_deg = 18.27", "amp_deg = 95.0", "tail.amp_deg"),
+        ("bias_deg = 0.0", "bias_deg = nan", "tail.bias_deg"),
+        (
+            "aspect_ratio = 7.2",
+            "aspect_ratio = 0.1",
+            "caudal_fin.aspect_ratio",
+        ),
+        ("taper = 0.24", "taper = 1.5", "caudal_fin.taper"),
+        (
+            "sweep_le_deg = 35.0",
+            "sweep_le_deg = 85.0",
+            "caudal_fin.sweep_le_deg",
+        ),
+        (
+            "oswald = 0.8               # inferred: middle",
+            "oswald = 0.0 # middle",
+            "caudal_fin.oswald",
+        ),
+        ("span_m = 0.093545", "span_m = -0.09", "caudal_fin.span_m"),
+        ("hc_x_m = -0.14575", "hc_x_m = -0.03", "caudal_fin.hc_x_m"),
+        (
+            "lift_slope_scale = 1.0",
+            "lift_slope_scale = 3.0",
+            "caudal_fin.lift_slope_scale",
+        ),
+        (
+            "section_lift_slope_per_rad = 6.283185307179586",
+            "section_lift_slope_per_rad = 9.0",
+            "caudal_fin.section_lift_slope_per_rad",
+        ),
+        (
+            "cd0 = 0.0                  # skin",
+            "cd0 = -0.1 # skin",
+            "caudal_fin.cd0",
+        ),
+        (
+            "hc_m = [0.0424, 0.02915]",
+            "hc_m = [0.0424, -0.02915]",
+            "pectoral_fins.hc_m[1]",
+        ),
+        ("plate_cd = 1.2", "plate_cd = 5.0", "pectoral_fins.plate_cd"),
+        (
+            "collective_deg = 0.0",
+            "collective_deg = 60.0",
+            "pectoral_fins.collective_deg",
+        ),
+        (
+            "differential_deg = 0.0",
+            "differential_deg = -60.0",
+            "pectoral_fins.differential_deg",
+        ),
+        (
+            "station_radius_frac = [0.0, 0.48",
+            "station_radius_frac = [-0.1, 0.48",
+            "body.station_radius_frac[0]",
+        ),
+    ];
+    for (from, to, key) in cases {
+        let e = error_of(&replaced(from, to));
+        assert!(
+            e.contains(&format!("`{key}`")),
+            "`{to}`: error `{e}` does not name `{key}`"
+        );
+        assert!(
+            e.contains("expected"),
+            "`{to}`: error `{e}` does not say what is allowed"
+        );
+    }
+}
+
+#[test]
+fn bad_naca_section() {
+    expect(
+        &replaced("naca = \"0030\"", "naca = \"2412\""),
+        &["caudal_fin.naca", "00tt"],
+    );
+}
+
+#[test]
+fn unknown_transmission() {
+    expect(
+        &replaced("transmission = \"linear\"", "transmission = \"gears\""),
+        &["tail.transmission", "linear"],
+    );
+}
+
+#[test]
+fn span_and_area_together_contradict() {
+    expect(
+        &replaced("span_m = 0.093545", "span_m = 0.093545\narea_m2 = 0.0012"),
+        &["span_m", "area_m2", "AR = b²/S"],
+    );
+}
+
+#[test]
+fn fin_needs_span_or_area() {
+    expect(
+        &replaced("span_m = 0.093545", ""),
+        &["caudal_fin", "span_m or area_m2"],
+    );
+}
+
+#[test]
+fn area_instead_of_span_is_equivalent() {
+    let text = replaced("span_m = 0.093545", "area_m2 = 0.0012153704201388889");
+    let d = Design::parse(&text, Path::new("area.toml")).unwrap();
+    assert!((d.inspect().caudal_fin.span_m - 0.093545).abs() < 1e-9);
+}
+
+#[test]
+fn station_profile_errors() {
+    expect(
+        &replaced(
+            "station_x_frac      = [0.0, 0.05,",
+            "station_x_frac      = [0.0, 0.5,",
+        ),
+        &["body.station_x_frac", "strictly increasing"],
+    );
+    expect(
+        &replaced(
+            "station_x_frac      = [0.0, 0.05,",
+            "station_x_frac      = [0.05,",
+        ),
+        &["same length"],
+    );
+    expect(
+        &replaced("0.90, 0.62", "0.80, 0.62").replace("1.00, 0.80, 0.62", "0.95, 0.80, 0.62"),
+        &["maximum must be 1"],
+    );
+    expect(
+        &replaced(
+            "station_radius_frac = [0.0, 0.48, 0.80, 1.00, 0.90, 0.62, 0.32, 0.15, 0.08, 0.04]\n",
+            "",
+        ),
+        &["needs station_x_frac and station_radius_frac"],
+    );
+    expect(
+        &replaced("profile = \"stations\"", "profile = \"ellipsoid\""),
+        &["takes no station_x_frac"],
+    );
+    expect(
+        &replaced("profile = \"stations\"", "profile = \"blob\""),
+        &["unknown variant `blob`"],
+    );
+}
+
+#[test]
+fn point_masses_heavier_than_the_body() {
+    expect(
+        &replaced("mass_kg = 0.0812", "mass_kg = 0.5"),
+        &["point masses weigh", "mass_kg"],
+    );
+}
+
+#[test]
+fn marker_errors() {
+    expect(
+        &replaced("body_x_m = [0.095, 0.040,", "body_x_m = [0.040,"),
+        &["markers.body_x_m", "8 values"],
+    );
+    expect(
+        &replaced(
+            "body_x_m = [0.095, 0.040, 0.000",
+            "body_x_m = [0.095, 0.040, 0.010",
+        ),
+        &["markers.body_x_m", "marker 3 at 0"],
+    );
+}
