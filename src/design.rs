@@ -826,12 +826,12 @@ impl Design {
             oswald: cf.oswald,
             cd0: cf.cd0,
         };
-        let transmission = Transmission::Linear(LinearTransmission {
-            tail_length_m: self.tail_length_m(),
-            pitch_heave_ratio: self.tail.pitch_heave_ratio,
-            pitch_phase_rad: self.tail.pitch_phase_deg.to_radians(),
-            pitch_bias_gain: self.tail.pitch_bias_gain,
-        });
+        let transmission = Transmission::Linear(LinearTransmission::new(
+            self.tail_length_m(),
+            self.tail.pitch_heave_ratio,
+            self.tail.pitch_phase_deg.to_radians(),
+            self.tail.pitch_bias_gain,
+        ));
         let pectoral = self.pectoral_fins.as_ref().map(|p| {
             let pf = Self::planform(&p.fin);
             PectoralFins {

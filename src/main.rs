@@ -39,7 +39,8 @@ enum Command {
         /// Tail plate amplitude (deg). Default: the design's [tail] amp_deg.
         #[arg(long)]
         amp_deg: Option<f64>,
-        /// Tail plate bias (deg; + turns the fin's chord towards +b y). Default: the design's.
+        /// Tail plate bias (deg). Positive bends the tail towards port (−b y), so the swimmer
+        /// turns to port (negative yaw rate). Default: the design's [tail] bias_deg.
         #[arg(long)]
         bias_deg: Option<f64>,
         /// Simulated time (s).

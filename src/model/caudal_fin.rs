@@ -70,6 +70,29 @@ pub struct LinearTransmission {
     pub pitch_phase_rad: f64,
     /// Static pitch per unit tail plate bias g_b (1 for a rigid tail).
     pub pitch_bias_gain: f64,
+    /// cos φ_T, precomputed by [`LinearTransmission::new`].
+    pub pitch_phase_cos: f64,
+    /// sin φ_T, precomputed by [`LinearTransmission::new`].
+    pub pitch_phase_sin: f64,
+}
+
+impl LinearTransmission {
+    /// From the tail length (m), pitch/heave ratio, pitch phase lead (rad) and bias gain.
+    pub fn new(
+        tail_length_m: f64,
+        pitch_heave_ratio: f64,
+        pitch_phase_rad: f64,
+        pitch_bias_gain: f64,
+    ) -> Self {
+        Self {
+            tail_length_m,
+            pitch_heave_ratio,
+            pitch_phase_rad,
+            pitch_bias_gain,
+            pitch_phase_cos: pitch_phase_rad.cos(),
+            pitch_phase_sin: pitch_phase_rad.sin(),
+        }
+    }
 }
 
 /// Turns tail plate motion into caudal fin heave and pitch; swappable (a later issue adds the
@@ -93,7 +116,10 @@ impl Transmission {
                     theta_tp,
                     h: -t.tail_length_m * theta_tp,
                     h_dot: -t.tail_length_m * cmd.amp_rad * omega * c,
-                    theta: -t.pitch_heave_ratio * cmd.amp_rad * (phase + t.pitch_phase_rad).sin()
+                    // sin(φ + φ_T) expanded: φ_T is fixed by the design.
+                    theta: -t.pitch_heave_ratio
+                        * cmd.amp_rad
+                        * (s * t.pitch_phase_cos + c * t.pitch_phase_sin)
                         + t.pitch_bias_gain * cmd.bias_rad,
                 }
             }
@@ -233,12 +259,7 @@ mod tests {
     /// on average (Read, Hover & Triantafyllou 2003).
     #[test]
     fn pitch_leading_heave_thrusts() {
-        let t = Transmission::Linear(LinearTransmission {
-            tail_length_m: 0.0856,
-            pitch_heave_ratio: 2.0,
-            pitch_phase_rad: PI / 2.0,
-            pitch_bias_gain: 1.0,
-        });
+        let t = Transmission::Linear(LinearTransmission::new(0.0856, 2.0, PI / 2.0, 1.0));
         let cmd = TailCommand {
             freq_hz: 1.0,
             amp_rad: 0.3,
@@ -260,12 +281,7 @@ mod tests {
 
     #[test]
     fn linear_transmission_signs() {
-        let t = Transmission::Linear(LinearTransmission {
-            tail_length_m: 0.1,
-            pitch_heave_ratio: 1.5,
-            pitch_phase_rad: PI / 2.0,
-            pitch_bias_gain: 1.0,
-        });
+        let t = Transmission::Linear(LinearTransmission::new(0.1, 1.5, PI / 2.0, 1.0));
         // A static bias towards +y of the forward tangent (tail to −y): h < 0, θ = B.
         let m = t.motion(
             &TailCommand {

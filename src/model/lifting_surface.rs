@@ -179,6 +179,7 @@ mod tests {
 
     /// The published table of REFERENCES.md (a0 = 2π, Λ at half chord), to its 3 decimals.
     #[test]
+    #[allow(clippy::approx_constant, reason = "3.142 is a table entry, not π")]
     fn lift_slope_table() {
         let sweeps: [f64; 4] = [0.0, 30.0, 45.0, 60.0];
         let table = [

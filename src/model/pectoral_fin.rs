@@ -75,7 +75,8 @@ impl PectoralFins {
                 + self.plate_cd * alpha.sin().abs()
                 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
             let q = self.half_rho_s_each * v2;
-            let (s, c) = af.sin_cos();
+            let inv = 1.0 / v2.sqrt();
+            let (s, c) = (wk * inv, uk * inv); // sin α_f, cos α_f
             let fx = q * (cl * s - cd * c);
             let fz = q * (-cl * c - cd * s);
             out[0] += fx;
