@@ -5,6 +5,7 @@
 //! described by a [`design::Design`] (TOML), simulated by [`simulate`], and its runs are
 //! written in the swimmer-run/1 format of [`data::run`].
 
+pub mod batch;
 pub mod data;
 pub mod design;
 pub mod model;

@@ -1,6 +1,7 @@
 //! Single-swimmer simulation: fixed-step RK4 from rest, frames sampled at the run's frame
 //! rate, the steady-swimming summary, and the conversion to a swimmer-run/1 run.
 
+use crate::batch::metrics::{Accumulator, Windows};
 use crate::data::run::{Kinematics, Run, RunFluid, RunMeta};
 use crate::design::Design;
 use crate::model::caudal_fin::FinMotion;
@@ -34,7 +35,7 @@ impl SimConfig {
     }
 }
 
-/// A simulated trajectory, one entry per frame.
+/// A simulated trajectory, one entry per frame, with the metrics accumulated at every step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     /// Frame times (s).
@@ -47,12 +48,21 @@ pub struct Trajectory {
     pub failure: Option<(f64, StepError)>,
     /// RK4 step used (s).
     pub dt_s: f64,
+    /// Steps taken in all (had the run not failed).
+    pub steps: u64,
+    /// The metrics, accumulated exactly as the batch runner does.
+    pub acc: Accumulator,
+    /// Their windows.
+    pub windows: Windows,
 }
 
 /// Runs the simulation; a step that fails ends the trajectory and is recorded, not raised.
 pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
     let (per_frame, dt) = cfg.steps_per_frame();
-    let frames = (cfg.duration_s * cfg.frame_rate_hz).round() as usize;
+    let frames = (cfg.duration_s * cfg.frame_rate_hz).round().max(1.0) as usize;
+    let steps = (frames * per_frame) as u64;
+    let windows = Windows::new(steps, dt, cfg.inputs.tail.freq_hz);
+    let mut acc = Accumulator::default();
     let mut t = Vec::with_capacity(frames + 1);
     let mut states = Vec::with_capacity(frames + 1);
     let mut motions = Vec::with_capacity(frames + 1);
@@ -62,15 +72,21 @@ pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
     t.push(0.0);
     states.push(s);
     motions.push(motion(&s));
+    let mut k = 0u64;
     'frames: for f in 1..=frames {
-        for k in 0..per_frame {
-            match sw.step_rk4(&s, &cfg.inputs, cfg.mode, dt) {
-                Ok(n) => s = n,
+        for _ in 0..per_frame {
+            match sw.step_rk4_with_loads(&s, &cfg.inputs, cfg.mode, dt) {
+                Ok((n, loads)) => {
+                    acc.observe(&windows, k, &s, &loads);
+                    s = n;
+                }
                 Err(e) => {
-                    failure = Some((((f - 1) * per_frame + k) as f64 * dt, e));
+                    acc.diverged = Some((k, e));
+                    failure = Some((k as f64 * dt, e));
                     break 'frames;
                 }
             }
+            k += 1;
         }
         t.push(f as f64 / cfg.frame_rate_hz);
         states.push(s);
@@ -82,6 +98,9 @@ pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
         motions,
         failure,
         dt_s: dt,
+        steps,
+        acc,
+        windows,
     }
 }
 
@@ -100,7 +119,7 @@ pub struct Summary {
     pub bias_deg: f64,
     /// Caudal fin heave amplitude H_To (m).
     pub heave_amplitude_m: f64,
-    /// Simulated time (s) and the RK4 step used (s).
+    /// Simulated time (s).
     pub duration_s: f64,
     /// RK4 step (s).
     pub dt_s: f64,
@@ -112,7 +131,7 @@ pub struct Summary {
     pub steady_surge_speed_bl_s: f64,
     /// Whether the mean over the window differs from the window before by under 2 %.
     pub steady: bool,
-    /// Mean speed over ground |ⁱṙ| in the window (m/s).
+    /// Mean speed over ground |(u, v)| in the window (m/s).
     pub mean_speed_m_s: f64,
     /// The thesis' Strouhal number H_To·ω/ū (eq. 3.47).
     pub strouhal_thesis: f64,
@@ -124,7 +143,15 @@ pub struct Summary {
     pub mean_yaw_rate_rad_s: f64,
     /// Mean turning radius, mean speed over |mean yaw rate| (m), for biased runs.
     pub turning_radius_m: Option<f64>,
-    /// Time at which u first reaches 90 % of the steady speed (s).
+    /// Mean thrust power F_x·u of the caudal fin (W).
+    pub thrust_power_w: f64,
+    /// Mean power the tail spends heaving the fin, −F_y·ḣ (W).
+    pub fin_power_w: f64,
+    /// Propulsive efficiency, mean thrust power over mean fin power.
+    pub propulsive_efficiency: f64,
+    /// Mechanical cost of transport, mean fin power over (mass × ū) (J/(kg·m)).
+    pub cost_of_transport_j_kg_m: f64,
+    /// Time at which u first reaches 90 % of the steady speed (s, sampled at 10 Hz).
     pub time_to_90pct_s: Option<f64>,
     /// Peak |angle of attack| of the caudal fin in the window (deg).
     pub max_angle_of_attack_deg: f64,
@@ -132,81 +159,70 @@ pub struct Summary {
     pub failure: Option<String>,
 }
 
-fn mean(x: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = x.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    if n == 0 { f64::NAN } else { s / n as f64 }
-}
-
-/// Summarises a trajectory.
-pub fn summarize(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory) -> Summary {
-    let f = cfg.inputs.tail.freq_hz;
-    let total = *tr.t.last().unwrap_or(&0.0);
-    // Five whole tail beats at the end, at most a third of the run.
-    let mut window = total / 3.0;
-    if f > 0.0 {
-        let beats = (5.0_f64).min((total / 3.0 * f).floor()).max(1.0);
-        window = (beats / f).min(total / 2.0);
-    }
-    let in_window = |t: f64, lo: f64, hi: f64| t > lo - 1e-9 && t <= hi + 1e-9;
-    let sel = |lo: f64, hi: f64, k: usize| {
-        tr.t.iter()
-            .zip(&tr.states)
-            .filter(move |(t, _)| in_window(**t, lo, hi))
-            .map(move |(_, s)| s[k])
-    };
-    let u_mean = mean(sel(total - window, total, idx::U));
-    let u_prev = mean(sel(total - 2.0 * window, total - window, idx::U));
-    let r_mean = mean(sel(total - window, total, idx::R));
-    let speed = mean(
-        tr.t.iter()
-            .zip(&tr.states)
-            .filter(|(t, _)| in_window(**t, total - window, total))
-            .map(|(_, s)| s[idx::U].hypot(s[idx::V])),
-    );
-    let h = sw.transmission.heave_amplitude_m(cfg.inputs.tail.amp_rad);
-    let alpha_max =
-        tr.t.iter()
-            .zip(tr.states.iter().zip(&tr.motions))
-            .filter(|(t, _)| in_window(**t, total - window, total))
-            .map(|(_, (s, m))| {
-                sw.caudal_fin
-                    .load(s[idx::U], s[idx::V], s[idx::R], m)
-                    .alpha
-                    .abs()
-            })
-            .fold(0.0, f64::max);
-    let t90 =
-        tr.t.iter()
-            .zip(&tr.states)
-            .find(|(_, s)| u_mean > 0.0 && s[idx::U] >= 0.9 * u_mean)
-            .map(|(t, _)| *t);
-    let biased = cfg.inputs.tail.bias_rad != 0.0 || cfg.inputs.pectoral.differential_rad != 0.0;
+/// The derived metrics of one instance from its accumulated sums.
+pub fn summary_of(
+    design_name: &str,
+    sw: &Swimmer,
+    inputs: &Inputs,
+    mode: Mode,
+    acc: &Accumulator,
+    windows: &Windows,
+    dt: f64,
+) -> Summary {
+    let f = inputs.tail.freq_hz;
+    let h = sw.transmission.heave_amplitude_m(inputs.tail.amp_rad);
+    let m = acc.finish(windows, dt);
+    let nan = f64::NAN;
+    let u = m.map_or(nan, |m| m.mean_u_m_s);
+    let r = m.map_or(nan, |m| m.mean_r_rad_s);
+    let speed = m.map_or(nan, |m| m.mean_speed_m_s);
+    let biased = inputs.tail.bias_rad != 0.0 || inputs.pectoral.differential_rad != 0.0;
+    let (pt, pf) = m.map_or((nan, nan), |m| (m.thrust_power_w, m.fin_power_w));
     Summary {
-        design: design.name.clone(),
-        mode: match cfg.mode {
+        design: design_name.to_string(),
+        mode: match mode {
             Mode::SixDof => "6dof".into(),
             Mode::Planar => "planar".into(),
         },
         freq_hz: f,
-        amp_deg: cfg.inputs.tail.amp_rad.to_degrees(),
-        bias_deg: cfg.inputs.tail.bias_rad.to_degrees(),
+        amp_deg: inputs.tail.amp_rad.to_degrees(),
+        bias_deg: inputs.tail.bias_rad.to_degrees(),
         heave_amplitude_m: h,
-        duration_s: total,
-        dt_s: tr.dt_s,
-        window_s: window,
-        steady_surge_speed_m_s: u_mean,
-        steady_surge_speed_bl_s: u_mean / sw.length_m,
-        steady: ((u_mean - u_prev) / u_mean).abs() < 0.02,
+        duration_s: windows.steps as f64 * dt,
+        dt_s: dt,
+        window_s: m.map_or(nan, |m| m.window_s),
+        steady_surge_speed_m_s: u,
+        steady_surge_speed_bl_s: u / sw.length_m,
+        steady: m.is_some_and(|m| m.steady),
         mean_speed_m_s: speed,
-        strouhal_thesis: h * 2.0 * PI * f / u_mean,
-        strouhal_conventional: 2.0 * f * h / u_mean,
-        reynolds_length: u_mean * sw.length_m / sw.nu_m2_s,
-        mean_yaw_rate_rad_s: r_mean,
-        turning_radius_m: (biased && r_mean.abs() > 1e-9).then(|| speed / r_mean.abs()),
-        time_to_90pct_s: t90,
-        max_angle_of_attack_deg: alpha_max.to_degrees(),
-        failure: tr.failure.map(|(t, e)| format!("at t = {t:.4} s: {e}")),
+        strouhal_thesis: h * 2.0 * PI * f / u,
+        strouhal_conventional: 2.0 * f * h / u,
+        reynolds_length: u * sw.length_m / sw.nu_m2_s,
+        mean_yaw_rate_rad_s: r,
+        turning_radius_m: (biased && r.abs() > 1e-9).then(|| speed / r.abs()),
+        thrust_power_w: pt,
+        fin_power_w: pf,
+        propulsive_efficiency: pt / pf,
+        cost_of_transport_j_kg_m: pf / (sw.mass.mass_kg * u),
+        time_to_90pct_s: m.and_then(|m| m.time_to_90pct_s),
+        max_angle_of_attack_deg: m.map_or(nan, |m| m.max_alpha_rad.to_degrees()),
+        failure: acc
+            .diverged
+            .map(|(k, e)| format!("at t = {:.4} s: {e}", k as f64 * dt)),
     }
+}
+
+/// Summarises a trajectory.
+pub fn summarize(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory) -> Summary {
+    summary_of(
+        &design.name,
+        sw,
+        &cfg.inputs,
+        cfg.mode,
+        &tr.acc,
+        &tr.windows,
+        tr.dt_s,
+    )
 }
 
 /// The trajectory as a swimmer-run/1 run. θ_CF is the fin pitch; h_CF is the lateral

@@ -218,9 +218,20 @@ impl Swimmer {
     /// The time derivative of the state.
     #[inline]
     pub fn derivative(&self, s: &State, inp: &Inputs, mode: Mode) -> Result<State, StepError> {
+        self.derivative_and_loads(s, inp, mode).map(|(d, _)| d)
+    }
+
+    /// The time derivative of the state and the loads it came from.
+    #[inline]
+    pub fn derivative_and_loads(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+    ) -> Result<(State, Loads), StepError> {
         let mut d = [0.0; STATE_LEN];
         d[idx::PHASE] = 2.0 * std::f64::consts::PI * inp.tail.freq_hz;
-        match mode {
+        let loads = match mode {
             Mode::Planar => {
                 let loads = self.loads(s, inp, mode, &IDENTITY);
                 let f = [loads.total[0], loads.total[1], loads.total[5]];
@@ -233,6 +244,7 @@ impl Swimmer {
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
+                loads
             }
             Mode::SixDof => {
                 let rot = frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
@@ -250,9 +262,10 @@ impl Swimmer {
                 )
                 .ok_or(StepError::GimbalLock)?;
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
+                loads
             }
-        }
-        Ok(d)
+        };
+        Ok((d, loads))
     }
 
     /// One classical RK4 step of `dt` seconds with the inputs held over the step.
@@ -264,7 +277,20 @@ impl Swimmer {
         mode: Mode,
         dt: f64,
     ) -> Result<State, StepError> {
-        let k1 = self.derivative(s, inp, mode)?;
+        self.step_rk4_with_loads(s, inp, mode, dt).map(|(n, _)| n)
+    }
+
+    /// One RK4 step, also returning the loads at the step's start (its first stage), which
+    /// the batch's power metrics use at no extra cost.
+    #[inline]
+    pub fn step_rk4_with_loads(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+        dt: f64,
+    ) -> Result<(State, Loads), StepError> {
+        let (k1, loads) = self.derivative_and_loads(s, inp, mode)?;
         let k2 = self.derivative(&axpy(s, 0.5 * dt, &k1), inp, mode)?;
         let k3 = self.derivative(&axpy(s, 0.5 * dt, &k2), inp, mode)?;
         let k4 = self.derivative(&axpy(s, dt, &k3), inp, mode)?;
@@ -274,7 +300,7 @@ impl Swimmer {
             out[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         if out.iter().all(|x| x.is_finite()) {
-            Ok(out)
+            Ok((out, loads))
         } else {
             Err(StepError::NonFinite)
         }

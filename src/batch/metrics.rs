@@ -1,0 +1,150 @@
+//! Summary metrics accumulated while stepping, so a batch reads back per-instance summaries,
+//! not trajectories: windowed means of surge speed, speed over ground, yaw rate, thrust power
+//! and fin power, coarse surge samples for the rise time, and the divergence flag.
+//!
+//! The window is the last whole tail beats of the run: five, or as many as fit in a third of
+//! it (a third of the run when the tail is still). The window before it gives the steadiness
+//! check. Powers use the loads of each RK4 step's first stage:
+//!
+//! ```text
+//! thrust power  P_T = F_x,fin · u          (useful work on the body)
+//! fin power     P_F = −F_y,fin · ḣ_T        (what the tail spends heaving the fin)
+//! efficiency    η = ⟨P_T⟩ / ⟨P_F⟩            cost of transport  ⟨P_F⟩ / (m·ū)  (J/(kg·m))
+//! ```
+
+use crate::model::swimmer::{Loads, State, StepError, idx};
+
+/// Coarse surge-speed sampling rate for the rise time (Hz).
+pub const SAMPLE_HZ: f64 = 10.0;
+
+/// The step counts that define the windows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Windows {
+    /// Total steps.
+    pub steps: u64,
+    /// First step of the averaging window.
+    pub window_start: u64,
+    /// First step of the window before it (for the steadiness check).
+    pub prev_start: u64,
+    /// Steps between surge samples.
+    pub sample_every: u64,
+}
+
+impl Windows {
+    /// For a run of `steps` steps of `dt` seconds at tail frequency `freq_hz`.
+    pub fn new(steps: u64, dt: f64, freq_hz: f64) -> Self {
+        let total = steps as f64 * dt;
+        let mut window = total / 3.0;
+        if freq_hz > 0.0 {
+            let beats = 5.0_f64.min((total / 3.0 * freq_hz).floor()).max(1.0);
+            window = (beats / freq_hz).min(total / 2.0);
+        }
+        let w = ((window / dt).round() as u64).clamp(1, steps.max(1));
+        Self {
+            steps,
+            window_start: steps - w,
+            prev_start: steps.saturating_sub(2 * w),
+            sample_every: ((1.0 / SAMPLE_HZ / dt).round() as u64).max(1),
+        }
+    }
+
+    /// Length of the window (steps).
+    pub fn window_steps(&self) -> u64 {
+        self.steps - self.window_start
+    }
+}
+
+/// Running sums for one instance.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Accumulator {
+    /// Σu over the window.
+    pub sum_u: f64,
+    /// Σu over the window before.
+    pub sum_u_prev: f64,
+    /// Σ|(u, v)| over the window.
+    pub sum_speed: f64,
+    /// Σr over the window.
+    pub sum_r: f64,
+    /// ΣP_T over the window.
+    pub sum_thrust_power: f64,
+    /// ΣP_F over the window.
+    pub sum_fin_power: f64,
+    /// max |α| over the window (rad).
+    pub max_alpha: f64,
+    /// u every `sample_every` steps from step 0.
+    pub u_samples: Vec<f64>,
+    /// Step and cause of divergence.
+    pub diverged: Option<(u64, StepError)>,
+}
+
+impl Accumulator {
+    /// Records step `k` that started from `s` with first-stage loads `l`.
+    #[inline]
+    pub fn observe(&mut self, w: &Windows, k: u64, s: &State, l: &Loads) {
+        let u = s[idx::U];
+        if k % w.sample_every == 0 {
+            self.u_samples.push(u);
+        }
+        if k >= w.window_start {
+            self.sum_u += u;
+            self.sum_speed += u.hypot(s[idx::V]);
+            self.sum_r += s[idx::R];
+            self.sum_thrust_power += l.fin.fx * u;
+            self.sum_fin_power -= l.fin.fy * l.motion.h_dot;
+            self.max_alpha = self.max_alpha.max(l.fin.alpha.abs());
+        } else if k >= w.prev_start {
+            self.sum_u_prev += u;
+        }
+    }
+}
+
+/// The metrics of one instance, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// Mean surge speed ū over the window (m/s).
+    pub mean_u_m_s: f64,
+    /// Whether ū differs from the window before by under 2 %.
+    pub steady: bool,
+    /// Mean speed over ground (m/s).
+    pub mean_speed_m_s: f64,
+    /// Mean yaw rate (rad/s).
+    pub mean_r_rad_s: f64,
+    /// Mean thrust power (W).
+    pub thrust_power_w: f64,
+    /// Mean fin power (W).
+    pub fin_power_w: f64,
+    /// Peak |α| of the caudal fin in the window (rad).
+    pub max_alpha_rad: f64,
+    /// First time u reached 90 % of ū (s), at the sampling rate's resolution.
+    pub time_to_90pct_s: Option<f64>,
+    /// The window (s).
+    pub window_s: f64,
+}
+
+impl Accumulator {
+    /// The metrics; `None` for a diverged instance.
+    pub fn finish(&self, w: &Windows, dt: f64) -> Option<Metrics> {
+        if self.diverged.is_some() {
+            return None;
+        }
+        let n = w.window_steps() as f64;
+        let n_prev = (w.window_start - w.prev_start).max(1) as f64;
+        let u = self.sum_u / n;
+        let u_prev = self.sum_u_prev / n_prev;
+        Some(Metrics {
+            mean_u_m_s: u,
+            steady: ((u - u_prev) / u).abs() < 0.02,
+            mean_speed_m_s: self.sum_speed / n,
+            mean_r_rad_s: self.sum_r / n,
+            thrust_power_w: self.sum_thrust_power / n,
+            fin_power_w: self.sum_fin_power / n,
+            max_alpha_rad: self.max_alpha,
+            time_to_90pct_s: self
+                .u_samples
+                .iter()
+                .position(|&x| u > 0.0 && x >= 0.9 * u)
+                .map(|i| i as f64 * w.sample_every as f64 * dt),
+            window_s: n * dt,
+        })
+    }
+}
