@@ -11,3 +11,4 @@ pub mod design;
 pub mod model;
 pub mod plot;
 pub mod simulate;
+pub mod sweep;

@@ -62,6 +62,48 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Sweep caudal fin aspect ratio against sweep angle (and any other design axis): every
+    /// combination simulated as one batch; writes results.csv, summary.json and heatmaps.
+    Sweep {
+        /// Sweep file (TOML). Default: the built-in designs/sweep-ar-sweep.toml.
+        sweep: Option<PathBuf>,
+        /// auto, gpu or cpu. Only the CPU runner is built so far: auto says so and uses it.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+        /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only shard I of N (0-based I): the instances whose number is I modulo N.
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Join shard directories of one sweep into exactly what an unsharded run writes.
+    Merge {
+        /// Shard directories (each with shard.json and results.csv).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s
+        .split_once('/')
+        .with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: I is not a whole number"))?,
+        n.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: N is not a whole number"))?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard {s}: expected 0 <= I < N");
+    }
+    Ok((i, n))
 }
 
 fn load_design(path: &Option<PathBuf>) -> Result<Design> {
@@ -223,7 +265,103 @@ fn run() -> Result<()> {
                 .with_context(|| format!("writing {}", out_dir.display()))?;
             print_summary(&summary, &out_dir, wall, &mut out)?;
         }
+        Command::Sweep {
+            sweep,
+            backend,
+            out: out_dir,
+            shard,
+        } => {
+            let sw = caudal::sweep::Sweep::load(sweep.as_deref())?;
+            match backend.as_str() {
+                "cpu" => {}
+                "auto" => eprintln!(
+                    "backend auto: this build has no GPU runner yet; running on the CPU ({} threads)",
+                    rayon::current_num_threads()
+                ),
+                "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
+                b => bail!("--backend {b}: expected auto, gpu or cpu"),
+            }
+            let shard = shard.as_deref().map(parse_shard).transpose()?;
+            let which: Vec<usize> = match shard {
+                Some((i, n)) => sw.shard(i, n),
+                None => (0..sw.len()).collect(),
+            };
+            let dir = out_dir.unwrap_or_else(|| match shard {
+                Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
+                None => PathBuf::from(format!("results/{}", sw.spec.name)),
+            });
+            let total = which.len();
+            let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let progress = |done: usize| {
+                if tty && (done == total || done % 8 == 0) {
+                    eprint!("\r  {done}/{total} instances");
+                    if done == total {
+                        eprintln!();
+                    }
+                }
+            };
+            let started = std::time::Instant::now();
+            let rows = caudal::sweep::run_cpu(&sw, &which, &progress)?;
+            let wall = started.elapsed().as_secs_f64();
+            caudal::sweep::write_results(&dir, &sw, &rows, wall, shard)?;
+            let sum = caudal::sweep::summary(&sw, &rows, wall);
+            print_sweep(&sum, &dir, shard.is_some(), &mut out)?;
+        }
+        Command::Merge { dirs, out: out_dir } => {
+            let (sw, rows) = caudal::sweep::merge(&dirs, &out_dir)?;
+            let sum = caudal::sweep::summary(&sw, &rows, shard_wall(&dirs)?);
+            writeln!(out, "merged {} shards", dirs.len())?;
+            print_sweep(&sum, &out_dir, false, &mut out)?;
+        }
     }
+    Ok(())
+}
+
+/// The shards' wall times added up, as the merged summary.json records them.
+fn shard_wall(dirs: &[PathBuf]) -> Result<f64> {
+    let mut wall = 0.0;
+    for d in dirs {
+        let info: caudal::sweep::ShardInfo =
+            serde_json::from_slice(&std::fs::read(d.join("shard.json"))?)?;
+        wall += info.wall_s;
+    }
+    Ok(wall)
+}
+
+fn print_sweep(
+    s: &caudal::sweep::SweepSummary,
+    dir: &Path,
+    shard: bool,
+    out: &mut impl Write,
+) -> Result<()> {
+    writeln!(
+        out,
+        "sweep {} over {} ({}): {} instances x {} steps on {} in {:.2} s = {:.3e} instance-steps/s; {} diverged",
+        s.name,
+        s.design,
+        s.mode,
+        s.instances,
+        s.steps_per_instance,
+        s.backend,
+        s.wall_s,
+        s.instance_steps_per_s,
+        s.diverged
+    )?;
+    for (metric, b) in &s.best {
+        let at: Vec<String> = b.point.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        writeln!(
+            out,
+            "  best {metric:<26} {:>10.4}  at {}",
+            b.value,
+            at.join(", ")
+        )?;
+    }
+    let files = if shard {
+        "results.csv, summary.json, shard.json"
+    } else {
+        "results.csv, summary.json, heatmap_speed.png, heatmap_efficiency.png"
+    };
+    writeln!(out, "  wrote {}/{{{files}}}", dir.display())?;
     Ok(())
 }
 

@@ -167,3 +167,138 @@ pub fn trajectory_png(tr: &Trajectory, title: &str) -> Result<Vec<u8>, PlotError
     }
     encode_png(&buf, w, h)
 }
+
+/// A perceptually ordered colour map (viridis, by its 9 anchor colours), t in [0, 1].
+fn viridis(t: f64) -> RGBColor {
+    const C: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 44, 122),
+        (59, 81, 139),
+        (44, 113, 142),
+        (33, 144, 141),
+        (39, 173, 129),
+        (92, 200, 99),
+        (170, 220, 50),
+        (253, 231, 37),
+    ];
+    let x = t.clamp(0.0, 1.0) * 8.0;
+    let i = (x.floor() as usize).min(7);
+    let f = x - i as f64;
+    let lerp = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f).round() as u8;
+    RGBColor(
+        lerp(C[i].0, C[i + 1].0),
+        lerp(C[i].1, C[i + 1].1),
+        lerp(C[i].2, C[i + 1].2),
+    )
+}
+
+/// A heatmap of `values[ix·ny + iy]` over `xs` × `ys` (None: no value, drawn grey), with a
+/// colour bar and the best cell outlined, as PNG bytes.
+#[allow(clippy::too_many_arguments)]
+pub fn heatmap_png(
+    title: &str,
+    x_label: &str,
+    xs: &[f64],
+    y_label: &str,
+    ys: &[f64],
+    values: &[Option<f64>],
+    value_label: &str,
+    best: Option<(usize, usize)>,
+) -> Result<Vec<u8>, PlotError> {
+    register_font();
+    let (w, h) = (1100u32, 760u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let (lo, hi) = range(values.iter().flatten().copied());
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(pe)?;
+        let (main, bar) = root.split_horizontally(960);
+        let edges = |v: &[f64]| -> Vec<f64> {
+            let n = v.len();
+            if n == 1 {
+                return vec![v[0] - 0.5, v[0] + 0.5];
+            }
+            let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
+            for k in 0..n - 1 {
+                e.push(0.5 * (v[k] + v[k + 1]));
+            }
+            e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
+            e
+        };
+        let (ex, ey) = (edges(xs), edges(ys));
+        let mut chart = ChartBuilder::on(&main)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(ex[0]..ex[xs.len()], ey[0]..ey[ys.len()])
+            .map_err(pe)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(pe)?;
+        let ny = ys.len();
+        chart
+            .draw_series(
+                (0..xs.len())
+                    .flat_map(|ix| (0..ny).map(move |iy| (ix, iy)))
+                    .map(|(ix, iy)| {
+                        let c = match values[ix * ny + iy] {
+                            Some(v) => viridis((v - lo) / (hi - lo)),
+                            None => RGBColor(200, 200, 200),
+                        };
+                        Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], c.filled())
+                    }),
+            )
+            .map_err(pe)?;
+        if let Some((ix, iy)) = best {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])],
+                    RED.stroke_width(3),
+                )))
+                .map_err(pe)?
+                .label("best")
+                .legend(|(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 12, y + 6)], RED.stroke_width(2))
+                });
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(pe)?;
+        }
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(12)
+            .margin_bottom(52)
+            .margin_right(60)
+            .y_label_area_size(0)
+            .right_y_label_area_size(56)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(pe)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(value_label)
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(pe)?;
+        let n = 100;
+        cb.draw_series((0..n).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / n as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / n as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                viridis(k as f64 / (n - 1) as f64).filled(),
+            )
+        }))
+        .map_err(pe)?;
+        root.present().map_err(pe)?;
+    }
+    encode_png(&buf, w, h)
+}
