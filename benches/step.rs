@@ -29,4 +29,41 @@ fn step(c: &mut Criterion) {
 }
 
 criterion_group!(benches, step);
-criterion_main!(benches);
+
+/// The CPU batch runner over 64 instances, on 1 and 2 threads.
+fn batch(c: &mut Criterion) {
+    use caudal::batch::{BatchConfig, Job, cpu};
+    let d = Design::mcmastercarp();
+    let jobs: Vec<Job> = (0..64)
+        .map(|k| {
+            let mut dk = d.clone();
+            dk.caudal_fin.fin.aspect_ratio = 3.0 + 0.1 * k as f64;
+            Job {
+                swimmer: dk.swimmer(),
+                inputs: dk.default_inputs(),
+                initial: rest_state(),
+            }
+        })
+        .collect();
+    let cfg = BatchConfig {
+        mode: Mode::Planar,
+        dt_s: 0.002,
+        duration_s: 2.0,
+    };
+    let mut g = c.benchmark_group("cpu_batch_planar");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(jobs.len() as u64 * cfg.steps()));
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        g.bench_function(format!("{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| cpu::run(black_box(&jobs), &cfg, &|_| {})))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(batches, batch);
+criterion_main!(benches, batches);

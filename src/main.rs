@@ -77,6 +77,21 @@ enum Command {
         #[arg(long)]
         shard: Option<String>,
     },
+    /// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
+    Bench {
+        /// auto, gpu or cpu. Only the CPU runner is built so far.
+        #[arg(long, default_value = "auto")]
+        backend: String,
+        /// Instances (each with its own caudal fin aspect ratio).
+        #[arg(long, default_value_t = 256)]
+        instances: usize,
+        /// RK4 steps per instance.
+        #[arg(long, default_value_t = 5000)]
+        steps: u64,
+        /// Also time the 6-DOF step.
+        #[arg(long)]
+        six_dof: bool,
+    },
     /// Join shard directories of one sweep into exactly what an unsharded run writes.
     Merge {
         /// Shard directories (each with shard.json and results.csv).
@@ -306,6 +321,61 @@ fn run() -> Result<()> {
             caudal::sweep::write_results(&dir, &sw, &rows, wall, shard)?;
             let sum = caudal::sweep::summary(&sw, &rows, wall);
             print_sweep(&sum, &dir, shard.is_some(), &mut out)?;
+        }
+        Command::Bench {
+            backend,
+            instances,
+            steps,
+            six_dof,
+        } => {
+            match backend.as_str() {
+                "cpu" | "auto" => {}
+                "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
+                b => bail!("--backend {b}: expected auto, gpu or cpu"),
+            }
+            if instances == 0 || steps == 0 {
+                bail!("--instances and --steps must be at least 1");
+            }
+            let d = Design::mcmastercarp();
+            let jobs: Vec<caudal::batch::Job> = (0..instances)
+                .map(|k| {
+                    let mut dk = d.clone();
+                    dk.caudal_fin.fin.aspect_ratio = 3.0 + 9.0 * k as f64 / instances as f64;
+                    caudal::batch::Job {
+                        swimmer: dk.swimmer(),
+                        inputs: dk.default_inputs(),
+                        initial: rest_state(),
+                    }
+                })
+                .collect();
+            let modes: &[(Mode, &str)] = if six_dof {
+                &[(Mode::Planar, "planar"), (Mode::SixDof, "6-DOF")]
+            } else {
+                &[(Mode::Planar, "planar")]
+            };
+            writeln!(
+                out,
+                "backend cpu ({} threads; no GPU runner in this build yet)",
+                rayon::current_num_threads()
+            )?;
+            for &(mode, name) in modes {
+                let dt = 0.002;
+                let cfg = caudal::batch::BatchConfig {
+                    mode,
+                    dt_s: dt,
+                    duration_s: steps as f64 * dt,
+                };
+                let started = std::time::Instant::now();
+                let outcomes = caudal::batch::cpu::run(&jobs, &cfg, &|_| {});
+                let wall = started.elapsed().as_secs_f64();
+                let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
+                let rate = instances as f64 * cfg.steps() as f64 / wall;
+                writeln!(
+                    out,
+                    "  {name:<6} {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
+                    cfg.steps()
+                )?;
+            }
         }
         Command::Merge { dirs, out: out_dir } => {
             let (sw, rows) = caudal::sweep::merge(&dirs, &out_dir)?;
