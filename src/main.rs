@@ -473,6 +473,11 @@ fn print_summary(
     }
     writeln!(
         out,
+        "  fin power           {:.3e} W (thrust power {:.3e} W): efficiency {:.3}, cost of transport {:.4} J/(kg·m)",
+        s.fin_power_w, s.thrust_power_w, s.propulsive_efficiency, s.cost_of_transport_j_kg_m
+    )?;
+    writeln!(
+        out,
         "  max angle of attack {:.1}°",
         s.max_angle_of_attack_deg
     )?;

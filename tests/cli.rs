@@ -177,19 +177,51 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
 
 #[test]
 fn bench_and_sweep_commands() {
-    let out = caudal().args(["bench", "--instances", "4", "--steps", "200", "--six-dof"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = caudal()
+        .args(["bench", "--instances", "4", "--steps", "200", "--six-dof"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("planar") && text.contains("6-DOF") && text.contains("instance-steps/s"), "{text}");
+    assert!(
+        text.contains("planar") && text.contains("6-DOF") && text.contains("instance-steps/s"),
+        "{text}"
+    );
     // No GPU runner yet: asking for it is a clear error, not a silent CPU run.
-    let out = caudal().args(["sweep", "--backend", "gpu"]).output().unwrap();
+    let out = caudal()
+        .args(["sweep", "--backend", "gpu"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no GPU runner"));
     let dir = tempfile::tempdir().unwrap();
     let res = dir.path().join("small");
-    let out = caudal().args(["sweep", "tests/fixtures/small-sweep.toml", "--backend", "cpu", "--out"]).arg(&res).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["results.csv", "summary.json", "heatmap_speed.png", "heatmap_efficiency.png"] {
+    let out = caudal()
+        .args([
+            "sweep",
+            "tests/fixtures/small-sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(&res)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "results.csv",
+        "summary.json",
+        "heatmap_speed.png",
+        "heatmap_efficiency.png",
+    ] {
         assert!(res.join(f).is_file(), "{f}");
     }
     let out = caudal().args(["sweep", "--shard", "3/2"]).output().unwrap();
