@@ -103,6 +103,16 @@ enum Command {
     },
 }
 
+/// Checks `--backend`; true for `auto`, which should say what it picked.
+fn check_backend(b: &str) -> Result<bool> {
+    match b {
+        "cpu" => Ok(false),
+        "auto" => Ok(true),
+        "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
+        b => bail!("--backend {b}: expected auto, gpu or cpu"),
+    }
+}
+
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
     let (i, n) = s
         .split_once('/')
@@ -287,14 +297,11 @@ fn run() -> Result<()> {
             shard,
         } => {
             let sw = caudal::sweep::Sweep::load(sweep.as_deref())?;
-            match backend.as_str() {
-                "cpu" => {}
-                "auto" => eprintln!(
+            if check_backend(&backend)? {
+                eprintln!(
                     "backend auto: this build has no GPU runner yet; running on the CPU ({} threads)",
                     rayon::current_num_threads()
-                ),
-                "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
-                b => bail!("--backend {b}: expected auto, gpu or cpu"),
+                );
             }
             let shard = shard.as_deref().map(parse_shard).transpose()?;
             let which: Vec<usize> = match shard {
@@ -328,11 +335,7 @@ fn run() -> Result<()> {
             steps,
             six_dof,
         } => {
-            match backend.as_str() {
-                "cpu" | "auto" => {}
-                "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
-                b => bail!("--backend {b}: expected auto, gpu or cpu"),
-            }
+            check_backend(&backend)?;
             if instances == 0 || steps == 0 {
                 bail!("--instances and --steps must be at least 1");
             }
