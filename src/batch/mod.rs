@@ -2,9 +2,12 @@
 //!
 //! The CPU runner ([`cpu`]) advances every instance with the f64 Rust step on a rayon pool and
 //! accumulates the summary metrics of [`metrics`] as it goes; it is the reference the tests
-//! trust. (The GPU runner of issue 3 is not built yet.)
+//! trust. The GPU runner ([`gpu`]) lowers each instance to the f32 layout of [`layout`] and
+//! advances it in `shaders/step.wgsl`.
 
 pub mod cpu;
+pub mod gpu;
+pub mod layout;
 pub mod metrics;
 
 use crate::model::swimmer::{Inputs, Mode, State, Swimmer};

@@ -175,6 +175,11 @@ impl Swimmer {
         })
     }
 
+    /// The inverses of the apparent mass matrix and of its surge-sway-yaw block.
+    pub fn inverse_mass_matrices(&self) -> ([[f64; 6]; 6], [[f64; 3]; 3]) {
+        (self.m_inv, self.m_inv_planar)
+    }
+
     /// The apparent mass matrix M_RB + M_A.
     pub fn apparent_mass(&self) -> [[f64; 6]; 6] {
         apparent_mass(&self.mass, &self.added_mass)

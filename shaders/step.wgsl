@@ -1,0 +1,456 @@
+// The swimmer's RK4 step on the GPU, in f32: one invocation advances one instance through the
+// steps [run.k0, run.k1) with its state in registers, accumulating the summary metrics.
+//
+// Mirrors, function for function:
+//   src/model/swimmer.rs       derivative_and_loads, step_rk4_with_loads
+//   src/model/caudal_fin.rs    Transmission::motion, CaudalFin::load
+//   src/model/pectoral_fin.rs  PectoralFins::load
+//   src/model/drag.rs          BodyDrag::load_planar, BodyDrag::load
+//   src/model/hydrostatics.rs  Hydrostatics::load
+//   src/model/rigid_body.rs    MassProperties::coriolis
+//   src/model/added_mass.rs    AddedMass::kirchhoff
+//   src/model/frames.rs        body_from_inertial, euler_rates
+//   src/batch/metrics.rs       Accumulator::observe (with compensated sums)
+// Differences: the tail phase at step k is set to phase0 + 2π·fract(k·f·dt), the exact
+// solution of φ̇ = 2πf that RK4 reproduces in exact arithmetic (summing f32 increments would
+// drift, and an unwrapped f32 phase would lose its precision as it grows); divergence is
+// detected from the exponent bits, since WGSL lets implementations assume no NaN or infinity.
+
+const N_STATIONS: u32 = 16u;
+const PI: f32 = 3.14159265358979;
+const TWO_PI: f32 = 6.28318530717959;
+const PITCH_LIMIT: f32 = 1.48352986419518; // 85°, src/model/frames.rs PITCH_LIMIT_RAD
+
+// Rust: batch::layout::Params
+struct Params {
+    m_inv: array<f32, 36>,
+    m_inv_planar: array<f32, 9>,
+    m_a: array<f32, 36>,
+    inertia: array<f32, 9>,
+    mass: f32,
+    com: array<f32, 3>,
+    cob: array<f32, 3>,
+    weight: f32,
+    buoyancy: f32,
+    k_axial: f32,
+    drag_x: array<f32, 16>,
+    k_lateral: array<f32, 16>,
+    k_vertical: array<f32, 16>,
+    caudal: array<f32, 6>,
+    transmission: array<f32, 5>,
+    has_pectoral: u32,
+    pectoral: array<f32, 8>,
+    inputs: array<f32, 5>,
+    window_start: u32,
+    prev_start: u32,
+    sample_every: u32,
+    phase0: f32,
+    cycles_per_step: f32,
+    _padding: array<u32, 2>,
+}
+
+// Rust: batch::layout::GpuState
+struct InstanceState {
+    s: array<f32, 16>,
+}
+
+// Rust: batch::layout::GpuAcc
+struct Acc {
+    sums: array<f32, 12>,
+    max_alpha: f32,
+    diverged_at: u32,
+    diverged_kind: u32,
+    _padding: u32,
+}
+
+// Rust: batch::layout::RunUniform
+struct Run {
+    k0: u32,
+    k1: u32,
+    n: u32,
+    planar: u32,
+    dt: f32,
+    n_samples: u32,
+    _padding0: u32,
+    _padding1: u32,
+}
+
+@group(0) @binding(0) var<storage, read> params: array<Params>;
+@group(0) @binding(1) var<storage, read_write> states: array<InstanceState>;
+@group(0) @binding(2) var<storage, read_write> accs: array<Acc>;
+@group(0) @binding(3) var<storage, read_write> samples: array<f32>;
+@group(0) @binding(4) var<uniform> run: Run;
+
+var<private> I: u32;
+
+struct Motion {
+    theta_tp: f32,
+    h: f32,
+    h_dot: f32,
+    theta: f32,
+}
+
+struct FinLoad {
+    fx: f32,
+    fy: f32,
+    n: f32,
+    alpha: f32,
+}
+
+struct Deriv {
+    d: array<f32, 13>,
+    fin: FinLoad,
+    h_dot: f32,
+    ok: u32,  // 0 ok, 1 gimbal lock
+}
+
+fn cross3(a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    return cross(a, b);
+}
+
+// caudal_fin.rs Transmission::motion (linear)
+fn fin_motion(phase: f32) -> Motion {
+    let p = &params[I];
+    let s = sin(phase);
+    let c = cos(phase);
+    let freq = (*p).inputs[0];
+    let amp = (*p).inputs[1];
+    let bias = (*p).inputs[2];
+    let lt = (*p).transmission[0];
+    let omega = TWO_PI * freq;
+    let theta_tp = amp * s + bias;
+    var m: Motion;
+    m.theta_tp = theta_tp;
+    m.h = -lt * theta_tp;
+    m.h_dot = -lt * amp * omega * c;
+    m.theta = -(*p).transmission[1] * amp * (s * (*p).transmission[2] + c * (*p).transmission[3])
+        + (*p).transmission[4] * bias;
+    return m;
+}
+
+// caudal_fin.rs CaudalFin::load
+fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
+    let p = &params[I];
+    let x_m = (*p).caudal[0];
+    var out: FinLoad;
+    let vx = u - r * m.h;
+    let vy = v + r * x_m + m.h_dot;
+    let v2 = vx * vx + vy * vy;
+    if (v2 < 1e-24) {
+        return out;
+    }
+    let speed = sqrt(v2);
+    let ex = vx / speed;
+    let ey = vy / speed;
+    let beta = atan2(vy, vx);
+    var alpha = m.theta - beta;
+    if (alpha > PI) {
+        alpha -= TWO_PI;
+    } else if (alpha < -PI) {
+        alpha += TWO_PI;
+    }
+    let cl = (*p).caudal[2] * alpha;
+    let cd = (*p).caudal[5] + cl * cl / (PI * (*p).caudal[3] * (*p).caudal[4]);
+    let q = (*p).caudal[1] * v2;
+    out.fx = q * (-cl * ey - cd * ex);
+    out.fy = q * (cl * ex - cd * ey);
+    out.n = x_m * out.fy - m.h * out.fx;
+    out.alpha = alpha;
+    return out;
+}
+
+// pectoral_fin.rs PectoralFins::load
+fn pectoral_load(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
+    let p = &params[I];
+    var out: array<f32, 6>;
+    let x_m = (*p).pectoral[0];
+    let y_m = (*p).pectoral[1];
+    let collective = (*p).inputs[3];
+    let differential = (*p).inputs[4];
+    for (var side = 0u; side < 2u; side++) {
+        var y_k = y_m;
+        var delta = collective + differential;
+        if (side == 1u) {
+            y_k = -y_m;
+            delta = collective - differential;
+        }
+        let uk = v.x - w.z * y_k;
+        let wk = v.z + w.x * y_k - w.y * x_m;
+        let v2 = uk * uk + wk * wk;
+        if (v2 < 1e-24) {
+            continue;
+        }
+        let af = atan2(wk, uk);
+        let alpha = delta + af;
+        let cl = (*p).pectoral[3] * alpha;
+        let cd = (*p).pectoral[7] + (*p).pectoral[6] * abs(sin(alpha))
+            + cl * cl / (PI * (*p).pectoral[4] * (*p).pectoral[5]);
+        let q = (*p).pectoral[2] * v2;
+        let inv = 1.0 / sqrt(v2);
+        let s = wk * inv;
+        let c = uk * inv;
+        let fx = q * (cl * s - cd * c);
+        let fz = q * (-cl * c - cd * s);
+        out[0] += fx;
+        out[2] += fz;
+        out[3] += y_k * fz;
+        out[4] -= x_m * fz;
+        out[5] -= y_k * fx;
+    }
+    return out;
+}
+
+// drag.rs BodyDrag::load_planar
+fn drag_planar(u: f32, v: f32, r: f32) -> vec3<f32> {
+    let p = &params[I];
+    var y = 0.0;
+    var n = 0.0;
+    for (var j = 0u; j < N_STATIONS; j++) {
+        let x = (*p).drag_x[j];
+        let vl = v + r * x;
+        let f = -(*p).k_lateral[j] * abs(vl) * vl;
+        y += f;
+        n += f * x;
+    }
+    return vec3<f32>(-(*p).k_axial * abs(u) * u, y, n);
+}
+
+// drag.rs BodyDrag::load (heave and pitch part; surge, sway, yaw from drag_planar)
+fn drag_vertical(w_heave: f32, q: f32) -> vec2<f32> {
+    let p = &params[I];
+    var z = 0.0;
+    var m = 0.0;
+    for (var j = 0u; j < N_STATIONS; j++) {
+        let x = (*p).drag_x[j];
+        let wl = w_heave - q * x;
+        let f = -(*p).k_vertical[j] * abs(wl) * wl;
+        z += f;
+        m -= f * x;
+    }
+    return vec2<f32>(z, m);
+}
+
+// rigid_body.rs MassProperties::coriolis
+fn coriolis(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
+    let p = &params[I];
+    let m = (*p).mass;
+    let rg = vec3<f32>((*p).com[0], (*p).com[1], (*p).com[2]);
+    let wv = cross3(w, v);
+    let wwr = cross3(w, cross3(w, rg));
+    let iw = vec3<f32>(
+        (*p).inertia[0] * w.x + (*p).inertia[1] * w.y + (*p).inertia[2] * w.z,
+        (*p).inertia[3] * w.x + (*p).inertia[4] * w.y + (*p).inertia[5] * w.z,
+        (*p).inertia[6] * w.x + (*p).inertia[7] * w.y + (*p).inertia[8] * w.z,
+    );
+    let wiw = cross3(w, iw);
+    let rwv = cross3(rg, wv);
+    return array<f32, 6>(
+        m * (wv.x + wwr.x), m * (wv.y + wwr.y), m * (wv.z + wwr.z),
+        wiw.x + m * rwv.x, wiw.y + m * rwv.y, wiw.z + m * rwv.z,
+    );
+}
+
+// added_mass.rs AddedMass::kirchhoff
+fn kirchhoff(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
+    let p = &params[I];
+    let nu = array<f32, 6>(v.x, v.y, v.z, w.x, w.y, w.z);
+    var mom: array<f32, 6>;
+    for (var i = 0u; i < 6u; i++) {
+        var acc = 0.0;
+        for (var j = 0u; j < 6u; j++) {
+            acc += (*p).m_a[i * 6u + j] * nu[j];
+        }
+        mom[i] = acc;
+    }
+    let p1 = vec3<f32>(mom[0], mom[1], mom[2]);
+    let p2 = vec3<f32>(mom[3], mom[4], mom[5]);
+    let f = cross3(w, p1);
+    let m1 = cross3(w, p2);
+    let m2 = cross3(v, p1);
+    return array<f32, 6>(-f.x, -f.y, -f.z, -m1.x - m2.x, -m1.y - m2.y, -m1.z - m2.z);
+}
+
+// swimmer.rs Swimmer::derivative_and_loads
+fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
+    let p = &params[I];
+    var out: Deriv;
+    let v = vec3<f32>(s[6], s[7], s[8]);
+    let w = vec3<f32>(s[9], s[10], s[11]);
+    let motion = fin_motion(s[12]);
+    let fin = caudal_load(v.x, v.y, w.z, motion);
+    out.fin = fin;
+    out.h_dot = motion.h_dot;
+    out.d[12] = TWO_PI * (*p).inputs[0];
+    var total: array<f32, 6>;
+    let dp = drag_planar(v.x, v.y, w.z);
+    total[0] = dp.x;
+    total[1] = dp.y;
+    total[5] = dp.z;
+    // body_from_inertial (frames.rs), needed by hydrostatics and the kinematics in 6-DOF
+    let sf = sin(s[3]);
+    let cf = cos(s[3]);
+    let st = sin(s[4]);
+    let ct = cos(s[4]);
+    let sp = sin(s[5]);
+    let cp = cos(s[5]);
+    if (!planar) {
+        let dv = drag_vertical(v.z, w.y);
+        total[2] = dv.x;
+        total[4] = dv.y;
+        // hydrostatics.rs: gravity's direction in Σb is the third column of ᵇR_i
+        let down = vec3<f32>(-st, sf * ct, cf * ct);
+        let fw = down * (*p).weight;
+        let fb = -down * (*p).buoyancy;
+        let mw = cross3(vec3<f32>((*p).com[0], (*p).com[1], (*p).com[2]), fw);
+        let mb = cross3(vec3<f32>((*p).cob[0], (*p).cob[1], (*p).cob[2]), fb);
+        total[0] += fw.x + fb.x;
+        total[1] += fw.y + fb.y;
+        total[2] += fw.z + fb.z;
+        total[3] += mw.x + mb.x;
+        total[4] += mw.y + mb.y;
+        total[5] += mw.z + mb.z;
+    }
+    total[0] += fin.fx;
+    total[1] += fin.fy;
+    total[5] += fin.n;
+    if ((*p).has_pectoral != 0u) {
+        let l = pectoral_load(v, w);
+        for (var k = 0u; k < 6u; k++) {
+            total[k] += l[k];
+        }
+    }
+    let c = coriolis(v, w);
+    let kc = kirchhoff(v, w);
+    for (var j = 0u; j < 6u; j++) {
+        total[j] += kc[j] - c[j];
+    }
+    if (planar) {
+        let f = vec3<f32>(total[0], total[1], total[5]);
+        let rows = array<u32, 3>(0u, 1u, 5u);
+        for (var i = 0u; i < 3u; i++) {
+            out.d[6u + rows[i]] = (*p).m_inv_planar[i * 3u] * f.x + (*p).m_inv_planar[i * 3u + 1u] * f.y
+                + (*p).m_inv_planar[i * 3u + 2u] * f.z;
+        }
+        out.d[0] = v.x * cp - v.y * sp;
+        out.d[1] = v.x * sp + v.y * cp;
+        out.d[5] = w.z;
+    } else {
+        for (var i = 0u; i < 6u; i++) {
+            var a = 0.0;
+            for (var j = 0u; j < 6u; j++) {
+                a += (*p).m_inv[i * 6u + j] * total[j];
+            }
+            out.d[6u + i] = a;
+        }
+        // ⁱṙ = ᵇR_iᵀ v with the rows of eq. 3.6
+        let r0 = vec3<f32>(cp * ct, sp * ct, -st);
+        let r1 = vec3<f32>(-sp * cf + cp * st * sf, cp * cf + sp * st * sf, sf * ct);
+        let r2 = vec3<f32>(sp * sf + cp * st * cf, -cp * sf + sp * st * cf, cf * ct);
+        let pos = r0 * v.x + r1 * v.y + r2 * v.z;
+        out.d[0] = pos.x;
+        out.d[1] = pos.y;
+        out.d[2] = pos.z;
+        // frames.rs euler_rates
+        if (abs(s[4]) > PITCH_LIMIT) {
+            out.ok = 1u;
+        }
+        let a = w.y * sf + w.z * cf;
+        out.d[3] = w.x + a * st / ct;
+        out.d[4] = w.y * cf - w.z * sf;
+        out.d[5] = a / ct;
+    }
+    return out;
+}
+
+fn axpy(s: array<f32, 13>, h: f32, k: array<f32, 13>) -> array<f32, 13> {
+    var o: array<f32, 13>;
+    for (var i = 0u; i < 13u; i++) {
+        o[i] = s[i] + h * k[i];
+    }
+    return o;
+}
+
+fn tail_phase(step: u32) -> f32 {
+    let p = &params[I];
+    return (*p).phase0 + TWO_PI * fract((*p).cycles_per_step * f32(step));
+}
+
+fn finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+fn kahan_add(acc: ptr<function, Acc>, k: u32, x: f32) {
+    let y = x - (*acc).sums[2u * k + 1u];
+    let t = (*acc).sums[2u * k] + y;
+    (*acc).sums[2u * k + 1u] = (t - (*acc).sums[2u * k]) - y;
+    (*acc).sums[2u * k] = t;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= arrayLength(&params) || i >= run.n) {
+        return;
+    }
+    I = i;
+    var acc = accs[i];
+    if (acc.diverged_at != 0u) {
+        return;
+    }
+    let p = &params[i];
+    var s: array<f32, 13>;
+    for (var k = 0u; k < 13u; k++) {
+        s[k] = states[i].s[k];
+    }
+    s[12] = tail_phase(run.k0);
+    let planar = run.planar != 0u;
+    let dt = run.dt;
+    let h6 = dt / 6.0;
+    for (var step = run.k0; step < run.k1; step++) {
+        // swimmer.rs step_rk4_with_loads
+        let k1 = derivative(s, planar);
+        let k2 = derivative(axpy(s, 0.5 * dt, k1.d), planar);
+        let k3 = derivative(axpy(s, 0.5 * dt, k2.d), planar);
+        let k4 = derivative(axpy(s, dt, k3.d), planar);
+        if ((k1.ok | k2.ok | k3.ok | k4.ok) != 0u) {
+            acc.diverged_at = step + 1u;
+            acc.diverged_kind = 1u;
+            break;
+        }
+        var next: array<f32, 13>;
+        var ok = true;
+        for (var j = 0u; j < 13u; j++) {
+            next[j] = s[j] + h6 * (k1.d[j] + 2.0 * (k2.d[j] + k3.d[j]) + k4.d[j]);
+            ok = ok && finite(next[j]);
+        }
+        if (!ok) {
+            acc.diverged_at = step + 1u;
+            acc.diverged_kind = 2u;
+            break;
+        }
+        // metrics.rs Accumulator::observe, at the step's start state and first-stage loads
+        let u = s[6];
+        if (step % (*p).sample_every == 0u) {
+            let slot = step / (*p).sample_every;
+            if (slot < run.n_samples) {
+                samples[i * run.n_samples + slot] = u;
+            }
+        }
+        if (step >= (*p).window_start) {
+            kahan_add(&acc, 0u, u);
+            kahan_add(&acc, 2u, sqrt(u * u + s[7] * s[7]));
+            kahan_add(&acc, 3u, s[11]);
+            kahan_add(&acc, 4u, k1.fin.fx * u);
+            kahan_add(&acc, 5u, -k1.fin.fy * k1.h_dot);
+            acc.max_alpha = max(acc.max_alpha, abs(k1.fin.alpha));
+        } else if (step >= (*p).prev_start) {
+            kahan_add(&acc, 1u, u);
+        }
+        next[12] = tail_phase(step + 1u);
+        s = next;
+    }
+    for (var k = 0u; k < 13u; k++) {
+        states[i].s[k] = s[k];
+    }
+    accs[i] = acc;
+}

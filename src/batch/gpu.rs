@@ -1,0 +1,322 @@
+//! The GPU runner: wgpu compute, `shaders/step.wgsl` advancing every instance in f32 with its
+//! state in registers, many steps per dispatch; only per-instance summaries come back.
+
+use super::layout::{GpuAcc, GpuState, Params, RunUniform};
+use super::metrics::{Accumulator, Windows};
+use super::{BatchConfig, Job, Outcome};
+use crate::model::swimmer::{Mode, StepError};
+use wgpu::util::DeviceExt;
+
+/// The kernel's source.
+pub const STEP_WGSL: &str = include_str!("../../shaders/step.wgsl");
+
+/// Steps advanced per dispatch (keeps each submission short, for drivers with watchdogs).
+pub const STEPS_PER_DISPATCH: u64 = 500;
+
+/// What went wrong on the GPU path.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GpuError {
+    /// No adapter: the text says which backends were tried and why each failed.
+    #[error("no GPU adapter: {0}")]
+    NoAdapter(String),
+    /// The adapter cannot run compute shaders or refused the device.
+    #[error("GPU device: {0}")]
+    Device(String),
+    /// The batch does not fit the device's limits.
+    #[error("GPU limits: {0}")]
+    Limits(String),
+    /// Mapping or polling failed.
+    #[error("GPU readback: {0}")]
+    Readback(String),
+}
+
+/// A device with the step pipeline.
+pub struct GpuRunner {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    info: wgpu::AdapterInfo,
+    limits: wgpu::Limits,
+}
+
+impl GpuRunner {
+    /// Opens the first adapter wgpu offers (`WGPU_BACKEND` selects backends; a software
+    /// Vulkan driver such as lavapipe counts).
+    pub fn new() -> Result<Self, GpuError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let caps = adapter.get_downlevel_capabilities();
+        if !caps.flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS) {
+            return Err(GpuError::Device(format!(
+                "{} cannot run compute shaders",
+                adapter.get_info().name
+            )));
+        }
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("caudal"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("step.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(STEP_WGSL.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("step"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Ok(Self {
+            device,
+            queue,
+            pipeline,
+            info: adapter.get_info(),
+            limits,
+        })
+    }
+
+    /// "name (backend, device type)".
+    pub fn adapter_name(&self) -> String {
+        format!(
+            "{} ({:?}, {:?})",
+            self.info.name, self.info.backend, self.info.device_type
+        )
+    }
+
+    /// Runs every job for `cfg.steps()` steps; a diverging instance is flagged, the rest go on.
+    pub fn run(&self, jobs: &[Job], cfg: &BatchConfig) -> Result<Vec<Outcome>, GpuError> {
+        let n = jobs.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let steps = cfg.steps();
+        let windows: Vec<Windows> = jobs
+            .iter()
+            .map(|j| Windows::new(steps, cfg.dt_s, j.inputs.tail.freq_hz))
+            .collect();
+        let params: Vec<Params> = jobs
+            .iter()
+            .zip(&windows)
+            .map(|(j, w)| {
+                Params::lower(
+                    &j.swimmer,
+                    &j.inputs,
+                    w,
+                    j.initial[crate::model::swimmer::idx::PHASE],
+                    cfg.dt_s,
+                )
+            })
+            .collect();
+        let states: Vec<GpuState> = jobs
+            .iter()
+            .map(|j| GpuState::from_state(&j.initial))
+            .collect();
+        let accs = vec![GpuAcc::zeroed(); n];
+        let n_samples = windows
+            .iter()
+            .map(|w| (steps - 1) / w.sample_every + 1)
+            .max()
+            .unwrap_or(1) as usize;
+        let sample_bytes = (n * n_samples * 4) as u64;
+        let max = self.limits.max_storage_buffer_binding_size as u64;
+        let param_bytes = (n * std::mem::size_of::<Params>()) as u64;
+        if param_bytes > max || sample_bytes > max {
+            return Err(GpuError::Limits(format!(
+                "{n} instances need {} MB of storage per binding; this adapter allows {} MB: shard the batch",
+                param_bytes.max(sample_bytes) >> 20,
+                max >> 20
+            )));
+        }
+        if n.div_ceil(64) > self.limits.max_compute_workgroups_per_dimension as usize {
+            return Err(GpuError::Limits(format!(
+                "{n} instances exceed one dispatch: shard the batch"
+            )));
+        }
+        let d = &self.device;
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let p_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::cast_slice(&params),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let s_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("states"),
+            contents: bytemuck::cast_slice(&states),
+            usage: storage,
+        });
+        let a_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("accs"),
+            contents: bytemuck::cast_slice(&accs),
+            usage: storage,
+        });
+        let smp_buf = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("samples"),
+            size: sample_bytes.max(4),
+            usage: storage,
+            mapped_at_creation: false,
+        });
+        let u_buf = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("run"),
+            size: std::mem::size_of::<RunUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("step"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: p_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: s_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: a_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: smp_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: u_buf.as_entire_binding(),
+                },
+            ],
+        });
+        let mut k0 = 0u64;
+        while k0 < steps {
+            let k1 = (k0 + STEPS_PER_DISPATCH).min(steps);
+            let u = RunUniform {
+                k0: k0 as u32,
+                k1: k1 as u32,
+                n: n as u32,
+                planar: u32::from(cfg.mode == Mode::Planar),
+                dt: cfg.dt_s as f32,
+                n_samples: n_samples as u32,
+                _padding0: 0,
+                _padding1: 0,
+            };
+            self.queue.write_buffer(&u_buf, 0, bytemuck::bytes_of(&u));
+            let mut enc = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("step"),
+            });
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("step"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(n.div_ceil(64) as u32, 1, 1);
+            }
+            self.queue.submit([enc.finish()]);
+            // Wait for each chunk, so no single submission runs long.
+            d.poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
+            k0 = k1;
+        }
+        let states: Vec<GpuState> = self.read(&s_buf)?;
+        let accs: Vec<GpuAcc> = self.read(&a_buf)?;
+        let samples: Vec<f32> = if sample_bytes > 0 {
+            self.read(&smp_buf)?
+        } else {
+            Vec::new()
+        };
+        Ok((0..n)
+            .map(|i| {
+                let a = &accs[i];
+                let w = windows[i];
+                let sum = |k: usize| a.sums[2 * k] as f64 - a.sums[2 * k + 1] as f64;
+                let diverged = (a.diverged_at != 0).then(|| {
+                    let why = if a.diverged_kind == 1 {
+                        StepError::GimbalLock
+                    } else {
+                        StepError::NonFinite
+                    };
+                    (u64::from(a.diverged_at - 1), why)
+                });
+                let taken = diverged.map_or(steps, |(k, _)| k);
+                let kept = if taken == 0 {
+                    0
+                } else {
+                    ((taken - 1) / w.sample_every + 1) as usize
+                };
+                let kept = kept.min(n_samples);
+                Outcome {
+                    acc: Accumulator {
+                        sum_u: sum(0),
+                        sum_u_prev: sum(1),
+                        sum_speed: sum(2),
+                        sum_r: sum(3),
+                        sum_thrust_power: sum(4),
+                        sum_fin_power: sum(5),
+                        max_alpha: a.max_alpha as f64,
+                        u_samples: samples[i * n_samples..i * n_samples + kept]
+                            .iter()
+                            .map(|&x| x as f64)
+                            .collect(),
+                        diverged,
+                    },
+                    windows: w,
+                    final_state: states[i].to_state(),
+                }
+            })
+            .collect())
+    }
+
+    fn read<T: bytemuck::Pod>(&self, src: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+        let size = src.size();
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
+        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let out = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| GpuError::Readback(e.to_string()))?;
+            bytemuck::cast_slice::<u8, T>(&view).to_vec()
+        };
+        staging.unmap();
+        Ok(out)
+    }
+}
+
+use bytemuck::Zeroable as _;

@@ -1,0 +1,198 @@
+//! The GPU kernel (f32) against the CPU reference (f64) for 1,000 randomised designs and tail
+//! gains over 30 s of simulated time, planar and 6-DOF.
+//!
+//! Runs on whatever adapter wgpu finds; CI installs Mesa's lavapipe so the WGSL runs on the
+//! CPU there. Under `CI=true` a missing adapter fails the test; elsewhere it says loudly that
+//! it could not run.
+//!
+//! ## Tolerance
+//!
+//! f32 rounds each operation to ε = 6e-8 relative. The lowered constants carry that error
+//! once, which moves a steady state by O(ε) relative. The swimmer is damped (velocity time
+//! constants τ of 1-5 s), so per-step rounding in the velocities does not grow without bound:
+//! it saturates near ε·√(τ/dt)·|v| ≈ 6e-8·35 ≈ 2e-6 relative. Positions and heading integrate
+//! those errors: over T = 30 s, δx ≲ T·δu + L·δψ with L the distance swum (≈ 3 m). The tail
+//! phase is computed from the step index (`shaders/step.wgsl`), good to about ε·(cycles swum)
+//! ≈ 2e-6 cycles, so the oscillating parts of u, v, r stay in phase. Allowing a factor of
+//! about 100 over these estimates for the worst of 1,000 random designs (and for the
+//! transcendental functions, whose f32 accuracy WGSL leaves to the implementation): mean
+//! speeds agree to 1e-3 relative, powers and efficiency to 2e-3, final velocities to 2e-3 of
+//! the steady speed (plus 1e-5), heading, roll and pitch to 2e-3 rad and positions to 2e-3 m
+//! plus 1e-3 relative. Measured on lavapipe: the worst instance uses at most a quarter of any
+//! of these (the test prints the ratios).
+
+use caudal::batch::gpu::GpuRunner;
+use caudal::batch::{BatchConfig, Job, cpu};
+use caudal::design::Design;
+use caudal::model::swimmer::{Mode, idx};
+use caudal::simulate::{rest_state, summary_of};
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+fn runner() -> Option<GpuRunner> {
+    match GpuRunner::new() {
+        Ok(r) => {
+            eprintln!("GPU agreement on {}", r.adapter_name());
+            Some(r)
+        }
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => {
+            panic!("CI=true and no GPU adapter: {e} (CI installs mesa-vulkan-drivers for lavapipe)")
+        }
+        Err(e) => {
+            eprintln!("\n*** GPU agreement test NOT RUN: {e} ***\n");
+            None
+        }
+    }
+}
+
+fn random_jobs(n: usize, seed: u64) -> Vec<Job> {
+    let base = Design::mcmastercarp();
+    let span = base.caudal_planform().span_m;
+    let mut rng = Rng(seed);
+    (0..n)
+        .map(|_| {
+            let mut d = base.clone();
+            let f = &mut d.caudal_fin.fin;
+            f.aspect_ratio = rng.range(3.0, 10.0);
+            f.sweep_le_deg = rng.range(0.0, 50.0);
+            f.taper = rng.range(0.1, 0.8);
+            f.span_m = Some(span * rng.range(0.6, 1.4));
+            d.tail.freq_hz = rng.range(0.4, 2.0);
+            d.tail.amp_deg = rng.range(5.0, 30.0);
+            d.tail.bias_deg = rng.range(-10.0, 10.0);
+            d.tail.pitch_heave_ratio = rng.range(1.0, 3.0);
+            d.tail.pitch_phase_deg = rng.range(60.0, 120.0);
+            if let Some(p) = &mut d.pectoral_fins {
+                p.collective_deg = rng.range(-3.0, 3.0);
+            }
+            d.validate(std::path::Path::new("random")).unwrap();
+            Job {
+                swimmer: d.swimmer(),
+                inputs: d.default_inputs(),
+                initial: rest_state(),
+            }
+        })
+        .collect()
+}
+
+fn agree(mode: Mode, seed: u64) {
+    let Some(gpu) = runner() else { return };
+    let jobs = random_jobs(1000, seed);
+    let cfg = BatchConfig {
+        mode,
+        dt_s: 0.004,
+        duration_s: 30.0,
+    };
+    let t = std::time::Instant::now();
+    let g = gpu.run(&jobs, &cfg).unwrap();
+    let tg = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let c = cpu::run(&jobs, &cfg, &|_| {});
+    let tc = t.elapsed().as_secs_f64();
+    eprintln!(
+        "{mode:?}: GPU {tg:.2} s, CPU {tc:.2} s for {} instance-steps",
+        jobs.len() as u64 * cfg.steps()
+    );
+    let mut worst = [0.0f64; 6];
+    let mut worst_at: [String; 6] = Default::default();
+    for (k, ((job, a), b)) in jobs.iter().zip(&c).zip(&g).enumerate() {
+        assert_eq!(
+            a.acc.diverged.is_some(),
+            b.acc.diverged.is_some(),
+            "instance {k}: divergence differs"
+        );
+        if a.acc.diverged.is_some() {
+            continue;
+        }
+        let sa = summary_of(
+            "a",
+            &job.swimmer,
+            &job.inputs,
+            mode,
+            &a.acc,
+            &a.windows,
+            cfg.dt_s,
+        );
+        let sb = summary_of(
+            "b",
+            &job.swimmer,
+            &job.inputs,
+            mode,
+            &b.acc,
+            &b.windows,
+            cfg.dt_s,
+        );
+        let u = sa.steady_surge_speed_m_s;
+        let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-12);
+        let checks = [
+            (rel(sb.steady_surge_speed_m_s, u), 1e-3, "mean surge speed"),
+            (
+                rel(sb.mean_speed_m_s, sa.mean_speed_m_s),
+                1e-3,
+                "mean speed",
+            ),
+            (rel(sb.fin_power_w, sa.fin_power_w), 2e-3, "fin power"),
+            (
+                rel(sb.propulsive_efficiency, sa.propulsive_efficiency),
+                2e-3,
+                "efficiency",
+            ),
+            (
+                [idx::U, idx::V, idx::W, idx::P, idx::Q, idx::R]
+                    .iter()
+                    .map(|&i| (a.final_state[i] - b.final_state[i]).abs() / (2e-3 * u.abs() + 1e-5))
+                    .fold(0.0, f64::max),
+                1.0,
+                "final velocities",
+            ),
+            (
+                [idx::X, idx::Y, idx::Z]
+                    .iter()
+                    .map(|&i| {
+                        (a.final_state[i] - b.final_state[i]).abs()
+                            / (2e-3 + 1e-3 * a.final_state[i].abs())
+                    })
+                    .chain(
+                        [idx::PHI, idx::THETA, idx::PSI]
+                            .iter()
+                            .map(|&i| (a.final_state[i] - b.final_state[i]).abs() / 2e-3),
+                    )
+                    .fold(0.0, f64::max),
+                1.0,
+                "final pose",
+            ),
+        ];
+        for (j, (err, tol, what)) in checks.iter().enumerate() {
+            if err / tol > worst[j] {
+                worst[j] = err / tol;
+                worst_at[j] =
+                    format!("instance {k}: {what} differs by {err:.3e} (tolerance {tol:.1e})");
+            }
+        }
+    }
+    eprintln!("{mode:?}: worst error / tolerance per check: {worst:.3?}");
+    for (w, at) in worst.iter().zip(&worst_at) {
+        assert!(*w <= 1.0, "{mode:?}: {at}");
+    }
+}
+
+#[test]
+fn gpu_agrees_with_cpu_planar() {
+    agree(Mode::Planar, 0x5eed_0001);
+}
+
+#[test]
+fn gpu_agrees_with_cpu_six_dof() {
+    agree(Mode::SixDof, 0x5eed_0002);
+}
