@@ -129,7 +129,7 @@ impl GpuRunner {
             .max()
             .unwrap_or(1) as usize;
         let sample_bytes = (n * n_samples * 4) as u64;
-        let max = self.limits.max_storage_buffer_binding_size as u64;
+        let max = self.limits.max_storage_buffer_binding_size;
         let param_bytes = (n * std::mem::size_of::<Params>()) as u64;
         if param_bytes > max || sample_bytes > max {
             return Err(GpuError::Limits(format!(
