@@ -1,6 +1,7 @@
 //! The caudal command line: parse, call the library, print.
 
 use anyhow::{Context, Result, bail};
+use caudal::batch::Backend;
 use caudal::data::run::write_dir_atomically;
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
@@ -67,7 +68,8 @@ enum Command {
     Sweep {
         /// Sweep file (TOML). Default: the built-in designs/sweep-ar-sweep.toml.
         sweep: Option<PathBuf>,
-        /// auto, gpu or cpu. Only the CPU runner is built so far: auto says so and uses it.
+        /// auto (a GPU adapter if one opens, a software Vulkan driver included, else the CPU),
+        /// gpu or cpu.
         #[arg(long, default_value = "auto")]
         backend: String,
         /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
@@ -79,7 +81,7 @@ enum Command {
     },
     /// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
     Bench {
-        /// auto, gpu or cpu. Only the CPU runner is built so far.
+        /// auto (both side by side when a GPU adapter opens), gpu or cpu.
         #[arg(long, default_value = "auto")]
         backend: String,
         /// Instances (each with its own caudal fin aspect ratio).
@@ -101,16 +103,6 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-}
-
-/// Checks `--backend`; true for `auto`, which should say what it picked.
-fn check_backend(b: &str) -> Result<bool> {
-    match b {
-        "cpu" => Ok(false),
-        "auto" => Ok(true),
-        "gpu" => bail!("--backend gpu: this build has no GPU runner yet (use cpu or auto)"),
-        b => bail!("--backend {b}: expected auto, gpu or cpu"),
-    }
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
@@ -297,13 +289,9 @@ fn run() -> Result<()> {
             shard,
         } => {
             let sw = caudal::sweep::Sweep::load(sweep.as_deref())?;
-            if check_backend(&backend)? {
-                eprintln!(
-                    "backend auto: this build has no GPU runner yet; running on the CPU ({} threads)",
-                    rayon::current_num_threads()
-                );
-            }
             let shard = shard.as_deref().map(parse_shard).transpose()?;
+            let (backend, line) = Backend::select(&backend)?;
+            eprintln!("{line}");
             let which: Vec<usize> = match shard {
                 Some((i, n)) => sw.shard(i, n),
                 None => (0..sw.len()).collect(),
@@ -312,21 +300,38 @@ fn run() -> Result<()> {
                 Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
                 None => PathBuf::from(format!("results/{}", sw.spec.name)),
             });
-            let total = which.len();
             let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let progress = |done: usize| {
-                if tty && (done == total || done % 8 == 0) {
-                    eprint!("\r  {done}/{total} instances");
+            let unit = if backend.name() == "gpu" {
+                "steps"
+            } else {
+                "instances"
+            };
+            let progress = |done: usize, total: usize| {
+                if tty {
+                    let width = 40;
+                    let filled = (done * width).checked_div(total).unwrap_or(width);
+                    eprint!(
+                        "\r  [{}{}] {done}/{total} {unit}",
+                        "#".repeat(filled),
+                        " ".repeat(width - filled)
+                    );
                     if done == total {
                         eprintln!();
                     }
                 }
             };
             let started = std::time::Instant::now();
-            let rows = caudal::sweep::run_cpu(&sw, &which, &progress)?;
+            let rows = caudal::sweep::run(&sw, &which, &backend, &progress)?;
             let wall = started.elapsed().as_secs_f64();
-            caudal::sweep::write_results(&dir, &sw, &rows, wall, shard)?;
-            let sum = caudal::sweep::summary(&sw, &rows, wall);
+            let sum = caudal::sweep::write_results(
+                &dir,
+                &sw,
+                &rows,
+                wall,
+                backend.name(),
+                backend.adapter(),
+                shard,
+            )?;
             print_sweep(&sum, &dir, shard.is_some(), &mut out)?;
         }
         Command::Bench {
@@ -335,9 +340,25 @@ fn run() -> Result<()> {
             steps,
             six_dof,
         } => {
-            check_backend(&backend)?;
             if instances == 0 || steps == 0 {
                 bail!("--instances and --steps must be at least 1");
+            }
+            // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
+            let mut backends = Vec::new();
+            match backend.as_str() {
+                "auto" => {
+                    let (b, line) = Backend::select("auto")?;
+                    writeln!(out, "{line}")?;
+                    if b.name() == "gpu" {
+                        backends.push(b);
+                    }
+                    backends.push(Backend::Cpu);
+                }
+                other => {
+                    let (b, line) = Backend::select(other)?;
+                    writeln!(out, "{line}")?;
+                    backends.push(b);
+                }
             }
             let d = Design::mcmastercarp();
             let jobs: Vec<caudal::batch::Job> = (0..instances)
@@ -356,49 +377,38 @@ fn run() -> Result<()> {
             } else {
                 &[(Mode::Planar, "planar")]
             };
-            writeln!(
-                out,
-                "backend cpu ({} threads; no GPU runner in this build yet)",
-                rayon::current_num_threads()
-            )?;
-            for &(mode, name) in modes {
-                let dt = 0.002;
-                let cfg = caudal::batch::BatchConfig {
-                    mode,
-                    dt_s: dt,
-                    duration_s: steps as f64 * dt,
+            for b in &backends {
+                let label = match b.adapter() {
+                    Some(a) => format!("gpu, {a}"),
+                    None => format!("cpu, {} threads", rayon::current_num_threads()),
                 };
-                let started = std::time::Instant::now();
-                let outcomes = caudal::batch::cpu::run(&jobs, &cfg, &|_| {});
-                let wall = started.elapsed().as_secs_f64();
-                let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
-                let rate = instances as f64 * cfg.steps() as f64 / wall;
-                writeln!(
-                    out,
-                    "  {name:<6} {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
-                    cfg.steps()
-                )?;
+                for &(mode, name) in modes {
+                    let dt = 0.002;
+                    let cfg = caudal::batch::BatchConfig {
+                        mode,
+                        dt_s: dt,
+                        duration_s: steps as f64 * dt,
+                    };
+                    let started = std::time::Instant::now();
+                    let outcomes = b.run(&jobs, &cfg, &|_, _| {})?;
+                    let wall = started.elapsed().as_secs_f64();
+                    let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
+                    let rate = instances as f64 * cfg.steps() as f64 / wall;
+                    writeln!(
+                        out,
+                        "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
+                        cfg.steps()
+                    )?;
+                }
             }
         }
         Command::Merge { dirs, out: out_dir } => {
-            let (sw, rows) = caudal::sweep::merge(&dirs, &out_dir)?;
-            let sum = caudal::sweep::summary(&sw, &rows, shard_wall(&dirs)?);
+            let sum = caudal::sweep::merge(&dirs, &out_dir)?;
             writeln!(out, "merged {} shards", dirs.len())?;
             print_sweep(&sum, &out_dir, false, &mut out)?;
         }
     }
     Ok(())
-}
-
-/// The shards' wall times added up, as the merged summary.json records them.
-fn shard_wall(dirs: &[PathBuf]) -> Result<f64> {
-    let mut wall = 0.0;
-    for d in dirs {
-        let info: caudal::sweep::ShardInfo =
-            serde_json::from_slice(&std::fs::read(d.join("shard.json"))?)?;
-        wall += info.wall_s;
-    }
-    Ok(wall)
 }
 
 fn print_sweep(

@@ -24,7 +24,7 @@
 //! `I/N` takes the instances whose number is I modulo N, so shards merge back into exactly the
 //! unsharded results.
 
-use crate::batch::{BatchConfig, Job, Outcome, cpu};
+use crate::batch::{Backend, BatchConfig, Job, Outcome};
 use crate::data::run::write_dir_atomically;
 use crate::design::Design;
 use crate::model::swimmer::Mode;
@@ -438,6 +438,16 @@ pub fn run_cpu(
     which: &[usize],
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Row>, SweepError> {
+    run(sweep, which, &Backend::Cpu, &|done, _| progress(done))
+}
+
+/// Runs the instances `which` of the sweep on `backend`; `progress(done, total)`.
+pub fn run(
+    sweep: &Sweep,
+    which: &[usize],
+    backend: &Backend,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>, SweepError> {
     let designs: Vec<Design> = which
         .iter()
         .map(|&i| sweep.design_of(i))
@@ -455,7 +465,9 @@ pub fn run_cpu(
         dt_s: sweep.spec.dt_s,
         duration_s: sweep.spec.duration_s,
     };
-    let outcomes: Vec<Outcome> = cpu::run(&jobs, &cfg, progress);
+    let outcomes: Vec<Outcome> = backend
+        .run(&jobs, &cfg, progress)
+        .map_err(|e| SweepError::Write(e.to_string()))?;
     Ok(which
         .iter()
         .zip(jobs.iter().zip(&outcomes))
@@ -603,7 +615,7 @@ pub struct SweepSummary {
     pub axes: BTreeMap<String, Vec<f64>>,
     /// Best instance per metric (fastest, most efficient, cheapest transport, tightest turn).
     pub best: BTreeMap<String, Best>,
-    /// `cpu` (the GPU runner is not built yet).
+    /// `cpu` or `gpu` (for merged shards, the first shard's).
     pub backend: String,
     /// The GPU adapter, when one was used.
     pub adapter: Option<String>,
@@ -637,8 +649,14 @@ fn best_by(sweep: &Sweep, rows: &[Row], column: usize, maximise: bool) -> Option
         })
 }
 
-/// Builds `summary.json` for the rows.
-pub fn summary(sweep: &Sweep, rows: &[Row], wall_s: f64) -> SweepSummary {
+/// Builds `summary.json` for the rows, run on `backend` (with `adapter`).
+pub fn summary(
+    sweep: &Sweep,
+    rows: &[Row],
+    wall_s: f64,
+    backend: &str,
+    adapter: Option<String>,
+) -> SweepSummary {
     let steps = BatchConfig {
         mode: sweep.mode,
         dt_s: sweep.spec.dt_s,
@@ -674,8 +692,8 @@ pub fn summary(sweep: &Sweep, rows: &[Row], wall_s: f64) -> SweepSummary {
         steps_per_instance: steps,
         axes: sweep.axes.iter().cloned().collect(),
         best,
-        backend: "cpu".into(),
-        adapter: None,
+        backend: backend.into(),
+        adapter,
         wall_s,
         instance_steps_per_s: rows.len() as f64 * steps as f64 / wall_s.max(1e-12),
     }
@@ -696,6 +714,10 @@ pub struct ShardInfo {
     pub base_design_toml: String,
     /// This shard's wall time (s).
     pub wall_s: f64,
+    /// The backend it ran on.
+    pub backend: String,
+    /// The GPU adapter, if any.
+    pub adapter: Option<String>,
 }
 
 /// Heatmaps of speed and efficiency over aspect ratio × sweep, other axes at the best
@@ -787,16 +809,19 @@ fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, Sweep
 
 /// Writes a sweep's (or a shard's) results into `dir` atomically: `results.csv`,
 /// `summary.json`, and for a whole sweep the heatmaps, for a shard `shard.json`.
+#[allow(clippy::too_many_arguments)]
 pub fn write_results(
     dir: &Path,
     sweep: &Sweep,
     rows: &[Row],
     wall_s: f64,
+    backend: &str,
+    adapter: Option<String>,
     shard: Option<(usize, usize)>,
-) -> Result<(), SweepError> {
+) -> Result<SweepSummary, SweepError> {
     let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
     files.insert("results.csv", results_csv(sweep, rows).into_bytes());
-    let sum = summary(sweep, rows, wall_s);
+    let sum = summary(sweep, rows, wall_s, backend, adapter.clone());
     files.insert(
         "summary.json",
         (serde_json::to_string_pretty(&sum).expect("serialises") + "\n").into_bytes(),
@@ -811,6 +836,8 @@ pub fn write_results(
                 spec: sweep.spec.clone(),
                 base_design_toml: sweep.base.to_toml(),
                 wall_s,
+                backend: backend.to_string(),
+                adapter,
             };
             files.insert(
                 "shard.json",
@@ -824,11 +851,12 @@ pub fn write_results(
             }
         }
     }
-    write_dir_atomically(dir, &files).map_err(|e| SweepError::Write(e.to_string()))
+    write_dir_atomically(dir, &files).map_err(|e| SweepError::Write(e.to_string()))?;
+    Ok(sum)
 }
 
 /// Joins shard directories into what one unsharded run writes; returns the sweep and rows.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Sweep, Vec<Row>), SweepError> {
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, SweepError> {
     let mut infos = Vec::new();
     for d in dirs {
         let p = d.join("shard.json");
@@ -894,6 +922,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Sweep, Vec<Row>), SweepErr
     }
     rows.sort_by_key(|r| r.index);
     let wall: f64 = infos.iter().map(|(_, i)| i.wall_s).sum();
-    write_results(out, &sweep, &rows, wall, None)?;
-    Ok((sweep, rows))
+    write_results(
+        out,
+        &sweep,
+        &rows,
+        wall,
+        &first.backend,
+        first.adapter.clone(),
+        None,
+    )
 }

@@ -193,11 +193,11 @@ fn bench_and_sweep_commands() {
     );
     // No GPU runner yet: asking for it is a clear error, not a silent CPU run.
     let out = caudal()
-        .args(["sweep", "--backend", "gpu"])
+        .args(["sweep", "--backend", "quantum"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no GPU runner"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected auto, gpu or cpu"));
     let dir = tempfile::tempdir().unwrap();
     let res = dir.path().join("small");
     let out = caudal()

@@ -39,13 +39,13 @@ fn shards_merge_into_the_unsharded_results() {
             .all(|r| r.values[caudal::sweep::col::RADIUS].is_some() == (r.point[2] != 0.0))
     );
     let whole = dir.path().join("whole");
-    write_results(&whole, &s, &rows, 1.0, None).unwrap();
+    write_results(&whole, &s, &rows, 1.0, "cpu", None, None).unwrap();
     let mut shards = Vec::new();
     for i in 0..3 {
         let which = s.shard(i, 3);
         let part = run_cpu(&s, &which, &|_| {}).unwrap();
         let d = dir.path().join(format!("shard{i}"));
-        write_results(&d, &s, &part, 0.5, Some((i, 3))).unwrap();
+        write_results(&d, &s, &part, 0.5, "cpu", None, Some((i, 3))).unwrap();
         shards.push(d);
     }
     let merged = dir.path().join("merged");

@@ -96,6 +96,16 @@ impl GpuRunner {
 
     /// Runs every job for `cfg.steps()` steps; a diverging instance is flagged, the rest go on.
     pub fn run(&self, jobs: &[Job], cfg: &BatchConfig) -> Result<Vec<Outcome>, GpuError> {
+        self.run_with_progress(jobs, cfg, &|_, _| {})
+    }
+
+    /// As [`GpuRunner::run`], calling `progress(steps done, steps)` after each dispatch.
+    pub fn run_with_progress(
+        &self,
+        jobs: &[Job],
+        cfg: &BatchConfig,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<Outcome>, GpuError> {
         let n = jobs.len();
         if n == 0 {
             return Ok(Vec::new());
@@ -231,6 +241,7 @@ impl GpuRunner {
             // Wait for each chunk, so no single submission runs long.
             d.poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| GpuError::Readback(e.to_string()))?;
+            progress(k1 as usize, steps as usize);
             k0 = k1;
         }
         let states: Vec<GpuState> = self.read(&s_buf)?;

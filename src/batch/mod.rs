@@ -81,3 +81,86 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
         final_state: s,
     }
 }
+
+/// Where a batch runs.
+pub enum Backend {
+    /// The f64 rayon runner.
+    Cpu,
+    /// The wgpu runner on an adapter.
+    Gpu(Box<gpu::GpuRunner>),
+}
+
+/// `--backend` could not be honoured.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BackendError {
+    /// Not auto, gpu or cpu.
+    #[error("--backend {0}: expected auto, gpu or cpu")]
+    Unknown(String),
+    /// `gpu` was asked for and none could be opened.
+    #[error("--backend gpu: {0}")]
+    NoGpu(gpu::GpuError),
+    /// The GPU failed while running.
+    #[error(transparent)]
+    Gpu(#[from] gpu::GpuError),
+}
+
+impl Backend {
+    /// Selects a backend: `cpu`, `gpu` (an error if no adapter opens), or `auto` (a GPU
+    /// adapter when there is one, a software Vulkan driver included, else the CPU). Returns it
+    /// with a line that says what was chosen and, for `auto` without an adapter, why.
+    pub fn select(choice: &str) -> Result<(Self, String), BackendError> {
+        let cpu_line = || format!("backend cpu ({} threads)", rayon::current_num_threads());
+        match choice {
+            "cpu" => Ok((Backend::Cpu, cpu_line())),
+            "gpu" => {
+                let g = gpu::GpuRunner::new().map_err(BackendError::NoGpu)?;
+                let line = format!("backend gpu on {}", g.adapter_name());
+                Ok((Backend::Gpu(Box::new(g)), line))
+            }
+            "auto" => match gpu::GpuRunner::new() {
+                Ok(g) => {
+                    let line = format!("backend auto: gpu on {}", g.adapter_name());
+                    Ok((Backend::Gpu(Box::new(g)), line))
+                }
+                Err(e) => Ok((
+                    Backend::Cpu,
+                    format!(
+                        "backend auto: {e}; running on the CPU ({} threads)",
+                        rayon::current_num_threads()
+                    ),
+                )),
+            },
+            other => Err(BackendError::Unknown(other.to_string())),
+        }
+    }
+
+    /// `"cpu"` or `"gpu"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu(_) => "gpu",
+        }
+    }
+
+    /// The adapter's name on the GPU.
+    pub fn adapter(&self) -> Option<String> {
+        match self {
+            Backend::Cpu => None,
+            Backend::Gpu(g) => Some(g.adapter_name()),
+        }
+    }
+
+    /// Runs the jobs; `progress(done, total)` reports instances (CPU) or steps (GPU).
+    pub fn run(
+        &self,
+        jobs: &[Job],
+        cfg: &BatchConfig,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<Outcome>, BackendError> {
+        match self {
+            Backend::Cpu => Ok(cpu::run(jobs, cfg, &|done| progress(done, jobs.len()))),
+            Backend::Gpu(g) => Ok(g.run_with_progress(jobs, cfg, progress)?),
+        }
+    }
+}
