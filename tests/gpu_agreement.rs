@@ -196,3 +196,38 @@ fn gpu_agrees_with_cpu_planar() {
 fn gpu_agrees_with_cpu_six_dof() {
     agree(Mode::SixDof, 0x5eed_0002);
 }
+
+/// On the GPU too, an absurd instance is flagged and its neighbours' results are exactly
+/// those they get alone.
+#[test]
+fn gpu_flags_divergence_without_touching_neighbours() {
+    let Some(gpu) = runner() else { return };
+    let mut jobs = random_jobs(3, 7);
+    let mut absurd = jobs[1].clone();
+    absurd.swimmer.caudal_fin.lift_slope_per_rad = 1e9;
+    absurd.swimmer.caudal_fin.half_rho_s = 1e6;
+    jobs[1] = absurd;
+    let cfg = BatchConfig {
+        mode: Mode::Planar,
+        dt_s: 0.004,
+        duration_s: 5.0,
+    };
+    let mixed = gpu.run(&jobs, &cfg).unwrap();
+    assert!(
+        mixed[1].acc.diverged.is_some(),
+        "the absurd instance is flagged"
+    );
+    assert!(
+        cpu::run(&jobs[1..2], &cfg, &|_| {})[0]
+            .acc
+            .diverged
+            .is_some(),
+        "and the CPU agrees"
+    );
+    for k in [0, 2] {
+        let alone = gpu.run(&jobs[k..k + 1], &cfg).unwrap();
+        assert!(mixed[k].acc.diverged.is_none());
+        assert_eq!(mixed[k].final_state, alone[0].final_state);
+        assert_eq!(mixed[k].acc, alone[0].acc);
+    }
+}

@@ -161,6 +161,19 @@ impl AddedMass {
     }
 }
 
+impl AddedMass {
+    /// The surge, sway and yaw rows of [`AddedMass::kirchhoff`] when heave, roll and pitch are
+    /// held (w = p = q = 0): the same terms with the zero products left out.
+    #[inline]
+    pub fn kirchhoff_planar(&self, u: f64, v: f64, r: f64) -> [f64; 3] {
+        let m = &self.m;
+        let p1x = m[0][0] * u + m[0][1] * v + m[0][5] * r;
+        let p1y = m[1][0] * u + m[1][1] * v + m[1][5] * r;
+        // −ω×p₁ with ω = (0, 0, r); −(ω×p₂ + v×p₁)_z, where ω×p₂ has no z part.
+        [r * p1y, -r * p1x, -(u * p1y - v * p1x)]
+    }
+}
+
 /// Semi-axes (a, b) of the prolate spheroid with the hull's length and volume.
 pub fn equivalent_spheroid(hull: &Hull) -> (f64, f64) {
     let a = 0.5 * hull.length_m;
@@ -250,6 +263,20 @@ mod tests {
         let power =
             v[0] * k[0] + v[1] * k[1] + v[2] * k[2] + w[0] * k[3] + w[1] * k[4] + w[2] * k[5];
         assert!(power.abs() < 1e-15, "{power}");
+    }
+
+    /// The planar form is the general one's surge, sway and yaw rows.
+    #[test]
+    fn planar_kirchhoff_is_the_general_one() {
+        let hull = Hull::new(0.3, 0.12, 0.05, 0.07, &Profile::Ellipsoid, 200);
+        let mut am = AddedMass::from_strip_theory(&hull, 998.0, true);
+        am.m[0][1] = 0.01; // asymmetric couplings too
+        am.m[1][0] = 0.01;
+        let g = am.kirchhoff([0.3, -0.1, 0.0], [0.0, 0.0, 0.7]);
+        let p = am.kirchhoff_planar(0.3, -0.1, 0.7);
+        for (a, b) in [g[0], g[1], g[5]].iter().zip(p) {
+            assert_relative_eq!(*a, b, max_relative = 1e-14, epsilon = 1e-18);
+        }
     }
 
     /// The Munk moment: surge and sway give N = −(m22 − m11)·u·v.

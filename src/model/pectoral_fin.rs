@@ -68,15 +68,22 @@ impl PectoralFins {
             if v2 < 1e-24 {
                 continue;
             }
-            let af = wk.atan2(uk);
+            // Level flight (always, in planar mode) has α_f = atan2(0, u > 0) = 0 exactly,
+            // so sin α_f = 0 and cos α_f = 1.
+            let level = wk == 0.0 && uk > 0.0;
+            let af = if level { 0.0 } else { wk.atan2(uk) };
             let alpha = delta + af;
             let cl = self.lift_slope_per_rad * alpha;
             let cd = self.cd0
                 + self.plate_cd * alpha.sin().abs()
                 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
             let q = self.half_rho_s_each * v2;
-            let inv = 1.0 / v2.sqrt();
-            let (s, c) = (wk * inv, uk * inv); // sin α_f, cos α_f
+            let (s, c) = if level {
+                (0.0, 1.0)
+            } else {
+                let inv = 1.0 / v2.sqrt();
+                (wk * inv, uk * inv) // sin α_f, cos α_f
+            };
             let fx = q * (cl * s - cd * c);
             let fz = q * (-cl * c - cd * s);
             out[0] += fx;

@@ -136,6 +136,22 @@ impl MassProperties {
     }
 }
 
+impl MassProperties {
+    /// The surge, sway and yaw rows of [`MassProperties::coriolis`] when heave, roll and
+    /// pitch are held (w = p = q = 0): the same terms with the zero products left out.
+    #[inline]
+    pub fn coriolis_planar(&self, u: f64, v: f64, r: f64) -> [f64; 3] {
+        let m = self.mass_kg;
+        let [xg, yg, _] = self.com_m;
+        // m(ω×v + ω×(ω×r_m)) and the z part of ω×(Iω) + m r_m×(ω×v), with ω = (0, 0, r).
+        [
+            m * (-r * v - r * r * xg),
+            m * (r * u - r * r * yg),
+            m * r * (xg * u + yg * v),
+        ]
+    }
+}
+
 /// a × b.
 #[inline]
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -206,6 +222,25 @@ mod tests {
             max_relative = 1e-10
         );
         assert!(MassProperties::from_lumped_masses(&hull, 0.2, &[p]).is_none());
+    }
+
+    /// The planar form is the general one's surge, sway and yaw rows.
+    #[test]
+    fn planar_coriolis_is_the_general_one() {
+        let mp = MassProperties {
+            mass_kg: 0.7,
+            com_m: [0.01, -0.004, 0.006],
+            inertia_kg_m2: [
+                [0.002, 1e-4, -2e-4],
+                [1e-4, 0.005, 3e-4],
+                [-2e-4, 3e-4, 0.006],
+            ],
+        };
+        let g = mp.coriolis([0.3, -0.1, 0.0], [0.0, 0.0, 0.7]);
+        let p = mp.coriolis_planar(0.3, -0.1, 0.7);
+        for (a, b) in [g[0], g[1], g[5]].iter().zip(p) {
+            assert_relative_eq!(*a, b, max_relative = 1e-13, epsilon = 1e-18);
+        }
     }
 
     /// The matrix form reproduces eq. 3.21 (yaw) term by term.

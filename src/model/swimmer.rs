@@ -212,10 +212,22 @@ impl Swimmer {
                 total[k] += l[k];
             }
         }
-        let c = self.mass.coriolis(v, w);
-        let k = self.added_mass.kirchhoff(v, w);
-        for j in 0..6 {
-            total[j] += k[j] - c[j];
+        match mode {
+            Mode::Planar => {
+                // The same terms' free rows, without the products of held (zero) velocities.
+                let c = self.mass.coriolis_planar(v[0], v[1], w[2]);
+                let k = self.added_mass.kirchhoff_planar(v[0], v[1], w[2]);
+                for (i, &row) in PLANAR.iter().enumerate() {
+                    total[row] += k[i] - c[i];
+                }
+            }
+            Mode::SixDof => {
+                let c = self.mass.coriolis(v, w);
+                let k = self.added_mass.kirchhoff(v, w);
+                for j in 0..6 {
+                    total[j] += k[j] - c[j];
+                }
+            }
         }
         Loads { total, fin, motion }
     }
