@@ -78,6 +78,10 @@ enum Command {
         /// Run only shard I of N (0-based I): the instances whose number is I modulo N.
         #[arg(long)]
         shard: Option<String>,
+        /// Also write the trajectories of these instances (comma-separated numbers from
+        /// results.csv) as runs under runs/instance-N/, simulated by the f64 CPU reference.
+        #[arg(long, value_delimiter = ',')]
+        trajectories: Vec<usize>,
     },
     /// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
     Bench {
@@ -287,9 +291,16 @@ fn run() -> Result<()> {
             backend,
             out: out_dir,
             shard,
+            trajectories,
         } => {
             let sw = caudal::sweep::Sweep::load(sweep.as_deref())?;
             let shard = shard.as_deref().map(parse_shard).transpose()?;
+            if let Some(&i) = trajectories.iter().find(|&&i| i >= sw.len()) {
+                bail!(
+                    "--trajectories {i}: the sweep has instances 0..{}",
+                    sw.len()
+                );
+            }
             let (backend, line) = Backend::select(&backend)?;
             eprintln!("{line}");
             let which: Vec<usize> = match shard {
@@ -323,7 +334,8 @@ fn run() -> Result<()> {
             let started = std::time::Instant::now();
             let rows = caudal::sweep::run(&sw, &which, &backend, &progress)?;
             let wall = started.elapsed().as_secs_f64();
-            let sum = caudal::sweep::write_results(
+            let runs = caudal::sweep::trajectory_files(&sw, &trajectories)?;
+            let sum = caudal::sweep::write_results_with_runs(
                 &dir,
                 &sw,
                 &rows,
@@ -331,6 +343,7 @@ fn run() -> Result<()> {
                 backend.name(),
                 backend.adapter(),
                 shard,
+                &runs,
             )?;
             print_sweep(&sum, &dir, shard.is_some(), &mut out)?;
         }

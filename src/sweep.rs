@@ -819,7 +819,69 @@ pub fn write_results(
     adapter: Option<String>,
     shard: Option<(usize, usize)>,
 ) -> Result<SweepSummary, SweepError> {
+    write_results_with_runs(dir, sweep, rows, wall_s, backend, adapter, shard, &[])
+}
+
+/// The trajectories of chosen instances, as swimmer-run/1 runs under `runs/instance-N/`,
+/// simulated with the f64 CPU reference (the batch itself keeps only summaries).
+pub fn trajectory_files(
+    sweep: &Sweep,
+    which: &[usize],
+) -> Result<Vec<(String, Vec<u8>)>, SweepError> {
+    let mut out = Vec::new();
+    for &i in which {
+        if i >= sweep.len() {
+            return Err(SweepError::Design(format!(
+                "--trajectories {i}: the sweep has instances 0..{}",
+                sweep.len()
+            )));
+        }
+        let d = sweep.design_of(i)?;
+        let sw = d.swimmer();
+        let cfg = crate::simulate::SimConfig {
+            duration_s: sweep.spec.duration_s,
+            dt_s: sweep.spec.dt_s,
+            frame_rate_hz: 30.0,
+            mode: sweep.mode,
+            inputs: d.default_inputs(),
+            initial: rest_state(),
+        };
+        let tr = crate::simulate::simulate(&sw, &cfg);
+        let name = format!("instance-{i}");
+        let run = crate::simulate::to_run(&d, &sw, &cfg, &tr, &name);
+        let title = format!("{} instance {i}", sweep.spec.name);
+        let png =
+            plot::trajectory_png(&tr, &title).map_err(|e| SweepError::Write(e.to_string()))?;
+        out.push((
+            format!("runs/{name}/run.toml"),
+            run.meta.to_toml().into_bytes(),
+        ));
+        out.push((
+            format!("runs/{name}/kinematics.csv"),
+            run.kinematics.to_csv().into_bytes(),
+        ));
+        out.push((format!("runs/{name}/trajectory.png"), png));
+    }
+    Ok(out)
+}
+
+/// As [`write_results`], with extra files (such as [`trajectory_files`]) in the same atomic
+/// write.
+#[allow(clippy::too_many_arguments)]
+pub fn write_results_with_runs(
+    dir: &Path,
+    sweep: &Sweep,
+    rows: &[Row],
+    wall_s: f64,
+    backend: &str,
+    adapter: Option<String>,
+    shard: Option<(usize, usize)>,
+    extra: &[(String, Vec<u8>)],
+) -> Result<SweepSummary, SweepError> {
     let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    for (name, bytes) in extra {
+        files.insert(name.as_str(), bytes.clone());
+    }
     files.insert("results.csv", results_csv(sweep, rows).into_bytes());
     let sum = summary(sweep, rows, wall_s, backend, adapter.clone());
     files.insert(

@@ -204,6 +204,8 @@ fn bench_and_sweep_commands() {
         .args([
             "sweep",
             "tests/fixtures/small-sweep.toml",
+            "--trajectories",
+            "0,5",
             "--backend",
             "cpu",
             "--out",
@@ -224,6 +226,23 @@ fn bench_and_sweep_commands() {
     ] {
         assert!(res.join(f).is_file(), "{f}");
     }
+    // The asked-for trajectories are runs that load, with the instance's own design.
+    for i in [0, 5] {
+        let run = caudal::data::run::Run::load(&res.join(format!("runs/instance-{i}"))).unwrap();
+        assert!(run.kinematics.len() > 100);
+    }
+    assert!(!res.join("runs/instance-1").exists());
+    let out = caudal()
+        .args([
+            "sweep",
+            "tests/fixtures/small-sweep.toml",
+            "--trajectories",
+            "99",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("instances 0..12"));
     let out = caudal().args(["sweep", "--shard", "3/2"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("0 <= I < N"));

@@ -504,8 +504,9 @@ impl Run {
     }
 }
 
-/// Writes `files` into `dir` through a temporary sibling directory renamed into place; an
-/// existing `dir` is replaced only once everything is written.
+/// Writes `files` (names may contain `/` for sub-directories) into `dir` through a temporary
+/// sibling directory renamed into place; an existing `dir` is replaced only once everything
+/// is written.
 pub fn write_dir_atomically(dir: &Path, files: &BTreeMap<&str, Vec<u8>>) -> Result<(), RunError> {
     let io = |p: &Path| {
         let p = p.to_path_buf();
@@ -528,6 +529,9 @@ pub fn write_dir_atomically(dir: &Path, files: &BTreeMap<&str, Vec<u8>>) -> Resu
     let result = (|| {
         for (name, bytes) in files {
             let p = tmp.join(name);
+            if let Some(sub) = p.parent() {
+                std::fs::create_dir_all(sub).map_err(io(sub))?;
+            }
             std::fs::write(&p, bytes).map_err(io(&p))?;
         }
         if dir.exists() {
