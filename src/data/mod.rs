@@ -1,3 +1,9 @@
 //! Recorded and simulated runs: the swimmer-run/1 format.
 
+pub mod camera;
+pub mod markers;
 pub mod run;
+pub mod savgol;
+pub mod spline;
+pub mod track;
+pub mod vision;

@@ -1,0 +1,156 @@
+//! The tracking chain on the open example with frames: blobs from frames against the run's
+//! own markers.csv, and (below) markers to kinematics against its true kinematics.
+
+use caudal::data::markers;
+use caudal::data::vision::{Frame, blobs};
+use std::path::{Path, PathBuf};
+
+fn frames_run() -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01");
+    assert!(
+        p.is_dir(),
+        "the example run with frames is expected at {}",
+        p.display()
+    );
+    p
+}
+
+/// Every frame gives as many blobs as markers.csv records, each within 2 px of a recorded one
+/// and 0.3 px rms (the example's stated blob noise); the worst cases are blobs cut by the
+/// image edge, where any centroid is biased.
+#[test]
+fn frames_give_the_recorded_blobs() {
+    let run = frames_run();
+    let recorded = markers::load(&run.join("markers.csv")).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut sum2 = 0.0;
+    let mut n = 0usize;
+    let mut frames = 0;
+    for frame in (0..180).step_by(7) {
+        let path = run.join("frames").join(format!("{frame:06}.png"));
+        let want: Vec<_> = recorded.iter().filter(|b| b.frame == frame).collect();
+        if !path.exists() {
+            assert!(want.is_empty(), "frame {frame} has no PNG but has markers");
+            continue;
+        }
+        frames += 1;
+        let f = Frame::load(&path).unwrap();
+        let got = blobs(&f, frame, 0.0, 4);
+        assert_eq!(
+            got.len(),
+            want.len(),
+            "frame {frame}: {} blobs found, {} recorded",
+            got.len(),
+            want.len()
+        );
+        for w in &want {
+            let d = got
+                .iter()
+                .map(|g| (g.px - w.px).hypot(g.py - w.py))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+            sum2 += d * d;
+            n += 1;
+        }
+    }
+    let rms = (sum2 / n as f64).sqrt();
+    eprintln!("{frames} frames, {n} blobs: centroid distance rms {rms:.3} px, worst {worst:.3} px");
+    assert!(rms < 0.3, "rms centroid distance {rms} px");
+    assert!(worst < 2.0, "worst centroid distance {worst} px");
+}
+
+use caudal::data::camera::Camera;
+use caudal::data::run::Run;
+use caudal::data::track::{TrackSettings, track};
+
+/// RMS error per channel of a tracked run against the run's own kinematics, over the frames
+/// measured in full (not filled); y after removing the multiple of the LED spacing that the
+/// frames cannot see.
+fn errors(run_dir: &Path) -> (Vec<(&'static str, f64)>, caudal::data::track::TrackReport) {
+    let run = Run::load(run_dir).unwrap();
+    let cam = Camera::load(&run_dir.join("camera.toml")).unwrap();
+    let blobs = markers::load(&run_dir.join("markers.csv")).unwrap();
+    let n = run.kinematics.len();
+    let tr = track(
+        &blobs,
+        n,
+        run.meta.frame_rate_hz,
+        &cam,
+        run.meta.marker_body_x_m.as_ref().unwrap(),
+        &TrackSettings::default(),
+    )
+    .unwrap();
+    let ours = tr.kinematics(Some(&run.kinematics));
+    let mut out = Vec::new();
+    for name in [
+        "x_m",
+        "y_m",
+        "psi_rad",
+        "theta_tp_rad",
+        "h_tp_m",
+        "theta_cf_rad",
+        "h_cf_m",
+    ] {
+        let a = ours.column(name).unwrap();
+        let b = run.kinematics.column(name).unwrap();
+        let filled = ours.column("filled").unwrap();
+        let pairs: Vec<(f64, f64)> = a
+            .iter()
+            .zip(b)
+            .zip(filled)
+            .filter(|((x, y), f)| x.is_finite() && y.is_finite() && **f == 0.0)
+            .map(|((x, y), _)| (*x, *y))
+            .collect();
+        let mut offset = 0.0;
+        if name == "y_m" {
+            let mean = pairs.iter().map(|(x, y)| x - y).sum::<f64>() / pairs.len() as f64;
+            offset = cam.tank_marker_spacing_m * (mean / cam.tank_marker_spacing_m).round();
+        }
+        let rms = (pairs
+            .iter()
+            .map(|(x, y)| (x - offset - y).powi(2))
+            .sum::<f64>()
+            / pairs.len() as f64)
+            .sqrt();
+        out.push((name, rms));
+    }
+    (out, tr.report)
+}
+
+/// Markers to kinematics on every example run, against the runs' own kinematics (true values
+/// plus the stated noise: about 0.3 mm, 6 mrad for ψ, 12-15 mrad for the tail angles).
+#[test]
+fn markers_give_the_recorded_kinematics() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    for run in [
+        "open-frames/run-01",
+        "open-nominal/run-01",
+        "open-nominal/run-02",
+        "open-nominal/run-03",
+    ] {
+        let (e, report) = errors(&root.join(run));
+        eprintln!("{run}: {report:?}");
+        assert!(
+            report.rejected + report.dropped < report.frames / 20,
+            "{run}: too many frames lost"
+        );
+        eprintln!("{run}: rms error {e:?}");
+        assert!(
+            (report.scale_ratio_2_3 - 1.0).abs() < 0.03,
+            "{run}: scale check {}",
+            report.scale_ratio_2_3
+        );
+        for (name, rms) in e {
+            // About twice what the four runs give (x, y 0.35 mm; ψ 8 mrad; θ_TP 37-43 mrad;
+            // θ_CF 17-20 mrad; h_TP 0.6 mm; h_CF 0.9-1.0 mm).
+            let tol = match name {
+                "x_m" | "y_m" => 1e-3,
+                "h_tp_m" | "h_cf_m" => 2e-3,
+                "psi_rad" => 0.02,
+                "theta_cf_rad" => 0.04,
+                _ => 0.08,
+            };
+            assert!(rms < tol, "{run}: {name} rms error {rms} (tolerance {tol})");
+        }
+    }
+}
