@@ -302,3 +302,58 @@ pub fn heatmap_png(
     }
     encode_png(&buf, w, h)
 }
+
+/// A panel of line series for [`panels_png`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// (legend, points) per series.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Panels in a grid of `cols` columns, as PNG bytes; NaN points are left out.
+pub fn panels_png(title: &str, panels: &[Panel], cols: usize) -> Result<Vec<u8>, PlotError> {
+    register_font();
+    let cols = cols.max(1);
+    let rows = panels.len().div_ceil(cols).max(1);
+    let (w, h) = (700 * cols as u32, 300 * rows as u32 + 40);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let root = root.titled(title, ("sans-serif", 22)).map_err(pe)?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, p) in areas.iter().zip(panels) {
+            let series: Vec<Series<'_>> = p
+                .series
+                .iter()
+                .enumerate()
+                .map(|(k, (name, pts))| {
+                    let pts = pts
+                        .iter()
+                        .copied()
+                        .filter(|(x, y)| x.is_finite() && y.is_finite())
+                        .collect();
+                    (name.as_str(), PALETTE[k % PALETTE.len()], pts)
+                })
+                .collect();
+            panel(area, &p.title, &p.x_label, &p.y_label, &series, false)?;
+        }
+        root.present().map_err(pe)?;
+    }
+    encode_png(&buf, w, h)
+}

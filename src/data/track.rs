@@ -507,3 +507,225 @@ pub fn derive(
         },
     }
 }
+
+/// Everything `caudal track` writes for a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackOutput {
+    /// The run's metadata (as read).
+    pub meta: super::run::RunMeta,
+    /// The camera.
+    pub camera: Camera,
+    /// The blobs used (from markers.csv, or found in frames/).
+    pub blobs: Vec<Blob>,
+    /// Whether the blobs came from the frames.
+    pub from_frames: bool,
+    /// The tracked run.
+    pub tracked: Tracked,
+    /// kinematics.csv.
+    pub kinematics: Kinematics,
+    /// derived.csv.
+    pub derived: Derived,
+    /// RMS difference per channel against the run's own kinematics.csv, where it has one,
+    /// over the frames measured in full; y after removing the multiple of the LED spacing
+    /// the frames cannot see.
+    pub against_recorded: Option<Vec<(String, f64)>>,
+}
+
+/// Tracks a run directory: blobs from `frames/` when `from_frames` (else from markers.csv),
+/// then [`track`] and [`derive`].
+pub fn track_run(
+    dir: &std::path::Path,
+    from_frames: bool,
+    settings: &TrackSettings,
+) -> Result<TrackOutput, TrackError> {
+    use super::run::RunMeta;
+    let meta_path = dir.join("run.toml");
+    let text = std::fs::read_to_string(&meta_path).map_err(|source| super::run::RunError::Io {
+        path: meta_path.clone(),
+        source,
+    })?;
+    let meta = RunMeta::parse(&text, &meta_path)?;
+    let stations = meta.marker_body_x_m.clone().ok_or_else(|| {
+        TrackError::Missing(format!(
+            "{}: key `markers.body_x_m`: missing (tracking needs the marker stations)",
+            meta_path.display()
+        ))
+    })?;
+    let camera = Camera::load(&dir.join("camera.toml"))?;
+    let kin_path = dir.join("kinematics.csv");
+    let recorded = if kin_path.exists() {
+        let t = std::fs::read_to_string(&kin_path).map_err(|source| super::run::RunError::Io {
+            path: kin_path.clone(),
+            source,
+        })?;
+        Some(Kinematics::parse(&t, &kin_path)?)
+    } else {
+        None
+    };
+    let blobs = if from_frames {
+        let fdir = dir.join("frames");
+        let mut names: Vec<(usize, std::path::PathBuf)> = std::fs::read_dir(&fdir)
+            .map_err(|source| super::run::RunError::Io {
+                path: fdir.clone(),
+                source,
+            })?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter_map(|p| {
+                let stem = p.file_stem()?.to_str()?.parse::<usize>().ok()?;
+                (p.extension()? == "png").then_some((stem, p))
+            })
+            .collect();
+        names.sort();
+        if names.is_empty() {
+            return Err(TrackError::Missing(format!(
+                "{}: no NNNNNN.png frames",
+                fdir.display()
+            )));
+        }
+        let mut all = Vec::new();
+        for (k, p) in names {
+            let f = super::vision::Frame::load(&p)?;
+            let b = super::vision::blobs(&f, k, k as f64 / meta.frame_rate_hz, 4);
+            if b.is_empty() {
+                return Err(TrackError::Unusable(format!(
+                    "{}: no markers in this frame (Otsu found no blob)",
+                    p.display()
+                )));
+            }
+            all.extend(b);
+        }
+        all
+    } else {
+        super::markers::load(&dir.join("markers.csv"))?
+    };
+    let last = blobs.last().map_or(0, |b| b.frame + 1);
+    let frames = recorded.as_ref().map_or(last, |r| r.len().max(last));
+    let tracked = track(
+        &blobs,
+        frames,
+        meta.frame_rate_hz,
+        &camera,
+        &stations,
+        settings,
+    )?;
+    let kinematics = tracked.kinematics(recorded.as_ref());
+    let x: Vec<f64> = tracked.markers.iter().map(|m| m[2].0).collect();
+    let y: Vec<f64> = tracked.markers.iter().map(|m| m[2].1).collect();
+    let derived = derive(
+        &tracked.t,
+        &x,
+        &y,
+        &tracked.psi,
+        &tracked.camera,
+        &settings.differentiate,
+    );
+    let against_recorded = recorded.as_ref().filter(|r| r.len() == frames).map(|r| {
+        let filled = kinematics.column("filled").unwrap_or(&[]).to_vec();
+        super::run::REQUIRED_COLUMNS[1..]
+            .iter()
+            .map(|name| {
+                let a = kinematics.column(name).unwrap_or(&[]);
+                let b = r.column(name).unwrap_or(&[]);
+                let pairs: Vec<(f64, f64)> = a
+                    .iter()
+                    .zip(b)
+                    .zip(&filled)
+                    .filter(|((p, q), f)| p.is_finite() && q.is_finite() && **f == 0.0)
+                    .map(|((p, q), _)| (*p, *q))
+                    .collect();
+                let mut offset = 0.0;
+                if *name == "y_m" && !pairs.is_empty() {
+                    let s = camera.tank_marker_spacing_m;
+                    let mean = pairs.iter().map(|(p, q)| p - q).sum::<f64>() / pairs.len() as f64;
+                    offset = s * (mean / s).round();
+                }
+                let rms = (pairs
+                    .iter()
+                    .map(|(p, q)| (p - offset - q).powi(2))
+                    .sum::<f64>()
+                    / pairs.len().max(1) as f64)
+                    .sqrt();
+                (name.to_string(), rms)
+            })
+            .collect()
+    });
+    Ok(TrackOutput {
+        meta,
+        camera,
+        blobs,
+        from_frames,
+        tracked,
+        kinematics,
+        derived,
+        against_recorded,
+    })
+}
+
+impl TrackOutput {
+    /// The plots of thesis figures 5-2 to 5-10: heading, body-frame marker displacements,
+    /// tail plate angle, caudal fin pitch, camera kinematics, body velocities.
+    pub fn plot_png(&self) -> Result<Vec<u8>, crate::plot::PlotError> {
+        use crate::plot::Panel;
+        let tr = &self.tracked;
+        let t = &tr.t;
+        let ts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            (0..t.len()).map(|k| (t[k], f(k))).collect()
+        };
+        let deg = 180.0 / std::f64::consts::PI;
+        let col = |name: &str| self.derived.kinematics.column(name).unwrap_or(&[]).to_vec();
+        let (u, v, r) = (col("u_m_s"), col("v_m_s"), col("r_rad_s"));
+        let panels = vec![
+            Panel {
+                title: "heading ψ (fig. 5-2)".into(),
+                x_label: "t [s]".into(),
+                y_label: "ψ [deg]".into(),
+                series: vec![("ψ".into(), ts(&|k| tr.psi[k] * deg))],
+            },
+            Panel {
+                title: "lateral marker displacement in Σb (fig. 5-3)".into(),
+                x_label: "t [s]".into(),
+                y_label: "b y [mm]".into(),
+                series: [0usize, 3, 4, 5, 6, 7]
+                    .iter()
+                    .map(|&i| (format!("marker {}", i + 1), ts(&|k| tr.body[k][i].1 * 1e3)))
+                    .collect(),
+            },
+            Panel {
+                title: "tail plate angle θ_TP (fig. 5-9)".into(),
+                x_label: "t [s]".into(),
+                y_label: "[deg]".into(),
+                series: vec![("θ_TP".into(), ts(&|k| tr.tail[k].0 * deg))],
+            },
+            Panel {
+                title: "caudal fin pitch θ_CF (fig. 5-7)".into(),
+                x_label: "t [s]".into(),
+                y_label: "[deg]".into(),
+                series: vec![("θ_CF".into(), ts(&|k| tr.tail[k].2 * deg))],
+            },
+            Panel {
+                title: "camera position in Σi (fig. 5-10)".into(),
+                x_label: "t [s]".into(),
+                y_label: "[m]".into(),
+                series: vec![
+                    ("i x_c".into(), ts(&|k| tr.camera[k].0)),
+                    ("i y_c".into(), ts(&|k| tr.camera[k].1)),
+                ],
+            },
+            Panel {
+                title: "body velocities (SG derivatives)".into(),
+                x_label: "t [s]".into(),
+                y_label: "[m/s], [rad/s]".into(),
+                series: vec![
+                    ("u".into(), ts(&|k| u[k])),
+                    ("v".into(), ts(&|k| v[k])),
+                    ("r".into(), ts(&|k| r[k])),
+                ],
+            },
+        ];
+        crate::plot::panels_png(
+            &format!("{}: tracked kinematics", self.meta.name),
+            &panels,
+            2,
+        )
+    }
+}
