@@ -115,6 +115,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Identify the tail's kinematic response from recorded runs.
+    #[command(subcommand)]
+    Identify(Identify),
     /// Join shard directories of one sweep into exactly what an unsharded run writes.
     Merge {
         /// Shard directories (each with shard.json and results.csv).
@@ -124,6 +127,52 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+#[derive(Subcommand)]
+enum Identify {
+    /// A finite Volterra series from a tail plate variable to a caudal fin variable (thesis
+    /// section 5.3), fitted by ridge least squares with the regularisation chosen by GCV;
+    /// writes volterra.json (kernels, NRMSE) and volterra.png (measured against estimated).
+    Volterra {
+        /// A collection of runs (or one run).
+        collection: PathBuf,
+        /// theta_tp or h_tp.
+        #[arg(long, default_value = "theta_tp")]
+        input: String,
+        /// theta_cf or h_cf.
+        #[arg(long, default_value = "theta_cf")]
+        output: String,
+        /// Memory in samples (lags 0..N-1).
+        #[arg(long, default_value_t = 3)]
+        lags: usize,
+        /// Polynomial degree (1-3).
+        #[arg(long, default_value_t = 2)]
+        degree: usize,
+        /// Runs to fit on (names); default: all but the test runs.
+        #[arg(long, num_args = 1..)]
+        train: Vec<String>,
+        /// Runs to test on (names); default: the last run, or with one run its last 30 %.
+        #[arg(long, num_args = 1..)]
+        test: Vec<String>,
+        /// Output directory. Default: results/volterra-<input>-<output>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn column_name(short: &str, allowed: &[&str]) -> Result<String> {
+    let full = match short {
+        "theta_tp" | "theta_tp_rad" => "theta_tp_rad",
+        "h_tp" | "h_tp_m" => "h_tp_m",
+        "theta_cf" | "theta_cf_rad" => "theta_cf_rad",
+        "h_cf" | "h_cf_m" => "h_cf_m",
+        _ => "",
+    };
+    if !allowed.contains(&full) {
+        bail!("`{short}`: expected one of {}", allowed.join(", "));
+    }
+    Ok(full.to_string())
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
@@ -512,6 +561,169 @@ fn run() -> Result<()> {
             writeln!(
                 out,
                 "  wrote {}/{{run.toml, camera.toml, markers.csv, kinematics.csv, derived.csv, tracking.png, track.json}}",
+                dir.display()
+            )?;
+        }
+        Command::Identify(Identify::Volterra {
+            collection,
+            input,
+            output,
+            lags,
+            degree,
+            train,
+            test,
+            out: out_dir,
+        }) => {
+            let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
+            let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
+            let mut runs = Vec::new();
+            for dir in caudal::data::run::collection(&collection)? {
+                let run = caudal::data::run::Run::load(&dir)?;
+                let name = dir
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or(run.meta.name.clone());
+                runs.push((name, run));
+            }
+            let rate = runs[0].1.meta.frame_rate_hz;
+            if let Some((n, _)) = runs.iter().find(|(_, r)| r.meta.frame_rate_hz != rate) {
+                bail!(
+                    "run {n}: frame rate differs from {} Hz; a Volterra series has one sample period",
+                    rate
+                );
+            }
+            for n in train.iter().chain(&test) {
+                if !runs.iter().any(|(m, _)| m == n) {
+                    bail!(
+                        "run `{n}` is not in {} (runs: {})",
+                        collection.display(),
+                        runs.iter()
+                            .map(|r| r.0.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
+            }
+            let col = |r: &caudal::data::run::Run, c: &str| {
+                r.kinematics
+                    .column(c)
+                    .map(<[f64]>::to_vec)
+                    .with_context(|| format!("run {}: no column {c}", r.meta.name))
+            };
+            // (name, input, output) for training and test.
+            let mut fit_set = Vec::new();
+            let mut test_set = Vec::new();
+            let test_names: Vec<String> = if test.is_empty() && train.is_empty() && runs.len() > 1 {
+                vec![runs[runs.len() - 1].0.clone()]
+            } else {
+                test.clone()
+            };
+            for (name, run) in &runs {
+                let (u, y) = (col(run, &input)?, col(run, &output)?);
+                if runs.len() == 1 && train.is_empty() && test.is_empty() {
+                    let cut = u.len() * 7 / 10;
+                    fit_set.push((name.clone(), u[..cut].to_vec(), y[..cut].to_vec()));
+                    test_set.push((
+                        format!("{name} (last 30 %)"),
+                        u[cut..].to_vec(),
+                        y[cut..].to_vec(),
+                    ));
+                } else if test_names.contains(name) {
+                    test_set.push((name.clone(), u, y));
+                } else if train.is_empty() || train.contains(name) {
+                    fit_set.push((name.clone(), u, y));
+                }
+            }
+            if fit_set.is_empty() {
+                bail!("no training runs left (give --train, or fewer --test runs)");
+            }
+            let pairs: Vec<(Vec<f64>, Vec<f64>)> = fit_set
+                .iter()
+                .map(|(_, u, y)| (u.clone(), y.clone()))
+                .collect();
+            let model = caudal::data::volterra::Volterra::fit(
+                &input,
+                &output,
+                &pairs,
+                lags,
+                degree,
+                1.0 / rate,
+            )?;
+            let score = |set: &[(String, Vec<f64>, Vec<f64>)]| -> BTreeMap<String, f64> {
+                set.iter()
+                    .map(|(n, u, y)| {
+                        (
+                            n.clone(),
+                            caudal::data::volterra::nrmse(y, &model.predict(u)),
+                        )
+                    })
+                    .collect()
+            };
+            let (nr_train, nr_test) = (score(&fit_set), score(&test_set));
+            let dir = out_dir
+                .unwrap_or_else(|| PathBuf::from(format!("results/volterra-{}-{}", input, output)));
+            let shown = test_set.first().or(fit_set.first()).expect("some run");
+            let t: Vec<f64> = (0..shown.1.len()).map(|k| k as f64 / rate).collect();
+            let est = model.predict(&shown.1);
+            let panels = vec![
+                caudal::plot::Panel {
+                    title: format!("{output}: measured and estimated ({})", shown.0),
+                    x_label: "t [s]".into(),
+                    y_label: output.clone(),
+                    series: vec![
+                        (
+                            "measured".into(),
+                            t.iter().zip(&shown.2).map(|(a, b)| (*a, *b)).collect(),
+                        ),
+                        (
+                            "Volterra estimate".into(),
+                            t.iter().zip(&est).map(|(a, b)| (*a, *b)).collect(),
+                        ),
+                    ],
+                },
+                caudal::plot::Panel {
+                    title: format!("input {input}"),
+                    x_label: "t [s]".into(),
+                    y_label: input.clone(),
+                    series: vec![(
+                        input.clone(),
+                        t.iter().zip(&shown.1).map(|(a, b)| (*a, *b)).collect(),
+                    )],
+                },
+            ];
+            let png = caudal::plot::panels_png(
+                &format!(
+                    "Volterra series {input} -> {output}: {lags} lags, degree {degree} (figs. 5-11 to 5-14)"
+                ),
+                &panels,
+                1,
+            )?;
+            let json = serde_json::json!({ "model": model, "nrmse_train": nr_train, "nrmse_test": nr_test,
+                "train": fit_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>(), "test": test_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>() });
+            let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+            files.insert(
+                "volterra.json",
+                (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+            );
+            files.insert("volterra.png", png);
+            write_dir_atomically(&dir, &files)
+                .with_context(|| format!("writing {}", dir.display()))?;
+            writeln!(
+                out,
+                "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
+                model.coefficients.len(),
+                model.samples,
+                model.lambda
+            )?;
+            for (n, v) in &nr_train {
+                writeln!(out, "  NRMSE train {n:<22} {v:.4}")?;
+            }
+            for (n, v) in &nr_test {
+                writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
+            }
+            writeln!(
+                out,
+                "  wrote {}/{{volterra.json, volterra.png}}",
                 dir.display()
             )?;
         }

@@ -14,19 +14,36 @@ fn golden() -> Value {
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]
 fn otsu_matches_scikit_image() {
     let g = golden();
-    let frames = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01/frames");
+    let frames =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01/frames");
     for (name, t) in g["otsu"]["frames"].as_object().unwrap() {
         let f = Frame::load(&frames.join(name)).unwrap();
-        assert_eq!(otsu_threshold(&f.pixels), Some(t.as_u64().unwrap() as u8), "{name}");
+        assert_eq!(
+            otsu_threshold(&f.pixels),
+            Some(t.as_u64().unwrap() as u8),
+            "{name}"
+        );
     }
-    let px: Vec<u8> = g["otsu"]["synthetic"]["pixels"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u8).collect();
-    assert_eq!(otsu_threshold(&px), Some(g["otsu"]["synthetic"]["threshold"].as_u64().unwrap() as u8));
+    let px: Vec<u8> = g["otsu"]["synthetic"]["pixels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as u8)
+        .collect();
+    assert_eq!(
+        otsu_threshold(&px),
+        Some(g["otsu"]["synthetic"]["threshold"].as_u64().unwrap() as u8)
+    );
 }
 
 #[test]
@@ -35,13 +52,19 @@ fn savgol_matches_scipy() {
     let y = floats(&g["savgol"]["y"]);
     let delta = g["savgol"]["delta"].as_f64().unwrap();
     for c in g["savgol"]["cases"].as_array().unwrap() {
-        let sg = SavGol { window: c["window"].as_u64().unwrap() as usize, order: c["order"].as_u64().unwrap() as usize };
+        let sg = SavGol {
+            window: c["window"].as_u64().unwrap() as usize,
+            order: c["order"].as_u64().unwrap() as usize,
+        };
         let deriv = c["deriv"].as_u64().unwrap() as usize;
         let want = floats(&c["out"]);
         let got = sg.apply(&y, deriv, delta);
         let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-            assert!((a - b).abs() <= 1e-9 * scale.max(1.0), "{sg:?} deriv {deriv} sample {k}: {a} vs SciPy {b}");
+            assert!(
+                (a - b).abs() <= 1e-9 * scale.max(1.0),
+                "{sg:?} deriv {deriv} sample {k}: {a} vs SciPy {b}"
+            );
         }
     }
 }
@@ -65,12 +88,24 @@ fn splines_match_scipy() {
 #[test]
 fn undistortion_matches_opencv() {
     let g = &golden()["undistort"];
-    let cam = Camera::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01/camera.toml")).unwrap();
-    for (p, n) in g["pixels"].as_array().unwrap().iter().zip(g["normalised"].as_array().unwrap()) {
+    let cam = Camera::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/open-frames/run-01/camera.toml"),
+    )
+    .unwrap();
+    for (p, n) in g["pixels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(g["normalised"].as_array().unwrap())
+    {
         let (p, n) = (floats(p), floats(n));
         let (x, y) = cam.undistort(p[0], p[1]);
         // OpenCV iterates to its own criteria; agreement to 1e-6 in normalised units is
         // 1e-3 px at the image corners.
-        assert!((x - n[0]).abs() < 1e-6 && (y - n[1]).abs() < 1e-6, "pixel {p:?}: ({x}, {y}) vs OpenCV {n:?}");
+        assert!(
+            (x - n[0]).abs() < 1e-6 && (y - n[1]).abs() < 1e-6,
+            "pixel {p:?}: ({x}, {y}) vs OpenCV {n:?}"
+        );
     }
 }

@@ -7,3 +7,4 @@ pub mod savgol;
 pub mod spline;
 pub mod track;
 pub mod vision;
+pub mod volterra;

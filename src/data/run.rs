@@ -549,3 +549,30 @@ pub fn write_dir_atomically(dir: &Path, files: &BTreeMap<&str, Vec<u8>>) -> Resu
     }
     result
 }
+
+/// The runs of a collection directory (its sub-directories with a run.toml, by name), or the
+/// directory itself when it is a run.
+pub fn collection(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
+    if dir.join("run.toml").is_file() {
+        return Ok(vec![dir.to_path_buf()]);
+    }
+    let entries = std::fs::read_dir(dir).map_err(|source| RunError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut runs: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("run.toml").is_file())
+        .collect();
+    runs.sort();
+    if runs.is_empty() {
+        return Err(RunError::Key {
+            path: dir.to_path_buf(),
+            key: "run.toml".into(),
+            expected:
+                "a run directory or a collection of them (no run.toml here or in any sub-directory)"
+                    .into(),
+        });
+    }
+    Ok(runs)
+}

@@ -1,0 +1,366 @@
+//! Finite Volterra series from a tail plate variable to a caudal fin variable (thesis section
+//! 5.3), fitted by ridge-regularised least squares.
+//!
+//! With input u sampled at period T and memory L (lags 0..L−1), the degree-D series is
+//!
+//! ```text
+//! ŷ(k) = h0 + Σ_i h1(i)·u(k−i) + Σ_{i≤j} h2(i,j)·u(k−i)·u(k−j) + … (up to degree D)
+//! ```
+//!
+//! linear in the kernels, so they are the least-squares solution over the training samples
+//! (every sample whose lags and output are measured). The regularisation λ·‖h‖² (the constant
+//! h0 unpenalised, columns scaled to unit RMS first) is chosen by generalised cross-validation,
+//! GCV(λ) = n·RSS(λ)/(n − df(λ))² over a logarithmic grid, computed from one SVD (Golub, Heath
+//! & Wahba 1979). NRMSE is the RMS error over the measured output's standard deviation (1 is no
+//! better than its mean).
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// A fitted series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Volterra {
+    /// Input column (e.g. `theta_tp_rad`).
+    pub input: String,
+    /// Output column (e.g. `theta_cf_rad`).
+    pub output: String,
+    /// Memory: lags 0..lags−1.
+    pub lags: usize,
+    /// Polynomial degree (1-3).
+    pub degree: usize,
+    /// Sample period T (s).
+    pub sample_period_s: f64,
+    /// Each term's lag indices (empty: the constant), in the order of `coefficients`.
+    pub terms: Vec<Vec<usize>>,
+    /// The kernel values per term (output units per input unit to the term's degree).
+    pub coefficients: Vec<f64>,
+    /// The regularisation chosen by GCV (on unit-RMS columns).
+    pub lambda: f64,
+    /// Training samples used.
+    pub samples: usize,
+    /// Input range seen in training [min, max].
+    pub input_range: [f64; 2],
+}
+
+/// What went wrong fitting.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum VolterraError {
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+    /// Too little data.
+    #[error("{0}")]
+    Data(String),
+}
+
+/// The monomials of lagged inputs up to `degree`: multisets of lag indices.
+pub fn terms(lags: usize, degree: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![vec![]];
+    let mut layer: Vec<Vec<usize>> = vec![vec![]];
+    for _ in 0..degree {
+        let mut next = Vec::new();
+        for t in &layer {
+            let start = t.last().copied().unwrap_or(0);
+            for i in start..lags {
+                let mut n = t.clone();
+                n.push(i);
+                next.push(n);
+            }
+        }
+        out.extend(next.iter().cloned());
+        layer = next;
+    }
+    out
+}
+
+fn row(u: &[f64], k: usize, terms: &[Vec<usize>]) -> Option<Vec<f64>> {
+    let mut r = Vec::with_capacity(terms.len());
+    for t in terms {
+        let mut v = 1.0;
+        for &i in t {
+            let x = *u.get(k.checked_sub(i)?)?;
+            if !x.is_finite() {
+                return None;
+            }
+            v *= x;
+        }
+        r.push(v);
+    }
+    Some(r)
+}
+
+impl Volterra {
+    /// Fits a series on (input, output) sample pairs of one or more runs sampled at
+    /// `sample_period_s`; NaN samples (missing, or flagged by the caller) are left out.
+    pub fn fit(
+        input: &str,
+        output: &str,
+        runs: &[(Vec<f64>, Vec<f64>)],
+        lags: usize,
+        degree: usize,
+        sample_period_s: f64,
+    ) -> Result<Self, VolterraError> {
+        if lags == 0 || lags > 64 {
+            return Err(VolterraError::Settings(format!(
+                "--lags {lags}: expected 1 to 64"
+            )));
+        }
+        if !(1..=3).contains(&degree) {
+            return Err(VolterraError::Settings(format!(
+                "--degree {degree}: expected 1, 2 or 3"
+            )));
+        }
+        let terms = terms(lags, degree);
+        let p = terms.len();
+        let mut rows = Vec::new();
+        let mut ys = Vec::new();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (u, y) in runs {
+            for k in 0..u.len().min(y.len()) {
+                if !y[k].is_finite() {
+                    continue;
+                }
+                if let Some(r) = row(u, k, &terms) {
+                    lo = lo.min(u[k]);
+                    hi = hi.max(u[k]);
+                    rows.push(r);
+                    ys.push(y[k]);
+                }
+            }
+        }
+        let n = rows.len();
+        if n < 3 * p {
+            return Err(VolterraError::Data(format!(
+                "{n} usable training samples for {p} kernel values: need at least {}",
+                3 * p
+            )));
+        }
+        let phi = DMatrix::from_fn(n, p, |i, j| rows[i][j]);
+        let yv = DVector::from_vec(ys);
+        // Scale columns to unit RMS; the constant column is left unpenalised by centring.
+        let scale: Vec<f64> = (0..p)
+            .map(|j| (phi.column(j).norm_squared() / n as f64).sqrt().max(1e-300))
+            .collect();
+        let ymean = yv.mean();
+        let cols: Vec<usize> = (1..p).collect();
+        let means: Vec<f64> = cols.iter().map(|&j| phi.column(j).mean()).collect();
+        let x = DMatrix::from_fn(n, cols.len(), |i, c| {
+            (phi[(i, cols[c])] - means[c]) / scale[cols[c]]
+        });
+        let yc = yv.add_scalar(-ymean);
+        let svd = x.clone().svd(true, true);
+        let (uu, s, vt) = (svd.u.unwrap(), svd.singular_values, svd.v_t.unwrap());
+        let uty = uu.transpose() * &yc;
+        let ynorm2 = yc.norm_squared();
+        let mut best = (f64::INFINITY, 0.0);
+        for e in -12..=4 {
+            for m in [1.0, 3.0] {
+                let lam = m * 10f64.powi(e) * n as f64;
+                let mut df = 0.0;
+                let mut fit2 = 0.0;
+                for k in 0..s.len() {
+                    let f = s[k] * s[k] / (s[k] * s[k] + lam);
+                    df += f;
+                    fit2 += (f * uty[k]) * (f * uty[k]) - 2.0 * f * uty[k] * uty[k];
+                }
+                let rss = (ynorm2 + fit2).max(0.0);
+                let gcv = n as f64 * rss / (n as f64 - df).powi(2);
+                if gcv < best.0 {
+                    best = (gcv, lam);
+                }
+            }
+        }
+        let lam = best.1;
+        let z = DVector::from_fn(s.len(), |k, _| s[k] / (s[k] * s[k] + lam) * uty[k]);
+        let beta = vt.transpose() * z;
+        let mut coefficients = vec![0.0; p];
+        let mut c0 = ymean;
+        for (c, &j) in cols.iter().enumerate() {
+            coefficients[j] = beta[c] / scale[j];
+            c0 -= coefficients[j] * means[c];
+        }
+        coefficients[0] = c0;
+        Ok(Self {
+            input: input.to_string(),
+            output: output.to_string(),
+            lags,
+            degree,
+            sample_period_s,
+            terms,
+            coefficients,
+            lambda: lam / n as f64,
+            samples: n,
+            input_range: [lo, hi],
+        })
+    }
+
+    /// The series' output for an input record (NaN where a lag is missing).
+    pub fn predict(&self, u: &[f64]) -> Vec<f64> {
+        (0..u.len())
+            .map(|k| {
+                row(u, k, &self.terms).map_or(f64::NAN, |r| {
+                    r.iter().zip(&self.coefficients).map(|(a, b)| a * b).sum()
+                })
+            })
+            .collect()
+    }
+
+    /// Output and its time derivative for lagged inputs `u[i] = u(t − i·T)` and their rates.
+    pub fn eval_with_rate(&self, u: &[f64], udot: &[f64]) -> (f64, f64) {
+        let (mut y, mut yd) = (0.0, 0.0);
+        for (t, c) in self.terms.iter().zip(&self.coefficients) {
+            let v: f64 = t.iter().map(|&i| u[i]).product();
+            y += c * v;
+            // d/dt of a product of lagged inputs: Σ over factors of (rate × the others).
+            for (a, &i) in t.iter().enumerate() {
+                let others: f64 = t
+                    .iter()
+                    .enumerate()
+                    .filter(|(b, _)| *b != a)
+                    .map(|(_, &j)| u[j])
+                    .product();
+                yd += c * udot[i] * others;
+            }
+        }
+        (y, yd)
+    }
+}
+
+/// RMS error over the measured output's standard deviation, over samples where both are
+/// finite.
+pub fn nrmse(measured: &[f64], estimated: &[f64]) -> f64 {
+    let pairs: Vec<(f64, f64)> = measured
+        .iter()
+        .zip(estimated)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if pairs.len() < 2 {
+        return f64::NAN;
+    }
+    let n = pairs.len() as f64;
+    let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+    let var = pairs.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / n;
+    let mse = pairs.iter().map(|p| (p.0 - p.1).powi(2)).sum::<f64>() / n;
+    (mse / var).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system(u: &[f64]) -> Vec<f64> {
+        (0..u.len())
+            .map(|k| {
+                if k < 2 {
+                    return f64::NAN;
+                }
+                0.1 + 1.5 * u[k] - 0.7 * u[k - 1] + 0.2 * u[k - 2] + 0.8 * u[k] * u[k - 1]
+                    - 0.3 * u[k - 2] * u[k - 2]
+            })
+            .collect()
+    }
+
+    fn input(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|k| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                0.3 * (0.21 * k as f64).sin() + 0.1 * ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+            })
+            .collect()
+    }
+
+    /// A degree-2, 3-lag system is recovered exactly without noise.
+    #[test]
+    fn recovers_a_volterra_system_exactly() {
+        let u = input(600, 3);
+        let y = system(&u);
+        let m = Volterra::fit("u", "y", &[(u.clone(), y.clone())], 3, 2, 1.0 / 30.0).unwrap();
+        assert_eq!(m.terms.len(), 10);
+        let want = [
+            (vec![], 0.1),
+            (vec![0], 1.5),
+            (vec![1], -0.7),
+            (vec![2], 0.2),
+            (vec![0, 1], 0.8),
+            (vec![2, 2], -0.3),
+        ];
+        for (t, c) in m.terms.iter().zip(&m.coefficients) {
+            let w = want.iter().find(|(wt, _)| wt == t).map_or(0.0, |w| w.1);
+            assert!((c - w).abs() < 1e-6, "term {t:?}: {c} vs {w}");
+        }
+        let u2 = input(300, 11);
+        assert!(nrmse(&system(&u2), &m.predict(&u2)) < 1e-6);
+    }
+
+    /// With output noise of 2 % of the output's spread, the kernels are within a few per cent
+    /// and the held-out NRMSE is near the noise floor.
+    #[test]
+    fn recovers_with_noise_within_tolerance() {
+        let u = input(3000, 5);
+        let clean = system(&u);
+        let sd = {
+            let v: Vec<f64> = clean.iter().copied().filter(|x| x.is_finite()).collect();
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        // Uniform noise of RMS 2 % of the output's standard deviation.
+        let mut s = 99u64;
+        let y: Vec<f64> = clean
+            .iter()
+            .map(|c| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                let r = (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+                c + 0.02 * sd * 3f64.sqrt() * r
+            })
+            .collect();
+        let m = Volterra::fit("u", "y", &[(u, y)], 3, 2, 1.0).unwrap();
+        let lin = m.terms.iter().position(|t| t == &vec![0]).unwrap();
+        assert!(
+            (m.coefficients[lin] - 1.5).abs() < 0.05,
+            "{}",
+            m.coefficients[lin]
+        );
+        let u2 = input(500, 17);
+        assert!(nrmse(&system(&u2), &m.predict(&u2)) < 0.05);
+    }
+
+    #[test]
+    fn rate_is_the_derivative() {
+        let m = Volterra {
+            input: "u".into(),
+            output: "y".into(),
+            lags: 2,
+            degree: 2,
+            sample_period_s: 0.1,
+            terms: terms(2, 2),
+            coefficients: vec![0.1, 1.0, -0.5, 0.3, 0.2, -0.4],
+            lambda: 0.0,
+            samples: 0,
+            input_range: [0.0, 0.0],
+        };
+        let f = |t: f64| [t.sin(), (t - 0.1).sin()];
+        let fd = |t: f64| [t.cos(), (t - 0.1).cos()];
+        let (t, h) = (0.7, 1e-6);
+        let (_, rate) = m.eval_with_rate(&f(t), &fd(t));
+        let num = (m.eval_with_rate(&f(t + h), &fd(t)).0 - m.eval_with_rate(&f(t - h), &fd(t)).0)
+            / (2.0 * h);
+        assert!((rate - num).abs() < 1e-8);
+    }
+
+    #[test]
+    fn settings_and_data_errors() {
+        assert!(Volterra::fit("u", "y", &[(vec![0.0; 10], vec![0.0; 10])], 0, 2, 1.0).is_err());
+        assert!(Volterra::fit("u", "y", &[(vec![0.0; 10], vec![0.0; 10])], 3, 5, 1.0).is_err());
+        let e = Volterra::fit("u", "y", &[(vec![0.1; 10], vec![0.0; 10])], 3, 2, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("usable training samples"), "{e}");
+    }
+}
