@@ -223,9 +223,17 @@ impl Default for DragSpec {
 pub struct Tail {
     /// Body-frame x of the tail plate (m), behind O_b and ahead of the fin.
     pub plate_x_m: f64,
-    /// Transmission kind; only `linear` (thesis section 3.6.2) for now.
+    /// Transmission kind: `linear` (thesis section 3.6.2, default) or `volterra` (identified,
+    /// section 5.3, from `volterra_pitch` and `volterra_heave`).
     #[serde(default = "default_transmission")]
     pub transmission: String,
+    /// With `volterra`: the θ_TP → θ_CF series, a volterra.json of `caudal identify volterra`
+    /// (path relative to the design file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volterra_pitch: Option<String>,
+    /// With `volterra`: the θ_TP → h_CF series.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volterra_heave: Option<String>,
     /// Pitch/heave ratio κ = Θ_To/(H_To/L_t), [0, 10].
     pub pitch_heave_ratio: f64,
     /// Phase by which fin pitch leads heave (deg, default 90), [-180, 180].
@@ -348,6 +356,9 @@ pub struct Design {
     /// Markers (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub markers: Option<Markers>,
+    /// The identified transmission, loaded from the `[tail]` volterra files by `parse`.
+    #[serde(skip)]
+    pub volterra: Option<Box<crate::model::caudal_fin::VolterraTransmission>>,
 }
 
 /// Derived planform quantities of a fin, for `caudal inspect`.
@@ -523,12 +534,93 @@ impl Design {
 
     /// Parses and validates design text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &Path) -> Result<Self, DesignError> {
-        let d: Design = toml::from_str(text).map_err(|e| DesignError::Syntax {
+        let mut d: Design = toml::from_str(text).map_err(|e| DesignError::Syntax {
             path: origin.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
+        d.load_volterra(origin)?;
         d.validate(origin)?;
         Ok(d)
+    }
+
+    /// Resolves the `[tail]` volterra paths against the design file's folder (rewriting them
+    /// as absolute paths, so the design can be written out and read back anywhere) and loads
+    /// the series.
+    fn load_volterra(&mut self, origin: &Path) -> Result<(), DesignError> {
+        let c = Checker { path: origin };
+        if self.tail.transmission != "volterra" {
+            return Ok(());
+        }
+        let base = origin.parent().unwrap_or(Path::new("."));
+        let load = |key: &str,
+                    slot: &mut Option<String>,
+                    output: &str|
+         -> Result<crate::model::caudal_fin::VolterraKernel, DesignError> {
+            let Some(p) = slot.clone() else {
+                return Err(c.contradiction(format!("[tail] transmission = \"volterra\" needs `tail.{key}`, a volterra.json from `caudal identify volterra`")));
+            };
+            let path = if Path::new(&p).is_absolute() {
+                PathBuf::from(&p)
+            } else {
+                base.join(&p)
+            };
+            let text = std::fs::read_to_string(&path).map_err(|source| DesignError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            let v: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| DesignError::Syntax {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })?;
+            let model = v.get("model").cloned().unwrap_or(v);
+            let m: crate::data::volterra::Volterra =
+                serde_json::from_value(model).map_err(|e| DesignError::Syntax {
+                    path: path.clone(),
+                    message: format!("not a Volterra series: {e}"),
+                })?;
+            if m.input != "theta_tp_rad" || m.output != output {
+                return Err(c.invalid(
+                    &format!("tail.{key}"),
+                    format!("a series {} -> {}", m.input, m.output),
+                    format!("a series theta_tp_rad -> {output}"),
+                ));
+            }
+            if m.lags > crate::model::caudal_fin::MAX_LAGS
+                || !(m.sample_period_s.is_finite() && m.sample_period_s > 0.0)
+                || m.terms.len() != m.coefficients.len()
+                || m.terms.iter().flatten().any(|&i| i >= m.lags)
+            {
+                return Err(c.invalid(
+                    &format!("tail.{key}"),
+                    path.display(),
+                    format!(
+                        "a consistent series with at most {} lags",
+                        crate::model::caudal_fin::MAX_LAGS
+                    ),
+                ));
+            }
+            *slot = Some(
+                std::fs::canonicalize(&path)
+                    .unwrap_or(path)
+                    .display()
+                    .to_string(),
+            );
+            Ok(m.kernel())
+        };
+        let mut pitch_path = self.tail.volterra_pitch.clone();
+        let mut heave_path = self.tail.volterra_heave.clone();
+        let pitch = load("volterra_pitch", &mut pitch_path, "theta_cf_rad")?;
+        let heave = load("volterra_heave", &mut heave_path, "h_cf_m")?;
+        self.tail.volterra_pitch = pitch_path;
+        self.tail.volterra_heave = heave_path;
+        let x7 = self.markers.as_ref().map(|m| m.body_x_m[6]).ok_or_else(|| c.contradiction("[tail] transmission = \"volterra\" needs [markers] body_x_m: the series give h_CF at marker 7".into()))?;
+        self.volterra = Some(Box::new(crate::model::caudal_fin::VolterraTransmission {
+            pitch,
+            heave,
+            marker7_to_hc_m: self.caudal_fin.hc_x_m - x7,
+        }));
+        Ok(())
     }
 
     /// Writes the design as TOML.
@@ -640,12 +732,15 @@ impl Design {
         let t = &self.tail;
         let tail_end = b.nose_x_m - b.length_m;
         c.range("tail.plate_x_m", t.plate_x_m, tail_end, 0.0)?;
-        if t.transmission != "linear" {
+        if t.transmission != "linear" && t.transmission != "volterra" {
             return Err(c.invalid(
                 "tail.transmission",
                 format!("\"{}\"", t.transmission),
-                "\"linear\"".into(),
+                "\"linear\" or \"volterra\"".into(),
             ));
+        }
+        if t.transmission == "volterra" && self.volterra.is_none() {
+            return Err(c.contradiction("[tail] transmission = \"volterra\": the series are not loaded (read the design with Design::load or parse)".into()));
         }
         c.range("tail.pitch_heave_ratio", t.pitch_heave_ratio, 0.0, 10.0)?;
         c.range("tail.pitch_phase_deg", t.pitch_phase_deg, -180.0, 180.0)?;
@@ -701,13 +796,16 @@ impl Design {
             }
         }
         // The physics must assemble: an apparent mass matrix that is positive definite.
-        if self.swimmer_unchecked().is_none() {
+        let Some(sw) = self.swimmer_unchecked() else {
             return Err(c.contradiction(
                 "the apparent mass matrix (rigid body plus added mass) is not positive definite; \
                  check mass, points and added_mass.scale"
                     .into(),
             ));
-        }
+        };
+        sw.transmission
+            .check(&self.default_inputs().tail, self.tail_length_m())
+            .map_err(|m| c.contradiction(format!("[tail] {m}")))?;
         Ok(())
     }
 
@@ -826,12 +924,15 @@ impl Design {
             oswald: cf.oswald,
             cd0: cf.cd0,
         };
-        let transmission = Transmission::Linear(LinearTransmission::new(
-            self.tail_length_m(),
-            self.tail.pitch_heave_ratio,
-            self.tail.pitch_phase_deg.to_radians(),
-            self.tail.pitch_bias_gain,
-        ));
+        let transmission = match &self.volterra {
+            Some(v) if self.tail.transmission == "volterra" => Transmission::Volterra(v.clone()),
+            _ => Transmission::Linear(LinearTransmission::new(
+                self.tail_length_m(),
+                self.tail.pitch_heave_ratio,
+                self.tail.pitch_phase_deg.to_radians(),
+                self.tail.pitch_bias_gain,
+            )),
+        };
         let pectoral = self.pectoral_fins.as_ref().map(|p| {
             let pf = Self::planform(&p.fin);
             PectoralFins {

@@ -308,6 +308,10 @@ fn run() -> Result<()> {
                 check("bias-deg", b, -80.0, 80.0)?;
                 inputs.tail.bias_rad = b.to_radians();
             }
+            d.swimmer()
+                .transmission
+                .check(&inputs.tail, d.tail_length_m())
+                .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
             check("duration-s", duration_s, 1e-3, 1e5)?;
             check("dt-s", dt_s, 1e-6, 0.1)?;
             check("frame-rate-hz", frame_rate_hz, 0.1, 1e4)?;

@@ -154,3 +154,57 @@ fn markers_give_the_recorded_kinematics() {
         }
     }
 }
+
+/// Frames to kinematics in one go (`caudal track --from-frames`): as close to the truth as from
+/// the recorded blobs.
+#[test]
+fn frames_to_kinematics_end_to_end() {
+    let o = caudal::data::track::track_run(&frames_run(), true, &TrackSettings::default()).unwrap();
+    assert!(o.from_frames);
+    let e = o.against_recorded.clone().unwrap();
+    eprintln!("from frames: {e:?}");
+    for (name, rms) in e {
+        let tol = if name.starts_with("theta") {
+            0.08
+        } else if name == "psi_rad" {
+            0.02
+        } else {
+            2e-3
+        };
+        assert!(rms < tol, "{name}: {rms}");
+    }
+    assert!(o.plot_png().unwrap().starts_with(b"\x89PNG"));
+}
+
+/// A frame in which Otsu finds no marker is a clear error naming the frame.
+#[test]
+fn a_frame_without_markers_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = frames_run();
+    for f in ["run.toml", "camera.toml"] {
+        std::fs::copy(src.join(f), dir.path().join(f)).unwrap();
+    }
+    std::fs::create_dir(dir.path().join("frames")).unwrap();
+    std::fs::copy(
+        src.join("frames/000000.png"),
+        dir.path().join("frames/000000.png"),
+    )
+    .unwrap();
+    let black = image::GrayImage::new(640, 480);
+    black.save(dir.path().join("frames/000001.png")).unwrap();
+    let e = caudal::data::track::track_run(dir.path(), true, &TrackSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("000001.png") && e.contains("no markers"), "{e}");
+    // And without the marker stations, tracking says what it needs.
+    let meta = std::fs::read_to_string(dir.path().join("run.toml")).unwrap();
+    let cut = meta.replace(
+        "[markers]\nbody_x_m = [0.095, 0.040, 0.000, -0.030, -0.060, -0.090, -0.125, -0.150]\n",
+        "",
+    );
+    std::fs::write(dir.path().join("run.toml"), cut).unwrap();
+    let e = caudal::data::track::track_run(dir.path(), true, &TrackSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("markers.body_x_m"), "{e}");
+}

@@ -26,6 +26,9 @@ pub enum GpuError {
     /// The batch does not fit the device's limits.
     #[error("GPU limits: {0}")]
     Limits(String),
+    /// A feature the kernel does not have.
+    #[error("GPU: {0}")]
+    Unsupported(String),
     /// Mapping or polling failed.
     #[error("GPU readback: {0}")]
     Readback(String),
@@ -109,6 +112,16 @@ impl GpuRunner {
         let n = jobs.len();
         if n == 0 {
             return Ok(Vec::new());
+        }
+        if let Some(k) = jobs.iter().position(|j| {
+            !matches!(
+                j.swimmer.transmission,
+                crate::model::caudal_fin::Transmission::Linear(_)
+            )
+        }) {
+            return Err(GpuError::Unsupported(format!(
+                "instance {k} has an identified (Volterra) transmission; the GPU kernel has the linear one only: use --backend cpu"
+            )));
         }
         let steps = cfg.steps();
         let windows: Vec<Windows> = jobs

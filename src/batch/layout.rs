@@ -123,7 +123,13 @@ impl Params {
         let flat3 =
             |m: &[[f64; 3]; 3]| -> [f32; 9] { std::array::from_fn(|k| m[k / 3][k % 3] as f32) };
         let c = &sw.caudal_fin;
-        let crate::model::caudal_fin::Transmission::Linear(t) = sw.transmission;
+        let t = match &sw.transmission {
+            crate::model::caudal_fin::Transmission::Linear(t) => *t,
+            // The GPU runner refuses these before lowering (GpuRunner::run).
+            crate::model::caudal_fin::Transmission::Volterra(_) => {
+                crate::model::caudal_fin::LinearTransmission::new(f64::NAN, f64::NAN, 0.0, f64::NAN)
+            }
+        };
         let (has_pectoral, pectoral) = match &sw.pectoral_fins {
             Some(p) => (
                 1,

@@ -206,24 +206,14 @@ impl Volterra {
             .collect()
     }
 
-    /// Output and its time derivative for lagged inputs `u[i] = u(t − i·T)` and their rates.
-    pub fn eval_with_rate(&self, u: &[f64], udot: &[f64]) -> (f64, f64) {
-        let (mut y, mut yd) = (0.0, 0.0);
-        for (t, c) in self.terms.iter().zip(&self.coefficients) {
-            let v: f64 = t.iter().map(|&i| u[i]).product();
-            y += c * v;
-            // d/dt of a product of lagged inputs: Σ over factors of (rate × the others).
-            for (a, &i) in t.iter().enumerate() {
-                let others: f64 = t
-                    .iter()
-                    .enumerate()
-                    .filter(|(b, _)| *b != a)
-                    .map(|(_, &j)| u[j])
-                    .product();
-                yd += c * udot[i] * others;
-            }
+    /// The kernel for the simulator's identified transmission.
+    pub fn kernel(&self) -> crate::model::caudal_fin::VolterraKernel {
+        crate::model::caudal_fin::VolterraKernel {
+            lags: self.lags,
+            sample_period_s: self.sample_period_s,
+            terms: self.terms.clone(),
+            coefficients: self.coefficients.clone(),
         }
-        (y, yd)
     }
 }
 
@@ -348,8 +338,9 @@ mod tests {
         let f = |t: f64| [t.sin(), (t - 0.1).sin()];
         let fd = |t: f64| [t.cos(), (t - 0.1).cos()];
         let (t, h) = (0.7, 1e-6);
-        let (_, rate) = m.eval_with_rate(&f(t), &fd(t));
-        let num = (m.eval_with_rate(&f(t + h), &fd(t)).0 - m.eval_with_rate(&f(t - h), &fd(t)).0)
+        let k = m.kernel();
+        let (_, rate) = k.eval_with_rate(&f(t), &fd(t));
+        let num = (k.eval_with_rate(&f(t + h), &fd(t)).0 - k.eval_with_rate(&f(t - h), &fd(t)).0)
             / (2.0 * h);
         assert!((rate - num).abs() < 1e-8);
     }

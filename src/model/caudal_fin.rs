@@ -95,12 +95,71 @@ impl LinearTransmission {
     }
 }
 
-/// Turns tail plate motion into caudal fin heave and pitch; swappable (a later issue adds the
-/// identified Volterra transmission).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A finite Volterra series from the tail plate angle (thesis section 5.3), as identified by
+/// `data::volterra`: ŷ(t) = Σ_terms c·Π u(t − i·T) over the term's lags i.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VolterraKernel {
+    /// Memory (lags 0..lags−1), at most [`MAX_LAGS`].
+    pub lags: usize,
+    /// Sample period T (s).
+    pub sample_period_s: f64,
+    /// Each term's lag indices (empty: the constant).
+    pub terms: Vec<Vec<usize>>,
+    /// Each term's coefficient.
+    pub coefficients: Vec<f64>,
+}
+
+/// The longest memory a Volterra transmission may have.
+pub const MAX_LAGS: usize = 64;
+
+impl VolterraKernel {
+    /// Output and its rate for lagged inputs `u[i] = u(t − i·T)` and their rates.
+    #[inline]
+    pub fn eval_with_rate(&self, u: &[f64], udot: &[f64]) -> (f64, f64) {
+        let (mut y, mut yd) = (0.0, 0.0);
+        for (t, c) in self.terms.iter().zip(&self.coefficients) {
+            let mut v = 1.0;
+            for &i in t {
+                v *= u[i];
+            }
+            y += c * v;
+            for (a, &i) in t.iter().enumerate() {
+                let mut others = 1.0;
+                for (b, &j) in t.iter().enumerate() {
+                    if b != a {
+                        others *= u[j];
+                    }
+                }
+                yd += c * udot[i] * others;
+            }
+        }
+        (y, yd)
+    }
+}
+
+/// The identified transmission: Volterra series from the tail plate angle θ_TP to the fin's
+/// pitch θ_CF and to its lateral displacement at marker 7, h_CF; the heave at the fin's
+/// hydrodynamic centre follows along the rigid fin, h_T = h_CF + d·sin θ_CF with d the
+/// hydrodynamic centre's x minus marker 7's. Under a constant command the tail plate angle at
+/// the lags is known exactly from the phase, θ_TP(t − iT) = A·sin(φ − ωiT) + B, so the series
+/// needs no stored history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VolterraTransmission {
+    /// θ_TP → θ_CF.
+    pub pitch: VolterraKernel,
+    /// θ_TP → h_CF (marker 7).
+    pub heave: VolterraKernel,
+    /// d = x_T − x_7 (m).
+    pub marker7_to_hc_m: f64,
+}
+
+/// Turns tail plate motion into caudal fin heave and pitch; swappable.
+#[derive(Debug, Clone, PartialEq)]
 pub enum Transmission {
     /// Section 3.6.2.
     Linear(LinearTransmission),
+    /// Identified from recorded runs (section 5.3).
+    Volterra(Box<VolterraTransmission>),
 }
 
 impl Transmission {
@@ -123,14 +182,73 @@ impl Transmission {
                         + t.pitch_bias_gain * cmd.bias_rad,
                 }
             }
+            Transmission::Volterra(v) => {
+                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                let n = v.pitch.lags.max(v.heave.lags).min(MAX_LAGS);
+                let (mut u, mut ud) = ([0.0; MAX_LAGS], [0.0; MAX_LAGS]);
+                for i in 0..n {
+                    let (s, c) = (phase - omega * i as f64 * v.pitch.sample_period_s).sin_cos();
+                    u[i] = cmd.amp_rad * s + cmd.bias_rad;
+                    ud[i] = cmd.amp_rad * omega * c;
+                }
+                let (theta, theta_dot) = v.pitch.eval_with_rate(&u, &ud);
+                let (h7, h7_dot) = v.heave.eval_with_rate(&u, &ud);
+                let (st, ct) = theta.sin_cos();
+                FinMotion {
+                    theta_tp: u[0],
+                    h: h7 + v.marker7_to_hc_m * st,
+                    h_dot: h7_dot + v.marker7_to_hc_m * ct * theta_dot,
+                    theta,
+                }
+            }
         }
     }
 
-    /// Heave amplitude H_To (m) for a tail plate amplitude `amp_rad`.
+    /// Heave amplitude H_To (m) for a tail plate amplitude `amp_rad` (for an identified
+    /// transmission, half the peak-to-peak heave over a cycle of 1 Hz and no bias).
     pub fn heave_amplitude_m(&self, amp_rad: f64) -> f64 {
         match self {
             Transmission::Linear(t) => t.tail_length_m * amp_rad.abs(),
+            Transmission::Volterra(_) => {
+                let cmd = TailCommand {
+                    freq_hz: 1.0,
+                    amp_rad,
+                    bias_rad: 0.0,
+                };
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for k in 0..256 {
+                    let h = self
+                        .motion(&cmd, std::f64::consts::TAU * k as f64 / 256.0)
+                        .h;
+                    lo = lo.min(h);
+                    hi = hi.max(h);
+                }
+                0.5 * (hi - lo)
+            }
         }
+    }
+
+    /// For an identified transmission, checks that the fin's motion under `cmd` stays
+    /// physical (|θ_CF| ≤ 80°, |h| ≤ `tail_length_m`) over a cycle: a Volterra series has
+    /// finite memory, so it cannot go unstable, but its polynomial can run away outside the
+    /// amplitudes it was fitted on. The linear transmission always passes.
+    pub fn check(&self, cmd: &TailCommand, tail_length_m: f64) -> Result<(), String> {
+        if let Transmission::Volterra(_) = self {
+            for k in 0..256 {
+                let m = self.motion(cmd, std::f64::consts::TAU * k as f64 / 256.0);
+                if !(m.theta.abs() <= 80f64.to_radians() && m.h.abs() <= tail_length_m) {
+                    return Err(format!(
+                        "the identified transmission gives fin pitch {:.1}° and heave {:.4} m at tail plate amplitude {:.1}° and bias {:.1}° (limits 80° and the tail length {:.4} m): the series extrapolates beyond its training data; refit on runs that cover this command, or use fewer lags or a lower degree",
+                        m.theta.to_degrees(),
+                        m.h,
+                        cmd.amp_rad.to_degrees(),
+                        cmd.bias_rad.to_degrees(),
+                        tail_length_m
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -1,0 +1,128 @@
+//! The identified (Volterra) tail transmission: fitted on the open example runs, plugged into
+//! the simulator through a design file, and checked for stability and extrapolation.
+
+use caudal::data::run::{Run, collection};
+use caudal::data::volterra::{Volterra, nrmse};
+use caudal::design::Design;
+use caudal::model::swimmer::Mode;
+use caudal::simulate::{SimConfig, rest_state, simulate, summarize};
+use std::path::Path;
+
+fn runs() -> Vec<Run> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
+    collection(&dir)
+        .unwrap()
+        .iter()
+        .map(|d| Run::load(d).unwrap())
+        .collect()
+}
+
+fn fit(runs: &[Run], output: &str) -> Volterra {
+    let pairs: Vec<(Vec<f64>, Vec<f64>)> = runs[..2]
+        .iter()
+        .map(|r| {
+            (
+                r.kinematics.column("theta_tp_rad").unwrap().to_vec(),
+                r.kinematics.column(output).unwrap().to_vec(),
+            )
+        })
+        .collect();
+    Volterra::fit(
+        "theta_tp_rad",
+        output,
+        &pairs,
+        3,
+        2,
+        1.0 / runs[0].meta.frame_rate_hz,
+    )
+    .unwrap()
+}
+
+/// Fitted on runs 1-2, the series predict run 3's fin motion far better than its mean (the
+/// thesis' figures 5-11 and 5-12 relationships).
+#[test]
+fn kernels_predict_a_held_out_run() {
+    let r = runs();
+    for (output, limit) in [("theta_cf_rad", 0.35), ("h_cf_m", 0.15)] {
+        let m = fit(&r, output);
+        let u = r[2].kinematics.column("theta_tp_rad").unwrap();
+        let e = nrmse(r[2].kinematics.column(output).unwrap(), &m.predict(u));
+        eprintln!("{output}: held-out NRMSE {e:.4}");
+        assert!(e < limit, "{output}: NRMSE {e}");
+    }
+}
+
+fn volterra_design(dir: &Path) -> String {
+    let r = runs();
+    for (name, output) in [("pitch.json", "theta_cf_rad"), ("heave.json", "h_cf_m")] {
+        let m = fit(&r, output);
+        std::fs::write(
+            dir.join(name),
+            serde_json::to_string(&serde_json::json!({ "model": m })).unwrap(),
+        )
+        .unwrap();
+    }
+    caudal::design::MCMASTERCARP_TOML.replace(
+        "transmission = \"linear\"",
+        "transmission = \"volterra\"\nvolterra_pitch = \"pitch.json\"\nvolterra_heave = \"heave.json\"",
+    )
+}
+
+/// A swimmer driven through its measured transmission stays stable over 30 s and swims.
+#[test]
+fn identified_transmission_swims_stably() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = volterra_design(dir.path());
+    std::fs::write(dir.path().join("fitted.toml"), &text).unwrap();
+    let d = Design::load(&dir.path().join("fitted.toml")).unwrap();
+    let sw = d.swimmer();
+    assert!(matches!(
+        sw.transmission,
+        caudal::model::caudal_fin::Transmission::Volterra(_)
+    ));
+    let mut inputs = d.default_inputs();
+    inputs.tail.amp_rad = 0.28; // the example runs' amplitude
+    for mode in [Mode::Planar, Mode::SixDof] {
+        let cfg = SimConfig {
+            duration_s: 30.0,
+            dt_s: 0.002,
+            frame_rate_hz: 30.0,
+            mode,
+            inputs,
+            initial: rest_state(),
+        };
+        let tr = simulate(&sw, &cfg);
+        assert!(tr.failure.is_none(), "{mode:?}: {:?}", tr.failure);
+        let s = summarize(&d, &sw, &cfg, &tr);
+        assert!(
+            s.steady && s.steady_surge_speed_m_s > 0.02,
+            "{mode:?}: {s:?}"
+        );
+        eprintln!(
+            "{mode:?}: {:.4} m/s through the identified transmission",
+            s.steady_surge_speed_m_s
+        );
+    }
+    // The design, written out, reads back from anywhere (paths are made absolute).
+    let again = Design::parse(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();
+    assert_eq!(again.volterra, d.volterra);
+}
+
+/// Far outside its training amplitudes the series' polynomial runs away: the design (or the
+/// command) is refused with a clear message rather than simulated.
+#[test]
+fn extrapolating_kernel_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = volterra_design(dir.path()).replace("amp_deg = 18.27", "amp_deg = 75.0");
+    std::fs::write(dir.path().join("far.toml"), &text).unwrap();
+    let e = Design::load(&dir.path().join("far.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("far.toml") && e.contains("extrapolates"), "{e}");
+    let missing = caudal::design::MCMASTERCARP_TOML
+        .replace("transmission = \"linear\"", "transmission = \"volterra\"");
+    let e = Design::parse(&missing, Path::new("m.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tail.volterra_pitch"), "{e}");
+}
