@@ -115,6 +115,51 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Simulate a recorded run from its recorded initial state, driven by its recorded fin
+    /// motion, tail plate motion or commands; writes the simulated run, an overlay plot of
+    /// recorded against simulated x, y, ψ, u, v, r (thesis fig. 5-16) and the NRMSE per channel.
+    Replay {
+        /// The recorded run.
+        run: PathBuf,
+        /// Design file. Default: the built-in McMasterCarp.
+        #[arg(long)]
+        design: Option<PathBuf>,
+        /// fin, tail-plate (through the design's identified transmission) or commands.
+        #[arg(long, default_value = "fin")]
+        drive: String,
+        /// All six degrees of freedom (default: planar, as in the tank).
+        #[arg(long)]
+        six_dof: bool,
+        /// Output directory. Default: results/replay-<run name>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Fit hydrodynamic coefficients to recorded runs: equation error as a bounded least squares
+    /// (Clarabel QP), then output error over whole training runs; reports NRMSE per channel on
+    /// training and held-out runs and writes the fitted design and fit.json.
+    Fit {
+        /// A collection of runs.
+        collection: PathBuf,
+        /// The starting design. Default: the built-in McMasterCarp.
+        #[arg(long)]
+        design: Option<PathBuf>,
+        /// Runs to fit on (names); default: all but the test runs.
+        #[arg(long, num_args = 1..)]
+        train: Vec<String>,
+        /// Runs to hold out (names); default: the last run.
+        #[arg(long, num_args = 1..)]
+        test: Vec<String>,
+        /// Coefficients to fit (comma-separated); default: axial and lateral drag, added-mass
+        /// scale in surge, sway and yaw, caudal fin lift-slope scale, pectoral fin drag.
+        #[arg(long, value_delimiter = ',')]
+        free: Vec<String>,
+        /// Output-error iterations per start (0 skips the stage).
+        #[arg(long, default_value_t = 60)]
+        max_iter: usize,
+        /// The fitted design file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Identify the tail's kinematic response from recorded runs.
     #[command(subcommand)]
     Identify(Identify),
@@ -729,6 +774,337 @@ fn run() -> Result<()> {
                 out,
                 "  wrote {}/{{volterra.json, volterra.png}}",
                 dir.display()
+            )?;
+        }
+        Command::Replay {
+            run,
+            design,
+            drive,
+            six_dof,
+            out: out_dir,
+        } => {
+            use caudal::data::replay::{self, Drive, Recording};
+            let d = load_design(&design)?;
+            let drive_k = Drive::parse(&drive).with_context(|| {
+                format!("--drive {drive}: expected fin, tail-plate or commands")
+            })?;
+            let r = caudal::data::run::Run::load(&run)?;
+            let rec = Recording::from_run(
+                &r,
+                caudal::data::savgol::SavGol {
+                    window: 7,
+                    order: 3,
+                },
+                caudal::data::savgol::SavGol {
+                    window: 11,
+                    order: 3,
+                },
+            )?;
+            let sw = d.swimmer();
+            let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
+            let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
+            let steps = ((rec.period_s / 0.002).ceil() as usize).max(1);
+            let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
+            let e = rp.nrmse(&rec);
+            let dir =
+                out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
+            let png = replay::overlay_png(
+                &format!(
+                    "{}: recorded and replayed ({} drive, design {})",
+                    r.meta.name, drive, d.name
+                ),
+                &rec,
+                &[("simulated", &rp)],
+            )?;
+            let mut meta = r.meta.clone();
+            meta.name = format!("{}-replay", r.meta.name);
+            meta.design = Some(d.name.clone());
+            meta.notes = Some(format!(
+                "replay of {} by caudal {} ({drive} drive)",
+                r.meta.name,
+                env!("CARGO_PKG_VERSION")
+            ));
+            let json = serde_json::json!({
+                "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" },
+                "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
+                "failure": rp.failure,
+            });
+            let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+            files.insert("run.toml", meta.to_toml().into_bytes());
+            files.insert(
+                "kinematics.csv",
+                replay::kinematics(&rp, &rec, &sw, &inputs)
+                    .to_csv()
+                    .into_bytes(),
+            );
+            files.insert("overlay.png", png);
+            files.insert(
+                "replay.json",
+                (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+            );
+            write_dir_atomically(&dir, &files)
+                .with_context(|| format!("writing {}", dir.display()))?;
+            writeln!(
+                out,
+                "replayed {} with {} ({drive} drive, {}): NRMSE per channel",
+                r.meta.name,
+                d.name,
+                if six_dof { "6-DOF" } else { "planar" }
+            )?;
+            for (c, v) in replay::CHANNELS.iter().zip(e) {
+                writeln!(out, "  {c:<4} {v:.3}")?;
+            }
+            if let Some(f) = &rp.failure {
+                writeln!(out, "  STOPPED EARLY {f}")?;
+            }
+            writeln!(
+                out,
+                "  wrote {}/{{run.toml, kinematics.csv, overlay.png, replay.json}}",
+                dir.display()
+            )?;
+        }
+        Command::Fit {
+            collection,
+            design,
+            train,
+            test,
+            free,
+            max_iter,
+            out: out_path,
+        } => {
+            use caudal::data::fit;
+            use caudal::data::replay::Recording;
+            let started = std::time::Instant::now();
+            let d = load_design(&design)?;
+            let sg = (
+                caudal::data::savgol::SavGol {
+                    window: 7,
+                    order: 3,
+                },
+                caudal::data::savgol::SavGol {
+                    window: 11,
+                    order: 3,
+                },
+            );
+            let mut recs = Vec::new();
+            for dir in caudal::data::run::collection(&collection)? {
+                let run = caudal::data::run::Run::load(&dir)?;
+                let name = dir
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or(run.meta.name.clone());
+                let mut rec = Recording::from_run(&run, sg.0, sg.1)?;
+                rec.name = name;
+                recs.push(rec);
+            }
+            for n in train.iter().chain(&test) {
+                if !recs.iter().any(|r| &r.name == n) {
+                    bail!("run `{n}` is not in {}", collection.display());
+                }
+            }
+            let test_names: Vec<String> = if test.is_empty() {
+                if recs.len() < 2 {
+                    bail!(
+                        "{}: a fit needs at least two runs (one held out); give --test to choose",
+                        collection.display()
+                    );
+                }
+                vec![recs[recs.len() - 1].name.clone()]
+            } else {
+                test
+            };
+            let (held, fit_recs): (Vec<Recording>, Vec<Recording>) =
+                recs.into_iter().partition(|r| test_names.contains(&r.name));
+            let fit_recs: Vec<Recording> = fit_recs
+                .into_iter()
+                .filter(|r| train.is_empty() || train.contains(&r.name))
+                .collect();
+            let free: Vec<String> = if free.is_empty() {
+                fit::DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
+            } else {
+                free
+            };
+            let pb = fit::Problem::new(&d, &free, &fit_recs)?;
+            let qp = fit::equation_error(&pb)?;
+            let mask: Vec<bool> = pb
+                .free
+                .iter()
+                .map(|c| qp.free[c.name].identifiable)
+                .collect();
+            let (oe_theta, oe_cost, iters) = if max_iter > 0 {
+                fit::output_error(&pb, &qp.theta, &mask, max_iter)
+            } else {
+                (qp.theta.clone(), f64::NAN, 0)
+            };
+            let designs = [
+                ("nominal", d.clone()),
+                ("qp", pb.design_with(&qp.theta)),
+                ("output_error", pb.design_with(&oe_theta)),
+            ];
+            let mut train_r = BTreeMap::new();
+            let mut held_r = BTreeMap::new();
+            for (name, dd) in &designs {
+                train_r.insert(name.to_string(), fit::report(dd, &fit_recs));
+                held_r.insert(name.to_string(), fit::report(dd, &held));
+            }
+            let fitted = &designs[2].1;
+            let mut free_json = serde_json::Map::new();
+            for (c, v) in pb.free.iter().zip(&oe_theta) {
+                let e = &qp.free[c.name];
+                free_json.insert(c.name.to_string(), serde_json::json!({"value": v, "qp_value": e.value, "lower": c.lower, "upper": c.upper, "std": e.std, "identifiable": e.identifiable, "at_bound": e.at_bound, "vif": e.vif, "note": e.note}));
+            }
+            let wall = started.elapsed().as_secs_f64();
+            // NRMSE per channel averaged over runs, for the top-level report.
+            let mean = |m: &BTreeMap<String, BTreeMap<String, f64>>| -> BTreeMap<String, f64> {
+                caudal::data::replay::CHANNELS
+                    .iter()
+                    .map(|c| {
+                        (
+                            c.to_string(),
+                            m.values().map(|r| r[*c]).sum::<f64>() / m.len().max(1) as f64,
+                        )
+                    })
+                    .collect()
+            };
+            let json = serde_json::json!({
+                "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
+                "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
+                "output_error": {"cost": oe_cost, "iterations": iters},
+                "train_runs": fit_recs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
+                "heldout_runs": held.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
+                "train": train_r.iter().map(|(k, v)| (k.clone(), mean(v))).collect::<BTreeMap<_, _>>(),
+                "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean(v))).collect::<BTreeMap<_, _>>(),
+                "per_run": {"train": train_r, "heldout": held_r},
+                "wall_s": wall,
+            });
+            let dir = out_path
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("."));
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let stem = out_path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or("fitted".into());
+            let mut fitted_design = fitted.clone();
+            fitted_design.name = format!("{}-fitted", d.name);
+            let plot = if let Some(h) = held.first() {
+                let sims: Vec<(String, caudal::data::replay::Replayed)> = designs
+                    .iter()
+                    .filter(|(n, _)| *n != "qp")
+                    .map(|(n, dd)| {
+                        let sw = dd.swimmer();
+                        let (s, inp) = caudal::data::replay::prepare(
+                            &sw,
+                            h,
+                            caudal::data::replay::Drive::Fin,
+                            dd.caudal_fin.hc_x_m,
+                        )
+                        .expect("prepared above");
+                        (
+                            n.to_string(),
+                            caudal::data::replay::replay(
+                                &s,
+                                &inp,
+                                h,
+                                Mode::Planar,
+                                fit::steps_per_frame(h),
+                            ),
+                        )
+                    })
+                    .collect();
+                let refs: Vec<(&str, &caudal::data::replay::Replayed)> =
+                    sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
+                Some(caudal::data::replay::overlay_png(
+                    &format!(
+                        "held-out {}: recorded, nominal and fitted (fig. 5-16)",
+                        h.name
+                    ),
+                    h,
+                    &refs,
+                )?)
+            } else {
+                None
+            };
+            // Write all three, each through a temporary name renamed into place.
+            let write = |name: String, bytes: &[u8]| -> Result<()> {
+                let p = dir.join(&name);
+                let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+                std::fs::write(&tmp, bytes)
+                    .with_context(|| format!("writing {}", tmp.display()))?;
+                std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
+                Ok(())
+            };
+            write(
+                out_path
+                    .file_name()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or("fitted.toml".into()),
+                format!(
+                    "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
+                    collection.display(),
+                    fitted_design.to_toml()
+                )
+                .as_bytes(),
+            )?;
+            write(
+                format!("{stem}.fit.json"),
+                (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+            )?;
+            if let Some(png) = plot {
+                write(format!("{stem}.heldout.png"), &png)?;
+            }
+            writeln!(
+                out,
+                "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
+                d.name,
+                fit_recs
+                    .iter()
+                    .map(|r| r.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                qp.equations,
+                qp.status,
+                iters,
+                wall
+            )?;
+            for (c, v) in pb.free.iter().zip(&oe_theta) {
+                let e = &qp.free[c.name];
+                writeln!(
+                    out,
+                    "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
+                    c.name,
+                    v,
+                    e.value,
+                    e.std,
+                    e.note.as_ref().map_or(String::new(), |n| format!("  {n}"))
+                )?;
+            }
+            writeln!(
+                out,
+                "  held-out NRMSE ({}):   u      v      r      psi    x      y",
+                held.iter()
+                    .map(|r| r.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )?;
+            for (name, _) in &designs {
+                let m = mean(&held_r[*name]);
+                writeln!(
+                    out,
+                    "    {name:<14} {}",
+                    caudal::data::replay::CHANNELS
+                        .iter()
+                        .map(|c| format!("{:>6.3}", m[*c]))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                )?;
+            }
+            writeln!(
+                out,
+                "  wrote {} and {stem}.fit.json, {stem}.heldout.png beside it",
+                out_path.display()
             )?;
         }
         Command::Merge { dirs, out: out_dir } => {

@@ -120,7 +120,7 @@ impl GpuRunner {
             )
         }) {
             return Err(GpuError::Unsupported(format!(
-                "instance {k} has an identified (Volterra) transmission; the GPU kernel has the linear one only: use --backend cpu"
+                "instance {k} has an identified or recorded transmission; the GPU kernel has the linear one only: use --backend cpu"
             )));
         }
         let steps = cfg.steps();

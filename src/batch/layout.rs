@@ -126,7 +126,8 @@ impl Params {
         let t = match &sw.transmission {
             crate::model::caudal_fin::Transmission::Linear(t) => *t,
             // The GPU runner refuses these before lowering (GpuRunner::run).
-            crate::model::caudal_fin::Transmission::Volterra(_) => {
+            crate::model::caudal_fin::Transmission::Volterra(_)
+            | crate::model::caudal_fin::Transmission::Recorded(_) => {
                 crate::model::caudal_fin::LinearTransmission::new(f64::NAN, f64::NAN, 0.0, f64::NAN)
             }
         };

@@ -153,6 +153,52 @@ pub struct VolterraTransmission {
     pub marker7_to_hc_m: f64,
 }
 
+/// A recorded caudal fin motion, sampled at a fixed period, for replaying a run: the fin is
+/// driven by what it did in the tank. Between samples it is interpolated by cubic Hermite
+/// (Catmull-Rom) pieces, which also give the heave rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedFin {
+    /// Sample period (s).
+    pub period_s: f64,
+    /// Tail plate angle θ_TP per sample (rad), reported but not used for the loads.
+    pub theta_tp: Vec<f64>,
+    /// Fin pitch θ_T per sample (rad).
+    pub theta: Vec<f64>,
+    /// Heave of the hydrodynamic centre h_T per sample (m).
+    pub h: Vec<f64>,
+}
+
+fn catmull_rom(v: &[f64], period: f64, t: f64) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    if n == 1 {
+        return (v[0], 0.0);
+    }
+    let x = (t / period).clamp(0.0, (n - 1) as f64);
+    let i = (x.floor() as usize).min(n - 2);
+    let f = x - i as f64;
+    let p = |k: i64| v[k.clamp(0, n as i64 - 1) as usize];
+    let (p0, p1, p2, p3) = (
+        p(i as i64 - 1),
+        p(i as i64),
+        p(i as i64 + 1),
+        p(i as i64 + 2),
+    );
+    let (m1, m2) = (0.5 * (p2 - p0), 0.5 * (p3 - p1));
+    let (f2, f3) = (f * f, f * f * f);
+    let value = (2.0 * f3 - 3.0 * f2 + 1.0) * p1
+        + (f3 - 2.0 * f2 + f) * m1
+        + (-2.0 * f3 + 3.0 * f2) * p2
+        + (f3 - f2) * m2;
+    let d = (6.0 * f2 - 6.0 * f) * p1
+        + (3.0 * f2 - 4.0 * f + 1.0) * m1
+        + (-6.0 * f2 + 6.0 * f) * p2
+        + (3.0 * f2 - 2.0 * f) * m2;
+    (value, d / period)
+}
+
 /// Turns tail plate motion into caudal fin heave and pitch; swappable.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Transmission {
@@ -160,6 +206,9 @@ pub enum Transmission {
     Linear(LinearTransmission),
     /// Identified from recorded runs (section 5.3).
     Volterra(Box<VolterraTransmission>),
+    /// A recorded fin motion (replay). The tail phase state carries the time since the first
+    /// sample: run it with a tail frequency of 1/(2π) Hz, so that φ̇ = 1.
+    Recorded(Box<RecordedFin>),
 }
 
 impl Transmission {
@@ -180,6 +229,17 @@ impl Transmission {
                         * cmd.amp_rad
                         * (s * t.pitch_phase_cos + c * t.pitch_phase_sin)
                         + t.pitch_bias_gain * cmd.bias_rad,
+                }
+            }
+            Transmission::Recorded(r) => {
+                let (theta, _) = catmull_rom(&r.theta, r.period_s, phase);
+                let (h, h_dot) = catmull_rom(&r.h, r.period_s, phase);
+                let (theta_tp, _) = catmull_rom(&r.theta_tp, r.period_s, phase);
+                FinMotion {
+                    theta_tp,
+                    h,
+                    h_dot,
+                    theta,
                 }
             }
             Transmission::Volterra(v) => {
@@ -209,6 +269,14 @@ impl Transmission {
     pub fn heave_amplitude_m(&self, amp_rad: f64) -> f64 {
         match self {
             Transmission::Linear(t) => t.tail_length_m * amp_rad.abs(),
+            Transmission::Recorded(r) => {
+                let (lo, hi) =
+                    r.h.iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                            (a.min(x), b.max(x))
+                        });
+                0.5 * (hi - lo)
+            }
             Transmission::Volterra(_) => {
                 let cmd = TailCommand {
                     freq_hz: 1.0,
@@ -395,6 +463,28 @@ mod tests {
         }
         assert!(fx > 0.0, "mean thrust {fx}");
         assert!(fy.abs() < 1e-9 * fx.abs().max(1.0), "mean side force {fy}");
+    }
+
+    /// The recorded fin is interpolated through its samples, with the heave rate.
+    #[test]
+    fn recorded_fin_interpolates() {
+        let period = 0.1;
+        let h: Vec<f64> = (0..40).map(|k| (0.5 * k as f64 * period).sin()).collect();
+        let t = Transmission::Recorded(Box::new(RecordedFin {
+            period_s: period,
+            theta_tp: vec![0.0; 40],
+            theta: h.clone(),
+            h,
+        }));
+        let cmd = TailCommand {
+            freq_hz: 1.0 / std::f64::consts::TAU,
+            amp_rad: 0.0,
+            bias_rad: 0.0,
+        };
+        let m = t.motion(&cmd, 1.23);
+        assert!((m.h - (0.5f64 * 1.23).sin()).abs() < 1e-4);
+        assert!((m.h_dot - 0.5 * (0.5f64 * 1.23).cos()).abs() < 2e-3);
+        assert_relative_eq!(t.motion(&cmd, 2.0).h, (1.0f64).sin(), max_relative = 1e-12);
     }
 
     #[test]

@@ -1,0 +1,422 @@
+//! Replaying a recorded run in the model: from the recorded initial state, driven by the
+//! recorded caudal fin motion, by the recorded tail plate motion through the design's
+//! identified transmission, or by the recorded commands; and the per-channel NRMSE between
+//! the recording and the simulation (thesis figure 5-16). This is how a user sees the gap,
+//! and what the fit's output-error stage minimises.
+
+use super::run::{Kinematics, Run};
+use super::savgol::SavGol;
+use super::spline::fill_gaps;
+use super::volterra::nrmse;
+use crate::model::caudal_fin::{RecordedFin, TailCommand, Transmission};
+use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, Swimmer, idx};
+
+/// What drives the replayed swimmer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    /// The recorded caudal fin pitch and heave.
+    Fin,
+    /// The recorded tail plate angle through the design's identified (Volterra) transmission.
+    TailPlate,
+    /// The recorded pilot commands through the design's transmission.
+    Commands,
+}
+
+impl Drive {
+    /// From `fin`, `tail-plate` or `commands`.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "fin" => Drive::Fin,
+            "tail-plate" => Drive::TailPlate,
+            "commands" => Drive::Commands,
+            _ => return None,
+        })
+    }
+}
+
+/// Replaying failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReplayError {
+    /// The run cannot be replayed.
+    #[error("run {run}: {message}")]
+    Run {
+        /// The run's name.
+        run: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A recorded run prepared for replay and fitting: gaps filled by splines, coordinates
+/// smoothed and differentiated by Savitzky-Golay filters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// Run name.
+    pub name: String,
+    /// Frame period (s).
+    pub period_s: f64,
+    /// Frame times from the first frame (s).
+    pub t: Vec<f64>,
+    /// x, y, ψ (filled, smoothed).
+    pub pose: [Vec<f64>; 3],
+    /// u, v, r.
+    pub vel: [Vec<f64>; 3],
+    /// u̇, v̇, ṙ.
+    pub acc: [Vec<f64>; 3],
+    /// θ_TP, h_TP, θ_CF, h_CF (filled, smoothed).
+    pub tail: [Vec<f64>; 4],
+    /// cmd_freq_hz, cmd_amp_rad, cmd_bias_rad, if recorded.
+    pub commands: Option<[Vec<f64>; 3]>,
+    /// Marker stations, if given.
+    pub marker_body_x_m: Option<Vec<f64>>,
+    /// Frames that were missing in any channel.
+    pub filled: Vec<bool>,
+    /// The first frame a replay starts from: the first where the differentiating filter is
+    /// centred, so the initial velocities are not the noisy end-of-record estimates.
+    pub start: usize,
+}
+
+impl Recording {
+    /// Prepares a run; too short or unusable runs are an error naming the run.
+    pub fn from_run(run: &Run, smooth: SavGol, differentiate: SavGol) -> Result<Self, ReplayError> {
+        let k = &run.kinematics;
+        let err = |m: String| ReplayError::Run {
+            run: run.meta.name.clone(),
+            message: m,
+        };
+        let n = k.len();
+        if n < 2 * differentiate.window {
+            return Err(err(format!(
+                "{n} frames: too short to differentiate (at least {} needed)",
+                2 * differentiate.window
+            )));
+        }
+        let period = 1.0 / run.meta.frame_rate_hz;
+        let t0 = k.column("t_s").expect("required column")[0];
+        let t: Vec<f64> = k
+            .column("t_s")
+            .expect("required column")
+            .iter()
+            .map(|x| x - t0)
+            .collect();
+        let mut filled = vec![false; n];
+        let mut prep = |name: &str, sg: SavGol| -> Result<Vec<f64>, ReplayError> {
+            let c = k.column(name).expect("required column");
+            let valid = c.iter().filter(|v| v.is_finite()).count();
+            if valid < n / 2 {
+                return Err(err(format!(
+                    "column `{name}` has {valid} values in {n} frames: too few to replay"
+                )));
+            }
+            let (f, gaps) = fill_gaps(&t, c);
+            for (a, b) in filled.iter_mut().zip(gaps) {
+                *a |= b;
+            }
+            Ok(sg.apply(&f, 0, period))
+        };
+        let pose = [
+            prep("x_m", smooth)?,
+            prep("y_m", smooth)?,
+            prep("psi_rad", smooth)?,
+        ];
+        // The tail channels drive the fin in a replay, where their noise becomes noise in the
+        // angle of attack (through the heave rate): they get the wider differentiating window.
+        let tail = [
+            prep("theta_tp_rad", differentiate)?,
+            prep("h_tp_m", differentiate)?,
+            prep("theta_cf_rad", differentiate)?,
+            prep("h_cf_m", differentiate)?,
+        ];
+        let (xd, yd, r) = (
+            differentiate.apply(&pose[0], 1, period),
+            differentiate.apply(&pose[1], 1, period),
+            differentiate.apply(&pose[2], 1, period),
+        );
+        let u: Vec<f64> = (0..n)
+            .map(|i| pose[2][i].cos() * xd[i] + pose[2][i].sin() * yd[i])
+            .collect();
+        let v: Vec<f64> = (0..n)
+            .map(|i| -pose[2][i].sin() * xd[i] + pose[2][i].cos() * yd[i])
+            .collect();
+        let acc = [
+            differentiate.apply(&u, 1, period),
+            differentiate.apply(&v, 1, period),
+            differentiate.apply(&r, 1, period),
+        ];
+        let commands = match (
+            k.column("cmd_freq_hz"),
+            k.column("cmd_amp_rad"),
+            k.column("cmd_bias_rad"),
+        ) {
+            (Some(f), Some(a), Some(b)) => {
+                Some([fill_gaps(&t, f).0, fill_gaps(&t, a).0, fill_gaps(&t, b).0])
+            }
+            _ => None,
+        };
+        Ok(Self {
+            name: run.meta.name.clone(),
+            period_s: period,
+            t,
+            pose,
+            vel: [u, v, r],
+            acc,
+            tail,
+            commands,
+            marker_body_x_m: run.meta.marker_body_x_m.clone(),
+            filled,
+            start: differentiate.window / 2,
+        })
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// No frames.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The channels compared, in order.
+pub const CHANNELS: [&str; 6] = ["u", "v", "r", "psi", "x", "y"];
+
+/// A replayed run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replayed {
+    /// States at the recording's frames.
+    pub states: Vec<State>,
+    /// Why it stopped early, if it did.
+    pub failure: Option<String>,
+}
+
+impl Replayed {
+    /// NRMSE per channel of [`CHANNELS`] against the recording (1 = no better than the
+    /// recording's mean; a run that stopped early counts its missing frames as NaN, so the
+    /// NRMSE covers what it reached).
+    pub fn nrmse(&self, rec: &Recording) -> [f64; 6] {
+        let col = |k: usize| -> Vec<f64> {
+            (0..rec.len())
+                .map(|i| self.states.get(i).map_or(f64::NAN, |s| s[k]))
+                .collect()
+        };
+        [
+            nrmse(&rec.vel[0], &col(idx::U)),
+            nrmse(&rec.vel[1], &col(idx::V)),
+            nrmse(&rec.vel[2], &col(idx::R)),
+            nrmse(&rec.pose[2], &col(idx::PSI)),
+            nrmse(&rec.pose[0], &col(idx::X)),
+            nrmse(&rec.pose[1], &col(idx::Y)),
+        ]
+    }
+}
+
+/// The swimmer and per-frame inputs for replaying `rec` with `drive`; `hc_x_m` is the fin's
+/// hydrodynamic centre (the recorded h_CF is at marker 7).
+pub fn prepare(
+    sw: &Swimmer,
+    rec: &Recording,
+    drive: Drive,
+    hc_x_m: f64,
+) -> Result<(Swimmer, Vec<Inputs>), ReplayError> {
+    let err = |m: &str| ReplayError::Run {
+        run: rec.name.clone(),
+        message: m.to_string(),
+    };
+    let n = rec.len();
+    let d7 = rec.marker_body_x_m.as_ref().map_or(0.0, |m| hc_x_m - m[6]);
+    let recorded = |theta: Vec<f64>, h7: Vec<f64>| {
+        let h = theta
+            .iter()
+            .zip(&h7)
+            .map(|(th, h)| h + d7 * th.sin())
+            .collect();
+        let mut s = sw.clone();
+        s.transmission = Transmission::Recorded(Box::new(RecordedFin {
+            period_s: rec.period_s,
+            theta_tp: rec.tail[0].clone(),
+            theta,
+            h,
+        }));
+        let inp = Inputs {
+            tail: TailCommand {
+                freq_hz: 1.0 / std::f64::consts::TAU,
+                amp_rad: 0.0,
+                bias_rad: 0.0,
+            },
+            ..Inputs::default()
+        };
+        (s, vec![inp; n])
+    };
+    Ok(match drive {
+        Drive::Fin => recorded(rec.tail[2].clone(), rec.tail[3].clone()),
+        Drive::TailPlate => {
+            let Transmission::Volterra(v) = &sw.transmission else {
+                return Err(err(
+                    "--drive tail-plate needs the design's identified transmission ([tail] transmission = \"volterra\"): the linear one is defined by commands, not by a tail plate record",
+                ));
+            };
+            if (v.pitch.sample_period_s - rec.period_s).abs() > 1e-9 * rec.period_s {
+                return Err(err(
+                    "the design's Volterra series were identified at another frame rate than this run's",
+                ));
+            }
+            let lagged = |k: usize, kern: &crate::model::caudal_fin::VolterraKernel| {
+                let u: Vec<f64> = (0..kern.lags)
+                    .map(|i| rec.tail[0][k.saturating_sub(i)])
+                    .collect();
+                kern.eval_with_rate(&u, &vec![0.0; kern.lags]).0
+            };
+            let theta = (0..n).map(|k| lagged(k, &v.pitch)).collect();
+            let h7 = (0..n).map(|k| lagged(k, &v.heave)).collect();
+            recorded(theta, h7)
+        }
+        Drive::Commands => {
+            let Some(c) = &rec.commands else {
+                return Err(err(
+                    "--drive commands needs the cmd_freq_hz, cmd_amp_rad and cmd_bias_rad columns",
+                ));
+            };
+            let inputs = (0..n)
+                .map(|k| Inputs {
+                    tail: TailCommand {
+                        freq_hz: c[0][k],
+                        amp_rad: c[1][k],
+                        bias_rad: c[2][k],
+                    },
+                    ..Inputs::default()
+                })
+                .collect();
+            (sw.clone(), inputs)
+        }
+    })
+}
+
+/// Replays `rec` with the prepared swimmer and inputs, from the recorded pose and velocities
+/// at frame `rec.start` (earlier frames are NaN), with `steps_per_frame` RK4 steps a frame.
+pub fn replay(
+    sw: &Swimmer,
+    inputs: &[Inputs],
+    rec: &Recording,
+    mode: Mode,
+    steps_per_frame: usize,
+) -> Replayed {
+    // Start where the differentiating filter is centred (see `Recording::start`).
+    let k0 = rec.start.min(rec.len().saturating_sub(1));
+    let mut s = [0.0; STATE_LEN];
+    s[idx::X] = rec.pose[0][k0];
+    s[idx::Y] = rec.pose[1][k0];
+    s[idx::PSI] = rec.pose[2][k0];
+    s[idx::U] = rec.vel[0][k0];
+    s[idx::V] = rec.vel[1][k0];
+    s[idx::R] = rec.vel[2][k0];
+    s[idx::PHASE] = inputs[..k0]
+        .iter()
+        .map(|i| std::f64::consts::TAU * i.tail.freq_hz * rec.period_s)
+        .sum();
+    let dt = rec.period_s / steps_per_frame as f64;
+    let mut states = vec![[f64::NAN; STATE_LEN]; k0];
+    states.push(s);
+    for k in k0 + 1..rec.len() {
+        for _ in 0..steps_per_frame {
+            match sw.step_rk4(&s, &inputs[k - 1], mode, dt) {
+                Ok(n) => s = n,
+                Err(e) => {
+                    return Replayed {
+                        states,
+                        failure: Some(format!("at t = {:.3} s: {e}", rec.t[k - 1])),
+                    };
+                }
+            }
+        }
+        states.push(s);
+    }
+    Replayed {
+        states,
+        failure: None,
+    }
+}
+
+/// The replay as a swimmer-run/1 kinematics table.
+pub fn kinematics(rp: &Replayed, rec: &Recording, sw: &Swimmer, inputs: &[Inputs]) -> Kinematics {
+    let n = rp.states.len();
+    let col = |k: usize| rp.states.iter().map(|s| s[k]).collect::<Vec<f64>>();
+    let motions: Vec<_> = rp
+        .states
+        .iter()
+        .zip(inputs)
+        .map(|(s, i)| sw.transmission.motion(&i.tail, s[idx::PHASE]))
+        .collect();
+    Kinematics {
+        columns: vec![
+            ("t_s".into(), rec.t[..n].to_vec()),
+            ("x_m".into(), col(idx::X)),
+            ("y_m".into(), col(idx::Y)),
+            ("psi_rad".into(), col(idx::PSI)),
+            (
+                "theta_tp_rad".into(),
+                motions.iter().map(|m| m.theta_tp).collect(),
+            ),
+            ("h_tp_m".into(), vec![0.0; n]),
+            (
+                "theta_cf_rad".into(),
+                motions.iter().map(|m| m.theta).collect(),
+            ),
+            ("h_cf_m".into(), motions.iter().map(|m| m.h).collect()),
+            ("u_m_s".into(), col(idx::U)),
+            ("v_m_s".into(), col(idx::V)),
+            ("r_rad_s".into(), col(idx::R)),
+        ],
+    }
+}
+
+/// Overlay of recorded (dashed in the thesis; here the first series) and simulated x, y, ψ,
+/// u, v, r against time, like thesis figure 5-16.
+pub fn overlay_png(
+    title: &str,
+    rec: &Recording,
+    sims: &[(&str, &Replayed)],
+) -> Result<Vec<u8>, crate::plot::PlotError> {
+    use crate::plot::Panel;
+    let deg = 180.0 / std::f64::consts::PI;
+    let chan: [(&str, &str, usize, &Vec<f64>, f64); 6] = [
+        ("x", "i x [m]", idx::X, &rec.pose[0], 1.0),
+        ("y", "i y [m]", idx::Y, &rec.pose[1], 1.0),
+        ("ψ", "ψ [deg]", idx::PSI, &rec.pose[2], deg),
+        ("u", "u [m/s]", idx::U, &rec.vel[0], 1.0),
+        ("v", "v [m/s]", idx::V, &rec.vel[1], 1.0),
+        ("r", "r [deg/s]", idx::R, &rec.vel[2], deg),
+    ];
+    let panels: Vec<Panel> = chan
+        .iter()
+        .map(|(name, label, k, measured, scale)| {
+            let mut series = vec![(
+                "recorded".to_string(),
+                rec.t
+                    .iter()
+                    .zip(measured.iter())
+                    .map(|(t, v)| (*t, v * scale))
+                    .collect(),
+            )];
+            for (sname, rp) in sims {
+                series.push((
+                    sname.to_string(),
+                    rp.states
+                        .iter()
+                        .zip(&rec.t)
+                        .map(|(s, t)| (*t, s[*k] * scale))
+                        .collect(),
+                ));
+            }
+            Panel {
+                title: name.to_string(),
+                x_label: "t [s]".into(),
+                y_label: label.to_string(),
+                series,
+            }
+        })
+        .collect();
+    crate::plot::panels_png(title, &panels, 2)
+}

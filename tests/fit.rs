@@ -1,0 +1,317 @@
+//! The fit on synthetic runs from the model with known coefficients and realistic measurement
+//! noise: recovery, an active bound, an unidentifiable coefficient, and bad runs.
+
+use caudal::data::fit::{self, Problem};
+use caudal::data::replay::Recording;
+use caudal::data::run::{Kinematics, Run, RunFluid, RunMeta};
+use caudal::data::savgol::SavGol;
+use caudal::design::Design;
+use caudal::model::caudal_fin::TailCommand;
+use caudal::model::swimmer::{Inputs, Mode, idx};
+use caudal::simulate::rest_state;
+
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Standard normal (Box-Muller).
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// A planar run of `design`: tail command `cmd` for `swim_s`, ramped down over 1 s and
+/// coasting to 5 s, sampled
+/// at 30 fps, with Gaussian noise at the levels `caudal track` reaches on the example frames
+/// (0.36 mm on x, y, h; 8 mrad on ψ; 17 mrad on θ_CF; 37 mrad on θ_TP) and 1 % of frames
+/// dropped.
+fn synthetic(design: &Design, name: &str, cmd: TailCommand, swim_s: f64, seed: u64) -> Run {
+    let sw = design.swimmer();
+    let fps = 30.0;
+    let per = 20;
+    let dt = 1.0 / fps / per as f64;
+    let frames = ((swim_s + 5.0) * fps) as usize;
+    let mut s = rest_state();
+    s[idx::Y] = 0.3;
+    s[idx::X] = 0.3;
+    s[idx::PSI] = std::f64::consts::FRAC_PI_2;
+    let x7 = design.markers.as_ref().unwrap().body_x_m[6];
+    let d7 = x7 - design.caudal_fin.hc_x_m;
+    let mut rng = Rng(seed);
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 11];
+    for k in 0..frames {
+        let t = k as f64 / fps;
+        // The pilot ramps the tail down over a second (a servo cannot snap it to the centre).
+        let ramp = (1.0 - (t - swim_s).max(0.0)).max(0.0);
+        let inputs = Inputs {
+            tail: TailCommand {
+                amp_rad: cmd.amp_rad * ramp,
+                bias_rad: cmd.bias_rad * ramp,
+                ..cmd
+            },
+            ..Inputs::default()
+        };
+        let m = sw.transmission.motion(&inputs.tail, s[idx::PHASE]);
+        let drop = rng.uniform() < 0.01 && k > 5;
+        let noisy = |v: f64, sd: f64, rng: &mut Rng| {
+            if drop {
+                f64::NAN
+            } else {
+                v + sd * rng.normal()
+            }
+        };
+        let row = [
+            t,
+            noisy(s[idx::X], 3.6e-4, &mut rng),
+            noisy(s[idx::Y], 3.6e-4, &mut rng),
+            noisy(s[idx::PSI], 8e-3, &mut rng),
+            noisy(m.theta_tp, 3.7e-2, &mut rng),
+            noisy(0.0, 3.6e-4, &mut rng),
+            noisy(m.theta, 1.7e-2, &mut rng),
+            noisy(m.h + d7 * m.theta.sin(), 3.6e-4, &mut rng),
+            inputs.tail.freq_hz,
+            inputs.tail.amp_rad,
+            inputs.tail.bias_rad,
+        ];
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+        for _ in 0..per {
+            s = sw.step_rk4(&s, &inputs, Mode::Planar, dt).unwrap();
+        }
+    }
+    let names = [
+        "t_s",
+        "x_m",
+        "y_m",
+        "psi_rad",
+        "theta_tp_rad",
+        "h_tp_m",
+        "theta_cf_rad",
+        "h_cf_m",
+        "cmd_freq_hz",
+        "cmd_amp_rad",
+        "cmd_bias_rad",
+    ];
+    Run {
+        meta: RunMeta {
+            name: name.into(),
+            design: Some(design.name.clone()),
+            frame_rate_hz: fps,
+            fluid: RunFluid {
+                density_kg_m3: 998.2,
+                kinematic_viscosity_m2_s: 1.004e-6,
+            },
+            tank: None,
+            marker_body_x_m: design.markers.as_ref().map(|m| m.body_x_m.clone()),
+            notes: None,
+            extra: toml::Table::new(),
+        },
+        kinematics: Kinematics {
+            columns: names.iter().map(|n| n.to_string()).zip(cols).collect(),
+        },
+    }
+}
+
+fn recording(run: &Run) -> Recording {
+    Recording::from_run(
+        run,
+        SavGol {
+            window: 7,
+            order: 3,
+        },
+        SavGol {
+            window: 11,
+            order: 3,
+        },
+    )
+    .unwrap()
+}
+
+fn truth() -> Design {
+    let mut d = Design::mcmastercarp();
+    d.drag.lateral_scale = 1.6;
+    d.drag.axial_scale = 1.4;
+    d.added_mass.scale[1] = 0.8;
+    d.caudal_fin.fin.lift_slope_scale = 0.8;
+    d
+}
+
+fn runs(d: &Design) -> Vec<Recording> {
+    let c = |f: f64, a: f64, b: f64| TailCommand {
+        freq_hz: f,
+        amp_rad: f64::to_radians(a),
+        bias_rad: f64::to_radians(b),
+    };
+    vec![
+        recording(&synthetic(d, "straight", c(0.85, 18.0, 0.0), 15.0, 1)),
+        recording(&synthetic(d, "turn", c(1.1, 14.0, 8.0), 15.0, 2)),
+        recording(&synthetic(d, "fast", c(1.4, 12.0, -3.0), 12.0, 3)),
+    ]
+}
+
+/// From the nominal design, the fit recovers the coefficients the runs were made with. The
+/// equation-error stage alone is biased by the noise (errors in variables: here it puts the
+/// lateral drag at 0.45 and the sway added mass at 0 where the truth is 1.6 and 0.8); the
+/// output-error stage removes most of that bias and lands within 7 % of every true value
+/// with this seed. The tolerance, 12 %, leaves room for other noise realisations.
+#[test]
+fn recovers_known_coefficients_from_noisy_runs() {
+    let t = truth();
+    let recs = runs(&t);
+    let nominal = Design::mcmastercarp();
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "added_mass.sway",
+        "caudal_fin.lift_slope_scale",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let pb = Problem::new(&nominal, &free, &recs[..2]).unwrap();
+    let qp = fit::equation_error(&pb).unwrap();
+    assert!(
+        qp.status == "Solved" || qp.status == "AlmostSolved",
+        "{}",
+        qp.status
+    );
+    assert!(
+        qp.residual_rms[1] < qp.residual_rms[0],
+        "the QP reduces the equation error"
+    );
+    let mask: Vec<bool> = pb
+        .free
+        .iter()
+        .map(|c| qp.free[c.name].identifiable)
+        .collect();
+    assert!(mask.iter().all(|m| *m), "{:?}", qp.free);
+    let (theta, _, _) = fit::output_error(&pb, &qp.theta, &mask, 60);
+    let want = [1.4, 1.6, 0.8, 0.8];
+    // The output-error optimum is no worse than the truth on the training runs.
+    assert!(fit::cost(&pb, &theta, pb.train) <= fit::cost(&pb, &want, pb.train) + 1e-9);
+    for ((c, v), w) in pb.free.iter().zip(&theta).zip(want) {
+        eprintln!(
+            "{}: QP {:.3} OE {v:.3} true {w}",
+            c.name, qp.free[c.name].value
+        );
+        assert!((v - w).abs() < 0.12 * w, "{}: {v} vs true {w}", c.name);
+    }
+    // The held-out run is predicted better than by the nominal design.
+    let fitted = pb.design_with(&theta);
+    let before = fit::report(&nominal, &recs[2..])["fast"]["u"];
+    let after = fit::report(&fitted, &recs[2..])["fast"]["u"];
+    assert!(after < 0.5 * before, "held-out u NRMSE {before} -> {after}");
+}
+
+/// A coefficient the data push past its physical bound stays on it and is flagged; one the
+/// data cannot separate from another (pectoral fin drag against axial body drag in these
+/// runs, both ∝ u²) is reported as not identifiable instead of given a confident value.
+#[test]
+fn active_bounds_and_unidentifiable_coefficients_are_reported() {
+    let mut t = truth();
+    t.drag.lateral_scale = 0.0;
+    let recs = runs(&t);
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "pectoral_fins.cd0",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let nominal = Design::mcmastercarp();
+    let pb = Problem::new(&nominal, &free, &recs[..2]).unwrap();
+    let qp = fit::equation_error(&pb).unwrap();
+    let lat = &qp.free["drag.lateral_scale"];
+    assert!(lat.value >= 0.0 && lat.value < 0.05, "{lat:?}");
+    let pec = &qp.free["pectoral_fins.cd0"];
+    let ax = &qp.free["drag.axial_scale"];
+    assert!(
+        !pec.identifiable || !ax.identifiable,
+        "axial vs pectoral drag: {ax:?} {pec:?}"
+    );
+    assert!(
+        pec.note
+            .as_deref()
+            .unwrap_or("")
+            .contains("not identifiable")
+            || ax
+                .note
+                .as_deref()
+                .unwrap_or("")
+                .contains("not identifiable")
+    );
+}
+
+#[test]
+fn bad_runs_and_settings_are_clear_errors() {
+    let d = Design::mcmastercarp();
+    let mut short = synthetic(
+        &d,
+        "short",
+        TailCommand {
+            freq_hz: 1.0,
+            amp_rad: 0.2,
+            bias_rad: 0.0,
+        },
+        0.1,
+        4,
+    );
+    for (_, c) in short.kinematics.columns.iter_mut() {
+        c.truncate(10);
+    }
+    let e = Recording::from_run(
+        &short,
+        SavGol {
+            window: 7,
+            order: 3,
+        },
+        SavGol {
+            window: 11,
+            order: 3,
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("run short") && e.contains("too short"), "{e}");
+    let mut corrupt = synthetic(
+        &d,
+        "corrupt",
+        TailCommand {
+            freq_hz: 1.0,
+            amp_rad: 0.2,
+            bias_rad: 0.0,
+        },
+        5.0,
+        5,
+    );
+    for v in corrupt.kinematics.columns[1].1.iter_mut().skip(20) {
+        *v = f64::NAN;
+    }
+    let e = Recording::from_run(
+        &corrupt,
+        SavGol {
+            window: 7,
+            order: 3,
+        },
+        SavGol {
+            window: 11,
+            order: 3,
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("run corrupt") && e.contains("x_m"), "{e}");
+    let recs = runs(&d);
+    let e = Problem::new(&d, &["drag.colour".to_string()], &recs)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("--free drag.colour"), "{e}");
+}
