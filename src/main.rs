@@ -1078,7 +1078,9 @@ fn run() -> Result<()> {
                     v,
                     e.value,
                     e.std,
-                    e.note.as_ref().map_or(String::new(), |n| format!("  {n}"))
+                    e.note
+                        .as_ref()
+                        .map_or(String::new(), |n| format!("  QP: {n}"))
                 )?;
             }
             writeln!(

@@ -247,3 +247,94 @@ fn bench_and_sweep_commands() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("0 <= I < N"));
 }
+
+#[test]
+fn replay_and_fit_commands() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
+    let dir = tempfile::tempdir().unwrap();
+    let rp = dir.path().join("replay");
+    let out = caudal()
+        .arg("replay")
+        .arg(data.join("run-01"))
+        .args(["--drive", "commands", "--out"])
+        .arg(&rp)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(rp.join("replay.json")).unwrap()).unwrap();
+    for c in ["u", "v", "r", "psi", "x", "y"] {
+        assert!(j["nrmse"][c].is_number(), "{c}");
+    }
+    caudal::data::run::Run::load(&rp).unwrap();
+    assert!(rp.join("overlay.png").is_file());
+    // A linear design cannot be driven by the tail plate record: a clear error.
+    let out = caudal()
+        .arg("replay")
+        .arg(data.join("run-01"))
+        .args(["--drive", "tail-plate", "--out"])
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("identified transmission"));
+
+    let fitted = dir.path().join("fit/fitted.toml");
+    let out = caudal()
+        .arg("fit")
+        .arg(&data)
+        .args([
+            "--free",
+            "drag.axial_scale,drag.lateral_scale,caudal_fin.lift_slope_scale",
+            "--max-iter",
+            "8",
+            "--out",
+        ])
+        .arg(&fitted)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("fit/fitted.fit.json")).unwrap())
+            .unwrap();
+    for k in ["value", "lower", "upper", "std"] {
+        assert!(j["free"]["drag.lateral_scale"][k].is_number(), "free.*.{k}");
+    }
+    for stage in ["nominal", "qp", "output_error"] {
+        for c in ["u", "v", "r", "psi", "x", "y"] {
+            assert!(j["heldout"][stage][c].is_number(), "heldout.{stage}.{c}");
+            assert!(j["train"][stage][c].is_number(), "train.{stage}.{c}");
+        }
+    }
+    assert!(j["solver_status"].is_string() && j["wall_s"].is_number());
+    // The fitted design is one that simulate accepts.
+    let out = caudal()
+        .arg("simulate")
+        .arg(&fitted)
+        .args(["--duration-s", "3", "--planar", "--out"])
+        .arg(dir.path().join("sim"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = caudal()
+        .arg("fit")
+        .arg(data.join("run-01"))
+        .arg("--out")
+        .arg(dir.path().join("f.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("at least two runs"));
+}

@@ -238,7 +238,10 @@ impl<'a> Problem<'a> {
 }
 
 /// The equation errors (surge, sway, yaw rows) at every usable frame of the recordings.
-#[allow(clippy::needless_range_loop, reason = "k indexes several per-frame series at once")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "k indexes several per-frame series at once"
+)]
 fn equation_errors(design: &Design, recs: &[Recording]) -> Vec<[f64; 3]> {
     let sw = design.swimmer();
     let m = sw.apparent_mass();
