@@ -416,7 +416,18 @@ fn run() -> Result<()> {
                     sw.len()
                 );
             }
-            let (backend, line) = Backend::select(&backend)?;
+            let identified = !matches!(
+                sw.base.swimmer().transmission,
+                caudal::model::caudal_fin::Transmission::Linear(_)
+            );
+            let (backend, line) = if identified && backend == "auto" {
+                (
+                    Backend::Cpu,
+                    "backend auto: the design's tail transmission is identified (Volterra), which the GPU kernel does not have; running on the CPU".to_string(),
+                )
+            } else {
+                Backend::select(&backend)?
+            };
             eprintln!("{line}");
             let which: Vec<usize> = match shard {
                 Some((i, n)) => sw.shard(i, n),

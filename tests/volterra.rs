@@ -126,3 +126,33 @@ fn extrapolating_kernel_is_refused() {
         .to_string();
     assert!(e.contains("tail.volterra_pitch"), "{e}");
 }
+
+/// A sweep over a design with the identified transmission runs (on the CPU, saying why, when
+/// auto would have picked a GPU adapter).
+#[test]
+fn sweep_over_an_identified_design() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("fitted.toml"), volterra_design(dir.path())).unwrap();
+    std::fs::write(
+        dir.path().join("sweep.toml"),
+        "format = \"caudal-sweep/1\"\nname = \"v\"\ndesign = \"fitted.toml\"\nmode = \"planar\"\nduration_s = 6.0\ndt_s = 0.004\nhold = \"span\"\n[[axis]]\nkey = \"caudal_fin.aspect_ratio\"\nvalues = [5.0, 7.2]\n[[axis]]\nkey = \"caudal_fin.sweep_le_deg\"\nvalues = [20.0, 35.0]\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_caudal"))
+        .arg("sweep")
+        .arg(dir.path().join("sweep.toml"))
+        .arg("--out")
+        .arg(dir.path().join("res"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("res/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["backend"], "cpu");
+    assert_eq!(s["diverged"], 0);
+}
