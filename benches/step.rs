@@ -38,11 +38,7 @@ fn batch(c: &mut Criterion) {
         .map(|k| {
             let mut dk = d.clone();
             dk.caudal_fin.fin.aspect_ratio = 3.0 + 0.1 * k as f64;
-            Job {
-                swimmer: dk.swimmer(),
-                inputs: dk.default_inputs(),
-                initial: rest_state(),
-            }
+            Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
         })
         .collect();
     let cfg = BatchConfig {

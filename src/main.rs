@@ -504,11 +504,7 @@ fn run() -> Result<()> {
                 .map(|k| {
                     let mut dk = d.clone();
                     dk.caudal_fin.fin.aspect_ratio = 3.0 + 9.0 * k as f64 / instances as f64;
-                    caudal::batch::Job {
-                        swimmer: dk.swimmer(),
-                        inputs: dk.default_inputs(),
-                        initial: rest_state(),
-                    }
+                    caudal::batch::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
                 })
                 .collect();
             let modes: &[(Mode, &str)] = if six_dof {
@@ -943,7 +939,13 @@ fn run() -> Result<()> {
                 .map(|c| qp.free[c.name].identifiable)
                 .collect();
             let (oe_theta, oe_cost, iters) = if max_iter > 0 {
-                fit::output_error(&pb, &qp.theta, &mask, max_iter)
+                fit::output_error(
+                    &pb,
+                    &qp.theta,
+                    &mask,
+                    max_iter,
+                    &caudal::batch::Backend::Cpu,
+                )
             } else {
                 (qp.theta.clone(), f64::NAN, 0)
             };

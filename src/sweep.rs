@@ -454,11 +454,7 @@ pub fn run(
         .collect::<Result<_, _>>()?;
     let jobs: Vec<Job> = designs
         .iter()
-        .map(|d| Job {
-            swimmer: d.swimmer(),
-            inputs: d.default_inputs(),
-            initial: rest_state(),
-        })
+        .map(|d| Job::new(d.swimmer(), d.default_inputs(), rest_state()))
         .collect();
     let cfg = BatchConfig {
         mode: sweep.mode,

@@ -34,14 +34,7 @@ fn cpu_batch_equals_simulate() {
             };
             let tr = simulate(&sw, &cfg);
             singles.push((d.clone(), cfg.clone(), tr));
-            jobs.push((
-                Job {
-                    swimmer: sw.clone(),
-                    inputs,
-                    initial: rest_state(),
-                },
-                mode,
-            ));
+            jobs.push((Job::new(sw.clone(), inputs, rest_state()), mode));
         }
     }
     for ((job, mode), (d, cfg, tr)) in jobs.iter().zip(&singles) {
@@ -78,11 +71,7 @@ fn divergence_is_flagged_and_isolated() {
     // A fin with an enormous lift slope and no mass to speak of: the step blows up.
     absurd.caudal_fin.lift_slope_per_rad = 1e9;
     absurd.caudal_fin.half_rho_s = 1e6;
-    let job = |s: &caudal::model::swimmer::Swimmer| Job {
-        swimmer: s.clone(),
-        inputs,
-        initial: rest_state(),
-    };
+    let job = |s: &caudal::model::swimmer::Swimmer| Job::new(s.clone(), inputs, rest_state());
     let cfg = BatchConfig {
         mode: Mode::Planar,
         dt_s: 0.002,

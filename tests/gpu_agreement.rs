@@ -77,11 +77,7 @@ fn random_jobs(n: usize, seed: u64) -> Vec<Job> {
                 p.collective_deg = rng.range(-3.0, 3.0);
             }
             d.validate(std::path::Path::new("random")).unwrap();
-            Job {
-                swimmer: d.swimmer(),
-                inputs: d.default_inputs(),
-                initial: rest_state(),
-            }
+            Job::new(d.swimmer(), d.default_inputs(), rest_state())
         })
         .collect()
 }

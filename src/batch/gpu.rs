@@ -113,6 +113,11 @@ impl GpuRunner {
         if n == 0 {
             return Ok(Vec::new());
         }
+        if let Some(k) = jobs.iter().position(|j| j.reference.is_some()) {
+            return Err(GpuError::Unsupported(format!(
+                "instance {k} carries a tracking reference, which the GPU kernel does not accumulate: use --backend cpu"
+            )));
+        }
         if let Some(k) = jobs.iter().position(|j| {
             !matches!(
                 j.swimmer.transmission,
@@ -298,6 +303,7 @@ impl GpuRunner {
                             .map(|&x| x as f64)
                             .collect(),
                         diverged,
+                        ..Default::default()
                     },
                     windows: w,
                     final_state: states[i].to_state(),

@@ -75,6 +75,10 @@ pub struct Accumulator {
     pub u_samples: Vec<f64>,
     /// Step and cause of divergence.
     pub diverged: Option<(u64, StepError)>,
+    /// Σ squared tracking error of u, v, r against a reference, and the frames compared.
+    pub tracking: [f64; 3],
+    /// Frames compared per channel.
+    pub tracked_frames: [u64; 3],
 }
 
 impl Accumulator {
@@ -94,6 +98,26 @@ impl Accumulator {
             self.max_alpha = self.max_alpha.max(l.fin.alpha.abs());
         } else if k >= w.prev_start {
             self.sum_u_prev += u;
+        }
+    }
+}
+
+impl Accumulator {
+    /// After step count `done`, compares the state with the reference at frame boundaries.
+    #[inline]
+    pub fn track(&mut self, r: &super::Reference, done: u64, s: &State) {
+        if done % r.steps_per_frame != 0 {
+            return;
+        }
+        let f = (done / r.steps_per_frame) as usize;
+        if let Some(m) = r.uvr.get(f) {
+            for (c, k) in [idx::U, idx::V, idx::R].into_iter().enumerate() {
+                if m[c].is_finite() {
+                    let e = s[k] - m[c];
+                    self.tracking[c] += e * e;
+                    self.tracked_frames[c] += 1;
+                }
+            }
         }
     }
 }

@@ -13,7 +13,8 @@ pub mod metrics;
 use crate::model::swimmer::{Inputs, Mode, State, Swimmer};
 use metrics::{Accumulator, Windows};
 
-/// One instance: its precomputed swimmer, commands and initial state.
+/// One instance: its precomputed swimmer, commands and initial state, and optionally a
+/// recorded reference whose tracking error the run accumulates (the fit's output error).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
     /// The swimmer (every design constant precomputed).
@@ -22,6 +23,31 @@ pub struct Job {
     pub inputs: Inputs,
     /// Initial state.
     pub initial: State,
+    /// Measured u, v, r to compare against at every frame, if any.
+    pub reference: Option<std::sync::Arc<Reference>>,
+}
+
+impl Job {
+    /// A job without a reference.
+    pub fn new(swimmer: Swimmer, inputs: Inputs, initial: State) -> Self {
+        Self {
+            swimmer,
+            inputs,
+            initial,
+            reference: None,
+        }
+    }
+}
+
+/// Measured body velocities at frames, for the tracking error of a replay run as a batch job:
+/// after every `steps_per_frame` steps, frame f = 1, 2, ... is compared with `uvr[f]` (f = 0 is
+/// the initial state). NaN entries are skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// RK4 steps per frame.
+    pub steps_per_frame: u64,
+    /// (u, v, r) per frame from the initial state's frame on.
+    pub uvr: Vec<[f64; 3]>,
 }
 
 /// What every instance of a batch shares.
@@ -68,6 +94,9 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
             Ok((next, loads)) => {
                 acc.observe(&windows, k, &s, &loads);
                 s = next;
+                if let Some(r) = &job.reference {
+                    acc.track(r, k + 1, &s);
+                }
             }
             Err(e) => {
                 acc.diverged = Some((k, e));

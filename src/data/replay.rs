@@ -294,16 +294,10 @@ pub fn prepare(
     })
 }
 
-/// Replays `rec` with the prepared swimmer and inputs, from the recorded pose and velocities
-/// at frame `rec.start` (earlier frames are NaN), with `steps_per_frame` RK4 steps a frame.
-pub fn replay(
-    sw: &Swimmer,
-    inputs: &[Inputs],
-    rec: &Recording,
-    mode: Mode,
-    steps_per_frame: usize,
-) -> Replayed {
-    // Start where the differentiating filter is centred (see `Recording::start`).
+/// The state a replay starts from: the recorded pose and velocities at frame `rec.start`
+/// (where the differentiating filter is centred, so the velocities are not the noisy
+/// end-of-record estimates), the tail phase integrated over the frames before it.
+pub fn initial_state(rec: &Recording, inputs: &[Inputs]) -> State {
     let k0 = rec.start.min(rec.len().saturating_sub(1));
     let mut s = [0.0; STATE_LEN];
     s[idx::X] = rec.pose[0][k0];
@@ -316,6 +310,20 @@ pub fn replay(
         .iter()
         .map(|i| std::f64::consts::TAU * i.tail.freq_hz * rec.period_s)
         .sum();
+    s
+}
+
+/// Replays `rec` with the prepared swimmer and inputs, from the recorded pose and velocities
+/// at frame `rec.start` (earlier frames are NaN), with `steps_per_frame` RK4 steps a frame.
+pub fn replay(
+    sw: &Swimmer,
+    inputs: &[Inputs],
+    rec: &Recording,
+    mode: Mode,
+    steps_per_frame: usize,
+) -> Replayed {
+    let k0 = rec.start.min(rec.len().saturating_sub(1));
+    let mut s = initial_state(rec, inputs);
     let dt = rec.period_s / steps_per_frame as f64;
     let mut states = vec![[f64::NAN; STATE_LEN]; k0];
     states.push(s);
