@@ -46,7 +46,14 @@ struct Params {
     sample_every: u32,
     phase0: f32,
     cycles_per_step: f32,
-    _padding: array<u32, 2>,
+    transmission_kind: u32,
+    fin_offset: u32,
+    fin_len: u32,
+    fin_period: f32,
+    ref_offset: u32,
+    ref_len: u32,
+    ref_steps_per_frame: u32,
+    _padding: array<u32, 3>,
 }
 
 // Rust: batch::layout::GpuState
@@ -56,11 +63,12 @@ struct InstanceState {
 
 // Rust: batch::layout::GpuAcc
 struct Acc {
-    sums: array<f32, 12>,
+    sums: array<f32, 18>,
     max_alpha: f32,
     diverged_at: u32,
     diverged_kind: u32,
-    _padding: u32,
+    tracked: array<u32, 3>,
+    _padding: array<u32, 2>,
 }
 
 // Rust: batch::layout::RunUniform
@@ -80,6 +88,10 @@ struct Run {
 @group(0) @binding(2) var<storage, read_write> accs: array<Acc>;
 @group(0) @binding(3) var<storage, read_write> samples: array<f32>;
 @group(0) @binding(4) var<uniform> run: Run;
+// Recorded fin motions, (θ, h) per sample (Rust: caudal_fin::RecordedFin).
+@group(0) @binding(5) var<storage, read> fin_samples: array<f32>;
+// Tracking references, (u, v, r) per frame (Rust: batch::Reference).
+@group(0) @binding(6) var<storage, read> reference: array<f32>;
 
 var<private> I: u32;
 
@@ -108,9 +120,47 @@ fn cross3(a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
     return cross(a, b);
 }
 
-// caudal_fin.rs Transmission::motion (linear)
+// caudal_fin.rs catmull_rom: value and rate of sample series `k` (0 θ, 1 h) at time t
+fn recorded(t: f32, k: u32) -> vec2<f32> {
+    let p = &params[I];
+    let n = (*p).fin_len;
+    let period = (*p).fin_period;
+    if (n < 2u) {
+        return vec2<f32>(fin_samples[(*p).fin_offset * 2u + k], 0.0);
+    }
+    let x = clamp(t / period, 0.0, f32(n - 1u));
+    let i = min(u32(floor(x)), n - 2u);
+    let f = x - f32(i);
+    let i0 = select(i - 1u, 0u, i == 0u);
+    let i3 = min(i + 2u, n - 1u);
+    let base = (*p).fin_offset;
+    let p0 = fin_samples[(base + i0) * 2u + k];
+    let p1 = fin_samples[(base + i) * 2u + k];
+    let p2 = fin_samples[(base + i + 1u) * 2u + k];
+    let p3 = fin_samples[(base + i3) * 2u + k];
+    let m1 = 0.5 * (p2 - p0);
+    let m2 = 0.5 * (p3 - p1);
+    let f2 = f * f;
+    let f3 = f2 * f;
+    let value = (2.0 * f3 - 3.0 * f2 + 1.0) * p1 + (f3 - 2.0 * f2 + f) * m1 + (-2.0 * f3 + 3.0 * f2) * p2 + (f3 - f2) * m2;
+    let d = (6.0 * f2 - 6.0 * f) * p1 + (3.0 * f2 - 4.0 * f + 1.0) * m1 + (-6.0 * f2 + 6.0 * f) * p2 + (3.0 * f2 - 2.0 * f) * m2;
+    return vec2<f32>(value, d / period);
+}
+
+// caudal_fin.rs Transmission::motion (linear and recorded)
 fn fin_motion(phase: f32) -> Motion {
     let p = &params[I];
+    if ((*p).transmission_kind == 1u) {
+        // The phase state is the time since the first sample.
+        let th = recorded(phase, 0u);
+        let hh = recorded(phase, 1u);
+        var r: Motion;
+        r.theta_tp = 0.0;
+        r.h = hh.x;
+        r.h_dot = hh.y;
+        r.theta = th.x;
+        return r;
+    }
     let s = sin(phase);
     let c = cos(phase);
     let freq = (*p).inputs[0];
@@ -372,6 +422,10 @@ fn axpy(s: array<f32, 13>, h: f32, k: array<f32, 13>) -> array<f32, 13> {
 
 fn tail_phase(step: u32) -> f32 {
     let p = &params[I];
+    if ((*p).transmission_kind == 1u) {
+        // Recorded fin: the phase is the time, not wrapped.
+        return (*p).phase0 + run.dt * f32(step);
+    }
     return (*p).phase0 + TWO_PI * fract((*p).cycles_per_step * f32(step));
 }
 
@@ -448,6 +502,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         next[12] = tail_phase(step + 1u);
         s = next;
+        // metrics.rs Accumulator::track: compare with the reference at frame boundaries
+        if ((*p).ref_len > 0u && (step + 1u) % (*p).ref_steps_per_frame == 0u) {
+            let f = (step + 1u) / (*p).ref_steps_per_frame;
+            if (f < (*p).ref_len) {
+                let base = ((*p).ref_offset + f) * 3u;
+                let chans = array<u32, 3>(6u, 7u, 11u);
+                for (var c = 0u; c < 3u; c++) {
+                    let m = reference[base + c];
+                    if (finite(m)) {
+                        let e = s[chans[c]] - m;
+                        kahan_add(&acc, 6u + c, e * e);
+                        acc.tracked[c] += 1u;
+                    }
+                }
+            }
+        }
     }
     for (var k = 0u; k < 13u; k++) {
         states[i].s[k] = s[k];

@@ -153,6 +153,9 @@ enum Command {
         /// scale in surge, sway and yaw, caudal fin lift-slope scale, pectoral fin drag.
         #[arg(long, value_delimiter = ',')]
         free: Vec<String>,
+        /// Where the output-error replays run: auto, gpu or cpu.
+        #[arg(long, default_value = "auto")]
+        backend: String,
         /// Output-error iterations per start (0 skips the stage).
         #[arg(long, default_value_t = 60)]
         max_iter: usize,
@@ -877,6 +880,7 @@ fn run() -> Result<()> {
             test,
             free,
             max_iter,
+            backend,
             out: out_path,
         } => {
             use caudal::data::fit;
@@ -932,6 +936,20 @@ fn run() -> Result<()> {
                 free
             };
             let pb = fit::Problem::new(&d, &free, &fit_recs)?;
+            let identified = matches!(
+                d.swimmer().transmission,
+                caudal::model::caudal_fin::Transmission::Volterra(_)
+            );
+            let (fit_backend, line) = if identified {
+                (
+                    Backend::Cpu,
+                    "backend cpu (the design's identified transmission is not on the GPU)"
+                        .to_string(),
+                )
+            } else {
+                Backend::select(&backend)?
+            };
+            eprintln!("output-error stage: {line}");
             let qp = fit::equation_error(&pb)?;
             let mask: Vec<bool> = pb
                 .free
@@ -939,13 +957,7 @@ fn run() -> Result<()> {
                 .map(|c| qp.free[c.name].identifiable)
                 .collect();
             let (oe_theta, oe_cost, iters) = if max_iter > 0 {
-                fit::output_error(
-                    &pb,
-                    &qp.theta,
-                    &mask,
-                    max_iter,
-                    &caudal::batch::Backend::Cpu,
-                )
+                fit::output_error(&pb, &qp.theta, &mask, max_iter, &fit_backend)?
             } else {
                 (qp.theta.clone(), f64::NAN, 0)
             };
@@ -982,7 +994,7 @@ fn run() -> Result<()> {
             let json = serde_json::json!({
                 "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
                 "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
-                "output_error": {"cost": oe_cost, "iterations": iters},
+                "output_error": {"cost": oe_cost, "iterations": iters, "backend": fit_backend.name(), "adapter": fit_backend.adapter()},
                 "train_runs": fit_recs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
                 "heldout_runs": held.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
                 "train": train_r.iter().map(|(k, v)| (k.clone(), mean(v))).collect::<BTreeMap<_, _>>(),

@@ -191,7 +191,8 @@ fn recovers_known_coefficients_from_noisy_runs() {
         .map(|c| qp.free[c.name].identifiable)
         .collect();
     assert!(mask.iter().all(|m| *m), "{:?}", qp.free);
-    let (theta, _, _) = fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::batch::Backend::Cpu);
+    let (theta, _, _) =
+        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::batch::Backend::Cpu).unwrap();
     let want = [1.4, 1.6, 0.8, 0.8];
     // The output-error optimum is no worse than the truth on the training runs.
     assert!(fit::cost(&pb, &theta, pb.train) <= fit::cost(&pb, &want, pb.train) + 1e-9);

@@ -227,3 +227,56 @@ fn gpu_flags_divergence_without_touching_neighbours() {
         assert_eq!(mixed[k].acc, alone[0].acc);
     }
 }
+
+/// The fit's output-error batches (replays driven by recorded fin motion, tracking error
+/// accumulated on the device) agree with the CPU: the cost of each candidate within 1e-3
+/// relative (open-loop replays of 24-28 s; the f32 error estimate above, with the fin drive
+/// interpolated in f32, allows that with a wide margin).
+#[test]
+fn gpu_replay_batches_agree_with_cpu() {
+    let Some(gpu) = runner() else { return };
+    use caudal::data::fit::{Problem, bulk_cost};
+    use caudal::data::replay::Recording;
+    use caudal::data::savgol::SavGol;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
+    let recs: Vec<Recording> = caudal::data::run::collection(&dir)
+        .unwrap()
+        .iter()
+        .take(2)
+        .map(|d| {
+            Recording::from_run(
+                &caudal::data::run::Run::load(d).unwrap(),
+                SavGol {
+                    window: 7,
+                    order: 3,
+                },
+                SavGol {
+                    window: 11,
+                    order: 3,
+                },
+            )
+            .unwrap()
+        })
+        .collect();
+    let d = Design::mcmastercarp();
+    let free: Vec<String> = ["drag.lateral_scale", "caudal_fin.lift_slope_scale"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let pb = Problem::new(&d, &free, &recs).unwrap();
+    let cands: Vec<Vec<f64>> = vec![
+        vec![1.0, 1.0],
+        vec![2.0, 0.5],
+        vec![3.0, 0.2],
+        vec![0.5, 0.9],
+    ];
+    let cpu = bulk_cost(&pb, &cands, &caudal::batch::Backend::Cpu).unwrap();
+    let g = bulk_cost(&pb, &cands, &caudal::batch::Backend::Gpu(Box::new(gpu))).unwrap();
+    for (a, b) in cpu.iter().zip(&g) {
+        eprintln!("cost CPU {a:.6} GPU {b:.6}");
+        assert!(
+            a.is_finite() && (a - b).abs() < 1e-3 * a,
+            "CPU {a} vs GPU {b}"
+        );
+    }
+}

@@ -72,7 +72,7 @@ fn shared_structs_match_their_rust_twins() {
         &m,
         "Params",
         size_of::<Params>(),
-        members!(Params; m_inv, m_inv_planar, m_a, inertia, mass, com, cob, weight, buoyancy, k_axial, drag_x, k_lateral, k_vertical, caudal, transmission, has_pectoral, pectoral, inputs, window_start, prev_start, sample_every, phase0, cycles_per_step, _padding),
+        members!(Params; m_inv, m_inv_planar, m_a, inertia, mass, com, cob, weight, buoyancy, k_axial, drag_x, k_lateral, k_vertical, caudal, transmission, has_pectoral, pectoral, inputs, window_start, prev_start, sample_every, phase0, cycles_per_step, transmission_kind, fin_offset, fin_len, fin_period, ref_offset, ref_len, ref_steps_per_frame, _padding),
     );
     check(
         &m,
@@ -84,7 +84,7 @@ fn shared_structs_match_their_rust_twins() {
         &m,
         "Acc",
         size_of::<GpuAcc>(),
-        members!(GpuAcc; sums, max_alpha, diverged_at, diverged_kind, _padding),
+        members!(GpuAcc; sums, max_alpha, diverged_at, diverged_kind, tracked, _padding),
     );
     check(
         &m,

@@ -113,19 +113,14 @@ impl GpuRunner {
         if n == 0 {
             return Ok(Vec::new());
         }
-        if let Some(k) = jobs.iter().position(|j| j.reference.is_some()) {
-            return Err(GpuError::Unsupported(format!(
-                "instance {k} carries a tracking reference, which the GPU kernel does not accumulate: use --backend cpu"
-            )));
-        }
         if let Some(k) = jobs.iter().position(|j| {
-            !matches!(
+            matches!(
                 j.swimmer.transmission,
-                crate::model::caudal_fin::Transmission::Linear(_)
+                crate::model::caudal_fin::Transmission::Volterra(_)
             )
         }) {
             return Err(GpuError::Unsupported(format!(
-                "instance {k} has an identified or recorded transmission; the GPU kernel has the linear one only: use --backend cpu"
+                "instance {k} has an identified (Volterra) transmission; the GPU kernel has the linear and recorded ones only: use --backend cpu"
             )));
         }
         let steps = cfg.steps();
@@ -133,19 +128,47 @@ impl GpuRunner {
             .iter()
             .map(|j| Windows::new(steps, cfg.dt_s, j.inputs.tail.freq_hz))
             .collect();
+        // Recorded fin motions and tracking references go into two flat buffers; each
+        // instance's Params points at its part.
+        let mut fin: Vec<f32> = Vec::new();
+        let mut refs: Vec<f32> = Vec::new();
         let params: Vec<Params> = jobs
             .iter()
             .zip(&windows)
             .map(|(j, w)| {
-                Params::lower(
+                let mut p = Params::lower(
                     &j.swimmer,
                     &j.inputs,
                     w,
                     j.initial[crate::model::swimmer::idx::PHASE],
                     cfg.dt_s,
-                )
+                );
+                if let crate::model::caudal_fin::Transmission::Recorded(r) = &j.swimmer.transmission
+                {
+                    p.fin_offset = (fin.len() / 2) as u32;
+                    p.fin_len = r.theta.len() as u32;
+                    for (th, h) in r.theta.iter().zip(&r.h) {
+                        fin.push(*th as f32);
+                        fin.push(*h as f32);
+                    }
+                }
+                if let Some(r) = &j.reference {
+                    p.ref_offset = (refs.len() / 3) as u32;
+                    p.ref_len = r.uvr.len() as u32;
+                    p.ref_steps_per_frame = r.steps_per_frame as u32;
+                    for m in &r.uvr {
+                        refs.extend(m.iter().map(|v| *v as f32));
+                    }
+                }
+                p
             })
             .collect();
+        if fin.is_empty() {
+            fin.push(0.0);
+        }
+        if refs.is_empty() {
+            refs.push(0.0);
+        }
         let states: Vec<GpuState> = jobs
             .iter()
             .map(|j| GpuState::from_state(&j.initial))
@@ -196,6 +219,16 @@ impl GpuRunner {
             usage: storage,
             mapped_at_creation: false,
         });
+        let fin_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("fin samples"),
+            contents: bytemuck::cast_slice(&fin),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let ref_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("references"),
+            contents: bytemuck::cast_slice(&refs),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
         let u_buf = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("run"),
             size: std::mem::size_of::<RunUniform>() as u64,
@@ -226,6 +259,14 @@ impl GpuRunner {
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: u_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: fin_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: ref_buf.as_entire_binding(),
                 },
             ],
         });
@@ -303,7 +344,8 @@ impl GpuRunner {
                             .map(|&x| x as f64)
                             .collect(),
                         diverged,
-                        ..Default::default()
+                        tracking: [sum(6), sum(7), sum(8)],
+                        tracked_frames: a.tracked.map(u64::from),
                     },
                     windows: w,
                     final_state: states[i].to_state(),

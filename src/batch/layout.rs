@@ -60,8 +60,23 @@ pub struct Params {
     /// as phase0 + 2π·fract(k·f·dt), the exact solution of φ̇ = 2πf, instead of summing
     /// increments (which in f32 drifts by up to ε·2π per step).
     pub cycles_per_step: f32,
-    /// Explicit padding to a multiple of 16 bytes (720).
-    pub _padding: [u32; 2],
+    /// 0: the linear transmission; 1: a recorded fin motion (replay), whose phase state is
+    /// the time since the first sample.
+    pub transmission_kind: u32,
+    /// Recorded fin: first sample's index in the fin buffer (pairs θ, h).
+    pub fin_offset: u32,
+    /// Recorded fin: number of samples.
+    pub fin_len: u32,
+    /// Recorded fin: sample period (s).
+    pub fin_period: f32,
+    /// Tracking reference: first frame's index in the reference buffer (triples u, v, r).
+    pub ref_offset: u32,
+    /// Tracking reference: frames (0 for none).
+    pub ref_len: u32,
+    /// Tracking reference: steps per frame.
+    pub ref_steps_per_frame: u32,
+    /// Explicit padding to a multiple of 16 bytes (752).
+    pub _padding: [u32; 3],
 }
 
 /// An instance's state (WGSL `InstanceState`): the 13 state values padded to 16.
@@ -76,16 +91,19 @@ pub struct GpuState {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct GpuAcc {
-    /// Σu, Σu(previous window), Σ|(u,v)|, Σr, ΣP_T, ΣP_F as (sum, compensation) pairs.
-    pub sums: [f32; 12],
+    /// Σu, Σu(previous window), Σ|(u,v)|, Σr, ΣP_T, ΣP_F, then the squared tracking errors of
+    /// u, v, r, as (sum, compensation) pairs.
+    pub sums: [f32; 18],
     /// max |α| (rad).
     pub max_alpha: f32,
     /// 0 while running; 1 + step index where it diverged.
     pub diverged_at: u32,
     /// 1 gimbal lock, 2 non-finite.
     pub diverged_kind: u32,
-    /// Explicit padding.
-    pub _padding: u32,
+    /// Frames compared with the reference, per channel u, v, r.
+    pub tracked: [u32; 3],
+    /// Explicit padding to 96 bytes.
+    pub _padding: [u32; 2],
 }
 
 /// The per-dispatch uniform (WGSL `Run`).
@@ -188,9 +206,26 @@ impl Params {
             window_start: w.window_start as u32,
             prev_start: w.prev_start as u32,
             sample_every: w.sample_every as u32,
-            phase0: phase0.rem_euclid(std::f64::consts::TAU) as f32,
+            // A recorded fin's phase is the time since its first sample: not wrapped.
+            phase0: match sw.transmission {
+                crate::model::caudal_fin::Transmission::Recorded(_) => phase0 as f32,
+                _ => phase0.rem_euclid(std::f64::consts::TAU) as f32,
+            },
             cycles_per_step: (inputs.tail.freq_hz * dt) as f32,
-            _padding: [0; 2],
+            transmission_kind: u32::from(matches!(
+                sw.transmission,
+                crate::model::caudal_fin::Transmission::Recorded(_)
+            )),
+            fin_offset: 0,
+            fin_len: 0,
+            fin_period: match &sw.transmission {
+                crate::model::caudal_fin::Transmission::Recorded(r) => r.period_s as f32,
+                _ => 0.0,
+            },
+            ref_offset: 0,
+            ref_len: 0,
+            ref_steps_per_frame: 1,
+            _padding: [0; 3],
         }
     }
 }

@@ -482,7 +482,7 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
 /// heading and position integrate every small forcing error of an open-loop replay, so on a
 /// straight run they drift far more than they vary; the velocities do not.)
 pub fn cost(pb: &Problem, theta: &[f64], recs: &[Recording]) -> f64 {
-    bulk_cost_on(pb, &[theta.to_vec()], recs, &Backend::Cpu)[0]
+    bulk_cost_on(pb, &[theta.to_vec()], recs, &Backend::Cpu).map_or(f64::INFINITY, |c| c[0])
 }
 
 /// Steps per frame for a replay at about 2 ms.
@@ -492,7 +492,11 @@ pub fn steps_per_frame(rec: &Recording) -> usize {
 
 /// Costs of many candidates at once: each training run becomes one batch of replays, one
 /// instance per candidate, whose tracking errors the batch runner accumulates as it steps.
-pub fn bulk_cost(pb: &Problem, candidates: &[Vec<f64>], backend: &Backend) -> Vec<f64> {
+pub fn bulk_cost(
+    pb: &Problem,
+    candidates: &[Vec<f64>],
+    backend: &Backend,
+) -> Result<Vec<f64>, FitError> {
     bulk_cost_on(pb, candidates, pb.train, backend)
 }
 
@@ -501,7 +505,7 @@ fn bulk_cost_on(
     candidates: &[Vec<f64>],
     recs: &[Recording],
     backend: &Backend,
-) -> Vec<f64> {
+) -> Result<Vec<f64>, FitError> {
     let mut total = vec![0.0; candidates.len()];
     let designs: Vec<Option<Design>> = candidates
         .iter()
@@ -545,10 +549,9 @@ fn bulk_cost_on(
             dt_s: dt,
             duration_s: ((rec.len() - 1 - k0) * spf) as f64 * dt,
         };
-        let outcomes = match backend.run(&jobs, &cfg, &|_, _| {}) {
-            Ok(o) => o,
-            Err(_) => crate::batch::cpu::run(&jobs, &cfg, &|_| {}),
-        };
+        let outcomes = backend
+            .run(&jobs, &cfg, &|_, _| {})
+            .map_err(|e| FitError::Solver(format!("output-error batch: {e}")))?;
         let spread: [f64; 3] = std::array::from_fn(|c| {
             let v: Vec<f64> = reference.uvr[1..]
                 .iter()
@@ -568,7 +571,7 @@ fn bulk_cost_on(
             }
         }
     }
-    total
+    Ok(total)
 }
 
 /// The output-error stage: compass searches over the identifiable coefficients (`mask`) from
@@ -582,15 +585,15 @@ pub fn output_error(
     mask: &[bool],
     max_iter: usize,
     backend: &Backend,
-) -> (Vec<f64>, f64, usize) {
-    let a = compass(pb, qp, mask, max_iter, backend);
-    let b = compass(pb, &pb.start(), mask, max_iter, backend);
+) -> Result<(Vec<f64>, f64, usize), FitError> {
+    let a = compass(pb, qp, mask, max_iter, backend)?;
+    let b = compass(pb, &pb.start(), mask, max_iter, backend)?;
     let it = a.2 + b.2;
-    if b.1 < a.1 {
+    Ok(if b.1 < a.1 {
         (b.0, b.1, it)
     } else {
         (a.0, a.1, it)
-    }
+    })
 }
 
 fn compass(
@@ -599,9 +602,9 @@ fn compass(
     mask: &[bool],
     max_iter: usize,
     backend: &Backend,
-) -> (Vec<f64>, f64, usize) {
+) -> Result<(Vec<f64>, f64, usize), FitError> {
     let mut theta = start.to_vec();
-    let mut best = bulk_cost(pb, std::slice::from_ref(&theta), backend)[0];
+    let mut best = bulk_cost(pb, std::slice::from_ref(&theta), backend)?[0];
     let mut step: Vec<f64> = pb
         .free
         .iter()
@@ -627,7 +630,7 @@ fn compass(
         if cands.is_empty() {
             break;
         }
-        let costs = bulk_cost(pb, &cands, backend);
+        let costs = bulk_cost(pb, &cands, backend)?;
         let (k, c) = costs
             .iter()
             .enumerate()
@@ -652,7 +655,7 @@ fn compass(
             }
         }
     }
-    (theta, best, it)
+    Ok((theta, best, it))
 }
 
 /// NRMSE per channel ([`replay::CHANNELS`]) of each recording replayed with design `d`.
