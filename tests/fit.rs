@@ -316,3 +316,163 @@ fn bad_runs_and_settings_are_clear_errors() {
         .to_string();
     assert!(e.contains("--free drag.colour"), "{e}");
 }
+
+/// Markers in distorted pixels of a simulated run, as the thesis' rig would record them: the
+/// body markers at their stations (markers 1-5 on the rigid fore-body and the tail plate's
+/// pivot, 6 behind the tail plate along its angle, 7 and 8 on the fin's rigid core), the tank
+/// LEDs every 0.1 m along i y at i x = 0.58 m, a camera following the swimmer, the thesis'
+/// camera model, 0.3 px of noise on every blob and 1 % of frames dropped.
+fn pixels(
+    design: &Design,
+    cmd: TailCommand,
+    swim_s: f64,
+    seed: u64,
+) -> (
+    Vec<caudal::data::markers::Blob>,
+    usize,
+    caudal::data::camera::Camera,
+) {
+    let cam = caudal::data::camera::Camera::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/open-frames/run-01/camera.toml"),
+    )
+    .unwrap();
+    let sw = design.swimmer();
+    let (fps, per) = (30.0, 20);
+    let dt = 1.0 / fps / per as f64;
+    let frames = ((swim_s + 5.0) * fps) as usize;
+    let bx = design.markers.as_ref().unwrap().body_x_m.clone();
+    let d7 = bx[6] - design.caudal_fin.hc_x_m;
+    let mut s = rest_state();
+    s[idx::X] = 0.3;
+    s[idx::Y] = 0.3;
+    s[idx::PSI] = std::f64::consts::FRAC_PI_2;
+    let mut rng = Rng(seed);
+    let mut blobs = Vec::new();
+    for k in 0..frames {
+        let t = k as f64 / fps;
+        let ramp = (1.0 - (t - swim_s).max(0.0)).max(0.0);
+        let inputs = Inputs {
+            tail: TailCommand {
+                amp_rad: cmd.amp_rad * ramp,
+                bias_rad: cmd.bias_rad * ramp,
+                ..cmd
+            },
+            ..Inputs::default()
+        };
+        let m = sw.transmission.motion(&inputs.tail, s[idx::PHASE]);
+        let (st, ct) = m.theta.sin_cos();
+        let (stp, ctp) = m.theta_tp.sin_cos();
+        let d6 = bx[4] - bx[5];
+        let p7 = (bx[6], m.h + d7 * st);
+        let body = [
+            (bx[0], 0.0),
+            (bx[1], 0.0),
+            (bx[2], 0.0),
+            (bx[3], 0.0),
+            (bx[4], 0.0),
+            (bx[4] - d6 * ctp, -d6 * stp),
+            p7,
+            (p7.0 - (bx[6] - bx[7]) * ct, p7.1 - (bx[6] - bx[7]) * st),
+        ];
+        let cam_x = 0.37;
+        let cam_y = s[idx::Y] - 0.04 + 0.003 * (0.7 * t).sin();
+        let (sp, cp) = s[idx::PSI].sin_cos();
+        let mut pts: Vec<(f64, f64)> = body
+            .iter()
+            .map(|(x, y)| (s[idx::X] + cp * x - sp * y, s[idx::Y] + sp * x + cp * y))
+            .collect();
+        let first = ((cam_y - 0.3) / 0.1).floor() as i64;
+        pts.extend((first..first + 8).map(|j| (0.58, j as f64 * 0.1)));
+        if !(rng.uniform() < 0.01 && k > 5) {
+            for (i, (x, y)) in pts.iter().enumerate() {
+                let (px, py) = cam.distort(
+                    (x - cam_x) / cam.marker_plane_depth_m,
+                    (y - cam_y) / cam.marker_plane_depth_m,
+                );
+                let in_image = (0.0..640.0).contains(&px) && (0.0..480.0).contains(&py);
+                let in_margin = (600.0..=640.0).contains(&px);
+                // Body markers in the LED margin are not reported (DATA_FORMAT.md, data README).
+                if in_image && (i >= 8 || !in_margin) {
+                    blobs.push(caudal::data::markers::Blob {
+                        frame: k,
+                        t_s: t,
+                        px: px + 0.3 * rng.normal(),
+                        py: py + 0.3 * rng.normal(),
+                        area_px: 20.0,
+                    });
+                }
+            }
+        }
+        for _ in 0..per {
+            s = sw.step_rk4(&s, &inputs, Mode::Planar, dt).unwrap();
+        }
+    }
+    (blobs, frames, cam)
+}
+
+/// The same recovery through the whole measurement chain: pixels, undistortion, LED camera
+/// tracking, marker labelling, splines, Savitzky-Golay (runs that stay under the camera: the
+/// dolly follows i y only, so a tight turn would leave the frame). With this seed the
+/// output-error estimates land within 11 % (lateral drag) and 6 % (the rest) of the truth;
+/// the tolerance is 15 % (the tracked tail angles carry the spline fit's own error besides the
+/// pixel noise).
+#[test]
+fn recovers_coefficients_through_the_tracking_chain() {
+    use caudal::data::track::{TrackSettings, track};
+    let t = truth();
+    let c = |f: f64, a: f64, b: f64| TailCommand {
+        freq_hz: f,
+        amp_rad: f64::to_radians(a),
+        bias_rad: f64::to_radians(b),
+    };
+    let stations = t.markers.as_ref().unwrap().body_x_m.clone();
+    let recs: Vec<Recording> = [
+        ("straight", c(0.85, 18.0, 0.0), 1u64),
+        ("fast", c(1.3, 13.0, 1.5), 2),
+    ]
+    .iter()
+    .map(|(name, cmd, seed)| {
+        let (blobs, frames, cam) = pixels(&t, *cmd, 15.0, *seed);
+        let tr = track(
+            &blobs,
+            frames,
+            30.0,
+            &cam,
+            &stations,
+            &TrackSettings::default(),
+        )
+        .unwrap();
+        assert!(tr.report.rejected < frames / 50, "{name}: {:?}", tr.report);
+        let mut run = synthetic(&t, name, *cmd, 15.0, *seed);
+        run.kinematics = tr.kinematics(None);
+        recording(&run)
+    })
+    .collect();
+    let nominal = Design::mcmastercarp();
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "added_mass.sway",
+        "caudal_fin.lift_slope_scale",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let pb = Problem::new(&nominal, &free, &recs).unwrap();
+    let qp = fit::equation_error(&pb).unwrap();
+    let mask: Vec<bool> = pb
+        .free
+        .iter()
+        .map(|c| qp.free[c.name].identifiable)
+        .collect();
+    let (theta, _, _) =
+        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::batch::Backend::Cpu).unwrap();
+    for ((c, v), w) in pb.free.iter().zip(&theta).zip([1.4, 1.6, 0.8, 0.8]) {
+        eprintln!(
+            "through the tracking chain: {}: QP {:.3} OE {v:.3} true {w}",
+            c.name, qp.free[c.name].value
+        );
+        assert!((v - w).abs() < 0.15 * w, "{}: {v} vs true {w}", c.name);
+    }
+}
