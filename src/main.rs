@@ -883,59 +883,7 @@ fn run() -> Result<()> {
             backend,
             out: out_path,
         } => {
-            use caudal::data::fit;
-            use caudal::data::replay::Recording;
-            let started = std::time::Instant::now();
             let d = load_design(&design)?;
-            let sg = (
-                caudal::data::savgol::SavGol {
-                    window: 7,
-                    order: 3,
-                },
-                caudal::data::savgol::SavGol {
-                    window: 11,
-                    order: 3,
-                },
-            );
-            let mut recs = Vec::new();
-            for dir in caudal::data::run::collection(&collection)? {
-                let run = caudal::data::run::Run::load(&dir)?;
-                let name = dir
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or(run.meta.name.clone());
-                let mut rec = Recording::from_run(&run, sg.0, sg.1)?;
-                rec.name = name;
-                recs.push(rec);
-            }
-            for n in train.iter().chain(&test) {
-                if !recs.iter().any(|r| &r.name == n) {
-                    bail!("run `{n}` is not in {}", collection.display());
-                }
-            }
-            let test_names: Vec<String> = if test.is_empty() {
-                if recs.len() < 2 {
-                    bail!(
-                        "{}: a fit needs at least two runs (one held out); give --test to choose",
-                        collection.display()
-                    );
-                }
-                vec![recs[recs.len() - 1].name.clone()]
-            } else {
-                test
-            };
-            let (held, fit_recs): (Vec<Recording>, Vec<Recording>) =
-                recs.into_iter().partition(|r| test_names.contains(&r.name));
-            let fit_recs: Vec<Recording> = fit_recs
-                .into_iter()
-                .filter(|r| train.is_empty() || train.contains(&r.name))
-                .collect();
-            let free: Vec<String> = if free.is_empty() {
-                fit::DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
-            } else {
-                free
-            };
-            let pb = fit::Problem::new(&d, &free, &fit_recs)?;
             let identified = matches!(
                 d.swimmer().transmission,
                 caudal::model::caudal_fin::Transmission::Volterra(_)
@@ -950,58 +898,15 @@ fn run() -> Result<()> {
                 Backend::select(&backend)?
             };
             eprintln!("output-error stage: {line}");
-            let qp = fit::equation_error(&pb)?;
-            let mask: Vec<bool> = pb
-                .free
-                .iter()
-                .map(|c| qp.free[c.name].identifiable)
-                .collect();
-            let (oe_theta, oe_cost, iters) = if max_iter > 0 {
-                fit::output_error(&pb, &qp.theta, &mask, max_iter, &fit_backend)?
-            } else {
-                (qp.theta.clone(), f64::NAN, 0)
-            };
-            let designs = [
-                ("nominal", d.clone()),
-                ("qp", pb.design_with(&qp.theta)),
-                ("output_error", pb.design_with(&oe_theta)),
-            ];
-            let mut train_r = BTreeMap::new();
-            let mut held_r = BTreeMap::new();
-            for (name, dd) in &designs {
-                train_r.insert(name.to_string(), fit::report(dd, &fit_recs));
-                held_r.insert(name.to_string(), fit::report(dd, &held));
-            }
-            let fitted = &designs[2].1;
-            let mut free_json = serde_json::Map::new();
-            for (c, v) in pb.free.iter().zip(&oe_theta) {
-                let e = &qp.free[c.name];
-                free_json.insert(c.name.to_string(), serde_json::json!({"value": v, "qp_value": e.value, "lower": c.lower, "upper": c.upper, "std": e.std, "identifiable": e.identifiable, "at_bound": e.at_bound, "vif": e.vif, "note": e.note}));
-            }
-            let wall = started.elapsed().as_secs_f64();
-            // NRMSE per channel averaged over runs, for the top-level report.
-            let mean = |m: &BTreeMap<String, BTreeMap<String, f64>>| -> BTreeMap<String, f64> {
-                caudal::data::replay::CHANNELS
-                    .iter()
-                    .map(|c| {
-                        (
-                            c.to_string(),
-                            m.values().map(|r| r[*c]).sum::<f64>() / m.len().max(1) as f64,
-                        )
-                    })
-                    .collect()
-            };
-            let json = serde_json::json!({
-                "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
-                "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
-                "output_error": {"cost": oe_cost, "iterations": iters, "backend": fit_backend.name(), "adapter": fit_backend.adapter()},
-                "train_runs": fit_recs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
-                "heldout_runs": held.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
-                "train": train_r.iter().map(|(k, v)| (k.clone(), mean(v))).collect::<BTreeMap<_, _>>(),
-                "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean(v))).collect::<BTreeMap<_, _>>(),
-                "per_run": {"train": train_r, "heldout": held_r},
-                "wall_s": wall,
-            });
+            let o = caudal::data::fit::fit_collection(&caudal::data::fit::FitRequest {
+                collection: &collection,
+                design: &d,
+                train: &train,
+                test: &test,
+                free: &free,
+                max_iter,
+                backend: &fit_backend,
+            })?;
             let dir = out_path
                 .parent()
                 .filter(|p| !p.as_os_str().is_empty())
@@ -1012,47 +917,7 @@ fn run() -> Result<()> {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or("fitted".into());
-            let mut fitted_design = fitted.clone();
-            fitted_design.name = format!("{}-fitted", d.name);
-            let plot = if let Some(h) = held.first() {
-                let sims: Vec<(String, caudal::data::replay::Replayed)> = designs
-                    .iter()
-                    .filter(|(n, _)| *n != "qp")
-                    .map(|(n, dd)| {
-                        let sw = dd.swimmer();
-                        let (s, inp) = caudal::data::replay::prepare(
-                            &sw,
-                            h,
-                            caudal::data::replay::Drive::Fin,
-                            dd.caudal_fin.hc_x_m,
-                        )
-                        .expect("prepared above");
-                        (
-                            n.to_string(),
-                            caudal::data::replay::replay(
-                                &s,
-                                &inp,
-                                h,
-                                Mode::Planar,
-                                fit::steps_per_frame(h),
-                            ),
-                        )
-                    })
-                    .collect();
-                let refs: Vec<(&str, &caudal::data::replay::Replayed)> =
-                    sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
-                Some(caudal::data::replay::overlay_png(
-                    &format!(
-                        "held-out {}: recorded, nominal and fitted (fig. 5-16)",
-                        h.name
-                    ),
-                    h,
-                    &refs,
-                )?)
-            } else {
-                None
-            };
-            // Write all three, each through a temporary name renamed into place.
+            // Each file through a temporary name renamed into place.
             let write = |name: String, bytes: &[u8]| -> Result<()> {
                 let p = dir.join(&name);
                 let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
@@ -1061,41 +926,38 @@ fn run() -> Result<()> {
                 std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
                 Ok(())
             };
+            let file = out_path
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or("fitted.toml".into());
             write(
-                out_path
-                    .file_name()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or("fitted.toml".into()),
+                file,
                 format!(
                     "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
                     collection.display(),
-                    fitted_design.to_toml()
+                    o.fitted.to_toml()
                 )
                 .as_bytes(),
             )?;
             write(
                 format!("{stem}.fit.json"),
-                (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+                (serde_json::to_string_pretty(&o.json)? + "\n").as_bytes(),
             )?;
-            if let Some(png) = plot {
-                write(format!("{stem}.heldout.png"), &png)?;
+            if let Some(png) = &o.plot {
+                write(format!("{stem}.heldout.png"), png)?;
             }
             writeln!(
                 out,
                 "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
                 d.name,
-                fit_recs
-                    .iter()
-                    .map(|r| r.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                qp.equations,
-                qp.status,
-                iters,
-                wall
+                o.runs.0.join(", "),
+                o.qp.equations,
+                o.qp.status,
+                o.output_error.1,
+                o.wall_s
             )?;
-            for (c, v) in pb.free.iter().zip(&oe_theta) {
-                let e = &qp.free[c.name];
+            for (c, v) in o.free.iter().zip(&o.theta) {
+                let e = &o.qp.free[c.name];
                 writeln!(
                     out,
                     "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
@@ -1111,13 +973,9 @@ fn run() -> Result<()> {
             writeln!(
                 out,
                 "  held-out NRMSE ({}):   u      v      r      psi    x      y",
-                held.iter()
-                    .map(|r| r.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                o.runs.1.join(", ")
             )?;
-            for (name, _) in &designs {
-                let m = mean(&held_r[*name]);
+            for (name, m) in &o.heldout {
                 writeln!(
                     out,
                     "    {name:<14} {}",

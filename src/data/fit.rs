@@ -680,3 +680,209 @@ pub fn report(d: &Design, recs: &[Recording]) -> BTreeMap<String, BTreeMap<Strin
         })
         .collect()
 }
+
+/// What `caudal fit` asks for.
+pub struct FitRequest<'a> {
+    /// A collection of runs (or one run).
+    pub collection: &'a std::path::Path,
+    /// The starting design.
+    pub design: &'a Design,
+    /// Runs to fit on; empty: all but the held-out ones.
+    pub train: &'a [String],
+    /// Runs to hold out; empty: the last run.
+    pub test: &'a [String],
+    /// Coefficients to fit; empty: [`DEFAULT_FREE`].
+    pub free: &'a [String],
+    /// Output-error iterations per start (0 skips the stage).
+    pub max_iter: usize,
+    /// Where the output-error batches run.
+    pub backend: &'a Backend,
+}
+
+/// Everything `caudal fit` prints and writes.
+pub struct FitOutcome {
+    /// The free coefficients with their bounds.
+    pub free: Vec<Coefficient>,
+    /// The equation-error stage.
+    pub qp: QpResult,
+    /// The output-error estimate, in `free`'s order.
+    pub theta: Vec<f64>,
+    /// Its cost and the iterations taken.
+    pub output_error: (f64, usize),
+    /// The fitted design (named `<design>-fitted`).
+    pub fitted: Design,
+    /// Training and held-out run names.
+    pub runs: (Vec<String>, Vec<String>),
+    /// Held-out NRMSE per channel, averaged over the held-out runs, per stage (nominal, qp,
+    /// output_error).
+    pub heldout: Vec<(&'static str, BTreeMap<String, f64>)>,
+    /// `fit.json`.
+    pub json: serde_json::Value,
+    /// The held-out overlay (recorded, nominal and fitted), if a run was held out.
+    pub plot: Option<Vec<u8>>,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f64> {
+    replay::CHANNELS
+        .iter()
+        .map(|c| {
+            (
+                c.to_string(),
+                m.values().map(|r| r[*c]).sum::<f64>() / m.len().max(1) as f64,
+            )
+        })
+        .collect()
+}
+
+/// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
+pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
+    use super::savgol::SavGol;
+    let started = std::time::Instant::now();
+    let bad = |m: String| FitError::Settings(m);
+    let mut recs = Vec::new();
+    let dirs = super::run::collection(req.collection).map_err(|e| bad(e.to_string()))?;
+    for dir in dirs {
+        let run = super::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or(run.meta.name.clone());
+        let mut rec = Recording::from_run(
+            &run,
+            SavGol {
+                window: 7,
+                order: 3,
+            },
+            SavGol {
+                window: 11,
+                order: 3,
+            },
+        )?;
+        rec.name = name;
+        recs.push(rec);
+    }
+    for n in req.train.iter().chain(req.test) {
+        if !recs.iter().any(|r| &r.name == n) {
+            return Err(bad(format!(
+                "run `{n}` is not in {}",
+                req.collection.display()
+            )));
+        }
+    }
+    let test_names: Vec<String> = if req.test.is_empty() {
+        if recs.len() < 2 {
+            return Err(bad(format!(
+                "{}: a fit needs at least two runs (one held out); give --test to choose",
+                req.collection.display()
+            )));
+        }
+        vec![recs[recs.len() - 1].name.clone()]
+    } else {
+        req.test.to_vec()
+    };
+    let (held, fit_recs): (Vec<Recording>, Vec<Recording>) =
+        recs.into_iter().partition(|r| test_names.contains(&r.name));
+    let fit_recs: Vec<Recording> = fit_recs
+        .into_iter()
+        .filter(|r| req.train.is_empty() || req.train.contains(&r.name))
+        .collect();
+    let free: Vec<String> = if req.free.is_empty() {
+        DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
+    } else {
+        req.free.to_vec()
+    };
+    let d = req.design;
+    let pb = Problem::new(d, &free, &fit_recs)?;
+    let qp = equation_error(&pb)?;
+    let mask: Vec<bool> = pb
+        .free
+        .iter()
+        .map(|c| qp.free[c.name].identifiable)
+        .collect();
+    let (theta, oe_cost, iters) = if req.max_iter > 0 {
+        output_error(&pb, &qp.theta, &mask, req.max_iter, req.backend)?
+    } else {
+        (qp.theta.clone(), f64::NAN, 0)
+    };
+    let designs = [
+        ("nominal", d.clone()),
+        ("qp", pb.design_with(&qp.theta)),
+        ("output_error", pb.design_with(&theta)),
+    ];
+    let mut train_r = BTreeMap::new();
+    let mut held_r = BTreeMap::new();
+    for (name, dd) in &designs {
+        train_r.insert(name.to_string(), report(dd, &fit_recs));
+        held_r.insert(name.to_string(), report(dd, &held));
+    }
+    let mut free_json = serde_json::Map::new();
+    for (c, v) in pb.free.iter().zip(&theta) {
+        let e = &qp.free[c.name];
+        free_json.insert(
+            c.name.to_string(),
+            serde_json::json!({"value": v, "qp_value": e.value, "lower": c.lower, "upper": c.upper, "std": e.std, "identifiable": e.identifiable, "at_bound": e.at_bound, "vif": e.vif, "note": e.note}),
+        );
+    }
+    let plot = match held.first() {
+        Some(h) => {
+            let sims: Vec<(String, replay::Replayed)> = designs
+                .iter()
+                .filter(|(n, _)| *n != "qp")
+                .filter_map(|(n, dd)| {
+                    let (s, inp) =
+                        replay::prepare(&dd.swimmer(), h, Drive::Fin, dd.caudal_fin.hc_x_m).ok()?;
+                    Some((
+                        n.to_string(),
+                        replay::replay(&s, &inp, h, Mode::Planar, steps_per_frame(h)),
+                    ))
+                })
+                .collect();
+            let refs: Vec<(&str, &replay::Replayed)> =
+                sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
+            Some(
+                replay::overlay_png(
+                    &format!(
+                        "held-out {}: recorded, nominal and fitted (fig. 5-16)",
+                        h.name
+                    ),
+                    h,
+                    &refs,
+                )
+                .map_err(|e| bad(e.to_string()))?,
+            )
+        }
+        None => None,
+    };
+    let wall_s = started.elapsed().as_secs_f64();
+    let train_names: Vec<String> = fit_recs.iter().map(|r| r.name.clone()).collect();
+    let held_names: Vec<String> = held.iter().map(|r| r.name.clone()).collect();
+    let json = serde_json::json!({
+        "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
+        "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
+        "output_error": {"cost": oe_cost, "iterations": iters, "backend": req.backend.name(), "adapter": req.backend.adapter()},
+        "train_runs": train_names, "heldout_runs": held_names,
+        "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
+        "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
+        "per_run": {"train": train_r, "heldout": held_r},
+        "wall_s": wall_s,
+    });
+    let mut fitted = designs[2].1.clone();
+    fitted.name = format!("{}-fitted", d.name);
+    Ok(FitOutcome {
+        heldout: designs
+            .iter()
+            .map(|(n, _)| (*n, mean_nrmse(&held_r[*n])))
+            .collect(),
+        free: pb.free.clone(),
+        qp,
+        theta,
+        output_error: (oe_cost, iters),
+        fitted,
+        runs: (train_names, held_names),
+        json,
+        plot,
+        wall_s,
+    })
+}
