@@ -635,149 +635,37 @@ fn run() -> Result<()> {
         }) => {
             let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
             let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
-            let mut runs = Vec::new();
-            for dir in caudal::data::run::collection(&collection)? {
-                let run = caudal::data::run::Run::load(&dir)?;
-                let name = dir
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or(run.meta.name.clone());
-                runs.push((name, run));
-            }
-            let rate = runs[0].1.meta.frame_rate_hz;
-            if let Some((n, _)) = runs.iter().find(|(_, r)| r.meta.frame_rate_hz != rate) {
-                bail!(
-                    "run {n}: frame rate differs from {} Hz; a Volterra series has one sample period",
-                    rate
-                );
-            }
-            for n in train.iter().chain(&test) {
-                if !runs.iter().any(|(m, _)| m == n) {
-                    bail!(
-                        "run `{n}` is not in {} (runs: {})",
-                        collection.display(),
-                        runs.iter()
-                            .map(|r| r.0.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    );
-                }
-            }
-            let col = |r: &caudal::data::run::Run, c: &str| {
-                r.kinematics
-                    .column(c)
-                    .map(<[f64]>::to_vec)
-                    .with_context(|| format!("run {}: no column {c}", r.meta.name))
-            };
-            // (name, input, output) for training and test.
-            let mut fit_set = Vec::new();
-            let mut test_set = Vec::new();
-            let test_names: Vec<String> = if test.is_empty() && train.is_empty() && runs.len() > 1 {
-                vec![runs[runs.len() - 1].0.clone()]
-            } else {
-                test.clone()
-            };
-            for (name, run) in &runs {
-                let (u, y) = (col(run, &input)?, col(run, &output)?);
-                if runs.len() == 1 && train.is_empty() && test.is_empty() {
-                    let cut = u.len() * 7 / 10;
-                    fit_set.push((name.clone(), u[..cut].to_vec(), y[..cut].to_vec()));
-                    test_set.push((
-                        format!("{name} (last 30 %)"),
-                        u[cut..].to_vec(),
-                        y[cut..].to_vec(),
-                    ));
-                } else if test_names.contains(name) {
-                    test_set.push((name.clone(), u, y));
-                } else if train.is_empty() || train.contains(name) {
-                    fit_set.push((name.clone(), u, y));
-                }
-            }
-            if fit_set.is_empty() {
-                bail!("no training runs left (give --train, or fewer --test runs)");
-            }
-            let pairs: Vec<(Vec<f64>, Vec<f64>)> = fit_set
-                .iter()
-                .map(|(_, u, y)| (u.clone(), y.clone()))
-                .collect();
-            let model = caudal::data::volterra::Volterra::fit(
+            let id = caudal::data::volterra::identify_collection(
+                &collection,
                 &input,
                 &output,
-                &pairs,
                 lags,
                 degree,
-                1.0 / rate,
+                &train,
+                &test,
             )?;
-            let score = |set: &[(String, Vec<f64>, Vec<f64>)]| -> BTreeMap<String, f64> {
-                set.iter()
-                    .map(|(n, u, y)| {
-                        (
-                            n.clone(),
-                            caudal::data::volterra::nrmse(y, &model.predict(u)),
-                        )
-                    })
-                    .collect()
-            };
-            let (nr_train, nr_test) = (score(&fit_set), score(&test_set));
             let dir = out_dir
-                .unwrap_or_else(|| PathBuf::from(format!("results/volterra-{}-{}", input, output)));
-            let shown = test_set.first().or(fit_set.first()).expect("some run");
-            let t: Vec<f64> = (0..shown.1.len()).map(|k| k as f64 / rate).collect();
-            let est = model.predict(&shown.1);
-            let panels = vec![
-                caudal::plot::Panel {
-                    title: format!("{output}: measured and estimated ({})", shown.0),
-                    x_label: "t [s]".into(),
-                    y_label: output.clone(),
-                    series: vec![
-                        (
-                            "measured".into(),
-                            t.iter().zip(&shown.2).map(|(a, b)| (*a, *b)).collect(),
-                        ),
-                        (
-                            "Volterra estimate".into(),
-                            t.iter().zip(&est).map(|(a, b)| (*a, *b)).collect(),
-                        ),
-                    ],
-                },
-                caudal::plot::Panel {
-                    title: format!("input {input}"),
-                    x_label: "t [s]".into(),
-                    y_label: input.clone(),
-                    series: vec![(
-                        input.clone(),
-                        t.iter().zip(&shown.1).map(|(a, b)| (*a, *b)).collect(),
-                    )],
-                },
-            ];
-            let png = caudal::plot::panels_png(
-                &format!(
-                    "Volterra series {input} -> {output}: {lags} lags, degree {degree} (figs. 5-11 to 5-14)"
-                ),
-                &panels,
-                1,
-            )?;
-            let json = serde_json::json!({ "model": model, "nrmse_train": nr_train, "nrmse_test": nr_test,
-                "train": fit_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>(), "test": test_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>() });
+                .unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
             let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
             files.insert(
                 "volterra.json",
-                (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+                (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
             );
-            files.insert("volterra.png", png);
+            files.insert("volterra.png", id.plot);
             write_dir_atomically(&dir, &files)
                 .with_context(|| format!("writing {}", dir.display()))?;
+            let m = &id.model;
             writeln!(
                 out,
                 "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
-                model.coefficients.len(),
-                model.samples,
-                model.lambda
+                m.coefficients.len(),
+                m.samples,
+                m.lambda
             )?;
-            for (n, v) in &nr_train {
+            for (n, v) in &id.nrmse_train {
                 writeln!(out, "  NRMSE train {n:<22} {v:.4}")?;
             }
-            for (n, v) in &nr_test {
+            for (n, v) in &id.nrmse_test {
                 writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
             }
             writeln!(

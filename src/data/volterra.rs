@@ -236,6 +236,146 @@ pub fn nrmse(measured: &[f64], estimated: &[f64]) -> f64 {
     (mse / var).sqrt()
 }
 
+/// What `caudal identify volterra` produces.
+pub struct Identified {
+    /// The fitted series.
+    pub model: Volterra,
+    /// NRMSE per training run.
+    pub nrmse_train: std::collections::BTreeMap<String, f64>,
+    /// NRMSE per test run.
+    pub nrmse_test: std::collections::BTreeMap<String, f64>,
+    /// `volterra.json`.
+    pub json: serde_json::Value,
+    /// Measured against estimated on the first test run (figures 5-11 to 5-14).
+    pub plot: Vec<u8>,
+}
+
+/// Fits a series from column `input` to column `output` of a collection's runs: trained on
+/// `train` (default: all but the test runs), tested on `test` (default: the last run, or with a
+/// single run its last 30 %).
+pub fn identify_collection(
+    collection: &std::path::Path,
+    input: &str,
+    output: &str,
+    lags: usize,
+    degree: usize,
+    train: &[String],
+    test: &[String],
+) -> Result<Identified, VolterraError> {
+    let data = |m: String| VolterraError::Data(m);
+    let mut runs = Vec::new();
+    for dir in super::run::collection(collection).map_err(|e| data(e.to_string()))? {
+        let run = super::run::Run::load(&dir).map_err(|e| data(e.to_string()))?;
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or(run.meta.name.clone());
+        runs.push((name, run));
+    }
+    let rate = runs[0].1.meta.frame_rate_hz;
+    if let Some((n, _)) = runs.iter().find(|(_, r)| r.meta.frame_rate_hz != rate) {
+        return Err(data(format!(
+            "run {n}: frame rate differs from {rate} Hz; a Volterra series has one sample period"
+        )));
+    }
+    for n in train.iter().chain(test) {
+        if !runs.iter().any(|(m, _)| m == n) {
+            let names: Vec<&str> = runs.iter().map(|r| r.0.as_str()).collect();
+            return Err(data(format!(
+                "run `{n}` is not in {} (runs: {})",
+                collection.display(),
+                names.join(", ")
+            )));
+        }
+    }
+    let col = |r: &super::run::Run, c: &str| {
+        r.kinematics
+            .column(c)
+            .map(<[f64]>::to_vec)
+            .ok_or_else(|| data(format!("run {}: no column {c}", r.meta.name)))
+    };
+    let mut fit_set = Vec::new();
+    let mut test_set = Vec::new();
+    let test_names: Vec<String> = if test.is_empty() && train.is_empty() && runs.len() > 1 {
+        vec![runs[runs.len() - 1].0.clone()]
+    } else {
+        test.to_vec()
+    };
+    for (name, run) in &runs {
+        let (u, y) = (col(run, input)?, col(run, output)?);
+        if runs.len() == 1 && train.is_empty() && test.is_empty() {
+            let cut = u.len() * 7 / 10;
+            fit_set.push((name.clone(), u[..cut].to_vec(), y[..cut].to_vec()));
+            test_set.push((
+                format!("{name} (last 30 %)"),
+                u[cut..].to_vec(),
+                y[cut..].to_vec(),
+            ));
+        } else if test_names.contains(name) {
+            test_set.push((name.clone(), u, y));
+        } else if train.is_empty() || train.contains(name) {
+            fit_set.push((name.clone(), u, y));
+        }
+    }
+    if fit_set.is_empty() {
+        return Err(data(
+            "no training runs left (give --train, or fewer --test runs)".into(),
+        ));
+    }
+    let pairs: Vec<(Vec<f64>, Vec<f64>)> = fit_set
+        .iter()
+        .map(|(_, u, y)| (u.clone(), y.clone()))
+        .collect();
+    let model = Volterra::fit(input, output, &pairs, lags, degree, 1.0 / rate)?;
+    let score = |set: &[(String, Vec<f64>, Vec<f64>)]| -> std::collections::BTreeMap<String, f64> {
+        set.iter()
+            .map(|(n, u, y)| (n.clone(), nrmse(y, &model.predict(u))))
+            .collect()
+    };
+    let (nrmse_train, nrmse_test) = (score(&fit_set), score(&test_set));
+    let shown = test_set
+        .first()
+        .or(fit_set.first())
+        .expect("a training run");
+    let t: Vec<f64> = (0..shown.1.len()).map(|k| k as f64 / rate).collect();
+    let est = model.predict(&shown.1);
+    let pts = |v: &[f64]| t.iter().zip(v).map(|(a, b)| (*a, *b)).collect::<Vec<_>>();
+    let panels = vec![
+        crate::plot::Panel {
+            title: format!("{output}: measured and estimated ({})", shown.0),
+            x_label: "t [s]".into(),
+            y_label: output.to_string(),
+            series: vec![
+                ("measured".into(), pts(&shown.2)),
+                ("Volterra estimate".into(), pts(&est)),
+            ],
+        },
+        crate::plot::Panel {
+            title: format!("input {input}"),
+            x_label: "t [s]".into(),
+            y_label: input.to_string(),
+            series: vec![(input.to_string(), pts(&shown.1))],
+        },
+    ];
+    let plot = crate::plot::panels_png(
+        &format!(
+            "Volterra series {input} -> {output}: {lags} lags, degree {degree} (figs. 5-11 to 5-14)"
+        ),
+        &panels,
+        1,
+    )
+    .map_err(|e| data(e.to_string()))?;
+    let json = serde_json::json!({ "model": model, "nrmse_train": nrmse_train, "nrmse_test": nrmse_test,
+        "train": fit_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>(), "test": test_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>() });
+    Ok(Identified {
+        model,
+        nrmse_train,
+        nrmse_test,
+        json,
+        plot,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
