@@ -419,18 +419,7 @@ fn run() -> Result<()> {
                     sw.len()
                 );
             }
-            let identified = !matches!(
-                sw.base.swimmer().transmission,
-                caudal::model::caudal_fin::Transmission::Linear(_)
-            );
-            let (backend, line) = if identified && backend == "auto" {
-                (
-                    Backend::Cpu,
-                    "backend auto: the design's tail transmission is identified (Volterra), which the GPU kernel does not have; running on the CPU".to_string(),
-                )
-            } else {
-                Backend::select(&backend)?
-            };
+            let (backend, line) = Backend::select_for(&backend, &sw.base.swimmer().transmission)?;
             eprintln!("{line}");
             let which: Vec<usize> = match shard {
                 Some((i, n)) => sw.shard(i, n),
@@ -772,19 +761,7 @@ fn run() -> Result<()> {
             out: out_path,
         } => {
             let d = load_design(&design)?;
-            let identified = matches!(
-                d.swimmer().transmission,
-                caudal::model::caudal_fin::Transmission::Volterra(_)
-            );
-            let (fit_backend, line) = if identified {
-                (
-                    Backend::Cpu,
-                    "backend cpu (the design's identified transmission is not on the GPU)"
-                        .to_string(),
-                )
-            } else {
-                Backend::select(&backend)?
-            };
+            let (fit_backend, line) = Backend::select_for(&backend, &d.swimmer().transmission)?;
             eprintln!("output-error stage: {line}");
             let o = caudal::data::fit::fit_collection(&caudal::data::fit::FitRequest {
                 collection: &collection,

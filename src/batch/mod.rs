@@ -164,6 +164,34 @@ impl Backend {
         }
     }
 
+    /// As [`Backend::select`] for swimmers with `transmission`: the GPU kernel has the linear
+    /// and recorded transmissions but no identified (Volterra) one, so for such a design
+    /// `auto` takes the CPU and says why, and `gpu` is an error.
+    pub fn select_for(
+        choice: &str,
+        transmission: &crate::model::caudal_fin::Transmission,
+    ) -> Result<(Self, String), BackendError> {
+        if !matches!(
+            transmission,
+            crate::model::caudal_fin::Transmission::Volterra(_)
+        ) {
+            return Self::select(choice);
+        }
+        match choice {
+            "auto" | "cpu" => Ok((
+                Backend::Cpu,
+                format!(
+                    "backend {choice}: cpu ({} threads); the design's identified (Volterra) transmission is not in the GPU kernel",
+                    rayon::current_num_threads()
+                ),
+            )),
+            "gpu" => Err(BackendError::NoGpu(gpu::GpuError::Unsupported(
+                "the design's identified (Volterra) transmission is not in the GPU kernel: use --backend cpu or auto".into(),
+            ))),
+            other => Err(BackendError::Unknown(other.to_string())),
+        }
+    }
+
     /// `"cpu"` or `"gpu"`.
     pub fn name(&self) -> &'static str {
         match self {
