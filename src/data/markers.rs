@@ -31,11 +31,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Blob>, RunError> {
         column,
         message,
     };
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| e(1, None, "empty file: expected a header row".into()))?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let (names, lines) = super::run::csv_lines(text, path)?;
+    let header = names.join(",");
     let col = |n: &str| names.iter().position(|h| *h == n);
     let idx: Vec<usize> = ["frame", "t_s", "px", "py", "area_px"]
         .iter()
@@ -53,23 +50,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Blob>, RunError> {
         })
         .collect::<Result<_, _>>()?;
     let mut out: Vec<Blob> = Vec::new();
-    for (i, line) in lines {
-        let lineno = i + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != names.len() {
-            return Err(e(
-                lineno,
-                None,
-                format!(
-                    "expected {} fields as in the header, found {}",
-                    names.len(),
-                    f.len()
-                ),
-            ));
-        }
+    for (lineno, line) in lines {
+        let f = super::run::csv_fields(line, lineno, names.len(), path)?;
         let num = |k: usize| -> Result<f64, RunError> {
             let c = idx[k];
             let s = f[c].trim();

@@ -341,6 +341,54 @@ impl RunMeta {
     }
 }
 
+/// A line of a file with its 1-based number.
+pub(crate) type NumberedLine<'a> = (usize, &'a str);
+
+/// A comma-separated file's header column names and its non-blank lines after it, with
+/// their 1-based line numbers. Shared by the run format's CSV readers.
+pub(crate) fn csv_lines<'a>(
+    text: &'a str,
+    path: &Path,
+) -> Result<(Vec<String>, Vec<NumberedLine<'a>>), RunError> {
+    let mut lines = text.lines().enumerate();
+    let (_, header) = lines.next().ok_or_else(|| RunError::Csv {
+        path: path.to_path_buf(),
+        line: 1,
+        column: None,
+        message: "empty file: expected a header row".into(),
+    })?;
+    let names = header.split(',').map(|s| s.trim().to_string()).collect();
+    Ok((
+        names,
+        lines
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(i, l)| (i + 1, l))
+            .collect(),
+    ))
+}
+
+/// A line's fields, which must number `width` (the header's).
+pub(crate) fn csv_fields<'a>(
+    line: &'a str,
+    lineno: usize,
+    width: usize,
+    path: &Path,
+) -> Result<Vec<&'a str>, RunError> {
+    let fields: Vec<&str> = line.split(',').collect();
+    if fields.len() != width {
+        return Err(RunError::Csv {
+            path: path.to_path_buf(),
+            line: lineno,
+            column: None,
+            message: format!(
+                "expected {width} fields as in the header, found {}",
+                fields.len()
+            ),
+        });
+    }
+    Ok(fields)
+}
+
 fn parse_field(s: &str) -> Option<f64> {
     let s = s.trim();
     if s.is_empty() || s.eq_ignore_ascii_case("nan") {
@@ -358,11 +406,8 @@ impl Kinematics {
             column,
             message,
         };
-        let mut lines = text.lines().enumerate();
-        let (_, header) = lines
-            .next()
-            .ok_or_else(|| err(1, None, "empty file: expected a header row".into()))?;
-        let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        let (names, rows) = csv_lines(text, path)?;
+        let header = names.join(",");
         for req in REQUIRED_COLUMNS {
             if !names.iter().any(|n| n == req) {
                 return Err(err(
@@ -385,23 +430,8 @@ impl Kinematics {
             }
         }
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-        for (i, line) in lines {
-            let lineno = i + 1;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != names.len() {
-                return Err(err(
-                    lineno,
-                    None,
-                    format!(
-                        "expected {} fields as in the header, found {}",
-                        names.len(),
-                        fields.len()
-                    ),
-                ));
-            }
+        for (lineno, line) in rows {
+            let fields = csv_fields(line, lineno, names.len(), path)?;
             for (c, f) in fields.iter().enumerate() {
                 let v = parse_field(f).ok_or_else(|| {
                     err(
