@@ -2,7 +2,7 @@
 
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::simulate::rest_state;
+use caudal::engine::simulate::rest_state;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -32,7 +32,7 @@ criterion_group!(benches, step);
 
 /// The CPU batch runner over 64 instances, on 1 and 2 threads.
 fn batch(c: &mut Criterion) {
-    use caudal::batch::{BatchConfig, Job, cpu};
+    use caudal::engine::{BatchConfig, Job, cpu};
     let d = Design::mcmastercarp();
     let jobs: Vec<Job> = (0..64)
         .map(|k| {

@@ -2,13 +2,28 @@
 //!
 //! The physics is that of Wahab (2008), *A Framework for Design, Modeling, and Identification
 //! of Compliant Biomimetic Swimmers* (S.M. thesis, MIT), chapter 3: [`model`]. A swimmer is
-//! described by a [`design::Design`] (TOML), simulated by [`simulate`], and its runs are
-//! written in the swimmer-run/1 format of [`data::run`].
+//! described by a [`design::Design`] (TOML), advanced by the one stepping loop of [`engine`]
+//! (one instance, or a batch on the CPU or GPU), and its runs are read and written in the
+//! swimmer-run/1 format of [`io::run`].
+//!
+//! Layers, each importing only from those above it in this list (checked by `tests/layers.rs`):
+//!
+//! | layer | job |
+//! |---|---|
+//! | [`model`] | the physics, one concept a file, and the state vector |
+//! | [`io`] | file formats and atomic output directories |
+//! | [`design`] | the design schema, validation, lowering to a swimmer, inspection, the key registry |
+//! | [`engine`] | jobs, backends, the stepping loop with observers, metrics, CPU and GPU runners |
+//! | [`track`] | vision, Savitzky-Golay, splines, marker tracking |
+//! | [`ident`] | replay, Volterra identification, the coefficient fit |
+//! | [`sweep`] | sweep files, running them, results and merging |
+//! | [`report`] | plots, text and the output directories of each command |
 
-pub mod batch;
-pub mod data;
 pub mod design;
+pub mod engine;
+pub mod ident;
+pub mod io;
 pub mod model;
-pub mod plot;
-pub mod simulate;
+pub mod report;
 pub mod sweep;
+pub mod track;

@@ -1,11 +1,11 @@
 //! The caudal command line: parse, call the library, print.
 
 use anyhow::{Context, Result, bail};
-use caudal::batch::Backend;
-use caudal::data::run::write_dir_atomically;
+use caudal::engine::Backend;
+use caudal::io::output::write_dir_atomically;
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::simulate::{SimConfig, rest_state, simulate, summarize, to_run};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize, to_run};
 use clap::{Parser, Subcommand};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -391,7 +391,7 @@ fn run() -> Result<()> {
                 cfg.inputs.tail.bias_rad.to_degrees(),
                 summary.mode
             );
-            let png = caudal::plot::trajectory_png(&tr, &title)?;
+            let png = caudal::report::plot::trajectory_png(&tr, &title)?;
             let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
             files.insert("run.toml", run.meta.to_toml().into_bytes());
             files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
@@ -492,11 +492,11 @@ fn run() -> Result<()> {
                 }
             }
             let d = Design::mcmastercarp();
-            let jobs: Vec<caudal::batch::Job> = (0..instances)
+            let jobs: Vec<caudal::engine::Job> = (0..instances)
                 .map(|k| {
                     let mut dk = d.clone();
                     dk.caudal_fin.fin.aspect_ratio = 3.0 + 9.0 * k as f64 / instances as f64;
-                    caudal::batch::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
+                    caudal::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
                 })
                 .collect();
             let modes: &[(Mode, &str)] = if six_dof {
@@ -511,7 +511,7 @@ fn run() -> Result<()> {
                 };
                 for &(mode, name) in modes {
                     let dt = 0.002;
-                    let cfg = caudal::batch::BatchConfig {
+                    let cfg = caudal::engine::BatchConfig {
                         mode,
                         dt_s: dt,
                         duration_s: steps as f64 * dt,
@@ -535,11 +535,11 @@ fn run() -> Result<()> {
             camera_y0_m,
             out: out_dir,
         } => {
-            let settings = caudal::data::track::TrackSettings {
+            let settings = caudal::track::TrackSettings {
                 camera_y0_m,
                 ..Default::default()
             };
-            let o = caudal::data::track::track_run(&run, from_frames, &settings)?;
+            let o = caudal::track::track_run(&run, from_frames, &settings)?;
             let dir =
                 out_dir.unwrap_or_else(|| PathBuf::from(format!("results/track-{}", o.meta.name)));
             let png = o.plot_png()?;
@@ -554,7 +554,7 @@ fn run() -> Result<()> {
             files.insert("camera.toml", o.camera.to_toml().into_bytes());
             files.insert(
                 "markers.csv",
-                caudal::data::markers::to_csv(&o.blobs).into_bytes(),
+                caudal::io::markers::to_csv(&o.blobs).into_bytes(),
             );
             files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
             files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
@@ -624,7 +624,7 @@ fn run() -> Result<()> {
         }) => {
             let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
             let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
-            let id = caudal::data::volterra::identify_collection(
+            let id = caudal::ident::volterra::identify_collection(
                 &collection,
                 &input,
                 &output,
@@ -670,19 +670,19 @@ fn run() -> Result<()> {
             six_dof,
             out: out_dir,
         } => {
-            use caudal::data::replay::{self, Drive, Recording};
+            use caudal::ident::replay::{self, Drive, Recording};
             let d = load_design(&design)?;
             let drive_k = Drive::parse(&drive).with_context(|| {
                 format!("--drive {drive}: expected fin, tail-plate or commands")
             })?;
-            let r = caudal::data::run::Run::load(&run)?;
+            let r = caudal::io::run::Run::load(&run)?;
             let rec = Recording::from_run(
                 &r,
-                caudal::data::savgol::SavGol {
+                caudal::track::savgol::SavGol {
                     window: 7,
                     order: 3,
                 },
-                caudal::data::savgol::SavGol {
+                caudal::track::savgol::SavGol {
                     window: 11,
                     order: 3,
                 },
@@ -763,7 +763,7 @@ fn run() -> Result<()> {
             let d = load_design(&design)?;
             let (fit_backend, line) = Backend::select_for(&backend, &d.swimmer().transmission)?;
             eprintln!("output-error stage: {line}");
-            let o = caudal::data::fit::fit_collection(&caudal::data::fit::FitRequest {
+            let o = caudal::ident::fit::fit_collection(&caudal::ident::fit::FitRequest {
                 collection: &collection,
                 design: &d,
                 train: &train,
@@ -844,7 +844,7 @@ fn run() -> Result<()> {
                 writeln!(
                     out,
                     "    {name:<14} {}",
-                    caudal::data::replay::CHANNELS
+                    caudal::ident::replay::CHANNELS
                         .iter()
                         .map(|c| format!("{:>6.3}", m[*c]))
                         .collect::<Vec<_>>()
@@ -904,7 +904,7 @@ fn print_sweep(
 }
 
 fn print_summary(
-    s: &caudal::simulate::Summary,
+    s: &caudal::engine::simulate::Summary,
     dir: &Path,
     wall: f64,
     out: &mut impl Write,

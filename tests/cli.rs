@@ -104,7 +104,7 @@ fn simulate_writes_a_run_a_summary_and_a_plot() {
         s["turning_radius_m"].is_null(),
         "no bias, no turning radius"
     );
-    caudal::data::run::Run::load(&run).unwrap();
+    caudal::io::run::Run::load(&run).unwrap();
 
     let turn = dir.path().join("turn");
     let out = caudal()
@@ -228,7 +228,7 @@ fn bench_and_sweep_commands() {
     }
     // The asked-for trajectories are runs that load, with the instance's own design.
     for i in [0, 5] {
-        let run = caudal::data::run::Run::load(&res.join(format!("runs/instance-{i}"))).unwrap();
+        let run = caudal::io::run::Run::load(&res.join(format!("runs/instance-{i}"))).unwrap();
         assert!(run.kinematics.len() > 100);
     }
     assert!(!res.join("runs/instance-1").exists());
@@ -270,7 +270,7 @@ fn replay_and_fit_commands() {
     for c in ["u", "v", "r", "psi", "x", "y"] {
         assert!(j["nrmse"][c].is_number(), "{c}");
     }
-    caudal::data::run::Run::load(&rp).unwrap();
+    caudal::io::run::Run::load(&rp).unwrap();
     assert!(rp.join("overlay.png").is_file());
     // A linear design cannot be driven by the tail plate record: a clear error.
     let out = caudal()

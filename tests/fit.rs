@@ -1,14 +1,14 @@
 //! The fit on synthetic runs from the model with known coefficients and realistic measurement
 //! noise: recovery, an active bound, an unidentifiable coefficient, and bad runs.
 
-use caudal::data::fit::{self, Problem};
-use caudal::data::replay::Recording;
-use caudal::data::run::{Kinematics, Run, RunFluid, RunMeta};
-use caudal::data::savgol::SavGol;
+use caudal::ident::fit::{self, Problem};
+use caudal::ident::replay::Recording;
+use caudal::io::run::{Kinematics, Run, RunFluid, RunMeta};
+use caudal::track::savgol::SavGol;
 use caudal::design::Design;
 use caudal::model::caudal_fin::TailCommand;
 use caudal::model::swimmer::{Inputs, Mode, idx};
-use caudal::simulate::rest_state;
+use caudal::engine::simulate::rest_state;
 
 struct Rng(u64);
 impl Rng {
@@ -192,7 +192,7 @@ fn recovers_known_coefficients_from_noisy_runs() {
         .collect();
     assert!(mask.iter().all(|m| *m), "{:?}", qp.free);
     let (theta, _, _) =
-        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::batch::Backend::Cpu).unwrap();
+        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::engine::Backend::Cpu).unwrap();
     let want = [1.4, 1.6, 0.8, 0.8];
     // The output-error optimum is no worse than the truth on the training runs.
     assert!(fit::cost(&pb, &theta, pb.train) <= fit::cost(&pb, &want, pb.train) + 1e-9);
@@ -328,11 +328,11 @@ fn pixels(
     swim_s: f64,
     seed: u64,
 ) -> (
-    Vec<caudal::data::markers::Blob>,
+    Vec<caudal::io::markers::Blob>,
     usize,
-    caudal::data::camera::Camera,
+    caudal::io::camera::Camera,
 ) {
-    let cam = caudal::data::camera::Camera::load(
+    let cam = caudal::io::camera::Camera::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../shared/data/open-frames/run-01/camera.toml"),
     )
@@ -394,7 +394,7 @@ fn pixels(
                 let in_margin = (600.0..=640.0).contains(&px);
                 // Body markers in the LED margin are not reported (DATA_FORMAT.md, data README).
                 if in_image && (i >= 8 || !in_margin) {
-                    blobs.push(caudal::data::markers::Blob {
+                    blobs.push(caudal::io::markers::Blob {
                         frame: k,
                         t_s: t,
                         px: px + 0.3 * rng.normal(),
@@ -419,7 +419,7 @@ fn pixels(
 /// pixel noise).
 #[test]
 fn recovers_coefficients_through_the_tracking_chain() {
-    use caudal::data::track::{TrackSettings, track};
+    use caudal::track::{TrackSettings, track};
     let t = truth();
     let c = |f: f64, a: f64, b: f64| TailCommand {
         freq_hz: f,
@@ -467,7 +467,7 @@ fn recovers_coefficients_through_the_tracking_chain() {
         .map(|c| qp.free[c.name].identifiable)
         .collect();
     let (theta, _, _) =
-        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::batch::Backend::Cpu).unwrap();
+        fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::engine::Backend::Cpu).unwrap();
     for ((c, v), w) in pb.free.iter().zip(&theta).zip([1.4, 1.6, 0.8, 0.8]) {
         eprintln!(
             "through the tracking chain: {}: QP {:.3} OE {v:.3} true {w}",

@@ -21,11 +21,11 @@
 //! plus 1e-3 relative. Measured on lavapipe: the worst instance uses at most a quarter of any
 //! of these (the test prints the ratios).
 
-use caudal::batch::gpu::GpuRunner;
-use caudal::batch::{BatchConfig, Job, cpu};
+use caudal::engine::gpu::GpuRunner;
+use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::design::Design;
 use caudal::model::swimmer::{Mode, idx};
-use caudal::simulate::{rest_state, summary_of};
+use caudal::engine::simulate::{rest_state, summary_of};
 
 struct Rng(u64);
 impl Rng {
@@ -235,17 +235,17 @@ fn gpu_flags_divergence_without_touching_neighbours() {
 #[test]
 fn gpu_replay_batches_agree_with_cpu() {
     let Some(gpu) = runner() else { return };
-    use caudal::data::fit::{Problem, bulk_cost};
-    use caudal::data::replay::Recording;
-    use caudal::data::savgol::SavGol;
+    use caudal::ident::fit::{Problem, bulk_cost};
+    use caudal::ident::replay::Recording;
+    use caudal::track::savgol::SavGol;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
-    let recs: Vec<Recording> = caudal::data::run::collection(&dir)
+    let recs: Vec<Recording> = caudal::io::run::collection(&dir)
         .unwrap()
         .iter()
         .take(2)
         .map(|d| {
             Recording::from_run(
-                &caudal::data::run::Run::load(d).unwrap(),
+                &caudal::io::run::Run::load(d).unwrap(),
                 SavGol {
                     window: 7,
                     order: 3,
@@ -270,8 +270,8 @@ fn gpu_replay_batches_agree_with_cpu() {
         vec![3.0, 0.2],
         vec![0.5, 0.9],
     ];
-    let cpu = bulk_cost(&pb, &cands, &caudal::batch::Backend::Cpu).unwrap();
-    let g = bulk_cost(&pb, &cands, &caudal::batch::Backend::Gpu(Box::new(gpu))).unwrap();
+    let cpu = bulk_cost(&pb, &cands, &caudal::engine::Backend::Cpu).unwrap();
+    let g = bulk_cost(&pb, &cands, &caudal::engine::Backend::Gpu(Box::new(gpu))).unwrap();
     for (a, b) in cpu.iter().zip(&g) {
         eprintln!("cost CPU {a:.6} GPU {b:.6}");
         assert!(

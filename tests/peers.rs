@@ -2,10 +2,10 @@
 //! libraries (scikit-image, SciPy, OpenCV), whose outputs `tools/golden.py` computed once into
 //! `tests/golden/peers.json`.
 
-use caudal::data::camera::Camera;
-use caudal::data::savgol::SavGol;
-use caudal::data::spline::{End, Spline};
-use caudal::data::vision::{Frame, otsu_threshold};
+use caudal::io::camera::Camera;
+use caudal::track::savgol::SavGol;
+use caudal::track::spline::{End, Spline};
+use caudal::track::vision::{Frame, otsu_threshold};
 use serde_json::Value;
 use std::path::Path;
 

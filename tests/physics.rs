@@ -5,7 +5,7 @@
 use caudal::design::Design;
 use caudal::model::added_mass::LambCoefficients;
 use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, State, idx};
-use caudal::simulate::{SimConfig, rest_state, simulate};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use std::f64::consts::PI;
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 
 use caudal::design::Design;
 use caudal::model::swimmer::{Mode, State, idx};
-use caudal::simulate::{SimConfig, rest_state, simulate};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 

@@ -1,9 +1,9 @@
 //! swimmer-run/1: round trips, the example runs, and the malformed-input paths.
 
-use caudal::data::run::{Kinematics, Run, RunMeta};
+use caudal::io::run::{Kinematics, Run, RunMeta};
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::simulate::{SimConfig, rest_state, simulate, to_run};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate, to_run};
 use std::path::{Path, PathBuf};
 
 fn shared_data() -> PathBuf {

@@ -1,7 +1,7 @@
 //! Every `.wgsl` parses and validates with naga (no GPU needed), and every struct shared with
 //! the Rust side has the same size and member offsets as its `#[repr(C)]` twin.
 
-use caudal::batch::layout::{GpuAcc, GpuState, Params, RunUniform};
+use caudal::engine::gpu::layout::{GpuAcc, GpuState, Params, RunUniform};
 use std::mem::{offset_of, size_of};
 
 fn module(path: &std::path::Path) -> naga::Module {

@@ -1,8 +1,8 @@
 //! The tracking chain on the open example with frames: blobs from frames against the run's
 //! own markers.csv, and (below) markers to kinematics against its true kinematics.
 
-use caudal::data::markers;
-use caudal::data::vision::{Frame, blobs};
+use caudal::io::markers;
+use caudal::track::vision::{Frame, blobs};
 use std::path::{Path, PathBuf};
 
 fn frames_run() -> PathBuf {
@@ -59,14 +59,14 @@ fn frames_give_the_recorded_blobs() {
     assert!(worst < 2.0, "worst centroid distance {worst} px");
 }
 
-use caudal::data::camera::Camera;
-use caudal::data::run::Run;
-use caudal::data::track::{TrackSettings, track};
+use caudal::io::camera::Camera;
+use caudal::io::run::Run;
+use caudal::track::{TrackSettings, track};
 
 /// RMS error per channel of a tracked run against the run's own kinematics, over the frames
 /// measured in full (not filled); y after removing the multiple of the LED spacing that the
 /// frames cannot see.
-fn errors(run_dir: &Path) -> (Vec<(&'static str, f64)>, caudal::data::track::TrackReport) {
+fn errors(run_dir: &Path) -> (Vec<(&'static str, f64)>, caudal::track::TrackReport) {
     let run = Run::load(run_dir).unwrap();
     let cam = Camera::load(&run_dir.join("camera.toml")).unwrap();
     let blobs = markers::load(&run_dir.join("markers.csv")).unwrap();
@@ -159,7 +159,7 @@ fn markers_give_the_recorded_kinematics() {
 /// the recorded blobs.
 #[test]
 fn frames_to_kinematics_end_to_end() {
-    let o = caudal::data::track::track_run(&frames_run(), true, &TrackSettings::default()).unwrap();
+    let o = caudal::track::track_run(&frames_run(), true, &TrackSettings::default()).unwrap();
     assert!(o.from_frames);
     let e = o.against_recorded.clone().unwrap();
     eprintln!("from frames: {e:?}");
@@ -192,7 +192,7 @@ fn a_frame_without_markers_is_an_error() {
     .unwrap();
     let black = image::GrayImage::new(640, 480);
     black.save(dir.path().join("frames/000001.png")).unwrap();
-    let e = caudal::data::track::track_run(dir.path(), true, &TrackSettings::default())
+    let e = caudal::track::track_run(dir.path(), true, &TrackSettings::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("000001.png") && e.contains("no markers"), "{e}");
@@ -203,7 +203,7 @@ fn a_frame_without_markers_is_an_error() {
         "",
     );
     std::fs::write(dir.path().join("run.toml"), cut).unwrap();
-    let e = caudal::data::track::track_run(dir.path(), true, &TrackSettings::default())
+    let e = caudal::track::track_run(dir.path(), true, &TrackSettings::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("markers.body_x_m"), "{e}");

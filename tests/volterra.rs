@@ -1,11 +1,11 @@
 //! The identified (Volterra) tail transmission: fitted on the open example runs, plugged into
 //! the simulator through a design file, and checked for stability and extrapolation.
 
-use caudal::data::run::{Run, collection};
-use caudal::data::volterra::{Volterra, nrmse};
+use caudal::io::run::{Run, collection};
+use caudal::ident::volterra::{Volterra, nrmse};
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::simulate::{SimConfig, rest_state, simulate, summarize};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
 use std::path::Path;
 
 fn runs() -> Vec<Run> {

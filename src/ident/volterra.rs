@@ -14,33 +14,9 @@
 //! & Wahba 1979). NRMSE is the RMS error over the measured output's standard deviation (1 is no
 //! better than its mean).
 
+pub use crate::io::volterra::{Volterra, terms};
+use crate::io::volterra::row;
 use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
-
-/// A fitted series.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Volterra {
-    /// Input column (e.g. `theta_tp_rad`).
-    pub input: String,
-    /// Output column (e.g. `theta_cf_rad`).
-    pub output: String,
-    /// Memory: lags 0..lags−1.
-    pub lags: usize,
-    /// Polynomial degree (1-3).
-    pub degree: usize,
-    /// Sample period T (s).
-    pub sample_period_s: f64,
-    /// Each term's lag indices (empty: the constant), in the order of `coefficients`.
-    pub terms: Vec<Vec<usize>>,
-    /// The kernel values per term (output units per input unit to the term's degree).
-    pub coefficients: Vec<f64>,
-    /// The regularisation chosen by GCV (on unit-RMS columns).
-    pub lambda: f64,
-    /// Training samples used.
-    pub samples: usize,
-    /// Input range seen in training [min, max].
-    pub input_range: [f64; 2],
-}
 
 /// What went wrong fitting.
 #[derive(Debug, thiserror::Error)]
@@ -52,42 +28,6 @@ pub enum VolterraError {
     /// Too little data.
     #[error("{0}")]
     Data(String),
-}
-
-/// The monomials of lagged inputs up to `degree`: multisets of lag indices.
-pub fn terms(lags: usize, degree: usize) -> Vec<Vec<usize>> {
-    let mut out = vec![vec![]];
-    let mut layer: Vec<Vec<usize>> = vec![vec![]];
-    for _ in 0..degree {
-        let mut next = Vec::new();
-        for t in &layer {
-            let start = t.last().copied().unwrap_or(0);
-            for i in start..lags {
-                let mut n = t.clone();
-                n.push(i);
-                next.push(n);
-            }
-        }
-        out.extend(next.iter().cloned());
-        layer = next;
-    }
-    out
-}
-
-fn row(u: &[f64], k: usize, terms: &[Vec<usize>]) -> Option<Vec<f64>> {
-    let mut r = Vec::with_capacity(terms.len());
-    for t in terms {
-        let mut v = 1.0;
-        for &i in t {
-            let x = *u.get(k.checked_sub(i)?)?;
-            if !x.is_finite() {
-                return None;
-            }
-            v *= x;
-        }
-        r.push(v);
-    }
-    Some(r)
 }
 
 impl Volterra {
@@ -195,26 +135,6 @@ impl Volterra {
         })
     }
 
-    /// The series' output for an input record (NaN where a lag is missing).
-    pub fn predict(&self, u: &[f64]) -> Vec<f64> {
-        (0..u.len())
-            .map(|k| {
-                row(u, k, &self.terms).map_or(f64::NAN, |r| {
-                    r.iter().zip(&self.coefficients).map(|(a, b)| a * b).sum()
-                })
-            })
-            .collect()
-    }
-
-    /// The kernel for the simulator's identified transmission.
-    pub fn kernel(&self) -> crate::model::caudal_fin::VolterraKernel {
-        crate::model::caudal_fin::VolterraKernel {
-            lags: self.lags,
-            sample_period_s: self.sample_period_s,
-            terms: self.terms.clone(),
-            coefficients: self.coefficients.clone(),
-        }
-    }
 }
 
 /// RMS error over the measured output's standard deviation, over samples where both are
@@ -264,8 +184,8 @@ pub fn identify_collection(
 ) -> Result<Identified, VolterraError> {
     let data = |m: String| VolterraError::Data(m);
     let mut runs = Vec::new();
-    for dir in super::run::collection(collection).map_err(|e| data(e.to_string()))? {
-        let run = super::run::Run::load(&dir).map_err(|e| data(e.to_string()))?;
+    for dir in crate::io::run::collection(collection).map_err(|e| data(e.to_string()))? {
+        let run = crate::io::run::Run::load(&dir).map_err(|e| data(e.to_string()))?;
         let name = dir
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -288,7 +208,7 @@ pub fn identify_collection(
             )));
         }
     }
-    let col = |r: &super::run::Run, c: &str| {
+    let col = |r: &crate::io::run::Run, c: &str| {
         r.kinematics
             .column(c)
             .map(<[f64]>::to_vec)
@@ -341,7 +261,7 @@ pub fn identify_collection(
     let est = model.predict(&shown.1);
     let pts = |v: &[f64]| t.iter().zip(v).map(|(a, b)| (*a, *b)).collect::<Vec<_>>();
     let panels = vec![
-        crate::plot::Panel {
+        crate::report::plot::Panel {
             title: format!("{output}: measured and estimated ({})", shown.0),
             x_label: "t [s]".into(),
             y_label: output.to_string(),
@@ -350,14 +270,14 @@ pub fn identify_collection(
                 ("Volterra estimate".into(), pts(&est)),
             ],
         },
-        crate::plot::Panel {
+        crate::report::plot::Panel {
             title: format!("input {input}"),
             x_label: "t [s]".into(),
             y_label: input.to_string(),
             series: vec![(input.to_string(), pts(&shown.1))],
         },
     ];
-    let plot = crate::plot::panels_png(
+    let plot = crate::report::plot::panels_png(
         &format!(
             "Volterra series {input} -> {output}: {lags} lags, degree {degree} (figs. 5-11 to 5-14)"
         ),

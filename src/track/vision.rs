@@ -8,7 +8,7 @@
 //! and the threshold t maximises the between-class variance, foreground being `I > t` (the
 //! convention of scikit-image's `threshold_otsu`, against which this is checked).
 
-use super::markers::Blob;
+use crate::io::markers::Blob;
 use std::path::Path;
 
 /// A grayscale frame.

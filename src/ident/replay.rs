@@ -4,9 +4,9 @@
 //! the recording and the simulation (thesis figure 5-16). This is how a user sees the gap,
 //! and what the fit's output-error stage minimises.
 
-use super::run::{Kinematics, Run};
-use super::savgol::SavGol;
-use super::spline::fill_gaps;
+use crate::io::run::{Kinematics, Run};
+use crate::track::savgol::SavGol;
+use crate::track::spline::fill_gaps;
 use super::volterra::nrmse;
 use crate::model::caudal_fin::{RecordedFin, TailCommand, Transmission};
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, Swimmer, idx};
@@ -386,8 +386,8 @@ pub fn overlay_png(
     title: &str,
     rec: &Recording,
     sims: &[(&str, &Replayed)],
-) -> Result<Vec<u8>, crate::plot::PlotError> {
-    use crate::plot::Panel;
+) -> Result<Vec<u8>, crate::report::plot::PlotError> {
+    use crate::report::plot::Panel;
     let deg = 180.0 / std::f64::consts::PI;
     let chan: [(&str, &str, usize, &Vec<f64>, f64); 6] = [
         ("x", "i x [m]", idx::X, &rec.pose[0], 1.0),
@@ -426,5 +426,5 @@ pub fn overlay_png(
             }
         })
         .collect();
-    crate::plot::panels_png(title, &panels, 2)
+    crate::report::plot::panels_png(title, &panels, 2)
 }

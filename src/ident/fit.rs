@@ -37,7 +37,7 @@
 //! error).
 
 use super::replay::{self, Drive, Recording};
-use crate::batch::{Backend, BatchConfig, Job, Reference};
+use crate::engine::{Backend, BatchConfig, Job, Reference};
 use crate::design::Design;
 use crate::model::swimmer::{Mode, Swimmer, idx};
 use serde::Serialize;
@@ -738,13 +738,13 @@ fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f
 
 /// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
 pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
-    use super::savgol::SavGol;
+    use crate::track::savgol::SavGol;
     let started = std::time::Instant::now();
     let bad = |m: String| FitError::Settings(m);
     let mut recs = Vec::new();
-    let dirs = super::run::collection(req.collection).map_err(|e| bad(e.to_string()))?;
+    let dirs = crate::io::run::collection(req.collection).map_err(|e| bad(e.to_string()))?;
     for dir in dirs {
-        let run = super::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
+        let run = crate::io::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
         let name = dir
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The design of the thesis prototype (Table 4.1), built into the binary.
-pub const MCMASTERCARP_TOML: &str = include_str!("../designs/mcmastercarp.toml");
+pub const MCMASTERCARP_TOML: &str = include_str!("../../designs/mcmastercarp.toml");
 
 /// The design format this version reads.
 pub const FORMAT: &str = "caudal-design/1";
@@ -574,7 +574,7 @@ impl Design {
                     message: e.to_string(),
                 })?;
             let model = v.get("model").cloned().unwrap_or(v);
-            let m: crate::data::volterra::Volterra =
+            let m: crate::ident::volterra::Volterra =
                 serde_json::from_value(model).map_err(|e| DesignError::Syntax {
                     path: path.clone(),
                     message: format!("not a Volterra series: {e}"),

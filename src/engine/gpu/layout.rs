@@ -3,7 +3,7 @@
 //! accumulators the kernel keeps. Declared once here as `#[repr(C)]` Pod structs; the WGSL
 //! structs of the same names mirror them, and a test checks every member's offset with naga.
 
-use super::metrics::Windows;
+use crate::engine::metrics::Windows;
 use crate::model::drag::DRAG_STATIONS;
 use crate::model::swimmer::{Inputs, STATE_LEN, State, Swimmer};
 use bytemuck::{Pod, Zeroable};

@@ -1,14 +1,16 @@
 //! The GPU runner: wgpu compute, `shaders/step.wgsl` advancing every instance in f32 with its
 //! state in registers, many steps per dispatch; only per-instance summaries come back.
 
-use super::layout::{GpuAcc, GpuState, Params, RunUniform};
+pub mod layout;
+
+use self::layout::{GpuAcc, GpuState, Params, RunUniform};
 use super::metrics::{Accumulator, Windows};
 use super::{BatchConfig, Job, Outcome};
 use crate::model::swimmer::{Mode, StepError};
 use wgpu::util::DeviceExt;
 
 /// The kernel's source.
-pub const STEP_WGSL: &str = include_str!("../../shaders/step.wgsl");
+pub const STEP_WGSL: &str = include_str!("../../../shaders/step.wgsl");
 
 /// Steps advanced per dispatch (keeps each submission short, for drivers with watchdogs).
 pub const STEPS_PER_DISPATCH: u64 = 500;

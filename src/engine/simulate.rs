@@ -1,8 +1,8 @@
 //! Single-swimmer simulation: fixed-step RK4 from rest, frames sampled at the run's frame
 //! rate, the steady-swimming summary, and the conversion to a swimmer-run/1 run.
 
-use crate::batch::metrics::{Accumulator, Windows};
-use crate::data::run::{Kinematics, Run, RunFluid, RunMeta};
+use crate::engine::metrics::{Accumulator, Windows};
+use crate::io::run::{Kinematics, Run, RunFluid, RunMeta};
 use crate::design::Design;
 use crate::model::caudal_fin::FinMotion;
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, StepError, Swimmer, idx};

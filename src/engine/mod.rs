@@ -7,8 +7,9 @@
 
 pub mod cpu;
 pub mod gpu;
-pub mod layout;
+
 pub mod metrics;
+pub mod simulate;
 
 use crate::model::swimmer::{Inputs, Mode, State, Swimmer};
 use metrics::{Accumulator, Windows};

@@ -25,11 +25,11 @@
 //!    the inertial track, in which the camera's own motion has already been added back
 //!    (section 5.2.4).
 
-use super::camera::Camera;
-use super::markers::Blob;
-use super::run::Kinematics;
-use super::savgol::SavGol;
-use super::spline::{End, Spline, fill_gaps};
+use crate::io::camera::Camera;
+use crate::io::markers::Blob;
+use crate::io::run::Kinematics;
+use crate::track::savgol::SavGol;
+use crate::track::spline::{End, Spline, fill_gaps};
 use std::f64::consts::TAU;
 
 /// Tracking settings.
@@ -69,7 +69,7 @@ impl Default for TrackSettings {
 pub enum TrackError {
     /// A file of the run.
     #[error(transparent)]
-    Run(#[from] super::run::RunError),
+    Run(#[from] crate::io::run::RunError),
     /// A frame.
     #[error(transparent)]
     Frame(#[from] super::vision::FrameError),
@@ -442,7 +442,7 @@ impl Tracked {
             ("h_cf_m".into(), col(&|k| self.tail[k].3)),
         ];
         if let Some(r) = recorded.filter(|r| r.len() == self.t.len()) {
-            for name in super::run::COMMAND_COLUMNS {
+            for name in crate::io::run::COMMAND_COLUMNS {
                 if let Some(c) = r.column(name) {
                     columns.push((name.to_string(), c.to_vec()));
                 }
@@ -512,7 +512,7 @@ pub fn derive(
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackOutput {
     /// The run's metadata (as read).
-    pub meta: super::run::RunMeta,
+    pub meta: crate::io::run::RunMeta,
     /// The camera.
     pub camera: Camera,
     /// The blobs used (from markers.csv, or found in frames/).
@@ -538,9 +538,9 @@ pub fn track_run(
     from_frames: bool,
     settings: &TrackSettings,
 ) -> Result<TrackOutput, TrackError> {
-    use super::run::RunMeta;
+    use crate::io::run::RunMeta;
     let meta_path = dir.join("run.toml");
-    let text = std::fs::read_to_string(&meta_path).map_err(|source| super::run::RunError::Io {
+    let text = std::fs::read_to_string(&meta_path).map_err(|source| crate::io::run::RunError::Io {
         path: meta_path.clone(),
         source,
     })?;
@@ -554,7 +554,7 @@ pub fn track_run(
     let camera = Camera::load(&dir.join("camera.toml"))?;
     let kin_path = dir.join("kinematics.csv");
     let recorded = if kin_path.exists() {
-        let t = std::fs::read_to_string(&kin_path).map_err(|source| super::run::RunError::Io {
+        let t = std::fs::read_to_string(&kin_path).map_err(|source| crate::io::run::RunError::Io {
             path: kin_path.clone(),
             source,
         })?;
@@ -565,7 +565,7 @@ pub fn track_run(
     let blobs = if from_frames {
         let fdir = dir.join("frames");
         let mut names: Vec<(usize, std::path::PathBuf)> = std::fs::read_dir(&fdir)
-            .map_err(|source| super::run::RunError::Io {
+            .map_err(|source| crate::io::run::RunError::Io {
                 path: fdir.clone(),
                 source,
             })?
@@ -596,7 +596,7 @@ pub fn track_run(
         }
         all
     } else {
-        super::markers::load(&dir.join("markers.csv"))?
+        crate::io::markers::load(&dir.join("markers.csv"))?
     };
     let last = blobs.last().map_or(0, |b| b.frame + 1);
     let frames = recorded.as_ref().map_or(last, |r| r.len().max(last));
@@ -621,7 +621,7 @@ pub fn track_run(
     );
     let against_recorded = recorded.as_ref().filter(|r| r.len() == frames).map(|r| {
         let filled = kinematics.column("filled").unwrap_or(&[]).to_vec();
-        super::run::REQUIRED_COLUMNS[1..]
+        crate::io::run::REQUIRED_COLUMNS[1..]
             .iter()
             .map(|name| {
                 let a = kinematics.column(name).unwrap_or(&[]);
@@ -664,8 +664,8 @@ pub fn track_run(
 impl TrackOutput {
     /// The plots of thesis figures 5-2 to 5-10: heading, body-frame marker displacements,
     /// tail plate angle, caudal fin pitch, camera kinematics, body velocities.
-    pub fn plot_png(&self) -> Result<Vec<u8>, crate::plot::PlotError> {
-        use crate::plot::Panel;
+    pub fn plot_png(&self) -> Result<Vec<u8>, crate::report::plot::PlotError> {
+        use crate::report::plot::Panel;
         let tr = &self.tracked;
         let t = &tr.t;
         let ts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
@@ -722,7 +722,7 @@ impl TrackOutput {
                 ],
             },
         ];
-        crate::plot::panels_png(
+        crate::report::plot::panels_png(
             &format!("{}: tracked kinematics", self.meta.name),
             &panels,
             2,

@@ -24,18 +24,18 @@
 //! `I/N` takes the instances whose number is I modulo N, so shards merge back into exactly the
 //! unsharded results.
 
-use crate::batch::{Backend, BatchConfig, Job, Outcome};
-use crate::data::run::write_dir_atomically;
+use crate::engine::{Backend, BatchConfig, Job, Outcome};
+use crate::io::output::write_dir_atomically;
 use crate::design::Design;
 use crate::model::swimmer::Mode;
-use crate::plot;
-use crate::simulate::{Summary, rest_state, summary_of};
+use crate::report::plot;
+use crate::engine::simulate::{Summary, rest_state, summary_of};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The default sweep, built into the binary.
-pub const DEFAULT_SWEEP_TOML: &str = include_str!("../designs/sweep-ar-sweep.toml");
+pub const DEFAULT_SWEEP_TOML: &str = include_str!("../../designs/sweep-ar-sweep.toml");
 
 /// What went wrong with a sweep.
 #[derive(Debug, thiserror::Error)]
@@ -834,7 +834,7 @@ pub fn trajectory_files(
         }
         let d = sweep.design_of(i)?;
         let sw = d.swimmer();
-        let cfg = crate::simulate::SimConfig {
+        let cfg = crate::engine::simulate::SimConfig {
             duration_s: sweep.spec.duration_s,
             dt_s: sweep.spec.dt_s,
             frame_rate_hz: 30.0,
@@ -842,9 +842,9 @@ pub fn trajectory_files(
             inputs: d.default_inputs(),
             initial: rest_state(),
         };
-        let tr = crate::simulate::simulate(&sw, &cfg);
+        let tr = crate::engine::simulate::simulate(&sw, &cfg);
         let name = format!("instance-{i}");
-        let run = crate::simulate::to_run(&d, &sw, &cfg, &tr, &name);
+        let run = crate::engine::simulate::to_run(&d, &sw, &cfg, &tr, &name);
         let title = format!("{} instance {i}", sweep.spec.name);
         let png =
             plot::trajectory_png(&tr, &title).map_err(|e| SweepError::Write(e.to_string()))?;

@@ -2,7 +2,7 @@
 //! system font libraries needed).
 
 use crate::model::swimmer::idx;
-use crate::simulate::Trajectory;
+use crate::engine::simulate::Trajectory;
 use plotters::prelude::*;
 use std::sync::Once;
 
