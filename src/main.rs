@@ -5,7 +5,8 @@ use caudal::engine::Backend;
 use caudal::io::output::write_dir_atomically;
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize, to_run};
+use caudal::engine::record::to_run;
+use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
 use clap::{Parser, Subcommand};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -720,7 +721,7 @@ fn run() -> Result<()> {
             files.insert("run.toml", meta.to_toml().into_bytes());
             files.insert(
                 "kinematics.csv",
-                replay::kinematics(&rp, &rec, &sw, &inputs)
+                replay::kinematics(&rp, &rec, &sw, &inputs, mode)
                     .to_csv()
                     .into_bytes(),
             );

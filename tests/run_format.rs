@@ -3,7 +3,8 @@
 use caudal::io::run::{Kinematics, Run, RunMeta};
 use caudal::design::Design;
 use caudal::model::swimmer::Mode;
-use caudal::engine::simulate::{SimConfig, rest_state, simulate, to_run};
+use caudal::engine::record::to_run;
+use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use std::path::{Path, PathBuf};
 
 fn shared_data() -> PathBuf {

@@ -14,6 +14,27 @@
 
 use crate::model::swimmer::{Loads, State, StepError, idx};
 
+/// The stepping loop's observer that accumulates an instance's metrics (and, given a
+/// reference, its tracking error) as it steps.
+pub struct Observe<'a> {
+    /// The windows.
+    pub windows: &'a Windows,
+    /// The sums.
+    pub acc: &'a mut Accumulator,
+    /// The recorded velocities to track, if any.
+    pub reference: Option<&'a super::Reference>,
+}
+
+impl super::stepper::Observer for Observe<'_> {
+    #[inline(always)]
+    fn step(&mut self, k: u64, before: &State, loads: &Loads, after: &State) {
+        self.acc.observe(self.windows, k, before, loads);
+        if let Some(r) = self.reference {
+            self.acc.track(r, k + 1, after);
+        }
+    }
+}
+
 /// Coarse surge-speed sampling rate for the rise time (Hz).
 pub const SAMPLE_HZ: f64 = 10.0;
 

@@ -9,7 +9,9 @@ pub mod cpu;
 pub mod gpu;
 
 pub mod metrics;
+pub mod record;
 pub mod simulate;
+pub mod stepper;
 
 use crate::model::swimmer::{Inputs, Mode, State, Swimmer};
 use metrics::{Accumulator, Windows};
@@ -80,35 +82,31 @@ pub struct Outcome {
     pub final_state: State,
 }
 
-/// Advances one instance `cfg.steps()` steps, accumulating its metrics; the reference that
-/// both [`cpu`] and `caudal simulate` use.
+/// Advances one instance `cfg.steps()` steps through the [`stepper`], accumulating its metrics
+/// (and tracking error); what both [`cpu`] and `caudal simulate` use.
 pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
     let steps = cfg.steps();
     let windows = Windows::new(steps, cfg.dt_s, job.inputs.tail.freq_hz);
     let mut acc = Accumulator::default();
-    let mut s = job.initial;
-    for k in 0..steps {
-        match job
-            .swimmer
-            .step_rk4_with_loads(&s, &job.inputs, cfg.mode, cfg.dt_s)
-        {
-            Ok((next, loads)) => {
-                acc.observe(&windows, k, &s, &loads);
-                s = next;
-                if let Some(r) = &job.reference {
-                    acc.track(r, k + 1, &s);
-                }
-            }
-            Err(e) => {
-                acc.diverged = Some((k, e));
-                break;
-            }
-        }
-    }
+    let mut obs = metrics::Observe {
+        windows: &windows,
+        acc: &mut acc,
+        reference: job.reference.as_deref(),
+    };
+    let r = stepper::advance(
+        &job.swimmer,
+        &job.inputs,
+        cfg.mode,
+        cfg.dt_s,
+        job.initial,
+        steps,
+        &mut obs,
+    );
+    acc.diverged = r.failure;
     Outcome {
         acc,
         windows,
-        final_state: s,
+        final_state: r.final_state,
     }
 }
 

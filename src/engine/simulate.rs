@@ -1,8 +1,8 @@
 //! Single-swimmer simulation: fixed-step RK4 from rest, frames sampled at the run's frame
 //! rate, the steady-swimming summary, and the conversion to a swimmer-run/1 run.
 
-use crate::engine::metrics::{Accumulator, Windows};
-use crate::io::run::{Kinematics, Run, RunFluid, RunMeta};
+use crate::engine::metrics::{Accumulator, Observe, Windows};
+use crate::engine::stepper::{Frames, advance};
 use crate::design::Design;
 use crate::model::caudal_fin::FinMotion;
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, StepError, Swimmer, idx};
@@ -56,47 +56,37 @@ pub struct Trajectory {
     pub windows: Windows,
 }
 
-/// Runs the simulation; a step that fails ends the trajectory and is recorded, not raised.
+/// Runs the simulation through the [`stepper`](super::stepper) with the metric and frame
+/// observers; a step that fails ends the trajectory and is recorded, not raised.
 pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
     let (per_frame, dt) = cfg.steps_per_frame();
     let frames = (cfg.duration_s * cfg.frame_rate_hz).round().max(1.0) as usize;
     let steps = (frames * per_frame) as u64;
     let windows = Windows::new(steps, dt, cfg.inputs.tail.freq_hz);
     let mut acc = Accumulator::default();
-    let mut t = Vec::with_capacity(frames + 1);
-    let mut states = Vec::with_capacity(frames + 1);
-    let mut motions = Vec::with_capacity(frames + 1);
-    let mut s = cfg.initial;
-    let mut failure = None;
-    let motion = |s: &State| sw.transmission.motion(&cfg.inputs.tail, s[idx::PHASE]);
-    t.push(0.0);
-    states.push(s);
-    motions.push(motion(&s));
-    let mut k = 0u64;
-    'frames: for f in 1..=frames {
-        for _ in 0..per_frame {
-            match sw.step_rk4_with_loads(&s, &cfg.inputs, cfg.mode, dt) {
-                Ok((n, loads)) => {
-                    acc.observe(&windows, k, &s, &loads);
-                    s = n;
-                }
-                Err(e) => {
-                    acc.diverged = Some((k, e));
-                    failure = Some((k as f64 * dt, e));
-                    break 'frames;
-                }
-            }
-            k += 1;
-        }
-        t.push(f as f64 / cfg.frame_rate_hz);
-        states.push(s);
-        motions.push(motion(&s));
-    }
+    let mut obs = (
+        Observe {
+            windows: &windows,
+            acc: &mut acc,
+            reference: None,
+        },
+        Frames::new(cfg.initial, per_frame as u64, frames),
+    );
+    let r = advance(sw, &cfg.inputs, cfg.mode, dt, cfg.initial, steps, &mut obs);
+    let states = obs.1.states;
+    acc.diverged = r.failure;
+    let t = (0..states.len())
+        .map(|f| f as f64 / cfg.frame_rate_hz)
+        .collect();
+    let motions = states
+        .iter()
+        .map(|s| sw.transmission.motion(&cfg.inputs.tail, s[idx::PHASE]))
+        .collect();
     Trajectory {
         t,
         states,
         motions,
-        failure,
+        failure: r.failure.map(|(k, e)| (k as f64 * dt, e)),
         dt_s: dt,
         steps,
         acc,
@@ -223,84 +213,6 @@ pub fn summarize(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory
         &tr.windows,
         tr.dt_s,
     )
-}
-
-/// The trajectory as a swimmer-run/1 run. θ_CF is the fin pitch; h_CF is the lateral
-/// displacement of marker 7 (on the fin's rigid core, ahead of its hydrodynamic centre) when
-/// the design lists markers, else of the hydrodynamic centre; h_TP is 0, since the model's
-/// anterior body is rigid and the tail plate turns about its own station. The body velocities
-/// (and in 6-DOF, depth, roll and pitch) are written as extra columns.
-pub fn to_run(design: &Design, sw: &Swimmer, cfg: &SimConfig, tr: &Trajectory, name: &str) -> Run {
-    let markers = design.markers.as_ref().map(|m| m.body_x_m.clone());
-    let d7 = markers.as_ref().map_or(0.0, |m| m[6] - sw.caudal_fin.x_m);
-    let col = |k: usize| tr.states.iter().map(|s| s[k]).collect::<Vec<f64>>();
-    let mut columns = vec![
-        ("t_s".to_string(), tr.t.clone()),
-        ("x_m".into(), col(idx::X)),
-        ("y_m".into(), col(idx::Y)),
-        ("psi_rad".into(), col(idx::PSI)),
-        (
-            "theta_tp_rad".into(),
-            tr.motions.iter().map(|m| m.theta_tp).collect(),
-        ),
-        ("h_tp_m".into(), vec![0.0; tr.t.len()]),
-        (
-            "theta_cf_rad".into(),
-            tr.motions.iter().map(|m| m.theta).collect(),
-        ),
-        (
-            "h_cf_m".into(),
-            tr.motions
-                .iter()
-                .map(|m| m.h + d7 * m.theta.sin())
-                .collect(),
-        ),
-        (
-            "cmd_freq_hz".into(),
-            vec![cfg.inputs.tail.freq_hz; tr.t.len()],
-        ),
-        (
-            "cmd_amp_rad".into(),
-            vec![cfg.inputs.tail.amp_rad; tr.t.len()],
-        ),
-        (
-            "cmd_bias_rad".into(),
-            vec![cfg.inputs.tail.bias_rad; tr.t.len()],
-        ),
-        ("u_m_s".into(), col(idx::U)),
-        ("v_m_s".into(), col(idx::V)),
-        ("r_rad_s".into(), col(idx::R)),
-    ];
-    if cfg.mode == Mode::SixDof {
-        columns.push(("z_m".into(), col(idx::Z)));
-        columns.push(("roll_rad".into(), col(idx::PHI)));
-        columns.push(("pitch_rad".into(), col(idx::THETA)));
-    }
-    Run {
-        meta: RunMeta {
-            name: name.to_string(),
-            design: Some(design.name.clone()),
-            frame_rate_hz: cfg.frame_rate_hz,
-            fluid: RunFluid {
-                density_kg_m3: design.fluid.density_kg_m3,
-                kinematic_viscosity_m2_s: design.fluid.kinematic_viscosity_m2_s,
-            },
-            tank: None,
-            marker_body_x_m: markers,
-            notes: Some(format!(
-                "simulated by caudal {} ({} RK4, dt = {} s)",
-                env!("CARGO_PKG_VERSION"),
-                if cfg.mode == Mode::Planar {
-                    "planar"
-                } else {
-                    "6-DOF"
-                },
-                tr.dt_s
-            )),
-            extra: toml::Table::new(),
-        },
-        kinematics: Kinematics { columns },
-    }
 }
 
 /// At rest at the origin, heading along i x, tail phase 0.

@@ -313,8 +313,9 @@ pub fn initial_state(rec: &Recording, inputs: &[Inputs]) -> State {
     s
 }
 
-/// Replays `rec` with the prepared swimmer and inputs, from the recorded pose and velocities
-/// at frame `rec.start` (earlier frames are NaN), with `steps_per_frame` RK4 steps a frame.
+/// Replays `rec` with the prepared swimmer and inputs through the engine's stepping loop, from
+/// the recorded pose and velocities at frame `rec.start` (earlier frames are NaN), with
+/// `steps_per_frame` RK4 steps a frame.
 pub fn replay(
     sw: &Swimmer,
     inputs: &[Inputs],
@@ -322,62 +323,51 @@ pub fn replay(
     mode: Mode,
     steps_per_frame: usize,
 ) -> Replayed {
+    use crate::engine::stepper::{Frames, PerFrame, advance};
     let k0 = rec.start.min(rec.len().saturating_sub(1));
-    let mut s = initial_state(rec, inputs);
-    let dt = rec.period_s / steps_per_frame as f64;
+    let spf = steps_per_frame.max(1) as u64;
+    let dt = rec.period_s / spf as f64;
+    let frames = rec.len() - 1 - k0;
+    let mut obs = Frames::new(initial_state(rec, inputs), spf, frames);
+    let r = advance(
+        sw,
+        &PerFrame {
+            inputs: &inputs[k0..],
+            steps_per_frame: spf,
+        },
+        mode,
+        dt,
+        obs.states[0],
+        frames as u64 * spf,
+        &mut obs,
+    );
     let mut states = vec![[f64::NAN; STATE_LEN]; k0];
-    states.push(s);
-    for k in k0 + 1..rec.len() {
-        for _ in 0..steps_per_frame {
-            match sw.step_rk4(&s, &inputs[k - 1], mode, dt) {
-                Ok(n) => s = n,
-                Err(e) => {
-                    return Replayed {
-                        states,
-                        failure: Some(format!("at t = {:.3} s: {e}", rec.t[k - 1])),
-                    };
-                }
-            }
-        }
-        states.push(s);
-    }
+    states.extend(obs.states);
     Replayed {
         states,
-        failure: None,
+        failure: r
+            .failure
+            .map(|(k, e)| format!("at t = {:.3} s: {e}", rec.t[k0 + (k / spf) as usize])),
     }
 }
 
-/// The replay as a swimmer-run/1 kinematics table.
-pub fn kinematics(rp: &Replayed, rec: &Recording, sw: &Swimmer, inputs: &[Inputs]) -> Kinematics {
-    let n = rp.states.len();
-    let col = |k: usize| rp.states.iter().map(|s| s[k]).collect::<Vec<f64>>();
-    let motions: Vec<_> = rp
-        .states
-        .iter()
-        .zip(inputs)
-        .map(|(s, i)| sw.transmission.motion(&i.tail, s[idx::PHASE]))
-        .collect();
-    Kinematics {
-        columns: vec![
-            ("t_s".into(), rec.t[..n].to_vec()),
-            ("x_m".into(), col(idx::X)),
-            ("y_m".into(), col(idx::Y)),
-            ("psi_rad".into(), col(idx::PSI)),
-            (
-                "theta_tp_rad".into(),
-                motions.iter().map(|m| m.theta_tp).collect(),
-            ),
-            ("h_tp_m".into(), vec![0.0; n]),
-            (
-                "theta_cf_rad".into(),
-                motions.iter().map(|m| m.theta).collect(),
-            ),
-            ("h_cf_m".into(), motions.iter().map(|m| m.h).collect()),
-            ("u_m_s".into(), col(idx::U)),
-            ("v_m_s".into(), col(idx::V)),
-            ("r_rad_s".into(), col(idx::R)),
-        ],
-    }
+/// The replay as a swimmer-run/1 kinematics table, by the engine's one kinematics writer
+/// (h_CF at marker 7 of the recording, the tail plate channels NaN under a recorded fin).
+pub fn kinematics(
+    rp: &Replayed,
+    rec: &Recording,
+    sw: &Swimmer,
+    inputs: &[Inputs],
+    mode: Mode,
+) -> Kinematics {
+    crate::engine::record::kinematics(
+        sw,
+        mode,
+        rec.marker_body_x_m.as_ref().map(|m| m[6]),
+        &rec.t,
+        &rp.states,
+        &|f| inputs[f.min(inputs.len() - 1)],
+    )
 }
 
 /// Overlay of recorded (dashed in the thesis; here the first series) and simulated x, y, ψ,

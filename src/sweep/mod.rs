@@ -844,7 +844,7 @@ pub fn trajectory_files(
         };
         let tr = crate::engine::simulate::simulate(&sw, &cfg);
         let name = format!("instance-{i}");
-        let run = crate::engine::simulate::to_run(&d, &sw, &cfg, &tr, &name);
+        let run = crate::engine::record::to_run(&d, &sw, &cfg, &tr, &name);
         let title = format!("{} instance {i}", sweep.spec.name);
         let png =
             plot::trajectory_png(&tr, &title).map_err(|e| SweepError::Write(e.to_string()))?;
