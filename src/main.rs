@@ -244,7 +244,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 
 fn load_design(path: &Option<PathBuf>) -> Result<Design> {
     Ok(match path {
-        Some(p) => Design::load(p)?,
+        Some(p) => caudal::design::load(p)?,
         None => Design::mcmastercarp(),
     })
 }

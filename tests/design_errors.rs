@@ -9,7 +9,7 @@ fn error_of(text: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let e = Design::load(&path)
+    let e = caudal::design::load(&path)
         .expect_err("the design should be refused")
         .to_string();
     assert!(e.contains("bad.toml"), "error does not name the file: {e}");
@@ -48,7 +48,7 @@ fn the_embedded_design_is_valid() {
 
 #[test]
 fn missing_file() {
-    let e = Design::load(Path::new("no/such/design.toml"))
+    let e = caudal::design::load(Path::new("no/such/design.toml"))
         .unwrap_err()
         .to_string();
     assert!(

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 fn spheroid() -> Design {
-    Design::load(Path::new("tests/fixtures/spheroid.toml")).unwrap()
+    caudal::design::load(Path::new("tests/fixtures/spheroid.toml")).unwrap()
 }
 
 /// Lamb's coefficients for the spheroidal design (REFERENCES.md table at L/D = 5: k1 0.0591,

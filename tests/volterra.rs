@@ -74,7 +74,7 @@ fn identified_transmission_swims_stably() {
     let dir = tempfile::tempdir().unwrap();
     let text = volterra_design(dir.path());
     std::fs::write(dir.path().join("fitted.toml"), &text).unwrap();
-    let d = Design::load(&dir.path().join("fitted.toml")).unwrap();
+    let d = caudal::design::load(&dir.path().join("fitted.toml")).unwrap();
     let sw = d.swimmer();
     assert!(matches!(
         sw.transmission,
@@ -115,7 +115,7 @@ fn extrapolating_kernel_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let text = volterra_design(dir.path()).replace("amp_deg = 18.27", "amp_deg = 75.0");
     std::fs::write(dir.path().join("far.toml"), &text).unwrap();
-    let e = Design::load(&dir.path().join("far.toml"))
+    let e = caudal::design::load(&dir.path().join("far.toml"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("far.toml") && e.contains("extrapolates"), "{e}");

@@ -215,7 +215,7 @@ impl Sweep {
             Design::mcmastercarp()
         } else {
             let p = origin.parent().unwrap_or(Path::new(".")).join(&spec.design);
-            Design::load(&p).map_err(|e| SweepError::Design(e.to_string()))?
+            crate::design::load(&p).map_err(|e| SweepError::Design(e.to_string()))?
         };
         Self::assemble(spec, base, mode, origin)
     }

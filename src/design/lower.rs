@@ -1,0 +1,167 @@
+//! Lowering a design to the [`Swimmer`] the step runs: the hull slices, the mass properties,
+//! the added mass, the drag stations, the fins and the transmission, all computed once.
+
+use super::{Design, FinSpec, ProfileKind};
+use crate::model::added_mass::AddedMass;
+use crate::model::caudal_fin::{CaudalFin, LinearTransmission, TailCommand, Transmission};
+use crate::model::drag::BodyDrag;
+use crate::model::hull::{Hull, Profile};
+use crate::model::hydrostatics::Hydrostatics;
+use crate::model::lifting_surface::Planform;
+use crate::model::pectoral_fin::{PectoralCommand, PectoralFins};
+use crate::model::rigid_body::{MassProperties, PointMass};
+use crate::model::swimmer::{Inputs, Swimmer};
+
+impl Design {
+    /// The body as slices.
+    pub fn hull(&self) -> Hull {
+        let b = &self.body;
+        let profile = match b.profile {
+            ProfileKind::Ellipsoid => Profile::Ellipsoid,
+            ProfileKind::Stations => Profile::Stations {
+                x_frac: b.station_x_frac.clone().unwrap_or_default(),
+                radius_frac: b.station_radius_frac.clone().unwrap_or_default(),
+            },
+        };
+        Hull::new(
+            b.length_m,
+            b.nose_x_m,
+            b.max_width_m,
+            b.max_height_m,
+            &profile,
+            b.slices,
+        )
+    }
+
+    pub(super) fn planform(f: &FinSpec) -> Planform {
+        let sweep = f.sweep_le_deg.to_radians();
+        match (f.span_m, f.area_m2) {
+            (Some(b), _) => Planform::from_span(b, f.aspect_ratio, f.taper, sweep),
+            (None, Some(s)) => Planform::from_area(s, f.aspect_ratio, f.taper, sweep),
+            (None, None) => Planform::from_span(f64::NAN, f.aspect_ratio, f.taper, sweep),
+        }
+    }
+
+    /// Caudal fin planform.
+    pub fn caudal_planform(&self) -> Planform {
+        Self::planform(&self.caudal_fin.fin)
+    }
+
+    /// Tail length L_t from the tail plate to the fin's hydrodynamic centre (m).
+    pub fn tail_length_m(&self) -> f64 {
+        self.tail.plate_x_m - self.caudal_fin.hc_x_m
+    }
+
+    /// The design's default commands.
+    pub fn default_inputs(&self) -> Inputs {
+        Inputs {
+            tail: TailCommand {
+                freq_hz: self.tail.freq_hz,
+                amp_rad: self.tail.amp_deg.to_radians(),
+                bias_rad: self.tail.bias_deg.to_radians(),
+            },
+            pectoral: self
+                .pectoral_fins
+                .as_ref()
+                .map(|p| PectoralCommand {
+                    collective_rad: p.collective_deg.to_radians(),
+                    differential_rad: p.differential_deg.to_radians(),
+                })
+                .unwrap_or_default(),
+        }
+    }
+
+    pub(super) fn mass_properties(&self, hull: &Hull) -> Option<MassProperties> {
+        let points: Vec<PointMass> = self
+            .mass
+            .points
+            .iter()
+            .map(|p| PointMass {
+                mass_kg: p.mass_kg,
+                position_m: p.position_m,
+            })
+            .collect();
+        MassProperties::from_lumped_masses(hull, self.mass.mass_kg, &points)
+    }
+
+    pub(super) fn added_mass(&self, hull: &Hull) -> AddedMass {
+        let mut am = AddedMass::from_strip_theory(
+            hull,
+            self.fluid.density_kg_m3,
+            self.added_mass.end_correction,
+        );
+        let s = self.added_mass.scale;
+        for (i, row) in am.m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v *= (s[i] * s[j]).sqrt();
+            }
+        }
+        am
+    }
+
+    /// The swimmer with every constant the step needs precomputed.
+    pub fn swimmer(&self) -> Swimmer {
+        self.swimmer_unchecked()
+            .expect("a validated design assembles (validate() checks this)")
+    }
+
+    pub(super) fn swimmer_unchecked(&self) -> Option<Swimmer> {
+        let hull = self.hull();
+        let rho = self.fluid.density_kg_m3;
+        let mass = self.mass_properties(&hull)?;
+        let added = self.added_mass(&hull);
+        let hydro = Hydrostatics {
+            weight_n: mass.mass_kg * self.fluid.gravity_m_s2,
+            buoyancy_n: rho * hull.volume_m3() * self.fluid.gravity_m_s2,
+            com_m: mass.com_m,
+            cob_m: hull.centre_of_buoyancy_m(),
+        };
+        let drag = BodyDrag::from_hull(&hull, rho, self.drag.lateral_scale, self.drag.axial_scale);
+        let cf = &self.caudal_fin.fin;
+        let cp = self.caudal_planform();
+        let caudal = CaudalFin {
+            x_m: self.caudal_fin.hc_x_m,
+            half_rho_s: 0.5 * rho * cp.area_m2,
+            lift_slope_per_rad: cp.lift_slope_per_rad(cf.section_lift_slope_per_rad)
+                * cf.lift_slope_scale,
+            aspect_ratio: cp.aspect_ratio,
+            oswald: cf.oswald,
+            cd0: cf.cd0,
+        };
+        let transmission = match &self.volterra {
+            Some(v) if self.tail.transmission == "volterra" => Transmission::Volterra(v.clone()),
+            _ => Transmission::Linear(LinearTransmission::new(
+                self.tail_length_m(),
+                self.tail.pitch_heave_ratio,
+                self.tail.pitch_phase_deg.to_radians(),
+                self.tail.pitch_bias_gain,
+            )),
+        };
+        let pectoral = self.pectoral_fins.as_ref().map(|p| {
+            let pf = Self::planform(&p.fin);
+            PectoralFins {
+                x_m: p.hc_m[0],
+                y_m: p.hc_m[1],
+                half_rho_s_each: 0.5 * rho * pf.area_m2 / 2.0,
+                lift_slope_per_rad: pf.lift_slope_per_rad(p.fin.section_lift_slope_per_rad)
+                    * p.fin.lift_slope_scale,
+                aspect_ratio: pf.aspect_ratio,
+                oswald: p.fin.oswald,
+                plate_cd: p.plate_cd,
+                cd0: p.fin.cd0,
+            }
+        });
+        Swimmer::new(
+            mass,
+            added,
+            hydro,
+            drag,
+            caudal,
+            transmission,
+            pectoral,
+            self.body.length_m,
+            self.fluid.kinematic_viscosity_m2_s,
+        )
+    }
+
+}
