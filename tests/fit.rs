@@ -168,7 +168,7 @@ fn recovers_known_coefficients_from_noisy_runs() {
     let free: Vec<String> = [
         "drag.axial_scale",
         "drag.lateral_scale",
-        "added_mass.sway",
+        "added_mass.scale.sway",
         "caudal_fin.lift_slope_scale",
     ]
     .iter()
@@ -453,7 +453,7 @@ fn recovers_coefficients_through_the_tracking_chain() {
     let free: Vec<String> = [
         "drag.axial_scale",
         "drag.lateral_scale",
-        "added_mass.sway",
+        "added_mass.scale.sway",
         "caudal_fin.lift_slope_scale",
     ]
     .iter()

@@ -1,7 +1,8 @@
 //! Sweeps: grid expansion, the hold, shards merging into exactly the unsharded results, and
 //! the sweep file's errors.
 
-use caudal::sweep::{Sweep, merge, run_cpu, write_results};
+use caudal::report::sweep::{merge, write_results};
+use caudal::sweep::{Sweep, run_cpu};
 use std::path::Path;
 
 fn small() -> Sweep {

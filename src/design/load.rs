@@ -29,7 +29,7 @@ impl Design {
     /// the series.
     fn load_volterra(&mut self, origin: &Path) -> Result<(), DesignError> {
         let c = Checker { path: origin };
-        if self.tail.transmission != "volterra" {
+        if self.tail.transmission != super::TransmissionKind::Volterra {
             return Ok(());
         }
         let base = origin.parent().unwrap_or(Path::new("."));

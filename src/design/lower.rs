@@ -129,7 +129,7 @@ impl Design {
             cd0: cf.cd0,
         };
         let transmission = match &self.volterra {
-            Some(v) if self.tail.transmission == "volterra" => Transmission::Volterra(v.clone()),
+            Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => Transmission::Volterra(v.clone()),
             _ => Transmission::Linear(LinearTransmission::new(
                 self.tail_length_m(),
                 self.tail.pitch_heave_ratio,

@@ -225,8 +225,8 @@ pub struct Tail {
     pub plate_x_m: f64,
     /// Transmission kind: `linear` (thesis section 3.6.2, default) or `volterra` (identified,
     /// section 5.3, from `volterra_pitch` and `volterra_heave`).
-    #[serde(default = "default_transmission")]
-    pub transmission: String,
+    #[serde(default)]
+    pub transmission: TransmissionKind,
     /// With `volterra`: the θ_TP → θ_CF series, a volterra.json of `caudal identify volterra`
     /// (path relative to the design file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -251,8 +251,15 @@ pub struct Tail {
     pub bias_deg: f64,
 }
 
-fn default_transmission() -> String {
-    "linear".to_string()
+/// How the tail plate drives the fin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TransmissionKind {
+    /// The linear transmission of thesis section 3.6.2.
+    #[default]
+    Linear,
+    /// The identified Volterra series of section 5.3.
+    Volterra,
 }
 
 /// A lifting surface's planform and section.

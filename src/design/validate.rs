@@ -1,7 +1,7 @@
 //! Validation of a design: every range and cross-key constraint, with errors that name the
 //! file, the key, the value and what is allowed.
 
-use super::{Design, DesignError, FORMAT, FinSpec, ProfileKind};
+use super::{Design, DesignError, FORMAT, FinSpec, ProfileKind, TransmissionKind};
 use crate::model::lifting_surface::{Naca4, Planform};
 use std::path::Path;
 
@@ -198,15 +198,8 @@ impl Design {
         let t = &self.tail;
         let tail_end = b.nose_x_m - b.length_m;
         c.range("tail.plate_x_m", t.plate_x_m, tail_end, 0.0)?;
-        if t.transmission != "linear" && t.transmission != "volterra" {
-            return Err(c.invalid(
-                "tail.transmission",
-                format!("\"{}\"", t.transmission),
-                "\"linear\" or \"volterra\"".into(),
-            ));
-        }
-        if t.transmission == "volterra" && self.volterra.is_none() {
-            return Err(c.contradiction("[tail] transmission = \"volterra\": the series are not loaded (read the design with Design::load or parse)".into()));
+        if t.transmission == TransmissionKind::Volterra && self.volterra.is_none() {
+            return Err(c.contradiction("[tail] transmission = \"volterra\": the series are not loaded (read the design with design::load or design::load_text)".into()));
         }
         c.range("tail.pitch_heave_ratio", t.pitch_heave_ratio, 0.0, 10.0)?;
         c.range("tail.pitch_phase_deg", t.pitch_phase_deg, -180.0, 180.0)?;

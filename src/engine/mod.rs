@@ -118,13 +118,34 @@ pub enum Backend {
     Gpu(Box<gpu::GpuRunner>),
 }
 
+/// Where the user asks a batch to run (`--backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendChoice {
+    /// A GPU adapter if one opens (a software Vulkan driver included), else the CPU.
+    #[default]
+    Auto,
+    /// A GPU adapter, or an error.
+    Gpu,
+    /// The f64 rayon runner.
+    Cpu,
+}
+
+impl BackendChoice {
+    /// `auto`, `gpu` or `cpu`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Cpu => "cpu",
+        }
+    }
+}
+
 /// `--backend` could not be honoured.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum BackendError {
-    /// Not auto, gpu or cpu.
-    #[error("--backend {0}: expected auto, gpu or cpu")]
-    Unknown(String),
     /// `gpu` was asked for and none could be opened.
     #[error("--backend gpu: {0}")]
     NoGpu(gpu::GpuError),
@@ -137,16 +158,16 @@ impl Backend {
     /// Selects a backend: `cpu`, `gpu` (an error if no adapter opens), or `auto` (a GPU
     /// adapter when there is one, a software Vulkan driver included, else the CPU). Returns it
     /// with a line that says what was chosen and, for `auto` without an adapter, why.
-    pub fn select(choice: &str) -> Result<(Self, String), BackendError> {
+    pub fn select(choice: BackendChoice) -> Result<(Self, String), BackendError> {
         let cpu_line = || format!("backend cpu ({} threads)", rayon::current_num_threads());
         match choice {
-            "cpu" => Ok((Backend::Cpu, cpu_line())),
-            "gpu" => {
+            BackendChoice::Cpu => Ok((Backend::Cpu, cpu_line())),
+            BackendChoice::Gpu => {
                 let g = gpu::GpuRunner::new().map_err(BackendError::NoGpu)?;
                 let line = format!("backend gpu on {}", g.adapter_name());
                 Ok((Backend::Gpu(Box::new(g)), line))
             }
-            "auto" => match gpu::GpuRunner::new() {
+            BackendChoice::Auto => match gpu::GpuRunner::new() {
                 Ok(g) => {
                     let line = format!("backend auto: gpu on {}", g.adapter_name());
                     Ok((Backend::Gpu(Box::new(g)), line))
@@ -159,7 +180,6 @@ impl Backend {
                     ),
                 )),
             },
-            other => Err(BackendError::Unknown(other.to_string())),
         }
     }
 
@@ -167,7 +187,7 @@ impl Backend {
     /// and recorded transmissions but no identified (Volterra) one, so for such a design
     /// `auto` takes the CPU and says why, and `gpu` is an error.
     pub fn select_for(
-        choice: &str,
+        choice: BackendChoice,
         transmission: &crate::model::caudal_fin::Transmission,
     ) -> Result<(Self, String), BackendError> {
         if !matches!(
@@ -177,17 +197,17 @@ impl Backend {
             return Self::select(choice);
         }
         match choice {
-            "auto" | "cpu" => Ok((
+            BackendChoice::Auto | BackendChoice::Cpu => Ok((
                 Backend::Cpu,
                 format!(
-                    "backend {choice}: cpu ({} threads); the design's identified (Volterra) transmission is not in the GPU kernel",
+                    "backend {}: cpu ({} threads); the design's identified (Volterra) transmission is not in the GPU kernel",
+                    choice.name(),
                     rayon::current_num_threads()
                 ),
             )),
-            "gpu" => Err(BackendError::NoGpu(gpu::GpuError::Unsupported(
+            BackendChoice::Gpu => Err(BackendError::NoGpu(gpu::GpuError::Unsupported(
                 "the design's identified (Volterra) transmission is not in the GPU kernel: use --backend cpu or auto".into(),
             ))),
-            other => Err(BackendError::Unknown(other.to_string())),
         }
     }
 

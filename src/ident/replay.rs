@@ -12,7 +12,8 @@ use crate::model::caudal_fin::{RecordedFin, TailCommand, Transmission};
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, Swimmer, idx};
 
 /// What drives the replayed swimmer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Drive {
     /// The recorded caudal fin pitch and heave.
     Fin,
@@ -23,14 +24,13 @@ pub enum Drive {
 }
 
 impl Drive {
-    /// From `fin`, `tail-plate` or `commands`.
-    pub fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "fin" => Drive::Fin,
-            "tail-plate" => Drive::TailPlate,
-            "commands" => Drive::Commands,
-            _ => return None,
-        })
+    /// `fin`, `tail-plate` or `commands`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Drive::Fin => "fin",
+            Drive::TailPlate => "tail-plate",
+            Drive::Commands => "commands",
+        }
     }
 }
 
@@ -368,53 +368,4 @@ pub fn kinematics(
         &rp.states,
         &|f| inputs[f.min(inputs.len() - 1)],
     )
-}
-
-/// Overlay of recorded (dashed in the thesis; here the first series) and simulated x, y, ψ,
-/// u, v, r against time, like thesis figure 5-16.
-pub fn overlay_png(
-    title: &str,
-    rec: &Recording,
-    sims: &[(&str, &Replayed)],
-) -> Result<Vec<u8>, crate::report::plot::PlotError> {
-    use crate::report::plot::Panel;
-    let deg = 180.0 / std::f64::consts::PI;
-    let chan: [(&str, &str, usize, &Vec<f64>, f64); 6] = [
-        ("x", "i x [m]", idx::X, &rec.pose[0], 1.0),
-        ("y", "i y [m]", idx::Y, &rec.pose[1], 1.0),
-        ("ψ", "ψ [deg]", idx::PSI, &rec.pose[2], deg),
-        ("u", "u [m/s]", idx::U, &rec.vel[0], 1.0),
-        ("v", "v [m/s]", idx::V, &rec.vel[1], 1.0),
-        ("r", "r [deg/s]", idx::R, &rec.vel[2], deg),
-    ];
-    let panels: Vec<Panel> = chan
-        .iter()
-        .map(|(name, label, k, measured, scale)| {
-            let mut series = vec![(
-                "recorded".to_string(),
-                rec.t
-                    .iter()
-                    .zip(measured.iter())
-                    .map(|(t, v)| (*t, v * scale))
-                    .collect(),
-            )];
-            for (sname, rp) in sims {
-                series.push((
-                    sname.to_string(),
-                    rp.states
-                        .iter()
-                        .zip(&rec.t)
-                        .map(|(s, t)| (*t, s[*k] * scale))
-                        .collect(),
-                ));
-            }
-            Panel {
-                title: name.to_string(),
-                x_label: "t [s]".into(),
-                y_label: label.to_string(),
-                series,
-            }
-        })
-        .collect();
-    crate::report::plot::panels_png(title, &panels, 2)
 }

@@ -166,8 +166,11 @@ pub struct Identified {
     pub nrmse_test: std::collections::BTreeMap<String, f64>,
     /// `volterra.json`.
     pub json: serde_json::Value,
-    /// Measured against estimated on the first test run (figures 5-11 to 5-14).
-    pub plot: Vec<u8>,
+    /// The run shown in the figure (the first test run, else the first training run): its
+    /// name, input, measured output and the series' estimate.
+    pub shown: (String, Vec<f64>, Vec<f64>, Vec<f64>),
+    /// The frame rate (Hz).
+    pub rate_hz: f64,
 }
 
 /// Fits a series from column `input` to column `output` of a collection's runs: trained on
@@ -257,34 +260,7 @@ pub fn identify_collection(
         .first()
         .or(fit_set.first())
         .expect("a training run");
-    let t: Vec<f64> = (0..shown.1.len()).map(|k| k as f64 / rate).collect();
-    let est = model.predict(&shown.1);
-    let pts = |v: &[f64]| t.iter().zip(v).map(|(a, b)| (*a, *b)).collect::<Vec<_>>();
-    let panels = vec![
-        crate::report::plot::Panel {
-            title: format!("{output}: measured and estimated ({})", shown.0),
-            x_label: "t [s]".into(),
-            y_label: output.to_string(),
-            series: vec![
-                ("measured".into(), pts(&shown.2)),
-                ("Volterra estimate".into(), pts(&est)),
-            ],
-        },
-        crate::report::plot::Panel {
-            title: format!("input {input}"),
-            x_label: "t [s]".into(),
-            y_label: input.to_string(),
-            series: vec![(input.to_string(), pts(&shown.1))],
-        },
-    ];
-    let plot = crate::report::plot::panels_png(
-        &format!(
-            "Volterra series {input} -> {output}: {lags} lags, degree {degree} (figs. 5-11 to 5-14)"
-        ),
-        &panels,
-        1,
-    )
-    .map_err(|e| data(e.to_string()))?;
+    let estimate = model.predict(&shown.1);
     let json = serde_json::json!({ "model": model, "nrmse_train": nrmse_train, "nrmse_test": nrmse_test,
         "train": fit_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>(), "test": test_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>() });
     Ok(Identified {
@@ -292,7 +268,8 @@ pub fn identify_collection(
         nrmse_train,
         nrmse_test,
         json,
-        plot,
+        shown: (shown.0.clone(), shown.1.clone(), shown.2.clone(), estimate),
+        rate_hz: rate,
     })
 }
 

@@ -10,4 +10,5 @@ pub mod hydrostatics;
 pub mod lifting_surface;
 pub mod pectoral_fin;
 pub mod rigid_body;
+pub mod state;
 pub mod swimmer;

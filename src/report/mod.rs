@@ -1,4 +1,22 @@
 //! What a person reads: plots, heatmaps, overlays, text summaries, and the writers that
 //! assemble each command's output directory.
 
+pub mod figures;
 pub mod plot;
+pub mod sweep;
+pub mod commands;
+
+/// What went wrong producing a report.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// The sweep itself.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    /// Drawing a figure.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// Writing the output.
+    #[error(transparent)]
+    Write(#[from] crate::io::run::RunError),
+}

@@ -24,14 +24,18 @@
 //! `I/N` takes the instances whose number is I modulo N, so shards merge back into exactly the
 //! unsharded results.
 
-use crate::engine::{Backend, BatchConfig, Job, Outcome};
-use crate::io::output::write_dir_atomically;
+mod results;
+mod run;
+
+pub use results::{
+    Best, Merged, ShardInfo, SweepSummary, best_by, merge_shards, parse_results, results_csv, summary,
+};
+pub use run::{METRIC_COLUMNS, Row, col, run, run_cpu};
+
 use crate::design::Design;
+use crate::design::keys::{self, Key};
 use crate::model::swimmer::Mode;
-use crate::report::plot;
-use crate::engine::simulate::{Summary, rest_state, summary_of};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The default sweep, built into the binary.
@@ -64,8 +68,11 @@ pub enum SweepError {
     #[error("merge: {0}")]
     Merge(String),
     /// Writing results.
-    #[error("{0}")]
-    Write(String),
+    #[error(transparent)]
+    Write(#[from] crate::io::run::RunError),
+    /// The backend failed while running the batch.
+    #[error(transparent)]
+    Backend(#[from] crate::engine::BackendError),
 }
 
 /// One axis.
@@ -99,15 +106,25 @@ pub struct SweepSpec {
     /// Base design path (relative to the sweep file) or `builtin:mcmastercarp`.
     pub design: String,
     /// `planar` or `6dof`.
-    pub mode: String,
+    pub mode: Mode,
     /// Simulated time per instance (s).
     pub duration_s: f64,
     /// RK4 step (s).
     pub dt_s: f64,
     /// `span` or `area`: what the caudal fin keeps while its aspect ratio varies.
-    pub hold: String,
+    pub hold: Hold,
     /// The axes.
     pub axis: Vec<AxisSpec>,
+}
+
+/// What the caudal fin keeps while its aspect ratio varies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Hold {
+    /// The span (a higher aspect ratio is a smaller fin).
+    Span,
+    /// The area (a higher aspect ratio is a longer, narrower fin).
+    Area,
 }
 
 /// The required axes.
@@ -124,6 +141,8 @@ pub struct Sweep {
     pub base: Design,
     /// Axis keys and values.
     pub axes: Vec<(String, Vec<f64>)>,
+    /// The registry entry of each axis.
+    pub keys: Vec<&'static Key>,
     /// Degrees of freedom.
     pub mode: Mode,
 }
@@ -133,14 +152,6 @@ fn spec_err(path: &Path, message: String) -> SweepError {
         path: path.to_path_buf(),
         message,
     }
-}
-
-fn get_mut<'a>(v: &'a mut toml::Value, key: &str) -> Option<&'a mut toml::Value> {
-    let mut cur = v;
-    for part in key.split('.') {
-        cur = cur.as_table_mut()?.get_mut(part)?;
-    }
-    Some(cur)
 }
 
 impl Sweep {
@@ -174,16 +185,7 @@ impl Sweep {
                 ),
             ));
         }
-        let mode = match spec.mode.as_str() {
-            "planar" => Mode::Planar,
-            "6dof" => Mode::SixDof,
-            m => {
-                return Err(spec_err(
-                    origin,
-                    format!("key `mode` = \"{m}\": expected \"planar\" or \"6dof\""),
-                ));
-            }
-        };
+        let mode = spec.mode;
         if !(spec.duration_s.is_finite() && spec.duration_s > 0.0 && spec.duration_s <= 1e4) {
             return Err(spec_err(
                 origin,
@@ -227,26 +229,20 @@ impl Sweep {
         mode: Mode,
         origin: &Path,
     ) -> Result<Self, SweepError> {
-        match spec.hold.as_str() {
-            "span" => {
+        match spec.hold {
+            Hold::Span => {
                 let p = base.caudal_planform();
                 base.caudal_fin.fin.span_m = Some(p.span_m);
                 base.caudal_fin.fin.area_m2 = None;
             }
-            "area" => {
+            Hold::Area => {
                 let p = base.caudal_planform();
                 base.caudal_fin.fin.area_m2 = Some(p.area_m2);
                 base.caudal_fin.fin.span_m = None;
             }
-            h => {
-                return Err(spec_err(
-                    origin,
-                    format!("key `hold` = \"{h}\": expected \"span\" or \"area\""),
-                ));
-            }
         }
-        let base_value = toml::Value::try_from(&base).expect("a design serialises");
         let mut axes = Vec::new();
+        let mut axis_keys = Vec::new();
         for (i, a) in spec.axis.iter().enumerate() {
             let key = format!("axis[{i}]");
             let values = match (&a.values, a.from, a.to, a.steps) {
@@ -276,15 +272,20 @@ impl Sweep {
                     format!("{key} (`{}`): values must be finite numbers", a.key),
                 ));
             }
-            let mut probe = base_value.clone();
-            match get_mut(&mut probe, &a.key) {
-                Some(toml::Value::Float(_)) | Some(toml::Value::Integer(_)) => {}
-                _ => {
-                    return Err(spec_err(
-                        origin,
-                        format!("{key}: `{}` is not a numeric key of the base design", a.key),
-                    ));
-                }
+            let entry = keys::key(&a.key)
+                .map_err(|e| spec_err(origin, format!("{key}: {e}")))?;
+            if entry.get(&base).is_none() {
+                return Err(spec_err(
+                    origin,
+                    format!(
+                        "{key}: `{}` has no value in the base design (after hold = \"{}\")",
+                        a.key,
+                        match spec.hold {
+                            Hold::Span => "span",
+                            Hold::Area => "area",
+                        }
+                    ),
+                ));
             }
             if axes.iter().any(|(k, _): &(String, Vec<f64>)| *k == a.key) {
                 return Err(spec_err(
@@ -293,6 +294,7 @@ impl Sweep {
                 ));
             }
             axes.push((a.key.clone(), values));
+            axis_keys.push(entry);
         }
         for req in [AR_KEY, SWEEP_KEY] {
             if !axes.iter().any(|(k, _)| k == req) {
@@ -306,6 +308,7 @@ impl Sweep {
             spec,
             base,
             axes,
+            keys: axis_keys,
             mode,
         };
         // Every instance must be a valid design: say which one is not, before anything runs.
@@ -335,16 +338,14 @@ impl Sweep {
         out
     }
 
-    /// The validated design of instance `i`.
+    /// The validated design of instance `i`: the base design with the axis keys set through
+    /// the registry.
     pub fn design_of(&self, i: usize) -> Result<Design, SweepError> {
         let point = self.point(i);
-        let mut v = toml::Value::try_from(&self.base).expect("a design serialises");
-        for ((key, _), x) in self.axes.iter().zip(&point) {
-            let slot = get_mut(&mut v, key).expect("checked at parse");
-            *slot = match slot {
-                toml::Value::Integer(_) if x.fract() == 0.0 => toml::Value::Integer(*x as i64),
-                _ => toml::Value::Float(*x),
-            };
+        let mut d = self.base.clone();
+        for (k, x) in self.keys.iter().zip(&point) {
+            k.set(&mut d, *x)
+                .map_err(|e| SweepError::Design(format!("instance {i}: {e}")))?;
         }
         let label = || {
             self.axes
@@ -354,639 +355,13 @@ impl Sweep {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
-        let text = toml::to_string(&v).expect("serialises");
-        Design::parse(&text, Path::new(&format!("instance {i} ({})", label())))
-            .map_err(|e| SweepError::Design(e.to_string()))
+        d.validate(Path::new(&format!("instance {i} ({})", label())))
+            .map_err(|e| SweepError::Design(e.to_string()))?;
+        Ok(d)
     }
 
     /// The instance numbers of shard `index` of `count`.
     pub fn shard(&self, index: usize, count: usize) -> Vec<usize> {
         (0..self.len()).filter(|i| i % count == index).collect()
     }
-}
-
-/// The metric columns of `results.csv`, in order (then `steady` and `diverged`).
-pub const METRIC_COLUMNS: [&str; 10] = [
-    "steady_surge_speed_m_s",
-    "steady_surge_speed_bl_s",
-    "strouhal_thesis",
-    "strouhal_conventional",
-    "reynolds_length",
-    "propulsive_efficiency",
-    "cost_of_transport_j_kg_m",
-    "turning_radius_m",
-    "mean_yaw_rate_rad_s",
-    "time_to_90pct_s",
-];
-
-/// Column numbers into [`Row::values`].
-pub mod col {
-    /// Steady surge speed (m/s).
-    pub const SPEED: usize = 0;
-    /// Propulsive efficiency.
-    pub const EFFICIENCY: usize = 5;
-    /// Cost of transport.
-    pub const COT: usize = 6;
-    /// Turning radius.
-    pub const RADIUS: usize = 7;
-    /// Rise time.
-    pub const T90: usize = 9;
-}
-
-/// One row of `results.csv`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
-    /// Instance number.
-    pub index: usize,
-    /// Axis values.
-    pub point: Vec<f64>,
-    /// The metrics of [`METRIC_COLUMNS`]; `None` where undefined (no bias, diverged).
-    pub values: [Option<f64>; 10],
-    /// Whether the speed had settled.
-    pub steady: bool,
-    /// Why it diverged, if it did.
-    pub failure: Option<String>,
-}
-
-impl Row {
-    fn new(index: usize, point: Vec<f64>, s: &Summary) -> Self {
-        let f = |x: f64| x.is_finite().then_some(x);
-        Self {
-            index,
-            point,
-            values: [
-                f(s.steady_surge_speed_m_s),
-                f(s.steady_surge_speed_bl_s),
-                f(s.strouhal_thesis),
-                f(s.strouhal_conventional),
-                f(s.reynolds_length),
-                f(s.propulsive_efficiency),
-                f(s.cost_of_transport_j_kg_m),
-                s.turning_radius_m,
-                f(s.mean_yaw_rate_rad_s),
-                s.time_to_90pct_s,
-            ],
-            steady: s.steady,
-            failure: s.failure.as_ref().map(|f| f.replace(',', ";")),
-        }
-    }
-}
-
-/// Runs the instances `which` of the sweep on the CPU; `progress` gets the count finished.
-pub fn run_cpu(
-    sweep: &Sweep,
-    which: &[usize],
-    progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Row>, SweepError> {
-    run(sweep, which, &Backend::Cpu, &|done, _| progress(done))
-}
-
-/// Runs the instances `which` of the sweep on `backend`; `progress(done, total)`.
-pub fn run(
-    sweep: &Sweep,
-    which: &[usize],
-    backend: &Backend,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<Row>, SweepError> {
-    let designs: Vec<Design> = which
-        .iter()
-        .map(|&i| sweep.design_of(i))
-        .collect::<Result<_, _>>()?;
-    let jobs: Vec<Job> = designs
-        .iter()
-        .map(|d| Job::new(d.swimmer(), d.default_inputs(), rest_state()))
-        .collect();
-    let cfg = BatchConfig {
-        mode: sweep.mode,
-        dt_s: sweep.spec.dt_s,
-        duration_s: sweep.spec.duration_s,
-    };
-    let outcomes: Vec<Outcome> = backend
-        .run(&jobs, &cfg, progress)
-        .map_err(|e| SweepError::Write(e.to_string()))?;
-    Ok(which
-        .iter()
-        .zip(jobs.iter().zip(&outcomes))
-        .map(|(&i, (j, o))| {
-            let s = summary_of(
-                &sweep.base.name,
-                &j.swimmer,
-                &j.inputs,
-                sweep.mode,
-                &o.acc,
-                &o.windows,
-                cfg.dt_s,
-            );
-            Row::new(i, sweep.point(i), &s)
-        })
-        .collect())
-}
-
-fn fmt(x: Option<f64>) -> String {
-    x.map_or_else(String::new, |v| format!("{v}"))
-}
-
-/// `results.csv`: a row per instance, every axis value and metric.
-pub fn results_csv(sweep: &Sweep, rows: &[Row]) -> String {
-    let mut out = String::from("index");
-    for (k, _) in &sweep.axes {
-        out.push(',');
-        out.push_str(k);
-    }
-    for m in METRIC_COLUMNS {
-        out.push(',');
-        out.push_str(m);
-    }
-    out.push_str(",steady,diverged\n");
-    for r in rows {
-        out.push_str(&r.index.to_string());
-        for x in &r.point {
-            out.push(',');
-            out.push_str(&format!("{x}"));
-        }
-        for v in r.values {
-            out.push(',');
-            out.push_str(&fmt(v));
-        }
-        out.push_str(if r.steady { ",true," } else { ",false," });
-        out.push_str(r.failure.as_deref().unwrap_or(""));
-        out.push('\n');
-    }
-    out
-}
-
-/// Reads the rows of a `results.csv` written by [`results_csv`] for `sweep`.
-pub fn parse_results(sweep: &Sweep, text: &str, path: &Path) -> Result<Vec<Row>, SweepError> {
-    let n_axes = sweep.axes.len();
-    let want = 1 + n_axes + METRIC_COLUMNS.len() + 2;
-    let bad =
-        |line: usize, what: String| SweepError::Merge(format!("{}:{line}: {what}", path.display()));
-    let mut lines = text.lines();
-    let header = lines.next().ok_or_else(|| bad(1, "empty file".into()))?;
-    if header != results_csv(sweep, &[]).trim_end() {
-        return Err(bad(
-            1,
-            "the header does not match this sweep's axes and metrics".into(),
-        ));
-    }
-    let mut rows = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let lineno = n + 2;
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != want {
-            return Err(bad(
-                lineno,
-                format!("expected {want} fields, found {}", f.len()),
-            ));
-        }
-        let num = |s: &str| -> Result<Option<f64>, SweepError> {
-            if s.is_empty() {
-                Ok(None)
-            } else {
-                s.parse::<f64>()
-                    .map(Some)
-                    .map_err(|_| bad(lineno, format!("`{s}` is not a number")))
-            }
-        };
-        let index = f[0]
-            .parse::<usize>()
-            .map_err(|_| bad(lineno, format!("`{}` is not an instance index", f[0])))?;
-        let mut point = Vec::with_capacity(n_axes);
-        for s in &f[1..1 + n_axes] {
-            point.push(num(s)?.ok_or_else(|| bad(lineno, "an axis value is empty".into()))?);
-        }
-        let mut values = [None; 10];
-        for (k, s) in f[1 + n_axes..1 + n_axes + 10].iter().enumerate() {
-            values[k] = num(s)?;
-        }
-        let steady = match f[want - 2] {
-            "true" => true,
-            "false" => false,
-            s => {
-                return Err(bad(
-                    lineno,
-                    format!("steady = `{s}`, expected true or false"),
-                ));
-            }
-        };
-        let failure = (!f[want - 1].is_empty()).then(|| f[want - 1].to_string());
-        rows.push(Row {
-            index,
-            point,
-            values,
-            steady,
-            failure,
-        });
-    }
-    Ok(rows)
-}
-
-/// Best instance per metric.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Best {
-    /// Instance number.
-    pub index: usize,
-    /// Its axis values by key.
-    pub point: BTreeMap<String, f64>,
-    /// The metric's value.
-    pub value: f64,
-}
-
-/// `summary.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SweepSummary {
-    /// Sweep name.
-    pub name: String,
-    /// Base design name.
-    pub design: String,
-    /// Mode.
-    pub mode: String,
-    /// Instances in the sweep.
-    pub instances: usize,
-    /// Instances that diverged.
-    pub diverged: usize,
-    /// Steps per instance.
-    pub steps_per_instance: u64,
-    /// Axes and values.
-    pub axes: BTreeMap<String, Vec<f64>>,
-    /// Best instance per metric (fastest, most efficient, cheapest transport, tightest turn).
-    pub best: BTreeMap<String, Best>,
-    /// `cpu` or `gpu` (for merged shards, the first shard's).
-    pub backend: String,
-    /// The GPU adapter, when one was used.
-    pub adapter: Option<String>,
-    /// Wall time of the simulation (s).
-    pub wall_s: f64,
-    /// Instance-steps per second.
-    pub instance_steps_per_s: f64,
-}
-
-fn best_by(sweep: &Sweep, rows: &[Row], column: usize, maximise: bool) -> Option<Best> {
-    rows.iter()
-        .filter(|r| r.failure.is_none())
-        .filter_map(|r| r.values[column].map(|v| (r, v)))
-        .filter(|(_, v)| column != col::COT || *v > 0.0)
-        .reduce(|a, b| {
-            if (b.1 > a.1) == maximise && b.1 != a.1 {
-                b
-            } else {
-                a
-            }
-        })
-        .map(|(r, v)| Best {
-            index: r.index,
-            point: sweep
-                .axes
-                .iter()
-                .map(|(k, _)| k.clone())
-                .zip(r.point.iter().copied())
-                .collect(),
-            value: v,
-        })
-}
-
-/// Builds `summary.json` for the rows, run on `backend` (with `adapter`).
-pub fn summary(
-    sweep: &Sweep,
-    rows: &[Row],
-    wall_s: f64,
-    backend: &str,
-    adapter: Option<String>,
-) -> SweepSummary {
-    let steps = BatchConfig {
-        mode: sweep.mode,
-        dt_s: sweep.spec.dt_s,
-        duration_s: sweep.spec.duration_s,
-    }
-    .steps();
-    let mut best = BTreeMap::new();
-    let mut put = |k: &str, b: Option<Best>| {
-        if let Some(b) = b {
-            best.insert(k.to_string(), b);
-        }
-    };
-    put(
-        "steady_surge_speed_m_s",
-        best_by(sweep, rows, col::SPEED, true),
-    );
-    put(
-        "propulsive_efficiency",
-        best_by(sweep, rows, col::EFFICIENCY, true),
-    );
-    put(
-        "cost_of_transport_j_kg_m",
-        best_by(sweep, rows, col::COT, false),
-    );
-    put("turning_radius_m", best_by(sweep, rows, col::RADIUS, false));
-    put("time_to_90pct_s", best_by(sweep, rows, col::T90, false));
-    SweepSummary {
-        name: sweep.spec.name.clone(),
-        design: sweep.base.name.clone(),
-        mode: sweep.spec.mode.clone(),
-        instances: rows.len(),
-        diverged: rows.iter().filter(|r| r.failure.is_some()).count(),
-        steps_per_instance: steps,
-        axes: sweep.axes.iter().cloned().collect(),
-        best,
-        backend: backend.into(),
-        adapter,
-        wall_s,
-        instance_steps_per_s: rows.len() as f64 * steps as f64 / wall_s.max(1e-12),
-    }
-}
-
-/// `shard.json`: enough to check and merge shards.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShardInfo {
-    /// This shard's number (0-based).
-    pub index: usize,
-    /// Number of shards.
-    pub count: usize,
-    /// Instances in the whole sweep.
-    pub instances: usize,
-    /// The sweep spec.
-    pub spec: SweepSpec,
-    /// The base design as TOML (after the hold).
-    pub base_design_toml: String,
-    /// This shard's wall time (s).
-    pub wall_s: f64,
-    /// The backend it ran on.
-    pub backend: String,
-    /// The GPU adapter, if any.
-    pub adapter: Option<String>,
-}
-
-/// Heatmaps of speed and efficiency over aspect ratio × sweep, other axes at the best
-/// instance's values (named in the title).
-fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, SweepError> {
-    let ar = sweep
-        .axes
-        .iter()
-        .position(|(k, _)| k == AR_KEY)
-        .expect("required axis");
-    let sw = sweep
-        .axes
-        .iter()
-        .position(|(k, _)| k == SWEEP_KEY)
-        .expect("required axis");
-    let mut out = Vec::new();
-    for (file, column, label, maximise) in [
-        (
-            "heatmap_speed.png",
-            col::SPEED,
-            "steady surge speed [m/s]",
-            true,
-        ),
-        (
-            "heatmap_efficiency.png",
-            col::EFFICIENCY,
-            "propulsive efficiency",
-            true,
-        ),
-    ] {
-        let best = best_by(sweep, rows, column, maximise);
-        let anchor: Vec<f64> = best
-            .as_ref()
-            .map_or_else(|| sweep.point(0), |b| sweep.point(b.index));
-        let others: Vec<String> = sweep
-            .axes
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| *k != ar && *k != sw)
-            .map(|(k, (name, _))| format!("{name} = {}", anchor[k]))
-            .collect();
-        let xs = &sweep.axes[ar].1;
-        let ys = &sweep.axes[sw].1;
-        let mut grid = vec![None; xs.len() * ys.len()];
-        for r in rows {
-            let same = (0..sweep.axes.len()).all(|k| k == ar || k == sw || r.point[k] == anchor[k]);
-            if !same || r.failure.is_some() {
-                continue;
-            }
-            let ix = xs.iter().position(|x| *x == r.point[ar]);
-            let iy = ys.iter().position(|y| *y == r.point[sw]);
-            if let (Some(ix), Some(iy)) = (ix, iy) {
-                grid[ix * ys.len() + iy] = r.values[column];
-            }
-        }
-        let title = format!(
-            "{}: {label}, {} ({}){}",
-            sweep.spec.name,
-            sweep.base.name,
-            sweep.spec.mode,
-            if others.is_empty() {
-                String::new()
-            } else {
-                format!(", at the best's {}", others.join(", "))
-            }
-        );
-        let best_cell = best.map(|b| {
-            let p = sweep.point(b.index);
-            (
-                xs.iter().position(|x| *x == p[ar]).unwrap_or(0),
-                ys.iter().position(|y| *y == p[sw]).unwrap_or(0),
-            )
-        });
-        let png = plot::heatmap_png(
-            &title,
-            "caudal fin aspect ratio",
-            xs,
-            "leading-edge sweep [deg]",
-            ys,
-            &grid,
-            label,
-            best_cell,
-        )
-        .map_err(|e| SweepError::Write(e.to_string()))?;
-        out.push((file.to_string(), png));
-    }
-    Ok(out)
-}
-
-/// Writes a sweep's (or a shard's) results into `dir` atomically: `results.csv`,
-/// `summary.json`, and for a whole sweep the heatmaps, for a shard `shard.json`.
-#[allow(clippy::too_many_arguments)]
-pub fn write_results(
-    dir: &Path,
-    sweep: &Sweep,
-    rows: &[Row],
-    wall_s: f64,
-    backend: &str,
-    adapter: Option<String>,
-    shard: Option<(usize, usize)>,
-) -> Result<SweepSummary, SweepError> {
-    write_results_with_runs(dir, sweep, rows, wall_s, backend, adapter, shard, &[])
-}
-
-/// The trajectories of chosen instances, as swimmer-run/1 runs under `runs/instance-N/`,
-/// simulated with the f64 CPU reference (the batch itself keeps only summaries).
-pub fn trajectory_files(
-    sweep: &Sweep,
-    which: &[usize],
-) -> Result<Vec<(String, Vec<u8>)>, SweepError> {
-    let mut out = Vec::new();
-    for &i in which {
-        if i >= sweep.len() {
-            return Err(SweepError::Design(format!(
-                "--trajectories {i}: the sweep has instances 0..{}",
-                sweep.len()
-            )));
-        }
-        let d = sweep.design_of(i)?;
-        let sw = d.swimmer();
-        let cfg = crate::engine::simulate::SimConfig {
-            duration_s: sweep.spec.duration_s,
-            dt_s: sweep.spec.dt_s,
-            frame_rate_hz: 30.0,
-            mode: sweep.mode,
-            inputs: d.default_inputs(),
-            initial: rest_state(),
-        };
-        let tr = crate::engine::simulate::simulate(&sw, &cfg);
-        let name = format!("instance-{i}");
-        let run = crate::engine::record::to_run(&d, &sw, &cfg, &tr, &name);
-        let title = format!("{} instance {i}", sweep.spec.name);
-        let png =
-            plot::trajectory_png(&tr, &title).map_err(|e| SweepError::Write(e.to_string()))?;
-        out.push((
-            format!("runs/{name}/run.toml"),
-            run.meta.to_toml().into_bytes(),
-        ));
-        out.push((
-            format!("runs/{name}/kinematics.csv"),
-            run.kinematics.to_csv().into_bytes(),
-        ));
-        out.push((format!("runs/{name}/trajectory.png"), png));
-    }
-    Ok(out)
-}
-
-/// As [`write_results`], with extra files (such as [`trajectory_files`]) in the same atomic
-/// write.
-#[allow(clippy::too_many_arguments)]
-pub fn write_results_with_runs(
-    dir: &Path,
-    sweep: &Sweep,
-    rows: &[Row],
-    wall_s: f64,
-    backend: &str,
-    adapter: Option<String>,
-    shard: Option<(usize, usize)>,
-    extra: &[(String, Vec<u8>)],
-) -> Result<SweepSummary, SweepError> {
-    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    for (name, bytes) in extra {
-        files.insert(name.as_str(), bytes.clone());
-    }
-    files.insert("results.csv", results_csv(sweep, rows).into_bytes());
-    let sum = summary(sweep, rows, wall_s, backend, adapter.clone());
-    files.insert(
-        "summary.json",
-        (serde_json::to_string_pretty(&sum).expect("serialises") + "\n").into_bytes(),
-    );
-    let maps;
-    match shard {
-        Some((index, count)) => {
-            let info = ShardInfo {
-                index,
-                count,
-                instances: sweep.len(),
-                spec: sweep.spec.clone(),
-                base_design_toml: sweep.base.to_toml(),
-                wall_s,
-                backend: backend.to_string(),
-                adapter,
-            };
-            files.insert(
-                "shard.json",
-                (serde_json::to_string_pretty(&info).expect("serialises") + "\n").into_bytes(),
-            );
-        }
-        None => {
-            maps = heatmaps(sweep, rows)?;
-            for (name, png) in &maps {
-                files.insert(name.as_str(), png.clone());
-            }
-        }
-    }
-    write_dir_atomically(dir, &files).map_err(|e| SweepError::Write(e.to_string()))?;
-    Ok(sum)
-}
-
-/// Joins shard directories into what one unsharded run writes; returns the sweep and rows.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, SweepError> {
-    let mut infos = Vec::new();
-    for d in dirs {
-        let p = d.join("shard.json");
-        let text = std::fs::read_to_string(&p).map_err(|source| SweepError::Io {
-            path: p.clone(),
-            source,
-        })?;
-        let info: ShardInfo = serde_json::from_str(&text)
-            .map_err(|e| SweepError::Merge(format!("{}: {e}", p.display())))?;
-        infos.push((d.clone(), info));
-    }
-    let Some((_, first)) = infos.first() else {
-        return Err(SweepError::Merge("no shard directories given".into()));
-    };
-    for (d, i) in &infos {
-        if i.spec != first.spec
-            || i.base_design_toml != first.base_design_toml
-            || i.count != first.count
-            || i.instances != first.instances
-        {
-            return Err(SweepError::Merge(format!(
-                "{} belongs to another sweep than {}",
-                d.display(),
-                infos[0].0.display()
-            )));
-        }
-    }
-    let mut seen: Vec<usize> = infos.iter().map(|(_, i)| i.index).collect();
-    seen.sort_unstable();
-    let want: Vec<usize> = (0..first.count).collect();
-    if seen != want {
-        return Err(SweepError::Merge(format!(
-            "expected shards 0..{} once each, found {seen:?}",
-            first.count
-        )));
-    }
-    let base = Design::parse(&first.base_design_toml, Path::new("shard.json base design"))
-        .map_err(|e| SweepError::Design(e.to_string()))?;
-    let mode = if first.spec.mode == "6dof" {
-        Mode::SixDof
-    } else {
-        Mode::Planar
-    };
-    let sweep = Sweep::assemble(first.spec.clone(), base, mode, Path::new("shard.json"))?;
-    let mut rows = Vec::new();
-    for (d, i) in &infos {
-        let p = d.join("results.csv");
-        let text = std::fs::read_to_string(&p).map_err(|source| SweepError::Io {
-            path: p.clone(),
-            source,
-        })?;
-        let part = parse_results(&sweep, &text, &p)?;
-        let expected = sweep.shard(i.index, i.count);
-        if part.iter().map(|r| r.index).collect::<Vec<_>>() != expected {
-            return Err(SweepError::Merge(format!(
-                "{}: rows do not match shard {}/{}",
-                p.display(),
-                i.index,
-                i.count
-            )));
-        }
-        rows.extend(part);
-    }
-    rows.sort_by_key(|r| r.index);
-    let wall: f64 = infos.iter().map(|(_, i)| i.wall_s).sum();
-    write_results(
-        out,
-        &sweep,
-        &rows,
-        wall,
-        &first.backend,
-        first.adapter.clone(),
-        None,
-    )
 }

@@ -1,0 +1,441 @@
+//! Fitting hydrodynamic coefficients to recorded runs: a bounded equation-error least squares
+//! solved as a Clarabel QP, refined by output-error minimisation over whole training runs, with
+//! per-channel NRMSE on training and held-out runs.
+//!
+//! ## Equation error
+//!
+//! In planar mode the equations of motion at each measured frame read
+//! `e(θ) = M(θ)·ν̇ − τ(ν, fin; θ) = 0` (surge, sway, yaw rows), with ν, ν̇ from the
+//! Savitzky-Golay derivatives of the track and the fin driven by its recorded motion. With the
+//! nonlinear parts (induced drag, the sway-yaw added-mass coupling) held at their current
+//! values, e is affine in the free coefficients θ, so its Jacobian J comes exactly from the
+//! model itself (one evaluation per coefficient, no second copy of the physics), and
+//!
+//! ```text
+//! minimise ‖W^½ (J θ − (J θ₀ − e(θ₀)))‖²   subject to  lower ≤ θ ≤ upper
+//! ```
+//!
+//! is a QP: P = 2JᵀWJ, q = −2JᵀW b, with the bounds as a nonnegative cone (Clarabel's form
+//! Ax + s = b, s ≥ 0). W weights each row by the inverse mean square of its nominal residual,
+//! so surge, sway and yaw count alike. The solve is repeated from the new estimate (three
+//! times) to update the held parts. The covariance σ²(JᵀWJ)⁻¹ gives standard deviations; a
+//! coefficient whose regressor is nearly collinear with the others (variance inflation factor
+//! above 30) or whose relative standard deviation exceeds 50 % is reported as not identifiable
+//! and kept at its starting value.
+//!
+//! ## Output error
+//!
+//! Equation error on differentiated, noisy data is biased (errors in variables), so the
+//! estimate is refined by minimising Σ over training runs and channels u, v, r of NRMSE² of
+//! whole replays, by a compass search whose 2p candidates per iteration are evaluated as one
+//! batch ([`bulk_cost`], in parallel).
+//!
+//! ## Reference
+//!
+//! Goodarzi & Stellato (2024), Clarabel: an interior-point solver for conic programs with
+//! quadratic objectives; Ljung (1999), *System Identification*, §7 (prediction and output
+//! error).
+
+mod equation_error;
+mod output_error;
+
+pub use equation_error::{Estimate, QpResult, equation_error};
+pub use output_error::{bulk_cost, cost, output_error, steps_per_frame};
+
+use super::replay::{self, Drive, Recording};
+use crate::engine::Backend;
+use crate::design::Design;
+use crate::design::keys;
+use crate::model::swimmer::{Mode, Swimmer};
+use std::collections::BTreeMap;
+
+/// A coefficient that can be fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficient {
+    /// Its design key (see `design::keys`).
+    pub name: &'static str,
+    /// Physical lower bound.
+    pub lower: f64,
+    /// Physical upper bound.
+    pub upper: f64,
+}
+
+/// The coefficients `caudal fit` knows, with their physical bounds: drags non-negative; added-
+/// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
+/// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
+/// is set per design, a0/a); Oswald factor in [0.3, 1].
+pub const KNOWN: [Coefficient; 9] = [
+    Coefficient {
+        name: "drag.axial_scale",
+        lower: 0.0,
+        upper: 100.0,
+    },
+    Coefficient {
+        name: "drag.lateral_scale",
+        lower: 0.0,
+        upper: 100.0,
+    },
+    Coefficient {
+        name: "added_mass.scale.surge",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "added_mass.scale.sway",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "added_mass.scale.yaw",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "caudal_fin.lift_slope_scale",
+        lower: 0.05,
+        upper: 2.0,
+    },
+    Coefficient {
+        name: "caudal_fin.oswald",
+        lower: 0.3,
+        upper: 1.0,
+    },
+    Coefficient {
+        name: "pectoral_fins.cd0",
+        lower: 0.0,
+        upper: 1.0,
+    },
+    Coefficient {
+        name: "caudal_fin.cd0",
+        lower: 0.0,
+        upper: 1.0,
+    },
+];
+
+/// The default free set.
+pub const DEFAULT_FREE: [&str; 7] = [
+    "drag.axial_scale",
+    "drag.lateral_scale",
+    "added_mass.scale.surge",
+    "added_mass.scale.sway",
+    "added_mass.scale.yaw",
+    "caudal_fin.lift_slope_scale",
+    "pectoral_fins.cd0",
+];
+
+/// What went wrong fitting.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+    /// A run cannot be used.
+    #[error(transparent)]
+    Replay(#[from] replay::ReplayError),
+    /// The solver failed outright (not a convergence outcome).
+    #[error("Clarabel: {0}")]
+    Solver(String),
+}
+
+fn get(d: &Design, name: &str) -> f64 {
+    keys::key(name)
+        .ok()
+        .and_then(|k| k.get(d))
+        .unwrap_or(f64::NAN)
+}
+
+fn set(d: &mut Design, name: &str, v: f64) {
+    // Problem::new checked that every free name is a key the design has.
+    if let Ok(k) = keys::key(name) {
+        let _ = k.set(d, v);
+    }
+}
+
+/// A fit problem: the base design, the free coefficients and the training recordings.
+pub struct Problem<'a> {
+    /// Starting design.
+    pub design: &'a Design,
+    /// Free coefficients with their bounds.
+    pub free: Vec<Coefficient>,
+    /// Training recordings.
+    pub train: &'a [Recording],
+}
+
+impl<'a> Problem<'a> {
+    /// Checks the free names against [`KNOWN`] and the design; tightens the lift-slope bound to
+    /// the section's slope.
+    pub fn new(
+        design: &'a Design,
+        free: &[String],
+        train: &'a [Recording],
+    ) -> Result<Self, FitError> {
+        if train.is_empty() {
+            return Err(FitError::Settings("no training runs".into()));
+        }
+        let mut out = Vec::new();
+        for name in free {
+            let Some(mut c) = KNOWN.iter().copied().find(|c| c.name == name) else {
+                return Err(FitError::Settings(format!(
+                    "--free {name}: expected some of {}",
+                    KNOWN.iter().map(|c| c.name).collect::<Vec<_>>().join(", ")
+                )));
+            };
+            if name.starts_with("pectoral_fins") && design.pectoral_fins.is_none() {
+                return Err(FitError::Settings(format!(
+                    "--free {name}: the design has no pectoral fins"
+                )));
+            }
+            if c.name == "caudal_fin.lift_slope_scale" {
+                let p = design.caudal_planform();
+                let a = p.lift_slope_per_rad(design.caudal_fin.fin.section_lift_slope_per_rad);
+                c.upper = c
+                    .upper
+                    .min(design.caudal_fin.fin.section_lift_slope_per_rad / a);
+            }
+            if out.iter().any(|o: &Coefficient| o.name == c.name) {
+                return Err(FitError::Settings(format!("--free {name}: given twice")));
+            }
+            out.push(c);
+        }
+        Ok(Self {
+            design,
+            free: out,
+            train,
+        })
+    }
+
+    /// The design with coefficients θ.
+    pub fn design_with(&self, theta: &[f64]) -> Design {
+        let mut d = self.design.clone();
+        for (c, v) in self.free.iter().zip(theta) {
+            set(&mut d, c.name, *v);
+        }
+        d
+    }
+
+    /// The starting values.
+    pub fn start(&self) -> Vec<f64> {
+        self.free
+            .iter()
+            .map(|c| get(self.design, c.name).clamp(c.lower, c.upper))
+            .collect()
+    }
+}
+
+/// NRMSE per channel ([`replay::CHANNELS`]) of each recording replayed with design `d`.
+pub fn report(d: &Design, recs: &[Recording]) -> BTreeMap<String, BTreeMap<String, f64>> {
+    let sw: Swimmer = d.swimmer();
+    recs.iter()
+        .map(|rec| {
+            let e = match replay::prepare(&sw, rec, Drive::Fin, d.caudal_fin.hc_x_m) {
+                Ok((s, inputs)) => {
+                    replay::replay(&s, &inputs, rec, Mode::Planar, steps_per_frame(rec)).nrmse(rec)
+                }
+                Err(_) => [f64::NAN; 6],
+            };
+            (
+                rec.name.clone(),
+                replay::CHANNELS
+                    .iter()
+                    .zip(e)
+                    .map(|(c, v)| (c.to_string(), v))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// What `caudal fit` asks for.
+pub struct FitRequest<'a> {
+    /// A collection of runs (or one run).
+    pub collection: &'a std::path::Path,
+    /// The starting design.
+    pub design: &'a Design,
+    /// Runs to fit on; empty: all but the held-out ones.
+    pub train: &'a [String],
+    /// Runs to hold out; empty: the last run.
+    pub test: &'a [String],
+    /// Coefficients to fit; empty: [`DEFAULT_FREE`].
+    pub free: &'a [String],
+    /// Output-error iterations per start (0 skips the stage).
+    pub max_iter: usize,
+    /// Where the output-error batches run.
+    pub backend: &'a Backend,
+}
+
+/// Everything `caudal fit` prints and writes.
+pub struct FitOutcome {
+    /// The free coefficients with their bounds.
+    pub free: Vec<Coefficient>,
+    /// The equation-error stage.
+    pub qp: QpResult,
+    /// The output-error estimate, in `free`'s order.
+    pub theta: Vec<f64>,
+    /// Its cost and the iterations taken.
+    pub output_error: (f64, usize),
+    /// The fitted design (named `<design>-fitted`).
+    pub fitted: Design,
+    /// Training and held-out run names.
+    pub runs: (Vec<String>, Vec<String>),
+    /// Held-out NRMSE per channel, averaged over the held-out runs, per stage (nominal, qp,
+    /// output_error).
+    pub heldout: Vec<(&'static str, BTreeMap<String, f64>)>,
+    /// `fit.json`.
+    pub json: serde_json::Value,
+    /// The first held-out recording with its nominal and fitted replays, if a run was held
+    /// out.
+    pub overlay: Option<(Recording, Vec<(String, replay::Replayed)>)>,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f64> {
+    replay::CHANNELS
+        .iter()
+        .map(|c| {
+            (
+                c.to_string(),
+                m.values().map(|r| r[*c]).sum::<f64>() / m.len().max(1) as f64,
+            )
+        })
+        .collect()
+}
+
+/// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
+pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
+    use crate::track::savgol::SavGol;
+    let started = std::time::Instant::now();
+    let bad = |m: String| FitError::Settings(m);
+    let mut recs = Vec::new();
+    let dirs = crate::io::run::collection(req.collection).map_err(|e| bad(e.to_string()))?;
+    for dir in dirs {
+        let run = crate::io::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or(run.meta.name.clone());
+        let mut rec = Recording::from_run(
+            &run,
+            SavGol {
+                window: 7,
+                order: 3,
+            },
+            SavGol {
+                window: 11,
+                order: 3,
+            },
+        )?;
+        rec.name = name;
+        recs.push(rec);
+    }
+    for n in req.train.iter().chain(req.test) {
+        if !recs.iter().any(|r| &r.name == n) {
+            return Err(bad(format!(
+                "run `{n}` is not in {}",
+                req.collection.display()
+            )));
+        }
+    }
+    let test_names: Vec<String> = if req.test.is_empty() {
+        if recs.len() < 2 {
+            return Err(bad(format!(
+                "{}: a fit needs at least two runs (one held out); give --test to choose",
+                req.collection.display()
+            )));
+        }
+        vec![recs[recs.len() - 1].name.clone()]
+    } else {
+        req.test.to_vec()
+    };
+    let (held, fit_recs): (Vec<Recording>, Vec<Recording>) =
+        recs.into_iter().partition(|r| test_names.contains(&r.name));
+    let fit_recs: Vec<Recording> = fit_recs
+        .into_iter()
+        .filter(|r| req.train.is_empty() || req.train.contains(&r.name))
+        .collect();
+    let free: Vec<String> = if req.free.is_empty() {
+        DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
+    } else {
+        req.free.to_vec()
+    };
+    let d = req.design;
+    let pb = Problem::new(d, &free, &fit_recs)?;
+    let qp = equation_error(&pb)?;
+    let mask: Vec<bool> = pb
+        .free
+        .iter()
+        .map(|c| qp.free[c.name].identifiable)
+        .collect();
+    let (theta, oe_cost, iters) = if req.max_iter > 0 {
+        output_error(&pb, &qp.theta, &mask, req.max_iter, req.backend)?
+    } else {
+        (qp.theta.clone(), f64::NAN, 0)
+    };
+    let designs = [
+        ("nominal", d.clone()),
+        ("qp", pb.design_with(&qp.theta)),
+        ("output_error", pb.design_with(&theta)),
+    ];
+    let mut train_r = BTreeMap::new();
+    let mut held_r = BTreeMap::new();
+    for (name, dd) in &designs {
+        train_r.insert(name.to_string(), report(dd, &fit_recs));
+        held_r.insert(name.to_string(), report(dd, &held));
+    }
+    let mut free_json = serde_json::Map::new();
+    for (c, v) in pb.free.iter().zip(&theta) {
+        let e = &qp.free[c.name];
+        free_json.insert(
+            c.name.to_string(),
+            serde_json::json!({"value": v, "qp_value": e.value, "lower": c.lower, "upper": c.upper, "std": e.std, "identifiable": e.identifiable, "at_bound": e.at_bound, "vif": e.vif, "note": e.note}),
+        );
+    }
+    // The held-out overlay's replays (recorded, nominal and fitted), for the report.
+    let overlay = held.first().map(|h| {
+        let sims: Vec<(String, replay::Replayed)> = designs
+            .iter()
+            .filter(|(n, _)| *n != "qp")
+            .filter_map(|(n, dd)| {
+                let (s, inp) =
+                    replay::prepare(&dd.swimmer(), h, Drive::Fin, dd.caudal_fin.hc_x_m).ok()?;
+                Some((
+                    n.to_string(),
+                    replay::replay(&s, &inp, h, Mode::Planar, steps_per_frame(h)),
+                ))
+            })
+            .collect();
+        (h.clone(), sims)
+    });
+    let wall_s = started.elapsed().as_secs_f64();
+    let train_names: Vec<String> = fit_recs.iter().map(|r| r.name.clone()).collect();
+    let held_names: Vec<String> = held.iter().map(|r| r.name.clone()).collect();
+    let json = serde_json::json!({
+        "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
+        "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
+        "output_error": {"cost": oe_cost, "iterations": iters, "backend": req.backend.name(), "adapter": req.backend.adapter()},
+        "train_runs": train_names, "heldout_runs": held_names,
+        "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
+        "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
+        "per_run": {"train": train_r, "heldout": held_r},
+        "wall_s": wall_s,
+    });
+    let mut fitted = designs[2].1.clone();
+    fitted.name = format!("{}-fitted", d.name);
+    Ok(FitOutcome {
+        heldout: designs
+            .iter()
+            .map(|(n, _)| (*n, mean_nrmse(&held_r[*n])))
+            .collect(),
+        free: pb.free.clone(),
+        qp,
+        theta,
+        output_error: (oe_cost, iters),
+        fitted,
+        runs: (train_names, held_names),
+        json,
+        overlay,
+        wall_s,
+    })
+}
+

@@ -1,0 +1,198 @@
+//! `caudal sweep`, `caudal merge` and `caudal bench`: the batch runner's commands.
+
+use super::*;
+use crate::engine::BackendChoice;
+
+/// Sweep caudal fin aspect ratio against sweep angle (and any other design axis): every
+/// combination simulated as one batch; writes results.csv, summary.json and heatmaps.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SweepArgs {
+    /// Sweep file (TOML). Default: the built-in designs/sweep-ar-sweep.toml.
+    sweep: Option<PathBuf>,
+    /// auto (a GPU adapter if one opens, a software Vulkan driver included, else the CPU),
+    /// gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Run only shard I of N (0-based I): the instances whose number is I modulo N.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Also write the trajectories of these instances (comma-separated numbers from
+    /// results.csv) as runs under runs/instance-N/, simulated by the f64 CPU reference.
+    #[arg(long, value_delimiter = ',')]
+    trajectories: Vec<usize>,
+}
+
+/// `caudal sweep`.
+pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
+    let SweepArgs {
+        sweep,
+        backend,
+        out: out_dir,
+        shard,
+        trajectories,
+    } = args;
+        let sw = crate::sweep::Sweep::load(sweep.as_deref())?;
+        let shard = shard.as_deref().map(parse_shard).transpose()?;
+        if let Some(&i) = trajectories.iter().find(|&&i| i >= sw.len()) {
+            bail!(
+                "--trajectories {i}: the sweep has instances 0..{}",
+                sw.len()
+            );
+        }
+        let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
+        eprintln!("{line}");
+        let which: Vec<usize> = match shard {
+            Some((i, n)) => sw.shard(i, n),
+            None => (0..sw.len()).collect(),
+        };
+        let dir = out_dir.unwrap_or_else(|| match shard {
+            Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
+            None => PathBuf::from(format!("results/{}", sw.spec.name)),
+        });
+        let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let unit = if backend.name() == "gpu" {
+            "steps"
+        } else {
+            "instances"
+        };
+        let progress = |done: usize, total: usize| {
+            if tty {
+                let width = 40;
+                let filled = (done * width).checked_div(total).unwrap_or(width);
+                eprint!(
+                    "\r  [{}{}] {done}/{total} {unit}",
+                    "#".repeat(filled),
+                    " ".repeat(width - filled)
+                );
+                if done == total {
+                    eprintln!();
+                }
+            }
+        };
+        let started = std::time::Instant::now();
+        let rows = crate::sweep::run(&sw, &which, &backend, &progress)?;
+        let wall = started.elapsed().as_secs_f64();
+        let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
+        let sum = crate::report::sweep::write_results_with_runs(
+            &dir,
+            &sw,
+            &rows,
+            wall,
+            backend.name(),
+            backend.adapter(),
+            shard,
+            &runs,
+        )?;
+        print_sweep(&sum, &dir, shard.is_some(), out)?;
+    Ok(())
+}
+
+/// Join shard directories of one sweep into exactly what an unsharded run writes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MergeArgs {
+    /// Shard directories (each with shard.json and results.csv).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `caudal merge`.
+pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
+    let MergeArgs { dirs, out: out_dir } = args;
+        let sum = crate::report::sweep::merge(&dirs, &out_dir)?;
+        writeln!(out, "merged {} shards", dirs.len())?;
+        print_sweep(&sum, &out_dir, false, out)?;
+    Ok(())
+}
+
+/// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// auto (both side by side when a GPU adapter opens), gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Instances (each with its own caudal fin aspect ratio).
+    #[arg(long, default_value_t = 256)]
+    instances: usize,
+    /// RK4 steps per instance.
+    #[arg(long, default_value_t = 5000)]
+    steps: u64,
+    /// Also time the 6-DOF step.
+    #[arg(long)]
+    six_dof: bool,
+}
+
+/// `caudal bench`.
+pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
+    let BenchArgs {
+        backend,
+        instances,
+        steps,
+        six_dof,
+    } = args;
+        if instances == 0 || steps == 0 {
+            bail!("--instances and --steps must be at least 1");
+        }
+        // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
+        let mut backends = Vec::new();
+        match backend {
+            BackendChoice::Auto => {
+                let (b, line) = Backend::select(BackendChoice::Auto)?;
+                writeln!(out, "{line}")?;
+                if b.name() == "gpu" {
+                    backends.push(b);
+                }
+                backends.push(Backend::Cpu);
+            }
+            other => {
+                let (b, line) = Backend::select(other)?;
+                writeln!(out, "{line}")?;
+                backends.push(b);
+            }
+        }
+        let d = Design::mcmastercarp();
+        let ar = crate::design::keys::key("caudal_fin.aspect_ratio")?;
+        let jobs: Vec<crate::engine::Job> = (0..instances)
+            .map(|k| {
+                let mut dk = d.clone();
+                ar.set(&mut dk, 3.0 + 9.0 * k as f64 / instances as f64)
+                    .expect("the prototype has a caudal fin");
+                crate::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
+            })
+            .collect();
+        let modes: &[(Mode, &str)] = if six_dof {
+            &[(Mode::Planar, "planar"), (Mode::SixDof, "6-DOF")]
+        } else {
+            &[(Mode::Planar, "planar")]
+        };
+        for b in &backends {
+            let label = match b.adapter() {
+                Some(a) => format!("gpu, {a}"),
+                None => format!("cpu, {} threads", rayon::current_num_threads()),
+            };
+            for &(mode, name) in modes {
+                let dt = 0.002;
+                let cfg = crate::engine::BatchConfig {
+                    mode,
+                    dt_s: dt,
+                    duration_s: steps as f64 * dt,
+                };
+                let started = std::time::Instant::now();
+                let outcomes = b.run(&jobs, &cfg, &|_, _| {})?;
+                let wall = started.elapsed().as_secs_f64();
+                let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
+                let rate = instances as f64 * cfg.steps() as f64 / wall;
+                writeln!(
+                    out,
+                    "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
+                    cfg.steps()
+                )?;
+            }
+        }
+    Ok(())
+}

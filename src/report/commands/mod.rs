@@ -1,0 +1,226 @@
+//! One library function per command: it takes the command's arguments (clap `Args`, so
+//! `main.rs` only dispatches), runs the library, writes the output directory and prints the
+//! text summary a person reads.
+
+mod batch;
+mod design;
+mod recorded;
+
+pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
+pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
+pub use recorded::{FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track};
+
+use crate::design::Design;
+use crate::engine::Backend;
+use crate::engine::record::to_run;
+use crate::engine::simulate::{SimConfig, rest_state, simulate as run_simulation, summarize};
+use crate::io::output::write_dir_atomically;
+use crate::model::swimmer::Mode;
+use anyhow::{Context, Result, bail};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+fn column_name(short: &str, allowed: &[&str]) -> Result<String> {
+    let full = match short {
+        "theta_tp" | "theta_tp_rad" => "theta_tp_rad",
+        "h_tp" | "h_tp_m" => "h_tp_m",
+        "theta_cf" | "theta_cf_rad" => "theta_cf_rad",
+        "h_cf" | "h_cf_m" => "h_cf_m",
+        _ => "",
+    };
+    if !allowed.contains(&full) {
+        bail!("`{short}`: expected one of {}", allowed.join(", "));
+    }
+    Ok(full.to_string())
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s
+        .split_once('/')
+        .with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: I is not a whole number"))?,
+        n.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: N is not a whole number"))?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard {s}: expected 0 <= I < N");
+    }
+    Ok((i, n))
+}
+
+fn load_design(path: &Option<PathBuf>) -> Result<Design> {
+    Ok(match path {
+        Some(p) => crate::design::load(p)?,
+        None => Design::mcmastercarp(),
+    })
+}
+
+fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+    if !(v.is_finite() && v >= lo && v <= hi) {
+        bail!("--{name} = {v}: expected a number in [{lo}, {hi}]");
+    }
+    Ok(())
+}
+
+fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {
+    let i = d.inspect();
+    writeln!(out, "design {}", i.name)?;
+    writeln!(
+        out,
+        "  volume            {:.4e} m³  (displaces {:.4} kg)",
+        i.volume_m3, i.displaced_mass_kg
+    )?;
+    writeln!(out, "  mass              {:.4} kg", i.mass_kg)?;
+    let v3 = |v: [f64; 3]| format!("({:+.5}, {:+.5}, {:+.5}) m", v[0], v[1], v[2]);
+    writeln!(out, "  centre of mass    {}", v3(i.centre_of_mass_m))?;
+    writeln!(out, "  centre of buoy.   {}", v3(i.centre_of_buoyancy_m))?;
+    writeln!(out, "  wetted area       {:.4e} m²", i.wetted_area_m2)?;
+    writeln!(out, "  inertia about O_b [kg·m²]")?;
+    for r in i.inertia_kg_m2 {
+        writeln!(out, "    {:>11.4e} {:>11.4e} {:>11.4e}", r[0], r[1], r[2])?;
+    }
+    writeln!(
+        out,
+        "  equivalent spheroid a = {:.4} m, b = {:.4} m; Lamb k1 = {:.4}, k2 = {:.4}, k' = {:.4}",
+        i.equivalent_spheroid_m[0],
+        i.equivalent_spheroid_m[1],
+        i.lamb_k1_k2_kprime[0],
+        i.lamb_k1_k2_kprime[1],
+        i.lamb_k1_k2_kprime[2]
+    )?;
+    writeln!(out, "  added mass (u v w p q r; kg, kg·m, kg·m²)")?;
+    for r in i.added_mass {
+        writeln!(
+            out,
+            "    {}",
+            r.iter()
+                .map(|x| format!("{x:>11.4e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )?;
+    }
+    writeln!(out, "  tail length       {:.4} m", i.tail_length_m)?;
+    for (name, f) in [
+        ("caudal fin", Some(&i.caudal_fin)),
+        ("pectoral fins", i.pectoral_fins.as_ref()),
+    ] {
+        let Some(f) = f else { continue };
+        writeln!(
+            out,
+            "  {name}: S = {:.4e} m², b = {:.4} m, AR = {:.3}, taper = {:.3}, t/c = {:.2}",
+            f.area_m2, f.span_m, f.aspect_ratio, f.taper, f.thickness
+        )?;
+        writeln!(
+            out,
+            "    c_r = {:.4} m, c_t = {:.4} m, MAC = {:.4} m at {:.4} m from the root",
+            f.root_chord_m, f.tip_chord_m, f.mac_m, f.mac_span_station_m
+        )?;
+        writeln!(
+            out,
+            "    sweep LE {:.2}°, half chord {:.2}°, lift slope {:.4} /rad",
+            f.sweep_le_deg, f.sweep_half_chord_deg, f.lift_slope_per_rad
+        )?;
+    }
+    Ok(())
+}
+
+fn print_sweep(
+    s: &crate::sweep::SweepSummary,
+    dir: &Path,
+    shard: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    writeln!(
+        out,
+        "sweep {} over {} ({}): {} instances x {} steps on {} in {:.2} s = {:.3e} instance-steps/s; {} diverged",
+        s.name,
+        s.design,
+        s.mode,
+        s.instances,
+        s.steps_per_instance,
+        s.backend,
+        s.wall_s,
+        s.instance_steps_per_s,
+        s.diverged
+    )?;
+    for (metric, b) in &s.best {
+        let at: Vec<String> = b.point.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        writeln!(
+            out,
+            "  best {metric:<26} {:>10.4}  at {}",
+            b.value,
+            at.join(", ")
+        )?;
+    }
+    let files = if shard {
+        "results.csv, summary.json, shard.json"
+    } else {
+        "results.csv, summary.json, heatmap_speed.png, heatmap_efficiency.png"
+    };
+    writeln!(out, "  wrote {}/{{{files}}}", dir.display())?;
+    Ok(())
+}
+
+fn print_summary(
+    s: &crate::engine::simulate::Summary,
+    dir: &Path,
+    wall: f64,
+    out: &mut dyn Write,
+) -> Result<()> {
+    writeln!(
+        out,
+        "{} ({}): {:.3} Hz, tail plate {:.2}° ± bias {:.2}°, fin heave H = {:.4} m",
+        s.design, s.mode, s.freq_hz, s.amp_deg, s.bias_deg, s.heave_amplitude_m
+    )?;
+    writeln!(
+        out,
+        "  steady surge speed   {:.4} m/s = {:.3} BL/s  (mean over the last {:.2} s{})",
+        s.steady_surge_speed_m_s,
+        s.steady_surge_speed_bl_s,
+        s.window_s,
+        if s.steady { "" } else { "; NOT yet steady" }
+    )?;
+    writeln!(
+        out,
+        "  Strouhal            H·ω/u = {:.3} (thesis eq. 3.47); 2fH/U = {:.3} (conventional)",
+        s.strouhal_thesis, s.strouhal_conventional
+    )?;
+    writeln!(out, "  Reynolds (length)   {:.0}", s.reynolds_length)?;
+    if let Some(r) = s.turning_radius_m {
+        writeln!(
+            out,
+            "  turning radius      {:.3} m (mean yaw rate {:.2}°/s)",
+            r,
+            s.mean_yaw_rate_rad_s.to_degrees()
+        )?;
+    }
+    if let Some(t) = s.time_to_90pct_s {
+        writeln!(out, "  90 % of steady at   {t:.2} s")?;
+    }
+    writeln!(
+        out,
+        "  fin power           {:.3e} W (thrust power {:.3e} W): efficiency {:.3}, cost of transport {:.4} J/(kg·m)",
+        s.fin_power_w, s.thrust_power_w, s.propulsive_efficiency, s.cost_of_transport_j_kg_m
+    )?;
+    writeln!(
+        out,
+        "  max angle of attack {:.1}°",
+        s.max_angle_of_attack_deg
+    )?;
+    if let Some(f) = &s.failure {
+        writeln!(out, "  STOPPED EARLY {f}")?;
+    }
+    writeln!(
+        out,
+        "  wrote {}/{{run.toml, kinematics.csv, summary.json, trajectory.png}} ({:.2} s)",
+        dir.display(),
+        wall
+    )?;
+    Ok(())
+}
+

@@ -1,0 +1,460 @@
+//! The commands on recorded runs: `caudal track`, `caudal identify volterra`, `caudal replay`
+//! and `caudal fit`.
+
+use super::*;
+use crate::engine::BackendChoice;
+use crate::ident::replay::Drive;
+
+/// Turn a recorded run's marker blobs (or its frames) into kinematics, as thesis chapters
+/// 4-5 do: writes kinematics.csv, derived.csv (u, v, r and their rates), markers.csv,
+/// tracking.png and track.json into a new run directory.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TrackArgs {
+    /// The run directory (run.toml, camera.toml, markers.csv or frames/).
+    run: PathBuf,
+    /// Find the blobs in frames/ (Otsu, connected components) instead of reading markers.csv.
+    #[arg(long)]
+    from_frames: bool,
+    /// The camera's i y at the first frame (m); the LEDs give it only to a multiple of
+    /// their spacing. Default: the first frame's camera position is put in [0, spacing).
+    #[arg(long)]
+    camera_y0_m: Option<f64>,
+    /// Output directory. Default: results/track-<run name>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `caudal track`.
+pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
+    let TrackArgs {
+        run,
+        from_frames,
+        camera_y0_m,
+        out: out_dir,
+    } = args;
+        let settings = crate::track::TrackSettings {
+            camera_y0_m,
+            ..Default::default()
+        };
+        let o = crate::track::track_run(&run, from_frames, &settings)?;
+        let dir =
+            out_dir.unwrap_or_else(|| PathBuf::from(format!("results/track-{}", o.meta.name)));
+        let png = crate::report::figures::tracking_png(&o)?;
+        let report = serde_json::json!({
+            "run": run.display().to_string(),
+            "blobs_from": if o.from_frames { "frames" } else { "markers.csv" },
+            "report": o.tracked.report,
+            "rms_against_recorded": o.against_recorded.as_ref().map(|v| v.iter().cloned().collect::<BTreeMap<String, f64>>()),
+        });
+        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+        files.insert("run.toml", o.meta.to_toml().into_bytes());
+        files.insert("camera.toml", o.camera.to_toml().into_bytes());
+        files.insert(
+            "markers.csv",
+            crate::io::markers::to_csv(&o.blobs).into_bytes(),
+        );
+        files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
+        files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
+        files.insert("tracking.png", png);
+        files.insert(
+            "track.json",
+            (serde_json::to_string_pretty(&report)? + "\n").into_bytes(),
+        );
+        write_dir_atomically(&dir, &files)
+            .with_context(|| format!("writing {}", dir.display()))?;
+        let r = &o.tracked.report;
+        writeln!(
+            out,
+            "tracked {} ({} blobs from {}): {} frames, {} dropped, {} rejected (ambiguous labelling), {} partial, {} without a tank LED",
+            o.meta.name,
+            o.blobs.len(),
+            if o.from_frames {
+                "frames/"
+            } else {
+                "markers.csv"
+            },
+            r.frames,
+            r.dropped,
+            r.rejected,
+            r.partial,
+            r.no_led
+        )?;
+        writeln!(
+            out,
+            "  scale check: marker 2-3 distance / known = {:.4} (5-95 %: {:.4}-{:.4})",
+            r.scale_ratio_2_3, r.scale_ratio_2_3_p5_p95[0], r.scale_ratio_2_3_p5_p95[1]
+        )?;
+        writeln!(
+            out,
+            "  camera i y at the first frame {:.4} m ({})",
+            r.camera_y0_m,
+            if r.camera_y0_given {
+                "from --camera-y0-m"
+            } else {
+                "assumed in [0, LED spacing): pass --camera-y0-m for the absolute position"
+            }
+        )?;
+        if let Some(e) = &o.against_recorded {
+            writeln!(
+                out,
+                "  rms difference from the run's own kinematics.csv (frames measured in full):"
+            )?;
+            for (name, v) in e {
+                writeln!(out, "    {name:<13} {v:.3e}")?;
+            }
+        }
+        writeln!(
+            out,
+            "  wrote {}/{{run.toml, camera.toml, markers.csv, kinematics.csv, derived.csv, tracking.png, track.json}}",
+            dir.display()
+        )?;
+    Ok(())
+}
+
+/// A finite Volterra series from a tail plate variable to a caudal fin variable (thesis
+/// section 5.3), fitted by ridge least squares with the regularisation chosen by GCV;
+/// writes volterra.json (kernels, NRMSE) and volterra.png (measured against estimated).
+#[derive(Debug, Clone, clap::Args)]
+pub struct VolterraArgs {
+    /// A collection of runs (or one run).
+    collection: PathBuf,
+    /// theta_tp or h_tp.
+    #[arg(long, default_value = "theta_tp")]
+    input: String,
+    /// theta_cf or h_cf.
+    #[arg(long, default_value = "theta_cf")]
+    output: String,
+    /// Memory in samples (lags 0..N-1).
+    #[arg(long, default_value_t = 3)]
+    lags: usize,
+    /// Polynomial degree (1-3).
+    #[arg(long, default_value_t = 2)]
+    degree: usize,
+    /// Runs to fit on (names); default: all but the test runs.
+    #[arg(long, num_args = 1..)]
+    train: Vec<String>,
+    /// Runs to test on (names); default: the last run, or with one run its last 30 %.
+    #[arg(long, num_args = 1..)]
+    test: Vec<String>,
+    /// Output directory. Default: results/volterra-<input>-<output>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `caudal identify volterra`.
+pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> {
+    let VolterraArgs {
+        collection,
+        input,
+        output,
+        lags,
+        degree,
+        train,
+        test,
+        out: out_dir,
+    } = args;
+        let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
+        let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
+        let id = crate::ident::volterra::identify_collection(
+            &collection,
+            &input,
+            &output,
+            lags,
+            degree,
+            &train,
+            &test,
+        )?;
+        let dir = out_dir
+            .unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
+        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+        files.insert(
+            "volterra.json",
+            (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
+        );
+        files.insert("volterra.png", crate::report::figures::volterra_png(&id)?);
+        write_dir_atomically(&dir, &files)
+            .with_context(|| format!("writing {}", dir.display()))?;
+        let m = &id.model;
+        writeln!(
+            out,
+            "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
+            m.coefficients.len(),
+            m.samples,
+            m.lambda
+        )?;
+        for (n, v) in &id.nrmse_train {
+            writeln!(out, "  NRMSE train {n:<22} {v:.4}")?;
+        }
+        for (n, v) in &id.nrmse_test {
+            writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
+        }
+        writeln!(
+            out,
+            "  wrote {}/{{volterra.json, volterra.png}}",
+            dir.display()
+        )?;
+    Ok(())
+}
+
+/// Simulate a recorded run from its recorded initial state, driven by its recorded fin
+/// motion, tail plate motion or commands; writes the simulated run, an overlay plot of
+/// recorded against simulated x, y, ψ, u, v, r (thesis fig. 5-16) and the NRMSE per channel.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ReplayArgs {
+    /// The recorded run.
+    run: PathBuf,
+    /// Design file. Default: the built-in McMasterCarp.
+    #[arg(long)]
+    design: Option<PathBuf>,
+    /// fin, tail-plate (through the design's identified transmission) or commands.
+    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    drive: Drive,
+    /// All six degrees of freedom (default: planar, as in the tank).
+    #[arg(long)]
+    six_dof: bool,
+    /// Output directory. Default: results/replay-<run name>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `caudal replay`.
+pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
+    let ReplayArgs {
+        run,
+        design,
+        drive,
+        six_dof,
+        out: out_dir,
+    } = args;
+        use crate::ident::replay::{self, Recording};
+        let d = load_design(&design)?;
+        let drive_k = drive;
+        let drive = drive.name();
+        let r = crate::io::run::Run::load(&run)?;
+        let rec = Recording::from_run(
+            &r,
+            crate::track::savgol::SavGol {
+                window: 7,
+                order: 3,
+            },
+            crate::track::savgol::SavGol {
+                window: 11,
+                order: 3,
+            },
+        )?;
+        let sw = d.swimmer();
+        let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
+        let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
+        let steps = ((rec.period_s / 0.002).ceil() as usize).max(1);
+        let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
+        let e = rp.nrmse(&rec);
+        let dir =
+            out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
+        let png = crate::report::figures::overlay_png(
+            &format!(
+                "{}: recorded and replayed ({} drive, design {})",
+                r.meta.name, drive, d.name
+            ),
+            &rec,
+            &[("simulated", &rp)],
+        )?;
+        let mut meta = r.meta.clone();
+        meta.name = format!("{}-replay", r.meta.name);
+        meta.design = Some(d.name.clone());
+        meta.notes = Some(format!(
+            "replay of {} by caudal {} ({drive} drive)",
+            r.meta.name,
+            env!("CARGO_PKG_VERSION")
+        ));
+        let json = serde_json::json!({
+            "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" },
+            "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
+            "failure": rp.failure,
+        });
+        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+        files.insert("run.toml", meta.to_toml().into_bytes());
+        files.insert(
+            "kinematics.csv",
+            replay::kinematics(&rp, &rec, &sw, &inputs, mode)
+                .to_csv()
+                .into_bytes(),
+        );
+        files.insert("overlay.png", png);
+        files.insert(
+            "replay.json",
+            (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+        );
+        write_dir_atomically(&dir, &files)
+            .with_context(|| format!("writing {}", dir.display()))?;
+        writeln!(
+            out,
+            "replayed {} with {} ({drive} drive, {}): NRMSE per channel",
+            r.meta.name,
+            d.name,
+            if six_dof { "6-DOF" } else { "planar" }
+        )?;
+        for (c, v) in replay::CHANNELS.iter().zip(e) {
+            writeln!(out, "  {c:<4} {v:.3}")?;
+        }
+        if let Some(f) = &rp.failure {
+            writeln!(out, "  STOPPED EARLY {f}")?;
+        }
+        writeln!(
+            out,
+            "  wrote {}/{{run.toml, kinematics.csv, overlay.png, replay.json}}",
+            dir.display()
+        )?;
+    Ok(())
+}
+
+/// Fit hydrodynamic coefficients to recorded runs: equation error as a bounded least squares
+/// (Clarabel QP), then output error over whole training runs; reports NRMSE per channel on
+/// training and held-out runs and writes the fitted design and fit.json.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FitArgs {
+    /// A collection of runs.
+    collection: PathBuf,
+    /// The starting design. Default: the built-in McMasterCarp.
+    #[arg(long)]
+    design: Option<PathBuf>,
+    /// Runs to fit on (names); default: all but the test runs.
+    #[arg(long, num_args = 1..)]
+    train: Vec<String>,
+    /// Runs to hold out (names); default: the last run.
+    #[arg(long, num_args = 1..)]
+    test: Vec<String>,
+    /// Coefficients to fit (comma-separated); default: axial and lateral drag, added-mass
+    /// scale in surge, sway and yaw, caudal fin lift-slope scale, pectoral fin drag.
+    #[arg(long, value_delimiter = ',')]
+    free: Vec<String>,
+    /// Where the output-error replays run: auto, gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Output-error iterations per start (0 skips the stage).
+    #[arg(long, default_value_t = 60)]
+    max_iter: usize,
+    /// The fitted design file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `caudal fit`.
+pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
+    let FitArgs {
+        collection,
+        design,
+        train,
+        test,
+        free,
+        max_iter,
+        backend,
+        out: out_path,
+    } = args;
+        let d = load_design(&design)?;
+        let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
+        eprintln!("output-error stage: {line}");
+        let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
+            collection: &collection,
+            design: &d,
+            train: &train,
+            test: &test,
+            free: &free,
+            max_iter,
+            backend: &fit_backend,
+        })?;
+        let dir = out_path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let stem = out_path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or("fitted".into());
+        // Each file through a temporary name renamed into place.
+        let write = |name: String, bytes: &[u8]| -> Result<()> {
+            let p = dir.join(&name);
+            let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+            std::fs::write(&tmp, bytes)
+                .with_context(|| format!("writing {}", tmp.display()))?;
+            std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
+            Ok(())
+        };
+        let file = out_path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or("fitted.toml".into());
+        write(
+            file,
+            format!(
+                "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
+                collection.display(),
+                o.fitted.to_toml()
+            )
+            .as_bytes(),
+        )?;
+        write(
+            format!("{stem}.fit.json"),
+            (serde_json::to_string_pretty(&o.json)? + "\n").as_bytes(),
+        )?;
+        if let Some((h, sims)) = &o.overlay {
+            let refs: Vec<(&str, &crate::ident::replay::Replayed)> =
+                sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
+            let png = crate::report::figures::overlay_png(
+                &format!(
+                    "held-out {}: recorded, nominal and fitted (fig. 5-16)",
+                    h.name
+                ),
+                h,
+                &refs,
+            )?;
+            write(format!("{stem}.heldout.png"), &png)?;
+        }
+        writeln!(
+            out,
+            "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
+            d.name,
+            o.runs.0.join(", "),
+            o.qp.equations,
+            o.qp.status,
+            o.output_error.1,
+            o.wall_s
+        )?;
+        for (c, v) in o.free.iter().zip(&o.theta) {
+            let e = &o.qp.free[c.name];
+            writeln!(
+                out,
+                "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
+                c.name,
+                v,
+                e.value,
+                e.std,
+                e.note
+                    .as_ref()
+                    .map_or(String::new(), |n| format!("  QP: {n}"))
+            )?;
+        }
+        writeln!(
+            out,
+            "  held-out NRMSE ({}):   u      v      r      psi    x      y",
+            o.runs.1.join(", ")
+        )?;
+        for (name, m) in &o.heldout {
+            writeln!(
+                out,
+                "    {name:<14} {}",
+                crate::ident::replay::CHANNELS
+                    .iter()
+                    .map(|c| format!("{:>6.3}", m[*c]))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )?;
+        }
+        writeln!(
+            out,
+            "  wrote {} and {stem}.fit.json, {stem}.heldout.png beside it",
+            out_path.display()
+        )?;
+    Ok(())
+}

@@ -1,0 +1,215 @@
+//! A sweep's output directory: `results.csv`, `summary.json`, heatmaps of speed and
+//! efficiency over aspect ratio × sweep, `shard.json` for a shard, and chosen trajectories.
+
+use crate::engine::simulate::rest_state;
+use crate::io::output::write_dir_atomically;
+use crate::report::{ReportError, plot};
+use crate::sweep::{AR_KEY, Row, SWEEP_KEY, ShardInfo, Sweep, SweepError, SweepSummary, col};
+use crate::sweep::{best_by, results_csv, summary};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Heatmaps of speed and efficiency over aspect ratio × sweep, other axes at the best
+/// instance's values (named in the title).
+fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
+    let ar = sweep
+        .axes
+        .iter()
+        .position(|(k, _)| k == AR_KEY)
+        .expect("required axis");
+    let sw = sweep
+        .axes
+        .iter()
+        .position(|(k, _)| k == SWEEP_KEY)
+        .expect("required axis");
+    let mut out = Vec::new();
+    for (file, column, label, maximise) in [
+        (
+            "heatmap_speed.png",
+            col::SPEED,
+            "steady surge speed [m/s]",
+            true,
+        ),
+        (
+            "heatmap_efficiency.png",
+            col::EFFICIENCY,
+            "propulsive efficiency",
+            true,
+        ),
+    ] {
+        let best = best_by(sweep, rows, column, maximise);
+        let anchor: Vec<f64> = best
+            .as_ref()
+            .map_or_else(|| sweep.point(0), |b| sweep.point(b.index));
+        let others: Vec<String> = sweep
+            .axes
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != ar && *k != sw)
+            .map(|(k, (name, _))| format!("{name} = {}", anchor[k]))
+            .collect();
+        let xs = &sweep.axes[ar].1;
+        let ys = &sweep.axes[sw].1;
+        let mut grid = vec![None; xs.len() * ys.len()];
+        for r in rows {
+            let same = (0..sweep.axes.len()).all(|k| k == ar || k == sw || r.point[k] == anchor[k]);
+            if !same || r.failure.is_some() {
+                continue;
+            }
+            let ix = xs.iter().position(|x| *x == r.point[ar]);
+            let iy = ys.iter().position(|y| *y == r.point[sw]);
+            if let (Some(ix), Some(iy)) = (ix, iy) {
+                grid[ix * ys.len() + iy] = r.values[column];
+            }
+        }
+        let title = format!(
+            "{}: {label}, {} ({}){}",
+            sweep.spec.name,
+            sweep.base.name,
+            sweep.spec.mode,
+            if others.is_empty() {
+                String::new()
+            } else {
+                format!(", at the best's {}", others.join(", "))
+            }
+        );
+        let best_cell = best.map(|b| {
+            let p = sweep.point(b.index);
+            (
+                xs.iter().position(|x| *x == p[ar]).unwrap_or(0),
+                ys.iter().position(|y| *y == p[sw]).unwrap_or(0),
+            )
+        });
+        let png = plot::heatmap_png(
+            &title,
+            "caudal fin aspect ratio",
+            xs,
+            "leading-edge sweep [deg]",
+            ys,
+            &grid,
+            label,
+            best_cell,
+        )
+        ?;
+        out.push((file.to_string(), png));
+    }
+    Ok(out)
+}
+
+/// Writes a sweep's (or a shard's) results into `dir` atomically: `results.csv`,
+/// `summary.json`, and for a whole sweep the heatmaps, for a shard `shard.json`.
+#[allow(clippy::too_many_arguments)]
+pub fn write_results(
+    dir: &Path,
+    sweep: &Sweep,
+    rows: &[Row],
+    wall_s: f64,
+    backend: &str,
+    adapter: Option<String>,
+    shard: Option<(usize, usize)>,
+) -> Result<SweepSummary, ReportError> {
+    write_results_with_runs(dir, sweep, rows, wall_s, backend, adapter, shard, &[])
+}
+
+/// The trajectories of chosen instances, as swimmer-run/1 runs under `runs/instance-N/`,
+/// simulated with the f64 CPU reference (the batch itself keeps only summaries).
+pub fn trajectory_files(
+    sweep: &Sweep,
+    which: &[usize],
+) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
+    let mut out = Vec::new();
+    for &i in which {
+        if i >= sweep.len() {
+            return Err(SweepError::Design(format!(
+                "--trajectories {i}: the sweep has instances 0..{}",
+                sweep.len()
+            ))
+            .into());
+        }
+        let d = sweep.design_of(i)?;
+        let sw = d.swimmer();
+        let cfg = crate::engine::simulate::SimConfig {
+            duration_s: sweep.spec.duration_s,
+            dt_s: sweep.spec.dt_s,
+            frame_rate_hz: 30.0,
+            mode: sweep.mode,
+            inputs: d.default_inputs(),
+            initial: rest_state(),
+        };
+        let tr = crate::engine::simulate::simulate(&sw, &cfg);
+        let name = format!("instance-{i}");
+        let run = crate::engine::record::to_run(&d, &sw, &cfg, &tr, &name);
+        let title = format!("{} instance {i}", sweep.spec.name);
+        let png =
+            plot::trajectory_png(&tr, &title)?;
+        out.push((
+            format!("runs/{name}/run.toml"),
+            run.meta.to_toml().into_bytes(),
+        ));
+        out.push((
+            format!("runs/{name}/kinematics.csv"),
+            run.kinematics.to_csv().into_bytes(),
+        ));
+        out.push((format!("runs/{name}/trajectory.png"), png));
+    }
+    Ok(out)
+}
+
+/// As [`write_results`], with extra files (such as [`trajectory_files`]) in the same atomic
+/// write.
+#[allow(clippy::too_many_arguments)]
+pub fn write_results_with_runs(
+    dir: &Path,
+    sweep: &Sweep,
+    rows: &[Row],
+    wall_s: f64,
+    backend: &str,
+    adapter: Option<String>,
+    shard: Option<(usize, usize)>,
+    extra: &[(String, Vec<u8>)],
+) -> Result<SweepSummary, ReportError> {
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    for (name, bytes) in extra {
+        files.insert(name.as_str(), bytes.clone());
+    }
+    files.insert("results.csv", results_csv(sweep, rows).into_bytes());
+    let sum = summary(sweep, rows, wall_s, backend, adapter.clone());
+    files.insert(
+        "summary.json",
+        (serde_json::to_string_pretty(&sum).expect("serialises") + "\n").into_bytes(),
+    );
+    let maps;
+    match shard {
+        Some((index, count)) => {
+            let info = ShardInfo {
+                index,
+                count,
+                instances: sweep.len(),
+                spec: sweep.spec.clone(),
+                base_design_toml: sweep.base.to_toml(),
+                wall_s,
+                backend: backend.to_string(),
+                adapter,
+            };
+            files.insert(
+                "shard.json",
+                (serde_json::to_string_pretty(&info).expect("serialises") + "\n").into_bytes(),
+            );
+        }
+        None => {
+            maps = heatmaps(sweep, rows)?;
+            for (name, png) in &maps {
+                files.insert(name.as_str(), png.clone());
+            }
+        }
+    }
+    write_dir_atomically(dir, &files)?;
+    Ok(sum)
+}
+
+
+/// Joins shard directories (`caudal merge`) and writes exactly what one unsharded run writes.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, ReportError> {
+    let m = crate::sweep::merge_shards(dirs)?;
+    write_results(out, &m.sweep, &m.rows, m.wall_s, &m.backend, m.adapter, None)
+}

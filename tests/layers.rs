@@ -1,0 +1,94 @@
+//! The library's layers import only downward, so there is no import circle: each file under
+//! `src/<layer>/` may name `crate::<other>` only for layers below its own. The order is the one
+//! `src/lib.rs` documents. Checked by reading every source file, so a new upward import fails
+//! here.
+
+use std::path::Path;
+
+/// Layers, lowest first, with what each may import.
+const ALLOWED: [(&str, &[&str]); 8] = [
+    ("model", &[]),
+    ("io", &["model"]),
+    ("design", &["model", "io"]),
+    ("engine", &["model", "io", "design"]),
+    ("track", &["model", "io"]),
+    ("ident", &["model", "io", "design", "engine", "track"]),
+    ("sweep", &["model", "io", "design", "engine"]),
+    (
+        "report",
+        &["model", "io", "design", "engine", "track", "ident", "sweep"],
+    ),
+];
+
+fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_import_goes_down_a_layer() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut bad = Vec::new();
+    let mut checked = 0;
+    for (layer, allowed) in ALLOWED {
+        let mut fs = Vec::new();
+        files(&root.join(layer), &mut fs);
+        assert!(!fs.is_empty(), "layer {layer} has no files");
+        for f in fs {
+            let text = std::fs::read_to_string(&f).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                let mut rest = line;
+                while let Some(i) = rest.find("crate::") {
+                    let after = &rest[i + 7..];
+                    let name: String = after
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    checked += 1;
+                    if name != layer && !allowed.contains(&name.as_str()) {
+                        bad.push(format!(
+                            "{}:{}: layer {layer} imports crate::{name}",
+                            f.strip_prefix(&root).unwrap().display(),
+                            n + 1
+                        ));
+                    }
+                    rest = after;
+                }
+            }
+        }
+    }
+    // Every layer of lib.rs is in the table.
+    let lib = std::fs::read_to_string(root.join("lib.rs")).unwrap();
+    for l in lib.lines().filter_map(|l| l.strip_prefix("pub mod ")) {
+        let l = l.trim_end_matches(';');
+        assert!(
+            ALLOWED.iter().any(|(n, _)| *n == l),
+            "lib.rs declares `{l}`, which the layer table does not know"
+        );
+    }
+    assert!(checked > 100, "only {checked} imports seen: is the scan broken?");
+    assert!(bad.is_empty(), "imports against the layers:\n{}", bad.join("\n"));
+}
+
+#[test]
+fn no_source_file_is_over_700_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut fs = Vec::new();
+    files(&root, &mut fs);
+    let long: Vec<String> = fs
+        .iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(f).unwrap().lines().count();
+            (n > 700).then(|| format!("{} ({n} lines)", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "files over 700 lines: {long:?}");
+    let main = std::fs::read_to_string(root.join("main.rs")).unwrap();
+    assert!(main.lines().count() < 300, "main.rs is {} lines", main.lines().count());
+}
