@@ -16,78 +16,17 @@
 // drift, and an unwrapped f32 phase would lose its precision as it grows); divergence is
 // detected from the exponent bits, since WGSL lets implementations assume no NaN or infinity.
 
-const N_STATIONS: u32 = 16u;
+// The prelude (engine::gpu::wgsl::prelude) declares N_STATIONS, STATE_LEN, PITCH_LIMIT,
+// WORKGROUP_SIZE, the kind codes and every struct shared with Rust (Params, GpuState, GpuAcc,
+// RunUniform and their members), generated from the Rust declarations.
 const PI: f32 = 3.14159265358979;
 const TWO_PI: f32 = 6.28318530717959;
-const PITCH_LIMIT: f32 = 1.48352986419518; // 85°, src/model/frames.rs PITCH_LIMIT_RAD
-
-// Rust: batch::layout::Params
-struct Params {
-    m_inv: array<f32, 36>,
-    m_inv_planar: array<f32, 9>,
-    m_a: array<f32, 36>,
-    inertia: array<f32, 9>,
-    mass: f32,
-    com: array<f32, 3>,
-    cob: array<f32, 3>,
-    weight: f32,
-    buoyancy: f32,
-    k_axial: f32,
-    drag_x: array<f32, 16>,
-    k_lateral: array<f32, 16>,
-    k_vertical: array<f32, 16>,
-    caudal: array<f32, 6>,
-    transmission: array<f32, 5>,
-    has_pectoral: u32,
-    pectoral: array<f32, 8>,
-    inputs: array<f32, 5>,
-    window_start: u32,
-    prev_start: u32,
-    sample_every: u32,
-    phase0: f32,
-    cycles_per_step: f32,
-    transmission_kind: u32,
-    fin_offset: u32,
-    fin_len: u32,
-    fin_period: f32,
-    ref_offset: u32,
-    ref_len: u32,
-    ref_steps_per_frame: u32,
-    _padding: array<u32, 3>,
-}
-
-// Rust: batch::layout::GpuState
-struct InstanceState {
-    s: array<f32, 16>,
-}
-
-// Rust: batch::layout::GpuAcc
-struct Acc {
-    sums: array<f32, 18>,
-    max_alpha: f32,
-    diverged_at: u32,
-    diverged_kind: u32,
-    tracked: array<u32, 3>,
-    _padding: array<u32, 2>,
-}
-
-// Rust: batch::layout::RunUniform
-struct Run {
-    k0: u32,
-    k1: u32,
-    n: u32,
-    planar: u32,
-    dt: f32,
-    n_samples: u32,
-    _padding0: u32,
-    _padding1: u32,
-}
 
 @group(0) @binding(0) var<storage, read> params: array<Params>;
-@group(0) @binding(1) var<storage, read_write> states: array<InstanceState>;
-@group(0) @binding(2) var<storage, read_write> accs: array<Acc>;
+@group(0) @binding(1) var<storage, read_write> states: array<GpuState>;
+@group(0) @binding(2) var<storage, read_write> accs: array<GpuAcc>;
 @group(0) @binding(3) var<storage, read_write> samples: array<f32>;
-@group(0) @binding(4) var<uniform> run: Run;
+@group(0) @binding(4) var<uniform> run: RunUniform;
 // Recorded fin motions, (θ, h) per sample (Rust: caudal_fin::RecordedFin).
 @group(0) @binding(5) var<storage, read> fin_samples: array<f32>;
 // Tracking references, (u, v, r) per frame (Rust: batch::Reference).
@@ -150,7 +89,7 @@ fn recorded(t: f32, k: u32) -> vec2<f32> {
 // caudal_fin.rs Transmission::motion (linear and recorded)
 fn fin_motion(phase: f32) -> Motion {
     let p = &params[I];
-    if ((*p).transmission_kind == 1u) {
+    if ((*p).transmission_kind == TRANSMISSION_RECORDED) {
         // The phase state is the time since the first sample.
         let th = recorded(phase, 0u);
         let hh = recorded(phase, 1u);
@@ -163,25 +102,25 @@ fn fin_motion(phase: f32) -> Motion {
     }
     let s = sin(phase);
     let c = cos(phase);
-    let freq = (*p).inputs[0];
-    let amp = (*p).inputs[1];
-    let bias = (*p).inputs[2];
-    let lt = (*p).transmission[0];
+    let freq = (*p).inputs.freq_hz;
+    let amp = (*p).inputs.amp_rad;
+    let bias = (*p).inputs.bias_rad;
+    let lt = (*p).transmission.tail_length_m;
     let omega = TWO_PI * freq;
     let theta_tp = amp * s + bias;
     var m: Motion;
     m.theta_tp = theta_tp;
     m.h = -lt * theta_tp;
     m.h_dot = -lt * amp * omega * c;
-    m.theta = -(*p).transmission[1] * amp * (s * (*p).transmission[2] + c * (*p).transmission[3])
-        + (*p).transmission[4] * bias;
+    m.theta = -(*p).transmission.pitch_heave_ratio * amp * (s * (*p).transmission.pitch_phase_cos + c * (*p).transmission.pitch_phase_sin)
+        + (*p).transmission.pitch_bias_gain * bias;
     return m;
 }
 
 // caudal_fin.rs CaudalFin::load
 fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     let p = &params[I];
-    let x_m = (*p).caudal[0];
+    let x_m = (*p).caudal.x_m;
     var out: FinLoad;
     let vx = u - r * m.h;
     let vy = v + r * x_m + m.h_dot;
@@ -199,9 +138,9 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     } else if (alpha < -PI) {
         alpha += TWO_PI;
     }
-    let cl = (*p).caudal[2] * alpha;
-    let cd = (*p).caudal[5] + cl * cl / (PI * (*p).caudal[3] * (*p).caudal[4]);
-    let q = (*p).caudal[1] * v2;
+    let cl = (*p).caudal.lift_slope * alpha;
+    let cd = (*p).caudal.cd0 + cl * cl / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
+    let q = (*p).caudal.half_rho_s * v2;
     out.fx = q * (-cl * ey - cd * ex);
     out.fy = q * (cl * ex - cd * ey);
     out.n = x_m * out.fy - m.h * out.fx;
@@ -213,10 +152,10 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
 fn pectoral_load(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
     let p = &params[I];
     var out: array<f32, 6>;
-    let x_m = (*p).pectoral[0];
-    let y_m = (*p).pectoral[1];
-    let collective = (*p).inputs[3];
-    let differential = (*p).inputs[4];
+    let x_m = (*p).pectoral.x_m;
+    let y_m = (*p).pectoral.y_m;
+    let collective = (*p).inputs.collective_rad;
+    let differential = (*p).inputs.differential_rad;
     for (var side = 0u; side < 2u; side++) {
         var y_k = y_m;
         var delta = collective + differential;
@@ -232,10 +171,10 @@ fn pectoral_load(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
         }
         let af = atan2(wk, uk);
         let alpha = delta + af;
-        let cl = (*p).pectoral[3] * alpha;
-        let cd = (*p).pectoral[7] + (*p).pectoral[6] * abs(sin(alpha))
-            + cl * cl / (PI * (*p).pectoral[4] * (*p).pectoral[5]);
-        let q = (*p).pectoral[2] * v2;
+        let cl = (*p).pectoral.lift_slope * alpha;
+        let cd = (*p).pectoral.cd0 + (*p).pectoral.plate_cd * abs(sin(alpha))
+            + cl * cl / (PI * (*p).pectoral.aspect_ratio * (*p).pectoral.oswald);
+        let q = (*p).pectoral.half_rho_s_each * v2;
         let inv = 1.0 / sqrt(v2);
         let s = wk * inv;
         let c = uk * inv;
@@ -330,7 +269,7 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     let fin = caudal_load(v.x, v.y, w.z, motion);
     out.fin = fin;
     out.h_dot = motion.h_dot;
-    out.d[12] = TWO_PI * (*p).inputs[0];
+    out.d[12] = TWO_PI * (*p).inputs.freq_hz;
     var total: array<f32, 6>;
     let dp = drag_planar(v.x, v.y, w.z);
     total[0] = dp.x;
@@ -422,7 +361,7 @@ fn axpy(s: array<f32, 13>, h: f32, k: array<f32, 13>) -> array<f32, 13> {
 
 fn tail_phase(step: u32) -> f32 {
     let p = &params[I];
-    if ((*p).transmission_kind == 1u) {
+    if ((*p).transmission_kind == TRANSMISSION_RECORDED) {
         // Recorded fin: the phase is the time, not wrapped.
         return (*p).phase0 + run.dt * f32(step);
     }
@@ -433,14 +372,16 @@ fn finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
 }
 
-fn kahan_add(acc: ptr<function, Acc>, k: u32, x: f32) {
-    let y = x - (*acc).sums[2u * k + 1u];
-    let t = (*acc).sums[2u * k] + y;
-    (*acc).sums[2u * k + 1u] = (t - (*acc).sums[2u * k]) - y;
-    (*acc).sums[2u * k] = t;
+fn kahan_add(a: KahanSum, x: f32) -> KahanSum {
+    let y = x - a.comp;
+    let t = a.sum + y;
+    var o: KahanSum;
+    o.comp = (t - a.sum) - y;
+    o.sum = t;
+    return o;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= arrayLength(&params) || i >= run.n) {
@@ -468,7 +409,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let k4 = derivative(axpy(s, dt, k3.d), planar);
         if ((k1.ok | k2.ok | k3.ok | k4.ok) != 0u) {
             acc.diverged_at = step + 1u;
-            acc.diverged_kind = 1u;
+            acc.diverged_kind = DIVERGED_GIMBAL_LOCK;
             break;
         }
         var next: array<f32, 13>;
@@ -479,7 +420,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         if (!ok) {
             acc.diverged_at = step + 1u;
-            acc.diverged_kind = 2u;
+            acc.diverged_kind = DIVERGED_NON_FINITE;
             break;
         }
         // metrics.rs Accumulator::observe, at the step's start state and first-stage loads
@@ -491,14 +432,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         if (step >= (*p).window_start) {
-            kahan_add(&acc, 0u, u);
-            kahan_add(&acc, 2u, sqrt(u * u + s[7] * s[7]));
-            kahan_add(&acc, 3u, s[11]);
-            kahan_add(&acc, 4u, k1.fin.fx * u);
-            kahan_add(&acc, 5u, -k1.fin.fy * k1.h_dot);
+            acc.sums.u = kahan_add(acc.sums.u, u);
+            acc.sums.speed = kahan_add(acc.sums.speed, sqrt(u * u + s[7] * s[7]));
+            acc.sums.r = kahan_add(acc.sums.r, s[11]);
+            acc.sums.thrust_power = kahan_add(acc.sums.thrust_power, k1.fin.fx * u);
+            acc.sums.fin_power = kahan_add(acc.sums.fin_power, -k1.fin.fy * k1.h_dot);
             acc.max_alpha = max(acc.max_alpha, abs(k1.fin.alpha));
         } else if (step >= (*p).prev_start) {
-            kahan_add(&acc, 1u, u);
+            acc.sums.u_prev = kahan_add(acc.sums.u_prev, u);
         }
         next[12] = tail_phase(step + 1u);
         s = next;
@@ -512,7 +453,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let m = reference[base + c];
                     if (finite(m)) {
                         let e = s[chans[c]] - m;
-                        kahan_add(&acc, 6u + c, e * e);
+                        if (c == 0u) {
+                            acc.sums.track_u = kahan_add(acc.sums.track_u, e * e);
+                        } else if (c == 1u) {
+                            acc.sums.track_v = kahan_add(acc.sums.track_v, e * e);
+                        } else {
+                            acc.sums.track_r = kahan_add(acc.sums.track_r, e * e);
+                        }
                         acc.tracked[c] += 1u;
                     }
                 }

@@ -191,13 +191,13 @@ fn bench_and_sweep_commands() {
         text.contains("planar") && text.contains("6-DOF") && text.contains("instance-steps/s"),
         "{text}"
     );
-    // No GPU runner yet: asking for it is a clear error, not a silent CPU run.
+    // An unknown backend is a usage error naming the choices, not a silent CPU run.
     let out = caudal()
         .args(["sweep", "--backend", "quantum"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("expected auto, gpu or cpu"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("possible values: auto, gpu, cpu"));
     let dir = tempfile::tempdir().unwrap();
     let res = dir.path().join("small");
     let out = caudal()

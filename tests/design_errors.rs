@@ -254,7 +254,7 @@ fn bad_naca_section() {
 fn unknown_transmission() {
     expect(
         &replaced("transmission = \"linear\"", "transmission = \"gears\""),
-        &["tail.transmission", "linear"],
+        &["line ", "transmission = \"gears\"", "expected `linear` or `volterra`"],
     );
 }
 

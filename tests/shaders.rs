@@ -1,37 +1,69 @@
-//! Every `.wgsl` parses and validates with naga (no GPU needed), and every struct shared with
-//! the Rust side has the same size and member offsets as its `#[repr(C)]` twin.
+//! The kernel as compiled (the prelude generated from Rust, then `shaders/step.wgsl`) parses and
+//! validates with naga (no GPU needed), and every struct shared with the Rust side, nested ones
+//! included, has the same member names, order, offsets and size in naga's layout as its
+//! `#[repr(C)]` twin. The constants the prelude declares are the Rust ones.
 
-use caudal::engine::gpu::layout::{GpuAcc, GpuState, Params, RunUniform};
-use std::mem::{offset_of, size_of};
+use caudal::engine::gpu::layout::{
+    CaudalGpu, GpuAcc, GpuState, InputsGpu, KahanSum, Member, Params, PectoralGpu, RunUniform,
+    SumsGpu, TransmissionGpu,
+};
+use caudal::engine::gpu::wgsl;
+use std::mem::size_of;
 
-fn module(path: &std::path::Path) -> naga::Module {
-    let src = std::fs::read_to_string(path).unwrap();
-    let module = naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+fn module(name: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::default(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
     module
 }
 
 #[test]
-fn every_shader_validates() {
+fn the_assembled_kernel_validates() {
+    module("prelude + shaders/step.wgsl", &wgsl::source());
+    // Every other shader file in shaders/ is compiled the same way.
     let mut n = 0;
     for e in std::fs::read_dir("shaders").unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "wgsl") {
-            module(&p);
+            let body = std::fs::read_to_string(&p).unwrap();
+            module(
+                &p.display().to_string(),
+                &format!("{}\n{body}", wgsl::prelude()),
+            );
             n += 1;
         }
     }
     assert!(n >= 1, "no shaders found");
 }
 
-/// (member name, Rust offset) for each shared struct, checked against naga's layout.
-fn check(module: &naga::Module, name: &str, size: usize, members: &[(&str, usize)]) {
+#[test]
+fn the_shader_declares_no_shared_struct_or_constant_itself() {
+    let body = caudal::engine::gpu::STEP_WGSL;
+    for name in [
+        "Params",
+        "GpuState",
+        "GpuAcc",
+        "RunUniform",
+        "CaudalGpu",
+        "SumsGpu",
+    ] {
+        assert!(
+            !body.contains(&format!("struct {name} ")),
+            "{name} is declared in step.wgsl"
+        );
+    }
+    for c in ["N_STATIONS", "PITCH_LIMIT", "WORKGROUP_SIZE", "TRANSMISSION_RECORDED"] {
+        assert!(!body.contains(&format!("const {c}")), "{c} is declared in step.wgsl");
+    }
+}
+
+/// Checks struct `name` of the module against its Rust members.
+fn check(module: &naga::Module, name: &str, size: usize, members: &[Member]) {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     let (handle, ty) = module
@@ -46,51 +78,70 @@ fn check(module: &naga::Module, name: &str, size: usize, members: &[(&str, usize
     else {
         panic!("{name} is not a struct");
     };
-    assert_eq!(
-        *span as usize, size,
-        "{name}: WGSL size {span} vs Rust {size}"
-    );
+    assert_eq!(*span as usize, size, "{name}: WGSL size {span} vs Rust {size}");
     assert_eq!(layouter[handle].size as usize, size);
     assert_eq!(wgsl.len(), members.len(), "{name}: member count");
-    for (m, (rust_name, rust_off)) in wgsl.iter().zip(members) {
+    for (m, (rust_name, _, rust_off, rust_size)) in wgsl.iter().zip(members) {
         assert_eq!(m.name.as_deref(), Some(*rust_name), "{name}: member order");
         assert_eq!(
             m.offset as usize, *rust_off,
             "{name}.{rust_name}: WGSL offset {} vs Rust {rust_off}",
             m.offset
         );
+        assert_eq!(
+            layouter[m.ty].size as usize, *rust_size,
+            "{name}.{rust_name}: WGSL size vs Rust"
+        );
     }
 }
 
 #[test]
 fn shared_structs_match_their_rust_twins() {
-    let m = module(std::path::Path::new("shaders/step.wgsl"));
-    macro_rules! members {
-        ($t:ty; $($f:ident),*) => { &[$((stringify!($f), offset_of!($t, $f))),*] };
-    }
+    let m = module("kernel", &wgsl::source());
+    check(&m, "CaudalGpu", size_of::<CaudalGpu>(), CaudalGpu::MEMBERS);
     check(
         &m,
-        "Params",
-        size_of::<Params>(),
-        members!(Params; m_inv, m_inv_planar, m_a, inertia, mass, com, cob, weight, buoyancy, k_axial, drag_x, k_lateral, k_vertical, caudal, transmission, has_pectoral, pectoral, inputs, window_start, prev_start, sample_every, phase0, cycles_per_step, transmission_kind, fin_offset, fin_len, fin_period, ref_offset, ref_len, ref_steps_per_frame, _padding),
+        "TransmissionGpu",
+        size_of::<TransmissionGpu>(),
+        TransmissionGpu::MEMBERS,
     );
-    check(
-        &m,
-        "InstanceState",
-        size_of::<GpuState>(),
-        members!(GpuState; s),
-    );
-    check(
-        &m,
-        "Acc",
-        size_of::<GpuAcc>(),
-        members!(GpuAcc; sums, max_alpha, diverged_at, diverged_kind, tracked, _padding),
-    );
-    check(
-        &m,
-        "Run",
-        size_of::<RunUniform>(),
-        members!(RunUniform; k0, k1, n, planar, dt, n_samples, _padding0, _padding1),
-    );
+    check(&m, "PectoralGpu", size_of::<PectoralGpu>(), PectoralGpu::MEMBERS);
+    check(&m, "InputsGpu", size_of::<InputsGpu>(), InputsGpu::MEMBERS);
+    check(&m, "KahanSum", size_of::<KahanSum>(), KahanSum::MEMBERS);
+    check(&m, "SumsGpu", size_of::<SumsGpu>(), SumsGpu::MEMBERS);
+    check(&m, "Params", size_of::<Params>(), Params::MEMBERS);
+    check(&m, "GpuState", size_of::<GpuState>(), GpuState::MEMBERS);
+    check(&m, "GpuAcc", size_of::<GpuAcc>(), GpuAcc::MEMBERS);
+    check(&m, "RunUniform", size_of::<RunUniform>(), RunUniform::MEMBERS);
     assert_eq!(size_of::<Params>() % 16, 0);
+    assert_eq!(size_of::<Params>(), 752);
+    assert_eq!(size_of::<GpuAcc>() % 8, 0);
+}
+
+#[test]
+fn prelude_constants_are_the_rust_ones() {
+    let p = wgsl::prelude();
+    let m = module("kernel", &wgsl::source());
+    let konst = |name: &str| -> f64 {
+        let (_, c) = m
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("constant {name} missing:\n{p}"));
+        match m.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v as f64,
+            naga::Expression::Literal(naga::Literal::F32(v)) => v as f64,
+            ref e => panic!("{name}: {e:?}"),
+        }
+    };
+    use caudal::engine::gpu::layout as l;
+    assert_eq!(konst("N_STATIONS"), caudal::model::drag::DRAG_STATIONS as f64);
+    assert_eq!(konst("STATE_LEN"), caudal::model::swimmer::STATE_LEN as f64);
+    assert_eq!(
+        konst("PITCH_LIMIT"),
+        caudal::model::frames::PITCH_LIMIT_RAD as f32 as f64
+    );
+    assert_eq!(konst("WORKGROUP_SIZE"), l::WORKGROUP_SIZE as f64);
+    assert_eq!(konst("TRANSMISSION_RECORDED"), l::TRANSMISSION_RECORDED as f64);
+    assert_eq!(konst("DIVERGED_NON_FINITE"), l::DIVERGED_NON_FINITE as f64);
 }

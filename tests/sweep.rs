@@ -101,7 +101,12 @@ fn sweep_file_errors() {
     let e = err(&format!(
         "{AXES}[[axis]]\nkey = \"tail.colour\"\nvalues = [1.0]\n"
     ));
-    assert!(e.contains("`tail.colour` is not a numeric key"), "{e}");
+    assert!(e.contains("`tail.colour` is not a numeric design key"), "{e}");
+    // A near miss is named.
+    let e = err(&format!(
+        "{AXES}[[axis]]\nkey = \"tail.freq_hzz\"\nvalues = [1.0]\n"
+    ));
+    assert!(e.contains("did you mean `tail.freq_hz`?"), "{e}");
     let e = err(&format!(
         "{AXES}[[axis]]\nkey = \"tail.freq_hz\"\nvalues = [1.0]\nfrom = 1.0\n"
     ));
@@ -125,7 +130,10 @@ fn sweep_file_errors() {
     let p = dir.path().join("m.toml");
     std::fs::write(&p, format!("format = \"caudal-sweep/1\"\nname = \"t\"\ndesign = \"builtin:mcmastercarp\"\nmode = \"3d\"\nduration_s = 5.0\ndt_s = 0.004\nhold = \"span\"\n{full}")).unwrap();
     let e = Sweep::load(Some(&p)).unwrap_err().to_string();
-    assert!(e.contains("`mode`"), "{e}");
+    assert!(
+        e.contains("m.toml") && e.contains("line 4") && e.contains("expected `6dof` or `planar`"),
+        "{e}"
+    );
 }
 
 #[test]

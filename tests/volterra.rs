@@ -104,7 +104,7 @@ fn identified_transmission_swims_stably() {
         );
     }
     // The design, written out, reads back from anywhere (paths are made absolute).
-    let again = Design::parse(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();
+    let again = caudal::design::load_text(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();
     assert_eq!(again.volterra, d.volterra);
 }
 
@@ -121,10 +121,15 @@ fn extrapolating_kernel_is_refused() {
     assert!(e.contains("far.toml") && e.contains("extrapolates"), "{e}");
     let missing = caudal::design::MCMASTERCARP_TOML
         .replace("transmission = \"linear\"", "transmission = \"volterra\"");
-    let e = Design::parse(&missing, Path::new("m.toml"))
+    let e = caudal::design::load_text(&missing, Path::new("m.toml"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("tail.volterra_pitch"), "{e}");
+    // Design::parse reads no file: it says the series are not loaded.
+    let e = Design::parse(&missing, Path::new("m.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("m.toml") && e.contains("not loaded"), "{e}");
 }
 
 /// A sweep over a design with the identified transmission runs (on the CPU, saying why, when

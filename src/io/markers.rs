@@ -51,7 +51,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Blob>, RunError> {
         .collect::<Result<_, _>>()?;
     let mut out: Vec<Blob> = Vec::new();
     for (lineno, line) in lines {
-        let f = super::run::csv_fields(line, lineno, names.len(), path)?;
+        let f = super::run::csv_fields(&line, lineno, names.len(), path)?;
         let num = |k: usize| -> Result<f64, RunError> {
             let c = idx[k];
             let s = f[c].trim();

@@ -341,52 +341,69 @@ impl RunMeta {
     }
 }
 
-/// A line of a file with its 1-based number.
-pub(crate) type NumberedLine<'a> = (usize, &'a str);
+/// A record of a comma-separated file with its 1-based line number.
+pub(crate) type NumberedRecord = (usize, csv::StringRecord);
 
-/// A comma-separated file's header column names and its non-blank lines after it, with
-/// their 1-based line numbers. Shared by the run format's CSV readers.
-pub(crate) fn csv_lines<'a>(
-    text: &'a str,
+/// A comma-separated file's header column names and its non-blank records after it, with
+/// their 1-based line numbers, read by the `csv` crate. Shared by the run format's CSV
+/// readers; the field count of each record is checked by [`csv_fields`], so a short row is
+/// reported with its line rather than by the reader.
+pub(crate) fn csv_lines(
+    text: &str,
     path: &Path,
-) -> Result<(Vec<String>, Vec<NumberedLine<'a>>), RunError> {
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines.next().ok_or_else(|| RunError::Csv {
+) -> Result<(Vec<String>, Vec<NumberedRecord>), RunError> {
+    let err = |line: usize, message: String| RunError::Csv {
         path: path.to_path_buf(),
-        line: 1,
+        line,
         column: None,
-        message: "empty file: expected a header row".into(),
-    })?;
-    let names = header.split(',').map(|s| s.trim().to_string()).collect();
-    Ok((
-        names,
-        lines
-            .filter(|(_, l)| !l.trim().is_empty())
-            .map(|(i, l)| (i + 1, l))
-            .collect(),
-    ))
+        message,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut records = rdr.records();
+    let header = match records.next() {
+        Some(Ok(h)) => h,
+        Some(Err(e)) => return Err(err(1, format!("unreadable header row: {e}"))),
+        None => return Err(err(1, "empty file: expected a header row".into())),
+    };
+    let names = header.iter().map(str::to_string).collect();
+    let mut rows = Vec::new();
+    for r in records {
+        let r = r.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            err(line, format!("unreadable row: {e}"))
+        })?;
+        let line = r.position().map_or(0, |p| p.line() as usize);
+        if r.iter().all(str::is_empty) {
+            continue;
+        }
+        rows.push((line, r));
+    }
+    Ok((names, rows))
 }
 
-/// A line's fields, which must number `width` (the header's).
+/// A record's fields, which must number `width` (the header's).
 pub(crate) fn csv_fields<'a>(
-    line: &'a str,
+    record: &'a csv::StringRecord,
     lineno: usize,
     width: usize,
     path: &Path,
 ) -> Result<Vec<&'a str>, RunError> {
-    let fields: Vec<&str> = line.split(',').collect();
-    if fields.len() != width {
+    if record.len() != width {
         return Err(RunError::Csv {
             path: path.to_path_buf(),
             line: lineno,
             column: None,
             message: format!(
                 "expected {width} fields as in the header, found {}",
-                fields.len()
+                record.len()
             ),
         });
     }
-    Ok(fields)
+    Ok(record.iter().collect())
 }
 
 fn parse_field(s: &str) -> Option<f64> {
@@ -431,7 +448,7 @@ impl Kinematics {
         }
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         for (lineno, line) in rows {
-            let fields = csv_fields(line, lineno, names.len(), path)?;
+            let fields = csv_fields(&line, lineno, names.len(), path)?;
             for (c, f) in fields.iter().enumerate() {
                 let v = parse_field(f).ok_or_else(|| {
                     err(

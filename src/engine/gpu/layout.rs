@@ -1,131 +1,329 @@
 //! The lowered per-instance layout shared with `shaders/step.wgsl`: every constant the step
 //! needs, computed once from the f64 [`Swimmer`] and rounded to f32, and the state and metric
-//! accumulators the kernel keeps. Declared once here as `#[repr(C)]` Pod structs; the WGSL
-//! structs of the same names mirror them, and a test checks every member's offset with naga.
+//! accumulators the kernel keeps.
+//!
+//! **One source of truth.** Each struct is declared once, here, through [`gpu_struct!`], which
+//! also emits its WGSL declaration (member names, types and order taken from the Rust
+//! declaration); the kernel's constants and kind codes come from Rust constants too
+//! ([`super::wgsl::prelude`]). The shader file has no struct or constant of its own, and
+//! `tests/shaders.rs` checks every member's offset, nested ones included, against naga's
+//! layout of the assembled module.
 
 use crate::engine::metrics::Windows;
 use crate::model::drag::DRAG_STATIONS;
 use crate::model::swimmer::{Inputs, STATE_LEN, State, Swimmer};
-use bytemuck::{Pod, Zeroable};
+use bytemuck::Zeroable;
 
-/// Per-instance constants (WGSL `Params`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub struct Params {
-    /// Inverse apparent mass matrix, row-major.
-    pub m_inv: [f32; 36],
-    /// Inverse of its surge-sway-yaw block, row-major.
-    pub m_inv_planar: [f32; 9],
-    /// Added-mass matrix, row-major (for the Kirchhoff terms).
-    pub m_a: [f32; 36],
-    /// Rigid-body inertia about O_b, row-major.
-    pub inertia: [f32; 9],
-    /// Mass (kg).
-    pub mass: f32,
-    /// Centre of mass (m).
-    pub com: [f32; 3],
-    /// Centre of buoyancy (m).
-    pub cob: [f32; 3],
-    /// Weight (N).
-    pub weight: f32,
-    /// Buoyancy (N).
-    pub buoyancy: f32,
-    /// Axial drag ½ρC_D A (kg/m).
-    pub k_axial: f32,
-    /// Drag stations x (m).
-    pub drag_x: [f32; DRAG_STATIONS],
-    /// Lateral drag per station (kg/m).
-    pub k_lateral: [f32; DRAG_STATIONS],
-    /// Vertical drag per station (kg/m).
-    pub k_vertical: [f32; DRAG_STATIONS],
-    /// Caudal fin: x, ½ρS, lift slope, AR, Oswald, C_D0.
-    pub caudal: [f32; 6],
-    /// Linear transmission: tail length, pitch/heave ratio, cos φ_T, sin φ_T, bias gain.
-    pub transmission: [f32; 5],
-    /// Pectoral fins present (1) or not (0).
-    pub has_pectoral: u32,
-    /// Pectoral fins: x, |y|, ½ρS/2, lift slope, AR, Oswald, plate C_D, C_D0.
-    pub pectoral: [f32; 8],
-    /// Commands: tail frequency (Hz), amplitude, bias, collective, differential (rad).
-    pub inputs: [f32; 5],
-    /// First step of the averaging window.
-    pub window_start: u32,
-    /// First step of the window before it.
-    pub prev_start: u32,
-    /// Steps between surge samples.
-    pub sample_every: u32,
-    /// The tail phase at step 0 (rad).
-    pub phase0: f32,
-    /// Tail cycles per step f·dt, rounded once from f64: the kernel takes the phase at step k
-    /// as phase0 + 2π·fract(k·f·dt), the exact solution of φ̇ = 2πf, instead of summing
-    /// increments (which in f32 drifts by up to ε·2π per step).
-    pub cycles_per_step: f32,
-    /// 0: the linear transmission; 1: a recorded fin motion (replay), whose phase state is
-    /// the time since the first sample.
-    pub transmission_kind: u32,
-    /// Recorded fin: first sample's index in the fin buffer (pairs θ, h).
-    pub fin_offset: u32,
-    /// Recorded fin: number of samples.
-    pub fin_len: u32,
-    /// Recorded fin: sample period (s).
-    pub fin_period: f32,
-    /// Tracking reference: first frame's index in the reference buffer (triples u, v, r).
-    pub ref_offset: u32,
-    /// Tracking reference: frames (0 for none).
-    pub ref_len: u32,
-    /// Tracking reference: steps per frame.
-    pub ref_steps_per_frame: u32,
-    /// Explicit padding to a multiple of 16 bytes (752).
-    pub _padding: [u32; 3],
+/// One member of a shared struct: name, WGSL type, Rust offset and size (bytes).
+pub type Member = (&'static str, &'static str, usize, usize);
+
+/// Declares a `#[repr(C)]` Pod struct and its WGSL twin: `NAME::MEMBERS` lists each member's
+/// name, WGSL type, offset and size, `NAME::wgsl()` is the WGSL declaration. Member types are
+/// `f32`, `u32`, arrays of them (`[f32; N]` becomes `array<f32, N>`), or other such structs.
+#[macro_export]
+macro_rules! gpu_struct {
+    ($(#[$m:meta])* pub struct $name:ident { $( $(#[$fm:meta])* pub $f:ident : $t:ty ),* $(,)? }) => {
+        $(#[$m])*
+        #[repr(C)]
+        #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct $name { $( $(#[$fm])* pub $f: $t ),* }
+
+        impl $name {
+            /// Each member: name, WGSL type, offset, size.
+            pub const MEMBERS: &'static [$crate::engine::gpu::layout::Member] = &[
+                $( (
+                    stringify!($f),
+                    stringify!($t),
+                    std::mem::offset_of!($name, $f),
+                    std::mem::size_of::<$t>(),
+                ) ),*
+            ];
+
+            /// The WGSL declaration.
+            pub fn wgsl() -> String {
+                $crate::engine::gpu::layout::wgsl_struct(stringify!($name), Self::MEMBERS)
+            }
+        }
+    };
 }
 
-/// An instance's state (WGSL `InstanceState`): the 13 state values padded to 16.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub struct GpuState {
-    /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase]`, then 3 unused.
-    pub s: [f32; 16],
+/// A WGSL struct declaration from its Rust members.
+pub fn wgsl_struct(name: &str, members: &[Member]) -> String {
+    let mut out = format!("// generated from Rust engine::gpu::layout::{name}\nstruct {name} {{\n");
+    for (field, ty, _, size) in members {
+        let t = ty.replace(' ', "");
+        let wgsl = match t.strip_prefix('[') {
+            // [f32; N] or [u32; N]: the element count from the size (N may be a constant).
+            Some(inner) => {
+                let elem = inner.split(';').next().unwrap_or("f32");
+                format!("array<{elem}, {}>", size / 4)
+            }
+            None => t,
+        };
+        out.push_str(&format!("    {field}: {wgsl},\n"));
+    }
+    out.push_str("}\n");
+    out
 }
 
-/// Metric accumulators (WGSL `Acc`), compensated (Kahan) sums as (sum, compensation) pairs.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub struct GpuAcc {
-    /// Σu, Σu(previous window), Σ|(u,v)|, Σr, ΣP_T, ΣP_F, then the squared tracking errors of
-    /// u, v, r, as (sum, compensation) pairs.
-    pub sums: [f32; 18],
-    /// max |α| (rad).
-    pub max_alpha: f32,
-    /// 0 while running; 1 + step index where it diverged.
-    pub diverged_at: u32,
-    /// 1 gimbal lock, 2 non-finite.
-    pub diverged_kind: u32,
-    /// Frames compared with the reference, per channel u, v, r.
-    pub tracked: [u32; 3],
-    /// Explicit padding to 96 bytes.
-    pub _padding: [u32; 2],
+gpu_struct! {
+    /// The caudal fin's constants (Rust: `model::caudal_fin::CaudalFin`).
+    pub struct CaudalGpu {
+        /// Body-frame x of the hydrodynamic centre (m).
+        pub x_m: f32,
+        /// ½ρS (kg/m).
+        pub half_rho_s: f32,
+        /// Finite-wing lift slope (per rad).
+        pub lift_slope: f32,
+        /// Aspect ratio.
+        pub aspect_ratio: f32,
+        /// Oswald factor.
+        pub oswald: f32,
+        /// Zero-lift drag coefficient.
+        pub cd0: f32,
+    }
 }
 
-/// The per-dispatch uniform (WGSL `Run`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub struct RunUniform {
-    /// First step of this dispatch.
-    pub k0: u32,
-    /// One past its last step.
-    pub k1: u32,
-    /// Number of instances.
-    pub n: u32,
-    /// 0 six-DOF, 1 planar.
-    pub planar: u32,
-    /// RK4 step (s).
-    pub dt: f32,
-    /// Surge samples kept per instance.
-    pub n_samples: u32,
-    /// Explicit padding (uniform arrays would need a 16-byte stride, so two scalars).
-    pub _padding0: u32,
-    /// Explicit padding.
-    pub _padding1: u32,
+gpu_struct! {
+    /// The linear transmission (Rust: `model::caudal_fin::LinearTransmission`).
+    pub struct TransmissionGpu {
+        /// Tail length L_t (m).
+        pub tail_length_m: f32,
+        /// Pitch/heave ratio κ.
+        pub pitch_heave_ratio: f32,
+        /// cos of the pitch phase lead.
+        pub pitch_phase_cos: f32,
+        /// sin of the pitch phase lead.
+        pub pitch_phase_sin: f32,
+        /// Static fin pitch per unit tail plate bias.
+        pub pitch_bias_gain: f32,
+    }
+}
+
+gpu_struct! {
+    /// The pectoral fin pair (Rust: `model::pectoral_fin::PectoralFins`).
+    pub struct PectoralGpu {
+        /// Body-frame x of each fin's hydrodynamic centre (m).
+        pub x_m: f32,
+        /// |y| of each fin's hydrodynamic centre (m).
+        pub y_m: f32,
+        /// ½ρS of one fin (kg/m).
+        pub half_rho_s_each: f32,
+        /// Lift slope (per rad).
+        pub lift_slope: f32,
+        /// Aspect ratio.
+        pub aspect_ratio: f32,
+        /// Oswald factor.
+        pub oswald: f32,
+        /// Flat-plate drag coefficient.
+        pub plate_cd: f32,
+        /// Zero-lift drag coefficient.
+        pub cd0: f32,
+    }
+}
+
+gpu_struct! {
+    /// The commands (Rust: `model::swimmer::Inputs`).
+    pub struct InputsGpu {
+        /// Tail frequency (Hz).
+        pub freq_hz: f32,
+        /// Tail plate amplitude (rad).
+        pub amp_rad: f32,
+        /// Tail plate bias (rad).
+        pub bias_rad: f32,
+        /// Pectoral collective pitch (rad).
+        pub collective_rad: f32,
+        /// Pectoral differential pitch (rad).
+        pub differential_rad: f32,
+    }
+}
+
+gpu_struct! {
+    /// A compensated (Kahan) sum: the sum and its running compensation.
+    pub struct KahanSum {
+        /// The sum.
+        pub sum: f32,
+        /// The compensation (the low-order part lost so far).
+        pub comp: f32,
+    }
+}
+
+impl KahanSum {
+    /// The compensated value in f64.
+    pub fn value(&self) -> f64 {
+        self.sum as f64 - self.comp as f64
+    }
+}
+
+gpu_struct! {
+    /// The metric sums (Rust: `engine::metrics::Accumulator`), by name.
+    pub struct SumsGpu {
+        /// Σu over the window.
+        pub u: KahanSum,
+        /// Σu over the window before.
+        pub u_prev: KahanSum,
+        /// Σ|(u, v)| over the window.
+        pub speed: KahanSum,
+        /// Σr over the window.
+        pub r: KahanSum,
+        /// ΣP_T over the window.
+        pub thrust_power: KahanSum,
+        /// ΣP_F over the window.
+        pub fin_power: KahanSum,
+        /// Σ squared tracking error of u.
+        pub track_u: KahanSum,
+        /// Of v.
+        pub track_v: KahanSum,
+        /// Of r.
+        pub track_r: KahanSum,
+    }
+}
+
+gpu_struct! {
+    /// Per-instance constants.
+    pub struct Params {
+        /// Inverse apparent mass matrix, row-major.
+        pub m_inv: [f32; 36],
+        /// Inverse of its surge-sway-yaw block, row-major.
+        pub m_inv_planar: [f32; 9],
+        /// Added-mass matrix, row-major (for the Kirchhoff terms).
+        pub m_a: [f32; 36],
+        /// Rigid-body inertia about O_b, row-major.
+        pub inertia: [f32; 9],
+        /// Mass (kg).
+        pub mass: f32,
+        /// Centre of mass (m).
+        pub com: [f32; 3],
+        /// Centre of buoyancy (m).
+        pub cob: [f32; 3],
+        /// Weight (N).
+        pub weight: f32,
+        /// Buoyancy (N).
+        pub buoyancy: f32,
+        /// Axial drag ½ρC_D A (kg/m).
+        pub k_axial: f32,
+        /// Drag stations x (m).
+        pub drag_x: [f32; DRAG_STATIONS],
+        /// Lateral drag per station (kg/m).
+        pub k_lateral: [f32; DRAG_STATIONS],
+        /// Vertical drag per station (kg/m).
+        pub k_vertical: [f32; DRAG_STATIONS],
+        /// The caudal fin.
+        pub caudal: CaudalGpu,
+        /// The linear transmission.
+        pub transmission: TransmissionGpu,
+        /// Pectoral fins present (1) or not (0).
+        pub has_pectoral: u32,
+        /// The pectoral fins.
+        pub pectoral: PectoralGpu,
+        /// The commands.
+        pub inputs: InputsGpu,
+        /// First step of the averaging window.
+        pub window_start: u32,
+        /// First step of the window before it.
+        pub prev_start: u32,
+        /// Steps between surge samples.
+        pub sample_every: u32,
+        /// The tail phase at step 0 (rad).
+        pub phase0: f32,
+        /// Tail cycles per step f·dt, rounded once from f64: the kernel takes the phase at step
+        /// k as phase0 + 2π·fract(k·f·dt), the exact solution of φ̇ = 2πf, instead of summing
+        /// increments (which in f32 drifts by up to ε·2π per step).
+        pub cycles_per_step: f32,
+        /// [`TRANSMISSION_LINEAR`] or [`TRANSMISSION_RECORDED`] (a recorded fin motion, whose
+        /// phase state is the time since the first sample).
+        pub transmission_kind: u32,
+        /// Recorded fin: first sample's index in the fin buffer (pairs θ, h).
+        pub fin_offset: u32,
+        /// Recorded fin: number of samples.
+        pub fin_len: u32,
+        /// Recorded fin: sample period (s).
+        pub fin_period: f32,
+        /// Tracking reference: first frame's index in the reference buffer (triples u, v, r).
+        pub ref_offset: u32,
+        /// Tracking reference: frames (0 for none).
+        pub ref_len: u32,
+        /// Tracking reference: steps per frame.
+        pub ref_steps_per_frame: u32,
+        /// Explicit padding to a multiple of 16 bytes (752).
+        pub _padding: [u32; 3],
+    }
+}
+
+gpu_struct! {
+    /// An instance's state: the 13 state values padded to 16.
+    pub struct GpuState {
+        /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase]`, then 3 unused.
+        pub s: [f32; 16],
+    }
+}
+
+gpu_struct! {
+    /// Metric accumulators, compensated sums by name.
+    pub struct GpuAcc {
+        /// The sums.
+        pub sums: SumsGpu,
+        /// max |α| (rad).
+        pub max_alpha: f32,
+        /// 0 while running; 1 + step index where it diverged.
+        pub diverged_at: u32,
+        /// [`DIVERGED_GIMBAL_LOCK`] or [`DIVERGED_NON_FINITE`].
+        pub diverged_kind: u32,
+        /// Frames compared with the reference, per channel u, v, r.
+        pub tracked: [u32; 3],
+        /// Explicit padding to a multiple of 8 bytes (104).
+        pub _padding: [u32; 2],
+    }
+}
+
+gpu_struct! {
+    /// The per-dispatch uniform.
+    pub struct RunUniform {
+        /// First step of this dispatch.
+        pub k0: u32,
+        /// One past its last step.
+        pub k1: u32,
+        /// Number of instances.
+        pub n: u32,
+        /// 0 six-DOF, 1 planar.
+        pub planar: u32,
+        /// RK4 step (s).
+        pub dt: f32,
+        /// Surge samples kept per instance.
+        pub n_samples: u32,
+        /// Explicit padding (uniform arrays would need a 16-byte stride, so two scalars).
+        pub _padding0: u32,
+        /// Explicit padding.
+        pub _padding1: u32,
+    }
+}
+
+/// `Params::transmission_kind` of the linear transmission.
+pub const TRANSMISSION_LINEAR: u32 = 0;
+/// `Params::transmission_kind` of a recorded fin motion.
+pub const TRANSMISSION_RECORDED: u32 = 1;
+/// `GpuAcc::diverged_kind`: |pitch| passed the limit.
+pub const DIVERGED_GIMBAL_LOCK: u32 = 1;
+/// `GpuAcc::diverged_kind`: the state became non-finite.
+pub const DIVERGED_NON_FINITE: u32 = 2;
+/// Invocations per workgroup.
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Every shared struct's WGSL declaration, nested ones first.
+pub fn wgsl_structs() -> String {
+    [
+        CaudalGpu::wgsl(),
+        TransmissionGpu::wgsl(),
+        PectoralGpu::wgsl(),
+        InputsGpu::wgsl(),
+        KahanSum::wgsl(),
+        SumsGpu::wgsl(),
+        Params::wgsl(),
+        GpuState::wgsl(),
+        GpuAcc::wgsl(),
+        RunUniform::wgsl(),
+    ]
+    .join("\n")
 }
 
 fn f32s<const N: usize>(x: &[f64]) -> [f32; N] {
@@ -152,18 +350,18 @@ impl Params {
         let (has_pectoral, pectoral) = match &sw.pectoral_fins {
             Some(p) => (
                 1,
-                f32s(&[
-                    p.x_m,
-                    p.y_m,
-                    p.half_rho_s_each,
-                    p.lift_slope_per_rad,
-                    p.aspect_ratio,
-                    p.oswald,
-                    p.plate_cd,
-                    p.cd0,
-                ]),
+                PectoralGpu {
+                    x_m: p.x_m as f32,
+                    y_m: p.y_m as f32,
+                    half_rho_s_each: p.half_rho_s_each as f32,
+                    lift_slope: p.lift_slope_per_rad as f32,
+                    aspect_ratio: p.aspect_ratio as f32,
+                    oswald: p.oswald as f32,
+                    plate_cd: p.plate_cd as f32,
+                    cd0: p.cd0 as f32,
+                },
             ),
-            None => (0, [0.0; 8]),
+            None => (0, PectoralGpu::zeroed()),
         };
         Self {
             m_inv: flat6(&m_inv),
@@ -179,30 +377,30 @@ impl Params {
             drag_x: f32s(&sw.body_drag.x),
             k_lateral: f32s(&sw.body_drag.k_lateral),
             k_vertical: f32s(&sw.body_drag.k_vertical),
-            caudal: f32s(&[
-                c.x_m,
-                c.half_rho_s,
-                c.lift_slope_per_rad,
-                c.aspect_ratio,
-                c.oswald,
-                c.cd0,
-            ]),
-            transmission: f32s(&[
-                t.tail_length_m,
-                t.pitch_heave_ratio,
-                t.pitch_phase_cos,
-                t.pitch_phase_sin,
-                t.pitch_bias_gain,
-            ]),
+            caudal: CaudalGpu {
+                x_m: c.x_m as f32,
+                half_rho_s: c.half_rho_s as f32,
+                lift_slope: c.lift_slope_per_rad as f32,
+                aspect_ratio: c.aspect_ratio as f32,
+                oswald: c.oswald as f32,
+                cd0: c.cd0 as f32,
+            },
+            transmission: TransmissionGpu {
+                tail_length_m: t.tail_length_m as f32,
+                pitch_heave_ratio: t.pitch_heave_ratio as f32,
+                pitch_phase_cos: t.pitch_phase_cos as f32,
+                pitch_phase_sin: t.pitch_phase_sin as f32,
+                pitch_bias_gain: t.pitch_bias_gain as f32,
+            },
             has_pectoral,
             pectoral,
-            inputs: f32s(&[
-                inputs.tail.freq_hz,
-                inputs.tail.amp_rad,
-                inputs.tail.bias_rad,
-                inputs.pectoral.collective_rad,
-                inputs.pectoral.differential_rad,
-            ]),
+            inputs: InputsGpu {
+                freq_hz: inputs.tail.freq_hz as f32,
+                amp_rad: inputs.tail.amp_rad as f32,
+                bias_rad: inputs.tail.bias_rad as f32,
+                collective_rad: inputs.pectoral.collective_rad as f32,
+                differential_rad: inputs.pectoral.differential_rad as f32,
+            },
             window_start: w.window_start as u32,
             prev_start: w.prev_start as u32,
             sample_every: w.sample_every as u32,
@@ -212,10 +410,10 @@ impl Params {
                 _ => phase0.rem_euclid(std::f64::consts::TAU) as f32,
             },
             cycles_per_step: (inputs.tail.freq_hz * dt) as f32,
-            transmission_kind: u32::from(matches!(
-                sw.transmission,
-                crate::model::caudal_fin::Transmission::Recorded(_)
-            )),
+            transmission_kind: match sw.transmission {
+                crate::model::caudal_fin::Transmission::Recorded(_) => TRANSMISSION_RECORDED,
+                _ => TRANSMISSION_LINEAR,
+            },
             fin_offset: 0,
             fin_len: 0,
             fin_period: match &sw.transmission {

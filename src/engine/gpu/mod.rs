@@ -2,6 +2,7 @@
 //! state in registers, many steps per dispatch; only per-instance summaries come back.
 
 pub mod layout;
+pub mod wgsl;
 
 use self::layout::{GpuAcc, GpuState, Params, RunUniform};
 use super::metrics::{Accumulator, Windows};
@@ -9,7 +10,7 @@ use super::{BatchConfig, Job, Outcome};
 use crate::model::swimmer::{Mode, StepError};
 use wgpu::util::DeviceExt;
 
-/// The kernel's source.
+/// The kernel's body, without the prelude [`wgsl::prelude`] adds.
 pub const STEP_WGSL: &str = include_str!("../../../shaders/step.wgsl");
 
 /// Steps advanced per dispatch (keeps each submission short, for drivers with watchdogs).
@@ -72,7 +73,7 @@ impl GpuRunner {
         .map_err(|e| GpuError::Device(e.to_string()))?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("step.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(STEP_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(wgsl::source().into()),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("step"),
@@ -191,7 +192,7 @@ impl GpuRunner {
                 max >> 20
             )));
         }
-        if n.div_ceil(64) > self.limits.max_compute_workgroups_per_dimension as usize {
+        if n.div_ceil(layout::WORKGROUP_SIZE as usize) > self.limits.max_compute_workgroups_per_dimension as usize {
             return Err(GpuError::Limits(format!(
                 "{n} instances exceed one dispatch: shard the batch"
             )));
@@ -296,7 +297,7 @@ impl GpuRunner {
                 });
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups(n.div_ceil(64) as u32, 1, 1);
+                pass.dispatch_workgroups(n.div_ceil(layout::WORKGROUP_SIZE as usize) as u32, 1, 1);
             }
             self.queue.submit([enc.finish()]);
             // Wait for each chunk, so no single submission runs long.
@@ -316,9 +317,9 @@ impl GpuRunner {
             .map(|i| {
                 let a = &accs[i];
                 let w = windows[i];
-                let sum = |k: usize| a.sums[2 * k] as f64 - a.sums[2 * k + 1] as f64;
+                let sums = &a.sums;
                 let diverged = (a.diverged_at != 0).then(|| {
-                    let why = if a.diverged_kind == 1 {
+                    let why = if a.diverged_kind == self::layout::DIVERGED_GIMBAL_LOCK {
                         StepError::GimbalLock
                     } else {
                         StepError::NonFinite
@@ -334,19 +335,23 @@ impl GpuRunner {
                 let kept = kept.min(n_samples);
                 Outcome {
                     acc: Accumulator {
-                        sum_u: sum(0),
-                        sum_u_prev: sum(1),
-                        sum_speed: sum(2),
-                        sum_r: sum(3),
-                        sum_thrust_power: sum(4),
-                        sum_fin_power: sum(5),
+                        sum_u: sums.u.value(),
+                        sum_u_prev: sums.u_prev.value(),
+                        sum_speed: sums.speed.value(),
+                        sum_r: sums.r.value(),
+                        sum_thrust_power: sums.thrust_power.value(),
+                        sum_fin_power: sums.fin_power.value(),
                         max_alpha: a.max_alpha as f64,
                         u_samples: samples[i * n_samples..i * n_samples + kept]
                             .iter()
                             .map(|&x| x as f64)
                             .collect(),
                         diverged,
-                        tracking: [sum(6), sum(7), sum(8)],
+                        tracking: [
+                            sums.track_u.value(),
+                            sums.track_v.value(),
+                            sums.track_r.value(),
+                        ],
                         tracked_frames: a.tracked.map(u64::from),
                     },
                     windows: w,

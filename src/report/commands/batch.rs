@@ -52,28 +52,26 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
             None => PathBuf::from(format!("results/{}", sw.spec.name)),
         });
-        let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
         let unit = if backend.name() == "gpu" {
             "steps"
         } else {
             "instances"
         };
+        // indicatif draws on a terminal and stays silent when stderr is not one.
+        let bar = indicatif::ProgressBar::new(0).with_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "  [{{bar:40}}] {{pos}}/{{len}} {unit} {{elapsed}}"
+            ))
+            .expect("a valid template")
+            .progress_chars("#> "),
+        );
         let progress = |done: usize, total: usize| {
-            if tty {
-                let width = 40;
-                let filled = (done * width).checked_div(total).unwrap_or(width);
-                eprint!(
-                    "\r  [{}{}] {done}/{total} {unit}",
-                    "#".repeat(filled),
-                    " ".repeat(width - filled)
-                );
-                if done == total {
-                    eprintln!();
-                }
-            }
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
         };
         let started = std::time::Instant::now();
         let rows = crate::sweep::run(&sw, &which, &backend, &progress)?;
+        bar.finish_and_clear();
         let wall = started.elapsed().as_secs_f64();
         let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
         let sum = crate::report::sweep::write_results_with_runs(

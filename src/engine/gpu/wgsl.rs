@@ -1,0 +1,32 @@
+//! The kernel's source as compiled: a prelude generated from Rust (the constants and kind codes,
+//! and every shared struct's declaration from [`super::layout`]) followed by
+//! `shaders/step.wgsl`, which declares neither.
+
+use super::layout::{
+    DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, TRANSMISSION_LINEAR, TRANSMISSION_RECORDED,
+    WORKGROUP_SIZE, wgsl_structs,
+};
+use crate::model::drag::DRAG_STATIONS;
+use crate::model::frames::PITCH_LIMIT_RAD;
+use crate::model::swimmer::STATE_LEN;
+
+/// The constants and structs the kernel shares with Rust, as WGSL.
+pub fn prelude() -> String {
+    format!(
+        "// Generated from Rust by engine::gpu::wgsl::prelude; do not edit.\n\
+         const N_STATIONS: u32 = {DRAG_STATIONS}u;\n\
+         const STATE_LEN: u32 = {STATE_LEN}u;\n\
+         const PITCH_LIMIT: f32 = {PITCH_LIMIT_RAD:?};\n\
+         const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n\
+         const TRANSMISSION_LINEAR: u32 = {TRANSMISSION_LINEAR}u;\n\
+         const TRANSMISSION_RECORDED: u32 = {TRANSMISSION_RECORDED}u;\n\
+         const DIVERGED_GIMBAL_LOCK: u32 = {DIVERGED_GIMBAL_LOCK}u;\n\
+         const DIVERGED_NON_FINITE: u32 = {DIVERGED_NON_FINITE}u;\n\n{}",
+        wgsl_structs()
+    )
+}
+
+/// The whole kernel: the prelude, then `shaders/step.wgsl`.
+pub fn source() -> String {
+    format!("{}\n{}", prelude(), super::STEP_WGSL)
+}
