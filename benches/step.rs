@@ -1,8 +1,8 @@
 //! The RK4 step of one swimmer, 6-DOF and planar: instance-steps per second on one core.
 
 use caudal::design::Design;
-use caudal::model::swimmer::Mode;
 use caudal::engine::simulate::rest_state;
+use caudal::model::swimmer::Mode;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 

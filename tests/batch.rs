@@ -1,9 +1,9 @@
 //! The CPU batch against single-instance simulation, and divergence isolation.
 
-use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::design::Design;
-use caudal::model::swimmer::Mode;
 use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize, summary_of};
+use caudal::engine::{BatchConfig, Job, cpu};
+use caudal::model::swimmer::Mode;
 
 /// The batch gives exactly (bit for bit) what `caudal simulate` gives: final state and
 /// every summary metric.

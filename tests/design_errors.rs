@@ -254,7 +254,11 @@ fn bad_naca_section() {
 fn unknown_transmission() {
     expect(
         &replaced("transmission = \"linear\"", "transmission = \"gears\""),
-        &["line ", "transmission = \"gears\"", "expected `linear` or `volterra`"],
+        &[
+            "line ",
+            "transmission = \"gears\"",
+            "expected `linear` or `volterra`",
+        ],
     );
 }
 

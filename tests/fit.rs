@@ -1,14 +1,14 @@
 //! The fit on synthetic runs from the model with known coefficients and realistic measurement
 //! noise: recovery, an active bound, an unidentifiable coefficient, and bad runs.
 
+use caudal::design::Design;
+use caudal::engine::simulate::rest_state;
 use caudal::ident::fit::{self, Problem};
 use caudal::ident::replay::Recording;
 use caudal::io::run::{Kinematics, Run, RunFluid, RunMeta};
-use caudal::track::savgol::SavGol;
-use caudal::design::Design;
 use caudal::model::caudal_fin::TailCommand;
 use caudal::model::swimmer::{Inputs, Mode, idx};
-use caudal::engine::simulate::rest_state;
+use caudal::track::savgol::SavGol;
 
 struct Rng(u64);
 impl Rng {

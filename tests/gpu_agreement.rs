@@ -21,11 +21,11 @@
 //! plus 1e-3 relative. Measured on lavapipe: the worst instance uses at most a quarter of any
 //! of these (the test prints the ratios).
 
-use caudal::engine::gpu::GpuRunner;
-use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::design::Design;
-use caudal::model::swimmer::{Mode, idx};
+use caudal::engine::gpu::GpuRunner;
 use caudal::engine::simulate::{rest_state, summary_of};
+use caudal::engine::{BatchConfig, Job, cpu};
+use caudal::model::swimmer::{Mode, idx};
 
 struct Rng(u64);
 impl Rng {

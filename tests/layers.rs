@@ -72,8 +72,15 @@ fn every_import_goes_down_a_layer() {
             "lib.rs declares `{l}`, which the layer table does not know"
         );
     }
-    assert!(checked > 100, "only {checked} imports seen: is the scan broken?");
-    assert!(bad.is_empty(), "imports against the layers:\n{}", bad.join("\n"));
+    assert!(
+        checked > 100,
+        "only {checked} imports seen: is the scan broken?"
+    );
+    assert!(
+        bad.is_empty(),
+        "imports against the layers:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -90,5 +97,9 @@ fn no_source_file_is_over_700_lines() {
         .collect();
     assert!(long.is_empty(), "files over 700 lines: {long:?}");
     let main = std::fs::read_to_string(root.join("main.rs")).unwrap();
-    assert!(main.lines().count() < 300, "main.rs is {} lines", main.lines().count());
+    assert!(
+        main.lines().count() < 300,
+        "main.rs is {} lines",
+        main.lines().count()
+    );
 }

@@ -3,9 +3,9 @@
 //! held, and RK4's fourth-order convergence.
 
 use caudal::design::Design;
+use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use caudal::model::added_mass::LambCoefficients;
 use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, State, idx};
-use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use std::f64::consts::PI;
 use std::path::Path;
 

@@ -1,8 +1,8 @@
 //! Invariants over random commands (proptest): mirror symmetry and frame invariance.
 
 use caudal::design::Design;
-use caudal::model::swimmer::{Mode, State, idx};
 use caudal::engine::simulate::{SimConfig, rest_state, simulate};
+use caudal::model::swimmer::{Mode, State, idx};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 

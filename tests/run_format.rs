@@ -1,10 +1,10 @@
 //! swimmer-run/1: round trips, the example runs, and the malformed-input paths.
 
-use caudal::io::run::{Kinematics, Run, RunMeta};
 use caudal::design::Design;
-use caudal::model::swimmer::Mode;
 use caudal::engine::record::to_run;
 use caudal::engine::simulate::{SimConfig, rest_state, simulate};
+use caudal::io::run::{Kinematics, Run, RunMeta};
+use caudal::model::swimmer::Mode;
 use std::path::{Path, PathBuf};
 
 fn shared_data() -> PathBuf {

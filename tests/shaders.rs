@@ -57,8 +57,16 @@ fn the_shader_declares_no_shared_struct_or_constant_itself() {
             "{name} is declared in step.wgsl"
         );
     }
-    for c in ["N_STATIONS", "PITCH_LIMIT", "WORKGROUP_SIZE", "TRANSMISSION_RECORDED"] {
-        assert!(!body.contains(&format!("const {c}")), "{c} is declared in step.wgsl");
+    for c in [
+        "N_STATIONS",
+        "PITCH_LIMIT",
+        "WORKGROUP_SIZE",
+        "TRANSMISSION_RECORDED",
+    ] {
+        assert!(
+            !body.contains(&format!("const {c}")),
+            "{c} is declared in step.wgsl"
+        );
     }
 }
 
@@ -78,7 +86,10 @@ fn check(module: &naga::Module, name: &str, size: usize, members: &[Member]) {
     else {
         panic!("{name} is not a struct");
     };
-    assert_eq!(*span as usize, size, "{name}: WGSL size {span} vs Rust {size}");
+    assert_eq!(
+        *span as usize, size,
+        "{name}: WGSL size {span} vs Rust {size}"
+    );
     assert_eq!(layouter[handle].size as usize, size);
     assert_eq!(wgsl.len(), members.len(), "{name}: member count");
     for (m, (rust_name, _, rust_off, rust_size)) in wgsl.iter().zip(members) {
@@ -105,14 +116,24 @@ fn shared_structs_match_their_rust_twins() {
         size_of::<TransmissionGpu>(),
         TransmissionGpu::MEMBERS,
     );
-    check(&m, "PectoralGpu", size_of::<PectoralGpu>(), PectoralGpu::MEMBERS);
+    check(
+        &m,
+        "PectoralGpu",
+        size_of::<PectoralGpu>(),
+        PectoralGpu::MEMBERS,
+    );
     check(&m, "InputsGpu", size_of::<InputsGpu>(), InputsGpu::MEMBERS);
     check(&m, "KahanSum", size_of::<KahanSum>(), KahanSum::MEMBERS);
     check(&m, "SumsGpu", size_of::<SumsGpu>(), SumsGpu::MEMBERS);
     check(&m, "Params", size_of::<Params>(), Params::MEMBERS);
     check(&m, "GpuState", size_of::<GpuState>(), GpuState::MEMBERS);
     check(&m, "GpuAcc", size_of::<GpuAcc>(), GpuAcc::MEMBERS);
-    check(&m, "RunUniform", size_of::<RunUniform>(), RunUniform::MEMBERS);
+    check(
+        &m,
+        "RunUniform",
+        size_of::<RunUniform>(),
+        RunUniform::MEMBERS,
+    );
     assert_eq!(size_of::<Params>() % 16, 0);
     assert_eq!(size_of::<Params>(), 752);
     assert_eq!(size_of::<GpuAcc>() % 8, 0);
@@ -135,13 +156,19 @@ fn prelude_constants_are_the_rust_ones() {
         }
     };
     use caudal::engine::gpu::layout as l;
-    assert_eq!(konst("N_STATIONS"), caudal::model::drag::DRAG_STATIONS as f64);
+    assert_eq!(
+        konst("N_STATIONS"),
+        caudal::model::drag::DRAG_STATIONS as f64
+    );
     assert_eq!(konst("STATE_LEN"), caudal::model::swimmer::STATE_LEN as f64);
     assert_eq!(
         konst("PITCH_LIMIT"),
         caudal::model::frames::PITCH_LIMIT_RAD as f32 as f64
     );
     assert_eq!(konst("WORKGROUP_SIZE"), l::WORKGROUP_SIZE as f64);
-    assert_eq!(konst("TRANSMISSION_RECORDED"), l::TRANSMISSION_RECORDED as f64);
+    assert_eq!(
+        konst("TRANSMISSION_RECORDED"),
+        l::TRANSMISSION_RECORDED as f64
+    );
     assert_eq!(konst("DIVERGED_NON_FINITE"), l::DIVERGED_NON_FINITE as f64);
 }

@@ -101,7 +101,10 @@ fn sweep_file_errors() {
     let e = err(&format!(
         "{AXES}[[axis]]\nkey = \"tail.colour\"\nvalues = [1.0]\n"
     ));
-    assert!(e.contains("`tail.colour` is not a numeric design key"), "{e}");
+    assert!(
+        e.contains("`tail.colour` is not a numeric design key"),
+        "{e}"
+    );
     // A near miss is named.
     let e = err(&format!(
         "{AXES}[[axis]]\nkey = \"tail.freq_hzz\"\nvalues = [1.0]\n"

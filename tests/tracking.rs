@@ -173,7 +173,11 @@ fn frames_to_kinematics_end_to_end() {
         };
         assert!(rms < tol, "{name}: {rms}");
     }
-    assert!(caudal::report::figures::tracking_png(&o).unwrap().starts_with(b"\x89PNG"));
+    assert!(
+        caudal::report::figures::tracking_png(&o)
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
 }
 
 /// A frame in which Otsu finds no marker is a clear error naming the frame.

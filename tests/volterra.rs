@@ -1,11 +1,11 @@
 //! The identified (Volterra) tail transmission: fitted on the open example runs, plugged into
 //! the simulator through a design file, and checked for stability and extrapolation.
 
-use caudal::io::run::{Run, collection};
-use caudal::ident::volterra::{Volterra, nrmse};
 use caudal::design::Design;
-use caudal::model::swimmer::Mode;
 use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
+use caudal::ident::volterra::{Volterra, nrmse};
+use caudal::io::run::{Run, collection};
+use caudal::model::swimmer::Mode;
 use std::path::Path;
 
 fn runs() -> Vec<Run> {
@@ -104,7 +104,8 @@ fn identified_transmission_swims_stably() {
         );
     }
     // The design, written out, reads back from anywhere (paths are made absolute).
-    let again = caudal::design::load_text(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();
+    let again =
+        caudal::design::load_text(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();
     assert_eq!(again.volterra, d.volterra);
 }
 

@@ -242,7 +242,11 @@ fn pectoral() -> Vec<Key> {
             open_low: true,
             dependent: false,
             get: |d| d.pectoral_fins.as_ref().and_then(|p| p.fin.area_m2),
-            set: |d, v| match d.pectoral_fins.as_mut().and_then(|p| p.fin.area_m2.as_mut()) {
+            set: |d, v| match d
+                .pectoral_fins
+                .as_mut()
+                .and_then(|p| p.fin.area_m2.as_mut())
+            {
                 Some(x) => {
                     *x = v;
                     true

@@ -129,7 +129,9 @@ impl Design {
             cd0: cf.cd0,
         };
         let transmission = match &self.volterra {
-            Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => Transmission::Volterra(v.clone()),
+            Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {
+                Transmission::Volterra(v.clone())
+            }
             _ => Transmission::Linear(LinearTransmission::new(
                 self.tail_length_m(),
                 self.tail.pitch_heave_ratio,
@@ -163,5 +165,4 @@ impl Design {
             self.fluid.kinematic_viscosity_m2_s,
         )
     }
-
 }

@@ -400,5 +400,4 @@ impl Design {
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a design serialises")
     }
-
 }

@@ -26,7 +26,12 @@ impl Checker<'_> {
         }
     }
 
-    pub(super) fn invalid(&self, key: &str, v: impl std::fmt::Display, expected: String) -> DesignError {
+    pub(super) fn invalid(
+        &self,
+        key: &str,
+        v: impl std::fmt::Display,
+        expected: String,
+    ) -> DesignError {
         DesignError::Invalid {
             path: self.path.to_path_buf(),
             key: key.to_string(),

@@ -107,7 +107,7 @@ impl Accumulator {
     #[inline]
     pub fn observe(&mut self, w: &Windows, k: u64, s: &State, l: &Loads) {
         let u = s[idx::U];
-        if k % w.sample_every == 0 {
+        if k.is_multiple_of(w.sample_every) {
             self.u_samples.push(u);
         }
         if k >= w.window_start {
@@ -127,7 +127,7 @@ impl Accumulator {
     /// After step count `done`, compares the state with the reference at frame boundaries.
     #[inline]
     pub fn track(&mut self, r: &super::Reference, done: u64, s: &State) {
-        if done % r.steps_per_frame != 0 {
+        if !done.is_multiple_of(r.steps_per_frame) {
             return;
         }
         let f = (done / r.steps_per_frame) as usize;

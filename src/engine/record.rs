@@ -33,7 +33,10 @@ pub fn kinematics(
     let d7 = marker7_x_m.map_or(0.0, |x7| x7 - sw.caudal_fin.x_m);
     let recorded = matches!(sw.transmission, Transmission::Recorded(_));
     let motions: Vec<_> = (0..n)
-        .map(|f| sw.transmission.motion(&inputs(f).tail, states[f][idx::PHASE]))
+        .map(|f| {
+            sw.transmission
+                .motion(&inputs(f).tail, states[f][idx::PHASE])
+        })
         .collect();
     let col = |k: usize| states[..n].iter().map(|s| s[k]).collect::<Vec<f64>>();
     let missing = || vec![f64::NAN; n];

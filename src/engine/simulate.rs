@@ -1,9 +1,9 @@
 //! Single-swimmer simulation: fixed-step RK4 from rest, frames sampled at the run's frame
 //! rate, the steady-swimming summary, and the conversion to a swimmer-run/1 run.
 
+use crate::design::Design;
 use crate::engine::metrics::{Accumulator, Observe, Windows};
 use crate::engine::stepper::{Frames, advance};
-use crate::design::Design;
 use crate::model::caudal_fin::FinMotion;
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, StepError, Swimmer, idx};
 use serde::Serialize;

@@ -88,7 +88,7 @@ impl Frames {
 impl Observer for Frames {
     #[inline]
     fn step(&mut self, k: u64, _: &State, _: &Loads, after: &State) {
-        if (k + 1) % self.every == 0 {
+        if (k + 1).is_multiple_of(self.every) {
             self.states.push(*after);
         }
     }

@@ -4,12 +4,12 @@
 //! the recording and the simulation (thesis figure 5-16). This is how a user sees the gap,
 //! and what the fit's output-error stage minimises.
 
-use crate::io::run::{Kinematics, Run};
-use crate::track::savgol::SavGol;
-use crate::track::spline::fill_gaps;
 use super::volterra::nrmse;
+use crate::io::run::{Kinematics, Run};
 use crate::model::caudal_fin::{RecordedFin, TailCommand, Transmission};
 use crate::model::swimmer::{Inputs, Mode, STATE_LEN, State, Swimmer, idx};
+use crate::track::savgol::SavGol;
+use crate::track::spline::fill_gaps;
 
 /// What drives the replayed swimmer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]

@@ -14,8 +14,8 @@
 //! & Wahba 1979). NRMSE is the RMS error over the measured output's standard deviation (1 is no
 //! better than its mean).
 
-pub use crate::io::volterra::{Volterra, terms};
 use crate::io::volterra::row;
+pub use crate::io::volterra::{Volterra, terms};
 use nalgebra::{DMatrix, DVector};
 
 /// What went wrong fitting.
@@ -134,7 +134,6 @@ impl Volterra {
             input_range: [lo, hi],
         })
     }
-
 }
 
 /// RMS error over the measured output's standard deviation, over samples where both are

@@ -50,4 +50,3 @@ pub fn write_dir_atomically(dir: &Path, files: &BTreeMap<&str, Vec<u8>>) -> Resu
     }
     result
 }
-

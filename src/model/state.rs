@@ -64,4 +64,3 @@ impl std::fmt::Display for Mode {
         f.write_str(self.name())
     }
 }
-

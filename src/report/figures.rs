@@ -66,11 +66,7 @@ pub fn tracking_png(o: &TrackOutput) -> Result<Vec<u8>, PlotError> {
             ],
         },
     ];
-    panels_png(
-        &format!("{}: tracked kinematics", o.meta.name),
-        &panels,
-        2,
-    )
+    panels_png(&format!("{}: tracked kinematics", o.meta.name), &panels, 2)
 }
 
 /// Overlay of recorded (dashed in the thesis; here the first series) and simulated x, y, ψ,

@@ -1,10 +1,10 @@
 //! What a person reads: plots, heatmaps, overlays, text summaries, and the writers that
 //! assemble each command's output directory.
 
+pub mod commands;
 pub mod figures;
 pub mod plot;
 pub mod sweep;
-pub mod commands;
 
 /// What went wrong producing a report.
 #[derive(Debug, thiserror::Error)]

@@ -1,8 +1,8 @@
 //! Plots a person can read at a glance: PNG, drawn with plotters and an embedded font (no
 //! system font libraries needed).
 
-use crate::model::swimmer::idx;
 use crate::engine::simulate::Trajectory;
+use crate::model::swimmer::idx;
 use plotters::prelude::*;
 use std::sync::Once;
 

@@ -89,8 +89,7 @@ fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, Repor
             &grid,
             label,
             best_cell,
-        )
-        ?;
+        )?;
         out.push((file.to_string(), png));
     }
     Ok(out)
@@ -140,8 +139,7 @@ pub fn trajectory_files(
         let name = format!("instance-{i}");
         let run = crate::engine::record::to_run(&d, &sw, &cfg, &tr, &name);
         let title = format!("{} instance {i}", sweep.spec.name);
-        let png =
-            plot::trajectory_png(&tr, &title)?;
+        let png = plot::trajectory_png(&tr, &title)?;
         out.push((
             format!("runs/{name}/run.toml"),
             run.meta.to_toml().into_bytes(),
@@ -207,9 +205,10 @@ pub fn write_results_with_runs(
     Ok(sum)
 }
 
-
 /// Joins shard directories (`caudal merge`) and writes exactly what one unsharded run writes.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, ReportError> {
     let m = crate::sweep::merge_shards(dirs)?;
-    write_results(out, &m.sweep, &m.rows, m.wall_s, &m.backend, m.adapter, None)
+    write_results(
+        out, &m.sweep, &m.rows, m.wall_s, &m.backend, m.adapter, None,
+    )
 }

@@ -28,7 +28,8 @@ mod results;
 mod run;
 
 pub use results::{
-    Best, Merged, ShardInfo, SweepSummary, best_by, merge_shards, parse_results, results_csv, summary,
+    Best, Merged, ShardInfo, SweepSummary, best_by, merge_shards, parse_results, results_csv,
+    summary,
 };
 pub use run::{METRIC_COLUMNS, Row, col, run, run_cpu};
 
@@ -272,8 +273,7 @@ impl Sweep {
                     format!("{key} (`{}`): values must be finite numbers", a.key),
                 ));
             }
-            let entry = keys::key(&a.key)
-                .map_err(|e| spec_err(origin, format!("{key}: {e}")))?;
+            let entry = keys::key(&a.key).map_err(|e| spec_err(origin, format!("{key}: {e}")))?;
             if entry.get(&base).is_none() {
                 return Err(spec_err(
                     origin,

@@ -241,7 +241,6 @@ pub struct ShardInfo {
     pub adapter: Option<String>,
 }
 
-
 /// Shards joined: the sweep, every row in order, the summed wall time, and the first shard's
 /// backend and adapter.
 pub struct Merged {
@@ -295,12 +294,15 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<Merged, SweepError> {
             first.count
         )));
     }
-    let base = crate::design::load_text(
-        &first.base_design_toml,
-        Path::new("shard.json base design"),
-    )
-    .map_err(|e| SweepError::Design(e.to_string()))?;
-    let sweep = Sweep::assemble(first.spec.clone(), base, first.spec.mode, Path::new("shard.json"))?;
+    let base =
+        crate::design::load_text(&first.base_design_toml, Path::new("shard.json base design"))
+            .map_err(|e| SweepError::Design(e.to_string()))?;
+    let sweep = Sweep::assemble(
+        first.spec.clone(),
+        base,
+        first.spec.mode,
+        Path::new("shard.json"),
+    )?;
     let mut rows = Vec::new();
     for (d, i) in &infos {
         let p = d.join("results.csv");

@@ -1,10 +1,9 @@
 //! Running a sweep's instances as one batch and turning each outcome into a results row.
 
 use super::{Sweep, SweepError};
+use crate::design::Design;
 use crate::engine::simulate::{Summary, rest_state, summary_of};
 use crate::engine::{Backend, BatchConfig, Job, Outcome};
-use crate::design::Design;
-
 
 /// The metric columns of `results.csv`, in order (then `steady` and `diverged`).
 pub const METRIC_COLUMNS: [&str; 10] = [
@@ -102,8 +101,7 @@ pub fn run(
         dt_s: sweep.spec.dt_s,
         duration_s: sweep.spec.duration_s,
     };
-    let outcomes: Vec<Outcome> = backend
-        .run(&jobs, &cfg, progress)?;
+    let outcomes: Vec<Outcome> = backend.run(&jobs, &cfg, progress)?;
     Ok(which
         .iter()
         .zip(jobs.iter().zip(&outcomes))
@@ -121,4 +119,3 @@ pub fn run(
         })
         .collect())
 }
-

@@ -540,10 +540,11 @@ pub fn track_run(
 ) -> Result<TrackOutput, TrackError> {
     use crate::io::run::RunMeta;
     let meta_path = dir.join("run.toml");
-    let text = std::fs::read_to_string(&meta_path).map_err(|source| crate::io::run::RunError::Io {
-        path: meta_path.clone(),
-        source,
-    })?;
+    let text =
+        std::fs::read_to_string(&meta_path).map_err(|source| crate::io::run::RunError::Io {
+            path: meta_path.clone(),
+            source,
+        })?;
     let meta = RunMeta::parse(&text, &meta_path)?;
     let stations = meta.marker_body_x_m.clone().ok_or_else(|| {
         TrackError::Missing(format!(
@@ -554,10 +555,11 @@ pub fn track_run(
     let camera = Camera::load(&dir.join("camera.toml"))?;
     let kin_path = dir.join("kinematics.csv");
     let recorded = if kin_path.exists() {
-        let t = std::fs::read_to_string(&kin_path).map_err(|source| crate::io::run::RunError::Io {
-            path: kin_path.clone(),
-            source,
-        })?;
+        let t =
+            std::fs::read_to_string(&kin_path).map_err(|source| crate::io::run::RunError::Io {
+                path: kin_path.clone(),
+                source,
+            })?;
         Some(Kinematics::parse(&t, &kin_path)?)
     } else {
         None

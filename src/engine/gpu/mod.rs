@@ -192,7 +192,9 @@ impl GpuRunner {
                 max >> 20
             )));
         }
-        if n.div_ceil(layout::WORKGROUP_SIZE as usize) > self.limits.max_compute_workgroups_per_dimension as usize {
+        if n.div_ceil(layout::WORKGROUP_SIZE as usize)
+            > self.limits.max_compute_workgroups_per_dimension as usize
+        {
             return Err(GpuError::Limits(format!(
                 "{n} instances exceed one dispatch: shard the batch"
             )));

@@ -2,8 +2,8 @@
 //! the free coefficients, as a bounded least squares solved by Clarabel.
 
 use super::{Coefficient, FitError, Problem};
-use crate::ident::replay::{self, Drive, Recording};
 use crate::design::Design;
+use crate::ident::replay::{self, Drive, Recording};
 use crate::model::swimmer::{Mode, idx};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -248,4 +248,3 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
         equations: 3 * n,
     })
 }
-

@@ -43,9 +43,9 @@ pub use equation_error::{Estimate, QpResult, equation_error};
 pub use output_error::{bulk_cost, cost, output_error, steps_per_frame};
 
 use super::replay::{self, Drive, Recording};
-use crate::engine::Backend;
 use crate::design::Design;
 use crate::design::keys;
+use crate::engine::Backend;
 use crate::model::swimmer::{Mode, Swimmer};
 use std::collections::BTreeMap;
 
@@ -438,4 +438,3 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         wall_s,
     })
 }
-

@@ -2,9 +2,9 @@
 //! minimised by compass search.
 
 use super::{FitError, Problem};
+use crate::design::Design;
 use crate::engine::{Backend, BatchConfig, Job, Reference};
 use crate::ident::replay::{self, Drive, Recording};
-use crate::design::Design;
 use crate::model::swimmer::Mode;
 
 /// Σ over recordings and channels u, v, r of NRMSE² of a replay with coefficients θ. (The
@@ -186,4 +186,3 @@ fn compass(
     }
     Ok((theta, best, it))
 }
-

@@ -34,57 +34,57 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         shard,
         trajectories,
     } = args;
-        let sw = crate::sweep::Sweep::load(sweep.as_deref())?;
-        let shard = shard.as_deref().map(parse_shard).transpose()?;
-        if let Some(&i) = trajectories.iter().find(|&&i| i >= sw.len()) {
-            bail!(
-                "--trajectories {i}: the sweep has instances 0..{}",
-                sw.len()
-            );
-        }
-        let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
-        eprintln!("{line}");
-        let which: Vec<usize> = match shard {
-            Some((i, n)) => sw.shard(i, n),
-            None => (0..sw.len()).collect(),
-        };
-        let dir = out_dir.unwrap_or_else(|| match shard {
-            Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
-            None => PathBuf::from(format!("results/{}", sw.spec.name)),
-        });
-        let unit = if backend.name() == "gpu" {
-            "steps"
-        } else {
-            "instances"
-        };
-        // indicatif draws on a terminal and stays silent when stderr is not one.
-        let bar = indicatif::ProgressBar::new(0).with_style(
-            indicatif::ProgressStyle::with_template(&format!(
-                "  [{{bar:40}}] {{pos}}/{{len}} {unit} {{elapsed}}"
-            ))
-            .expect("a valid template")
-            .progress_chars("#> "),
+    let sw = crate::sweep::Sweep::load(sweep.as_deref())?;
+    let shard = shard.as_deref().map(parse_shard).transpose()?;
+    if let Some(&i) = trajectories.iter().find(|&&i| i >= sw.len()) {
+        bail!(
+            "--trajectories {i}: the sweep has instances 0..{}",
+            sw.len()
         );
-        let progress = |done: usize, total: usize| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        };
-        let started = std::time::Instant::now();
-        let rows = crate::sweep::run(&sw, &which, &backend, &progress)?;
-        bar.finish_and_clear();
-        let wall = started.elapsed().as_secs_f64();
-        let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
-        let sum = crate::report::sweep::write_results_with_runs(
-            &dir,
-            &sw,
-            &rows,
-            wall,
-            backend.name(),
-            backend.adapter(),
-            shard,
-            &runs,
-        )?;
-        print_sweep(&sum, &dir, shard.is_some(), out)?;
+    }
+    let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
+    eprintln!("{line}");
+    let which: Vec<usize> = match shard {
+        Some((i, n)) => sw.shard(i, n),
+        None => (0..sw.len()).collect(),
+    };
+    let dir = out_dir.unwrap_or_else(|| match shard {
+        Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
+        None => PathBuf::from(format!("results/{}", sw.spec.name)),
+    });
+    let unit = if backend.name() == "gpu" {
+        "steps"
+    } else {
+        "instances"
+    };
+    // indicatif draws on a terminal and stays silent when stderr is not one.
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "  [{{bar:40}}] {{pos}}/{{len}} {unit} {{elapsed}}"
+        ))
+        .expect("a valid template")
+        .progress_chars("#> "),
+    );
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let started = std::time::Instant::now();
+    let rows = crate::sweep::run(&sw, &which, &backend, &progress)?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
+    let sum = crate::report::sweep::write_results_with_runs(
+        &dir,
+        &sw,
+        &rows,
+        wall,
+        backend.name(),
+        backend.adapter(),
+        shard,
+        &runs,
+    )?;
+    print_sweep(&sum, &dir, shard.is_some(), out)?;
     Ok(())
 }
 
@@ -102,9 +102,9 @@ pub struct MergeArgs {
 /// `caudal merge`.
 pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
     let MergeArgs { dirs, out: out_dir } = args;
-        let sum = crate::report::sweep::merge(&dirs, &out_dir)?;
-        writeln!(out, "merged {} shards", dirs.len())?;
-        print_sweep(&sum, &out_dir, false, out)?;
+    let sum = crate::report::sweep::merge(&dirs, &out_dir)?;
+    writeln!(out, "merged {} shards", dirs.len())?;
+    print_sweep(&sum, &out_dir, false, out)?;
     Ok(())
 }
 
@@ -133,64 +133,64 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
         steps,
         six_dof,
     } = args;
-        if instances == 0 || steps == 0 {
-            bail!("--instances and --steps must be at least 1");
-        }
-        // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
-        let mut backends = Vec::new();
-        match backend {
-            BackendChoice::Auto => {
-                let (b, line) = Backend::select(BackendChoice::Auto)?;
-                writeln!(out, "{line}")?;
-                if b.name() == "gpu" {
-                    backends.push(b);
-                }
-                backends.push(Backend::Cpu);
-            }
-            other => {
-                let (b, line) = Backend::select(other)?;
-                writeln!(out, "{line}")?;
+    if instances == 0 || steps == 0 {
+        bail!("--instances and --steps must be at least 1");
+    }
+    // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
+    let mut backends = Vec::new();
+    match backend {
+        BackendChoice::Auto => {
+            let (b, line) = Backend::select(BackendChoice::Auto)?;
+            writeln!(out, "{line}")?;
+            if b.name() == "gpu" {
                 backends.push(b);
             }
+            backends.push(Backend::Cpu);
         }
-        let d = Design::mcmastercarp();
-        let ar = crate::design::keys::key("caudal_fin.aspect_ratio")?;
-        let jobs: Vec<crate::engine::Job> = (0..instances)
-            .map(|k| {
-                let mut dk = d.clone();
-                ar.set(&mut dk, 3.0 + 9.0 * k as f64 / instances as f64)
-                    .expect("the prototype has a caudal fin");
-                crate::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
-            })
-            .collect();
-        let modes: &[(Mode, &str)] = if six_dof {
-            &[(Mode::Planar, "planar"), (Mode::SixDof, "6-DOF")]
-        } else {
-            &[(Mode::Planar, "planar")]
+        other => {
+            let (b, line) = Backend::select(other)?;
+            writeln!(out, "{line}")?;
+            backends.push(b);
+        }
+    }
+    let d = Design::mcmastercarp();
+    let ar = crate::design::keys::key("caudal_fin.aspect_ratio")?;
+    let jobs: Vec<crate::engine::Job> = (0..instances)
+        .map(|k| {
+            let mut dk = d.clone();
+            ar.set(&mut dk, 3.0 + 9.0 * k as f64 / instances as f64)
+                .expect("the prototype has a caudal fin");
+            crate::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
+        })
+        .collect();
+    let modes: &[(Mode, &str)] = if six_dof {
+        &[(Mode::Planar, "planar"), (Mode::SixDof, "6-DOF")]
+    } else {
+        &[(Mode::Planar, "planar")]
+    };
+    for b in &backends {
+        let label = match b.adapter() {
+            Some(a) => format!("gpu, {a}"),
+            None => format!("cpu, {} threads", rayon::current_num_threads()),
         };
-        for b in &backends {
-            let label = match b.adapter() {
-                Some(a) => format!("gpu, {a}"),
-                None => format!("cpu, {} threads", rayon::current_num_threads()),
+        for &(mode, name) in modes {
+            let dt = 0.002;
+            let cfg = crate::engine::BatchConfig {
+                mode,
+                dt_s: dt,
+                duration_s: steps as f64 * dt,
             };
-            for &(mode, name) in modes {
-                let dt = 0.002;
-                let cfg = crate::engine::BatchConfig {
-                    mode,
-                    dt_s: dt,
-                    duration_s: steps as f64 * dt,
-                };
-                let started = std::time::Instant::now();
-                let outcomes = b.run(&jobs, &cfg, &|_, _| {})?;
-                let wall = started.elapsed().as_secs_f64();
-                let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
-                let rate = instances as f64 * cfg.steps() as f64 / wall;
-                writeln!(
-                    out,
-                    "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
-                    cfg.steps()
-                )?;
-            }
+            let started = std::time::Instant::now();
+            let outcomes = b.run(&jobs, &cfg, &|_, _| {})?;
+            let wall = started.elapsed().as_secs_f64();
+            let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
+            let rate = instances as f64 * cfg.steps() as f64 / wall;
+            writeln!(
+                out,
+                "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
+                cfg.steps()
+            )?;
         }
+    }
     Ok(())
 }

@@ -16,12 +16,12 @@ pub struct InspectArgs {
 /// `caudal inspect`.
 pub fn inspect(args: InspectArgs, out: &mut dyn Write) -> Result<()> {
     let InspectArgs { design, json } = args;
-        let d = load_design(&design)?;
-        if json {
-            writeln!(out, "{}", serde_json::to_string_pretty(&d.inspect())?)?;
-        } else {
-            print_inspection(&d, out)?;
-        }
+    let d = load_design(&design)?;
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&d.inspect())?)?;
+    } else {
+        print_inspection(&d, out)?;
+    }
     Ok(())
 }
 
@@ -74,66 +74,66 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         heading_deg,
         out: out_dir,
     } = args;
-        let d = load_design(&design)?;
-        let mut inputs = d.default_inputs();
-        if let Some(f) = freq_hz {
-            check("freq-hz", f, 0.0, 20.0)?;
-            inputs.tail.freq_hz = f;
-        }
-        if let Some(a) = amp_deg {
-            check("amp-deg", a, 0.0, 80.0)?;
-            inputs.tail.amp_rad = a.to_radians();
-        }
-        if let Some(b) = bias_deg {
-            check("bias-deg", b, -80.0, 80.0)?;
-            inputs.tail.bias_rad = b.to_radians();
-        }
-        d.swimmer()
-            .transmission
-            .check(&inputs.tail, d.tail_length_m())
-            .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
-        check("duration-s", duration_s, 1e-3, 1e5)?;
-        check("dt-s", dt_s, 1e-6, 0.1)?;
-        check("frame-rate-hz", frame_rate_hz, 0.1, 1e4)?;
-        let mut initial = rest_state();
-        initial[crate::model::swimmer::idx::PSI] = heading_deg.to_radians();
-        let cfg = SimConfig {
-            duration_s,
-            dt_s,
-            frame_rate_hz,
-            mode: if planar { Mode::Planar } else { Mode::SixDof },
-            inputs,
-            initial,
-        };
-        let sw = d.swimmer();
-        let started = std::time::Instant::now();
-        let tr = run_simulation(&sw, &cfg);
-        let wall = started.elapsed().as_secs_f64();
-        let summary = summarize(&d, &sw, &cfg, &tr);
-        let name = out_dir
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "run".into());
-        let run = to_run(&d, &sw, &cfg, &tr, &name);
-        let title = format!(
-            "{}: {:.3} Hz, amplitude {:.2}°, bias {:.2}° ({})",
-            d.name,
-            cfg.inputs.tail.freq_hz,
-            cfg.inputs.tail.amp_rad.to_degrees(),
-            cfg.inputs.tail.bias_rad.to_degrees(),
-            summary.mode
-        );
-        let png = crate::report::plot::trajectory_png(&tr, &title)?;
-        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-        files.insert("run.toml", run.meta.to_toml().into_bytes());
-        files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
-        files.insert(
-            "summary.json",
-            (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
-        );
-        files.insert("trajectory.png", png);
-        write_dir_atomically(&out_dir, &files)
-            .with_context(|| format!("writing {}", out_dir.display()))?;
-        print_summary(&summary, &out_dir, wall, out)?;
+    let d = load_design(&design)?;
+    let mut inputs = d.default_inputs();
+    if let Some(f) = freq_hz {
+        check("freq-hz", f, 0.0, 20.0)?;
+        inputs.tail.freq_hz = f;
+    }
+    if let Some(a) = amp_deg {
+        check("amp-deg", a, 0.0, 80.0)?;
+        inputs.tail.amp_rad = a.to_radians();
+    }
+    if let Some(b) = bias_deg {
+        check("bias-deg", b, -80.0, 80.0)?;
+        inputs.tail.bias_rad = b.to_radians();
+    }
+    d.swimmer()
+        .transmission
+        .check(&inputs.tail, d.tail_length_m())
+        .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
+    check("duration-s", duration_s, 1e-3, 1e5)?;
+    check("dt-s", dt_s, 1e-6, 0.1)?;
+    check("frame-rate-hz", frame_rate_hz, 0.1, 1e4)?;
+    let mut initial = rest_state();
+    initial[crate::model::swimmer::idx::PSI] = heading_deg.to_radians();
+    let cfg = SimConfig {
+        duration_s,
+        dt_s,
+        frame_rate_hz,
+        mode: if planar { Mode::Planar } else { Mode::SixDof },
+        inputs,
+        initial,
+    };
+    let sw = d.swimmer();
+    let started = std::time::Instant::now();
+    let tr = run_simulation(&sw, &cfg);
+    let wall = started.elapsed().as_secs_f64();
+    let summary = summarize(&d, &sw, &cfg, &tr);
+    let name = out_dir
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    let run = to_run(&d, &sw, &cfg, &tr, &name);
+    let title = format!(
+        "{}: {:.3} Hz, amplitude {:.2}°, bias {:.2}° ({})",
+        d.name,
+        cfg.inputs.tail.freq_hz,
+        cfg.inputs.tail.amp_rad.to_degrees(),
+        cfg.inputs.tail.bias_rad.to_degrees(),
+        summary.mode
+    );
+    let png = crate::report::plot::trajectory_png(&tr, &title)?;
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    files.insert("run.toml", run.meta.to_toml().into_bytes());
+    files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
+    files.insert(
+        "summary.json",
+        (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
+    );
+    files.insert("trajectory.png", png);
+    write_dir_atomically(&out_dir, &files)
+        .with_context(|| format!("writing {}", out_dir.display()))?;
+    print_summary(&summary, &out_dir, wall, out)?;
     Ok(())
 }

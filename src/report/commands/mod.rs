@@ -8,7 +8,9 @@ mod recorded;
 
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
-pub use recorded::{FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track};
+pub use recorded::{
+    FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,
+};
 
 use crate::design::Design;
 use crate::engine::Backend;
@@ -223,4 +225,3 @@ fn print_summary(
     )?;
     Ok(())
 }
-

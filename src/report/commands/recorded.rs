@@ -32,82 +32,80 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
         camera_y0_m,
         out: out_dir,
     } = args;
-        let settings = crate::track::TrackSettings {
-            camera_y0_m,
-            ..Default::default()
-        };
-        let o = crate::track::track_run(&run, from_frames, &settings)?;
-        let dir =
-            out_dir.unwrap_or_else(|| PathBuf::from(format!("results/track-{}", o.meta.name)));
-        let png = crate::report::figures::tracking_png(&o)?;
-        let report = serde_json::json!({
-            "run": run.display().to_string(),
-            "blobs_from": if o.from_frames { "frames" } else { "markers.csv" },
-            "report": o.tracked.report,
-            "rms_against_recorded": o.against_recorded.as_ref().map(|v| v.iter().cloned().collect::<BTreeMap<String, f64>>()),
-        });
-        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-        files.insert("run.toml", o.meta.to_toml().into_bytes());
-        files.insert("camera.toml", o.camera.to_toml().into_bytes());
-        files.insert(
-            "markers.csv",
-            crate::io::markers::to_csv(&o.blobs).into_bytes(),
-        );
-        files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
-        files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
-        files.insert("tracking.png", png);
-        files.insert(
-            "track.json",
-            (serde_json::to_string_pretty(&report)? + "\n").into_bytes(),
-        );
-        write_dir_atomically(&dir, &files)
-            .with_context(|| format!("writing {}", dir.display()))?;
-        let r = &o.tracked.report;
-        writeln!(
-            out,
-            "tracked {} ({} blobs from {}): {} frames, {} dropped, {} rejected (ambiguous labelling), {} partial, {} without a tank LED",
-            o.meta.name,
-            o.blobs.len(),
-            if o.from_frames {
-                "frames/"
-            } else {
-                "markers.csv"
-            },
-            r.frames,
-            r.dropped,
-            r.rejected,
-            r.partial,
-            r.no_led
-        )?;
-        writeln!(
-            out,
-            "  scale check: marker 2-3 distance / known = {:.4} (5-95 %: {:.4}-{:.4})",
-            r.scale_ratio_2_3, r.scale_ratio_2_3_p5_p95[0], r.scale_ratio_2_3_p5_p95[1]
-        )?;
-        writeln!(
-            out,
-            "  camera i y at the first frame {:.4} m ({})",
-            r.camera_y0_m,
-            if r.camera_y0_given {
-                "from --camera-y0-m"
-            } else {
-                "assumed in [0, LED spacing): pass --camera-y0-m for the absolute position"
-            }
-        )?;
-        if let Some(e) = &o.against_recorded {
-            writeln!(
-                out,
-                "  rms difference from the run's own kinematics.csv (frames measured in full):"
-            )?;
-            for (name, v) in e {
-                writeln!(out, "    {name:<13} {v:.3e}")?;
-            }
+    let settings = crate::track::TrackSettings {
+        camera_y0_m,
+        ..Default::default()
+    };
+    let o = crate::track::track_run(&run, from_frames, &settings)?;
+    let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/track-{}", o.meta.name)));
+    let png = crate::report::figures::tracking_png(&o)?;
+    let report = serde_json::json!({
+        "run": run.display().to_string(),
+        "blobs_from": if o.from_frames { "frames" } else { "markers.csv" },
+        "report": o.tracked.report,
+        "rms_against_recorded": o.against_recorded.as_ref().map(|v| v.iter().cloned().collect::<BTreeMap<String, f64>>()),
+    });
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    files.insert("run.toml", o.meta.to_toml().into_bytes());
+    files.insert("camera.toml", o.camera.to_toml().into_bytes());
+    files.insert(
+        "markers.csv",
+        crate::io::markers::to_csv(&o.blobs).into_bytes(),
+    );
+    files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
+    files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
+    files.insert("tracking.png", png);
+    files.insert(
+        "track.json",
+        (serde_json::to_string_pretty(&report)? + "\n").into_bytes(),
+    );
+    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    let r = &o.tracked.report;
+    writeln!(
+        out,
+        "tracked {} ({} blobs from {}): {} frames, {} dropped, {} rejected (ambiguous labelling), {} partial, {} without a tank LED",
+        o.meta.name,
+        o.blobs.len(),
+        if o.from_frames {
+            "frames/"
+        } else {
+            "markers.csv"
+        },
+        r.frames,
+        r.dropped,
+        r.rejected,
+        r.partial,
+        r.no_led
+    )?;
+    writeln!(
+        out,
+        "  scale check: marker 2-3 distance / known = {:.4} (5-95 %: {:.4}-{:.4})",
+        r.scale_ratio_2_3, r.scale_ratio_2_3_p5_p95[0], r.scale_ratio_2_3_p5_p95[1]
+    )?;
+    writeln!(
+        out,
+        "  camera i y at the first frame {:.4} m ({})",
+        r.camera_y0_m,
+        if r.camera_y0_given {
+            "from --camera-y0-m"
+        } else {
+            "assumed in [0, LED spacing): pass --camera-y0-m for the absolute position"
         }
+    )?;
+    if let Some(e) = &o.against_recorded {
         writeln!(
             out,
-            "  wrote {}/{{run.toml, camera.toml, markers.csv, kinematics.csv, derived.csv, tracking.png, track.json}}",
-            dir.display()
+            "  rms difference from the run's own kinematics.csv (frames measured in full):"
         )?;
+        for (name, v) in e {
+            writeln!(out, "    {name:<13} {v:.3e}")?;
+        }
+    }
+    writeln!(
+        out,
+        "  wrote {}/{{run.toml, camera.toml, markers.csv, kinematics.csv, derived.csv, tracking.png, track.json}}",
+        dir.display()
+    )?;
     Ok(())
 }
 
@@ -153,46 +151,45 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
         test,
         out: out_dir,
     } = args;
-        let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
-        let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
-        let id = crate::ident::volterra::identify_collection(
-            &collection,
-            &input,
-            &output,
-            lags,
-            degree,
-            &train,
-            &test,
-        )?;
-        let dir = out_dir
-            .unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
-        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-        files.insert(
-            "volterra.json",
-            (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
-        );
-        files.insert("volterra.png", crate::report::figures::volterra_png(&id)?);
-        write_dir_atomically(&dir, &files)
-            .with_context(|| format!("writing {}", dir.display()))?;
-        let m = &id.model;
-        writeln!(
-            out,
-            "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
-            m.coefficients.len(),
-            m.samples,
-            m.lambda
-        )?;
-        for (n, v) in &id.nrmse_train {
-            writeln!(out, "  NRMSE train {n:<22} {v:.4}")?;
-        }
-        for (n, v) in &id.nrmse_test {
-            writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
-        }
-        writeln!(
-            out,
-            "  wrote {}/{{volterra.json, volterra.png}}",
-            dir.display()
-        )?;
+    let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
+    let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
+    let id = crate::ident::volterra::identify_collection(
+        &collection,
+        &input,
+        &output,
+        lags,
+        degree,
+        &train,
+        &test,
+    )?;
+    let dir =
+        out_dir.unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    files.insert(
+        "volterra.json",
+        (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
+    );
+    files.insert("volterra.png", crate::report::figures::volterra_png(&id)?);
+    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    let m = &id.model;
+    writeln!(
+        out,
+        "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
+        m.coefficients.len(),
+        m.samples,
+        m.lambda
+    )?;
+    for (n, v) in &id.nrmse_train {
+        writeln!(out, "  NRMSE train {n:<22} {v:.4}")?;
+    }
+    for (n, v) in &id.nrmse_test {
+        writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
+    }
+    writeln!(
+        out,
+        "  wrote {}/{{volterra.json, volterra.png}}",
+        dir.display()
+    )?;
     Ok(())
 }
 
@@ -226,84 +223,82 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         six_dof,
         out: out_dir,
     } = args;
-        use crate::ident::replay::{self, Recording};
-        let d = load_design(&design)?;
-        let drive_k = drive;
-        let drive = drive.name();
-        let r = crate::io::run::Run::load(&run)?;
-        let rec = Recording::from_run(
-            &r,
-            crate::track::savgol::SavGol {
-                window: 7,
-                order: 3,
-            },
-            crate::track::savgol::SavGol {
-                window: 11,
-                order: 3,
-            },
-        )?;
-        let sw = d.swimmer();
-        let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
-        let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
-        let steps = ((rec.period_s / 0.002).ceil() as usize).max(1);
-        let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
-        let e = rp.nrmse(&rec);
-        let dir =
-            out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
-        let png = crate::report::figures::overlay_png(
-            &format!(
-                "{}: recorded and replayed ({} drive, design {})",
-                r.meta.name, drive, d.name
-            ),
-            &rec,
-            &[("simulated", &rp)],
-        )?;
-        let mut meta = r.meta.clone();
-        meta.name = format!("{}-replay", r.meta.name);
-        meta.design = Some(d.name.clone());
-        meta.notes = Some(format!(
-            "replay of {} by caudal {} ({drive} drive)",
-            r.meta.name,
-            env!("CARGO_PKG_VERSION")
-        ));
-        let json = serde_json::json!({
-            "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" },
-            "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
-            "failure": rp.failure,
-        });
-        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-        files.insert("run.toml", meta.to_toml().into_bytes());
-        files.insert(
-            "kinematics.csv",
-            replay::kinematics(&rp, &rec, &sw, &inputs, mode)
-                .to_csv()
-                .into_bytes(),
-        );
-        files.insert("overlay.png", png);
-        files.insert(
-            "replay.json",
-            (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
-        );
-        write_dir_atomically(&dir, &files)
-            .with_context(|| format!("writing {}", dir.display()))?;
-        writeln!(
-            out,
-            "replayed {} with {} ({drive} drive, {}): NRMSE per channel",
-            r.meta.name,
-            d.name,
-            if six_dof { "6-DOF" } else { "planar" }
-        )?;
-        for (c, v) in replay::CHANNELS.iter().zip(e) {
-            writeln!(out, "  {c:<4} {v:.3}")?;
-        }
-        if let Some(f) = &rp.failure {
-            writeln!(out, "  STOPPED EARLY {f}")?;
-        }
-        writeln!(
-            out,
-            "  wrote {}/{{run.toml, kinematics.csv, overlay.png, replay.json}}",
-            dir.display()
-        )?;
+    use crate::ident::replay::{self, Recording};
+    let d = load_design(&design)?;
+    let drive_k = drive;
+    let drive = drive.name();
+    let r = crate::io::run::Run::load(&run)?;
+    let rec = Recording::from_run(
+        &r,
+        crate::track::savgol::SavGol {
+            window: 7,
+            order: 3,
+        },
+        crate::track::savgol::SavGol {
+            window: 11,
+            order: 3,
+        },
+    )?;
+    let sw = d.swimmer();
+    let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
+    let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
+    let steps = ((rec.period_s / 0.002).ceil() as usize).max(1);
+    let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
+    let e = rp.nrmse(&rec);
+    let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
+    let png = crate::report::figures::overlay_png(
+        &format!(
+            "{}: recorded and replayed ({} drive, design {})",
+            r.meta.name, drive, d.name
+        ),
+        &rec,
+        &[("simulated", &rp)],
+    )?;
+    let mut meta = r.meta.clone();
+    meta.name = format!("{}-replay", r.meta.name);
+    meta.design = Some(d.name.clone());
+    meta.notes = Some(format!(
+        "replay of {} by caudal {} ({drive} drive)",
+        r.meta.name,
+        env!("CARGO_PKG_VERSION")
+    ));
+    let json = serde_json::json!({
+        "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" },
+        "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
+        "failure": rp.failure,
+    });
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    files.insert("run.toml", meta.to_toml().into_bytes());
+    files.insert(
+        "kinematics.csv",
+        replay::kinematics(&rp, &rec, &sw, &inputs, mode)
+            .to_csv()
+            .into_bytes(),
+    );
+    files.insert("overlay.png", png);
+    files.insert(
+        "replay.json",
+        (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+    );
+    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    writeln!(
+        out,
+        "replayed {} with {} ({drive} drive, {}): NRMSE per channel",
+        r.meta.name,
+        d.name,
+        if six_dof { "6-DOF" } else { "planar" }
+    )?;
+    for (c, v) in replay::CHANNELS.iter().zip(e) {
+        writeln!(out, "  {c:<4} {v:.3}")?;
+    }
+    if let Some(f) = &rp.failure {
+        writeln!(out, "  STOPPED EARLY {f}")?;
+    }
+    writeln!(
+        out,
+        "  wrote {}/{{run.toml, kinematics.csv, overlay.png, replay.json}}",
+        dir.display()
+    )?;
     Ok(())
 }
 
@@ -350,111 +345,110 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         backend,
         out: out_path,
     } = args;
-        let d = load_design(&design)?;
-        let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
-        eprintln!("output-error stage: {line}");
-        let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
-            collection: &collection,
-            design: &d,
-            train: &train,
-            test: &test,
-            free: &free,
-            max_iter,
-            backend: &fit_backend,
-        })?;
-        let dir = out_path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("."));
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        let stem = out_path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or("fitted".into());
-        // Each file through a temporary name renamed into place.
-        let write = |name: String, bytes: &[u8]| -> Result<()> {
-            let p = dir.join(&name);
-            let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-            std::fs::write(&tmp, bytes)
-                .with_context(|| format!("writing {}", tmp.display()))?;
-            std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
-            Ok(())
-        };
-        let file = out_path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or("fitted.toml".into());
-        write(
-            file,
-            format!(
-                "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
-                collection.display(),
-                o.fitted.to_toml()
-            )
-            .as_bytes(),
+    let d = load_design(&design)?;
+    let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
+    eprintln!("output-error stage: {line}");
+    let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
+        collection: &collection,
+        design: &d,
+        train: &train,
+        test: &test,
+        free: &free,
+        max_iter,
+        backend: &fit_backend,
+    })?;
+    let dir = out_path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = out_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or("fitted".into());
+    // Each file through a temporary name renamed into place.
+    let write = |name: String, bytes: &[u8]| -> Result<()> {
+        let p = dir.join(&name);
+        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+        std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
+        Ok(())
+    };
+    let file = out_path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or("fitted.toml".into());
+    write(
+        file,
+        format!(
+            "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
+            collection.display(),
+            o.fitted.to_toml()
+        )
+        .as_bytes(),
+    )?;
+    write(
+        format!("{stem}.fit.json"),
+        (serde_json::to_string_pretty(&o.json)? + "\n").as_bytes(),
+    )?;
+    if let Some((h, sims)) = &o.overlay {
+        let refs: Vec<(&str, &crate::ident::replay::Replayed)> =
+            sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
+        let png = crate::report::figures::overlay_png(
+            &format!(
+                "held-out {}: recorded, nominal and fitted (fig. 5-16)",
+                h.name
+            ),
+            h,
+            &refs,
         )?;
-        write(
-            format!("{stem}.fit.json"),
-            (serde_json::to_string_pretty(&o.json)? + "\n").as_bytes(),
-        )?;
-        if let Some((h, sims)) = &o.overlay {
-            let refs: Vec<(&str, &crate::ident::replay::Replayed)> =
-                sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
-            let png = crate::report::figures::overlay_png(
-                &format!(
-                    "held-out {}: recorded, nominal and fitted (fig. 5-16)",
-                    h.name
-                ),
-                h,
-                &refs,
-            )?;
-            write(format!("{stem}.heldout.png"), &png)?;
-        }
+        write(format!("{stem}.heldout.png"), &png)?;
+    }
+    writeln!(
+        out,
+        "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
+        d.name,
+        o.runs.0.join(", "),
+        o.qp.equations,
+        o.qp.status,
+        o.output_error.1,
+        o.wall_s
+    )?;
+    for (c, v) in o.free.iter().zip(&o.theta) {
+        let e = &o.qp.free[c.name];
         writeln!(
             out,
-            "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
-            d.name,
-            o.runs.0.join(", "),
-            o.qp.equations,
-            o.qp.status,
-            o.output_error.1,
-            o.wall_s
+            "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
+            c.name,
+            v,
+            e.value,
+            e.std,
+            e.note
+                .as_ref()
+                .map_or(String::new(), |n| format!("  QP: {n}"))
         )?;
-        for (c, v) in o.free.iter().zip(&o.theta) {
-            let e = &o.qp.free[c.name];
-            writeln!(
-                out,
-                "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
-                c.name,
-                v,
-                e.value,
-                e.std,
-                e.note
-                    .as_ref()
-                    .map_or(String::new(), |n| format!("  QP: {n}"))
-            )?;
-        }
+    }
+    writeln!(
+        out,
+        "  held-out NRMSE ({}):   u      v      r      psi    x      y",
+        o.runs.1.join(", ")
+    )?;
+    for (name, m) in &o.heldout {
         writeln!(
             out,
-            "  held-out NRMSE ({}):   u      v      r      psi    x      y",
-            o.runs.1.join(", ")
+            "    {name:<14} {}",
+            crate::ident::replay::CHANNELS
+                .iter()
+                .map(|c| format!("{:>6.3}", m[*c]))
+                .collect::<Vec<_>>()
+                .join(" ")
         )?;
-        for (name, m) in &o.heldout {
-            writeln!(
-                out,
-                "    {name:<14} {}",
-                crate::ident::replay::CHANNELS
-                    .iter()
-                    .map(|c| format!("{:>6.3}", m[*c]))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            )?;
-        }
-        writeln!(
-            out,
-            "  wrote {} and {stem}.fit.json, {stem}.heldout.png beside it",
-            out_path.display()
-        )?;
+    }
+    writeln!(
+        out,
+        "  wrote {} and {stem}.fit.json, {stem}.heldout.png beside it",
+        out_path.display()
+    )?;
     Ok(())
 }
