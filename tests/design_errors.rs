@@ -344,3 +344,56 @@ fn marker_errors() {
         &["markers.body_x_m", "marker 3 at 0"],
     );
 }
+
+/// Every key of the design-key registry reads and writes the value the design file gives, and
+/// a value just past its upper bound is refused by validation, naming the key (an array element
+/// by its place in the file, `added_mass.scale[1]`).
+#[test]
+fn every_registry_key_round_trips_and_is_validated_at_its_bound() {
+    let d = Design::mcmastercarp();
+    let mut tested = 0;
+    for k in caudal::design::keys::KEYS.iter() {
+        let Some(v) = k.get(&d) else {
+            // Only the alternative to a given value may be absent (area_m2 when span_m is given).
+            assert!(
+                k.name.ends_with("area_m2"),
+                "{}: absent in the prototype",
+                k.name
+            );
+            continue;
+        };
+        assert!(k.admits(v), "{} = {v} outside its own bounds", k.name);
+        let mut e = d.clone();
+        k.set(&mut e, v + 1e-9).unwrap();
+        assert_eq!(k.get(&e), Some(v + 1e-9), "{}", k.name);
+        if k.dependent {
+            continue;
+        }
+        let [lo, hi] = k.bounds;
+        let above = hi + 0.01 * (hi - lo).abs().max(1e-9);
+        assert!(!k.admits(above));
+        let mut e = d.clone();
+        k.set(&mut e, above).unwrap();
+        let msg = e.validate(Path::new("t.toml")).unwrap_err().to_string();
+        let file_key = match k.name.rsplit_once('.') {
+            Some((table, axis)) if table == "added_mass.scale" => {
+                let i = ["surge", "sway", "heave", "roll", "pitch", "yaw"]
+                    .iter()
+                    .position(|a| *a == axis)
+                    .unwrap();
+                format!("{table}[{i}]")
+            }
+            _ => k.name.to_string(),
+        };
+        assert!(msg.contains(&file_key), "{}: {msg}", k.name);
+        tested += 1;
+    }
+    assert!(tested > 30, "only {tested} keys tested");
+    // A near miss is suggested.
+    let e = caudal::design::keys::key("caudal_fin.aspect_ration").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("did you mean `caudal_fin.aspect_ratio`"),
+        "{e}"
+    );
+}
