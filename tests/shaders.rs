@@ -25,20 +25,26 @@ fn module(name: &str, src: &str) -> naga::Module {
 #[test]
 fn the_assembled_kernel_validates() {
     module("prelude + shaders/step.wgsl", &wgsl::source());
-    // Every other shader file in shaders/ is compiled the same way.
+    module(
+        "prelude + shaders/step.wgsl + shaders/probe.wgsl",
+        &wgsl::probe_source(),
+    );
+    // No shader file escapes: each one in shaders/ is part of what is validated above.
+    let all = wgsl::probe_source();
     let mut n = 0;
     for e in std::fs::read_dir("shaders").unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "wgsl") {
             let body = std::fs::read_to_string(&p).unwrap();
-            module(
-                &p.display().to_string(),
-                &format!("{}\n{body}", wgsl::prelude()),
+            assert!(
+                all.contains(&body),
+                "{} is not compiled anywhere",
+                p.display()
             );
             n += 1;
         }
     }
-    assert!(n >= 1, "no shaders found");
+    assert_eq!(n, 2, "expected step.wgsl and probe.wgsl");
 }
 
 #[test]

@@ -13,6 +13,12 @@ use wgpu::util::DeviceExt;
 /// The kernel's body, without the prelude [`wgsl::prelude`] adds.
 pub const STEP_WGSL: &str = include_str!("../../../shaders/step.wgsl");
 
+/// The function probe (see [`GpuRunner::probe`]).
+pub const PROBE_WGSL: &str = include_str!("../../../shaders/probe.wgsl");
+
+/// Values the probe writes per instance (`shaders/probe.wgsl` documents their order).
+pub const PROBE_OUT: usize = 64;
+
 /// Steps advanced per dispatch (keeps each submission short, for drivers with watchdogs).
 pub const STEPS_PER_DISPATCH: u64 = 500;
 
@@ -131,47 +137,7 @@ impl GpuRunner {
             .iter()
             .map(|j| Windows::new(steps, cfg.dt_s, j.inputs.tail.freq_hz))
             .collect();
-        // Recorded fin motions and tracking references go into two flat buffers; each
-        // instance's Params points at its part.
-        let mut fin: Vec<f32> = Vec::new();
-        let mut refs: Vec<f32> = Vec::new();
-        let params: Vec<Params> = jobs
-            .iter()
-            .zip(&windows)
-            .map(|(j, w)| {
-                let mut p = Params::lower(
-                    &j.swimmer,
-                    &j.inputs,
-                    w,
-                    j.initial[crate::model::swimmer::idx::PHASE],
-                    cfg.dt_s,
-                );
-                if let crate::model::caudal_fin::Transmission::Recorded(r) = &j.swimmer.transmission
-                {
-                    p.fin_offset = (fin.len() / 2) as u32;
-                    p.fin_len = r.theta.len() as u32;
-                    for (th, h) in r.theta.iter().zip(&r.h) {
-                        fin.push(*th as f32);
-                        fin.push(*h as f32);
-                    }
-                }
-                if let Some(r) = &j.reference {
-                    p.ref_offset = (refs.len() / 3) as u32;
-                    p.ref_len = r.uvr.len() as u32;
-                    p.ref_steps_per_frame = r.steps_per_frame as u32;
-                    for m in &r.uvr {
-                        refs.extend(m.iter().map(|v| *v as f32));
-                    }
-                }
-                p
-            })
-            .collect();
-        if fin.is_empty() {
-            fin.push(0.0);
-        }
-        if refs.is_empty() {
-            refs.push(0.0);
-        }
+        let (params, fin, refs) = lower_jobs(jobs, &windows, cfg.dt_s);
         let states: Vec<GpuState> = jobs
             .iter()
             .map(|j| GpuState::from_state(&j.initial))
@@ -363,6 +329,103 @@ impl GpuRunner {
             .collect())
     }
 
+    /// Evaluates every device function that has a Rust twin at each job's initial state, with
+    /// the job's lowered parameters (`shaders/probe.wgsl` lists them and the output order).
+    /// For tests of the kernel function by function.
+    pub fn probe(&self, jobs: &[Job]) -> Result<Vec<[f32; PROBE_OUT]>, GpuError> {
+        let n = jobs.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let windows: Vec<Windows> = jobs.iter().map(|_| Windows::new(1, 1.0, 0.0)).collect();
+        let (params, fin, _) = lower_jobs(jobs, &windows, 1e-3);
+        let states: Vec<GpuState> = jobs
+            .iter()
+            .map(|j| GpuState::from_state(&j.initial))
+            .collect();
+        let d = &self.device;
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("probe.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(wgsl::probe_source().into()),
+        });
+        let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("probe"),
+            layout: None,
+            module: &module,
+            entry_point: Some("probe"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let init = |label, contents: &[u8], usage| {
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let p_buf = init(
+            "params",
+            bytemuck::cast_slice(&params),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let fin_buf = init(
+            "fin samples",
+            bytemuck::cast_slice(&fin),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let in_buf = init(
+            "probe in",
+            bytemuck::cast_slice(&states),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let out_buf = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("probe out"),
+            size: (n * PROBE_OUT * 4) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("probe"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: p_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: fin_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: in_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: out_buf.as_entire_binding(),
+                },
+            ],
+        });
+        let mut enc = d.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("probe"),
+        });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("probe"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(n.div_ceil(layout::WORKGROUP_SIZE as usize) as u32, 1, 1);
+        }
+        self.queue.submit([enc.finish()]);
+        let flat: Vec<f32> = self.read(&out_buf)?;
+        Ok(flat
+            .chunks_exact(PROBE_OUT)
+            .map(|c| std::array::from_fn(|k| c[k]))
+            .collect())
+    }
+
     fn read<T: bytemuck::Pod>(&self, src: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
         let size = src.size();
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -398,6 +461,52 @@ impl GpuRunner {
         staging.unmap();
         Ok(out)
     }
+}
+
+/// Lowers the jobs to their parameter blocks, with the recorded fin motions and tracking
+/// references in two flat buffers that each instance's `Params` points into.
+fn lower_jobs(jobs: &[Job], windows: &[Windows], dt_s: f64) -> (Vec<Params>, Vec<f32>, Vec<f32>) {
+    // Recorded fin motions and tracking references go into two flat buffers; each
+    // instance's Params points at its part.
+    let mut fin: Vec<f32> = Vec::new();
+    let mut refs: Vec<f32> = Vec::new();
+    let params: Vec<Params> = jobs
+        .iter()
+        .zip(windows)
+        .map(|(j, w)| {
+            let mut p = Params::lower(
+                &j.swimmer,
+                &j.inputs,
+                w,
+                j.initial[crate::model::swimmer::idx::PHASE],
+                dt_s,
+            );
+            if let crate::model::caudal_fin::Transmission::Recorded(r) = &j.swimmer.transmission {
+                p.fin_offset = (fin.len() / 2) as u32;
+                p.fin_len = r.theta.len() as u32;
+                for (th, h) in r.theta.iter().zip(&r.h) {
+                    fin.push(*th as f32);
+                    fin.push(*h as f32);
+                }
+            }
+            if let Some(r) = &j.reference {
+                p.ref_offset = (refs.len() / 3) as u32;
+                p.ref_len = r.uvr.len() as u32;
+                p.ref_steps_per_frame = r.steps_per_frame as u32;
+                for m in &r.uvr {
+                    refs.extend(m.iter().map(|v| *v as f32));
+                }
+            }
+            p
+        })
+        .collect();
+    if fin.is_empty() {
+        fin.push(0.0);
+    }
+    if refs.is_empty() {
+        refs.push(0.0);
+    }
+    (params, fin, refs)
 }
 
 use bytemuck::Zeroable as _;

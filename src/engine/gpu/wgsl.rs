@@ -30,3 +30,9 @@ pub fn prelude() -> String {
 pub fn source() -> String {
     format!("{}\n{}", prelude(), super::STEP_WGSL)
 }
+
+/// The kernel with the function probe (`shaders/probe.wgsl`) after it, for the
+/// function-by-function tests ([`super::GpuRunner::probe`]).
+pub fn probe_source() -> String {
+    format!("{}\n{}", source(), super::PROBE_WGSL)
+}

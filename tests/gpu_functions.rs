@@ -1,0 +1,354 @@
+//! The WGSL kernel function by function against its Rust twins: at 500 random designs, tail
+//! gains, commands and states (a fifth of them driven by a recorded fin motion, so the kernel's
+//! Catmull-Rom spline is compared with `caudal_fin.rs`'s), every device function's outputs
+//! from `shaders/probe.wgsl` against the f64 function it mirrors:
+//!
+//! | WGSL | Rust |
+//! |---|---|
+//! | `fin_motion` (linear and recorded, with `recorded`) | `Transmission::motion` |
+//! | `caudal_load` | `CaudalFin::load` |
+//! | `pectoral_load` | `PectoralFins::load` |
+//! | `drag_planar`, `drag_vertical` | `BodyDrag::load_planar`, `BodyDrag::load` rows 2, 4 |
+//! | `coriolis` | `MassProperties::coriolis` |
+//! | `kirchhoff` | `AddedMass::kirchhoff` |
+//! | `derivative` (6-DOF and planar; frames and hydrostatics inline) | `Swimmer::derivative` |
+//!
+//! ## Tolerance
+//!
+//! The planar derivative is compared on planar states (heave, roll, pitch and their rates
+//! zero), half of the instances; everything else on all.
+//!
+//! Each function is a short chain (at most a 16-station sum, one atan2, a 6x6 product) of f32
+//! operations on inputs and constants rounded once to f32 (ε = 6e-8), so its error is a few
+//! hundred ε of the largest output of that function, plus what WGSL's transcendental functions
+//! give (implementation-defined; a few ulp on lavapipe). The derivative multiplies the loads by
+//! the inverse apparent mass matrix, whose condition number (about 50 for these designs) scales
+//! that. Allowed: 1e-4 of the function's largest |output| for the loads and motion, 1e-3 for the
+//! derivative, relative to the largest |output| of the same unit from the same function (forces
+//! and moments, positions and angles apart), plus a small absolute floor in that unit (for
+//! angles 1e-6 rad: an angle of attack is a difference of two angles of ~0.3 rad, each good to
+//! a few ulp of f32's sin, cos and atan2). The phase rate 2πf must agree to 1e-6. The test prints
+//! the worst ratio to the allowance per group.
+//!
+//! Under `CI=true` a missing adapter fails the test; elsewhere it says loudly that it did not
+//! run.
+
+use caudal::design::Design;
+use caudal::design::keys::key;
+use caudal::engine::Job;
+use caudal::engine::gpu::{GpuRunner, PROBE_OUT};
+use caudal::model::caudal_fin::{RecordedFin, Transmission};
+use caudal::model::swimmer::{Mode, STATE_LEN, idx};
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+fn runner() -> Option<GpuRunner> {
+    match GpuRunner::new() {
+        Ok(r) => Some(r),
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => {
+            panic!("CI=true and no GPU adapter: {e} (CI installs mesa-vulkan-drivers for lavapipe)")
+        }
+        Err(e) => {
+            eprintln!("\n*** GPU function test NOT RUN: {e} ***\n");
+            None
+        }
+    }
+}
+
+/// Random designs (through the key registry), commands and states.
+fn jobs(n: usize, seed: u64) -> Vec<Job> {
+    let base = Design::mcmastercarp();
+    let mut rng = Rng(seed);
+    let ranges = [
+        ("caudal_fin.aspect_ratio", 3.0, 10.0),
+        ("caudal_fin.sweep_le_deg", 0.0, 50.0),
+        ("caudal_fin.taper", 0.1, 0.8),
+        ("caudal_fin.oswald", 0.6, 1.0),
+        ("caudal_fin.cd0", 0.0, 0.05),
+        ("tail.freq_hz", 0.4, 2.0),
+        ("tail.amp_deg", 5.0, 30.0),
+        ("tail.bias_deg", -10.0, 10.0),
+        ("tail.pitch_heave_ratio", 1.0, 3.0),
+        ("tail.pitch_phase_deg", 60.0, 120.0),
+        ("drag.lateral_scale", 0.5, 2.0),
+        ("drag.axial_scale", 0.5, 2.0),
+        ("added_mass.scale.sway", 0.5, 1.5),
+        ("added_mass.scale.yaw", 0.5, 1.5),
+        ("pectoral_fins.collective_deg", -10.0, 10.0),
+        ("pectoral_fins.differential_deg", -10.0, 10.0),
+        ("pectoral_fins.cd0", 0.0, 0.05),
+    ];
+    (0..n)
+        .map(|i| {
+            let mut d = base.clone();
+            for (k, lo, hi) in ranges {
+                key(k).unwrap().set(&mut d, rng.range(lo, hi)).unwrap();
+            }
+            if i % 7 == 3 {
+                d.pectoral_fins = None;
+            }
+            d.validate(std::path::Path::new("random")).unwrap();
+            let mut sw = d.swimmer();
+            let mut s = [0.0; STATE_LEN];
+            s[idx::PHI] = rng.range(-0.5, 0.5);
+            s[idx::THETA] = rng.range(-0.5, 0.5);
+            s[idx::PSI] = rng.range(-3.0, 3.0);
+            s[idx::U] = rng.range(0.02, 0.3);
+            s[idx::V] = rng.range(-0.1, 0.1);
+            s[idx::W] = rng.range(-0.05, 0.05);
+            s[idx::P] = rng.range(-0.5, 0.5);
+            s[idx::Q] = rng.range(-0.5, 0.5);
+            s[idx::R] = rng.range(-0.5, 0.5);
+            s[idx::PHASE] = rng.range(0.0, std::f64::consts::TAU);
+            if i % 2 == 1 {
+                // A planar state: heave, roll and pitch held at zero, as planar runs keep them
+                // (the planar equations drop the products of held velocities).
+                for k in [idx::Z, idx::PHI, idx::THETA, idx::W, idx::P, idx::Q] {
+                    s[k] = 0.0;
+                }
+            }
+            if i % 5 == 0 {
+                // A recorded fin motion: smooth random samples; the phase is the time.
+                let period = 1.0 / 30.0;
+                let (a, b, c) = (rng.range(0.1, 0.4), rng.range(0.005, 0.03), rng.next());
+                let k = 60;
+                sw.transmission = Transmission::Recorded(Box::new(RecordedFin {
+                    period_s: period,
+                    theta_tp: vec![0.0; k],
+                    theta: (0..k).map(|j| a * (0.4 * j as f64 + c).sin()).collect(),
+                    h: (0..k)
+                        .map(|j| b * (0.4 * j as f64 + c + 1.5).cos())
+                        .collect(),
+                }));
+                s[idx::PHASE] = rng.range(0.0, (k - 1) as f64 * period);
+            }
+            Job::new(sw, d.default_inputs(), s)
+        })
+        .collect()
+}
+
+/// The Rust twin of each probe slot, in `shaders/probe.wgsl`'s order.
+fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
+    let sw = &j.swimmer;
+    let s = &j.initial;
+    let v = [s[idx::U], s[idx::V], s[idx::W]];
+    let w = [s[idx::P], s[idx::Q], s[idx::R]];
+    let mut o = [f64::NAN; PROBE_OUT];
+    let m = sw.transmission.motion(&j.inputs.tail, s[idx::PHASE]);
+    o[0..4].copy_from_slice(&[m.theta_tp, m.h, m.h_dot, m.theta]);
+    let f = sw.caudal_fin.load(v[0], v[1], w[2], &m);
+    o[4..8].copy_from_slice(&[f.fx, f.fy, f.n, f.alpha]);
+    let pl = sw
+        .pectoral_fins
+        .as_ref()
+        .map_or([0.0; 6], |p| p.load(v, w, &j.inputs.pectoral));
+    o[8..14].copy_from_slice(&pl);
+    o[14..17].copy_from_slice(&sw.body_drag.load_planar(v[0], v[1], w[2]));
+    let full = sw.body_drag.load(v, w);
+    o[17..19].copy_from_slice(&[full[2], full[4]]);
+    o[19..25].copy_from_slice(&sw.mass.coriolis(v, w));
+    o[25..31].copy_from_slice(&sw.added_mass.kirchhoff(v, w));
+    o[31..44].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::SixDof).unwrap());
+    o[44] = 0.0;
+    o[45..58].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
+    o[58] = 0.0;
+    o
+}
+
+/// The largest |θ_TP|, |h|, |ḣ|, |θ| of the fin motion over a cycle around the probed phase
+/// (for a recorded motion, over ±4 samples around the probed time).
+fn motion_amplitudes(j: &Job) -> [f64; 4] {
+    let ph = j.initial[idx::PHASE];
+    let phases: Vec<f64> = match &j.swimmer.transmission {
+        Transmission::Recorded(r) => (-4..=4)
+            .map(|k| (ph + k as f64 * r.period_s).max(0.0))
+            .collect(),
+        _ => (0..8)
+            .map(|k| ph + k as f64 * std::f64::consts::FRAC_PI_4)
+            .collect(),
+    };
+    let mut out = [0.0f64; 4];
+    for p in phases {
+        let m = j.swimmer.transmission.motion(&j.inputs.tail, p);
+        for (o, v) in out.iter_mut().zip([m.theta_tp, m.h, m.h_dot, m.theta]) {
+            *o = o.max(v.abs());
+        }
+    }
+    out
+}
+
+/// dF/dα·δα of the caudal and pectoral fins for δα = 2e-6 rad: an angle of attack is the
+/// difference of two angles of order 0.3 rad (the fin's pitch and the flow's direction), each
+/// good to a few ulp of f32's sin, cos and atan2, so where α itself is small its relative error
+/// and so the lift's is large although the absolute error is not.
+fn angle_floors(j: &Job) -> (f64, f64) {
+    const DALPHA: f64 = 2e-6;
+    let sw = &j.swimmer;
+    let s = &j.initial;
+    let m = sw.transmission.motion(&j.inputs.tail, s[idx::PHASE]);
+    let cf = &sw.caudal_fin;
+    let vx = s[idx::U] - s[idx::R] * m.h;
+    let vy = s[idx::V] + s[idx::R] * cf.x_m + m.h_dot;
+    let caudal = cf.half_rho_s * (vx * vx + vy * vy) * cf.lift_slope_per_rad * DALPHA;
+    let pectoral = sw.pectoral_fins.as_ref().map_or(0.0, |p| {
+        let uk = s[idx::U].abs() + s[idx::R].abs() * p.y_m;
+        let wk = s[idx::W].abs() + s[idx::P].abs() * p.y_m + s[idx::Q].abs() * p.x_m.abs();
+        2.0 * p.half_rho_s_each * (uk * uk + wk * wk) * p.lift_slope_per_rad * DALPHA
+    });
+    (caudal, pectoral)
+}
+
+#[test]
+fn every_device_function_matches_its_rust_twin() {
+    let Some(gpu) = runner() else { return };
+    let jobs = jobs(500, 0x5eed_f00d);
+    let got = gpu.probe(&jobs).unwrap();
+    assert_eq!(got.len(), jobs.len());
+    // Each function's outputs in groups of one unit: (name, slots, relative allowance on the
+    // group's largest |value|, absolute floor in the group's unit).
+    let d6 = |k: usize| 31 + k;
+    let dp = |k: usize| 45 + k;
+    let functions: Vec<(&str, Vec<usize>, f64, f64)> = vec![
+        ("fin_motion: pitch angles [rad]", vec![0, 3], 1e-4, 1e-6),
+        ("fin_motion: heave [m]", vec![1], 1e-4, 1e-9),
+        ("fin_motion: heave rate [m/s]", vec![2], 1e-4, 1e-9),
+        ("caudal_load: force [N]", vec![4, 5], 1e-4, 1e-9),
+        ("caudal_load: moment [N m]", vec![6], 1e-4, 1e-10),
+        ("caudal_load: alpha [rad]", vec![7], 1e-4, 1e-5),
+        ("pectoral_load: force", vec![8, 9, 10], 1e-4, 1e-9),
+        ("pectoral_load: moment", vec![11, 12, 13], 1e-4, 1e-10),
+        ("drag_planar: force", vec![14, 15], 1e-4, 1e-9),
+        ("drag_planar: moment", vec![16], 1e-4, 1e-10),
+        ("drag_vertical: force", vec![17], 1e-4, 1e-9),
+        ("drag_vertical: moment", vec![18], 1e-4, 1e-10),
+        ("coriolis: force", vec![19, 20, 21], 1e-4, 1e-9),
+        ("coriolis: moment", vec![22, 23, 24], 1e-4, 1e-10),
+        ("kirchhoff: force", vec![25, 26, 27], 1e-4, 1e-9),
+        ("kirchhoff: moment", vec![28, 29, 30], 1e-4, 1e-10),
+        (
+            "derivative 6-DOF: position rate",
+            vec![d6(0), d6(1), d6(2)],
+            1e-4,
+            1e-9,
+        ),
+        (
+            "derivative 6-DOF: angle rate",
+            vec![d6(3), d6(4), d6(5)],
+            1e-4,
+            1e-7,
+        ),
+        (
+            "derivative 6-DOF: acceleration",
+            vec![d6(6), d6(7), d6(8)],
+            1e-3,
+            1e-7,
+        ),
+        (
+            "derivative 6-DOF: angular acc.",
+            vec![d6(9), d6(10), d6(11)],
+            1e-3,
+            1e-6,
+        ),
+        ("derivative 6-DOF: phase rate", vec![d6(12)], 1e-6, 0.0),
+        ("derivative 6-DOF: gimbal flag", vec![44], 0.0, 0.0),
+        (
+            "derivative planar: position rate",
+            vec![dp(0), dp(1), dp(2)],
+            1e-4,
+            1e-9,
+        ),
+        (
+            "derivative planar: angle rate",
+            vec![dp(3), dp(4), dp(5)],
+            1e-4,
+            1e-7,
+        ),
+        (
+            "derivative planar: acceleration",
+            vec![dp(6), dp(7), dp(8)],
+            1e-3,
+            1e-7,
+        ),
+        (
+            "derivative planar: angular acc.",
+            vec![dp(9), dp(10), dp(11)],
+            1e-3,
+            1e-6,
+        ),
+        ("derivative planar: phase rate", vec![dp(12)], 1e-6, 0.0),
+        ("derivative planar: gimbal flag", vec![58], 0.0, 0.0),
+    ];
+    assert_eq!(
+        functions.iter().map(|f| f.1.len()).sum::<usize>(),
+        59,
+        "every probe slot is compared"
+    );
+    let mut worst = vec![0.0f64; functions.len()];
+    let mut recorded = 0;
+    for (i, (j, g)) in jobs.iter().zip(&got).enumerate() {
+        let c = cpu_probe(j);
+        let is_recorded = matches!(j.swimmer.transmission, Transmission::Recorded(_));
+        recorded += usize::from(is_recorded);
+        let planar_state = i % 2 == 1;
+        let (cf_force, pf_force) = angle_floors(j);
+        let amp = motion_amplitudes(j);
+        for (fi, (name, slots, rel, floor)) in functions.iter().enumerate() {
+            // A load that is linear in an angle of attack carries that angle's f32 error.
+            let floor = floor
+                + match *name {
+                    "caudal_load: force [N]" => cf_force,
+                    "caudal_load: moment [N m]" => cf_force * j.swimmer.caudal_fin.x_m.abs(),
+                    "pectoral_load: force" => pf_force,
+                    "pectoral_load: moment" => pf_force * 0.2,
+                    _ => 0.0,
+                };
+            // The planar derivative is defined on planar states only.
+            if name.contains("planar:") && !planar_state {
+                continue;
+            }
+            // The fin motion oscillates: its f32 phase error scales with the amplitude, not
+            // with the value at this instant (a heave rate near its zero crossing).
+            let scale = if name.starts_with("fin_motion") {
+                slots.iter().map(|&k| amp[k]).fold(0.0, f64::max)
+            } else {
+                slots.iter().map(|&k| c[k].abs()).fold(0.0, f64::max)
+            };
+            let allow = rel * scale + floor;
+            for &k in slots {
+                // The kernel does not carry the recorded tail plate angle (loads never use it).
+                if k == 0 && is_recorded {
+                    continue;
+                }
+                let e = (g[k] as f64 - c[k]).abs();
+                assert!(
+                    e <= allow,
+                    "instance {i}: {name} slot {k} GPU {} vs CPU {} (allowed {allow:e})",
+                    g[k],
+                    c[k]
+                );
+                if allow > 0.0 {
+                    worst[fi] = worst[fi].max(e / allow);
+                }
+            }
+        }
+    }
+    assert!(recorded >= 50, "only {recorded} recorded-fin instances");
+    eprintln!(
+        "GPU functions on {}: worst error / allowance",
+        gpu.adapter_name()
+    );
+    for ((name, ..), w) in functions.iter().zip(&worst) {
+        eprintln!("  {name:<34} {w:.3}");
+    }
+}
