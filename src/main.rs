@@ -7,7 +7,13 @@ use std::io::Write;
 
 /// Design, simulate and identify compliant thunniform swimmers (Wahab 2008).
 #[derive(Parser)]
-#[command(name = "caudal", version, about)]
+#[command(
+    name = "caudal",
+    version,
+    about,
+    after_help = "Exit codes: 0 success; 2 usage or input error; 3 the simulation or replay diverged; \
+                  4 the solver failed; 5 an output path is in the way or writing failed."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -78,9 +84,15 @@ fn main() {
             std::process::exit(0);
         }
         let _ = writeln!(std::io::stderr(), "error: {e}");
+        // A cause whose text the message above already shows is not repeated.
+        let mut shown = e.to_string();
         for cause in e.chain().skip(1) {
-            let _ = writeln!(std::io::stderr(), "  caused by: {cause}");
+            let c = cause.to_string();
+            if !shown.contains(&c) {
+                let _ = writeln!(std::io::stderr(), "  caused by: {c}");
+                shown.push_str(&c);
+            }
         }
-        std::process::exit(2);
+        std::process::exit(caudal::report::exit::code(&e));
     }
 }

@@ -397,3 +397,21 @@ fn every_registry_key_round_trips_and_is_validated_at_its_bound() {
         "{e}"
     );
 }
+
+/// A mistyped key is named with its line and the nearest real key, in a fin table (where the
+/// planform is flattened) and in any other table.
+#[test]
+fn a_typo_key_is_named_with_a_suggestion() {
+    expect(
+        &replaced("aspect_ratio = 7.2", "aspect_ratoi = 7.2"),
+        &[
+            "unknown key `caudal_fin.aspect_ratoi`",
+            "did you mean `aspect_ratio`?",
+            "line ",
+        ],
+    );
+    expect(
+        &replaced("slices = 400", "slicess = 400"),
+        &["unknown field `slicess`", "did you mean `slices`?"],
+    );
+}

@@ -68,6 +68,56 @@ pub enum DesignError {
     },
 }
 
+/// The keys of a fin table's planform (flattened into `[caudal_fin]` and `[pectoral_fins]`).
+const FIN_KEYS: [&str; 10] = [
+    "naca",
+    "span_m",
+    "area_m2",
+    "aspect_ratio",
+    "taper",
+    "sweep_le_deg",
+    "oswald",
+    "section_lift_slope_per_rad",
+    "lift_slope_scale",
+    "cd0",
+];
+
+/// The fin tables and their own keys beside the planform's.
+const FIN_TABLES: &[(&str, &[&str])] = &[
+    ("caudal_fin", &["hc_x_m"]),
+    (
+        "pectoral_fins",
+        &["hc_m", "plate_cd", "collective_deg", "differential_deg"],
+    ),
+];
+
+/// " (did you mean `x`?)" for the nearest of `known`, if one is near.
+fn did_you_mean(given: &str, known: &[&str]) -> String {
+    known
+        .iter()
+        .map(|k| (keys::edit_distance(k, given), *k))
+        .filter(|(d, k)| *d <= 2.max(k.len() / 4))
+        .min()
+        .map_or(String::new(), |(_, k)| format!(" (did you mean `{k}`?)"))
+}
+
+/// The 1-based line of `key = ...` in table `[table]` of `text`, if found.
+fn line_of(text: &str, table: &str, key: &str) -> Option<usize> {
+    let mut inside = false;
+    for (i, l) in text.lines().enumerate() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            inside = t == format!("[{table}]");
+        } else if inside
+            && t.strip_prefix(key)
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
 /// Fluid properties.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -389,9 +439,42 @@ impl Design {
     /// Parses design text into the schema without validating it or reading the files it
     /// names.
     pub fn parse_unresolved(text: &str, origin: &Path) -> Result<Self, DesignError> {
-        let d: Design = toml::from_str(text).map_err(|e| DesignError::Syntax {
+        let syntax = |message: String| DesignError::Syntax {
             path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message,
+        };
+        // The fin tables flatten a shared planform, where serde cannot refuse unknown keys:
+        // they are checked here first, so a typo is named rather than reported as a missing
+        // key.
+        if let Ok(table) = text.parse::<toml::Table>() {
+            for (name, extra) in FIN_TABLES {
+                let Some(toml::Value::Table(t)) = table.get(*name) else {
+                    continue;
+                };
+                for k in t.keys() {
+                    if !FIN_KEYS.contains(&k.as_str()) && !extra.contains(&k.as_str()) {
+                        let known: Vec<&str> =
+                            FIN_KEYS.iter().chain(extra.iter()).copied().collect();
+                        return Err(syntax(format!(
+                            "{}unknown key `{name}.{k}`{}; the keys of [{name}] are {}",
+                            line_of(text, name, k).map_or(String::new(), |l| format!("line {l}: ")),
+                            did_you_mean(k, &known),
+                            known.join(", ")
+                        )));
+                    }
+                }
+            }
+        }
+        let d: Design = toml::from_str(text).map_err(|e| {
+            let mut m = e.to_string().trim_end().to_string();
+            // serde's "unknown field `x`, expected one of `a`, `b`": add the nearest.
+            if let Some(rest) = m.split("unknown field `").nth(1)
+                && let Some((field, tail)) = rest.split_once('`')
+            {
+                let known: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
+                m.push_str(&did_you_mean(field, &known));
+            }
+            syntax(m)
         })?;
         Ok(d)
     }

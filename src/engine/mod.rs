@@ -122,7 +122,8 @@ pub enum Backend {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendChoice {
-    /// A GPU adapter if one opens (a software Vulkan driver included), else the CPU.
+    /// A GPU adapter if one opens that is a real device, else the CPU (a software renderer
+    /// such as lavapipe is slower than the CPU runner: `gpu` still uses one).
     #[default]
     Auto,
     /// A GPU adapter, or an error.
@@ -155,9 +156,9 @@ pub enum BackendError {
 }
 
 impl Backend {
-    /// Selects a backend: `cpu`, `gpu` (an error if no adapter opens), or `auto` (a GPU
-    /// adapter when there is one, a software Vulkan driver included, else the CPU). Returns it
-    /// with a line that says what was chosen and, for `auto` without an adapter, why.
+    /// Selects a backend: `cpu`, `gpu` (any adapter, a software Vulkan driver included; an
+    /// error if none opens), or `auto` (a real GPU when there is one, else the CPU). Returns it
+    /// with a line that says what was chosen and, for `auto` on the CPU, why.
     pub fn select(choice: BackendChoice) -> Result<(Self, String), BackendError> {
         let cpu_line = || format!("backend cpu ({} threads)", rayon::current_num_threads());
         match choice {
@@ -168,6 +169,14 @@ impl Backend {
                 Ok((Backend::Gpu(Box::new(g)), line))
             }
             BackendChoice::Auto => match gpu::GpuRunner::new() {
+                Ok(g) if g.is_software() => Ok((
+                    Backend::Cpu,
+                    format!(
+                        "backend auto: cpu ({} threads); the only GPU adapter, {}, is a software renderer, slower than the CPU runner (--backend gpu uses it anyway)",
+                        rayon::current_num_threads(),
+                        g.adapter_name()
+                    ),
+                )),
                 Ok(g) => {
                     let line = format!("backend auto: gpu on {}", g.adapter_name());
                     Ok((Backend::Gpu(Box::new(g)), line))

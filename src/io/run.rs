@@ -540,7 +540,11 @@ impl Run {
 
     /// Writes the run to `dir` atomically (a temporary sibling renamed into place), with any
     /// `extra_files` (name, bytes) beside it.
-    pub fn save(&self, dir: &Path, extra_files: &[(&str, Vec<u8>)]) -> Result<(), RunError> {
+    pub fn save(
+        &self,
+        dir: &Path,
+        extra_files: &[(&str, Vec<u8>)],
+    ) -> Result<(), crate::io::output::OutputError> {
         let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
         files.insert("run.toml", self.meta.to_toml().into_bytes());
         files.insert("kinematics.csv", self.kinematics.to_csv().into_bytes());

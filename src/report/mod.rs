@@ -2,6 +2,7 @@
 //! assemble each command's output directory.
 
 pub mod commands;
+pub mod exit;
 pub mod figures;
 pub mod plot;
 pub mod sweep;
@@ -18,5 +19,5 @@ pub enum ReportError {
     Plot(#[from] plot::PlotError),
     /// Writing the output.
     #[error(transparent)]
-    Write(#[from] crate::io::run::RunError),
+    Write(#[from] crate::io::output::OutputError),
 }

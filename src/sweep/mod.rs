@@ -68,9 +68,6 @@ pub enum SweepError {
     /// Shards that do not fit together.
     #[error("merge: {0}")]
     Merge(String),
-    /// Writing results.
-    #[error(transparent)]
-    Write(#[from] crate::io::run::RunError),
     /// The backend failed while running the batch.
     #[error(transparent)]
     Backend(#[from] crate::engine::BackendError),

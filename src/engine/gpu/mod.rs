@@ -56,8 +56,13 @@ impl GpuRunner {
     /// Opens the first adapter wgpu offers (`WGPU_BACKEND` selects backends; a software
     /// Vulkan driver such as lavapipe counts).
     pub fn new() -> Result<Self, GpuError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
+        // The primary backends (Vulkan, Metal, DX12) unless WGPU_BACKEND says otherwise: the GL
+        // backend finds no compute-capable GPU that Vulkan would not, and probing it prints
+        // "XDG_RUNTIME_DIR is invalid or not set" from the windowing libraries on a headless
+        // machine.
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::PRIMARY;
+        let instance = wgpu::Instance::new(desc.with_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -96,6 +101,12 @@ impl GpuRunner {
             info: adapter.get_info(),
             limits,
         })
+    }
+
+    /// Whether the adapter is a software renderer on the CPU (lavapipe, llvmpipe, WARP):
+    /// correct, and slower than the CPU runner.
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
     }
 
     /// "name (backend, device type)".

@@ -9,8 +9,8 @@ use crate::engine::BackendChoice;
 pub struct SweepArgs {
     /// Sweep file (TOML). Default: the built-in designs/sweep-ar-sweep.toml.
     sweep: Option<PathBuf>,
-    /// auto (a GPU adapter if one opens, a software Vulkan driver included, else the CPU),
-    /// gpu or cpu.
+    /// auto (a real GPU if one opens, else the CPU, saying why), gpu (any adapter, a software
+    /// Vulkan driver included) or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
     /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
@@ -42,16 +42,31 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             sw.len()
         );
     }
-    let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
-    eprintln!("{line}");
     let which: Vec<usize> = match shard {
         Some((i, n)) => sw.shard(i, n),
         None => (0..sw.len()).collect(),
+    };
+    // A shard writes the trajectories of its own instances only; merge joins them.
+    let trajectories: Vec<usize> = match shard {
+        Some((i, n)) => {
+            let (mine, others): (Vec<usize>, Vec<usize>) =
+                trajectories.into_iter().partition(|k| k % n == i);
+            if !others.is_empty() {
+                eprintln!(
+                    "note: --trajectories {others:?} belong to other shards than {i}/{n}; their shards write them"
+                );
+            }
+            mine
+        }
+        None => trajectories,
     };
     let dir = out_dir.unwrap_or_else(|| match shard {
         Some((i, n)) => PathBuf::from(format!("results/{}-shard-{i}-of-{n}", sw.spec.name)),
         None => PathBuf::from(format!("results/{}", sw.spec.name)),
     });
+    check_dir(&dir)?;
+    let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
+    eprintln!("{line}");
     let unit = if backend.name() == "gpu" {
         "steps"
     } else {
@@ -102,6 +117,7 @@ pub struct MergeArgs {
 /// `caudal merge`.
 pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
     let MergeArgs { dirs, out: out_dir } = args;
+    check_dir(&out_dir)?;
     let sum = crate::report::sweep::merge(&dirs, &out_dir)?;
     writeln!(out, "merged {} shards", dirs.len())?;
     print_sweep(&sum, &out_dir, false, out)?;

@@ -31,31 +31,32 @@ pub struct SimulateArgs {
     /// Design file (TOML). Default: the built-in McMasterCarp.
     design: Option<PathBuf>,
     /// Tail beat frequency (Hz). Default: the design's [tail] freq_hz.
-    #[arg(long)]
+    #[arg(long, value_parser = finite(0.0, 20.0))]
     freq_hz: Option<f64>,
     /// Tail plate amplitude (deg). Default: the design's [tail] amp_deg.
-    #[arg(long)]
+    #[arg(long, value_parser = finite(0.0, 80.0))]
     amp_deg: Option<f64>,
     /// Tail plate bias (deg). Positive bends the tail towards port (−b y), so the swimmer
     /// turns to port (negative yaw rate). Default: the design's [tail] bias_deg.
-    #[arg(long)]
+    #[arg(long, value_parser = finite(-80.0, 80.0))]
     bias_deg: Option<f64>,
     /// Simulated time (s).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = finite(1e-3, 1e5))]
     duration_s: f64,
-    /// RK4 step (s); rounded down so whole steps span a frame.
-    #[arg(long, default_value_t = 0.002)]
-    dt_s: f64,
+    /// RK4 step (s, default 0.002); rounded down so whole steps span a frame (and said so when
+    /// a given step is changed).
+    #[arg(long, value_parser = finite(1e-6, 0.1))]
+    dt_s: Option<f64>,
     /// Output frame rate (Hz).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = finite(0.1, 1e4))]
     frame_rate_hz: f64,
     /// Hold heave, roll and pitch (surge, sway and yaw only), as in the thesis' tank.
     #[arg(long)]
     planar: bool,
     /// Initial heading (deg from i x).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite(-360.0, 360.0))]
     heading_deg: f64,
-    /// Output run directory (replaced atomically).
+    /// Output run directory: new, empty, or one caudal wrote (replaced atomically).
     #[arg(long)]
     out: PathBuf,
 }
@@ -74,27 +75,24 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         heading_deg,
         out: out_dir,
     } = args;
+    check_dir(&out_dir)?;
+    let given_dt = dt_s.is_some();
+    let dt_s = dt_s.unwrap_or(0.002);
     let d = load_design(&design)?;
     let mut inputs = d.default_inputs();
     if let Some(f) = freq_hz {
-        check("freq-hz", f, 0.0, 20.0)?;
         inputs.tail.freq_hz = f;
     }
     if let Some(a) = amp_deg {
-        check("amp-deg", a, 0.0, 80.0)?;
         inputs.tail.amp_rad = a.to_radians();
     }
     if let Some(b) = bias_deg {
-        check("bias-deg", b, -80.0, 80.0)?;
         inputs.tail.bias_rad = b.to_radians();
     }
     d.swimmer()
         .transmission
         .check(&inputs.tail, d.tail_length_m())
         .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
-    check("duration-s", duration_s, 1e-3, 1e5)?;
-    check("dt-s", dt_s, 1e-6, 0.1)?;
-    check("frame-rate-hz", frame_rate_hz, 0.1, 1e4)?;
     let mut initial = rest_state();
     initial[crate::model::swimmer::idx::PSI] = heading_deg.to_radians();
     let cfg = SimConfig {
@@ -105,11 +103,42 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         inputs,
         initial,
     };
+    let (_, dt_used) = cfg.steps_per_frame();
+    if given_dt && (dt_used - dt_s).abs() > 1e-9 * dt_s {
+        eprintln!(
+            "note: --dt-s {dt_s} does not divide the frame period 1/{frame_rate_hz} s: stepping at {dt_used:.6} s, the largest step that does"
+        );
+    }
     let sw = d.swimmer();
     let started = std::time::Instant::now();
     let tr = run_simulation(&sw, &cfg);
     let wall = started.elapsed().as_secs_f64();
     let summary = summarize(&d, &sw, &cfg, &tr);
+    if let Some(f) = &summary.failure {
+        // Nothing past the divergence is written as if it were a result: the summary says
+        // where and why, and there is no trajectory.
+        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+        files.insert(
+            "summary.json",
+            (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
+        );
+        write_dir_atomically(&out_dir, &files)?;
+        writeln!(
+            out,
+            "{} ({}): STOPPED {f}; no trajectory written, only {}/summary.json (a smaller --dt-s, or a design nearer the prototype, may keep it in the model's domain)",
+            summary.design,
+            summary.mode,
+            out_dir.display()
+        )?;
+        return Err(crate::report::exit::Diverged {
+            what: format!("the simulation of {}", summary.design),
+            why: f.clone(),
+        }
+        .into());
+    }
+    for w in validity_warnings(&summary, &d) {
+        eprintln!("warning: {w}");
+    }
     let name = out_dir
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
@@ -132,8 +161,37 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
     );
     files.insert("trajectory.png", png);
-    write_dir_atomically(&out_dir, &files)
-        .with_context(|| format!("writing {}", out_dir.display()))?;
+    write_dir_atomically(&out_dir, &files)?;
     print_summary(&summary, &out_dir, wall, out)?;
     Ok(())
+}
+
+/// Where a result lies outside the conditions the quasi-steady model of chapter 3 is meant for.
+fn validity_warnings(s: &crate::engine::simulate::Summary, d: &Design) -> Vec<String> {
+    let mut w = Vec::new();
+    let u = s.steady_surge_speed_m_s;
+    if !(u.is_finite() && u > 0.0) {
+        return w;
+    }
+    let st = s.strouhal_conventional;
+    if st.is_finite() && !(0.1..=1.0).contains(&st) {
+        w.push(format!(
+            "Strouhal number 2fH/U = {st:.3} is outside 0.1-1, where flapping-foil propulsion is studied and the quasi-steady fin model is meant to hold"
+        ));
+    }
+    let re = s.reynolds_length;
+    if re.is_finite() && !(5e3..=5e6).contains(&re) {
+        w.push(format!(
+            "body Reynolds number {re:.3e} is outside 5e3-5e6, the range of the model's drag coefficients"
+        ));
+    }
+    // Reduced frequency k = ωc/(2U) of the caudal fin: quasi-steady lift needs k well below 1.
+    let c = d.caudal_planform().mac_m();
+    let k = std::f64::consts::PI * s.freq_hz * c / u;
+    if k > 1.0 {
+        w.push(format!(
+            "reduced frequency πfc/U = {k:.2} of the caudal fin is above 1: the wake's lag, which the quasi-steady model omits, dominates"
+        ));
+    }
+    w
 }

@@ -16,7 +16,7 @@ use crate::design::Design;
 use crate::engine::Backend;
 use crate::engine::record::to_run;
 use crate::engine::simulate::{SimConfig, rest_state, simulate as run_simulation, summarize};
-use crate::io::output::write_dir_atomically;
+use crate::io::output::{check_dir, check_file, write_dir_atomically, write_files_atomically};
 use crate::model::swimmer::Mode;
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
@@ -62,11 +62,45 @@ fn load_design(path: &Option<PathBuf>) -> Result<Design> {
     })
 }
 
-fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
-    if !(v.is_finite() && v >= lo && v <= hi) {
-        bail!("--{name} = {v}: expected a number in [{lo}, {hi}]");
+/// The one parser of every floating-point argument: a finite number within `[lo, hi]`, or a
+/// usage error naming the flag, the value and the range (so NaN, infinities and absurd
+/// magnitudes never reach the library).
+#[derive(Debug, Clone, Copy)]
+pub struct Finite {
+    lo: f64,
+    hi: f64,
+}
+
+/// A finite number in `[lo, hi]`.
+pub const fn finite(lo: f64, hi: f64) -> Finite {
+    Finite { lo, hi }
+}
+
+impl clap::builder::TypedValueParser for Finite {
+    type Value = f64;
+
+    fn parse_ref(
+        &self,
+        _cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> std::result::Result<f64, clap::Error> {
+        let flag = arg.map_or("value".to_string(), |a| format!("--{}", a.get_id()));
+        let flag = flag.replace('_', "-");
+        let text = value.to_string_lossy();
+        let v: f64 = text.trim().parse().unwrap_or(f64::NAN);
+        if v.is_finite() && v >= self.lo && v <= self.hi {
+            Ok(v)
+        } else {
+            Err(clap::Error::raw(
+                clap::error::ErrorKind::ValueValidation,
+                format!(
+                    "{flag} {text}: expected a finite number in [{}, {}]\n",
+                    self.lo, self.hi
+                ),
+            ))
+        }
     }
-    Ok(())
 }
 
 fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {

@@ -17,7 +17,7 @@ pub struct TrackArgs {
     from_frames: bool,
     /// The camera's i y at the first frame (m); the LEDs give it only to a multiple of
     /// their spacing. Default: the first frame's camera position is put in [0, spacing).
-    #[arg(long)]
+    #[arg(long, value_parser = finite(-1e3, 1e3))]
     camera_y0_m: Option<f64>,
     /// Output directory. Default: results/track-<run name>/.
     #[arg(long)]
@@ -32,6 +32,9 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
         camera_y0_m,
         out: out_dir,
     } = args;
+    if let Some(d) = &out_dir {
+        check_dir(d)?;
+    }
     let settings = crate::track::TrackSettings {
         camera_y0_m,
         ..Default::default()
@@ -59,7 +62,7 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
         "track.json",
         (serde_json::to_string_pretty(&report)? + "\n").into_bytes(),
     );
-    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    write_dir_atomically(&dir, &files)?;
     let r = &o.tracked.report;
     writeln!(
         out,
@@ -153,6 +156,9 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
     } = args;
     let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
     let output = column_name(&output, &["theta_cf_rad", "h_cf_m"]).context("--output")?;
+    let dir =
+        out_dir.unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
+    check_dir(&dir)?;
     let id = crate::ident::volterra::identify_collection(
         &collection,
         &input,
@@ -162,15 +168,13 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
         &train,
         &test,
     )?;
-    let dir =
-        out_dir.unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
     let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
     files.insert(
         "volterra.json",
         (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
     );
     files.insert("volterra.png", crate::report::figures::volterra_png(&id)?);
-    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    write_dir_atomically(&dir, &files)?;
     let m = &id.model;
     writeln!(
         out,
@@ -224,6 +228,9 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         out: out_dir,
     } = args;
     use crate::ident::replay::{self, Recording};
+    if let Some(d) = &out_dir {
+        check_dir(d)?;
+    }
     let d = load_design(&design)?;
     let drive_k = drive;
     let drive = drive.name();
@@ -280,7 +287,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         "replay.json",
         (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
     );
-    write_dir_atomically(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    write_dir_atomically(&dir, &files)?;
     writeln!(
         out,
         "replayed {} with {} ({drive} drive, {}): NRMSE per channel",
@@ -291,14 +298,21 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
     for (c, v) in replay::CHANNELS.iter().zip(e) {
         writeln!(out, "  {c:<4} {v:.3}")?;
     }
-    if let Some(f) = &rp.failure {
-        writeln!(out, "  STOPPED EARLY {f}")?;
-    }
     writeln!(
         out,
         "  wrote {}/{{run.toml, kinematics.csv, overlay.png, replay.json}}",
         dir.display()
     )?;
+    if let Some(f) = &rp.failure {
+        // The replayed frames before the failing step are written (replay.json says where it
+        // stopped); nothing after it.
+        writeln!(out, "  STOPPED EARLY {f}")?;
+        return Err(crate::report::exit::Diverged {
+            what: format!("the replay of {}", r.meta.name),
+            why: f.clone(),
+        }
+        .into());
+    }
     Ok(())
 }
 
@@ -345,6 +359,29 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         backend,
         out: out_path,
     } = args;
+    // Every input and output path is checked before any work (and before a GPU is opened).
+    crate::io::run::collection(&collection)?;
+    let dir = out_path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let stem = out_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or("fitted".into());
+    let file = out_path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or("fitted.toml".into());
+    let names = [
+        file.clone(),
+        format!("{stem}.fit.json"),
+        format!("{stem}.heldout.png"),
+    ];
+    for n in &names {
+        check_file(&dir.join(n))?;
+    }
     let d = load_design(&design)?;
     let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
     eprintln!("output-error stage: {line}");
@@ -357,41 +394,21 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         max_iter,
         backend: &fit_backend,
     })?;
-    let dir = out_path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let stem = out_path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or("fitted".into());
-    // Each file through a temporary name renamed into place.
-    let write = |name: String, bytes: &[u8]| -> Result<()> {
-        let p = dir.join(&name);
-        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-        std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
-        Ok(())
-    };
-    let file = out_path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or("fitted.toml".into());
-    write(
-        file,
-        format!(
-            "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
-            collection.display(),
-            o.fitted.to_toml()
-        )
-        .as_bytes(),
-    )?;
-    write(
-        format!("{stem}.fit.json"),
-        (serde_json::to_string_pretty(&o.json)? + "\n").as_bytes(),
-    )?;
+    let mut files = vec![
+        (
+            file,
+            format!(
+                "# Fitted by caudal fit on {} (see {stem}.fit.json)\n{}",
+                collection.display(),
+                o.fitted.to_toml()
+            )
+            .into_bytes(),
+        ),
+        (
+            names[1].clone(),
+            (serde_json::to_string_pretty(&o.json)? + "\n").into_bytes(),
+        ),
+    ];
     if let Some((h, sims)) = &o.overlay {
         let refs: Vec<(&str, &crate::ident::replay::Replayed)> =
             sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
@@ -403,8 +420,9 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             h,
             &refs,
         )?;
-        write(format!("{stem}.heldout.png"), &png)?;
+        files.push((names[2].clone(), png));
     }
+    write_files_atomically(&dir, &files)?;
     writeln!(
         out,
         "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
