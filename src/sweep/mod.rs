@@ -24,6 +24,7 @@
 //! `I/N` takes the instances whose number is I modulo N, so shards merge back into exactly the
 //! unsharded results.
 
+pub mod checkpoint;
 mod results;
 mod run;
 
@@ -31,7 +32,9 @@ pub use results::{
     Best, Merged, ShardInfo, SweepSummary, best_by, merge_shards, parse_results, results_csv,
     summary,
 };
-pub use run::{METRIC_COLUMNS, Row, col, run, run_cpu};
+pub use run::{
+    METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan, run, run_cpu,
+};
 
 use crate::design::Design;
 use crate::design::keys::{self, Key};
@@ -68,6 +71,12 @@ pub enum SweepError {
     /// Shards that do not fit together.
     #[error("merge: {0}")]
     Merge(String),
+    /// An interrupted sweep cannot be resumed, or must be.
+    #[error("{0}")]
+    Resume(String),
+    /// The sweep cannot fit this machine.
+    #[error("{0}")]
+    TooLarge(String),
     /// The backend failed while running the batch.
     #[error(transparent)]
     Backend(#[from] crate::engine::BackendError),
@@ -124,6 +133,11 @@ pub enum Hold {
     /// The area (a higher aspect ratio is a longer, narrower fin).
     Area,
 }
+
+/// Values one axis may have.
+pub const MAX_AXIS_VALUES: usize = 10_000_000;
+/// Instances one sweep may have (their results are kept until written: about 200 bytes each).
+pub const MAX_INSTANCES: usize = 1_000_000_000;
 
 /// The required axes.
 pub const AR_KEY: &str = "caudal_fin.aspect_ratio";
@@ -245,6 +259,15 @@ impl Sweep {
             let key = format!("axis[{i}]");
             let values = match (&a.values, a.from, a.to, a.steps) {
                 (Some(v), None, None, None) if !v.is_empty() => v.clone(),
+                (None, Some(_), Some(_), Some(n)) if n > MAX_AXIS_VALUES => {
+                    return Err(spec_err(
+                        origin,
+                        format!(
+                            "{key} (`{}`): steps = {n}: at most {MAX_AXIS_VALUES} values an axis",
+                            a.key
+                        ),
+                    ));
+                }
                 (None, Some(f), Some(t), Some(n)) if n >= 1 => {
                     if n == 1 {
                         vec![f]
@@ -293,6 +316,23 @@ impl Sweep {
             axes.push((a.key.clone(), values));
             axis_keys.push(entry);
         }
+        let total = axes
+            .iter()
+            .try_fold(1usize, |acc: usize, (_, v): &(String, Vec<f64>)| {
+                acc.checked_mul(v.len())
+            });
+        match total {
+            Some(n) if n <= MAX_INSTANCES => {}
+            _ => {
+                return Err(spec_err(
+                    origin,
+                    format!(
+                        "the axes make {} instances: at most {MAX_INSTANCES} in one sweep file (split it into several, or shard a smaller grid)",
+                        total.map_or("more than 2^64".to_string(), |n| n.to_string())
+                    ),
+                ));
+            }
+        }
         for req in [AR_KEY, SWEEP_KEY] {
             if !axes.iter().any(|(k, _)| k == req) {
                 return Err(spec_err(
@@ -308,11 +348,36 @@ impl Sweep {
             keys: axis_keys,
             mode,
         };
-        // Every instance must be a valid design: say which one is not, before anything runs.
-        for i in 0..sweep.len() {
+        // The grid's corners (every axis at its extremes) must be valid designs: say which one
+        // is not before anything runs. Every other instance is validated as its chunk is built
+        // (a sweep of millions of instances would otherwise spend minutes here first).
+        for i in sweep.corners() {
             sweep.design_of(i)?;
         }
         Ok(sweep)
+    }
+
+    /// The instances at the grid's corners: each axis at its smallest or largest value (at most
+    /// 2^axes of them).
+    pub fn corners(&self) -> Vec<usize> {
+        let mut out = vec![0usize];
+        let mut stride = 1;
+        for (_, vals) in self.axes.iter().rev() {
+            let (lo, hi) = vals.iter().enumerate().fold((0, 0), |(lo, hi), (k, v)| {
+                (
+                    if *v < vals[lo] { k } else { lo },
+                    if *v > vals[hi] { k } else { hi },
+                )
+            });
+            out = out
+                .iter()
+                .flat_map(|&base| [base + lo * stride, base + hi * stride])
+                .collect();
+            out.sort_unstable();
+            out.dedup();
+            stride *= vals.len();
+        }
+        out
     }
 
     /// Number of instances.

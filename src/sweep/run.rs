@@ -119,3 +119,84 @@ pub fn run(
         })
         .collect())
 }
+
+/// How a sweep's instances are split into chunks, and what they need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Instances per chunk.
+    pub chunk: usize,
+    /// Chunks.
+    pub chunks: usize,
+    /// Memory one instance needs while its chunk runs (bytes).
+    pub bytes_per_instance: u64,
+    /// Memory the results of every instance need until they are written (bytes).
+    pub result_bytes: u64,
+    /// The memory budget the plan keeps within (bytes).
+    pub budget: u64,
+}
+
+/// Memory this machine has available (bytes): `MemAvailable` of /proc/meminfo, else 4 GiB.
+pub fn available_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("MemAvailable:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(4 << 30, |kb| kb * 1024)
+}
+
+/// Memory one instance of a batch of `steps` steps needs while it runs (bytes): its job (the
+/// lowered swimmer), its design while the job is built, its outcome and its surge samples.
+pub fn bytes_per_instance(steps: u64, dt_s: f64) -> u64 {
+    let samples = steps
+        / ((1.0 / crate::engine::metrics::SAMPLE_HZ / dt_s)
+            .round()
+            .max(1.0) as u64)
+        + 1;
+    (std::mem::size_of::<Job>()
+        + std::mem::size_of::<Outcome>()
+        + 2 * std::mem::size_of::<Design>()
+        + 2048) as u64
+        + 8 * samples
+}
+
+/// The chunks for `instances` of `sweep` (`chunk` given, or as many as fit half the
+/// available memory, at most 16384), or why it cannot fit.
+pub fn plan(sweep: &Sweep, instances: usize, chunk: Option<usize>) -> Result<Plan, SweepError> {
+    let budget = available_memory() / 2;
+    let steps = BatchConfig {
+        mode: sweep.mode,
+        dt_s: sweep.spec.dt_s,
+        duration_s: sweep.spec.duration_s,
+    }
+    .steps();
+    let per = bytes_per_instance(steps, sweep.spec.dt_s);
+    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+    if per > budget {
+        return Err(SweepError::TooLarge(format!(
+            "{steps} steps per instance: one instance needs {:.1} GiB while it runs (mostly its speed samples), and this machine has {:.1} GiB to spare: shorten duration_s or lengthen dt_s",
+            gib(per),
+            gib(budget)
+        )));
+    }
+    let result_bytes =
+        instances as u64 * (std::mem::size_of::<Row>() as u64 + 8 * sweep.axes.len() as u64 + 64);
+    if result_bytes > budget {
+        return Err(SweepError::TooLarge(format!(
+            "{instances} instances: their results need {:.1} GiB until they are written, and this machine has {:.1} GiB to spare: split the sweep with --shard I/N",
+            gib(result_bytes),
+            gib(budget)
+        )));
+    }
+    let fit = ((budget - result_bytes) / per).max(1) as usize;
+    let chunk = chunk.unwrap_or(16384).clamp(1, fit).min(instances.max(1));
+    Ok(Plan {
+        chunk,
+        chunks: instances.div_ceil(chunk),
+        bytes_per_instance: per,
+        result_bytes,
+        budget,
+    })
+}

@@ -23,6 +23,14 @@ pub struct SweepArgs {
     /// results.csv) as runs under runs/instance-N/, simulated by the f64 CPU reference.
     #[arg(long, value_delimiter = ',')]
     trajectories: Vec<usize>,
+    /// Finish an interrupted run of the same sweep (and shard): the chunks it finished are
+    /// kept in .NAME.sweep-work/ beside the output and not recomputed.
+    #[arg(long)]
+    resume: bool,
+    /// Instances per chunk (default: as many as fit half the available memory, at most 16384).
+    /// Each finished chunk is kept on disk, so an interrupted sweep resumes after it.
+    #[arg(long)]
+    chunk: Option<usize>,
 }
 
 /// `caudal sweep`.
@@ -33,6 +41,8 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         out: out_dir,
         shard,
         trajectories,
+        resume,
+        chunk,
     } = args;
     let sw = crate::sweep::Sweep::load(sweep.as_deref())?;
     let shard = shard.as_deref().map(parse_shard).transpose()?;
@@ -67,15 +77,43 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&dir)?;
     let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
     eprintln!("{line}");
+    let plan = crate::sweep::plan(&sw, which.len(), chunk)?;
+    let mut work =
+        crate::sweep::checkpoint::Work::open(&dir, &sw, shard, plan.chunk, plan.chunks, resume)?;
+    let steps = crate::engine::BatchConfig {
+        mode: sw.mode,
+        dt_s: sw.spec.dt_s,
+        duration_s: sw.spec.duration_s,
+    }
+    .steps();
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    eprintln!(
+        "{} instances x {steps} steps in {} chunk(s) of up to {}; {:.1} MiB per chunk and {:.1} MiB of results in memory (budget {:.0} MiB){}",
+        which.len(),
+        plan.chunks,
+        plan.chunk,
+        mib(plan.bytes_per_instance * plan.chunk as u64),
+        mib(plan.result_bytes),
+        mib(plan.budget),
+        if work.checkpoint.done > 0 {
+            format!(
+                "; resuming after {} finished chunk(s)",
+                work.checkpoint.done
+            )
+        } else {
+            String::new()
+        }
+    );
     let unit = if backend.name() == "gpu" {
-        "steps"
+        "steps of the chunk"
     } else {
         "instances"
     };
-    // indicatif draws on a terminal and stays silent when stderr is not one.
+    // On a terminal, indicatif's bar; otherwise (Slurm logs) a plain line per chunk.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = indicatif::ProgressBar::new(0).with_style(
         indicatif::ProgressStyle::with_template(&format!(
-            "  [{{bar:40}}] {{pos}}/{{len}} {unit} {{elapsed}}"
+            "  chunk {{prefix}} [{{bar:40}}] {{pos}}/{{len}} {unit} {{elapsed}}"
         ))
         .expect("a valid template")
         .progress_chars("#> "),
@@ -85,9 +123,34 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         bar.set_position(done as u64);
     };
     let started = std::time::Instant::now();
-    let rows = crate::sweep::run(&sw, &which, &backend, &progress)?;
+    let first = work.checkpoint.done;
+    for (c, ids) in which.chunks(plan.chunk).enumerate().skip(first) {
+        bar.set_prefix(format!("{}/{}", c + 1, plan.chunks));
+        let t0 = std::time::Instant::now();
+        let rows = crate::sweep::run(&sw, ids, &backend, &progress)?;
+        let dt = t0.elapsed().as_secs_f64();
+        work.finish_chunk(&sw, rows, dt)?;
+        let done = c + 1 - first;
+        let left = plan.chunks - c - 1;
+        let elapsed = started.elapsed().as_secs_f64();
+        let line = format!(
+            "sweep {}: chunk {}/{} done ({} of {} instances) in {dt:.1} s; {elapsed:.0} s elapsed, about {:.0} s left",
+            sw.spec.name,
+            c + 1,
+            plan.chunks,
+            work.rows.len(),
+            which.len(),
+            elapsed / done as f64 * left as f64
+        );
+        if tty {
+            bar.println(line);
+        } else {
+            eprintln!("{line}");
+        }
+    }
     bar.finish_and_clear();
-    let wall = started.elapsed().as_secs_f64();
+    let wall = work.checkpoint.wall_s;
+    let rows = std::mem::take(&mut work.rows);
     let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
     let sum = crate::report::sweep::write_results_with_runs(
         &dir,
@@ -99,6 +162,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         shard,
         &runs,
     )?;
+    work.remove()?;
     print_sweep(&sum, &dir, shard.is_some(), out)?;
     Ok(())
 }
@@ -151,6 +215,16 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     } = args;
     if instances == 0 || steps == 0 {
         bail!("--instances and --steps must be at least 1");
+    }
+    // Every instance is held at once: refuse what cannot fit rather than abort on it.
+    let need = (instances as u64).saturating_mul(crate::sweep::bytes_per_instance(steps, 0.002));
+    let budget = crate::sweep::available_memory() / 2;
+    if need > budget {
+        bail!(
+            "--instances {instances} x --steps {steps}: the batch needs {:.1} GiB at once and this machine has {:.1} GiB to spare",
+            need as f64 / (1u64 << 30) as f64,
+            budget as f64 / (1u64 << 30) as f64
+        );
     }
     // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
     let mut backends = Vec::new();

@@ -1,0 +1,214 @@
+//! A sweep runs in chunks, and each finished chunk is kept on disk, so an interrupted sweep
+//! (Ctrl-C, a kill, a node that fails) resumes without recomputing what it finished.
+//!
+//! The work lives in a hidden sibling of the output directory, `.NAME.sweep-work/`:
+//! `rows.csv` (the finished chunks' rows, in the `results.csv` format, appended chunk by chunk)
+//! and `checkpoint.json` (which sweep, shard and chunk size it belongs to, and how many chunks
+//! are done, written atomically after each chunk's rows). A kill between the two leaves rows of
+//! an unfinished chunk in `rows.csv`; resuming drops them. When the results are written the
+//! work directory is removed.
+
+use super::{Row, Sweep, SweepError, parse_results, results_csv};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// What a work directory belongs to; a resume must match it exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// `caudal-sweep-checkpoint/1`.
+    pub format: String,
+    /// The sweep spec and base design, as TOML.
+    pub sweep: String,
+    /// The shard `[I, N]`, if any.
+    pub shard: Option<[usize; 2]>,
+    /// Instances per chunk.
+    pub chunk: usize,
+    /// Chunks in all.
+    pub chunks: usize,
+    /// Chunks finished.
+    pub done: usize,
+    /// Seconds spent simulating the finished chunks.
+    pub wall_s: f64,
+}
+
+const FORMAT: &str = "caudal-sweep-checkpoint/1";
+
+/// An open work directory.
+#[derive(Debug)]
+pub struct Work {
+    dir: PathBuf,
+    /// Its checkpoint.
+    pub checkpoint: Checkpoint,
+    /// The rows of the finished chunks.
+    pub rows: Vec<Row>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
+    move |source| SweepError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The work directory of the output `out`.
+pub fn work_dir(out: &Path) -> PathBuf {
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let base = out
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    parent.join(format!(".{base}.sweep-work"))
+}
+
+fn identity(sweep: &Sweep) -> String {
+    format!(
+        "{}\n# base design\n{}",
+        toml::to_string(&sweep.spec).expect("a spec serialises"),
+        sweep.base.to_toml()
+    )
+}
+
+impl Work {
+    /// Opens the work directory for writing `out`: a new one, or with `resume` the one an
+    /// interrupted run of the same sweep, shard and chunk size left. An existing one without
+    /// `resume` is refused (so it is never thrown away unasked), and so is `resume` without one.
+    pub fn open(
+        out: &Path,
+        sweep: &Sweep,
+        shard: Option<(usize, usize)>,
+        chunk: usize,
+        chunks: usize,
+        resume: bool,
+    ) -> Result<Self, SweepError> {
+        let dir = work_dir(out);
+        let cp_path = dir.join("checkpoint.json");
+        let want = Checkpoint {
+            format: FORMAT.into(),
+            sweep: identity(sweep),
+            shard: shard.map(|(i, n)| [i, n]),
+            chunk,
+            chunks,
+            done: 0,
+            wall_s: 0.0,
+        };
+        if dir.exists() {
+            if !resume {
+                return Err(SweepError::Resume(format!(
+                    "{} holds the finished chunks of an interrupted run: pass --resume to finish it, or delete that directory to start over",
+                    dir.display()
+                )));
+            }
+            let text = std::fs::read_to_string(&cp_path).map_err(io(&cp_path))?;
+            let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| {
+                SweepError::Resume(format!(
+                    "{}: not a sweep checkpoint: {e}",
+                    cp_path.display()
+                ))
+            })?;
+            if cp.format != FORMAT
+                || cp.sweep != want.sweep
+                || cp.shard != want.shard
+                || cp.chunk != chunk
+                || cp.chunks != chunks
+            {
+                return Err(SweepError::Resume(format!(
+                    "{} belongs to another sweep, shard or chunk size than this one: resume with the same sweep file and options, or delete it to start over",
+                    dir.display()
+                )));
+            }
+            let rows_path = dir.join("rows.csv");
+            let text = std::fs::read_to_string(&rows_path).map_err(io(&rows_path))?;
+            // Rows past the checkpoint (a chunk killed before its checkpoint) are dropped.
+            let all = parse_results(sweep, &text, &rows_path)?;
+            let keep = (cp.done * chunk).min(all.len());
+            let rows = all.into_iter().take(keep).collect();
+            let w = Self {
+                dir,
+                checkpoint: cp,
+                rows,
+            };
+            w.rewrite_rows(sweep)?;
+            return Ok(w);
+        }
+        if resume {
+            return Err(SweepError::Resume(format!(
+                "--resume: no interrupted run to resume ({} does not exist)",
+                dir.display()
+            )));
+        }
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let w = Self {
+            dir,
+            checkpoint: want,
+            rows: Vec::new(),
+        };
+        w.rewrite_rows(sweep)?;
+        w.save_checkpoint()?;
+        Ok(w)
+    }
+
+    /// The work directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// `rows.csv` with exactly the rows kept, through a temporary renamed into place.
+    fn rewrite_rows(&self, sweep: &Sweep) -> Result<(), SweepError> {
+        let p = self.dir.join("rows.csv");
+        let tmp = self.dir.join("rows.csv.tmp");
+        std::fs::write(&tmp, results_csv(sweep, &self.rows)).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &p).map_err(io(&p))
+    }
+
+    fn save_checkpoint(&self) -> Result<(), SweepError> {
+        let p = self.dir.join("checkpoint.json");
+        let tmp = self.dir.join("checkpoint.json.tmp");
+        let text = serde_json::to_string_pretty(&self.checkpoint).expect("serialises") + "\n";
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &p).map_err(io(&p))
+    }
+
+    /// Records a finished chunk: its rows appended (and flushed to disk) first, then the
+    /// checkpoint.
+    pub fn finish_chunk(
+        &mut self,
+        sweep: &Sweep,
+        rows: Vec<Row>,
+        wall_s: f64,
+    ) -> Result<(), SweepError> {
+        let p = self.dir.join("rows.csv");
+        let csv = results_csv(sweep, &rows);
+        let body = csv.split_once('\n').map_or("", |(_, b)| b);
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&p)
+            .map_err(io(&p))?;
+        f.write_all(body.as_bytes()).map_err(io(&p))?;
+        f.sync_all().map_err(io(&p))?;
+        self.rows.extend(rows);
+        self.checkpoint.done += 1;
+        self.checkpoint.wall_s += wall_s;
+        self.save_checkpoint()
+    }
+
+    /// Removes the work directory once the results are written.
+    pub fn remove(self) -> Result<(), SweepError> {
+        for name in [
+            "rows.csv",
+            "checkpoint.json",
+            "rows.csv.tmp",
+            "checkpoint.json.tmp",
+        ] {
+            let p = self.dir.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p).map_err(io(&p))?;
+            }
+        }
+        // Only if nothing else was put there.
+        std::fs::remove_dir(&self.dir).map_err(io(&self.dir))
+    }
+}

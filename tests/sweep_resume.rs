@@ -1,0 +1,187 @@
+//! A sweep killed part way through leaves the previous results intact, `--resume` finishes it
+//! without recomputing the finished chunks, and the results are exactly an uninterrupted run's;
+//! a run that needs more memory than the machine has is refused before it starts.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn caudal() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_caudal"))
+}
+
+const SWEEP: &str = r#"format = "caudal-sweep/1"
+name = "resume"
+design = "builtin:mcmastercarp"
+mode = "planar"
+duration_s = 30.0
+dt_s = 0.002
+hold = "span"
+
+[[axis]]
+key = "caudal_fin.aspect_ratio"
+from = 3.0
+to = 10.0
+steps = 20
+
+[[axis]]
+key = "caudal_fin.sweep_le_deg"
+from = 0.0
+to = 50.0
+steps = 20
+"#;
+
+fn without_timing(summary: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_s");
+    o.remove("instance_steps_per_s");
+    v
+}
+
+fn sweep(file: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    caudal()
+        .arg("sweep")
+        .arg(file)
+        .args(["--backend", "cpu", "--chunk", "10", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
+    let t = tempfile::tempdir().unwrap();
+    let file = t.path().join("resume.toml");
+    std::fs::write(&file, SWEEP).unwrap();
+    let whole = t.path().join("whole");
+    let o = sweep(&file, &whole, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // The same sweep into an output that already holds results: killed after a few chunks.
+    let out = t.path().join("out");
+    let o = sweep(&file, &out, &[]);
+    assert!(o.status.success());
+    let before = std::fs::read(out.join("results.csv")).unwrap();
+    let mut child = caudal()
+        .arg("sweep")
+        .arg(&file)
+        .args(["--backend", "cpu", "--chunk", "10", "--out"])
+        .arg(&out)
+        .stderr(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let work = t.path().join(".out.sweep-work");
+    let started = Instant::now();
+    loop {
+        let done = std::fs::read_to_string(work.join("checkpoint.json"))
+            .ok()
+            .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+            .and_then(|v| v["done"].as_u64())
+            .unwrap_or(0);
+        if done >= 3 {
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the sweep never reached its third chunk"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep finished before it could be interrupted"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The previous results are intact; the finished chunks are on disk.
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before);
+    assert!(work.join("rows.csv").is_file());
+    // Without --resume the interrupted run is not thrown away.
+    let o = sweep(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    // A leftover of a write killed half way (a dead process's temporary) is cleaned up too.
+    let stale = t.path().join(".out.tmp-999999999");
+    std::fs::create_dir(&stale).unwrap();
+    std::fs::write(
+        stale.join(caudal::io::output::MANIFEST),
+        "# caudal output manifest v1: the files caudal wrote here\n",
+    )
+    .unwrap();
+    let o = sweep(&file, &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(log.contains("resuming after"), "{log}");
+    // Exactly the uninterrupted results.
+    for f in ["results.csv", "heatmap_speed.png", "heatmap_efficiency.png"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_eq!(
+        without_timing(&out.join("summary.json")),
+        without_timing(&whole.join("summary.json"))
+    );
+    // No litter: the work directory and the temporaries are gone.
+    let mut names: Vec<String> = std::fs::read_dir(t.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["out", "resume.toml", "whole"]);
+}
+
+#[test]
+fn what_cannot_fit_is_refused_before_it_starts() {
+    let t = tempfile::tempdir().unwrap();
+    let started = Instant::now();
+    for (from, to, why) in [
+        // An axis of 1e11 values (the allocation alone would be 800 GB).
+        (
+            "steps = 20\n\n[[axis]]",
+            "steps = 100000000000\n\n[[axis]]",
+            "at most",
+        ),
+        // 1e6 x 1e6 instances: their results could never be held.
+        (
+            "steps = 20\n\n[[axis]]",
+            "steps = 1000000\n\n[[axis]]",
+            "instances",
+        ),
+    ] {
+        let text = SWEEP.replacen(from, to, 1);
+        let text = if why == "instances" {
+            text.replace("to = 50.0\nsteps = 20", "to = 50.0\nsteps = 1000000")
+        } else {
+            text
+        };
+        let file = t.path().join("huge.toml");
+        std::fs::write(&file, text).unwrap();
+        let o = caudal()
+            .arg("sweep")
+            .arg(&file)
+            .args(["--backend", "cpu", "--out"])
+            .arg(t.path().join("x"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("huge.toml") && err.contains(why), "{err}");
+        assert!(!t.path().join("x").exists());
+    }
+    // The bench's instances are held at once: far too many are refused, not aborted on.
+    let o = caudal()
+        .args(["bench", "--backend", "cpu", "--instances", "100000000000"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("GiB"), "{err}");
+    assert!(started.elapsed() < Duration::from_secs(20));
+}
