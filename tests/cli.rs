@@ -3,6 +3,8 @@
 use std::path::Path;
 use std::process::Command;
 
+mod common;
+
 fn caudal() -> Command {
     Command::new(env!("CARGO_BIN_EXE_caudal"))
 }
@@ -248,9 +250,18 @@ fn bench_and_sweep_commands() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("0 <= I < N"));
 }
 
+/// Replay and fit on the tests' own collection, and on the example collection where
+/// `../shared/data` is beside the checkout.
 #[test]
 fn replay_and_fit_commands() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
+    let own = tempfile::tempdir().unwrap();
+    replay_and_fit(&common::collection(own.path()));
+    if let Some(d) = common::shared("open-nominal") {
+        replay_and_fit(&d);
+    }
+}
+
+fn replay_and_fit(data: &Path) {
     let dir = tempfile::tempdir().unwrap();
     let rp = dir.path().join("replay");
     let out = caudal()
@@ -286,7 +297,7 @@ fn replay_and_fit_commands() {
     let fitted = dir.path().join("fit/fitted.toml");
     let out = caudal()
         .arg("fit")
-        .arg(&data)
+        .arg(data)
         .args([
             "--free",
             "drag.axial_scale,drag.lateral_scale,caudal_fin.lift_slope_scale",

@@ -333,8 +333,7 @@ fn pixels(
     caudal::io::camera::Camera,
 ) {
     let cam = caudal::io::camera::Camera::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/data/open-frames/run-01/camera.toml"),
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/camera.toml"),
     )
     .unwrap();
     let sw = design.swimmer();

@@ -27,6 +27,8 @@ use caudal::engine::simulate::{rest_state, summary_of};
 use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::model::swimmer::{Mode, idx};
 
+mod common;
+
 struct Rng(u64);
 impl Rng {
     fn next(&mut self) -> f64 {
@@ -235,11 +237,19 @@ fn gpu_flags_divergence_without_touching_neighbours() {
 #[test]
 fn gpu_replay_batches_agree_with_cpu() {
     let Some(gpu) = runner() else { return };
+    let gpu = caudal::engine::Backend::Gpu(Box::new(gpu));
+    let own = tempfile::tempdir().unwrap();
+    replay_batches_agree(&gpu, &common::collection(own.path()));
+    if let Some(d) = common::shared("open-nominal") {
+        replay_batches_agree(&gpu, &d);
+    }
+}
+
+fn replay_batches_agree(gpu: &caudal::engine::Backend, dir: &std::path::Path) {
     use caudal::ident::fit::{Problem, bulk_cost};
     use caudal::ident::replay::Recording;
     use caudal::track::savgol::SavGol;
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
-    let recs: Vec<Recording> = caudal::io::run::collection(&dir)
+    let recs: Vec<Recording> = caudal::io::run::collection(dir)
         .unwrap()
         .iter()
         .take(2)
@@ -271,7 +281,7 @@ fn gpu_replay_batches_agree_with_cpu() {
         vec![0.5, 0.9],
     ];
     let cpu = bulk_cost(&pb, &cands, &caudal::engine::Backend::Cpu).unwrap();
-    let g = bulk_cost(&pb, &cands, &caudal::engine::Backend::Gpu(Box::new(gpu))).unwrap();
+    let g = bulk_cost(&pb, &cands, gpu).unwrap();
     for (a, b) in cpu.iter().zip(&g) {
         eprintln!("cost CPU {a:.6} GPU {b:.6}");
         assert!(

@@ -2,12 +2,12 @@
 //! libraries (scikit-image, SciPy, OpenCV), whose outputs `tools/golden.py` computed once into
 //! `tests/golden/peers.json`.
 
-use caudal::io::camera::Camera;
 use caudal::track::savgol::SavGol;
 use caudal::track::spline::{End, Spline};
 use caudal::track::vision::{Frame, otsu_threshold};
 use serde_json::Value;
-use std::path::Path;
+
+mod common;
 
 fn golden() -> Value {
     serde_json::from_str(&std::fs::read_to_string("tests/golden/peers.json").unwrap()).unwrap()
@@ -24,9 +24,11 @@ fn floats(v: &Value) -> Vec<f64> {
 #[test]
 fn otsu_matches_scikit_image() {
     let g = golden();
-    let frames =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01/frames");
+    // The golden thresholds of the example frames, where they are beside the checkout; the
+    // synthetic image below always.
+    let frames = common::shared("open-frames/run-01/frames");
     for (name, t) in g["otsu"]["frames"].as_object().unwrap() {
+        let Some(frames) = &frames else { break };
         let f = Frame::load(&frames.join(name)).unwrap();
         assert_eq!(
             otsu_threshold(&f.pixels),
@@ -88,11 +90,7 @@ fn splines_match_scipy() {
 #[test]
 fn undistortion_matches_opencv() {
     let g = &golden()["undistort"];
-    let cam = Camera::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/data/open-frames/run-01/camera.toml"),
-    )
-    .unwrap();
+    let cam = common::camera();
     for (p, n) in g["pixels"]
         .as_array()
         .unwrap()

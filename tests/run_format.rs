@@ -5,17 +5,9 @@ use caudal::engine::record::to_run;
 use caudal::engine::simulate::{SimConfig, rest_state, simulate};
 use caudal::io::run::{Kinematics, Run, RunMeta};
 use caudal::model::swimmer::Mode;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn shared_data() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    assert!(
-        p.is_dir(),
-        "the example runs are expected at {} (../shared beside the checkout)",
-        p.display()
-    );
-    p
-}
+mod common;
 
 #[test]
 fn simulated_run_round_trips_exactly() {
@@ -53,18 +45,35 @@ fn simulated_run_round_trips_exactly() {
     }
 }
 
+/// Recorded runs load, keep dropped frames as NaN, and read back unchanged: the tests' own
+/// collection always, and the example collections where `../shared/data` is beside the
+/// checkout.
 #[test]
 fn example_runs_load() {
-    let root = shared_data();
+    let t = tempfile::tempdir().unwrap();
+    let own = common::collection(t.path());
+    assert_eq!(check_collection(&own, "fixture-swimmer"), 3);
     let mut n = 0;
     for coll in ["open-nominal", "open-skin-friction", "open-frames"] {
-        for entry in std::fs::read_dir(root.join(coll)).unwrap() {
+        if let Some(dir) = common::shared(coll) {
+            n += check_collection(&dir, "mcmastercarp");
+        }
+    }
+    if common::shared("").is_some() {
+        assert_eq!(n, 7, "the example collections hold 7 runs");
+    }
+}
+
+fn check_collection(root: &Path, design: &str) -> usize {
+    let mut n = 0;
+    {
+        for entry in std::fs::read_dir(root).unwrap() {
             let dir = entry.unwrap().path();
             if !dir.is_dir() {
                 continue;
             }
             let run = Run::load(&dir).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(run.meta.design.as_deref(), Some("mcmastercarp"));
+            assert_eq!(run.meta.design.as_deref(), Some(design));
             assert_eq!(run.meta.frame_rate_hz, 30.0);
             assert!(run.kinematics.len() > 100);
             let x = run.kinematics.column("x_m").unwrap();
@@ -91,7 +100,7 @@ fn example_runs_load() {
             n += 1;
         }
     }
-    assert_eq!(n, 7, "the example collections hold 7 runs");
+    n
 }
 
 const GOOD: &str = "t_s,x_m,y_m,psi_rad,theta_tp_rad,h_tp_m,theta_cf_rad,h_cf_m\n\

@@ -1,18 +1,22 @@
 //! The tracking chain on the open example with frames: blobs from frames against the run's
 //! own markers.csv, and (below) markers to kinematics against its true kinematics.
 
+mod common;
+
 use caudal::io::markers;
 use caudal::track::vision::{Frame, blobs};
 use std::path::{Path, PathBuf};
 
+/// The runs with frames: the tests' own rig recording, and the example run where
+/// `../shared/data` is beside the checkout.
+fn frames_runs() -> Vec<PathBuf> {
+    let mut v = vec![common::rig_fixtures().join("with-frames")];
+    v.extend(common::shared("open-frames/run-01"));
+    v
+}
+
 fn frames_run() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-frames/run-01");
-    assert!(
-        p.is_dir(),
-        "the example run with frames is expected at {}",
-        p.display()
-    );
-    p
+    common::rig_fixtures().join("with-frames")
 }
 
 /// Every frame gives as many blobs as markers.csv records, each within 2 px of a recorded one
@@ -20,7 +24,12 @@ fn frames_run() -> PathBuf {
 /// image edge, where any centroid is biased.
 #[test]
 fn frames_give_the_recorded_blobs() {
-    let run = frames_run();
+    for run in frames_runs() {
+        blobs_match(&run);
+    }
+}
+
+fn blobs_match(run: &Path) {
     let recorded = markers::load(&run.join("markers.csv")).unwrap();
     let mut worst: f64 = 0.0;
     let mut sum2 = 0.0;
@@ -121,14 +130,21 @@ fn errors(run_dir: &Path) -> (Vec<(&'static str, f64)>, caudal::track::TrackRepo
 /// plus the stated noise: about 0.3 mm, 6 mrad for ψ, 12-15 mrad for the tail angles).
 #[test]
 fn markers_give_the_recorded_kinematics() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    for run in [
+    let mut runs: Vec<PathBuf> = vec![
+        common::rig_fixtures().join("with-frames"),
+        common::rig_fixtures().join("turn"),
+    ];
+    for r in [
         "open-frames/run-01",
         "open-nominal/run-01",
         "open-nominal/run-02",
         "open-nominal/run-03",
     ] {
-        let (e, report) = errors(&root.join(run));
+        runs.extend(common::shared(r));
+    }
+    for path in runs {
+        let run = path.display().to_string();
+        let (e, report) = errors(&path);
         eprintln!("{run}: {report:?}");
         assert!(
             report.rejected + report.dropped < report.frames / 20,
@@ -140,14 +156,18 @@ fn markers_give_the_recorded_kinematics() {
             "{run}: scale check {}",
             report.scale_ratio_2_3
         );
+        let fixture = path.starts_with(common::rig_fixtures());
         for (name, rms) in e {
-            // About twice what the four runs give (x, y 0.35 mm; ψ 8 mrad; θ_TP 37-43 mrad;
-            // θ_CF 17-20 mrad; h_TP 0.6 mm; h_CF 0.9-1.0 mm).
+            // About twice what the four example runs give (x, y 0.35 mm; ψ 8 mrad; θ_TP 37-43
+            // mrad; θ_CF 17-20 mrad; h_TP 0.6 mm; h_CF 0.9-1.0 mm). On the tests' own rig
+            // recordings θ_TP is worse (80 mrad): their tail plate turns rigidly about marker 5
+            // while the posterior spline through markers 3-7 bends smoothly.
             let tol = match name {
                 "x_m" | "y_m" => 1e-3,
                 "h_tp_m" | "h_cf_m" => 2e-3,
                 "psi_rad" => 0.02,
                 "theta_cf_rad" => 0.04,
+                "theta_tp_rad" if fixture => 0.16,
                 _ => 0.08,
             };
             assert!(rms < tol, "{run}: {name} rms error {rms} (tolerance {tol})");
@@ -159,7 +179,13 @@ fn markers_give_the_recorded_kinematics() {
 /// the recorded blobs.
 #[test]
 fn frames_to_kinematics_end_to_end() {
-    let o = caudal::track::track_run(&frames_run(), true, &TrackSettings::default()).unwrap();
+    for run in frames_runs() {
+        frames_to_kinematics(&run);
+    }
+}
+
+fn frames_to_kinematics(run: &Path) {
+    let o = caudal::track::track_run(run, true, &TrackSettings::default()).unwrap();
     assert!(o.from_frames);
     let e = o.against_recorded.clone().unwrap();
     eprintln!("from frames: {e:?}");
@@ -201,12 +227,12 @@ fn a_frame_without_markers_is_an_error() {
         .to_string();
     assert!(e.contains("000001.png") && e.contains("no markers"), "{e}");
     // And without the marker stations, tracking says what it needs.
-    let meta = std::fs::read_to_string(dir.path().join("run.toml")).unwrap();
-    let cut = meta.replace(
-        "[markers]\nbody_x_m = [0.095, 0.040, 0.000, -0.030, -0.060, -0.090, -0.125, -0.150]\n",
-        "",
-    );
-    std::fs::write(dir.path().join("run.toml"), cut).unwrap();
+    let mut meta: toml::Table = std::fs::read_to_string(dir.path().join("run.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(meta.remove("markers").is_some());
+    std::fs::write(dir.path().join("run.toml"), toml::to_string(&meta).unwrap()).unwrap();
     let e = caudal::track::track_run(dir.path(), true, &TrackSettings::default())
         .unwrap_err()
         .to_string();

@@ -1,4 +1,4 @@
-//! The identified (Volterra) tail transmission: fitted on the open example runs, plugged into
+//! The identified (Volterra) tail transmission: fitted on simulated recordings, plugged into
 //! the simulator through a design file, and checked for stability and extrapolation.
 
 use caudal::design::Design;
@@ -8,9 +8,17 @@ use caudal::io::run::{Run, collection};
 use caudal::model::swimmer::Mode;
 use std::path::Path;
 
+mod common;
+
+/// The tests' own collection of simulated runs (straight, and turning both ways).
 fn runs() -> Vec<Run> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/open-nominal");
-    collection(&dir)
+    static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    let dir = DIR.get_or_init(|| {
+        let t = tempfile::tempdir().unwrap();
+        common::collection(t.path());
+        t
+    });
+    collection(dir.path())
         .unwrap()
         .iter()
         .map(|d| Run::load(d).unwrap())

@@ -1,0 +1,382 @@
+//! Fixtures the tests make for themselves, so `cargo test` needs nothing beside the checkout:
+//! runs simulated by the model (through the engine's stepping loop) with the measurement noise
+//! `caudal track` reaches on the example frames, the same runs as a rig records them (marker
+//! blobs in distorted pixels through the thesis camera model, tank LEDs, a following camera,
+//! PNG frames), and collections of them. Where `../shared/data` exists, tests use its example
+//! runs as well, never instead.
+
+#![allow(dead_code, reason = "each test binary uses some of these")]
+
+use caudal::design::Design;
+use caudal::engine::stepper::{Frames, PerFrame, advance};
+use caudal::io::camera::Camera;
+use caudal::io::markers::Blob;
+use caudal::io::run::{Kinematics, Run, RunFluid, RunMeta};
+use caudal::model::caudal_fin::{FinMotion, TailCommand};
+use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, State, idx};
+use std::path::{Path, PathBuf};
+
+/// xorshift64 with a Box-Muller normal.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Standard normal.
+    pub fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// The example runs' directory `../shared/data/<rel>`, if this checkout has it beside it.
+pub fn shared(rel: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(rel);
+    p.exists().then_some(p)
+}
+
+/// The thesis rig's camera (`tests/fixtures/camera.toml`).
+pub fn camera() -> Camera {
+    Camera::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/camera.toml")).unwrap()
+}
+
+/// A planar swim of `design` at 30 fps: tail command `cmd` for `swim_s`, ramped down over 1 s
+/// (a servo cannot snap the tail to the centre) and coasting to `swim_s + 5` s, from (0.3, 0.3)
+/// heading along i y. The states, fin motions and inputs at every frame.
+pub fn swim(
+    design: &Design,
+    cmd: TailCommand,
+    swim_s: f64,
+) -> (Vec<f64>, Vec<State>, Vec<FinMotion>, Vec<Inputs>) {
+    let sw = design.swimmer();
+    let fps = 30.0;
+    let per = 20u64;
+    let frames = ((swim_s + 5.0) * fps) as usize;
+    let t: Vec<f64> = (0..frames).map(|k| k as f64 / fps).collect();
+    let inputs: Vec<Inputs> = t
+        .iter()
+        .map(|&t| {
+            let ramp = (1.0 - (t - swim_s).max(0.0)).max(0.0);
+            Inputs {
+                tail: TailCommand {
+                    amp_rad: cmd.amp_rad * ramp,
+                    bias_rad: cmd.bias_rad * ramp,
+                    ..cmd
+                },
+                ..Inputs::default()
+            }
+        })
+        .collect();
+    let mut s = [0.0; STATE_LEN];
+    s[idx::X] = 0.3;
+    s[idx::Y] = 0.3;
+    s[idx::PSI] = std::f64::consts::FRAC_PI_2;
+    let mut obs = Frames::new(s, per, frames);
+    let r = advance(
+        &sw,
+        &PerFrame {
+            inputs: &inputs,
+            steps_per_frame: per,
+        },
+        Mode::Planar,
+        1.0 / fps / per as f64,
+        s,
+        (frames as u64 - 1) * per,
+        &mut obs,
+    );
+    assert!(
+        r.failure.is_none(),
+        "fixture swim diverged: {:?}",
+        r.failure
+    );
+    let motions = obs
+        .states
+        .iter()
+        .zip(&inputs)
+        .map(|(s, i)| sw.transmission.motion(&i.tail, s[idx::PHASE]))
+        .collect();
+    (t, obs.states, motions, inputs)
+}
+
+fn meta(design: &Design, name: &str, notes: &str) -> RunMeta {
+    RunMeta {
+        name: name.into(),
+        design: Some(design.name.clone()),
+        frame_rate_hz: 30.0,
+        fluid: RunFluid {
+            density_kg_m3: 998.2,
+            kinematic_viscosity_m2_s: 1.004e-6,
+        },
+        tank: None,
+        marker_body_x_m: design.markers.as_ref().map(|m| m.body_x_m.clone()),
+        notes: Some(notes.into()),
+        extra: toml::Table::new(),
+    }
+}
+
+const COLUMNS: [&str; 11] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "psi_rad",
+    "theta_tp_rad",
+    "h_tp_m",
+    "theta_cf_rad",
+    "h_cf_m",
+    "cmd_freq_hz",
+    "cmd_amp_rad",
+    "cmd_bias_rad",
+];
+
+/// The swim's kinematics, with Gaussian noise at `noise` times the levels `caudal track`
+/// reaches on the example frames (0.36 mm on x, y, h; 8 mrad on ψ; 17 mrad on θ_CF; 37 mrad on
+/// θ_TP) and, with noise, 1 % of frames dropped.
+pub fn kinematics(
+    design: &Design,
+    cmd: TailCommand,
+    swim_s: f64,
+    noise: f64,
+    seed: u64,
+) -> Kinematics {
+    let (t, states, motions, inputs) = swim(design, cmd, swim_s);
+    let d7 = design.markers.as_ref().unwrap().body_x_m[6] - design.caudal_fin.hc_x_m;
+    let mut rng = Rng(seed);
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
+    for k in 0..t.len() {
+        let (s, m, i) = (&states[k], &motions[k], &inputs[k]);
+        let drop = noise > 0.0 && rng.uniform() < 0.01 && k > 5;
+        let mut noisy = |v: f64, sd: f64| {
+            if drop {
+                f64::NAN
+            } else {
+                v + noise * sd * rng.normal()
+            }
+        };
+        let row = [
+            t[k],
+            noisy(s[idx::X], 3.6e-4),
+            noisy(s[idx::Y], 3.6e-4),
+            noisy(s[idx::PSI], 8e-3),
+            noisy(m.theta_tp, 3.7e-2),
+            noisy(0.0, 3.6e-4),
+            noisy(m.theta, 1.7e-2),
+            noisy(m.h + d7 * m.theta.sin(), 3.6e-4),
+            i.tail.freq_hz,
+            i.tail.amp_rad,
+            i.tail.bias_rad,
+        ];
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+    }
+    Kinematics {
+        columns: COLUMNS.iter().map(|n| n.to_string()).zip(cols).collect(),
+    }
+}
+
+/// A noisy simulated run (see [`kinematics`]).
+pub fn synthetic(design: &Design, name: &str, cmd: TailCommand, swim_s: f64, seed: u64) -> Run {
+    Run {
+        meta: meta(design, name, "simulated by the tests' fixtures"),
+        kinematics: kinematics(design, cmd, swim_s, 1.0, seed),
+    }
+}
+
+/// A design unlike the nominal one, for fixtures that stand in for a real swimmer.
+pub fn other_swimmer() -> Design {
+    let mut d = Design::mcmastercarp();
+    d.name = "fixture-swimmer".into();
+    d.drag.lateral_scale = 1.6;
+    d.drag.axial_scale = 1.4;
+    d.added_mass.scale[1] = 0.8;
+    d.caudal_fin.fin.lift_slope_scale = 0.8;
+    d
+}
+
+/// A collection of three noisy runs of [`other_swimmer`] in `dir` (`run-01` straight, `run-02`
+/// turning to port, `run-03` turning to starboard; each swims 12 s and coasts 5 s).
+pub fn collection(dir: &Path) -> PathBuf {
+    let d = other_swimmer();
+    for (k, bias) in [0.0f64, 8.0, -6.0].into_iter().enumerate() {
+        let cmd = TailCommand {
+            freq_hz: 0.85 + 0.1 * k as f64,
+            amp_rad: 18.27f64.to_radians(),
+            bias_rad: bias.to_radians(),
+        };
+        let name = format!("run-{:02}", k + 1);
+        synthetic(&d, &name, cmd, 12.0, 100 + k as u64)
+            .save(&dir.join(&name), &[])
+            .unwrap();
+    }
+    dir.to_path_buf()
+}
+
+/// Markers in distorted pixels of the swim, as the thesis' rig records them: the body markers
+/// at their stations (1-5 on the rigid fore-body and the tail plate's pivot, 6 behind the tail
+/// plate along its angle, 7 and 8 on the fin's rigid core), the tank LEDs every 0.1 m along i y
+/// at i x = 0.58 m, a camera following the swimmer, the thesis' camera model, `px_noise` px of
+/// noise on every blob and 1 % of frames dropped. The blobs and the number of frames.
+pub fn pixels(
+    design: &Design,
+    cmd: TailCommand,
+    swim_s: f64,
+    px_noise: f64,
+    seed: u64,
+) -> (Vec<Blob>, usize, Camera) {
+    let cam = camera();
+    let (t, states, motions, _) = swim(design, cmd, swim_s);
+    let bx = design.markers.as_ref().unwrap().body_x_m.clone();
+    let d7 = bx[6] - design.caudal_fin.hc_x_m;
+    let mut rng = Rng(seed);
+    let mut blobs = Vec::new();
+    for k in 0..t.len() {
+        let (s, m) = (&states[k], &motions[k]);
+        let (st, ct) = m.theta.sin_cos();
+        let (stp, ctp) = m.theta_tp.sin_cos();
+        let d6 = bx[4] - bx[5];
+        let p7 = (bx[6], m.h + d7 * st);
+        let body = [
+            (bx[0], 0.0),
+            (bx[1], 0.0),
+            (bx[2], 0.0),
+            (bx[3], 0.0),
+            (bx[4], 0.0),
+            (bx[4] - d6 * ctp, -d6 * stp),
+            p7,
+            (p7.0 - (bx[6] - bx[7]) * ct, p7.1 - (bx[6] - bx[7]) * st),
+        ];
+        let cam_x = 0.37;
+        let cam_y = s[idx::Y] - 0.04 + 0.003 * (0.7 * t[k]).sin();
+        let (sp, cp) = s[idx::PSI].sin_cos();
+        let mut pts: Vec<(f64, f64)> = body
+            .iter()
+            .map(|(x, y)| (s[idx::X] + cp * x - sp * y, s[idx::Y] + sp * x + cp * y))
+            .collect();
+        let first = ((cam_y - 0.3) / 0.1).floor() as i64;
+        pts.extend((first..first + 8).map(|j| (0.58, j as f64 * 0.1)));
+        if !(rng.uniform() < 0.01 && k > 5) {
+            for (i, (x, y)) in pts.iter().enumerate() {
+                let (px, py) = cam.distort(
+                    (x - cam_x) / cam.marker_plane_depth_m,
+                    (y - cam_y) / cam.marker_plane_depth_m,
+                );
+                let in_image = (3.0..637.0).contains(&px) && (3.0..477.0).contains(&py);
+                let in_margin = (600.0..=640.0).contains(&px);
+                // Body markers in the LED margin are not reported (DATA_FORMAT.md).
+                if in_image && (i >= 8 || !in_margin) {
+                    blobs.push(Blob {
+                        frame: k,
+                        t_s: t[k],
+                        px: px + px_noise * rng.normal(),
+                        py: py + px_noise * rng.normal(),
+                        area_px: 21.0,
+                    });
+                }
+            }
+        }
+    }
+    (blobs, t.len(), cam)
+}
+
+/// A recorded run as the rig writes it, in `dir`: `run.toml` (with the marker stations),
+/// `camera.toml`, `markers.csv` (0.3 px of blob noise), `kinematics.csv` (the truth) and, with
+/// `frames`, `frames/NNNNNN.png` with each blob drawn as an anti-aliased disc of its area.
+pub fn rig_run(dir: &Path, name: &str, cmd: TailCommand, swim_s: f64, seed: u64, frames: bool) {
+    let d = Design::mcmastercarp();
+    std::fs::create_dir_all(dir).unwrap();
+    let (blobs, n, cam) = pixels(&d, cmd, swim_s, 0.3, seed);
+    let mut m = meta(
+        &d,
+        name,
+        "the rig's recording of a simulated swim (tests' fixtures)",
+    );
+    m.tank = None;
+    std::fs::write(dir.join("run.toml"), m.to_toml()).unwrap();
+    std::fs::write(dir.join("camera.toml"), cam.to_toml()).unwrap();
+    std::fs::write(dir.join("markers.csv"), caudal::io::markers::to_csv(&blobs)).unwrap();
+    std::fs::write(
+        dir.join("kinematics.csv"),
+        kinematics(&d, cmd, swim_s, 0.0, seed).to_csv(),
+    )
+    .unwrap();
+    if frames {
+        std::fs::create_dir_all(dir.join("frames")).unwrap();
+        let recorded: std::collections::BTreeSet<usize> = blobs.iter().map(|b| b.frame).collect();
+        for k in 0..n {
+            if !recorded.contains(&k) {
+                continue; // a dropped frame has no PNG
+            }
+            let mut img = image::GrayImage::new(640, 480);
+            for b in blobs.iter().filter(|b| b.frame == k) {
+                let r = (b.area_px / std::f64::consts::PI).sqrt();
+                let (x0, x1) = (
+                    (b.px - r - 1.0).floor() as i64,
+                    (b.px + r + 1.0).ceil() as i64,
+                );
+                let (y0, y1) = (
+                    (b.py - r - 1.0).floor() as i64,
+                    (b.py + r + 1.0).ceil() as i64,
+                );
+                for y in y0.max(0)..=y1.min(479) {
+                    for x in x0.max(0)..=x1.min(639) {
+                        // Coverage of the pixel by the disc, by 4x4 supersampling.
+                        let mut cover = 0;
+                        for sy in 0..4 {
+                            for sx in 0..4 {
+                                // Pixel x is centred on coordinate x (vision.rs).
+                                let (qx, qy) = (
+                                    x as f64 - 0.5 + (sx as f64 + 0.5) / 4.0,
+                                    y as f64 - 0.5 + (sy as f64 + 0.5) / 4.0,
+                                );
+                                if (qx - b.px).hypot(qy - b.py) <= r {
+                                    cover += 1;
+                                }
+                            }
+                        }
+                        let p = img.get_pixel_mut(x as u32, y as u32);
+                        p.0[0] = p.0[0].max((cover * 255 / 16) as u8);
+                    }
+                }
+            }
+            img.save(dir.join("frames").join(format!("{k:06}.png")))
+                .unwrap();
+        }
+    }
+}
+
+/// Rig recordings made once per test binary: `with-frames` (a straight swim from rest, 1 s and
+/// a coast, with PNG frames) and `turn` (turning gently to port, markers only).
+pub fn rig_fixtures() -> &'static Path {
+    static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let t = tempfile::tempdir().unwrap();
+        let straight = TailCommand {
+            freq_hz: 0.85,
+            amp_rad: 18.27f64.to_radians(),
+            bias_rad: 0.0,
+        };
+        rig_run(
+            &t.path().join("with-frames"),
+            "with-frames",
+            straight,
+            1.0,
+            7,
+            true,
+        );
+        // A gentle turn: the camera dolly follows i y only, so a tight one leaves the frame.
+        let turn = TailCommand {
+            bias_rad: 4f64.to_radians(),
+            ..straight
+        };
+        rig_run(&t.path().join("turn"), "turn", turn, 4.0, 8, false);
+        t
+    })
+    .path()
+}
