@@ -406,12 +406,13 @@ pub(crate) fn csv_fields<'a>(
     Ok(record.iter().collect())
 }
 
+/// A kinematics field: a finite number, or missing (empty or `NaN`); an infinity is refused.
 fn parse_field(s: &str) -> Option<f64> {
     let s = s.trim();
     if s.is_empty() || s.eq_ignore_ascii_case("nan") {
         return Some(f64::NAN);
     }
-    s.parse::<f64>().ok()
+    s.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
 impl Kinematics {
@@ -455,7 +456,7 @@ impl Kinematics {
                         lineno,
                         Some(c + 1),
                         format!(
-                            "column `{}`: expected a number, empty or NaN, found `{}`",
+                            "column `{}`: expected a finite number, empty or NaN, found `{}`",
                             names[c],
                             f.trim()
                         ),

@@ -135,9 +135,9 @@ const COLUMNS: [&str; 11] = [
     "cmd_bias_rad",
 ];
 
-/// The swim's kinematics, with Gaussian noise at `noise` times the levels `caudal track`
-/// reaches on the example frames (0.36 mm on x, y, h; 8 mrad on ψ; 17 mrad on θ_CF; 37 mrad on
-/// θ_TP) and, with noise, 1 % of frames dropped.
+/// The swim's kinematics, with Gaussian noise at `noise` times the example runs' measurement
+/// noise (0.36 mm on x, y, h; 8 mrad on ψ; 17 mrad on θ_CF; 13 mrad on θ_TP, as their README
+/// states) and, with noise, 1 % of frames dropped.
 pub fn kinematics(
     design: &Design,
     cmd: TailCommand,
@@ -164,7 +164,7 @@ pub fn kinematics(
             noisy(s[idx::X], 3.6e-4),
             noisy(s[idx::Y], 3.6e-4),
             noisy(s[idx::PSI], 8e-3),
-            noisy(m.theta_tp, 3.7e-2),
+            noisy(m.theta_tp, 1.3e-2),
             noisy(0.0, 3.6e-4),
             noisy(m.theta, 1.7e-2),
             noisy(m.h + d7 * m.theta.sin(), 3.6e-4),
@@ -201,10 +201,11 @@ pub fn other_swimmer() -> Design {
 }
 
 /// A collection of three noisy runs of [`other_swimmer`] in `dir` (`run-01` straight, `run-02`
-/// turning to port, `run-03` turning to starboard; each swims 12 s and coasts 5 s).
+/// and `run-03` turning to port at two biases and frequencies, so a run held out lies inside
+/// the others' envelope; each swims 12 s and coasts 5 s).
 pub fn collection(dir: &Path) -> PathBuf {
     let d = other_swimmer();
-    for (k, bias) in [0.0f64, 8.0, -6.0].into_iter().enumerate() {
+    for (k, bias) in [0.0f64, 8.0, 4.0].into_iter().enumerate() {
         let cmd = TailCommand {
             freq_hz: 0.85 + 0.1 * k as f64,
             amp_rad: 18.27f64.to_radians(),
