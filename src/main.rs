@@ -76,6 +76,13 @@ fn run() -> anyhow::Result<()> {
 }
 
 fn main() {
+    // On a headless machine, Mesa's Vulkan drivers probe for a Wayland display and print
+    // "XDG_RUNTIME_DIR is invalid or not set" twice when that variable is unset. caudal never
+    // opens a display: an absolute path that does not exist makes the probe fail quietly.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        // SAFETY: the first statement of main, before any thread exists.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/nonexistent/caudal-has-no-display") };
+    }
     if let Err(e) = run() {
         // A closed pipe (e.g. `caudal inspect | head`) is a clean stop.
         if let Some(io) = e.downcast_ref::<std::io::Error>()

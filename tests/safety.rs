@@ -245,3 +245,89 @@ fn the_cause_is_not_printed_twice() {
     assert_eq!(lines, unique, "{t}");
     assert!(!t.contains("caused by"), "{t}");
 }
+
+/// `--trajectories` under `--shard` writes only the shard's own instances, and `caudal merge`
+/// joins the shards' `runs/` into exactly what one unsharded run writes.
+#[test]
+fn sharded_trajectories_merge_into_the_unsharded_ones() {
+    let t = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let sweep = "tests/fixtures/small-sweep.toml";
+    let whole = t.path().join("whole");
+    let o = caudal(&[
+        "sweep",
+        sweep,
+        "--backend",
+        "cpu",
+        "--trajectories",
+        "0,3",
+        "--out",
+        &s(&whole),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut shards = Vec::new();
+    for i in 0..2 {
+        let d = t.path().join(format!("shard{i}"));
+        let o = caudal(&[
+            "sweep",
+            sweep,
+            "--backend",
+            "cpu",
+            "--shard",
+            &format!("{i}/2"),
+            "--trajectories",
+            "0,3",
+            "--out",
+            &s(&d),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        shards.push(d);
+    }
+    // Instance 0 belongs to shard 0, instance 3 to shard 1.
+    assert!(shards[0].join("runs/instance-0/kinematics.csv").is_file());
+    assert!(!shards[0].join("runs/instance-3").exists());
+    assert!(shards[1].join("runs/instance-3/kinematics.csv").is_file());
+    assert!(!shards[1].join("runs/instance-0").exists());
+    let merged = t.path().join("merged");
+    let o = caudal(&[
+        "merge",
+        &s(&shards[0]),
+        &s(&shards[1]),
+        "--out",
+        &s(&merged),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in [
+        "results.csv",
+        "runs/instance-0/kinematics.csv",
+        "runs/instance-0/run.toml",
+        "runs/instance-3/kinematics.csv",
+        "runs/instance-3/trajectory.png",
+    ] {
+        assert_eq!(
+            std::fs::read(merged.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+/// A GPU probe on a headless machine says nothing about windowing: the GL backend (whose
+/// libraries complain that XDG_RUNTIME_DIR is unset) is not tried unless asked for, and `auto`
+/// says which backend it took and why.
+#[test]
+fn backend_auto_is_quiet_and_says_why() {
+    let o = Command::new(env!("CARGO_BIN_EXE_caudal"))
+        .args(["bench", "--instances", "4", "--steps", "10"])
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("WGPU_BACKEND")
+        .output()
+        .unwrap();
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(!t.contains("XDG_RUNTIME_DIR"), "{t}");
+    assert!(
+        t.contains("backend auto:") || t.contains("backend auto"),
+        "{t}"
+    );
+}

@@ -49,6 +49,8 @@ pub struct Windows {
     pub prev_start: u64,
     /// Steps between surge samples.
     pub sample_every: u64,
+    /// Surge samples in one tail beat (1 with the tail still), for the rise time.
+    pub beat_samples: u64,
 }
 
 impl Windows {
@@ -66,6 +68,11 @@ impl Windows {
             window_start: steps - w,
             prev_start: steps.saturating_sub(2 * w),
             sample_every: ((1.0 / SAMPLE_HZ / dt).round() as u64).max(1),
+            beat_samples: if freq_hz > 0.0 {
+                ((SAMPLE_HZ / freq_hz).round() as u64).max(1)
+            } else {
+                1
+            },
         }
     }
 
@@ -184,12 +191,51 @@ impl Accumulator {
             thrust_power_w: self.sum_thrust_power / n,
             fin_power_w: self.sum_fin_power / n,
             max_alpha_rad: self.max_alpha,
-            time_to_90pct_s: self
-                .u_samples
-                .iter()
-                .position(|&x| u > 0.0 && x >= 0.9 * u)
+            time_to_90pct_s: rise_time(&self.u_samples, w.beat_samples as usize, u)
                 .map(|i| i as f64 * w.sample_every as f64 * dt),
             window_s: n * dt,
         })
+    }
+}
+
+/// The first sample from which the surge speed, averaged over a tail beat centred on each
+/// sample, stays at or above 90 % of `steady`: a start-up overshoot or a dip within the beat
+/// does not count as having reached it.
+fn rise_time(samples: &[f64], beat: usize, steady: f64) -> Option<usize> {
+    if steady.is_nan() || steady <= 0.0 || samples.is_empty() {
+        return None;
+    }
+    let h = beat / 2;
+    let mut prefix = vec![0.0; samples.len() + 1];
+    for (i, x) in samples.iter().enumerate() {
+        prefix[i + 1] = prefix[i] + x;
+    }
+    let smooth = |i: usize| {
+        let (a, b) = (i.saturating_sub(h), (i + h + 1).min(samples.len()));
+        (prefix[b] - prefix[a]) / (b - a) as f64
+    };
+    match (0..samples.len()).rev().find(|&i| smooth(i) < 0.9 * steady) {
+        None => Some(0),
+        Some(last) if last + 1 < samples.len() => Some(last + 1),
+        Some(_) => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rise_time;
+
+    #[test]
+    fn an_overshoot_is_not_the_rise() {
+        // Rises, overshoots at samples 2-3, falls back below 90 %, then settles from 8 on.
+        let u = [0.0, 0.5, 1.0, 0.95, 0.6, 0.6, 0.7, 0.8, 0.95, 1.0, 1.0, 1.0];
+        assert_eq!(rise_time(&u, 1, 1.0), Some(8));
+        // An oscillation within a beat does not hold it back once the beat's mean is there.
+        let v: Vec<f64> = (0..40)
+            .map(|i| (i as f64 / 10.0).min(1.0) + 0.15 * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let t = rise_time(&v, 2, 1.0).unwrap();
+        assert!((8..=10).contains(&t), "{t}");
+        assert_eq!(rise_time(&[0.0, 0.1], 1, 1.0), None);
     }
 }

@@ -205,10 +205,24 @@ pub fn write_results_with_runs(
     Ok(sum)
 }
 
-/// Joins shard directories (`caudal merge`) and writes exactly what one unsharded run writes.
+/// Joins shard directories (`caudal merge`) and writes exactly what one unsharded run writes,
+/// the trajectories each shard wrote under `runs/` included.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepSummary, ReportError> {
     let m = crate::sweep::merge_shards(dirs)?;
-    write_results(
-        out, &m.sweep, &m.rows, m.wall_s, &m.backend, m.adapter, None,
+    // The trajectories each shard wrote (listed in its manifest) go into the merged runs/.
+    let mut runs = Vec::new();
+    for d in dirs {
+        let listed = crate::io::output::manifest(d).unwrap_or_default();
+        for name in listed.iter().filter(|n| n.starts_with("runs/")) {
+            let p = d.join(name);
+            let bytes = std::fs::read(&p).map_err(|source| SweepError::Io {
+                path: p.clone(),
+                source,
+            })?;
+            runs.push((name.clone(), bytes));
+        }
+    }
+    write_results_with_runs(
+        out, &m.sweep, &m.rows, m.wall_s, &m.backend, m.adapter, None, &runs,
     )
 }

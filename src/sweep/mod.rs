@@ -229,7 +229,8 @@ impl Sweep {
             Design::mcmastercarp()
         } else {
             let p = origin.parent().unwrap_or(Path::new(".")).join(&spec.design);
-            crate::design::load(&p).map_err(|e| SweepError::Design(e.to_string()))?
+            crate::design::load(&p)
+                .map_err(|e| spec_err(origin, format!("key `design` = \"{}\": {e}", spec.design)))?
         };
         Self::assemble(spec, base, mode, origin)
     }

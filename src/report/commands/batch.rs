@@ -104,6 +104,36 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             String::new()
         }
     );
+    // A time estimate before the work starts, timed on this machine: one instance's first
+    // steps on the CPU (the GPU's rate is known after its first chunk).
+    if backend.name() == "cpu" && work.checkpoint.done < plan.chunks {
+        let d = sw.design_of(which[0])?;
+        let job = crate::engine::Job::new(d.swimmer(), d.default_inputs(), rest_state());
+        let cal = steps.min(2000);
+        let t0 = std::time::Instant::now();
+        crate::engine::run_one(
+            &job,
+            &crate::engine::BatchConfig {
+                mode: sw.mode,
+                dt_s: sw.spec.dt_s,
+                duration_s: cal as f64 * sw.spec.dt_s,
+            },
+        );
+        let per_step = t0.elapsed().as_secs_f64() / cal as f64;
+        let left = which.len() - work.rows.len();
+        let est = per_step * steps as f64 * left as f64 / rayon::current_num_threads() as f64;
+        eprintln!(
+            "estimated {} on {} CPU threads (timed from one instance's first {cal} steps)",
+            if est < 120.0 {
+                format!("{est:.0} s")
+            } else if est < 7200.0 {
+                format!("{:.0} min", est / 60.0)
+            } else {
+                format!("{:.1} h", est / 3600.0)
+            },
+            rayon::current_num_threads()
+        );
+    }
     let unit = if backend.name() == "gpu" {
         "steps of the chunk"
     } else {
