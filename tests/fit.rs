@@ -10,20 +10,8 @@ use caudal::model::caudal_fin::TailCommand;
 use caudal::model::swimmer::{Inputs, Mode, idx};
 use caudal::track::savgol::SavGol;
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Standard normal (Box-Muller).
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
+mod common;
+use common::Rng;
 
 /// A planar run of `design`: tail command `cmd` for `swim_s`, ramped down over 1 s and
 /// coasting to 5 s, sampled
@@ -317,11 +305,8 @@ fn bad_runs_and_settings_are_clear_errors() {
     assert!(e.contains("--free drag.colour"), "{e}");
 }
 
-/// Markers in distorted pixels of a simulated run, as the thesis' rig would record them: the
-/// body markers at their stations (markers 1-5 on the rigid fore-body and the tail plate's
-/// pivot, 6 behind the tail plate along its angle, 7 and 8 on the fin's rigid core), the tank
-/// LEDs every 0.1 m along i y at i x = 0.58 m, a camera following the swimmer, the thesis'
-/// camera model, 0.3 px of noise on every blob and 1 % of frames dropped.
+/// Markers in distorted pixels of a simulated run, as the thesis' rig would record them (see
+/// `common::pixels`): 0.3 px of noise on every blob and 1 % of frames dropped.
 fn pixels(
     design: &Design,
     cmd: TailCommand,
@@ -332,82 +317,7 @@ fn pixels(
     usize,
     caudal::io::camera::Camera,
 ) {
-    let cam = caudal::io::camera::Camera::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/camera.toml"),
-    )
-    .unwrap();
-    let sw = design.swimmer();
-    let (fps, per) = (30.0, 20);
-    let dt = 1.0 / fps / per as f64;
-    let frames = ((swim_s + 5.0) * fps) as usize;
-    let bx = design.markers.as_ref().unwrap().body_x_m.clone();
-    let d7 = bx[6] - design.caudal_fin.hc_x_m;
-    let mut s = rest_state();
-    s[idx::X] = 0.3;
-    s[idx::Y] = 0.3;
-    s[idx::PSI] = std::f64::consts::FRAC_PI_2;
-    let mut rng = Rng(seed);
-    let mut blobs = Vec::new();
-    for k in 0..frames {
-        let t = k as f64 / fps;
-        let ramp = (1.0 - (t - swim_s).max(0.0)).max(0.0);
-        let inputs = Inputs {
-            tail: TailCommand {
-                amp_rad: cmd.amp_rad * ramp,
-                bias_rad: cmd.bias_rad * ramp,
-                ..cmd
-            },
-            ..Inputs::default()
-        };
-        let m = sw.transmission.motion(&inputs.tail, s[idx::PHASE]);
-        let (st, ct) = m.theta.sin_cos();
-        let (stp, ctp) = m.theta_tp.sin_cos();
-        let d6 = bx[4] - bx[5];
-        let p7 = (bx[6], m.h + d7 * st);
-        let body = [
-            (bx[0], 0.0),
-            (bx[1], 0.0),
-            (bx[2], 0.0),
-            (bx[3], 0.0),
-            (bx[4], 0.0),
-            (bx[4] - d6 * ctp, -d6 * stp),
-            p7,
-            (p7.0 - (bx[6] - bx[7]) * ct, p7.1 - (bx[6] - bx[7]) * st),
-        ];
-        let cam_x = 0.37;
-        let cam_y = s[idx::Y] - 0.04 + 0.003 * (0.7 * t).sin();
-        let (sp, cp) = s[idx::PSI].sin_cos();
-        let mut pts: Vec<(f64, f64)> = body
-            .iter()
-            .map(|(x, y)| (s[idx::X] + cp * x - sp * y, s[idx::Y] + sp * x + cp * y))
-            .collect();
-        let first = ((cam_y - 0.3) / 0.1).floor() as i64;
-        pts.extend((first..first + 8).map(|j| (0.58, j as f64 * 0.1)));
-        if !(rng.uniform() < 0.01 && k > 5) {
-            for (i, (x, y)) in pts.iter().enumerate() {
-                let (px, py) = cam.distort(
-                    (x - cam_x) / cam.marker_plane_depth_m,
-                    (y - cam_y) / cam.marker_plane_depth_m,
-                );
-                let in_image = (0.0..640.0).contains(&px) && (0.0..480.0).contains(&py);
-                let in_margin = (600.0..=640.0).contains(&px);
-                // Body markers in the LED margin are not reported (DATA_FORMAT.md, data README).
-                if in_image && (i >= 8 || !in_margin) {
-                    blobs.push(caudal::io::markers::Blob {
-                        frame: k,
-                        t_s: t,
-                        px: px + 0.3 * rng.normal(),
-                        py: py + 0.3 * rng.normal(),
-                        area_px: 20.0,
-                    });
-                }
-            }
-        }
-        for _ in 0..per {
-            s = sw.step_rk4(&s, &inputs, Mode::Planar, dt).unwrap();
-        }
-    }
-    (blobs, frames, cam)
+    common::pixels(design, cmd, swim_s, 0.3, seed)
 }
 
 /// The same recovery through the whole measurement chain: pixels, undistortion, LED camera

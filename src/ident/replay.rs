@@ -77,7 +77,26 @@ pub struct Recording {
     pub start: usize,
 }
 
+/// The RK4 step replays and fits aim at (s): each frame is split into whole steps of at most
+/// this.
+pub const REPLAY_DT_S: f64 = 0.002;
+
+/// RK4 steps per frame of a replay of `rec` (steps of at most [`REPLAY_DT_S`]).
+pub fn steps_per_frame(rec: &Recording) -> usize {
+    ((rec.period_s / REPLAY_DT_S).ceil() as usize).max(1)
+}
+
 impl Recording {
+    /// Prepares a run with the filters tracking uses
+    /// ([`crate::track::savgol::SMOOTH`], [`crate::track::savgol::DIFFERENTIATE`]).
+    pub fn standard(run: &Run) -> Result<Self, ReplayError> {
+        Self::from_run(
+            run,
+            crate::track::savgol::SMOOTH,
+            crate::track::savgol::DIFFERENTIATE,
+        )
+    }
+
     /// Prepares a run; too short or unusable runs are an error naming the run.
     pub fn from_run(run: &Run, smooth: SavGol, differentiate: SavGol) -> Result<Self, ReplayError> {
         let k = &run.kinematics;

@@ -19,6 +19,20 @@ pub struct SavGol {
     pub order: usize,
 }
 
+/// The smoothing filter of tracked coordinates (7 frames, cubic: thesis section 5.2 smooths
+/// over about a quarter of a tail beat at 30 fps). Tracking, replay and fit share it.
+pub const SMOOTH: SavGol = SavGol {
+    window: 7,
+    order: 3,
+};
+
+/// The differentiating filter for velocities and accelerations (11 frames, cubic): wider, since
+/// differentiation amplifies the noise. Tracking, replay and fit share it.
+pub const DIFFERENTIATE: SavGol = SavGol {
+    window: 11,
+    order: 3,
+};
+
 impl SavGol {
     /// The weights giving the `deriv`-th derivative at window position `pos` (0-based) for a
     /// sample spacing `delta`.

@@ -49,14 +49,8 @@ pub struct TrackSettings {
 impl Default for TrackSettings {
     fn default() -> Self {
         Self {
-            smooth: SavGol {
-                window: 7,
-                order: 3,
-            },
-            differentiate: SavGol {
-                window: 11,
-                order: 3,
-            },
+            smooth: crate::track::savgol::SMOOTH,
+            differentiate: crate::track::savgol::DIFFERENTIATE,
             camera_y0_m: None,
             spacing_tolerance: 0.35,
         }

@@ -304,7 +304,6 @@ fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f
 
 /// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
 pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
-    use crate::track::savgol::SavGol;
     let started = std::time::Instant::now();
     let bad = |m: String| FitError::Settings(m);
     let mut recs = Vec::new();
@@ -315,17 +314,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or(run.meta.name.clone());
-        let mut rec = Recording::from_run(
-            &run,
-            SavGol {
-                window: 7,
-                order: 3,
-            },
-            SavGol {
-                window: 11,
-                order: 3,
-            },
-        )?;
+        let mut rec = Recording::standard(&run)?;
         rec.name = name;
         recs.push(rec);
     }

@@ -14,10 +14,7 @@ pub fn cost(pb: &Problem, theta: &[f64], recs: &[Recording]) -> f64 {
     bulk_cost_on(pb, &[theta.to_vec()], recs, &Backend::Cpu).map_or(f64::INFINITY, |c| c[0])
 }
 
-/// Steps per frame for a replay at about 2 ms.
-pub fn steps_per_frame(rec: &Recording) -> usize {
-    ((rec.period_s / 0.002).ceil() as usize).max(1)
-}
+pub use crate::ident::replay::steps_per_frame;
 
 /// Costs of many candidates at once: each training run becomes one batch of replays, one
 /// instance per candidate, whose tracking errors the batch runner accumulates as it steps.

@@ -235,6 +235,9 @@ pub struct BenchArgs {
     six_dof: bool,
 }
 
+/// The bench's RK4 step (s), the prototype's usual one.
+const BENCH_DT_S: f64 = 0.002;
+
 /// `caudal bench`.
 pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     let BenchArgs {
@@ -247,7 +250,8 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
         bail!("--instances and --steps must be at least 1");
     }
     // Every instance is held at once: refuse what cannot fit rather than abort on it.
-    let need = (instances as u64).saturating_mul(crate::sweep::bytes_per_instance(steps, 0.002));
+    let need =
+        (instances as u64).saturating_mul(crate::sweep::bytes_per_instance(steps, BENCH_DT_S));
     let budget = crate::sweep::available_memory() / 2;
     if need > budget {
         bail!(
@@ -294,7 +298,7 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
             None => format!("cpu, {} threads", rayon::current_num_threads()),
         };
         for &(mode, name) in modes {
-            let dt = 0.002;
+            let dt = BENCH_DT_S;
             let cfg = crate::engine::BatchConfig {
                 mode,
                 dt_s: dt,

@@ -235,21 +235,11 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
     let drive_k = drive;
     let drive = drive.name();
     let r = crate::io::run::Run::load(&run)?;
-    let rec = Recording::from_run(
-        &r,
-        crate::track::savgol::SavGol {
-            window: 7,
-            order: 3,
-        },
-        crate::track::savgol::SavGol {
-            window: 11,
-            order: 3,
-        },
-    )?;
+    let rec = Recording::standard(&r)?;
     let sw = d.swimmer();
     let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
     let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
-    let steps = ((rec.period_s / 0.002).ceil() as usize).max(1);
+    let steps = replay::steps_per_frame(&rec);
     let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
     let e = rp.nrmse(&rec);
     let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
