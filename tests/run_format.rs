@@ -200,3 +200,39 @@ fn missing_run_files_are_named() {
     let e = Run::load(dir.path()).unwrap_err().to_string();
     assert!(e.contains("kinematics.csv"), "{e}");
 }
+
+/// Floats read from run.toml and camera.toml are finite and of sensible magnitude, or the
+/// error names the file and the key.
+#[test]
+fn absurd_magnitudes_are_refused_with_the_key() {
+    let cam = include_str!("fixtures/camera.toml");
+    for (from, to, key) in [
+        (
+            "focal_px = [865.005, 857.146]",
+            "focal_px = [8.6e300, 857.146]",
+            "focal_px",
+        ),
+        (
+            "marker_plane_depth_m = 0.80",
+            "marker_plane_depth_m = 1e9",
+            "rig.marker_plane_depth_m",
+        ),
+        ("kc = [-0.4651,", "kc = [-465100.0,", "kc"),
+    ] {
+        assert!(cam.contains(from), "{from}");
+        let e = caudal::io::camera::Camera::parse(&cam.replace(from, to), Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("c.toml") && e.contains(key), "{e}");
+    }
+    let meta = "format = \"swimmer-run/1\"\nname = \"r\"\nframe_rate_hz = 1e9\n\n[fluid]\ndensity_kg_m3 = 998.2\nkinematic_viscosity_m2_s = 1.004e-06\n";
+    let e = RunMeta::parse(meta, Path::new("run.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("run.toml") && e.contains("frame_rate_hz"), "{e}");
+    let k = "t_s,x_m,y_m,psi_rad,theta_tp_rad,h_tp_m,theta_cf_rad,h_cf_m\n0,inf,0,0,0,0,0,0\n";
+    let e = Kinematics::parse(k, Path::new("k.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("k.csv:2:2"), "{e}");
+}

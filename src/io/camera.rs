@@ -199,6 +199,40 @@ impl Camera {
             )?,
             tank_marker_x_m: num(rig, path, "tank_marker_x_m", "rig.tank_marker_x_m")?,
         };
+        // Sensible magnitudes, so an absurd calibration is refused here rather than met as
+        // nonsense kinematics later.
+        let within = |key: &str, vals: &[f64], lo: f64, hi: f64| {
+            if vals.iter().all(|v| (lo..=hi).contains(v)) {
+                Ok(())
+            } else {
+                Err(err(path, key, &format!("expected values in [{lo}, {hi}]")))
+            }
+        };
+        let (w, h) = (size[0], size[1]);
+        within("image_size_px", &size, 1.0, 1e5)?;
+        within("focal_px", &focal, 1e-3, 1e6)?;
+        within(
+            "principal_point_px",
+            &[cam.principal_point_px[0] / w, cam.principal_point_px[1] / h],
+            -1.0,
+            2.0,
+        )?;
+        within("skew", &[cam.skew], -1.0, 1.0)?;
+        within("kc", &cam.kc, -100.0, 100.0)?;
+        within(
+            "rig.marker_plane_depth_m",
+            &[cam.marker_plane_depth_m],
+            0.0,
+            1e3,
+        )?;
+        within(
+            "rig.tank_marker_spacing_m",
+            &[cam.tank_marker_spacing_m],
+            0.0,
+            1e3,
+        )?;
+        within("rig.tank_marker_x_m", &[cam.tank_marker_x_m], -1e4, 1e4)?;
+        within("rig.tank_margin_px", &cam.tank_margin_px, -w, 2.0 * w)?;
         if cam.marker_plane_depth_m <= 0.0 {
             return Err(err(
                 path,

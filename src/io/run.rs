@@ -183,15 +183,22 @@ fn get_f64(t: &toml::Table, path: &Path, key: &str, dotted: &str) -> Result<f64,
     }
 }
 
-fn get_positive(t: &toml::Table, path: &Path, key: &str, dotted: &str) -> Result<f64, RunError> {
+/// A number in (0, `hi`]: positive, finite and of a sensible magnitude.
+fn get_positive(
+    t: &toml::Table,
+    path: &Path,
+    key: &str,
+    dotted: &str,
+    hi: f64,
+) -> Result<f64, RunError> {
     let v = get_f64(t, path, key, dotted)?;
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= hi {
         Ok(v)
     } else {
         Err(key_err(
             path,
             dotted,
-            &format!("expected a positive number, found {v}"),
+            &format!("expected a positive number up to {hi}, found {v}"),
         ))
     }
 }
@@ -231,16 +238,17 @@ impl RunMeta {
             Some(_) => return Err(key_err(path, "design", "expected a string")),
             None => None,
         };
-        let frame_rate_hz = get_positive(&t, path, "frame_rate_hz", "frame_rate_hz")?;
+        let frame_rate_hz = get_positive(&t, path, "frame_rate_hz", "frame_rate_hz", 1e5)?;
         t.remove("frame_rate_hz");
         let fluid = match t.remove("fluid") {
             Some(toml::Value::Table(f)) => RunFluid {
-                density_kg_m3: get_positive(&f, path, "density_kg_m3", "fluid.density_kg_m3")?,
+                density_kg_m3: get_positive(&f, path, "density_kg_m3", "fluid.density_kg_m3", 1e4)?,
                 kinematic_viscosity_m2_s: get_positive(
                     &f,
                     path,
                     "kinematic_viscosity_m2_s",
                     "fluid.kinematic_viscosity_m2_s",
+                    1.0,
                 )?,
             },
             Some(_) => return Err(key_err(path, "fluid", "expected a table")),
@@ -248,8 +256,8 @@ impl RunMeta {
         };
         let tank = match t.remove("tank") {
             Some(toml::Value::Table(f)) => Some(Tank {
-                width_m: get_positive(&f, path, "width_m", "tank.width_m")?,
-                length_m: get_positive(&f, path, "length_m", "tank.length_m")?,
+                width_m: get_positive(&f, path, "width_m", "tank.width_m", 1e4)?,
+                length_m: get_positive(&f, path, "length_m", "tank.length_m", 1e4)?,
             }),
             Some(_) => return Err(key_err(path, "tank", "expected a table")),
             None => None,
