@@ -183,3 +183,90 @@ fn sweep_over_an_identified_design() {
     assert_eq!(s["backend"], "cpu");
     assert_eq!(s["diverged"], 0);
 }
+
+/// The swimmer is mirror symmetric. A series fitted on turns to one side only: the full
+/// degree-2 series' even kernels predict a turn to the other side worse than an odd series or
+/// one fitted on mirrored data; the odd series is exactly antisymmetric; and the test run's
+/// bias outside the training envelope is reported.
+#[test]
+fn symmetric_series_predict_the_other_turn() {
+    use caudal::ident::volterra::{FitOptions, SeriesSpec, Symmetry, identify_collection};
+    let t = tempfile::tempdir().unwrap();
+    let d = common::other_swimmer();
+    for (name, bias, seed) in [
+        ("port-1", 10.0f64, 1u64),
+        ("port-2", 6.0, 2),
+        ("starboard", -8.0, 3),
+    ] {
+        let cmd = caudal::model::caudal_fin::TailCommand {
+            freq_hz: 0.9,
+            amp_rad: 18.27f64.to_radians(),
+            bias_rad: bias.to_radians(),
+        };
+        common::synthetic(&d, name, cmd, 12.0, seed)
+            .save(&t.path().join(name), &[])
+            .unwrap();
+    }
+    let train = ["port-1".to_string(), "port-2".to_string()];
+    let test = ["starboard".to_string()];
+    let run = |degree, symmetry, mirror| {
+        identify_collection(
+            t.path(),
+            "theta_tp_rad",
+            "theta_cf_rad",
+            SeriesSpec {
+                lags: 3,
+                degree,
+                options: FitOptions { symmetry, mirror },
+            },
+            &train,
+            &test,
+        )
+        .unwrap()
+    };
+    let full = run(2, Symmetry::Full, false);
+    let odd = run(3, Symmetry::Odd, false);
+    let mirrored = run(2, Symmetry::Full, true);
+    let e = |id: &caudal::ident::volterra::Identified| id.nrmse_test["starboard"];
+    eprintln!(
+        "starboard NRMSE: full {:.3}, odd {:.3}, mirrored {:.3}",
+        e(&full),
+        e(&odd),
+        e(&mirrored)
+    );
+    assert!(
+        e(&odd) < 0.8 * e(&full),
+        "odd {} vs full {}",
+        e(&odd),
+        e(&full)
+    );
+    assert!(
+        e(&mirrored) < 0.8 * e(&full),
+        "mirrored {} vs full {}",
+        e(&mirrored),
+        e(&full)
+    );
+    // The odd series is antisymmetric to the last bit of arithmetic.
+    let u: Vec<f64> = (0..50)
+        .map(|k| 0.3 * (0.4 * k as f64).sin() + 0.05)
+        .collect();
+    let neg: Vec<f64> = u.iter().map(|x| -x).collect();
+    for (a, b) in odd.model.predict(&u).iter().zip(odd.model.predict(&neg)) {
+        assert!(a.is_nan() && b.is_nan() || (a + b).abs() < 1e-12, "{a} {b}");
+    }
+    assert!(odd.model.terms.iter().all(|t| t.len() % 2 == 1));
+    // Trained on port turns, the starboard run's bias is outside the envelope, and said so;
+    // with mirrored data it is inside.
+    assert!(
+        full.warnings
+            .iter()
+            .any(|w| w.contains("starboard") && w.contains("bias")),
+        "{:?}",
+        full.warnings
+    );
+    assert!(
+        !mirrored.warnings.iter().any(|w| w.contains("bias")),
+        "{:?}",
+        mirrored.warnings
+    );
+}

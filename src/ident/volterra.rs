@@ -15,7 +15,7 @@
 //! better than its mean).
 
 use crate::io::volterra::row;
-pub use crate::io::volterra::{Volterra, terms};
+pub use crate::io::volterra::{Symmetry, Volterra, terms, terms_with};
 use nalgebra::{DMatrix, DVector};
 
 /// What went wrong fitting.
@@ -30,8 +30,19 @@ pub enum VolterraError {
     Data(String),
 }
 
+/// How a series is fitted beyond its memory and degree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FitOptions {
+    /// Every term, or odd-degree terms only (an antisymmetric series).
+    pub symmetry: Symmetry,
+    /// Complete the training data with their mirror images (−u, −y): the swimmer is mirror
+    /// symmetric, so a run turning one way is also a record of the mirrored run turning the
+    /// other way.
+    pub mirror: bool,
+}
+
 impl Volterra {
-    /// Fits a series on (input, output) sample pairs of one or more runs sampled at
+    /// Fits a full series on (input, output) sample pairs of one or more runs sampled at
     /// `sample_period_s`; NaN samples (missing, or flagged by the caller) are left out.
     pub fn fit(
         input: &str,
@@ -40,6 +51,27 @@ impl Volterra {
         lags: usize,
         degree: usize,
         sample_period_s: f64,
+    ) -> Result<Self, VolterraError> {
+        Self::fit_with(
+            input,
+            output,
+            runs,
+            lags,
+            degree,
+            sample_period_s,
+            FitOptions::default(),
+        )
+    }
+
+    /// As [`Volterra::fit`], with the symmetry and mirrored data of `options`.
+    pub fn fit_with(
+        input: &str,
+        output: &str,
+        runs: &[(Vec<f64>, Vec<f64>)],
+        lags: usize,
+        degree: usize,
+        sample_period_s: f64,
+        options: FitOptions,
     ) -> Result<Self, VolterraError> {
         if lags == 0 || lags > 64 {
             return Err(VolterraError::Settings(format!(
@@ -51,12 +83,25 @@ impl Volterra {
                 "--degree {degree}: expected 1, 2 or 3"
             )));
         }
-        let terms = terms(lags, degree);
+        let terms = terms_with(lags, degree, options.symmetry);
+        let has_const = terms.first().is_some_and(|t| t.is_empty());
         let p = terms.len();
         let mut rows = Vec::new();
         let mut ys = Vec::new();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (u, y) in runs {
+        let mirrored: Vec<(Vec<f64>, Vec<f64>)> = if options.mirror {
+            runs.iter()
+                .map(|(u, y)| {
+                    (
+                        u.iter().map(|v| -v).collect(),
+                        y.iter().map(|v| -v).collect(),
+                    )
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        for (u, y) in runs.iter().chain(&mirrored) {
             for k in 0..u.len().min(y.len()) {
                 if !y[k].is_finite() {
                     continue;
@@ -78,13 +123,17 @@ impl Volterra {
         }
         let phi = DMatrix::from_fn(n, p, |i, j| rows[i][j]);
         let yv = DVector::from_vec(ys);
-        // Scale columns to unit RMS; the constant column is left unpenalised by centring.
+        // Scale columns to unit RMS; the constant column is left unpenalised by centring. An odd
+        // series has no constant, and is fitted through the origin.
         let scale: Vec<f64> = (0..p)
             .map(|j| (phi.column(j).norm_squared() / n as f64).sqrt().max(1e-300))
             .collect();
-        let ymean = yv.mean();
-        let cols: Vec<usize> = (1..p).collect();
-        let means: Vec<f64> = cols.iter().map(|&j| phi.column(j).mean()).collect();
+        let ymean = if has_const { yv.mean() } else { 0.0 };
+        let cols: Vec<usize> = (usize::from(has_const)..p).collect();
+        let means: Vec<f64> = cols
+            .iter()
+            .map(|&j| if has_const { phi.column(j).mean() } else { 0.0 })
+            .collect();
         let x = DMatrix::from_fn(n, cols.len(), |i, c| {
             (phi[(i, cols[c])] - means[c]) / scale[cols[c]]
         });
@@ -120,7 +169,9 @@ impl Volterra {
             coefficients[j] = beta[c] / scale[j];
             c0 -= coefficients[j] * means[c];
         }
-        coefficients[0] = c0;
+        if has_const {
+            coefficients[0] = c0;
+        }
         Ok(Self {
             input: input.to_string(),
             output: output.to_string(),
@@ -132,6 +183,8 @@ impl Volterra {
             lambda: lam / n as f64,
             samples: n,
             input_range: [lo, hi],
+            symmetry: options.symmetry,
+            mirrored: options.mirror,
         })
     }
 }
@@ -170,6 +223,38 @@ pub struct Identified {
     pub shown: (String, Vec<f64>, Vec<f64>, Vec<f64>),
     /// The frame rate (Hz).
     pub rate_hz: f64,
+    /// Test runs that leave the training runs' envelope (amplitude, bias, frequency of the
+    /// input), in words: their NRMSE is an extrapolation.
+    pub warnings: Vec<String>,
+}
+
+/// The series to fit: memory, degree and options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SeriesSpec {
+    /// Memory in samples.
+    pub lags: usize,
+    /// Polynomial degree.
+    pub degree: usize,
+    /// Symmetry and mirrored data.
+    pub options: FitOptions,
+}
+
+/// An input record's amplitude (half its 2-98 % range), bias (mean) and frequency (upward
+/// crossings of the mean per second).
+fn envelope_of(u: &[f64], rate_hz: f64) -> Option<[f64; 3]> {
+    let mut v: Vec<f64> = u.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < 10 {
+        return None;
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let crossings = v.windows(2).filter(|w| w[0] < mean && w[1] >= mean).count();
+    v.sort_by(f64::total_cmp);
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    Some([
+        0.5 * (q(0.98) - q(0.02)),
+        mean,
+        crossings as f64 * rate_hz / u.len() as f64,
+    ])
 }
 
 /// Fits a series from column `input` to column `output` of a collection's runs: trained on
@@ -179,11 +264,15 @@ pub fn identify_collection(
     collection: &std::path::Path,
     input: &str,
     output: &str,
-    lags: usize,
-    degree: usize,
+    spec: SeriesSpec,
     train: &[String],
     test: &[String],
 ) -> Result<Identified, VolterraError> {
+    let SeriesSpec {
+        lags,
+        degree,
+        options,
+    } = spec;
     let data = |m: String| VolterraError::Data(m);
     let mut runs = Vec::new();
     for dir in crate::io::run::collection(collection).map_err(|e| data(e.to_string()))? {
@@ -248,7 +337,59 @@ pub fn identify_collection(
         .iter()
         .map(|(_, u, y)| (u.clone(), y.clone()))
         .collect();
-    let model = Volterra::fit(input, output, &pairs, lags, degree, 1.0 / rate)?;
+    let model = Volterra::fit_with(input, output, &pairs, lags, degree, 1.0 / rate, options)?;
+    // The training envelope (with mirrored data, the mirror images' too) and the test runs
+    // that leave it.
+    let train_env: Vec<[f64; 3]> = fit_set
+        .iter()
+        .filter_map(|(_, u, _)| envelope_of(u, rate))
+        .flat_map(|e| {
+            let m = [e[0], -e[1], e[2]];
+            if options.mirror { vec![e, m] } else { vec![e] }
+        })
+        .collect();
+    let mut warnings = Vec::new();
+    if !train_env.is_empty() {
+        let lo = |k: usize| train_env.iter().map(|e| e[k]).fold(f64::INFINITY, f64::min);
+        let hi = |k: usize| {
+            train_env
+                .iter()
+                .map(|e| e[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let amp_max = hi(0);
+        for (name, u, _) in &test_set {
+            let Some(e) = envelope_of(u, rate) else {
+                continue;
+            };
+            let mut out = Vec::new();
+            for (k, what, tol) in [
+                (0, "amplitude", 0.1 * amp_max),
+                (1, "bias", 0.1 * amp_max),
+                (2, "frequency", 0.1 * hi(2)),
+            ] {
+                if e[k] < lo(k) - tol || e[k] > hi(k) + tol {
+                    out.push(format!(
+                        "{what} {:.4} (training {:.4} to {:.4})",
+                        e[k],
+                        lo(k),
+                        hi(k)
+                    ));
+                }
+            }
+            if !out.is_empty() {
+                warnings.push(format!(
+                    "test run {name} leaves the training envelope of {input}: {}; its NRMSE is an extrapolation{}",
+                    out.join(", "),
+                    if options.mirror || options.symmetry == Symmetry::Odd {
+                        ""
+                    } else {
+                        " (a turn the other way than the training runs' is predicted by the mirror symmetry: --odd or --mirror)"
+                    }
+                ));
+            }
+        }
+    }
     let score = |set: &[(String, Vec<f64>, Vec<f64>)]| -> std::collections::BTreeMap<String, f64> {
         set.iter()
             .map(|(n, u, y)| (n.clone(), nrmse(y, &model.predict(u))))
@@ -260,7 +401,7 @@ pub fn identify_collection(
         .or(fit_set.first())
         .expect("a training run");
     let estimate = model.predict(&shown.1);
-    let json = serde_json::json!({ "model": model, "nrmse_train": nrmse_train, "nrmse_test": nrmse_test,
+    let json = serde_json::json!({ "model": model, "nrmse_train": nrmse_train, "nrmse_test": nrmse_test, "warnings": warnings,
         "train": fit_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>(), "test": test_set.iter().map(|s| s.0.clone()).collect::<Vec<_>>() });
     Ok(Identified {
         model,
@@ -269,6 +410,7 @@ pub fn identify_collection(
         json,
         shown: (shown.0.clone(), shown.1.clone(), shown.2.clone(), estimate),
         rate_hz: rate,
+        warnings,
     })
 }
 
@@ -370,6 +512,8 @@ mod tests {
             lambda: 0.0,
             samples: 0,
             input_range: [0.0, 0.0],
+            symmetry: Symmetry::Full,
+            mirrored: false,
         };
         let f = |t: f64| [t.sin(), (t - 0.1).sin()];
         let fd = |t: f64| [t.cos(), (t - 0.1).cos()];

@@ -27,6 +27,33 @@ pub struct Volterra {
     pub samples: usize,
     /// Input range seen in training [min, max].
     pub input_range: [f64; 2],
+    /// `full` (every term up to the degree) or `odd` (odd-degree terms only, no constant: the
+    /// series is then antisymmetric, ŷ(−u) = −ŷ(u), as the mirror-symmetric swimmer is).
+    #[serde(default)]
+    pub symmetry: Symmetry,
+    /// Whether the training data were completed with their mirror images (−u, −y).
+    #[serde(default)]
+    pub mirrored: bool,
+}
+
+/// Which terms a series has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Symmetry {
+    /// Every monomial up to the degree, the constant included.
+    #[default]
+    Full,
+    /// Odd-degree monomials only: ŷ(−u) = −ŷ(u) exactly.
+    Odd,
+}
+
+/// The terms of a series with `symmetry`.
+pub fn terms_with(lags: usize, degree: usize, symmetry: Symmetry) -> Vec<Vec<usize>> {
+    let all = terms(lags, degree);
+    match symmetry {
+        Symmetry::Full => all,
+        Symmetry::Odd => all.into_iter().filter(|t| t.len() % 2 == 1).collect(),
+    }
 }
 
 /// The monomials of lagged inputs up to `degree`: multisets of lag indices.

@@ -137,6 +137,16 @@ pub struct VolterraArgs {
     /// Runs to test on (names); default: the last run, or with one run its last 30 %.
     #[arg(long, num_args = 1..)]
     test: Vec<String>,
+    /// An odd series: odd-degree terms only and no constant, so that θ_CF(−θ_TP) = −θ_CF(θ_TP)
+    /// exactly, as for the mirror-symmetric swimmer (a series fitted on turns one way then
+    /// predicts turns the other way; a full degree-2 series' even kernels push them the wrong
+    /// way).
+    #[arg(long)]
+    odd: bool,
+    /// Complete the training runs with their mirror images (−input, −output): the even kernels
+    /// are then fitted to what the symmetry says (about zero).
+    #[arg(long)]
+    mirror: bool,
     /// Output directory. Default: results/volterra-<input>-<output>/.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -152,6 +162,8 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
         degree,
         train,
         test,
+        odd,
+        mirror,
         out: out_dir,
     } = args;
     let input = column_name(&input, &["theta_tp_rad", "h_tp_m"]).context("--input")?;
@@ -163,8 +175,18 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
         &collection,
         &input,
         &output,
-        lags,
-        degree,
+        crate::ident::volterra::SeriesSpec {
+            lags,
+            degree,
+            options: crate::ident::volterra::FitOptions {
+                symmetry: if odd {
+                    crate::ident::volterra::Symmetry::Odd
+                } else {
+                    crate::ident::volterra::Symmetry::Full
+                },
+                mirror,
+            },
+        },
         &train,
         &test,
     )?;
@@ -178,7 +200,13 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
     let m = &id.model;
     writeln!(
         out,
-        "Volterra series {input} -> {output}: {lags} lags, degree {degree}, {} kernel values from {} samples (GCV lambda {:.2e})",
+        "Volterra series {input} -> {output}: {lags} lags, degree {degree}{}{}, {} kernel values from {} samples (GCV lambda {:.2e})",
+        if odd { ", odd" } else { "" },
+        if mirror {
+            ", mirrored training data"
+        } else {
+            ""
+        },
         m.coefficients.len(),
         m.samples,
         m.lambda
@@ -188,6 +216,9 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
     }
     for (n, v) in &id.nrmse_test {
         writeln!(out, "  NRMSE test  {n:<22} {v:.4}")?;
+    }
+    for w in &id.warnings {
+        eprintln!("warning: {w}");
     }
     writeln!(
         out,
