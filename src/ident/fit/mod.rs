@@ -112,15 +112,18 @@ pub const KNOWN: [Coefficient; 9] = [
     },
 ];
 
-/// The default free set.
-pub const DEFAULT_FREE: [&str; 7] = [
+/// The default free set: what a user should fit first. The body's axial and cross-flow drag
+/// (surge and sway/yaw damping), the caudal fin's lift slope (its thrust and side force), and
+/// the sway and yaw added mass (the inertia of turning). Left out: the surge added mass (a
+/// near-steady surge speed barely excites it) and the pectoral fins' profile drag (in
+/// straight swimming it acts like u², exactly as the axial drag does, so the two are not
+/// separable: fitting both leaves both at their starting values).
+pub const DEFAULT_FREE: [&str; 5] = [
     "drag.axial_scale",
     "drag.lateral_scale",
-    "added_mass.scale.surge",
+    "caudal_fin.lift_slope_scale",
     "added_mass.scale.sway",
     "added_mass.scale.yaw",
-    "caudal_fin.lift_slope_scale",
-    "pectoral_fins.cd0",
 ];
 
 /// What went wrong fitting.

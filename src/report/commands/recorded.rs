@@ -353,8 +353,12 @@ pub struct FitArgs {
     /// Runs to hold out (names); default: the last run.
     #[arg(long, num_args = 1..)]
     test: Vec<String>,
-    /// Coefficients to fit (comma-separated); default: axial and lateral drag, added-mass
-    /// scale in surge, sway and yaw, caudal fin lift-slope scale, pectoral fin drag.
+    /// Coefficients to fit (design keys, comma-separated). Default, what to fit first: the
+    /// body's axial and cross-flow drag scales, the caudal fin's lift-slope scale and the sway
+    /// and yaw added-mass scales. Not by default: added_mass.scale.surge (a near-steady surge
+    /// barely excites it) and pectoral_fins.cd0 (in straight swimming it acts like u², as the
+    /// axial drag does, so the two cannot be told apart). Any key of caudal fit's list may be
+    /// given.
     #[arg(long, value_delimiter = ',')]
     free: Vec<String>,
     /// Where the output-error replays run: auto, gpu or cpu.
