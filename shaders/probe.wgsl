@@ -17,8 +17,8 @@
 
 const PROBE_OUT: u32 = 64u;
 
-@group(0) @binding(7) var<storage, read> probe_in: array<GpuState>;
-@group(0) @binding(8) var<storage, read_write> probe_out: array<f32>;
+@group(0) @binding(9) var<storage, read> probe_in: array<GpuState>;
+@group(0) @binding(10) var<storage, read_write> probe_out: array<f32>;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {

@@ -31,6 +31,8 @@ const TWO_PI: f32 = 6.28318530717959;
 @group(0) @binding(5) var<storage, read> fin_samples: array<f32>;
 // Tracking references, (u, v, r) per frame (Rust: batch::Reference).
 @group(0) @binding(6) var<storage, read> reference: array<f32>;
+// Each compared frame's error, laid out as `reference` (Rust: Accumulator::residuals).
+@group(0) @binding(7) var<storage, read_write> residuals: array<f32>;
 
 var<private> I: u32;
 
@@ -453,6 +455,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                     let m = reference[base + c];
                     if (finite(m)) {
                         let e = s[chans[c]] - m;
+                        residuals[base + c] = e;
                         if (c == 0u) {
                             acc.sums.track_u = kahan_add(acc.sums.track_u, e * e);
                         } else if (c == 1u) {

@@ -282,6 +282,27 @@ fn replay_batches_agree(gpu: &caudal::engine::Backend, dir: &std::path::Path) {
     ];
     let cpu = bulk_cost(&pb, &cands, &caudal::engine::Backend::Cpu).unwrap();
     let g = bulk_cost(&pb, &cands, gpu).unwrap();
+    // The residual vectors the Levenberg-Marquardt steps are built from agree frame by frame.
+    let rc =
+        caudal::ident::fit::bulk_residuals(&pb, &cands, &caudal::engine::Backend::Cpu).unwrap();
+    let rg = caudal::ident::fit::bulk_residuals(&pb, &cands, gpu).unwrap();
+    for ((cc, vc), (cg, vg)) in rc.iter().zip(&rg) {
+        assert_eq!(vc.len(), vg.len());
+        assert!((cc - cg).abs() < 1e-3 * cc, "cost CPU {cc} GPU {cg}");
+        let scale = vc.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst = vc
+            .iter()
+            .zip(vg)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        eprintln!("residuals: worst difference {worst:.3e} of largest {scale:.3e}");
+        assert!(
+            worst < 2e-3 * scale,
+            "residuals differ by {worst} (largest {scale})"
+        );
+        // Their squares sum to the cost.
+        let sum: f64 = vc.iter().map(|x| x * x).sum();
+        assert!((sum - cc).abs() < 1e-9 * cc, "{sum} vs {cc}");
+    }
     for (a, b) in cpu.iter().zip(&g) {
         eprintln!("cost CPU {a:.6} GPU {b:.6}");
         assert!(

@@ -107,6 +107,9 @@ pub struct Accumulator {
     pub tracking: [f64; 3],
     /// Frames compared per channel.
     pub tracked_frames: [u64; 3],
+    /// With a recording reference: the (u, v, r) error at every reference frame (NaN where
+    /// not compared).
+    pub residuals: Vec<[f64; 3]>,
 }
 
 impl Accumulator {
@@ -138,12 +141,18 @@ impl Accumulator {
             return;
         }
         let f = (done / r.steps_per_frame) as usize;
+        if r.record && self.residuals.is_empty() {
+            self.residuals = vec![[f64::NAN; 3]; r.uvr.len()];
+        }
         if let Some(m) = r.uvr.get(f) {
             for (c, k) in [idx::U, idx::V, idx::R].into_iter().enumerate() {
                 if m[c].is_finite() {
                     let e = s[k] - m[c];
                     self.tracking[c] += e * e;
                     self.tracked_frames[c] += 1;
+                    if r.record {
+                        self.residuals[f][c] = e;
+                    }
                 }
             }
         }

@@ -51,6 +51,9 @@ pub struct Reference {
     pub steps_per_frame: u64,
     /// (u, v, r) per frame from the initial state's frame on.
     pub uvr: Vec<[f64; 3]>,
+    /// Also keep each frame's error (simulated minus measured; NaN where not compared) in
+    /// the outcome's `acc.residuals`, for a Gauss-Newton fit's residual vector.
+    pub record: bool,
 }
 
 /// What every instance of a batch shares.

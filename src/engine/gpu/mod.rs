@@ -211,6 +211,13 @@ impl GpuRunner {
             contents: bytemuck::cast_slice(&refs),
             usage: wgpu::BufferUsages::STORAGE,
         });
+        // NaN where a frame is not compared (the initial one, missing measurements).
+        let res_init = vec![f32::NAN; refs.len()];
+        let res_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("residuals"),
+            contents: bytemuck::cast_slice(&res_init),
+            usage: storage,
+        });
         let u_buf = d.create_buffer(&wgpu::BufferDescriptor {
             label: Some("run"),
             size: std::mem::size_of::<RunUniform>() as u64,
@@ -250,6 +257,10 @@ impl GpuRunner {
                     binding: 6,
                     resource: ref_buf.as_entire_binding(),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: res_buf.as_entire_binding(),
+                },
             ],
         });
         let mut k0 = 0u64;
@@ -287,6 +298,14 @@ impl GpuRunner {
         }
         let states: Vec<GpuState> = self.read(&s_buf)?;
         let accs: Vec<GpuAcc> = self.read(&a_buf)?;
+        let record = jobs
+            .iter()
+            .any(|j| j.reference.as_ref().is_some_and(|r| r.record));
+        let residuals: Vec<f32> = if record {
+            self.read(&res_buf)?
+        } else {
+            Vec::new()
+        };
         let samples: Vec<f32> = if sample_bytes > 0 {
             self.read(&smp_buf)?
         } else {
@@ -332,6 +351,17 @@ impl GpuRunner {
                             sums.track_r.value(),
                         ],
                         tracked_frames: a.tracked.map(u64::from),
+                        residuals: match &jobs[i].reference {
+                            Some(r) if r.record => {
+                                let o = params[i].ref_offset as usize;
+                                (0..r.uvr.len())
+                                    .map(|k| {
+                                        std::array::from_fn(|c| residuals[(o + k) * 3 + c] as f64)
+                                    })
+                                    .collect()
+                            }
+                            _ => Vec::new(),
+                        },
                     },
                     windows: w,
                     final_state: states[i].to_state(),
@@ -408,11 +438,11 @@ impl GpuRunner {
                     resource: fin_buf.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
-                    binding: 7,
+                    binding: 9,
                     resource: in_buf.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
-                    binding: 8,
+                    binding: 10,
                     resource: out_buf.as_entire_binding(),
                 },
             ],

@@ -92,7 +92,7 @@ pub struct QpResult {
     pub equations: usize,
 }
 
-fn solve_bounded_ls(
+pub(super) fn solve_bounded_ls(
     jw: &nalgebra::DMatrix<f64>,
     bw: &nalgebra::DVector<f64>,
     free: &[Coefficient],

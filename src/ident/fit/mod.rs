@@ -27,20 +27,24 @@
 //!
 //! Equation error on differentiated, noisy data is biased (errors in variables), so the
 //! estimate is refined by minimising Σ over training runs and channels u, v, r of NRMSE² of
-//! whole replays, by a compass search whose 2p candidates per iteration are evaluated as one
-//! batch ([`bulk_cost`], in parallel).
+//! whole replays, by a bounded Levenberg-Marquardt method: the residual vector of every
+//! candidate comes from the batch runner ([`bulk_residuals`]: the start points, their finite-
+//! difference perturbations, and the trial points as batches), and every step is a Clarabel QP
+//! (see [`output_error`]).
 //!
 //! ## Reference
 //!
 //! Goodarzi & Stellato (2024), Clarabel: an interior-point solver for conic programs with
 //! quadratic objectives; Ljung (1999), *System Identification*, §7 (prediction and output
-//! error).
+//! error); Marquardt (1963), An algorithm for least-squares estimation of nonlinear
+//! parameters, J. SIAM 11(2); Nocedal & Wright (2006), *Numerical Optimization*, §10.3
+//! (Levenberg-Marquardt as a trust region).
 
 mod equation_error;
 mod output_error;
 
 pub use equation_error::{Estimate, QpResult, equation_error};
-pub use output_error::{bulk_cost, cost, output_error, steps_per_frame};
+pub use output_error::{bulk_cost, bulk_residuals, cost, output_error, steps_per_frame};
 
 use super::replay::{self, Drive, Recording};
 use crate::design::Design;

@@ -1,7 +1,8 @@
 //! The output-error stage: whole replays of the training runs as batches on the batch runner,
-//! minimised by compass search.
+//! minimised by a bounded Levenberg-Marquardt method whose every step is a Clarabel QP.
 
-use super::{FitError, Problem};
+use super::equation_error::solve_bounded_ls;
+use super::{Coefficient, FitError, Problem};
 use crate::design::Design;
 use crate::engine::{Backend, BatchConfig, Job, Reference};
 use crate::ident::replay::{self, Drive, Recording};
@@ -32,7 +33,53 @@ fn bulk_cost_on(
     recs: &[Recording],
     backend: &Backend,
 ) -> Result<Vec<f64>, FitError> {
-    let mut total = vec![0.0; candidates.len()];
+    Ok(evaluate(pb, candidates, recs, backend, false)?
+        .into_iter()
+        .map(|e| e.cost)
+        .collect())
+}
+
+/// The cost and the residual vector of each candidate (see [`output_error`]), the residuals in
+/// one order for all candidates: each training run's measured frames of u, then v, then r,
+/// each error divided by the channel's spread and the square root of its frame count, so that
+/// their squares sum to the cost. An invalid or diverged candidate costs infinity.
+pub fn bulk_residuals(
+    pb: &Problem,
+    candidates: &[Vec<f64>],
+    backend: &Backend,
+) -> Result<Vec<(f64, Vec<f64>)>, FitError> {
+    Ok(evaluate(pb, candidates, pb.train, backend, true)?
+        .into_iter()
+        .map(|e| (e.cost, e.residuals))
+        .collect())
+}
+
+/// A candidate's output error: its cost and, when asked for, its residual vector.
+struct Evaluated {
+    /// Σ over recordings and channels of NRMSE² (infinite for an invalid or diverged
+    /// candidate).
+    cost: f64,
+    /// The residuals e/(σ_c √n_c) at every measured frame and channel of every recording, in
+    /// one order for all candidates, so that their squares sum to `cost`.
+    residuals: Vec<f64>,
+}
+
+/// Every candidate replayed on every recording: one batch per recording, one instance per
+/// candidate, the tracking error accumulated (and with `residuals` recorded) as it steps.
+fn evaluate(
+    pb: &Problem,
+    candidates: &[Vec<f64>],
+    recs: &[Recording],
+    backend: &Backend,
+    residuals: bool,
+) -> Result<Vec<Evaluated>, FitError> {
+    let mut out: Vec<Evaluated> = candidates
+        .iter()
+        .map(|_| Evaluated {
+            cost: 0.0,
+            residuals: Vec::new(),
+        })
+        .collect();
     let designs: Vec<Option<Design>> = candidates
         .iter()
         .map(|t| {
@@ -50,18 +97,19 @@ fn bulk_cost_on(
             uvr: (k0..rec.len())
                 .map(|k| [rec.vel[0][k], rec.vel[1][k], rec.vel[2][k]])
                 .collect(),
+            record: residuals,
         });
         let mut slots = Vec::new();
         let mut jobs = Vec::new();
         for (i, d) in designs.iter().enumerate() {
             let Some(d) = d else {
-                total[i] = f64::INFINITY;
+                out[i].cost = f64::INFINITY;
                 continue;
             };
             let Ok((sw, inputs)) =
                 replay::prepare(&d.swimmer(), rec, Drive::Fin, d.caudal_fin.hc_x_m)
             else {
-                total[i] = f64::INFINITY;
+                out[i].cost = f64::INFINITY;
                 continue;
             };
             let mut job = Job::new(sw, inputs[0], replay::initial_state(rec, &inputs));
@@ -78,33 +126,61 @@ fn bulk_cost_on(
         let outcomes = backend
             .run(&jobs, &cfg, &|_, _| {})
             .map_err(|e| FitError::Solver(format!("output-error batch: {e}")))?;
+        // Per channel: the measured frames and the recording's spread.
+        let measured: [Vec<usize>; 3] = std::array::from_fn(|c| {
+            (1..reference.uvr.len())
+                .filter(|&f| reference.uvr[f][c].is_finite())
+                .collect()
+        });
         let spread: [f64; 3] = std::array::from_fn(|c| {
-            let v: Vec<f64> = reference.uvr[1..]
-                .iter()
-                .map(|m| m[c])
-                .filter(|x| x.is_finite())
-                .collect();
+            let v: Vec<f64> = measured[c].iter().map(|&f| reference.uvr[f][c]).collect();
             let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
             (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
         });
         for (o, &i) in outcomes.iter().zip(&slots) {
             if o.acc.diverged.is_some() {
-                total[i] = f64::INFINITY;
+                out[i].cost = f64::INFINITY;
                 continue;
             }
             for ((sse, frames), sd) in o.acc.tracking.iter().zip(o.acc.tracked_frames).zip(spread) {
-                total[i] += sse / frames.max(1) as f64 / (sd * sd).max(1e-30);
+                out[i].cost += sse / frames.max(1) as f64 / (sd * sd).max(1e-30);
+            }
+            if residuals {
+                for c in 0..3 {
+                    let w = 1.0 / (spread[c].max(1e-15) * (measured[c].len().max(1) as f64).sqrt());
+                    for &f in &measured[c] {
+                        let e = o.acc.residuals.get(f).map_or(f64::NAN, |r| r[c]);
+                        if !e.is_finite() {
+                            out[i].cost = f64::INFINITY;
+                        }
+                        out[i].residuals.push(e * w);
+                    }
+                }
             }
         }
     }
-    Ok(total)
+    Ok(out)
 }
 
-/// The output-error stage: compass searches over the identifiable coefficients (`mask`) from
-/// the equation-error estimate `qp` and from the starting design, each iteration's 2p
-/// candidates evaluated as one batch on `backend`; the better end point wins (equation error is
-/// biased towards zero for coefficients of noisy regressors, which can leave its estimate in
-/// another basin). Returns θ, its cost and the iterations taken.
+/// The output-error stage: a bounded Levenberg-Marquardt minimisation of the replays'
+/// output error over the identifiable coefficients (`mask`), from the equation-error estimate
+/// `qp` and from the starting design at once (equation error is biased towards zero for
+/// coefficients of noisy regressors, which can leave its estimate in another basin); the better
+/// end point wins. Returns θ, its cost and the iterations taken (the most of the two starts).
+///
+/// Each iteration, for every start still moving:
+///
+/// 1. the Jacobian J of the residual vector r by forward differences: the start and its p
+///    perturbations of every start are **one batch** per training run on `backend`;
+/// 2. three trial steps δ(μ) for μ ∈ {μ_k/4, μ_k, 4μ_k}, each the bounded least squares
+///    `minimise ‖J·δ + r‖² + μ‖D·δ‖²  subject to  lower ≤ θ + δ ≤ upper`, a **Clarabel QP**,
+///    with D² = diag(JᵀJ) (Marquardt's scaling);
+/// 3. the trial points of every start as one batch; the best one is taken if it lowers the
+///    cost, and μ adapted from the ratio ρ of actual to predicted reduction (ρ > 0.75: μ/3;
+///    ρ < 0.25: 2μ); otherwise μ grows eightfold.
+///
+/// A start stops when its step is below 1e-4 of every coefficient's scale, when its cost falls
+/// by less than 1e-6 relative, or when μ passes 1e8 (no step lowers the cost).
 pub fn output_error(
     pb: &Problem,
     qp: &[f64],
@@ -112,74 +188,155 @@ pub fn output_error(
     max_iter: usize,
     backend: &Backend,
 ) -> Result<(Vec<f64>, f64, usize), FitError> {
-    let a = compass(pb, qp, mask, max_iter, backend)?;
-    let b = compass(pb, &pb.start(), mask, max_iter, backend)?;
-    let it = a.2 + b.2;
-    Ok(if b.1 < a.1 {
-        (b.0, b.1, it)
-    } else {
-        (a.0, a.1, it)
-    })
-}
-
-fn compass(
-    pb: &Problem,
-    start: &[f64],
-    mask: &[bool],
-    max_iter: usize,
-    backend: &Backend,
-) -> Result<(Vec<f64>, f64, usize), FitError> {
-    let mut theta = start.to_vec();
-    let mut best = bulk_cost(pb, std::slice::from_ref(&theta), backend)?[0];
-    let mut step: Vec<f64> = pb
+    let p = pb.free.len();
+    // Each coefficient's scale: the size of change that matters, for steps and tests.
+    let scale: Vec<f64> = pb
         .free
         .iter()
-        .zip(start)
-        .map(|(c, v)| (0.25 * v.abs()).max(0.05 * (c.upper - c.lower).min(1.0)))
+        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
         .collect();
-    let mut it = 0;
-    while it < max_iter {
-        it += 1;
+    struct Start {
+        theta: Vec<f64>,
+        r: Vec<f64>,
+        cost: f64,
+        mu: f64,
+        moving: bool,
+    }
+    let starts: Vec<Vec<f64>> = vec![qp.to_vec(), pb.start()];
+    let first = evaluate(pb, &starts, pb.train, backend, true)?;
+    let mut st: Vec<Start> = starts
+        .into_iter()
+        .zip(first)
+        .map(|(theta, e)| Start {
+            theta,
+            moving: e.cost.is_finite(),
+            r: e.residuals,
+            cost: e.cost,
+            mu: 1e-3,
+        })
+        .collect();
+    let free: Vec<usize> = (0..p).filter(|&j| mask[j]).collect();
+    let mut iterations = 0;
+    while iterations < max_iter && !free.is_empty() && st.iter().any(|s| s.moving) {
+        iterations += 1;
+        // 1. Perturbations of every moving start, one batch.
         let mut cands = Vec::new();
-        for j in 0..theta.len() {
-            if !mask[j] {
+        let mut steps = Vec::new();
+        for s in st.iter().filter(|s| s.moving) {
+            for &j in &free {
+                let c = pb.free[j];
+                let h = 1e-3 * scale[j];
+                let dir = if s.theta[j] + h <= c.upper { 1.0 } else { -1.0 };
+                let mut t = s.theta.clone();
+                t[j] += dir * h;
+                cands.push(t);
+                steps.push(dir * h);
+            }
+        }
+        let evals = evaluate(pb, &cands, pb.train, backend, true)?;
+        // 2. Trial steps per start.
+        let mut trials: Vec<(usize, f64, Vec<f64>, f64)> = Vec::new(); // start, μ, θ, predicted
+        let mut k = 0;
+        for (si, s) in st.iter().enumerate() {
+            if !s.moving {
                 continue;
             }
-            for s in [-1.0, 1.0] {
-                let mut t = theta.clone();
-                t[j] = (t[j] + s * step[j]).clamp(pb.free[j].lower, pb.free[j].upper);
-                if t[j] != theta[j] {
-                    cands.push(t);
+            let n = s.r.len();
+            let mut jac = nalgebra::DMatrix::zeros(n, free.len());
+            let mut ok = true;
+            for (col, _) in free.iter().enumerate() {
+                let e = &evals[k + col];
+                if !e.cost.is_finite() || e.residuals.len() != n {
+                    ok = false;
+                    break;
+                }
+                for i in 0..n {
+                    jac[(i, col)] = (e.residuals[i] - s.r[i]) / steps[k + col];
+                }
+            }
+            k += free.len();
+            if !ok {
+                continue;
+            }
+            let r = nalgebra::DVector::from_vec(s.r.clone());
+            let d2: Vec<f64> = (0..free.len())
+                .map(|c| jac.column(c).norm_squared().max(1e-12))
+                .collect();
+            for mu in [s.mu / 4.0, s.mu, 4.0 * s.mu] {
+                let mut a = nalgebra::DMatrix::zeros(n + free.len(), free.len());
+                a.view_mut((0, 0), (n, free.len())).copy_from(&jac);
+                for c in 0..free.len() {
+                    a[(n + c, c)] = (mu * d2[c]).sqrt();
+                }
+                let mut b = nalgebra::DVector::zeros(n + free.len());
+                b.rows_mut(0, n).copy_from(&(-&r));
+                let bounds: Vec<Coefficient> = free
+                    .iter()
+                    .map(|&j| Coefficient {
+                        name: pb.free[j].name,
+                        lower: pb.free[j].lower - s.theta[j],
+                        upper: pb.free[j].upper - s.theta[j],
+                    })
+                    .collect();
+                let (delta, _) = solve_bounded_ls(&a, &b, &bounds)?;
+                let dv = nalgebra::DVector::from_vec(delta.clone());
+                let predicted = s.cost - (&jac * &dv + &r).norm_squared();
+                let mut t = s.theta.clone();
+                for (c, &j) in free.iter().enumerate() {
+                    t[j] = (t[j] + delta[c]).clamp(pb.free[j].lower, pb.free[j].upper);
+                }
+                trials.push((si, mu, t, predicted));
+            }
+        }
+        // 3. Trial points, one batch; the best per start.
+        let thetas: Vec<Vec<f64>> = trials.iter().map(|t| t.2.clone()).collect();
+        let tried = evaluate(pb, &thetas, pb.train, backend, true)?;
+        for (si, s) in st.iter_mut().enumerate() {
+            if !s.moving {
+                continue;
+            }
+            let best = trials
+                .iter()
+                .zip(&tried)
+                .filter(|(t, _)| t.0 == si)
+                .min_by(|a, b| a.1.cost.total_cmp(&b.1.cost));
+            let Some(((_, mu, theta, predicted), e)) = best else {
+                s.moving = false;
+                continue;
+            };
+            if e.cost < s.cost {
+                let rho = (s.cost - e.cost) / predicted.max(1e-300);
+                let step = theta
+                    .iter()
+                    .zip(&s.theta)
+                    .zip(&scale)
+                    .map(|((a, b), sc)| (a - b).abs() / sc)
+                    .fold(0.0, f64::max);
+                let gain = (s.cost - e.cost) / s.cost.max(1e-300);
+                s.mu = if rho > 0.75 {
+                    mu / 3.0
+                } else if rho < 0.25 {
+                    2.0 * mu
+                } else {
+                    *mu
+                };
+                s.theta = theta.clone();
+                s.cost = e.cost;
+                s.r = e.residuals.clone();
+                if step < 1e-4 || gain < 1e-6 {
+                    s.moving = false;
+                }
+            } else {
+                s.mu *= 8.0;
+                if s.mu > 1e8 {
+                    s.moving = false;
                 }
             }
         }
-        if cands.is_empty() {
-            break;
-        }
-        let costs = bulk_cost(pb, &cands, backend)?;
-        let (k, c) = costs
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(k, c)| (k, *c))
-            .expect("candidates");
-        if c < best {
-            best = c;
-            theta = cands[k].clone();
-        } else {
-            for s in step.iter_mut() {
-                *s *= 0.5;
-            }
-            if step
-                .iter()
-                .zip(&theta)
-                .zip(mask)
-                .filter(|(_, m)| **m)
-                .all(|((s, v), _)| *s < 0.01 * v.abs().max(0.01))
-            {
-                break;
-            }
-        }
     }
-    Ok((theta, best, it))
+    let best = st
+        .into_iter()
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .expect("two starts");
+    Ok((best.theta, best.cost, iterations))
 }
