@@ -385,3 +385,58 @@ fn recovers_coefficients_through_the_tracking_chain() {
         assert!((v - w).abs() < 0.15 * w, "{}: {v} vs true {w}", c.name);
     }
 }
+
+/// Two coefficients the runs cannot tell apart (the pectoral fins' profile drag and the axial
+/// body drag, both ∝ u² here) are never both left where they started: the output error moves
+/// the combination the data determine, the weak prior holds the other near the nominal
+/// design, and the sensitivity report names that combination as not determined.
+#[test]
+fn collinear_coefficients_are_reported_as_a_combination() {
+    let recs = runs(&truth());
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "pectoral_fins.cd0",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let nominal = Design::mcmastercarp();
+    let pb = Problem::new(&nominal, &free, &recs[..2]).unwrap();
+    let qp = fit::equation_error(&pb).unwrap();
+    let mask = vec![true; 3];
+    let backend = caudal::engine::Backend::Cpu;
+    let (theta, _, _) = fit::output_error(&pb, &qp.theta, &mask, 60, &backend).unwrap();
+    let start = pb.start();
+    assert!(
+        (theta[0] - start[0]).abs() > 0.1 || (theta[2] - start[2]).abs() > 0.01,
+        "axial and pectoral drag both left at their starting values: {theta:?}"
+    );
+    // What the data determine predicts the held-out run better than the nominal design.
+    let before = fit::report(&nominal, &recs[2..])["fast"]["u"];
+    let after = fit::report(&pb.design_with(&theta), &recs[2..])["fast"]["u"];
+    eprintln!("theta {theta:?}; held-out u NRMSE {before:.3} -> {after:.3}");
+    assert!(after < 0.5 * before, "held-out u NRMSE {before} -> {after}");
+    let dirs = fit::sensitivity(&pb, &theta, &backend).unwrap();
+    for d in &dirs {
+        eprintln!(
+            "{} {:.2e} {}",
+            d.determined,
+            d.relative_sensitivity,
+            d.describe()
+        );
+    }
+    let weak = dirs.last().unwrap();
+    assert!(!weak.determined, "{dirs:?}");
+    let names: Vec<&str> = weak
+        .combination
+        .iter()
+        .take(2)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    assert!(
+        names.contains(&"pectoral_fins.cd0") && names.contains(&"drag.axial_scale"),
+        "{names:?}"
+    );
+    assert!(dirs[..dirs.len() - 1].iter().all(|d| d.determined));
+}

@@ -44,7 +44,9 @@ mod equation_error;
 mod output_error;
 
 pub use equation_error::{Estimate, QpResult, equation_error};
-pub use output_error::{bulk_cost, bulk_residuals, cost, output_error, steps_per_frame};
+pub use output_error::{
+    Direction, bulk_cost, bulk_residuals, cost, output_error, sensitivity, steps_per_frame,
+};
 
 use super::replay::{self, Drive, Recording};
 use crate::design::Design;
@@ -295,6 +297,9 @@ pub struct FitOutcome {
     pub overlay: Option<(Recording, Vec<(String, replay::Replayed)>)>,
     /// Wall time (s).
     pub wall_s: f64,
+    /// The directions of the coefficients the training runs determine at the estimate, and
+    /// those they do not (held near the nominal design by the weak prior), strongest first.
+    pub directions: Vec<Direction>,
 }
 
 fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f64> {
@@ -358,16 +363,15 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let d = req.design;
     let pb = Problem::new(d, &free, &fit_recs)?;
     let qp = equation_error(&pb)?;
-    let mask: Vec<bool> = pb
-        .free
-        .iter()
-        .map(|c| qp.free[c.name].identifiable)
-        .collect();
+    // Every coefficient is free in the output error: what the data cannot tell apart is held
+    // near the nominal design by the weak prior, never frozen as a group.
+    let mask = vec![true; pb.free.len()];
     let (theta, oe_cost, iters) = if req.max_iter > 0 {
         output_error(&pb, &qp.theta, &mask, req.max_iter, req.backend)?
     } else {
         (qp.theta.clone(), f64::NAN, 0)
     };
+    let directions = sensitivity(&pb, &theta, req.backend)?;
     let designs = [
         ("nominal", d.clone()),
         ("qp", pb.design_with(&qp.theta)),
@@ -414,6 +418,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "per_run": {"train": train_r, "heldout": held_r},
+        "directions": directions,
         "wall_s": wall_s,
     });
     let mut fitted = designs[2].1.clone();
@@ -432,5 +437,6 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         json,
         overlay,
         wall_s,
+        directions,
     })
 }

@@ -201,7 +201,26 @@ pub fn output_error(
         cost: f64,
         mu: f64,
         moving: bool,
+        /// The weak prior's weight λ (set from the data's sensitivity at each iteration).
+        lambda: f64,
     }
+    // The weak prior toward the nominal design (a Tikhonov term): λ‖(θ − θ₀)/s‖², λ = 1e-4 of
+    // the largest squared singular value of the scaled sensitivity. A combination the data
+    // determine is theirs; one they do not (a sensitivity under 1/100 of the best) is
+    // regularised toward θ₀ rather than left free to wander, but what it ends at is not a
+    // measurement: `sensitivity` names it as not determined. (A prior of fixed weight was
+    // tried: 0.01-1 per scale unit squared pulled the determined coefficients too, and raised
+    // the held-out NRMSE on open-nominal from 0.20/0.54/0.24 to 0.17-0.58/0.71-0.97/0.31-0.66.)
+    let theta0 = pb.start();
+    let prior = |theta: &[f64], lambda: f64| -> f64 {
+        lambda
+            * theta
+                .iter()
+                .zip(&theta0)
+                .zip(&scale)
+                .map(|((t, t0), s)| ((t - t0) / s).powi(2))
+                .sum::<f64>()
+    };
     let starts: Vec<Vec<f64>> = vec![qp.to_vec(), pb.start()];
     let first = evaluate(pb, &starts, pb.train, backend, true)?;
     let mut st: Vec<Start> = starts
@@ -213,6 +232,7 @@ pub fn output_error(
             r: e.residuals,
             cost: e.cost,
             mu: 1e-3,
+            lambda: 0.0,
         })
         .collect();
     let free: Vec<usize> = (0..p).filter(|&j| mask[j]).collect();
@@ -237,7 +257,7 @@ pub fn output_error(
         // 2. Trial steps per start.
         let mut trials: Vec<(usize, f64, Vec<f64>, f64)> = Vec::new(); // start, μ, θ, predicted
         let mut k = 0;
-        for (si, s) in st.iter().enumerate() {
+        for (si, s) in st.iter_mut().enumerate() {
             if !s.moving {
                 continue;
             }
@@ -262,14 +282,23 @@ pub fn output_error(
             let d2: Vec<f64> = (0..free.len())
                 .map(|c| jac.column(c).norm_squared().max(1e-12))
                 .collect();
+            let scaled =
+                nalgebra::DMatrix::from_fn(n, free.len(), |i, c| jac[(i, c)] * scale[free[c]]);
+            let smax = scaled.singular_values().max();
+            s.lambda = 1e-4 * smax * smax;
+            let m = free.len();
             for mu in [s.mu / 4.0, s.mu, 4.0 * s.mu] {
-                let mut a = nalgebra::DMatrix::zeros(n + free.len(), free.len());
-                a.view_mut((0, 0), (n, free.len())).copy_from(&jac);
-                for c in 0..free.len() {
-                    a[(n + c, c)] = (mu * d2[c]).sqrt();
-                }
-                let mut b = nalgebra::DVector::zeros(n + free.len());
+                // Rows: the data, the prior, the damping.
+                let mut a = nalgebra::DMatrix::zeros(n + 2 * m, m);
+                a.view_mut((0, 0), (n, m)).copy_from(&jac);
+                let mut b = nalgebra::DVector::zeros(n + 2 * m);
                 b.rows_mut(0, n).copy_from(&(-&r));
+                for (c, &j) in free.iter().enumerate() {
+                    let w = s.lambda.sqrt() / scale[j];
+                    a[(n + c, c)] = w;
+                    b[n + c] = -w * (s.theta[j] - theta0[j]);
+                    a[(n + m + c, c)] = (mu * d2[c]).sqrt();
+                }
                 let bounds: Vec<Coefficient> = free
                     .iter()
                     .map(|&j| Coefficient {
@@ -280,11 +309,13 @@ pub fn output_error(
                     .collect();
                 let (delta, _) = solve_bounded_ls(&a, &b, &bounds)?;
                 let dv = nalgebra::DVector::from_vec(delta.clone());
-                let predicted = s.cost - (&jac * &dv + &r).norm_squared();
                 let mut t = s.theta.clone();
                 for (c, &j) in free.iter().enumerate() {
                     t[j] = (t[j] + delta[c]).clamp(pb.free[j].lower, pb.free[j].upper);
                 }
+                let predicted = s.cost + prior(&s.theta, s.lambda)
+                    - (&jac * &dv + &r).norm_squared()
+                    - prior(&t, s.lambda);
                 trials.push((si, mu, t, predicted));
             }
         }
@@ -295,24 +326,26 @@ pub fn output_error(
             if !s.moving {
                 continue;
             }
+            let objective = |cost: f64, theta: &[f64]| cost + prior(theta, s.lambda);
             let best = trials
                 .iter()
                 .zip(&tried)
                 .filter(|(t, _)| t.0 == si)
-                .min_by(|a, b| a.1.cost.total_cmp(&b.1.cost));
+                .min_by(|a, b| objective(a.1.cost, &a.0.2).total_cmp(&objective(b.1.cost, &b.0.2)));
             let Some(((_, mu, theta, predicted), e)) = best else {
                 s.moving = false;
                 continue;
             };
-            if e.cost < s.cost {
-                let rho = (s.cost - e.cost) / predicted.max(1e-300);
+            let (now, then) = (objective(s.cost, &s.theta), objective(e.cost, theta));
+            if then < now {
+                let rho = (now - then) / predicted.max(1e-300);
                 let step = theta
                     .iter()
                     .zip(&s.theta)
                     .zip(&scale)
                     .map(|((a, b), sc)| (a - b).abs() / sc)
                     .fold(0.0, f64::max);
-                let gain = (s.cost - e.cost) / s.cost.max(1e-300);
+                let gain = (now - then) / now.max(1e-300);
                 s.mu = if rho > 0.75 {
                     mu / 3.0
                 } else if rho < 0.25 {
@@ -336,7 +369,120 @@ pub fn output_error(
     }
     let best = st
         .into_iter()
-        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .min_by(|a, b| {
+            (a.cost + prior(&a.theta, a.lambda)).total_cmp(&(b.cost + prior(&b.theta, b.lambda)))
+        })
         .expect("two starts");
     Ok((best.theta, best.cost, iterations))
+}
+
+/// One direction of the scaled sensitivity of the output error at an estimate.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Direction {
+    /// Its singular value over the largest: how well the data determine it (1 best).
+    pub relative_sensitivity: f64,
+    /// Whether the data determine it (relative sensitivity above 1e-2); otherwise the weak
+    /// prior holds it near the nominal design.
+    pub determined: bool,
+    /// The combination, as (coefficient, weight) on the coefficients in their scale units
+    /// (unit norm, largest weights first).
+    pub combination: Vec<(String, f64)>,
+    /// Its value at the estimate (Σ weight·θ/scale).
+    pub value: f64,
+}
+
+impl Direction {
+    /// "0.71 drag.axial_scale + 0.70 pectoral_fins.cd0" (weights of at least 0.1).
+    pub fn describe(&self) -> String {
+        let terms: Vec<String> = self
+            .combination
+            .iter()
+            .filter(|(_, w)| w.abs() >= 0.1)
+            .enumerate()
+            .map(|(i, (n, w))| {
+                let sign = if *w < 0.0 {
+                    "- "
+                } else if i > 0 {
+                    "+ "
+                } else {
+                    ""
+                };
+                format!("{sign}{:.2} {n}", w.abs())
+            })
+            .collect();
+        terms.join(" ")
+    }
+}
+
+/// The directions the training runs determine at `theta`, and those they do not: the SVD of
+/// the output error's Jacobian (forward differences, one batch) with each coefficient in its
+/// scale unit, strongest first.
+pub fn sensitivity(
+    pb: &Problem,
+    theta: &[f64],
+    backend: &Backend,
+) -> Result<Vec<Direction>, FitError> {
+    let p = pb.free.len();
+    let scale: Vec<f64> = pb
+        .free
+        .iter()
+        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
+        .collect();
+    let mut cands = vec![theta.to_vec()];
+    let mut steps = Vec::new();
+    for j in 0..p {
+        let h = 1e-3 * scale[j];
+        let dir = if theta[j] + h <= pb.free[j].upper {
+            1.0
+        } else {
+            -1.0
+        };
+        let mut t = theta.to_vec();
+        t[j] += dir * h;
+        cands.push(t);
+        steps.push(dir * h);
+    }
+    let e = evaluate(pb, &cands, pb.train, backend, true)?;
+    let n = e[0].residuals.len();
+    if !e
+        .iter()
+        .all(|x| x.cost.is_finite() && x.residuals.len() == n)
+        || n == 0
+    {
+        return Ok(Vec::new());
+    }
+    let js = nalgebra::DMatrix::from_fn(n, p, |i, j| {
+        (e[j + 1].residuals[i] - e[0].residuals[i]) / steps[j] * scale[j]
+    });
+    let svd = js.svd(false, true);
+    let vt = svd.v_t.expect("asked for");
+    let smax = svd.singular_values.max().max(1e-300);
+    let mut out: Vec<Direction> = (0..svd.singular_values.len())
+        .map(|k| {
+            let rel = svd.singular_values[k] / smax;
+            let mut w: Vec<(String, f64)> = (0..p)
+                .map(|j| (pb.free[j].name.to_string(), vt[(k, j)]))
+                .collect();
+            // A sign convention: the largest weight positive.
+            let big = w
+                .iter()
+                .map(|x| x.1)
+                .fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+            if big < 0.0 {
+                for x in &mut w {
+                    x.1 = -x.1;
+                }
+            }
+            let value = (0..p).map(|j| w[j].1 * theta[j] / scale[j]).sum::<f64>();
+            w.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            Direction {
+                relative_sensitivity: rel,
+                determined: rel > 1e-2,
+                combination: w,
+                value,
+            }
+        })
+        .collect();
+    out.sort_by(|a, b| b.relative_sensitivity.total_cmp(&a.relative_sensitivity));
+    Ok(out)
 }

@@ -472,6 +472,30 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
                 .map_or(String::new(), |n| format!("  QP: {n}"))
         )?;
     }
+    if o.directions.len() > 1 {
+        writeln!(
+            out,
+            "  what the training runs determine (coefficients in their scale units, strongest first):"
+        )?;
+        for d in &o.directions {
+            writeln!(
+                out,
+                "    {:<9} {:>8.1e}  {}{}",
+                if d.determined {
+                    "determined"
+                } else {
+                    "NOT      "
+                },
+                d.relative_sensitivity,
+                d.describe(),
+                if d.determined {
+                    String::new()
+                } else {
+                    "  (not determined: held near the nominal design by the weak prior)".into()
+                }
+            )?;
+        }
+    }
     writeln!(
         out,
         "  held-out NRMSE ({}):   u      v      r      psi    x      y",
