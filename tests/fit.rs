@@ -440,3 +440,41 @@ fn collinear_coefficients_are_reported_as_a_combination() {
     );
     assert!(dirs[..dirs.len() - 1].iter().all(|d| d.determined));
 }
+
+/// Multiple shooting: a replay in windows as long as the run is the free-running replay, bit
+/// for bit; in short windows re-initialised from the recording, a mis-specified design's
+/// heading error no longer accumulates over the run.
+#[test]
+fn windowed_replays_reinitialise_from_the_recording() {
+    use caudal::ident::replay::{self, Drive};
+    let recs = runs(&truth());
+    let nominal = Design::mcmastercarp();
+    let rec = &recs[1];
+    let (sw, inputs) = replay::prepare(
+        &nominal.swimmer(),
+        rec,
+        Drive::Fin,
+        nominal.caudal_fin.hc_x_m,
+    )
+    .unwrap();
+    let spf = replay::steps_per_frame(rec);
+    let free = replay::replay(&sw, &inputs, rec, Mode::Planar, spf);
+    let whole = replay::replay_windowed(&sw, &inputs, rec, Mode::Planar, spf, rec.len());
+    for (a, b) in free.states.iter().zip(&whole.states) {
+        for (x, y) in a.iter().zip(b) {
+            assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+        }
+    }
+    let windowed = replay::replay_windowed(&sw, &inputs, rec, Mode::Planar, spf, 90);
+    let (ef, ew) = (free.nrmse(rec), windowed.nrmse(rec));
+    eprintln!("psi NRMSE free {:.3}, 3 s windows {:.3}", ef[3], ew[3]);
+    assert!(
+        ew[3] < 0.5 * ef[3],
+        "psi: free {} windowed {}",
+        ef[3],
+        ew[3]
+    );
+    // The fit's report gives both.
+    let w = fit::report_windowed(&nominal, &recs[1..2], Some(3.0));
+    assert!((w["turn"]["psi"] - ew[3]).abs() < 1e-12);
+}

@@ -317,7 +317,13 @@ pub fn prepare(
 /// (where the differentiating filter is centred, so the velocities are not the noisy
 /// end-of-record estimates), the tail phase integrated over the frames before it.
 pub fn initial_state(rec: &Recording, inputs: &[Inputs]) -> State {
-    let k0 = rec.start.min(rec.len().saturating_sub(1));
+    initial_state_at(rec, inputs, rec.start)
+}
+
+/// The recorded pose and velocities at frame `k`, the tail phase integrated over the frames
+/// before it: where a replay (or one of its windows) starts.
+pub fn initial_state_at(rec: &Recording, inputs: &[Inputs], k: usize) -> State {
+    let k0 = k.min(rec.len().saturating_sub(1));
     let mut s = [0.0; STATE_LEN];
     s[idx::X] = rec.pose[0][k0];
     s[idx::Y] = rec.pose[1][k0];
@@ -387,4 +393,56 @@ pub fn kinematics(
         &rp.states,
         &|f| inputs[f.min(inputs.len() - 1)],
     )
+}
+
+/// Replays `rec` in windows of `window_frames` frames (multiple shooting), each re-initialised
+/// from the recorded pose and velocities at its first frame, through the engine's stepping
+/// loop: the local dynamics without the heading drift an open-loop replay of a whole run
+/// accumulates. Frames before `rec.start` are NaN; a window that fails leaves its frames NaN
+/// and the replay records where.
+pub fn replay_windowed(
+    sw: &Swimmer,
+    inputs: &[Inputs],
+    rec: &Recording,
+    mode: Mode,
+    steps_per_frame: usize,
+    window_frames: usize,
+) -> Replayed {
+    use crate::engine::stepper::{Frames, PerFrame, advance};
+    let k0 = rec.start.min(rec.len().saturating_sub(1));
+    let w = window_frames.max(1);
+    let spf = steps_per_frame.max(1) as u64;
+    let dt = rec.period_s / spf as f64;
+    let mut states = vec![[f64::NAN; STATE_LEN]; rec.len()];
+    let mut failure = None;
+    let mut start = k0;
+    while start < rec.len() {
+        let frames = w.min(rec.len() - start);
+        let s0 = initial_state_at(rec, inputs, start);
+        let mut obs = Frames::new(s0, spf, frames);
+        let r = advance(
+            sw,
+            &PerFrame {
+                inputs: &inputs[start..],
+                steps_per_frame: spf,
+            },
+            mode,
+            dt,
+            s0,
+            (frames as u64 - 1) * spf,
+            &mut obs,
+        );
+        if let Some((k, e)) = r.failure {
+            failure.get_or_insert(format!(
+                "window from t = {:.3} s, at t = {:.3} s: {e}",
+                rec.t[start],
+                rec.t[start + (k / spf) as usize]
+            ));
+        }
+        for (i, s) in obs.states.into_iter().enumerate() {
+            states[start + i] = s;
+        }
+        start += frames;
+    }
+    Replayed { states, failure }
 }

@@ -234,13 +234,33 @@ impl<'a> Problem<'a> {
 
 /// NRMSE per channel ([`replay::CHANNELS`]) of each recording replayed with design `d`.
 pub fn report(d: &Design, recs: &[Recording]) -> BTreeMap<String, BTreeMap<String, f64>> {
+    report_windowed(d, recs, None)
+}
+
+/// As [`report`], with the replays in windows of `window_s` (multiple shooting, each window
+/// re-initialised from the recording) when given, else free-running over whole runs.
+pub fn report_windowed(
+    d: &Design,
+    recs: &[Recording],
+    window_s: Option<f64>,
+) -> BTreeMap<String, BTreeMap<String, f64>> {
     let sw: Swimmer = d.swimmer();
     recs.iter()
         .map(|rec| {
             let e = match replay::prepare(&sw, rec, Drive::Fin, d.caudal_fin.hc_x_m) {
-                Ok((s, inputs)) => {
-                    replay::replay(&s, &inputs, rec, Mode::Planar, steps_per_frame(rec)).nrmse(rec)
-                }
+                Ok((s, inputs)) => match window_s {
+                    None => replay::replay(&s, &inputs, rec, Mode::Planar, steps_per_frame(rec))
+                        .nrmse(rec),
+                    Some(w) => replay::replay_windowed(
+                        &s,
+                        &inputs,
+                        rec,
+                        Mode::Planar,
+                        steps_per_frame(rec),
+                        ((w / rec.period_s).round() as usize).max(2),
+                    )
+                    .nrmse(rec),
+                },
                 Err(_) => [f64::NAN; 6],
             };
             (
@@ -271,6 +291,8 @@ pub struct FitRequest<'a> {
     pub max_iter: usize,
     /// Where the output-error batches run.
     pub backend: &'a Backend,
+    /// The validation windows (s) of the multiple-shooting report beside the free-running one.
+    pub window_s: f64,
 }
 
 /// Everything `caudal fit` prints and writes.
@@ -290,6 +312,8 @@ pub struct FitOutcome {
     /// Held-out NRMSE per channel, averaged over the held-out runs, per stage (nominal, qp,
     /// output_error).
     pub heldout: Vec<(&'static str, BTreeMap<String, f64>)>,
+    /// The same in windows of [`FitRequest::window_s`] re-initialised from the recording.
+    pub heldout_windowed: Vec<(&'static str, BTreeMap<String, f64>)>,
     /// `fit.json`.
     pub json: serde_json::Value,
     /// The first held-out recording with its nominal and fitted replays, if a run was held
@@ -379,9 +403,14 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     ];
     let mut train_r = BTreeMap::new();
     let mut held_r = BTreeMap::new();
+    let mut held_w = BTreeMap::new();
     for (name, dd) in &designs {
         train_r.insert(name.to_string(), report(dd, &fit_recs));
         held_r.insert(name.to_string(), report(dd, &held));
+        held_w.insert(
+            name.to_string(),
+            report_windowed(dd, &held, Some(req.window_s)),
+        );
     }
     let mut free_json = serde_json::Map::new();
     for (c, v) in pb.free.iter().zip(&theta) {
@@ -417,7 +446,9 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "train_runs": train_names, "heldout_runs": held_names,
         "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
-        "per_run": {"train": train_r, "heldout": held_r},
+        "heldout_windowed": held_w.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
+        "window_s": req.window_s,
+        "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,
         "wall_s": wall_s,
     });
@@ -427,6 +458,10 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         heldout: designs
             .iter()
             .map(|(n, _)| (*n, mean_nrmse(&held_r[*n])))
+            .collect(),
+        heldout_windowed: designs
+            .iter()
+            .map(|(n, _)| (*n, mean_nrmse(&held_w[*n])))
             .collect(),
         free: pb.free.clone(),
         qp,

@@ -244,6 +244,11 @@ pub struct ReplayArgs {
     /// All six degrees of freedom (default: planar, as in the tank).
     #[arg(long)]
     six_dof: bool,
+    /// Replay in windows of this length (s), each re-initialised from the recorded state
+    /// (multiple shooting: the local dynamics without the heading drift of a whole open-loop
+    /// run). Default: one free-running replay of the whole run.
+    #[arg(long, value_parser = finite(0.1, 1e4))]
+    window_s: Option<f64>,
     /// Output directory. Default: results/replay-<run name>/.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -256,6 +261,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         design,
         drive,
         six_dof,
+        window_s,
         out: out_dir,
     } = args;
     use crate::ident::replay::{self, Recording};
@@ -271,7 +277,17 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
     let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
     let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
     let steps = replay::steps_per_frame(&rec);
-    let rp = replay::replay(&sw, &inputs, &rec, mode, steps);
+    let rp = match window_s {
+        None => replay::replay(&sw, &inputs, &rec, mode, steps),
+        Some(w) => replay::replay_windowed(
+            &sw,
+            &inputs,
+            &rec,
+            mode,
+            steps,
+            ((w / rec.period_s).round() as usize).max(2),
+        ),
+    };
     let e = rp.nrmse(&rec);
     let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
     let png = crate::report::figures::overlay_png(
@@ -291,7 +307,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         env!("CARGO_PKG_VERSION")
     ));
     let json = serde_json::json!({
-        "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" },
+        "run": run.display().to_string(), "design": d.name, "drive": drive, "mode": if six_dof { "6dof" } else { "planar" }, "window_s": window_s,
         "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
         "failure": rp.failure,
     });
@@ -364,6 +380,12 @@ pub struct FitArgs {
     /// Where the output-error replays run: auto, gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// Validation windows (s): beside the free-running replay of each held-out run, its replay
+    /// in windows of this length, each re-initialised from the recorded state (multiple
+    /// shooting), which shows the local dynamics without the heading drift of a whole open-loop
+    /// run. Default: 3 s, between two and three tail beats.
+    #[arg(long, default_value_t = 3.0, value_parser = finite(0.1, 1e4))]
+    window_s: f64,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
     max_iter: usize,
@@ -380,6 +402,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         train,
         test,
         free,
+        window_s,
         max_iter,
         backend,
         out: out_path,
@@ -418,6 +441,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         free: &free,
         max_iter,
         backend: &fit_backend,
+        window_s,
     })?;
     let mut files = vec![
         (
@@ -502,6 +526,21 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         o.runs.1.join(", ")
     )?;
     for (name, m) in &o.heldout {
+        writeln!(
+            out,
+            "    {name:<14} {}",
+            crate::ident::replay::CHANNELS
+                .iter()
+                .map(|c| format!("{:>6.3}", m[*c]))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )?;
+    }
+    writeln!(
+        out,
+        "  held-out NRMSE in {window_s} s windows re-initialised from the recording:"
+    )?;
+    for (name, m) in &o.heldout_windowed {
         writeln!(
             out,
             "    {name:<14} {}",
