@@ -478,3 +478,57 @@ fn windowed_replays_reinitialise_from_the_recording() {
     let w = fit::report_windowed(&nominal, &recs[1..2], Some(3.0));
     assert!((w["turn"]["psi"] - ew[3]).abs() < 1e-12);
 }
+
+/// Interval coverage: over 20 seeds of noisy synthetic runs, the output-error estimate's 95 %
+/// interval (±1.96 std, residual autocorrelation corrected) covers the true coefficient in most
+/// of them.
+#[test]
+fn intervals_cover_the_truth_over_twenty_seeds() {
+    let t = truth();
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "added_mass.scale.sway",
+        "caudal_fin.lift_slope_scale",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let want = [1.4, 1.6, 0.8, 0.8];
+    let nominal = Design::mcmastercarp();
+    let backend = caudal::engine::Backend::Cpu;
+    let c = |f: f64, a: f64, b: f64| TailCommand {
+        freq_hz: f,
+        amp_rad: f64::to_radians(a),
+        bias_rad: f64::to_radians(b),
+    };
+    let mut covered = [0usize; 4];
+    let seeds = 20;
+    for seed in 0..seeds {
+        let recs = vec![
+            recording(&synthetic(
+                &t,
+                "straight",
+                c(0.85, 18.0, 0.0),
+                8.0,
+                100 + seed,
+            )),
+            recording(&synthetic(&t, "turn", c(1.1, 14.0, 8.0), 8.0, 200 + seed)),
+        ];
+        let pb = Problem::new(&nominal, &free, &recs).unwrap();
+        let qp = fit::equation_error(&pb).unwrap();
+        let (theta, _, _) = fit::output_error(&pb, &qp.theta, &[true; 4], 40, &backend).unwrap();
+        let u = fit::uncertainty(&pb, &theta, &backend).unwrap();
+        for j in 0..4 {
+            if (theta[j] - want[j]).abs() <= 1.96 * u.std[j] {
+                covered[j] += 1;
+            }
+        }
+    }
+    eprintln!(
+        "95 % interval coverage over {seeds} seeds: {covered:?} (axial, lateral, sway added mass, lift slope)"
+    );
+    for (j, n) in covered.iter().enumerate() {
+        assert!(*n >= 14, "coefficient {j}: covered in {n} of {seeds}");
+    }
+}

@@ -45,7 +45,8 @@ mod output_error;
 
 pub use equation_error::{Estimate, QpResult, equation_error};
 pub use output_error::{
-    Direction, bulk_cost, bulk_residuals, cost, output_error, sensitivity, steps_per_frame,
+    Direction, Uncertainty, bulk_cost, bulk_residuals, cost, output_error, sensitivity,
+    steps_per_frame, uncertainty,
 };
 
 use super::replay::{self, Drive, Recording};
@@ -324,6 +325,8 @@ pub struct FitOutcome {
     /// The directions of the coefficients the training runs determine at the estimate, and
     /// those they do not (held near the nominal design by the weak prior), strongest first.
     pub directions: Vec<Direction>,
+    /// The output-error estimate's standard deviations, correlations and active bounds.
+    pub uncertainty: Uncertainty,
 }
 
 fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f64> {
@@ -396,6 +399,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         (qp.theta.clone(), f64::NAN, 0)
     };
     let directions = sensitivity(&pb, &theta, req.backend)?;
+    let unc = uncertainty(&pb, &theta, req.backend)?;
     let designs = [
         ("nominal", d.clone()),
         ("qp", pb.design_with(&qp.theta)),
@@ -450,6 +454,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "window_s": req.window_s,
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,
+        "uncertainty": unc,
         "wall_s": wall_s,
     });
     let mut fitted = designs[2].1.clone();
@@ -473,5 +478,6 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         overlay,
         wall_s,
         directions,
+        uncertainty: unc,
     })
 }

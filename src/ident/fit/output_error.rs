@@ -486,3 +486,116 @@ pub fn sensitivity(
     out.sort_by(|a, b| b.relative_sensitivity.total_cmp(&a.relative_sensitivity));
     Ok(out)
 }
+
+/// The output-error estimate's uncertainty.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Uncertainty {
+    /// Standard deviation per coefficient, in the problem's order.
+    pub std: Vec<f64>,
+    /// Correlation matrix, in the problem's order.
+    pub correlation: Vec<Vec<f64>>,
+    /// The factor (1 + ρ)/(1 − ρ) by which the residuals' lag-1 autocorrelation ρ inflates the
+    /// variances (frames at 30 fps are not independent samples).
+    pub autocorrelation_inflation: f64,
+    /// The residuals' lag-1 autocorrelation.
+    pub residual_lag1_autocorrelation: f64,
+    /// Per coefficient: `lower` or `upper` where the estimate sits on a physical bound.
+    pub at_bound: Vec<Option<&'static str>>,
+}
+
+/// The covariance of the output-error estimate `theta`: σ²·c·(JᵀJ + λ·S⁻²)⁻¹, with J the
+/// residuals' Jacobian at `theta` (forward differences, one batch), σ² the residual variance
+/// ‖r‖²/(N − p), c = (1 + ρ)/(1 − ρ) the variance inflation of residuals with lag-1
+/// autocorrelation ρ (an AR(1) approximation of the correlation between neighbouring frames),
+/// and λ·S⁻² the weak prior of [`output_error`], which keeps the combinations the data do not
+/// determine from an infinite variance (their standard deviations are then the prior's, not a
+/// measurement: [`sensitivity`] names them).
+pub fn uncertainty(
+    pb: &Problem,
+    theta: &[f64],
+    backend: &Backend,
+) -> Result<Uncertainty, FitError> {
+    let p = pb.free.len();
+    let scale: Vec<f64> = pb
+        .free
+        .iter()
+        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
+        .collect();
+    let mut cands = vec![theta.to_vec()];
+    let mut steps = Vec::new();
+    for j in 0..p {
+        let h = 1e-3 * scale[j];
+        let dir = if theta[j] + h <= pb.free[j].upper {
+            1.0
+        } else {
+            -1.0
+        };
+        let mut t = theta.to_vec();
+        t[j] += dir * h;
+        cands.push(t);
+        steps.push(dir * h);
+    }
+    let e = evaluate(pb, &cands, pb.train, backend, true)?;
+    let n = e[0].residuals.len();
+    let at_bound: Vec<Option<&'static str>> = pb
+        .free
+        .iter()
+        .zip(theta)
+        .map(|(c, v)| {
+            let tol = 1e-6 * (c.upper - c.lower);
+            if *v <= c.lower + tol {
+                Some("lower")
+            } else if *v >= c.upper - tol {
+                Some("upper")
+            } else {
+                None
+            }
+        })
+        .collect();
+    if n <= p
+        || !e
+            .iter()
+            .all(|x| x.cost.is_finite() && x.residuals.len() == n)
+    {
+        return Ok(Uncertainty {
+            std: vec![f64::NAN; p],
+            correlation: vec![vec![f64::NAN; p]; p],
+            autocorrelation_inflation: f64::NAN,
+            residual_lag1_autocorrelation: f64::NAN,
+            at_bound,
+        });
+    }
+    let r = &e[0].residuals;
+    let jac = nalgebra::DMatrix::from_fn(n, p, |i, j| (e[j + 1].residuals[i] - r[i]) / steps[j]);
+    let rr: f64 = r.iter().map(|x| x * x).sum();
+    let rho = (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / rr.max(1e-300)).clamp(0.0, 0.99);
+    let inflation = (1.0 + rho) / (1.0 - rho);
+    let sigma2 = rr / (n - p) as f64;
+    let smax = nalgebra::DMatrix::from_fn(n, p, |i, j| jac[(i, j)] * scale[j])
+        .singular_values()
+        .max();
+    let lambda = 1e-4 * smax * smax;
+    let mut h = jac.transpose() * &jac;
+    for j in 0..p {
+        h[(j, j)] += lambda / (scale[j] * scale[j]);
+    }
+    let cov = h
+        .try_inverse()
+        .map(|m| m * (sigma2 * inflation))
+        .unwrap_or_else(|| nalgebra::DMatrix::from_element(p, p, f64::NAN));
+    let std: Vec<f64> = (0..p).map(|j| cov[(j, j)].max(0.0).sqrt()).collect();
+    let correlation = (0..p)
+        .map(|i| {
+            (0..p)
+                .map(|j| cov[(i, j)] / (std[i] * std[j]).max(1e-300))
+                .collect()
+        })
+        .collect();
+    Ok(Uncertainty {
+        std,
+        correlation,
+        autocorrelation_inflation: inflation,
+        residual_lag1_autocorrelation: rho,
+        at_bound,
+    })
+}

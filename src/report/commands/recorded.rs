@@ -482,13 +482,20 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         o.output_error.1,
         o.wall_s
     )?;
-    for (c, v) in o.free.iter().zip(&o.theta) {
+    writeln!(
+        out,
+        "  coefficient                  estimate ± std (residual autocorrelation {:.2}: variances x{:.1})",
+        o.uncertainty.residual_lag1_autocorrelation, o.uncertainty.autocorrelation_inflation
+    )?;
+    for (j, (c, v)) in o.free.iter().zip(&o.theta).enumerate() {
         let e = &o.qp.free[c.name];
         writeln!(
             out,
-            "  {:<28} {:>9.4}  (QP {:>9.4} ± {:.4}){}",
+            "  {:<28} {:>9.4} ± {:<8.4}{}  (QP {:>9.4} ± {:.4}){}",
             c.name,
             v,
+            o.uncertainty.std[j],
+            o.uncertainty.at_bound[j].map_or(String::new(), |b| format!(" at its {b} bound")),
             e.value,
             e.std,
             e.note
