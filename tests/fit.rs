@@ -532,3 +532,47 @@ fn intervals_cover_the_truth_over_twenty_seeds() {
         assert!(*n >= 14, "coefficient {j}: covered in {n} of {seeds}");
     }
 }
+
+/// Multiple shooting in the fit: the output error on 3 s windows, each re-initialised from the
+/// recording, recovers the coefficients as the whole-run fit does.
+#[test]
+fn shooting_fit_recovers_known_coefficients() {
+    let recs = runs(&truth());
+    let free: Vec<String> = [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "added_mass.scale.sway",
+        "caudal_fin.lift_slope_scale",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let nominal = Design::mcmastercarp();
+    let mut pb = Problem::new(&nominal, &free, &recs[..2]).unwrap();
+    pb.shooting_frames = Some(90);
+    let qp = fit::equation_error(&pb).unwrap();
+    let (theta, _, _) = fit::output_error(
+        &pb,
+        &qp.theta,
+        &[true; 4],
+        60,
+        &caudal::engine::Backend::Cpu,
+    )
+    .unwrap();
+    let want = [1.4, 1.6, 0.8, 0.8];
+    for ((c, v), w) in pb.free.iter().zip(&theta).zip(want) {
+        eprintln!("shooting: {}: {v:.3} true {w}", c.name);
+    }
+    // The drags within 5 %; the sway added mass and the lift slope within 20 %: 3 s windows
+    // re-initialised from the (noisy) recorded velocities carry less of the transients that
+    // show the inertia than whole runs do (the whole-run fit gets them within 7 %).
+    for (j, tol) in [0.05, 0.05, 0.2, 0.2].into_iter().enumerate() {
+        assert!(
+            (theta[j] - want[j]).abs() < tol * want[j],
+            "{}: {} vs true {}",
+            pb.free[j].name,
+            theta[j],
+            want[j]
+        );
+    }
+}

@@ -170,6 +170,9 @@ pub struct Problem<'a> {
     pub free: Vec<Coefficient>,
     /// Training recordings.
     pub train: &'a [Recording],
+    /// Multiple shooting: fit the output error on windows of this many frames, each
+    /// re-initialised from the recording, instead of on whole free-running replays.
+    pub shooting_frames: Option<usize>,
 }
 
 impl<'a> Problem<'a> {
@@ -212,6 +215,7 @@ impl<'a> Problem<'a> {
             design,
             free: out,
             train,
+            shooting_frames: None,
         })
     }
 
@@ -294,6 +298,8 @@ pub struct FitRequest<'a> {
     pub backend: &'a Backend,
     /// The validation windows (s) of the multiple-shooting report beside the free-running one.
     pub window_s: f64,
+    /// Fit the output error on those windows (multiple shooting) instead of whole runs.
+    pub shooting: bool,
 }
 
 /// Everything `caudal fit` prints and writes.
@@ -388,7 +394,11 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         req.free.to_vec()
     };
     let d = req.design;
-    let pb = Problem::new(d, &free, &fit_recs)?;
+    let mut pb = Problem::new(d, &free, &fit_recs)?;
+    if req.shooting {
+        let period = fit_recs[0].period_s;
+        pb.shooting_frames = Some(((req.window_s / period).round() as usize).max(2));
+    }
     let qp = equation_error(&pb)?;
     // Every coefficient is free in the output error: what the data cannot tell apart is held
     // near the nominal design by the weak prior, never frozen as a group.

@@ -92,13 +92,24 @@ fn evaluate(
     for rec in recs {
         let spf = steps_per_frame(rec);
         let k0 = rec.start.min(rec.len().saturating_sub(1));
-        let reference = std::sync::Arc::new(Reference {
-            steps_per_frame: spf as u64,
-            uvr: (k0..rec.len())
-                .map(|k| [rec.vel[0][k], rec.vel[1][k], rec.vel[2][k]])
-                .collect(),
-            record: residuals,
-        });
+        // The replays of this recording: the whole run from k0, or (multiple shooting) windows
+        // of equal length, each from the recorded state at its first frame (a last, shorter
+        // window is left out, so that the batch's instances share one duration).
+        let total = rec.len() - k0;
+        let len = pb.shooting_frames.map_or(total, |w| w.clamp(2, total));
+        let starts: Vec<usize> = (0..total / len).map(|w| k0 + w * len).collect();
+        let references: Vec<std::sync::Arc<Reference>> = starts
+            .iter()
+            .map(|&a| {
+                std::sync::Arc::new(Reference {
+                    steps_per_frame: spf as u64,
+                    uvr: (a..a + len)
+                        .map(|k| [rec.vel[0][k], rec.vel[1][k], rec.vel[2][k]])
+                        .collect(),
+                    record: residuals,
+                })
+            })
+            .collect();
         let mut slots = Vec::new();
         let mut jobs = Vec::new();
         for (i, d) in designs.iter().enumerate() {
@@ -112,44 +123,57 @@ fn evaluate(
                 out[i].cost = f64::INFINITY;
                 continue;
             };
-            let mut job = Job::new(sw, inputs[0], replay::initial_state(rec, &inputs));
-            job.reference = Some(reference.clone());
-            jobs.push(job);
+            for (&a, r) in starts.iter().zip(&references) {
+                let mut job = Job::new(
+                    sw.clone(),
+                    inputs[0],
+                    replay::initial_state_at(rec, &inputs, a),
+                );
+                job.reference = Some(r.clone());
+                jobs.push(job);
+            }
             slots.push(i);
         }
         let dt = rec.period_s / spf as f64;
         let cfg = BatchConfig {
             mode: Mode::Planar,
             dt_s: dt,
-            duration_s: ((rec.len() - 1 - k0) * spf) as f64 * dt,
+            duration_s: ((len - 1) * spf) as f64 * dt,
         };
         let outcomes = backend
             .run(&jobs, &cfg, &|_, _| {})
             .map_err(|e| FitError::Solver(format!("output-error batch: {e}")))?;
-        // Per channel: the measured frames and the recording's spread.
-        let measured: [Vec<usize>; 3] = std::array::from_fn(|c| {
-            (1..reference.uvr.len())
-                .filter(|&f| reference.uvr[f][c].is_finite())
+        // Per channel: the measured frames (window, frame) and the recording's spread over them.
+        let measured: [Vec<(usize, usize)>; 3] = std::array::from_fn(|c| {
+            (0..starts.len())
+                .flat_map(|w| (1..len).map(move |f| (w, f)))
+                .filter(|&(w, f)| references[w].uvr[f][c].is_finite())
                 .collect()
         });
         let spread: [f64; 3] = std::array::from_fn(|c| {
-            let v: Vec<f64> = measured[c].iter().map(|&f| reference.uvr[f][c]).collect();
+            let v: Vec<f64> = measured[c]
+                .iter()
+                .map(|&(w, f)| references[w].uvr[f][c])
+                .collect();
             let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
             (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
         });
-        for (o, &i) in outcomes.iter().zip(&slots) {
-            if o.acc.diverged.is_some() {
+        for (chunk, &i) in outcomes.chunks(starts.len().max(1)).zip(&slots) {
+            if chunk.iter().any(|o| o.acc.diverged.is_some()) {
                 out[i].cost = f64::INFINITY;
                 continue;
             }
-            for ((sse, frames), sd) in o.acc.tracking.iter().zip(o.acc.tracked_frames).zip(spread) {
+            for (c, sd) in spread.iter().enumerate() {
+                let (sse, frames) = chunk.iter().fold((0.0, 0u64), |(s, n), o| {
+                    (s + o.acc.tracking[c], n + o.acc.tracked_frames[c])
+                });
                 out[i].cost += sse / frames.max(1) as f64 / (sd * sd).max(1e-30);
             }
             if residuals {
                 for c in 0..3 {
                     let w = 1.0 / (spread[c].max(1e-15) * (measured[c].len().max(1) as f64).sqrt());
-                    for &f in &measured[c] {
-                        let e = o.acc.residuals.get(f).map_or(f64::NAN, |r| r[c]);
+                    for &(win, f) in &measured[c] {
+                        let e = chunk[win].acc.residuals.get(f).map_or(f64::NAN, |r| r[c]);
                         if !e.is_finite() {
                             out[i].cost = f64::INFINITY;
                         }

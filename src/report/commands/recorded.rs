@@ -386,6 +386,10 @@ pub struct FitArgs {
     /// run. Default: 3 s, between two and three tail beats.
     #[arg(long, default_value_t = 3.0, value_parser = finite(0.1, 1e4))]
     window_s: f64,
+    /// Fit the output error on those windows, each re-initialised from the recorded state
+    /// (multiple shooting), instead of on whole free-running replays.
+    #[arg(long)]
+    shooting: bool,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
     max_iter: usize,
@@ -403,6 +407,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         test,
         free,
         window_s,
+        shooting,
         max_iter,
         backend,
         out: out_path,
@@ -442,6 +447,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         max_iter,
         backend: &fit_backend,
         window_s,
+        shooting,
     })?;
     let mut files = vec![
         (
