@@ -45,8 +45,8 @@ mod output_error;
 
 pub use equation_error::{Estimate, QpResult, equation_error};
 pub use output_error::{
-    Direction, Uncertainty, bulk_cost, bulk_residuals, cost, output_error, sensitivity,
-    steps_per_frame, uncertainty,
+    Direction, Jacobian, Uncertainty, bulk_cost, bulk_residuals, cost, directions, jacobian,
+    output_error, sensitivity, steps_per_frame, uncertainty, uncertainty_of,
 };
 
 use super::replay::{self, Drive, Recording};
@@ -408,8 +408,12 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     } else {
         (qp.theta.clone(), f64::NAN, 0)
     };
-    let directions = sensitivity(&pb, &theta, req.backend)?;
-    let unc = uncertainty(&pb, &theta, req.backend)?;
+    // One Jacobian at the estimate serves the directions and the uncertainty.
+    let jac = jacobian(&pb, &theta, req.backend)?;
+    let directions = jac
+        .as_ref()
+        .map_or_else(Vec::new, |j| directions(&pb, &theta, j));
+    let unc = uncertainty_of(&pb, &theta, jac.as_ref());
     let designs = [
         ("nominal", d.clone()),
         ("qp", pb.design_with(&qp.theta)),

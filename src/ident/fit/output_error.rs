@@ -186,6 +186,76 @@ fn evaluate(
     Ok(out)
 }
 
+/// Each coefficient's scale: the size of change that matters (a tenth of its physical range,
+/// at most 1), for finite-difference steps, the prior and the reports.
+fn scales(pb: &Problem) -> Vec<f64> {
+    pb.free
+        .iter()
+        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
+        .collect()
+}
+
+/// `theta` with coefficient `j` moved by a forward-difference step (backward at its upper
+/// bound), and the signed step.
+fn perturbed(pb: &Problem, theta: &[f64], j: usize, scale: &[f64]) -> (Vec<f64>, f64) {
+    let h = 1e-3 * scale[j];
+    let step = if theta[j] + h <= pb.free[j].upper {
+        h
+    } else {
+        -h
+    };
+    let mut t = theta.to_vec();
+    t[j] += step;
+    (t, step)
+}
+
+/// The residual vector at an estimate and its Jacobian (forward differences, one batch), in
+/// the coefficients' own units, with their scales.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Jacobian {
+    /// The residuals at the estimate.
+    pub residuals: Vec<f64>,
+    /// ∂r/∂θ, residuals by coefficients.
+    pub matrix: nalgebra::DMatrix<f64>,
+    /// Each coefficient's scale.
+    pub scale: Vec<f64>,
+}
+
+/// The Jacobian of the residuals at `theta`; `None` if the estimate or a perturbation does not
+/// replay (diverges, or is not a valid design).
+pub fn jacobian(
+    pb: &Problem,
+    theta: &[f64],
+    backend: &Backend,
+) -> Result<Option<Jacobian>, FitError> {
+    let p = pb.free.len();
+    let scale = scales(pb);
+    let mut cands = vec![theta.to_vec()];
+    let mut steps = Vec::new();
+    for j in 0..p {
+        let (t, h) = perturbed(pb, theta, j, &scale);
+        cands.push(t);
+        steps.push(h);
+    }
+    let e = evaluate(pb, &cands, pb.train, backend, true)?;
+    let n = e[0].residuals.len();
+    if n == 0
+        || !e
+            .iter()
+            .all(|x| x.cost.is_finite() && x.residuals.len() == n)
+    {
+        return Ok(None);
+    }
+    let matrix = nalgebra::DMatrix::from_fn(n, p, |i, j| {
+        (e[j + 1].residuals[i] - e[0].residuals[i]) / steps[j]
+    });
+    Ok(Some(Jacobian {
+        residuals: e.into_iter().next().expect("the estimate").residuals,
+        matrix,
+        scale,
+    }))
+}
+
 /// The output-error stage: a bounded Levenberg-Marquardt minimisation of the replays'
 /// output error over the identifiable coefficients (`mask`), from the equation-error estimate
 /// `qp` and from the starting design at once (equation error is biased towards zero for
@@ -213,12 +283,7 @@ pub fn output_error(
     backend: &Backend,
 ) -> Result<(Vec<f64>, f64, usize), FitError> {
     let p = pb.free.len();
-    // Each coefficient's scale: the size of change that matters, for steps and tests.
-    let scale: Vec<f64> = pb
-        .free
-        .iter()
-        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
-        .collect();
+    let scale = scales(pb);
     struct Start {
         theta: Vec<f64>,
         r: Vec<f64>,
@@ -268,13 +333,9 @@ pub fn output_error(
         let mut steps = Vec::new();
         for s in st.iter().filter(|s| s.moving) {
             for &j in &free {
-                let c = pb.free[j];
-                let h = 1e-3 * scale[j];
-                let dir = if s.theta[j] + h <= c.upper { 1.0 } else { -1.0 };
-                let mut t = s.theta.clone();
-                t[j] += dir * h;
+                let (t, h) = perturbed(pb, &s.theta, j, &scale);
                 cands.push(t);
-                steps.push(dir * h);
+                steps.push(h);
             }
         }
         let evals = evaluate(pb, &cands, pb.train, backend, true)?;
@@ -446,38 +507,15 @@ pub fn sensitivity(
     theta: &[f64],
     backend: &Backend,
 ) -> Result<Vec<Direction>, FitError> {
+    Ok(jacobian(pb, theta, backend)?.map_or_else(Vec::new, |j| directions(pb, theta, &j)))
+}
+
+/// [`sensitivity`] from a Jacobian already at hand.
+pub fn directions(pb: &Problem, theta: &[f64], jac: &Jacobian) -> Vec<Direction> {
     let p = pb.free.len();
-    let scale: Vec<f64> = pb
-        .free
-        .iter()
-        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
-        .collect();
-    let mut cands = vec![theta.to_vec()];
-    let mut steps = Vec::new();
-    for j in 0..p {
-        let h = 1e-3 * scale[j];
-        let dir = if theta[j] + h <= pb.free[j].upper {
-            1.0
-        } else {
-            -1.0
-        };
-        let mut t = theta.to_vec();
-        t[j] += dir * h;
-        cands.push(t);
-        steps.push(dir * h);
-    }
-    let e = evaluate(pb, &cands, pb.train, backend, true)?;
-    let n = e[0].residuals.len();
-    if !e
-        .iter()
-        .all(|x| x.cost.is_finite() && x.residuals.len() == n)
-        || n == 0
-    {
-        return Ok(Vec::new());
-    }
-    let js = nalgebra::DMatrix::from_fn(n, p, |i, j| {
-        (e[j + 1].residuals[i] - e[0].residuals[i]) / steps[j] * scale[j]
-    });
+    let scale = &jac.scale;
+    let js =
+        nalgebra::DMatrix::from_fn(jac.matrix.nrows(), p, |i, j| jac.matrix[(i, j)] * scale[j]);
     let svd = js.svd(false, true);
     let vt = svd.v_t.expect("asked for");
     let smax = svd.singular_values.max().max(1e-300);
@@ -508,7 +546,7 @@ pub fn sensitivity(
         })
         .collect();
     out.sort_by(|a, b| b.relative_sensitivity.total_cmp(&a.relative_sensitivity));
-    Ok(out)
+    out
 }
 
 /// The output-error estimate's uncertainty.
@@ -539,28 +577,16 @@ pub fn uncertainty(
     theta: &[f64],
     backend: &Backend,
 ) -> Result<Uncertainty, FitError> {
+    Ok(uncertainty_of(
+        pb,
+        theta,
+        jacobian(pb, theta, backend)?.as_ref(),
+    ))
+}
+
+/// [`uncertainty`] from a Jacobian already at hand (`None`: the estimate does not replay).
+pub fn uncertainty_of(pb: &Problem, theta: &[f64], jac: Option<&Jacobian>) -> Uncertainty {
     let p = pb.free.len();
-    let scale: Vec<f64> = pb
-        .free
-        .iter()
-        .map(|c| (0.1 * (c.upper - c.lower)).clamp(1e-3, 1.0))
-        .collect();
-    let mut cands = vec![theta.to_vec()];
-    let mut steps = Vec::new();
-    for j in 0..p {
-        let h = 1e-3 * scale[j];
-        let dir = if theta[j] + h <= pb.free[j].upper {
-            1.0
-        } else {
-            -1.0
-        };
-        let mut t = theta.to_vec();
-        t[j] += dir * h;
-        cands.push(t);
-        steps.push(dir * h);
-    }
-    let e = evaluate(pb, &cands, pb.train, backend, true)?;
-    let n = e[0].residuals.len();
     let at_bound: Vec<Option<&'static str>> = pb
         .free
         .iter()
@@ -576,21 +602,21 @@ pub fn uncertainty(
             }
         })
         .collect();
-    if n <= p
-        || !e
-            .iter()
-            .all(|x| x.cost.is_finite() && x.residuals.len() == n)
-    {
-        return Ok(Uncertainty {
+    let Some(Jacobian {
+        residuals: r,
+        matrix: jac,
+        scale,
+    }) = jac.filter(|j| j.residuals.len() > p)
+    else {
+        return Uncertainty {
             std: vec![f64::NAN; p],
             correlation: vec![vec![f64::NAN; p]; p],
             autocorrelation_inflation: f64::NAN,
             residual_lag1_autocorrelation: f64::NAN,
             at_bound,
-        });
-    }
-    let r = &e[0].residuals;
-    let jac = nalgebra::DMatrix::from_fn(n, p, |i, j| (e[j + 1].residuals[i] - r[i]) / steps[j]);
+        };
+    };
+    let n = r.len();
     let rr: f64 = r.iter().map(|x| x * x).sum();
     let rho = (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / rr.max(1e-300)).clamp(0.0, 0.99);
     let inflation = (1.0 + rho) / (1.0 - rho);
@@ -599,7 +625,7 @@ pub fn uncertainty(
         .singular_values()
         .max();
     let lambda = 1e-4 * smax * smax;
-    let mut h = jac.transpose() * &jac;
+    let mut h = jac.transpose() * jac;
     for j in 0..p {
         h[(j, j)] += lambda / (scale[j] * scale[j]);
     }
@@ -615,11 +641,11 @@ pub fn uncertainty(
                 .collect()
         })
         .collect();
-    Ok(Uncertainty {
+    Uncertainty {
         std,
         correlation,
         autocorrelation_inflation: inflation,
         residual_lag1_autocorrelation: rho,
         at_bound,
-    })
+    }
 }

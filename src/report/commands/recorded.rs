@@ -538,36 +538,32 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         "  held-out NRMSE ({}):   u      v      r      psi    x      y",
         o.runs.1.join(", ")
     )?;
-    for (name, m) in &o.heldout {
-        writeln!(
-            out,
-            "    {name:<14} {}",
-            crate::ident::replay::CHANNELS
-                .iter()
-                .map(|c| format!("{:>6.3}", m[*c]))
-                .collect::<Vec<_>>()
-                .join(" ")
-        )?;
-    }
+    nrmse_rows(&o.heldout, out)?;
     writeln!(
         out,
         "  held-out NRMSE in {window_s} s windows re-initialised from the recording:"
     )?;
-    for (name, m) in &o.heldout_windowed {
-        writeln!(
-            out,
-            "    {name:<14} {}",
-            crate::ident::replay::CHANNELS
-                .iter()
-                .map(|c| format!("{:>6.3}", m[*c]))
-                .collect::<Vec<_>>()
-                .join(" ")
-        )?;
-    }
+    nrmse_rows(&o.heldout_windowed, out)?;
     writeln!(
         out,
         "  wrote {} and {stem}.fit.json, {stem}.heldout.png beside it",
         out_path.display()
     )?;
+    Ok(())
+}
+
+/// One line per stage of NRMSE in the order of [`crate::ident::replay::CHANNELS`].
+fn nrmse_rows(rows: &[(&'static str, BTreeMap<String, f64>)], out: &mut dyn Write) -> Result<()> {
+    for (name, m) in rows {
+        writeln!(
+            out,
+            "    {name:<14} {}",
+            crate::ident::replay::CHANNELS
+                .iter()
+                .map(|c| format!("{:>6.3}", m[*c]))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )?;
+    }
     Ok(())
 }
