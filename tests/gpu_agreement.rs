@@ -29,33 +29,10 @@ use caudal::model::swimmer::{Mode, idx};
 
 mod common;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
+use common::Rng;
 
 fn runner() -> Option<GpuRunner> {
-    match GpuRunner::new() {
-        Ok(r) => {
-            eprintln!("GPU agreement on {}", r.adapter_name());
-            Some(r)
-        }
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => {
-            panic!("CI=true and no GPU adapter: {e} (CI installs mesa-vulkan-drivers for lavapipe)")
-        }
-        Err(e) => {
-            eprintln!("\n*** GPU agreement test NOT RUN: {e} ***\n");
-            None
-        }
-    }
+    common::gpu_runner("GPU agreement")
 }
 
 fn random_jobs(n: usize, seed: u64) -> Vec<Job> {

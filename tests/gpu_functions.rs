@@ -40,30 +40,12 @@ use caudal::engine::gpu::{GpuRunner, PROBE_OUT};
 use caudal::model::caudal_fin::{RecordedFin, Transmission};
 use caudal::model::swimmer::{Mode, STATE_LEN, idx};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
+mod common;
+
+use common::Rng;
 
 fn runner() -> Option<GpuRunner> {
-    match GpuRunner::new() {
-        Ok(r) => Some(r),
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => {
-            panic!("CI=true and no GPU adapter: {e} (CI installs mesa-vulkan-drivers for lavapipe)")
-        }
-        Err(e) => {
-            eprintln!("\n*** GPU function test NOT RUN: {e} ***\n");
-            None
-        }
-    }
+    common::gpu_runner("GPU function test")
 }
 
 /// Random designs (through the key registry), commands and states.
@@ -121,7 +103,7 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             if i % 5 == 0 {
                 // A recorded fin motion: smooth random samples; the phase is the time.
                 let period = 1.0 / 30.0;
-                let (a, b, c) = (rng.range(0.1, 0.4), rng.range(0.005, 0.03), rng.next());
+                let (a, b, c) = (rng.range(0.1, 0.4), rng.range(0.005, 0.03), rng.uniform());
                 let k = 60;
                 sw.transmission = Transmission::Recorded(Box::new(RecordedFin {
                     period_s: period,

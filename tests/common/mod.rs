@@ -27,6 +27,10 @@ impl Rng {
         self.0 ^= self.0 << 17;
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
     /// Standard normal.
     pub fn normal(&mut self) -> f64 {
         let (a, b) = (self.uniform().max(1e-300), self.uniform());
@@ -40,6 +44,24 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
         .join("../shared/data")
         .join(rel);
     p.exists().then_some(p)
+}
+
+/// The GPU runner for the tests of `what`: under `CI=true` a missing adapter fails the test
+/// (CI installs lavapipe); elsewhere the test says loudly that it did not run.
+pub fn gpu_runner(what: &str) -> Option<caudal::engine::gpu::GpuRunner> {
+    match caudal::engine::gpu::GpuRunner::new() {
+        Ok(r) => {
+            eprintln!("{what} on {}", r.adapter_name());
+            Some(r)
+        }
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => {
+            panic!("CI=true and no GPU adapter: {e} (CI installs mesa-vulkan-drivers for lavapipe)")
+        }
+        Err(e) => {
+            eprintln!("\n*** {what} NOT RUN: {e} ***\n");
+            None
+        }
+    }
 }
 
 /// The thesis rig's camera (`tests/fixtures/camera.toml`).
