@@ -144,10 +144,12 @@ fn runs(d: &Design) -> Vec<Recording> {
 }
 
 /// From the nominal design, the fit recovers the coefficients the runs were made with. The
-/// equation-error stage alone is biased by the noise (errors in variables: here it puts the
-/// lateral drag at 0.45 and the sway added mass at 0 where the truth is 1.6 and 0.8); the
-/// output-error stage removes most of that bias and lands within 7 % of every true value
-/// with this seed. The tolerance, 12 %, leaves room for other noise realisations.
+/// equation-error stage alone lands within 15 % of the axial drag and the lift slope but is
+/// biased by the position noise on the two sway coefficients (it puts the lateral drag at 0.45
+/// and the sway added mass at 0 where the truth is 1.6 and 0.8; see `equation_error.rs` for
+/// what was measured and tried); the output-error stage removes that bias and lands within
+/// 7 % of every true value with this seed. The tolerance, 12 %, leaves room for other noise
+/// realisations.
 #[test]
 fn recovers_known_coefficients_from_noisy_runs() {
     let t = truth();
@@ -182,6 +184,16 @@ fn recovers_known_coefficients_from_noisy_runs() {
     let (theta, _, _) =
         fit::output_error(&pb, &qp.theta, &mask, 60, &caudal::engine::Backend::Cpu).unwrap();
     let want = [1.4, 1.6, 0.8, 0.8];
+    for (name, w) in [
+        ("drag.axial_scale", 1.4),
+        ("caudal_fin.lift_slope_scale", 0.8),
+    ] {
+        let v = qp.free[name].value;
+        assert!(
+            (v - w).abs() < 0.15 * w,
+            "equation error {name}: {v} vs {w}"
+        );
+    }
     // The output-error optimum is no worse than the truth on the training runs.
     assert!(fit::cost(&pb, &theta, pb.train) <= fit::cost(&pb, &want, pb.train) + 1e-9);
     for ((c, v), w) in pb.free.iter().zip(&theta).zip(want) {
@@ -190,6 +202,43 @@ fn recovers_known_coefficients_from_noisy_runs() {
             c.name, qp.free[c.name].value
         );
         assert!((v - w).abs() < 0.12 * w, "{}: {v} vs true {w}", c.name);
+    }
+    // Profile-likelihood intervals of the two least certain: each holds the estimate (deviance
+    // 0 there, rising away from it) and covers the truth.
+    let backend = caudal::engine::Backend::Cpu;
+    let jac = fit::jacobian(&pb, &theta, &backend).unwrap().unwrap();
+    let unc = fit::uncertainty_of(&pb, &theta, Some(&jac));
+    let which = fit::least_certain(&pb, &unc, 2);
+    assert_eq!(which.len(), 2);
+    for prof in fit::profiles(&pb, &theta, &jac, &unc, &which, 4, &backend).unwrap() {
+        let j = pb
+            .free
+            .iter()
+            .position(|c| c.name == prof.coefficient)
+            .unwrap();
+        eprintln!(
+            "profile {}: {} truth {}",
+            prof.coefficient,
+            prof.describe(),
+            want[j]
+        );
+        let lo = prof.interval[0].unwrap_or(f64::NEG_INFINITY);
+        let hi = prof.interval[1].unwrap_or(f64::INFINITY);
+        assert!(lo < theta[j] && theta[j] < hi, "{prof:?}");
+        assert!(
+            lo <= want[j] && want[j] <= hi,
+            "{prof:?} against {}",
+            want[j]
+        );
+        let at = prof.points.iter().position(|p| p[1] == 0.0).unwrap();
+        assert!(
+            prof.points[..at].windows(2).all(|w| w[0][1] >= w[1][1]),
+            "{prof:?}"
+        );
+        assert!(
+            prof.points[at..].windows(2).all(|w| w[0][1] <= w[1][1]),
+            "{prof:?}"
+        );
     }
     // The held-out run is predicted better than by the nominal design.
     let fitted = pb.design_with(&theta);
@@ -219,6 +268,12 @@ fn active_bounds_and_unidentifiable_coefficients_are_reported() {
     let qp = fit::equation_error(&pb).unwrap();
     let lat = &qp.free["drag.lateral_scale"];
     assert!(lat.value >= 0.0 && lat.value < 0.05, "{lat:?}");
+    // The output error keeps it on the bound too, and its report names the side.
+    let backend = caudal::engine::Backend::Cpu;
+    let (theta, _, _) = fit::output_error(&pb, &qp.theta, &[true; 3], 60, &backend).unwrap();
+    let unc = fit::uncertainty(&pb, &theta, &backend).unwrap();
+    eprintln!("at the bound: theta {theta:?}, {:?}", unc.at_bound);
+    assert_eq!(unc.at_bound[1], Some("lower"), "{theta:?}");
     let pec = &qp.free["pectoral_fins.cd0"];
     let ax = &qp.free["drag.axial_scale"];
     assert!(
@@ -322,10 +377,10 @@ fn pixels(
 
 /// The same recovery through the whole measurement chain: pixels, undistortion, LED camera
 /// tracking, marker labelling, splines, Savitzky-Golay (runs that stay under the camera: the
-/// dolly follows i y only, so a tight turn would leave the frame). With this seed the
-/// output-error estimates land within 11 % (lateral drag) and 6 % (the rest) of the truth;
-/// the tolerance is 15 % (the tracked tail angles carry the spline fit's own error besides the
-/// pixel noise).
+/// dolly follows in y only, so a tight turn would leave the frame). With this seed the
+/// output-error estimates land within 3.6 % of the truth (axial drag 1.415, lateral drag
+/// 1.657, sway added mass 0.828, lift slope 0.794 against 1.4, 1.6, 0.8, 0.8); each must be
+/// within 5 %, and the weakest direction the data determine is reported.
 #[test]
 fn recovers_coefficients_through_the_tracking_chain() {
     use caudal::track::{TrackSettings, track};
@@ -382,7 +437,7 @@ fn recovers_coefficients_through_the_tracking_chain() {
             "through the tracking chain: {}: QP {:.3} OE {v:.3} true {w}",
             c.name, qp.free[c.name].value
         );
-        assert!((v - w).abs() < 0.15 * w, "{}: {v} vs true {w}", c.name);
+        assert!((v - w).abs() < 0.05 * w, "{}: {v} vs true {w}", c.name);
     }
 }
 
@@ -439,6 +494,33 @@ fn collinear_coefficients_are_reported_as_a_combination() {
         "{names:?}"
     );
     assert!(dirs[..dirs.len() - 1].iter().all(|d| d.determined));
+    // The determined combination of the two is stated in their own units, flagged as
+    // determined only together, and its value is the truth's (axial 1.4 and the nominal
+    // pectoral drag, with which the runs were made).
+    let comb = dirs
+        .iter()
+        .find(|d| d.determined && d.natural.iter().any(|(n, _)| n == "pectoral_fins.cd0"))
+        .expect("a determined combination with the pectoral drag");
+    eprintln!("{}", comb.statement());
+    assert!(comb.individually_undetermined, "{comb:?}");
+    assert!(comb.statement().ends_with("individually not"));
+    let truth_value: f64 = comb
+        .natural
+        .iter()
+        .map(|(n, a)| {
+            a * match n.as_str() {
+                "drag.axial_scale" => 1.4,
+                "drag.lateral_scale" => 1.6,
+                "pectoral_fins.cd0" => nominal.pectoral_fins.as_ref().unwrap().fin.cd0,
+                other => panic!("{other}"),
+            }
+        })
+        .sum();
+    assert!(
+        (comb.natural_value - truth_value).abs() < 0.05 * truth_value.abs(),
+        "{} against the truth's {truth_value}",
+        comb.statement()
+    );
 }
 
 /// Multiple shooting: a replay in windows as long as the run is the free-running replay, bit

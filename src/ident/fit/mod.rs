@@ -42,11 +42,16 @@
 
 mod equation_error;
 mod output_error;
+mod profile;
+mod uncertainty;
 
 pub use equation_error::{Estimate, QpResult, equation_error};
 pub use output_error::{
-    Direction, Jacobian, Uncertainty, bulk_cost, bulk_residuals, cost, directions, jacobian,
-    output_error, sensitivity, steps_per_frame, uncertainty, uncertainty_of,
+    Jacobian, bulk_cost, bulk_residuals, cost, jacobian, output_error, steps_per_frame,
+};
+pub use profile::{CHI2_1_95, Profile, least_certain, profiles};
+pub use uncertainty::{
+    Direction, Uncertainty, directions, sensitivity, uncertainty, uncertainty_of,
 };
 
 use super::replay::{self, Drive, Recording};
@@ -333,7 +338,13 @@ pub struct FitOutcome {
     pub directions: Vec<Direction>,
     /// The output-error estimate's standard deviations, correlations and active bounds.
     pub uncertainty: Uncertainty,
+    /// Profile-likelihood intervals of the two least certain coefficients.
+    pub profiles: Vec<Profile>,
 }
+
+/// Levenberg-Marquardt iterations for each profile point's refit (they start from the
+/// conditional means, close to their optimum).
+pub const PROFILE_ITERATIONS: usize = 4;
 
 fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f64> {
     replay::CHANNELS
@@ -410,10 +421,23 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     };
     // One Jacobian at the estimate serves the directions and the uncertainty.
     let jac = jacobian(&pb, &theta, req.backend)?;
+    let unc = uncertainty_of(&pb, &theta, jac.as_ref());
     let directions = jac
         .as_ref()
-        .map_or_else(Vec::new, |j| directions(&pb, &theta, j));
-    let unc = uncertainty_of(&pb, &theta, jac.as_ref());
+        .map_or_else(Vec::new, |j| directions(&pb, &theta, j, &unc));
+    // Profile-likelihood intervals of the two least certain coefficients.
+    let profiles = match (&jac, req.max_iter > 0) {
+        (Some(j), true) => profiles(
+            &pb,
+            &theta,
+            j,
+            &unc,
+            &least_certain(&pb, &unc, 2),
+            PROFILE_ITERATIONS,
+            req.backend,
+        )?,
+        _ => Vec::new(),
+    };
     let designs = [
         ("nominal", d.clone()),
         ("qp", pb.design_with(&qp.theta)),
@@ -469,6 +493,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,
         "uncertainty": unc,
+        "profiles": profiles,
         "wall_s": wall_s,
     });
     let mut fitted = designs[2].1.clone();
@@ -493,5 +518,6 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         wall_s,
         directions,
         uncertainty: unc,
+        profiles,
     })
 }

@@ -282,6 +282,39 @@ pub fn output_error(
     max_iter: usize,
     backend: &Backend,
 ) -> Result<(Vec<f64>, f64, usize), FitError> {
+    let (ends, iterations) = levenberg_marquardt(
+        pb,
+        vec![(qp.to_vec(), mask.to_vec()), (pb.start(), mask.to_vec())],
+        max_iter,
+        backend,
+    )?;
+    let best = ends
+        .into_iter()
+        .min_by(|a, b| a.objective.total_cmp(&b.objective))
+        .expect("two starts");
+    Ok((best.theta, best.cost, iterations))
+}
+
+/// Where one start of [`levenberg_marquardt`] ended.
+pub(super) struct End {
+    /// The coefficients.
+    pub theta: Vec<f64>,
+    /// The output-error cost there (the data's, without the prior).
+    pub cost: f64,
+    /// The cost with the weak prior: what the method minimised.
+    pub objective: f64,
+}
+
+/// The bounded Levenberg-Marquardt method of [`output_error`] from several starts at once,
+/// each with its own mask of free coefficients (the others held at the start's values): every
+/// start's perturbations are one batch, every start's trial points another. Returns where each
+/// start ended, in order, and the iterations taken.
+pub(super) fn levenberg_marquardt(
+    pb: &Problem,
+    starts: Vec<(Vec<f64>, Vec<bool>)>,
+    max_iter: usize,
+    backend: &Backend,
+) -> Result<(Vec<End>, usize), FitError> {
     let p = pb.free.len();
     let scale = scales(pb);
     struct Start {
@@ -292,6 +325,8 @@ pub fn output_error(
         moving: bool,
         /// The weak prior's weight λ (set from the data's sensitivity at each iteration).
         lambda: f64,
+        /// The coefficients it moves.
+        free: Vec<usize>,
     }
     // The weak prior toward the nominal design (a Tikhonov term): λ‖(θ − θ₀)/s‖², λ = 1e-4 of
     // the largest squared singular value of the scaled sensitivity. A combination the data
@@ -310,29 +345,32 @@ pub fn output_error(
                 .map(|((t, t0), s)| ((t - t0) / s).powi(2))
                 .sum::<f64>()
     };
-    let starts: Vec<Vec<f64>> = vec![qp.to_vec(), pb.start()];
-    let first = evaluate(pb, &starts, pb.train, backend, true)?;
+    let thetas: Vec<Vec<f64>> = starts.iter().map(|s| s.0.clone()).collect();
+    let first = evaluate(pb, &thetas, pb.train, backend, true)?;
     let mut st: Vec<Start> = starts
         .into_iter()
         .zip(first)
-        .map(|(theta, e)| Start {
-            theta,
-            moving: e.cost.is_finite(),
-            r: e.residuals,
-            cost: e.cost,
-            mu: 1e-3,
-            lambda: 0.0,
+        .map(|((theta, mask), e)| {
+            let free: Vec<usize> = (0..p).filter(|&j| mask[j]).collect();
+            Start {
+                theta,
+                moving: e.cost.is_finite() && !free.is_empty(),
+                r: e.residuals,
+                cost: e.cost,
+                mu: 1e-3,
+                lambda: 0.0,
+                free,
+            }
         })
         .collect();
-    let free: Vec<usize> = (0..p).filter(|&j| mask[j]).collect();
     let mut iterations = 0;
-    while iterations < max_iter && !free.is_empty() && st.iter().any(|s| s.moving) {
+    while iterations < max_iter && st.iter().any(|s| s.moving) {
         iterations += 1;
         // 1. Perturbations of every moving start, one batch.
         let mut cands = Vec::new();
         let mut steps = Vec::new();
         for s in st.iter().filter(|s| s.moving) {
-            for &j in &free {
+            for &j in &s.free {
                 let (t, h) = perturbed(pb, &s.theta, j, &scale);
                 cands.push(t);
                 steps.push(h);
@@ -346,6 +384,7 @@ pub fn output_error(
             if !s.moving {
                 continue;
             }
+            let free = s.free.clone();
             let n = s.r.len();
             let mut jac = nalgebra::DMatrix::zeros(n, free.len());
             let mut ok = true;
@@ -452,200 +491,14 @@ pub fn output_error(
             }
         }
     }
-    let best = st
-        .into_iter()
-        .min_by(|a, b| {
-            (a.cost + prior(&a.theta, a.lambda)).total_cmp(&(b.cost + prior(&b.theta, b.lambda)))
-        })
-        .expect("two starts");
-    Ok((best.theta, best.cost, iterations))
-}
-
-/// One direction of the scaled sensitivity of the output error at an estimate.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Direction {
-    /// Its singular value over the largest: how well the data determine it (1 best).
-    pub relative_sensitivity: f64,
-    /// Whether the data determine it (relative sensitivity above 1e-2); otherwise the weak
-    /// prior holds it near the nominal design.
-    pub determined: bool,
-    /// The combination, as (coefficient, weight) on the coefficients in their scale units
-    /// (unit norm, largest weights first).
-    pub combination: Vec<(String, f64)>,
-    /// Its value at the estimate (Σ weight·θ/scale).
-    pub value: f64,
-}
-
-impl Direction {
-    /// "0.71 drag.axial_scale + 0.70 pectoral_fins.cd0" (weights of at least 0.1).
-    pub fn describe(&self) -> String {
-        let terms: Vec<String> = self
-            .combination
-            .iter()
-            .filter(|(_, w)| w.abs() >= 0.1)
-            .enumerate()
-            .map(|(i, (n, w))| {
-                let sign = if *w < 0.0 {
-                    "- "
-                } else if i > 0 {
-                    "+ "
-                } else {
-                    ""
-                };
-                format!("{sign}{:.2} {n}", w.abs())
+    Ok((
+        st.into_iter()
+            .map(|s| End {
+                objective: s.cost + prior(&s.theta, s.lambda),
+                theta: s.theta,
+                cost: s.cost,
             })
-            .collect();
-        terms.join(" ")
-    }
-}
-
-/// The directions the training runs determine at `theta`, and those they do not: the SVD of
-/// the output error's Jacobian (forward differences, one batch) with each coefficient in its
-/// scale unit, strongest first.
-pub fn sensitivity(
-    pb: &Problem,
-    theta: &[f64],
-    backend: &Backend,
-) -> Result<Vec<Direction>, FitError> {
-    Ok(jacobian(pb, theta, backend)?.map_or_else(Vec::new, |j| directions(pb, theta, &j)))
-}
-
-/// [`sensitivity`] from a Jacobian already at hand.
-pub fn directions(pb: &Problem, theta: &[f64], jac: &Jacobian) -> Vec<Direction> {
-    let p = pb.free.len();
-    let scale = &jac.scale;
-    let js =
-        nalgebra::DMatrix::from_fn(jac.matrix.nrows(), p, |i, j| jac.matrix[(i, j)] * scale[j]);
-    let svd = js.svd(false, true);
-    let vt = svd.v_t.expect("asked for");
-    let smax = svd.singular_values.max().max(1e-300);
-    let mut out: Vec<Direction> = (0..svd.singular_values.len())
-        .map(|k| {
-            let rel = svd.singular_values[k] / smax;
-            let mut w: Vec<(String, f64)> = (0..p)
-                .map(|j| (pb.free[j].name.to_string(), vt[(k, j)]))
-                .collect();
-            // A sign convention: the largest weight positive.
-            let big = w
-                .iter()
-                .map(|x| x.1)
-                .fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
-            if big < 0.0 {
-                for x in &mut w {
-                    x.1 = -x.1;
-                }
-            }
-            let value = (0..p).map(|j| w[j].1 * theta[j] / scale[j]).sum::<f64>();
-            w.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-            Direction {
-                relative_sensitivity: rel,
-                determined: rel > 1e-2,
-                combination: w,
-                value,
-            }
-        })
-        .collect();
-    out.sort_by(|a, b| b.relative_sensitivity.total_cmp(&a.relative_sensitivity));
-    out
-}
-
-/// The output-error estimate's uncertainty.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct Uncertainty {
-    /// Standard deviation per coefficient, in the problem's order.
-    pub std: Vec<f64>,
-    /// Correlation matrix, in the problem's order.
-    pub correlation: Vec<Vec<f64>>,
-    /// The factor (1 + ρ)/(1 − ρ) by which the residuals' lag-1 autocorrelation ρ inflates the
-    /// variances (frames at 30 fps are not independent samples).
-    pub autocorrelation_inflation: f64,
-    /// The residuals' lag-1 autocorrelation.
-    pub residual_lag1_autocorrelation: f64,
-    /// Per coefficient: `lower` or `upper` where the estimate sits on a physical bound.
-    pub at_bound: Vec<Option<&'static str>>,
-}
-
-/// The covariance of the output-error estimate `theta`: σ²·c·(JᵀJ + λ·S⁻²)⁻¹, with J the
-/// residuals' Jacobian at `theta` (forward differences, one batch), σ² the residual variance
-/// ‖r‖²/(N − p), c = (1 + ρ)/(1 − ρ) the variance inflation of residuals with lag-1
-/// autocorrelation ρ (an AR(1) approximation of the correlation between neighbouring frames),
-/// and λ·S⁻² the weak prior of [`output_error`], which keeps the combinations the data do not
-/// determine from an infinite variance (their standard deviations are then the prior's, not a
-/// measurement: [`sensitivity`] names them).
-pub fn uncertainty(
-    pb: &Problem,
-    theta: &[f64],
-    backend: &Backend,
-) -> Result<Uncertainty, FitError> {
-    Ok(uncertainty_of(
-        pb,
-        theta,
-        jacobian(pb, theta, backend)?.as_ref(),
+            .collect(),
+        iterations,
     ))
-}
-
-/// [`uncertainty`] from a Jacobian already at hand (`None`: the estimate does not replay).
-pub fn uncertainty_of(pb: &Problem, theta: &[f64], jac: Option<&Jacobian>) -> Uncertainty {
-    let p = pb.free.len();
-    let at_bound: Vec<Option<&'static str>> = pb
-        .free
-        .iter()
-        .zip(theta)
-        .map(|(c, v)| {
-            let tol = 1e-6 * (c.upper - c.lower);
-            if *v <= c.lower + tol {
-                Some("lower")
-            } else if *v >= c.upper - tol {
-                Some("upper")
-            } else {
-                None
-            }
-        })
-        .collect();
-    let Some(Jacobian {
-        residuals: r,
-        matrix: jac,
-        scale,
-    }) = jac.filter(|j| j.residuals.len() > p)
-    else {
-        return Uncertainty {
-            std: vec![f64::NAN; p],
-            correlation: vec![vec![f64::NAN; p]; p],
-            autocorrelation_inflation: f64::NAN,
-            residual_lag1_autocorrelation: f64::NAN,
-            at_bound,
-        };
-    };
-    let n = r.len();
-    let rr: f64 = r.iter().map(|x| x * x).sum();
-    let rho = (r.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / rr.max(1e-300)).clamp(0.0, 0.99);
-    let inflation = (1.0 + rho) / (1.0 - rho);
-    let sigma2 = rr / (n - p) as f64;
-    let smax = nalgebra::DMatrix::from_fn(n, p, |i, j| jac[(i, j)] * scale[j])
-        .singular_values()
-        .max();
-    let lambda = 1e-4 * smax * smax;
-    let mut h = jac.transpose() * jac;
-    for j in 0..p {
-        h[(j, j)] += lambda / (scale[j] * scale[j]);
-    }
-    let cov = h
-        .try_inverse()
-        .map(|m| m * (sigma2 * inflation))
-        .unwrap_or_else(|| nalgebra::DMatrix::from_element(p, p, f64::NAN));
-    let std: Vec<f64> = (0..p).map(|j| cov[(j, j)].max(0.0).sqrt()).collect();
-    let correlation = (0..p)
-        .map(|i| {
-            (0..p)
-                .map(|j| cov[(i, j)] / (std[i] * std[j]).max(1e-300))
-                .collect()
-        })
-        .collect();
-    Uncertainty {
-        std,
-        correlation,
-        autocorrelation_inflation: inflation,
-        residual_lag1_autocorrelation: rho,
-        at_bound,
-    }
 }

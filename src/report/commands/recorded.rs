@@ -515,22 +515,30 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             "  what the training runs determine (coefficients in their scale units, strongest first):"
         )?;
         for d in &o.directions {
-            writeln!(
-                out,
-                "    {:<9} {:>8.1e}  {}{}",
-                if d.determined {
-                    "determined"
-                } else {
-                    "NOT      "
-                },
-                d.relative_sensitivity,
-                d.describe(),
-                if d.determined {
-                    String::new()
-                } else {
-                    "  (not determined: held near the nominal design by the weak prior)".into()
-                }
-            )?;
+            if d.determined {
+                writeln!(
+                    out,
+                    "    determined     {:>8.1e}  {}",
+                    d.relative_sensitivity,
+                    d.statement()
+                )?;
+            } else {
+                writeln!(
+                    out,
+                    "    NOT determined {:>8.1e}  {}  (held near the nominal design by the weak prior)",
+                    d.relative_sensitivity,
+                    d.describe(),
+                )?;
+            }
+        }
+    }
+    if !o.profiles.is_empty() {
+        writeln!(
+            out,
+            "  95 % profile-likelihood intervals of the least certain (others refitted at each point):"
+        )?;
+        for p in &o.profiles {
+            writeln!(out, "    {:<28} {}", p.coefficient, p.describe())?;
         }
     }
     writeln!(
