@@ -216,7 +216,9 @@ fn gpu_replay_batches_agree_with_cpu() {
     let Some(gpu) = runner() else { return };
     let gpu = caudal::engine::Backend::Gpu(Box::new(gpu));
     let own = tempfile::tempdir().unwrap();
-    replay_batches_agree(&gpu, &common::collection(own.path()));
+    let dir = common::collection(own.path());
+    replay_batches_agree(&gpu, &dir);
+    same_fit(&gpu, &dir);
     if let Some(d) = common::shared("open-nominal") {
         replay_batches_agree(&gpu, &d);
     }
@@ -285,6 +287,45 @@ fn replay_batches_agree(gpu: &caudal::engine::Backend, dir: &std::path::Path) {
         assert!(
             a.is_finite() && (a - b).abs() < 1e-3 * a,
             "CPU {a} vs GPU {b}"
+        );
+    }
+}
+
+/// The same fit on either backend: a few Levenberg-Marquardt iterations of the output error,
+/// every batch on the GPU or on the CPU, end at the same cost (1e-5 relative) and the same
+/// coefficients within 2e-3 of each one's scale (a tenth of its range; measured 7e-4 on the
+/// lateral drag, whose valley is flat, at costs equal to 6 digits).
+fn same_fit(gpu: &caudal::engine::Backend, dir: &std::path::Path) {
+    use caudal::ident::fit::{Problem, output_error};
+    use caudal::ident::replay::Recording;
+    let recs: Vec<Recording> = caudal::io::run::collection(dir)
+        .unwrap()
+        .iter()
+        .take(2)
+        .map(|d| Recording::standard(&caudal::io::run::Run::load(d).unwrap()).unwrap())
+        .collect();
+    let d = Design::mcmastercarp();
+    let free: Vec<String> = ["drag.axial_scale", "drag.lateral_scale"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let pb = Problem::new(&d, &free, &recs).unwrap();
+    let start = [1.0, 1.0];
+    let (tc, cc, _) =
+        output_error(&pb, &start, &[true; 2], 4, &caudal::engine::Backend::Cpu).unwrap();
+    let (tg, cg, _) = output_error(&pb, &start, &[true; 2], 4, gpu).unwrap();
+    eprintln!("fit CPU {tc:?} ({cc:.6}), GPU {tg:?} ({cg:.6})");
+    assert!(
+        (tc[0] - start[0]).abs() + (tc[1] - start[1]).abs() > 1e-3,
+        "the fit moved"
+    );
+    assert!((cc - cg).abs() < 1e-5 * cc, "cost CPU {cc} GPU {cg}");
+    for ((a, b), c) in tc.iter().zip(&tg).zip(&pb.free) {
+        let scale = (0.1 * (c.upper - c.lower)).min(1.0);
+        assert!(
+            (a - b).abs() < 2e-3 * scale,
+            "{}: CPU {a} vs GPU {b}",
+            c.name
         );
     }
 }
