@@ -440,6 +440,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             acc.sums.thrust_power = kahan_add(acc.sums.thrust_power, k1.fin.fx * u);
             acc.sums.fin_power = kahan_add(acc.sums.fin_power, -k1.fin.fy * k1.h_dot);
             acc.max_alpha = max(acc.max_alpha, abs(k1.fin.alpha));
+            acc.max_hinge_moment = max(acc.max_hinge_moment,
+                abs(k1.fin.n - (*p).caudal.pivot_x_m * k1.fin.fy));
         } else if (step >= (*p).prev_start) {
             acc.sums.u_prev = kahan_add(acc.sums.u_prev, u);
         }

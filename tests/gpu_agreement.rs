@@ -79,8 +79,8 @@ fn agree(mode: Mode, seed: u64) {
         "{mode:?}: GPU {tg:.2} s, CPU {tc:.2} s for {} instance-steps",
         jobs.len() as u64 * cfg.steps()
     );
-    let mut worst = [0.0f64; 6];
-    let mut worst_at: [String; 6] = Default::default();
+    let mut worst = [0.0f64; 7];
+    let mut worst_at: [String; 7] = Default::default();
     for (k, ((job, a), b)) in jobs.iter().zip(&c).zip(&g).enumerate() {
         assert_eq!(
             a.acc.diverged.is_some(),
@@ -118,6 +118,11 @@ fn agree(mode: Mode, seed: u64) {
                 "mean speed",
             ),
             (rel(sb.fin_power_w, sa.fin_power_w), 2e-3, "fin power"),
+            (
+                rel(sb.servo_torque_n_m, sa.servo_torque_n_m),
+                2e-3,
+                "peak servo torque",
+            ),
             (
                 rel(sb.propulsive_efficiency, sa.propulsive_efficiency),
                 2e-3,

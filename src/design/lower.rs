@@ -127,6 +127,7 @@ impl Design {
             aspect_ratio: cp.aspect_ratio,
             oswald: cf.oswald,
             cd0: cf.cd0,
+            pivot_x_m: self.tail.plate_x_m,
         };
         let transmission = match &self.volterra {
             Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {

@@ -383,6 +383,19 @@ pub struct Markers {
     pub body_x_m: Vec<f64>,
 }
 
+/// The tail servo: the torque and rate it can give the tail plate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Servo {
+    /// What it is (free text).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
+    /// Torque it can hold (N·m), (0, 100].
+    pub torque_limit_n_m: f64,
+    /// Rate it can turn the tail plate at (rad/s), (0, 100].
+    pub rate_limit_rad_s: f64,
+}
+
 /// A swimmer design.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -413,6 +426,9 @@ pub struct Design {
     /// Markers (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub markers: Option<Markers>,
+    /// The tail servo's limits (optional): what `caudal optimize` holds a design to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo: Option<Servo>,
     /// The identified transmission, loaded from the `[tail]` volterra files by `parse`.
     #[serde(skip)]
     pub volterra: Option<Box<crate::model::caudal_fin::VolterraTransmission>>,

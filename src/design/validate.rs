@@ -243,6 +243,10 @@ impl Design {
                 45.0,
             )?;
         }
+        if let Some(s) = &self.servo {
+            c.open_low("servo.torque_limit_n_m", s.torque_limit_n_m, 0.0, 100.0)?;
+            c.open_low("servo.rate_limit_rad_s", s.rate_limit_rad_s, 0.0, 100.0)?;
+        }
         if let Some(m) = &self.markers {
             if m.body_x_m.len() != 8 {
                 return Err(c.invalid(

@@ -23,12 +23,15 @@ pub struct Observe<'a> {
     pub acc: &'a mut Accumulator,
     /// The recorded velocities to track, if any.
     pub reference: Option<&'a super::Reference>,
+    /// The tail plate's pivot x (m), for the hinge moment.
+    pub pivot_x_m: f64,
 }
 
 impl super::stepper::Observer for Observe<'_> {
     #[inline(always)]
     fn step(&mut self, k: u64, before: &State, loads: &Loads, after: &State) {
-        self.acc.observe(self.windows, k, before, loads);
+        self.acc
+            .observe(self.windows, k, before, loads, self.pivot_x_m);
         if let Some(r) = self.reference {
             self.acc.track(r, k + 1, after);
         }
@@ -99,6 +102,8 @@ pub struct Accumulator {
     pub sum_fin_power: f64,
     /// max |α| over the window (rad).
     pub max_alpha: f64,
+    /// max |moment of the fin's load about the tail plate's pivot| over the window (N·m).
+    pub max_hinge_moment: f64,
     /// u every `sample_every` steps from step 0.
     pub u_samples: Vec<f64>,
     /// Step and cause of divergence.
@@ -115,7 +120,7 @@ pub struct Accumulator {
 impl Accumulator {
     /// Records step `k` that started from `s` with first-stage loads `l`.
     #[inline]
-    pub fn observe(&mut self, w: &Windows, k: u64, s: &State, l: &Loads) {
+    pub fn observe(&mut self, w: &Windows, k: u64, s: &State, l: &Loads, pivot_x_m: f64) {
         let u = s[idx::U];
         if k.is_multiple_of(w.sample_every) {
             self.u_samples.push(u);
@@ -127,6 +132,9 @@ impl Accumulator {
             self.sum_thrust_power += l.fin.fx * u;
             self.sum_fin_power -= l.fin.fy * l.motion.h_dot;
             self.max_alpha = self.max_alpha.max(l.fin.alpha.abs());
+            self.max_hinge_moment = self
+                .max_hinge_moment
+                .max(l.fin.hinge_moment(pivot_x_m).abs());
         } else if k >= w.prev_start {
             self.sum_u_prev += u;
         }
@@ -176,6 +184,9 @@ pub struct Metrics {
     pub fin_power_w: f64,
     /// Peak |α| of the caudal fin in the window (rad).
     pub max_alpha_rad: f64,
+    /// Peak |moment of the fin's load about the tail plate's pivot| in the window (N·m): the
+    /// torque the servo must hold.
+    pub max_hinge_moment_n_m: f64,
     /// First time u reached 90 % of ū (s), at the sampling rate's resolution.
     pub time_to_90pct_s: Option<f64>,
     /// The window (s).
@@ -200,6 +211,7 @@ impl Accumulator {
             thrust_power_w: self.sum_thrust_power / n,
             fin_power_w: self.sum_fin_power / n,
             max_alpha_rad: self.max_alpha,
+            max_hinge_moment_n_m: self.max_hinge_moment,
             time_to_90pct_s: rise_time(&self.u_samples, w.beat_samples as usize, u)
                 .map(|i| i as f64 * w.sample_every as f64 * dt),
             window_s: n * dt,

@@ -95,6 +95,7 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
         windows: &windows,
         acc: &mut acc,
         reference: job.reference.as_deref(),
+        pivot_x_m: job.swimmer.caudal_fin.pivot_x_m,
     };
     let r = stepper::advance(
         &job.swimmer,

@@ -69,6 +69,7 @@ pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
             windows: &windows,
             acc: &mut acc,
             reference: None,
+            pivot_x_m: sw.caudal_fin.pivot_x_m,
         },
         Frames::new(cfg.initial, per_frame as u64, frames),
     );
@@ -145,6 +146,12 @@ pub struct Summary {
     pub time_to_90pct_s: Option<f64>,
     /// Peak |angle of attack| of the caudal fin in the window (deg).
     pub max_angle_of_attack_deg: f64,
+    /// Peak torque the tail servo holds in the window: the moment of the fin's load about the
+    /// tail plate's pivot (N·m; the tail's own inertia left out).
+    pub servo_torque_n_m: f64,
+    /// Peak tail plate rate the servo must give, amplitude × 2πf of the commanded
+    /// θ_TP = bias + amp·sin(2πft) (rad/s; NaN under a recorded fin).
+    pub servo_rate_rad_s: f64,
     /// `null`, or why and when the run stopped early.
     pub failure: Option<String>,
 }
@@ -196,6 +203,11 @@ pub fn summary_of(
         cost_of_transport_j_kg_m: pf / (sw.mass.mass_kg * u),
         time_to_90pct_s: m.and_then(|m| m.time_to_90pct_s),
         max_angle_of_attack_deg: m.map_or(nan, |m| m.max_alpha_rad.to_degrees()),
+        servo_torque_n_m: m.map_or(nan, |m| m.max_hinge_moment_n_m),
+        servo_rate_rad_s: match sw.transmission {
+            crate::model::caudal_fin::Transmission::Recorded(_) => nan,
+            _ => inputs.tail.amp_rad.abs() * 2.0 * PI * f,
+        },
         failure: acc
             .diverged
             .map(|(k, e)| format!("at t = {:.4} s: {e}", k as f64 * dt)),

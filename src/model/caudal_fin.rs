@@ -335,6 +335,18 @@ pub struct CaudalFin {
     pub oswald: f64,
     /// Zero-lift (profile) drag coefficient C_D0 (≥ 0).
     pub cd0: f64,
+    /// Body-frame x of the tail plate's pivot (m): the servo holds the fin's load about it.
+    pub pivot_x_m: f64,
+}
+
+impl FinLoad {
+    /// The moment of the fin's load about the tail plate's pivot at (`pivot_x_m`, 0): what the
+    /// servo must hold (N·m; the tail's own inertia and the fin's moment about its
+    /// hydrodynamic centre left out, as in the thesis' quasi-steady fin, section 3.6).
+    #[inline]
+    pub fn hinge_moment(&self, pivot_x_m: f64) -> f64 {
+        self.n - pivot_x_m * self.fy
+    }
 }
 
 /// The fin's forces with the quantities the summaries need.
@@ -391,8 +403,27 @@ mod tests {
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
 
+    /// The hinge moment is the fin force's moment about the pivot from the lever arms: the
+    /// force acts at the hydrodynamic centre (x_T, h), so about (x_p, 0) it is
+    /// (x_T − x_p)·F_y − h·F_x.
+    #[test]
+    fn hinge_moment_is_the_moment_about_the_pivot() {
+        let f = fin();
+        let m = FinMotion {
+            theta_tp: 0.2,
+            h: 0.012,
+            h_dot: 0.08,
+            theta: 0.15,
+        };
+        let l = f.load(0.3, 0.01, 0.2, &m);
+        let want = (f.x_m - f.pivot_x_m) * l.fy - m.h * l.fx;
+        assert!(l.fy.abs() > 1e-3);
+        assert_relative_eq!(l.hinge_moment(f.pivot_x_m), want, max_relative = 1e-12);
+    }
+
     fn fin() -> CaudalFin {
         CaudalFin {
+            pivot_x_m: -0.05,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,
             lift_slope_per_rad: 4.35,

@@ -80,8 +80,11 @@ pub fn parse_results(sweep: &Sweep, text: &str, path: &Path) -> Result<Vec<Row>,
         for s in &f[1..1 + n_axes] {
             point.push(num(s)?.ok_or_else(|| bad(lineno, "an axis value is empty".into()))?);
         }
-        let mut values = [None; 10];
-        for (k, s) in f[1 + n_axes..1 + n_axes + 10].iter().enumerate() {
+        let mut values = [None; METRIC_COLUMNS.len()];
+        for (k, s) in f[1 + n_axes..1 + n_axes + METRIC_COLUMNS.len()]
+            .iter()
+            .enumerate()
+        {
             values[k] = num(s)?;
         }
         let steady = match f[want - 2] {

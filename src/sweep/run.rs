@@ -6,7 +6,7 @@ use crate::engine::simulate::{Summary, rest_state, summary_of};
 use crate::engine::{Backend, BatchConfig, Job, Outcome};
 
 /// The metric columns of `results.csv`, in order (then `steady` and `diverged`).
-pub const METRIC_COLUMNS: [&str; 10] = [
+pub const METRIC_COLUMNS: [&str; 12] = [
     "steady_surge_speed_m_s",
     "steady_surge_speed_bl_s",
     "strouhal_thesis",
@@ -17,6 +17,8 @@ pub const METRIC_COLUMNS: [&str; 10] = [
     "turning_radius_m",
     "mean_yaw_rate_rad_s",
     "time_to_90pct_s",
+    "servo_torque_n_m",
+    "servo_rate_rad_s",
 ];
 
 /// Column numbers into [`Row::values`].
@@ -31,6 +33,12 @@ pub mod col {
     pub const RADIUS: usize = 7;
     /// Rise time.
     pub const T90: usize = 9;
+    /// Peak servo torque.
+    pub const TORQUE: usize = 10;
+    /// Peak servo rate.
+    pub const RATE: usize = 11;
+    /// The Strouhal number 2fH/ū.
+    pub const STROUHAL: usize = 3;
 }
 
 /// One row of `results.csv`.
@@ -41,7 +49,7 @@ pub struct Row {
     /// Axis values.
     pub point: Vec<f64>,
     /// The metrics of [`METRIC_COLUMNS`]; `None` where undefined (no bias, diverged).
-    pub values: [Option<f64>; 10],
+    pub values: [Option<f64>; 12],
     /// Whether the speed had settled.
     pub steady: bool,
     /// Why it diverged, if it did.
@@ -65,6 +73,8 @@ impl Row {
                 s.turning_radius_m,
                 f(s.mean_yaw_rate_rad_s),
                 s.time_to_90pct_s,
+                f(s.servo_torque_n_m),
+                f(s.servo_rate_rad_s),
             ],
             steady: s.steady,
             failure: s.failure.as_ref().map(|f| f.replace(',', ";")),

@@ -81,6 +81,8 @@ gpu_struct! {
         pub oswald: f32,
         /// Zero-lift drag coefficient.
         pub cd0: f32,
+        /// Body-frame x of the tail plate's pivot (m).
+        pub pivot_x_m: f32,
     }
 }
 
@@ -246,7 +248,7 @@ gpu_struct! {
         /// Tracking reference: steps per frame.
         pub ref_steps_per_frame: u32,
         /// Explicit padding to a multiple of 16 bytes (752).
-        pub _padding: [u32; 3],
+        pub _padding: [u32; 2],
     }
 }
 
@@ -265,6 +267,8 @@ gpu_struct! {
         pub sums: SumsGpu,
         /// max |α| (rad).
         pub max_alpha: f32,
+        /// max |hinge moment| of the fin about the tail plate's pivot (N·m).
+        pub max_hinge_moment: f32,
         /// 0 while running; 1 + step index where it diverged.
         pub diverged_at: u32,
         /// [`DIVERGED_GIMBAL_LOCK`] or [`DIVERGED_NON_FINITE`].
@@ -272,7 +276,7 @@ gpu_struct! {
         /// Frames compared with the reference, per channel u, v, r.
         pub tracked: [u32; 3],
         /// Explicit padding to a multiple of 8 bytes (104).
-        pub _padding: [u32; 2],
+        pub _padding: [u32; 1],
     }
 }
 
@@ -384,6 +388,7 @@ impl Params {
                 aspect_ratio: c.aspect_ratio as f32,
                 oswald: c.oswald as f32,
                 cd0: c.cd0 as f32,
+                pivot_x_m: c.pivot_x_m as f32,
             },
             transmission: TransmissionGpu {
                 tail_length_m: t.tail_length_m as f32,
@@ -423,7 +428,7 @@ impl Params {
             ref_offset: 0,
             ref_len: 0,
             ref_steps_per_frame: 1,
-            _padding: [0; 3],
+            _padding: [0; 2],
         }
     }
 }

@@ -340,6 +340,7 @@ impl GpuRunner {
                         sum_thrust_power: sums.thrust_power.value(),
                         sum_fin_power: sums.fin_power.value(),
                         max_alpha: a.max_alpha as f64,
+                        max_hinge_moment: a.max_hinge_moment as f64,
                         u_samples: samples[i * n_samples..i * n_samples + kept]
                             .iter()
                             .map(|&x| x as f64)

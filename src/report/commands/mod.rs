@@ -248,6 +248,11 @@ fn print_summary(
         "  max angle of attack {:.1}°",
         s.max_angle_of_attack_deg
     )?;
+    writeln!(
+        out,
+        "  tail servo          peak torque {:.2e} N·m, peak rate {:.2} rad/s (the fin's load about the tail plate; the commanded θ_TP)",
+        s.servo_torque_n_m, s.servo_rate_rad_s
+    )?;
     if let Some(f) = &s.failure {
         writeln!(out, "  STOPPED EARLY {f}")?;
     }
