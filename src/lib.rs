@@ -17,6 +17,7 @@
 //! | [`track`] | vision, Savitzky-Golay, splines, marker tracking |
 //! | [`ident`] | replay, Volterra identification, the coefficient fit |
 //! | [`sweep`] | sweep files, running them, results and merging |
+//! | [`optimize`] | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
 //! | [`report`] | plots, text and the output directories of each command |
 
 pub mod design;
@@ -24,6 +25,7 @@ pub mod engine;
 pub mod ident;
 pub mod io;
 pub mod model;
+pub mod optimize;
 pub mod report;
 pub mod sweep;
 pub mod track;

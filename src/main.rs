@@ -29,6 +29,9 @@ enum Command {
     /// Sweep caudal fin aspect ratio against sweep angle (and any other design axis): every
     /// combination simulated as one batch; writes results.csv, summary.json and heatmaps.
     Sweep(cmd::SweepArgs),
+    /// Optimise a design on the batch runner (CMA-ES for one objective, NSGA-II for a Pareto
+    /// front), with constraints, the servo's limits and a robust mode over a fit's uncertainty.
+    Optimize(cmd::OptimizeArgs),
     /// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
     Bench(cmd::BenchArgs),
     /// Turn a recorded run's marker blobs (or its frames) into kinematics, as thesis chapters
@@ -66,6 +69,7 @@ fn run() -> anyhow::Result<()> {
         Command::Inspect(a) => cmd::inspect(a, &mut out),
         Command::Simulate(a) => cmd::simulate(a, &mut out),
         Command::Sweep(a) => cmd::sweep(a, &mut out),
+        Command::Optimize(a) => cmd::optimize(a, &mut out),
         Command::Bench(a) => cmd::bench(a, &mut out),
         Command::Track(a) => cmd::track(a, &mut out),
         Command::Replay(a) => cmd::replay(a, &mut out),

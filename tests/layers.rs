@@ -6,7 +6,7 @@
 use std::path::Path;
 
 /// Layers, lowest first, with what each may import.
-const ALLOWED: [(&str, &[&str]); 8] = [
+const ALLOWED: [(&str, &[&str]); 9] = [
     ("model", &[]),
     ("io", &["model"]),
     ("design", &["model", "io"]),
@@ -14,9 +14,12 @@ const ALLOWED: [(&str, &[&str]); 8] = [
     ("track", &["model", "io"]),
     ("ident", &["model", "io", "design", "engine", "track"]),
     ("sweep", &["model", "io", "design", "engine"]),
+    ("optimize", &["model", "io", "design", "engine", "sweep"]),
     (
         "report",
-        &["model", "io", "design", "engine", "track", "ident", "sweep"],
+        &[
+            "model", "io", "design", "engine", "track", "ident", "sweep", "optimize",
+        ],
     ),
 ];
 

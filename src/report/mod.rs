@@ -4,6 +4,7 @@
 pub mod commands;
 pub mod exit;
 pub mod figures;
+pub mod optimize;
 pub mod plot;
 pub mod sweep;
 
@@ -20,4 +21,7 @@ pub enum ReportError {
     /// Writing the output.
     #[error(transparent)]
     Write(#[from] crate::io::output::OutputError),
+    /// The optimisation.
+    #[error(transparent)]
+    Optimize(#[from] crate::optimize::OptimizeError),
 }

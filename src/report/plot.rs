@@ -357,3 +357,76 @@ pub fn panels_png(title: &str, panels: &[Panel], cols: usize) -> Result<Vec<u8>,
     }
     encode_png(&buf, w, h)
 }
+
+/// A group of points for [`scatter_png`]: legend, colour index into the palette (or `None`
+/// for grey), marker radius (px) and the points.
+pub type ScatterGroup = (String, Option<usize>, u32, Vec<(f64, f64)>);
+
+/// A scatter plot of point groups (later groups drawn on top), with an optional line joining
+/// the points of the last group in x order (a Pareto front), as PNG bytes.
+pub fn scatter_png(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    groups: &[ScatterGroup],
+    join_last: bool,
+) -> Result<Vec<u8>, PlotError> {
+    register_font();
+    let (w, h) = (900u32, 640u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        let (x0, x1) = range(
+            groups
+                .iter()
+                .flat_map(|g| g.3.iter().filter(finite).map(|p| p.0)),
+        );
+        let (y0, y1) = range(
+            groups
+                .iter()
+                .flat_map(|g| g.3.iter().filter(finite).map(|p| p.1)),
+        );
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(pe)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(pe)?;
+        for (k, (name, colour, r, pts)) in groups.iter().enumerate() {
+            let c = colour.map_or(RGBColor(170, 170, 170), |i| PALETTE[i % PALETTE.len()]);
+            let r = *r as i32;
+            let pts: Vec<(f64, f64)> = pts.iter().filter(finite).copied().collect();
+            if join_last && k + 1 == groups.len() {
+                let mut line = pts.clone();
+                line.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(line, c.stroke_width(2)))
+                    .map_err(pe)?;
+            }
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new(*p, r, c.filled())))
+                .map_err(pe)?
+                .label(name.as_str())
+                .legend(move |(x, y)| Circle::new((x + 9, y), r.max(3), c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(pe)?;
+        root.present().map_err(pe)?;
+    }
+    encode_png(&buf, w, h)
+}

@@ -34,6 +34,7 @@ pub use results::{
 };
 pub use run::{
     METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan, run, run_cpu,
+    run_designs,
 };
 
 use crate::design::Design;

@@ -57,7 +57,7 @@ pub struct Row {
 }
 
 impl Row {
-    pub(super) fn new(index: usize, point: Vec<f64>, s: &Summary) -> Self {
+    pub fn new(index: usize, point: Vec<f64>, s: &Summary) -> Self {
         let f = |x: f64| x.is_finite().then_some(x);
         Self {
             index,
@@ -102,30 +102,38 @@ pub fn run(
         .iter()
         .map(|&i| sweep.design_of(i))
         .collect::<Result<_, _>>()?;
-    let jobs: Vec<Job> = designs
-        .iter()
-        .map(|d| Job::new(d.swimmer(), d.default_inputs(), rest_state()))
-        .collect();
     let cfg = BatchConfig {
         mode: sweep.mode,
         dt_s: sweep.spec.dt_s,
         duration_s: sweep.spec.duration_s,
     };
-    let outcomes: Vec<Outcome> = backend.run(&jobs, &cfg, progress)?;
-    Ok(which
+    let points: Vec<(usize, Vec<f64>)> = which.iter().map(|&i| (i, sweep.point(i))).collect();
+    run_designs(&sweep.base.name, &designs, points, &cfg, backend, progress)
+}
+
+/// Runs `designs` from rest with their own commands as one batch on `backend`, one results
+/// row each (labelled by `points`, in order): what sweeps and optimiser generations share.
+pub fn run_designs(
+    name: &str,
+    designs: &[Design],
+    points: Vec<(usize, Vec<f64>)>,
+    cfg: &BatchConfig,
+    backend: &Backend,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<Row>, SweepError> {
+    let jobs: Vec<Job> = designs
         .iter()
+        .map(|d| Job::new(d.swimmer(), d.default_inputs(), rest_state()))
+        .collect();
+    let outcomes: Vec<Outcome> = backend.run(&jobs, cfg, progress)?;
+    Ok(points
+        .into_iter()
         .zip(jobs.iter().zip(&outcomes))
-        .map(|(&i, (j, o))| {
+        .map(|((i, point), (j, o))| {
             let s = summary_of(
-                &sweep.base.name,
-                &j.swimmer,
-                &j.inputs,
-                sweep.mode,
-                &o.acc,
-                &o.windows,
-                cfg.dt_s,
+                name, &j.swimmer, &j.inputs, cfg.mode, &o.acc, &o.windows, cfg.dt_s,
             );
-            Row::new(i, sweep.point(i), &s)
+            Row::new(i, point, &s)
         })
         .collect())
 }

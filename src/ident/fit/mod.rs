@@ -482,7 +482,8 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let train_names: Vec<String> = fit_recs.iter().map(|r| r.name.clone()).collect();
     let held_names: Vec<String> = held.iter().map(|r| r.name.clone()).collect();
     let json = serde_json::json!({
-        "design": d.name, "free": free_json, "solver_status": qp.status, "equations": qp.equations,
+        "design": d.name, "free": free_json,
+        "free_order": pb.free.iter().map(|c| c.name).collect::<Vec<_>>(), "solver_status": qp.status, "equations": qp.equations,
         "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
         "output_error": {"cost": oe_cost, "iterations": iters, "backend": req.backend.name(), "adapter": req.backend.adapter()},
         "train_runs": train_names, "heldout_runs": held_names,
