@@ -1,6 +1,7 @@
 //! The outputs of `caudal optimize`: `results.csv` (every evaluation of every study),
 //! `summary.json`, the best design (`best.toml`, and `best-robust.toml`, `best-compare.toml`
-//! where those studies ran) or the Pareto set (`pareto/NN.toml`), and the plots: convergence
+//! where those studies ran) or the Pareto set (`pareto/NN.toml`, at most [`PARETO_FILES`]
+//! members evenly spaced along the first objective), and the plots: convergence
 //! per generation, the Pareto front, and the evaluated points over the two most important
 //! variables.
 
@@ -20,6 +21,9 @@ fn num(x: f64) -> String {
         String::new()
     }
 }
+
+/// Pareto members written as design files.
+pub const PARETO_FILES: usize = 21;
 
 /// `results.csv`: one row per simulated candidate of every study.
 pub fn results_csv(pb: &Problem, o: &Outcome) -> String {
@@ -163,7 +167,20 @@ pub fn write(
                 .into_bytes(),
             );
         }
-        for (k, &i) in st.front.iter().enumerate() {
+        // The Pareto set as design files: at most PARETO_FILES members, evenly spaced along
+        // the first objective (summary.json lists every member).
+        let mut front = st.front.clone();
+        front.sort_by(|&a, &b| {
+            st.evaluations[a].objectives[0].total_cmp(&st.evaluations[b].objectives[0])
+        });
+        let chosen: Vec<usize> = if front.len() <= PARETO_FILES {
+            front
+        } else {
+            (0..PARETO_FILES)
+                .map(|k| front[k * (front.len() - 1) / (PARETO_FILES - 1)])
+                .collect()
+        };
+        for (k, &i) in chosen.iter().enumerate() {
             if let Some(d) = design_of(
                 pb,
                 base,
