@@ -308,7 +308,7 @@ fn bad_files_name_the_key() {
         ),
     ];
     for (text, want) in cases {
-        let e = Problem::parse(&text, p).err().expect(want).to_string();
+        let e = Problem::parse(&text, p).expect_err(want).to_string();
         assert!(e.contains("/somewhere/opt.toml") && e.contains(want), "{e}");
     }
 }
