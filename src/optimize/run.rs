@@ -565,7 +565,12 @@ pub fn optimize(
         let mut sets = estimate.clone();
         sets.extend(r.draws.iter().cloned());
         ev.coefficient_sets = sets;
-        let s = study(&ev, work, "robust", &u0)?;
+        // Warm-started from the nominal optimum: the robust one is usually near it, and the
+        // comparison below then measures what robustness costs rather than search luck.
+        let start = studies[0]
+            .best
+            .map_or(u0.clone(), |b| studies[0].evaluations[b].u.clone());
+        let s = study(&ev, work, "robust", &start)?;
         // Each optimum under the other's conditions.
         let (nom, rob) = (&studies[0], &s);
         if let (Some(a), Some(b)) = (nom.best, rob.best) {
@@ -586,7 +591,9 @@ pub fn optimize(
         ev.coefficient_sets = estimate.clone();
     }
     if let Some(c) = &pb.compare {
+        // The comparison design as it is: its own coefficients, not the fit's.
         ev.base = c.clone();
+        ev.coefficient_sets = Vec::new();
         studies.push(study(&ev, work, "compare", &u0)?);
     }
     Ok(Outcome {
@@ -700,7 +707,7 @@ fn study(ev: &Evaluator, work: &mut Work, name: &str, u0: &[f64]) -> Result<Stud
         let mut restart = 0u64;
         let mut mean = u0.to_vec();
         'restarts: loop {
-            let mut es = CmaEs::new(mean.clone(), 0.3, lambda, pb.spec.seed + 7919 * restart);
+            let mut es = CmaEs::new(mean.clone(), SIGMA0, lambda, pb.spec.seed + 7919 * restart);
             // Narrower than a grid step, or than 1e-4 of a continuous range, is converged.
             es.tol_x = pb
                 .variables
@@ -809,3 +816,6 @@ fn study(ev: &Evaluator, work: &mut Work, name: &str, u0: &[f64]) -> Result<Stud
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
+
+/// CMA-ES's initial step in normalised units (each variable's range is 1).
+pub const SIGMA0: f64 = 0.5;
