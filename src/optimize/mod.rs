@@ -18,6 +18,7 @@ pub mod cmaes;
 pub mod nsga2;
 pub mod rng;
 pub mod run;
+pub mod work;
 
 use crate::design::{Design, keys};
 use crate::model::swimmer::Mode;
