@@ -14,6 +14,7 @@
 //   [25, 31) kirchhoff                                  added_mass.rs AddedMass::kirchhoff
 //   [31, 44) derivative, 6-DOF; [44] its gimbal flag   swimmer.rs Swimmer::derivative
 //   [45, 58) derivative, planar; [58] its flag
+//   [59, 62) effects_load: X, Y, N                     effects/mod.rs Effects::load rows 0, 1, 5
 
 const PROBE_OUT: u32 = 64u;
 
@@ -71,4 +72,8 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     probe_out[o + 44u] = f32(d6.ok);
     probe_out[o + 58u] = f32(dpl.ok);
+    let el = effects_load(v.x, v.y, w.z, m.h_dot);
+    probe_out[o + 59u] = el.x;
+    probe_out[o + 60u] = el.y;
+    probe_out[o + 61u] = el.z;
 }

@@ -140,13 +140,59 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     } else if (alpha < -PI) {
         alpha += TWO_PI;
     }
-    let cl = (*p).caudal.lift_slope * alpha;
-    let cd = (*p).caudal.cd0 + cl * cl / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
+    var cl = (*p).caudal.lift_slope * alpha;
+    var cd = (*p).caudal.cd0 + cl * cl / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
+    // caudal_fin.rs Stall::blend (lift_stall)
+    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
+        let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(alpha) - (*p).effects.stall_alpha)));
+        let sa = sin(alpha);
+        let ca = cos(alpha);
+        let cd90 = (*p).effects.stall_cd90;
+        cl = (1.0 - sigma) * cl + sigma * cd90 * sa * ca;
+        cd = (1.0 - sigma) * cd + sigma * cd90 * sa * sa;
+    }
     let q = (*p).caudal.half_rho_s * v2;
     out.fx = q * (-cl * ey - cd * ex);
     out.fy = q * (cl * ex - cd * ey);
     out.n = x_m * out.fy - m.h * out.fx;
     out.alpha = alpha;
+    return out;
+}
+
+// effects/mod.rs Effects::load: the catalog's additive terms, as (X, Y, N)
+fn effects_load(u: f32, v: f32, r: f32, h_dot: f32) -> vec3<f32> {
+    let e = &params[I].effects;
+    var out = vec3<f32>(0.0, 0.0, 0.0);
+    // effects/skin_friction.rs SkinFriction::load
+    if (((*e).flags & EFFECT_SKIN_FRICTION) != 0u) {
+        let au = abs(u);
+        let re = au * (*e).skin_l_over_nu;
+        var f = 0.0;
+        if (re < (*e).skin_re_tr) {
+            f = 1.328 * u * sqrt(au) / sqrt((*e).skin_l_over_nu);
+        } else {
+            f = u * au * (0.074 * pow(re, -0.2) - (*e).skin_a / re);
+        }
+        out.x -= (*e).skin_k * f;
+    }
+    // effects/sideslip.rs SideslipLift::load
+    if (((*e).flags & EFFECT_SIDESLIP) != 0u) {
+        let y = -(*e).side_k * sqrt(u * u + v * v) * v;
+        out.y += y;
+        out.z += (*e).side_x_cp * y;
+    }
+    // effects/peduncle.rs PeduncleDrag::load
+    if (((*e).flags & EFFECT_PEDUNCLE) != 0u) {
+        for (var i = 0u; i < PEDUNCLE_STATIONS; i++) {
+            let x = (*e).ped_x0 - f32(i) * (*e).ped_dx;
+            let s = (f32(i) + 0.5) / f32(PEDUNCLE_STATIONS);
+            let w0 = v + x * r;
+            let w = w0 + s * h_dot;
+            let f = -(*e).ped_k * (abs(w) * w - abs(w0) * w0);
+            out.y += f;
+            out.z += x * f;
+        }
+    }
     return out;
 }
 
@@ -309,6 +355,12 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
         for (var k = 0u; k < 6u; k++) {
             total[k] += l[k];
         }
+    }
+    if ((*p).effects.flags & (EFFECT_SKIN_FRICTION | EFFECT_SIDESLIP | EFFECT_PEDUNCLE)) != 0u {
+        let el = effects_load(v.x, v.y, w.z, motion.h_dot);
+        total[0] += el.x;
+        total[1] += el.y;
+        total[5] += el.z;
     }
     let c = coriolis(v, w);
     let kc = kirchhoff(v, w);

@@ -4,8 +4,8 @@
 //! `#[repr(C)]` twin. The constants the prelude declares are the Rust ones.
 
 use caudal::engine::gpu::layout::{
-    CaudalGpu, GpuAcc, GpuState, InputsGpu, KahanSum, Member, Params, PectoralGpu, RunUniform,
-    SumsGpu, TransmissionGpu,
+    CaudalGpu, EffectsGpu, GpuAcc, GpuState, InputsGpu, KahanSum, Member, Params, PectoralGpu,
+    RunUniform, SumsGpu, TransmissionGpu,
 };
 use caudal::engine::gpu::wgsl;
 use std::mem::size_of;
@@ -129,6 +129,12 @@ fn shared_structs_match_their_rust_twins() {
         PectoralGpu::MEMBERS,
     );
     check(&m, "InputsGpu", size_of::<InputsGpu>(), InputsGpu::MEMBERS);
+    check(
+        &m,
+        "EffectsGpu",
+        size_of::<EffectsGpu>(),
+        EffectsGpu::MEMBERS,
+    );
     check(&m, "KahanSum", size_of::<KahanSum>(), KahanSum::MEMBERS);
     check(&m, "SumsGpu", size_of::<SumsGpu>(), SumsGpu::MEMBERS);
     check(&m, "Params", size_of::<Params>(), Params::MEMBERS);
@@ -141,7 +147,7 @@ fn shared_structs_match_their_rust_twins() {
         RunUniform::MEMBERS,
     );
     assert_eq!(size_of::<Params>() % 16, 0);
-    assert_eq!(size_of::<Params>(), 752);
+    assert_eq!(size_of::<Params>(), 800);
     assert_eq!(size_of::<GpuAcc>() % 8, 0);
 }
 

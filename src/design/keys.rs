@@ -259,5 +259,13 @@ fn pectoral() -> Vec<Key> {
         pec!("pectoral_fins.plate_cd", "1", "flat-plate drag coefficient on the projected area", [0.0, 3.0]; |p| p.plate_cd),
         pec!("pectoral_fins.collective_deg", "deg", "collective pitch command", [-45.0, 45.0]; |p| p.collective_deg),
         pec!("pectoral_fins.differential_deg", "deg", "differential pitch command", [-45.0, 45.0]; |p| p.differential_deg),
+        k!("effects.skin_friction.scale", "1", "scale on the flat-plate skin friction law", [0.0, 10.0]; opt |d| d.effects.skin_friction => |e| e.scale),
+        k!("effects.skin_friction.transition_re", "1", "laminar-turbulent transition Reynolds number", [1e4, 1e7]; opt |d| d.effects.skin_friction => |e| e.transition_re),
+        k!("effects.body_sideslip_lift.cy_beta", "1/rad", "body side-force slope C_Yβ on (π/4)·l·h", [0.0, 10.0]; opt |d| d.effects.body_sideslip_lift => |e| e.cy_beta),
+        k!("effects.body_sideslip_lift.x_cp_m", "m", "body-frame x of the side force's centre of pressure, on the body", [-20.0, 20.0], dependent; opt |d| d.effects.body_sideslip_lift => |e| e.x_cp_m),
+        k!("effects.peduncle_drag.cd", "1", "cross-flow drag coefficient of the moving peduncle", [0.0, 5.0]; opt |d| d.effects.peduncle_drag => |e| e.cd),
+        k!("effects.peduncle_drag.height_m", "m", "the peduncle's height, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.peduncle_drag => |e| e.height_m),
+        k!("effects.lift_stall.stall_deg", "deg", "caudal fin stall angle", [5.0, 45.0]; opt |d| d.effects.lift_stall => |e| e.stall_deg),
+        k!("effects.lift_stall.cd90", "1", "flat-plate normal force coefficient past stall", [0.0, 3.0], open_low; opt |d| d.effects.lift_stall => |e| e.cd90),
     ]
 }

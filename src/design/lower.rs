@@ -128,6 +128,14 @@ impl Design {
             oswald: cf.oswald,
             cd0: cf.cd0,
             pivot_x_m: self.tail.plate_x_m,
+            stall: self
+                .effects
+                .lift_stall
+                .as_ref()
+                .map(|s| crate::model::caudal_fin::Stall {
+                    alpha_s: s.stall_deg.to_radians(),
+                    cd90: s.cd90,
+                }),
         };
         let transmission = match &self.volterra {
             Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {
@@ -154,7 +162,7 @@ impl Design {
                 cd0: p.fin.cd0,
             }
         });
-        Swimmer::new(
+        let mut sw = Swimmer::new(
             mass,
             added,
             hydro,
@@ -164,6 +172,47 @@ impl Design {
             pectoral,
             self.body.length_m,
             self.fluid.kinematic_viscosity_m2_s,
-        )
+        )?;
+        sw.effects = self.lower_effects(&hull);
+        Some(sw)
+    }
+
+    /// The catalog's additive effects, lowered (see `model::effects`).
+    fn lower_effects(&self, hull: &crate::model::hull::Hull) -> crate::model::effects::Effects {
+        use crate::model::effects::{PeduncleDrag, SideslipLift, SkinFriction};
+        let rho = self.fluid.density_kg_m3;
+        let e = &self.effects;
+        crate::model::effects::Effects {
+            skin_friction: e.skin_friction.as_ref().map(|s| {
+                SkinFriction::new(
+                    rho,
+                    hull.wetted_area_m2,
+                    hull.length_m,
+                    self.fluid.kinematic_viscosity_m2_s,
+                    hull.max_ry_m + hull.max_rz_m,
+                    s.scale,
+                    s.transition_re,
+                )
+            }),
+            body_sideslip_lift: e.body_sideslip_lift.as_ref().map(|s| SideslipLift {
+                k: 0.5
+                    * rho
+                    * std::f64::consts::FRAC_PI_4
+                    * hull.length_m
+                    * 2.0
+                    * hull.max_rz_m
+                    * s.cy_beta,
+                x_cp_m: s.x_cp_m,
+            }),
+            peduncle_drag: e.peduncle_drag.as_ref().map(|p| {
+                PeduncleDrag::new(
+                    rho,
+                    p.cd,
+                    p.height_m,
+                    self.tail.plate_x_m,
+                    self.caudal_fin.hc_x_m,
+                )
+            }),
+        }
     }
 }

@@ -383,6 +383,109 @@ pub struct Markers {
     pub body_x_m: Vec<f64>,
 }
 
+/// `[effects.skin_friction]` (see `model::effects::skin_friction`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkinFrictionSpec {
+    /// Scale on the flat-plate law (default 1), [0, 10].
+    #[serde(default = "default_one")]
+    pub scale: f64,
+    /// Laminar-turbulent transition Reynolds number (default 5e5), [1e4, 1e7].
+    #[serde(default = "default_transition_re")]
+    pub transition_re: f64,
+}
+
+fn default_transition_re() -> f64 {
+    5e5
+}
+
+/// `[effects.body_sideslip_lift]` (see `model::effects::sideslip`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SideslipSpec {
+    /// Side-force slope C_Yβ on (π/4)·l·h (per rad), [0, 10].
+    pub cy_beta: f64,
+    /// Centre of pressure x_cp (m), on the body.
+    pub x_cp_m: f64,
+}
+
+/// `[effects.peduncle_drag]` (see `model::effects::peduncle`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PeduncleSpec {
+    /// Cross-flow drag coefficient (default 1.2), [0, 5].
+    #[serde(default = "default_peduncle_cd")]
+    pub cd: f64,
+    /// The peduncle's height (m), (0, body.max_height_m].
+    pub height_m: f64,
+}
+
+fn default_peduncle_cd() -> f64 {
+    1.2
+}
+
+/// `[effects.lift_stall]` (see `model::caudal_fin::Stall`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StallSpec {
+    /// Stall angle (deg, default 15), [5, 45].
+    #[serde(default = "default_stall_deg")]
+    pub stall_deg: f64,
+    /// Flat-plate normal force coefficient C_D,90 (default 1.2), (0, 3].
+    #[serde(default = "default_cd90")]
+    pub cd90: f64,
+}
+
+fn default_stall_deg() -> f64 {
+    15.0
+}
+fn default_cd90() -> f64 {
+    1.2
+}
+
+/// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsSpec {
+    /// Skin friction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skin_friction: Option<SkinFrictionSpec>,
+    /// The body's side force in sideslip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_sideslip_lift: Option<SideslipSpec>,
+    /// The moving peduncle's cross-flow drag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peduncle_drag: Option<PeduncleSpec>,
+    /// The caudal fin's stall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_stall: Option<StallSpec>,
+}
+
+impl EffectsSpec {
+    /// Whether none is enabled.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The names of those enabled.
+    pub fn enabled(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.skin_friction.is_some() {
+            v.push("skin_friction");
+        }
+        if self.body_sideslip_lift.is_some() {
+            v.push("body_sideslip_lift");
+        }
+        if self.peduncle_drag.is_some() {
+            v.push("peduncle_drag");
+        }
+        if self.lift_stall.is_some() {
+            v.push("lift_stall");
+        }
+        v
+    }
+}
+
 /// The tail servo: the torque and rate it can give the tail plate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -429,6 +532,9 @@ pub struct Design {
     /// The tail servo's limits (optional): what `caudal optimize` holds a design to.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo: Option<Servo>,
+    /// The effect catalog's terms it enables (none by default).
+    #[serde(default, skip_serializing_if = "EffectsSpec::is_empty")]
+    pub effects: EffectsSpec,
     /// The identified transmission, loaded from the `[tail]` volterra files by `parse`.
     #[serde(skip)]
     pub volterra: Option<Box<crate::model::caudal_fin::VolterraTransmission>>,

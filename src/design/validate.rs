@@ -243,6 +243,38 @@ impl Design {
                 45.0,
             )?;
         }
+        let e = &self.effects;
+        if let Some(s) = &e.skin_friction {
+            c.range("effects.skin_friction.scale", s.scale, 0.0, 10.0)?;
+            c.range(
+                "effects.skin_friction.transition_re",
+                s.transition_re,
+                1e4,
+                1e7,
+            )?;
+        }
+        if let Some(s) = &e.body_sideslip_lift {
+            c.range("effects.body_sideslip_lift.cy_beta", s.cy_beta, 0.0, 10.0)?;
+            c.range(
+                "effects.body_sideslip_lift.x_cp_m",
+                s.x_cp_m,
+                tail_end,
+                b.nose_x_m,
+            )?;
+        }
+        if let Some(p) = &e.peduncle_drag {
+            c.range("effects.peduncle_drag.cd", p.cd, 0.0, 5.0)?;
+            c.open_low(
+                "effects.peduncle_drag.height_m",
+                p.height_m,
+                0.0,
+                b.max_height_m,
+            )?;
+        }
+        if let Some(s) = &e.lift_stall {
+            c.range("effects.lift_stall.stall_deg", s.stall_deg, 5.0, 45.0)?;
+            c.open_low("effects.lift_stall.cd90", s.cd90, 0.0, 3.0)?;
+        }
         if let Some(s) = &self.servo {
             c.open_low("servo.torque_limit_n_m", s.torque_limit_n_m, 0.0, 100.0)?;
             c.open_low("servo.rate_limit_rad_s", s.rate_limit_rad_s, 0.0, 100.0)?;

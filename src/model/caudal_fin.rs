@@ -337,6 +337,46 @@ pub struct CaudalFin {
     pub cd0: f64,
     /// Body-frame x of the tail plate's pivot (m): the servo holds the fin's load about it.
     pub pivot_x_m: f64,
+    /// The `lift_stall` effect, if the design enables it.
+    pub stall: Option<Stall>,
+}
+
+/// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
+/// turns towards the normal force of a flat plate, C_N = C_D,90·sin α, with lift and drag
+/// components C_N·cos α and C_N·sin α; the two are blended by a logistic weight
+/// σ = 1/(1 + exp(−M(|α| − α_s))) of sharpness M = [`STALL_SHARPNESS`] (about 2° wide):
+///
+/// ```text
+/// C_L = (1 − σ)·a·α + σ·C_D,90·sin α·cos α
+/// C_D = (1 − σ)·(C_D0 + C_L,lin²/(π e AR)) + σ·C_D,90·sin² α
+/// ```
+///
+/// Hoerner & Borst (1985), *Fluid-Dynamic Lift*, ch. 4 (post-stall flat-plate normal force);
+/// the blend as in Spoelstra's and Mahmood's flapping-wing models (e.g. Dickinson, Lehmann &
+/// Sane 1999, Science 284, whose C_L and C_D reach 1.8 and 3.4 near 45° and 90° on a revolving
+/// plate, larger than the steady C_D,90 of about 1.2-2 used here).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stall {
+    /// Stall angle α_s (rad).
+    pub alpha_s: f64,
+    /// Flat-plate normal force coefficient C_D,90.
+    pub cd90: f64,
+}
+
+/// The logistic blend's sharpness M (per rad).
+pub const STALL_SHARPNESS: f64 = 60.0;
+
+impl Stall {
+    /// C_L and C_D at angle of attack `alpha` from the attached-flow `cl_lin`, `cd_lin`.
+    #[inline]
+    pub fn blend(&self, alpha: f64, cl_lin: f64, cd_lin: f64) -> (f64, f64) {
+        let sigma = 1.0 / (1.0 + (-STALL_SHARPNESS * (alpha.abs() - self.alpha_s)).exp());
+        let (s, c) = alpha.sin_cos();
+        (
+            (1.0 - sigma) * cl_lin + sigma * self.cd90 * s * c,
+            (1.0 - sigma) * cd_lin + sigma * self.cd90 * s * s,
+        )
+    }
 }
 
 impl FinLoad {
@@ -384,6 +424,10 @@ impl CaudalFin {
         }
         let cl = self.lift_slope_per_rad * alpha;
         let cd = self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
+        let (cl, cd) = match &self.stall {
+            None => (cl, cd),
+            Some(st) => st.blend(alpha, cl, cd),
+        };
         let q = self.half_rho_s * v2;
         // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e.
         let fx = q * (-cl * ey - cd * ex);
@@ -402,6 +446,36 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
+
+    /// `lift_stall`: attached flow well below α_s, the flat plate's C_L = C_D,90/2 at 45° and
+    /// C_L = 0, C_D = C_D,90 at 90°; lift peaks near α_s.
+    #[test]
+    fn stall_blends_to_the_flat_plate() {
+        let st = Stall {
+            alpha_s: 15f64.to_radians(),
+            cd90: 1.2,
+        };
+        let a = 4.0;
+        let lin = |al: f64| (a * al, 0.01 + (a * al).powi(2) / (PI * 7.0 * 0.8));
+        let at = |al: f64| {
+            let (cl, cd) = lin(al);
+            st.blend(al, cl, cd)
+        };
+        let (cl, cd) = at(0.1);
+        assert_relative_eq!(cl, lin(0.1).0, max_relative = 1e-3);
+        assert_relative_eq!(cd, lin(0.1).1, max_relative = 1e-3);
+        assert_relative_eq!(at(PI / 4.0).0, 0.6, max_relative = 1e-6);
+        let (cl90, cd90) = at(PI / 2.0);
+        assert!(cl90.abs() < 1e-12);
+        assert_relative_eq!(cd90, 1.2, max_relative = 1e-9);
+        // Odd in α, and the peak lift is near the stall angle.
+        assert_relative_eq!(at(-0.5).0, -at(0.5).0, max_relative = 1e-12);
+        let peak = (0..900)
+            .map(|k| k as f64 * 0.001)
+            .max_by(|x, y| at(*x).0.total_cmp(&at(*y).0))
+            .unwrap();
+        assert!((peak - st.alpha_s).abs() < 0.05, "peak at {peak}");
+    }
 
     /// The hinge moment is the fin force's moment about the pivot from the lever arms: the
     /// force acts at the hydrodynamic centre (x_T, h), so about (x_p, 0) it is
@@ -424,6 +498,7 @@ mod tests {
     fn fin() -> CaudalFin {
         CaudalFin {
             pivot_x_m: -0.05,
+            stall: None,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,
             lift_slope_per_rad: 4.35,

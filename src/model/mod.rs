@@ -4,6 +4,7 @@
 pub mod added_mass;
 pub mod caudal_fin;
 pub mod drag;
+pub mod effects;
 pub mod frames;
 pub mod hull;
 pub mod hydrostatics;

@@ -75,6 +75,8 @@ pub struct Swimmer {
     pub length_m: f64,
     /// Kinematic viscosity (m²/s).
     pub nu_m2_s: f64,
+    /// The catalog's additive effects the design enables (none by default).
+    pub effects: crate::model::effects::Effects,
     m_inv: [[f64; 6]; 6],
     m_inv_planar: [[f64; 3]; 3],
 }
@@ -126,6 +128,7 @@ impl Swimmer {
             pectoral_fins,
             length_m,
             nu_m2_s,
+            effects: Default::default(),
             m_inv: std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)])),
             m_inv_planar: std::array::from_fn(|i| std::array::from_fn(|j| inv_p[(i, j)])),
         })
@@ -166,6 +169,12 @@ impl Swimmer {
             let l = p.load(v, w, &inp.pectoral);
             for k in 0..6 {
                 total[k] += l[k];
+            }
+        }
+        if self.effects.any() {
+            let e = self.effects.load(v, w, &motion);
+            for k in 0..6 {
+                total[k] += e[k];
             }
         }
         match mode {

@@ -182,6 +182,46 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// The effect catalog's enabled terms (Rust: `model::effects::Effects` and the caudal
+    /// fin's `Stall`); a term is on where its bit of `flags` is set.
+    pub struct EffectsGpu {
+        /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] | [`EFFECT_STALL`].
+        pub flags: u32,
+        /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
+        pub skin_k: f32,
+        /// Skin friction l/ν (s/m).
+        pub skin_l_over_nu: f32,
+        /// Skin friction transition Reynolds number.
+        pub skin_re_tr: f32,
+        /// Skin friction Prandtl's A.
+        pub skin_a: f32,
+        /// Sideslip ½ρS_ref·C_Yβ (kg/m).
+        pub side_k: f32,
+        /// Sideslip centre of pressure x (m).
+        pub side_x_cp: f32,
+        /// Peduncle ½ρC_d·h_p·Δx per station (kg/m).
+        pub ped_k: f32,
+        /// Peduncle first station's x (m).
+        pub ped_x0: f32,
+        /// Peduncle station spacing Δx (m; stations at x0 − iΔx).
+        pub ped_dx: f32,
+        /// Stall angle (rad).
+        pub stall_alpha: f32,
+        /// Stall C_D,90.
+        pub stall_cd90: f32,
+    }
+}
+
+/// [`EffectsGpu::flags`] bit of `skin_friction`.
+pub const EFFECT_SKIN_FRICTION: u32 = 1;
+/// Of `body_sideslip_lift`.
+pub const EFFECT_SIDESLIP: u32 = 2;
+/// Of `peduncle_drag`.
+pub const EFFECT_PEDUNCLE: u32 = 4;
+/// Of `lift_stall`.
+pub const EFFECT_STALL: u32 = 8;
+
+gpu_struct! {
     /// Per-instance constants.
     pub struct Params {
         /// Inverse apparent mass matrix, row-major.
@@ -247,7 +287,9 @@ gpu_struct! {
         pub ref_len: u32,
         /// Tracking reference: steps per frame.
         pub ref_steps_per_frame: u32,
-        /// Explicit padding to a multiple of 16 bytes (752).
+        /// The effect catalog's terms.
+        pub effects: EffectsGpu,
+        /// Explicit padding to a multiple of 16 bytes (800).
         pub _padding: [u32; 2],
     }
 }
@@ -320,6 +362,7 @@ pub fn wgsl_structs() -> String {
         TransmissionGpu::wgsl(),
         PectoralGpu::wgsl(),
         InputsGpu::wgsl(),
+        EffectsGpu::wgsl(),
         KahanSum::wgsl(),
         SumsGpu::wgsl(),
         Params::wgsl(),
@@ -428,9 +471,40 @@ impl Params {
             ref_offset: 0,
             ref_len: 0,
             ref_steps_per_frame: 1,
+            effects: effects_gpu(sw),
             _padding: [0; 2],
         }
     }
+}
+
+/// The effect catalog's terms of `sw`, rounded to f32.
+fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
+    let mut g = EffectsGpu::zeroed();
+    let e = &sw.effects;
+    if let Some(s) = &e.skin_friction {
+        g.flags |= EFFECT_SKIN_FRICTION;
+        g.skin_k = s.k as f32;
+        g.skin_l_over_nu = s.l_over_nu as f32;
+        g.skin_re_tr = s.transition_re as f32;
+        g.skin_a = s.a as f32;
+    }
+    if let Some(s) = &e.body_sideslip_lift {
+        g.flags |= EFFECT_SIDESLIP;
+        g.side_k = s.k as f32;
+        g.side_x_cp = s.x_cp_m as f32;
+    }
+    if let Some(p) = &e.peduncle_drag {
+        g.flags |= EFFECT_PEDUNCLE;
+        g.ped_k = p.k as f32;
+        g.ped_x0 = p.x[0] as f32;
+        g.ped_dx = (p.x[0] - p.x[1]) as f32;
+    }
+    if let Some(s) = &sw.caudal_fin.stall {
+        g.flags |= EFFECT_STALL;
+        g.stall_alpha = s.alpha_s as f32;
+        g.stall_cd90 = s.cd90 as f32;
+    }
+    g
 }
 
 impl GpuState {

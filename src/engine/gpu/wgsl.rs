@@ -3,10 +3,13 @@
 //! `shaders/step.wgsl`, which declares neither.
 
 use super::layout::{
-    DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, TRANSMISSION_LINEAR, TRANSMISSION_RECORDED,
-    WORKGROUP_SIZE, wgsl_structs,
+    DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, EFFECT_PEDUNCLE, EFFECT_SIDESLIP,
+    EFFECT_SKIN_FRICTION, EFFECT_STALL, TRANSMISSION_LINEAR, TRANSMISSION_RECORDED, WORKGROUP_SIZE,
+    wgsl_structs,
 };
+use crate::model::caudal_fin::STALL_SHARPNESS;
 use crate::model::drag::DRAG_STATIONS;
+use crate::model::effects::peduncle::PEDUNCLE_STATIONS;
 use crate::model::frames::PITCH_LIMIT_RAD;
 use crate::model::swimmer::STATE_LEN;
 
@@ -21,7 +24,13 @@ pub fn prelude() -> String {
          const TRANSMISSION_LINEAR: u32 = {TRANSMISSION_LINEAR}u;\n\
          const TRANSMISSION_RECORDED: u32 = {TRANSMISSION_RECORDED}u;\n\
          const DIVERGED_GIMBAL_LOCK: u32 = {DIVERGED_GIMBAL_LOCK}u;\n\
-         const DIVERGED_NON_FINITE: u32 = {DIVERGED_NON_FINITE}u;\n\n{}",
+         const DIVERGED_NON_FINITE: u32 = {DIVERGED_NON_FINITE}u;\n\
+         const EFFECT_SKIN_FRICTION: u32 = {EFFECT_SKIN_FRICTION}u;\n\
+         const EFFECT_SIDESLIP: u32 = {EFFECT_SIDESLIP}u;\n\
+         const EFFECT_PEDUNCLE: u32 = {EFFECT_PEDUNCLE}u;\n\
+         const EFFECT_STALL: u32 = {EFFECT_STALL}u;\n\
+         const PEDUNCLE_STATIONS: u32 = {PEDUNCLE_STATIONS}u;\n\
+         const STALL_SHARPNESS: f32 = {STALL_SHARPNESS:?};\n\n{}",
         wgsl_structs()
     )
 }

@@ -1,0 +1,65 @@
+//! The effect catalog: physics the thesis' model leaves out, each an optional load term with
+//! one to three coefficients (units, physical bounds, a default), off unless the design enables
+//! it (`[effects.NAME]`), so that a fit can say which of them the recordings need.
+//!
+//! | name | file | what |
+//! |---|---|---|
+//! | `skin_friction` | [`skin_friction`] | flat-plate friction on the wetted area, laminar and turbulent, with a form factor |
+//! | `body_sideslip_lift` | [`sideslip`] | the body's side force in sideslip, at a centre of pressure (thesis 3.5.2) |
+//! | `peduncle_drag` | [`peduncle`] | resistive cross-flow drag of the peduncle's own lateral motion |
+//! | `lift_stall` | `caudal_fin.rs` ([`crate::model::caudal_fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
+//!
+//! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
+//! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
+
+pub mod peduncle;
+pub mod sideslip;
+pub mod skin_friction;
+
+use crate::model::caudal_fin::FinMotion;
+
+pub use peduncle::PeduncleDrag;
+pub use sideslip::SideslipLift;
+pub use skin_friction::SkinFriction;
+
+/// The additive effects a swimmer has enabled (`lift_stall` lives in the caudal fin).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Effects {
+    /// `skin_friction`.
+    pub skin_friction: Option<SkinFriction>,
+    /// `body_sideslip_lift`.
+    pub body_sideslip_lift: Option<SideslipLift>,
+    /// `peduncle_drag`.
+    pub peduncle_drag: Option<PeduncleDrag>,
+}
+
+impl Effects {
+    /// Whether any additive effect is on.
+    #[inline]
+    pub fn any(&self) -> bool {
+        self.skin_friction.is_some()
+            || self.body_sideslip_lift.is_some()
+            || self.peduncle_drag.is_some()
+    }
+
+    /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at body velocities `v`, `w`
+    /// with the fin's motion `m`.
+    #[inline]
+    pub fn load(&self, v: [f64; 3], w: [f64; 3], m: &FinMotion) -> [f64; 6] {
+        let mut out = [0.0; 6];
+        if let Some(s) = &self.skin_friction {
+            out[0] += s.load(v[0]);
+        }
+        if let Some(s) = &self.body_sideslip_lift {
+            let [y, n] = s.load(v[0], v[1]);
+            out[1] += y;
+            out[5] += n;
+        }
+        if let Some(p) = &self.peduncle_drag {
+            let [y, n] = p.load(v[1], w[2], m.h_dot);
+            out[1] += y;
+            out[5] += n;
+        }
+        out
+    }
+}

@@ -1,0 +1,83 @@
+//! `peduncle_drag`: the resistive cross-flow drag of the peduncle's own lateral motion. The
+//! body drag (eq. 3.40) treats the hull as rigid; behind the tail plate the peduncle sweeps
+//! sideways with the tail, its lateral displacement growing from 0 at the plate's pivot to the
+//! fin's heave at its hydrodynamic centre. At stations x_i with fraction s_i of that
+//! displacement, the local cross-flow is w_i = v + x_i·r + s_i·ḣ, and the term is what the
+//! tail's motion adds to the rigid hull's cross-flow drag there (Taylor's resistive theory of
+//! a swimming slender body: Taylor 1952, Proc. R. Soc. A 214; Lighthill 1960's "resistive"
+//! complement):
+//!
+//! ```text
+//! Y = −Σ ½ρ·C_d·h_p·Δx·(|w_i|·w_i − |w⁰_i|·w⁰_i),   w⁰_i = v + x_i·r,   N = Σ x_i·Y_i
+//! ```
+//!
+//! with h_p the peduncle's height, C_d its cross-flow drag coefficient (about 1.2 for a flat,
+//! rounded section: Hoerner 1965, ch. 3), and the stations the midpoints of
+//! [`PEDUNCLE_STATIONS`] equal segments from the pivot to the fin. It is zero when the tail
+//! is still.
+
+/// Stations along the peduncle.
+pub const PEDUNCLE_STATIONS: usize = 8;
+
+/// The lowered term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeduncleDrag {
+    /// Station x (m).
+    pub x: [f64; PEDUNCLE_STATIONS],
+    /// Station fraction of the fin's lateral displacement.
+    pub s: [f64; PEDUNCLE_STATIONS],
+    /// ½ρ·C_d·h_p·Δx per station (kg/m).
+    pub k: f64,
+}
+
+impl PeduncleDrag {
+    /// From density, C_d, the peduncle height, the pivot's x and the fin's hydrodynamic
+    /// centre's x.
+    pub fn new(rho: f64, cd: f64, height_m: f64, pivot_x_m: f64, fin_x_m: f64) -> Self {
+        let len = pivot_x_m - fin_x_m;
+        let dx = len / PEDUNCLE_STATIONS as f64;
+        Self {
+            x: std::array::from_fn(|i| pivot_x_m - (i as f64 + 0.5) * dx),
+            s: std::array::from_fn(|i| (i as f64 + 0.5) / PEDUNCLE_STATIONS as f64),
+            k: 0.5 * rho * cd * height_m * dx,
+        }
+    }
+
+    /// Side force Y (N) and yaw moment N (N·m) at sway v, yaw rate r and fin heave rate ḣ.
+    #[inline]
+    pub fn load(&self, v: f64, r: f64, h_dot: f64) -> [f64; 2] {
+        let (mut y, mut n) = (0.0, 0.0);
+        for i in 0..PEDUNCLE_STATIONS {
+            let w0 = v + self.x[i] * r;
+            let w = w0 + self.s[i] * h_dot;
+            let f = -self.k * (w.abs() * w - w0.abs() * w0);
+            y += f;
+            n += self.x[i] * f;
+        }
+        [y, n]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// A still body with a heaving tail: Y = −½ρ C_d h_p ḣ|ḣ| ∫₀^L (x/L)² dx = −½ρ C_d h_p ḣ|ḣ|
+    /// L/3, which the 8 midpoint stations give to 0.4 % (Σ s_i²/8 = 170/512 against 1/3);
+    /// its moment arm is ∫ x s² dx / ∫ s² dx, 3/4 of the way to the fin.
+    #[test]
+    fn heaving_peduncle_in_still_water() {
+        let (rho, cd, h, xp, xf) = (1000.0, 1.2, 0.02, -0.06, -0.15);
+        let p = PeduncleDrag::new(rho, cd, h, xp, xf);
+        let l: f64 = xp - xf;
+        for hd in [0.1, -0.25] {
+            let [y, n] = p.load(0.0, 0.0, hd);
+            let want = -0.5 * rho * cd * h * hd * f64::abs(hd) * l / 3.0;
+            assert_relative_eq!(y, want, max_relative = 5e-3);
+            assert_relative_eq!(n / y, xp - 0.75 * l, max_relative = 5e-3);
+        }
+        // No tail motion, no term.
+        assert_eq!(p.load(0.03, 0.4, 0.0), [0.0, 0.0]);
+    }
+}
