@@ -345,12 +345,50 @@ fn marker_errors() {
     );
 }
 
+/// The prototype's file with every effect of the catalog enabled.
+fn with_every_effect() -> String {
+    include_str!("../designs/mcmastercarp.toml").to_string()
+        + "\n[effects.skin_friction]\nscale = 1.2\ntransition_re = 4e5\n\
+           \n[effects.body_sideslip_lift]\ncy_beta = 0.4\nx_cp_m = 0.03\n\
+           \n[effects.peduncle_drag]\ncd = 1.1\nheight_m = 0.02\n\
+           \n[effects.lift_stall]\nstall_deg = 18.0\ncd90 = 1.3\n"
+}
+
+/// An effect's bad coefficient and an unknown effect are named.
+#[test]
+fn effect_errors_name_the_key() {
+    let e = Design::parse(
+        &with_every_effect().replace("cd90 = 1.3", "cd90 = 4.0"),
+        Path::new("t.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("effects.lift_stall.cd90"), "{e}");
+    let e = Design::parse(
+        &(include_str!("../designs/mcmastercarp.toml").to_string()
+            + "\n[effects.wave_drgg]\nx = 1.0\n"),
+        Path::new("t.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("wave_drgg"), "{e}");
+    // Written back, the effects survive.
+    let d = Design::parse(&with_every_effect(), Path::new("t.toml")).unwrap();
+    let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();
+    assert_eq!(again.effects, d.effects);
+    assert_eq!(
+        d.effects.enabled(),
+        ["skin_friction", "body_sideslip_lift", "peduncle_drag", "lift_stall"]
+    );
+}
+
 /// Every key of the design-key registry reads and writes the value the design file gives, and
 /// a value just past its upper bound is refused by validation, naming the key (an array element
 /// by its place in the file, `added_mass.scale[1]`).
 #[test]
 fn every_registry_key_round_trips_and_is_validated_at_its_bound() {
-    let d = Design::mcmastercarp();
+    // The prototype with every effect of the catalog enabled, so that their keys exist.
+    let d = Design::parse(&with_every_effect(), Path::new("t.toml")).unwrap();
     let mut tested = 0;
     for k in caudal::design::keys::KEYS.iter() {
         let Some(v) = k.get(&d) else {

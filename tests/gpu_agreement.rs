@@ -35,12 +35,12 @@ fn runner() -> Option<GpuRunner> {
     common::gpu_runner("GPU agreement")
 }
 
-fn random_jobs(n: usize, seed: u64) -> Vec<Job> {
+fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
     let base = Design::mcmastercarp();
     let span = base.caudal_planform().span_m;
     let mut rng = Rng(seed);
     (0..n)
-        .map(|_| {
+        .map(|i| {
             let mut d = base.clone();
             let f = &mut d.caudal_fin.fin;
             f.aspect_ratio = rng.range(3.0, 10.0);
@@ -55,15 +55,37 @@ fn random_jobs(n: usize, seed: u64) -> Vec<Job> {
             if let Some(p) = &mut d.pectoral_fins {
                 p.collective_deg = rng.range(-3.0, 3.0);
             }
+            if effects {
+                // Every effect of the catalog at random coefficients (their own stream).
+                use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
+                let mut r = Rng(seed ^ (0xeffec7 + i as u64));
+                d.effects.skin_friction = Some(SkinFrictionSpec {
+                    scale: r.range(0.5, 3.0),
+                    transition_re: r.range(1e4, 1e5),
+                });
+                d.effects.body_sideslip_lift = Some(SideslipSpec {
+                    cy_beta: r.range(0.1, 2.0),
+                    x_cp_m: r.range(-0.05, 0.08),
+                });
+                d.effects.peduncle_drag = Some(PeduncleSpec {
+                    cd: r.range(0.5, 2.0),
+                    height_m: r.range(0.005, 0.03),
+                });
+                d.effects.lift_stall = Some(StallSpec {
+                    stall_deg: r.range(6.0, 25.0),
+                    cd90: r.range(0.8, 2.0),
+                });
+            }
             d.validate(std::path::Path::new("random")).unwrap();
             Job::new(d.swimmer(), d.default_inputs(), rest_state())
         })
         .collect()
 }
 
-fn agree(mode: Mode, seed: u64) {
+fn agree(mode: Mode, seed: u64, effects: bool) {
     let Some(gpu) = runner() else { return };
-    let jobs = random_jobs(1000, seed);
+    let jobs = random_jobs(1000, seed, effects);
+    assert!(jobs.iter().all(|j| j.swimmer.effects.any() == effects));
     let cfg = BatchConfig {
         mode,
         dt_s: 0.004,
@@ -169,12 +191,19 @@ fn agree(mode: Mode, seed: u64) {
 
 #[test]
 fn gpu_agrees_with_cpu_planar() {
-    agree(Mode::Planar, 0x5eed_0001);
+    agree(Mode::Planar, 0x5eed_0001, false);
+}
+
+/// The same with every effect of the catalog on, at random coefficients.
+#[test]
+fn gpu_agrees_with_cpu_with_every_effect_on() {
+    agree(Mode::Planar, 0x5eed_0003, true);
+    agree(Mode::SixDof, 0x5eed_0004, true);
 }
 
 #[test]
 fn gpu_agrees_with_cpu_six_dof() {
-    agree(Mode::SixDof, 0x5eed_0002);
+    agree(Mode::SixDof, 0x5eed_0002, false);
 }
 
 /// On the GPU too, an absurd instance is flagged and its neighbours' results are exactly
@@ -182,7 +211,7 @@ fn gpu_agrees_with_cpu_six_dof() {
 #[test]
 fn gpu_flags_divergence_without_touching_neighbours() {
     let Some(gpu) = runner() else { return };
-    let mut jobs = random_jobs(3, 7);
+    let mut jobs = random_jobs(3, 7, false);
     let mut absurd = jobs[1].clone();
     absurd.swimmer.caudal_fin.lift_slope_per_rad = 1e9;
     absurd.swimmer.caudal_fin.half_rho_s = 1e6;

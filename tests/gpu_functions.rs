@@ -12,6 +12,9 @@
 //! | `coriolis` | `MassProperties::coriolis` |
 //! | `kirchhoff` | `AddedMass::kirchhoff` |
 //! | `derivative` (6-DOF and planar; frames and hydrostatics inline) | `Swimmer::derivative` |
+//! | `effects_load` (rows X, Y, N) and `caudal_load`'s stall | `Effects::load`, `Stall::blend` |
+//!
+//! A third of the instances have every effect of the catalog on, at random coefficients.
 //!
 //! ## Tolerance
 //!
@@ -80,6 +83,12 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             if i % 7 == 3 {
                 d.pectoral_fins = None;
             }
+            if i % 3 == 1 {
+                // Every effect of the catalog, at random coefficients (a transition Reynolds
+                // number low enough that both friction laws are met).
+                // (their own stream, so the other draws are those of the instances without)
+                set_effects(&mut d, &mut Rng(0xeffec7 + i as u64));
+            }
             d.validate(std::path::Path::new("random")).unwrap();
             let mut sw = d.swimmer();
             let mut s = [0.0; STATE_LEN];
@@ -120,6 +129,27 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
         .collect()
 }
 
+/// Enables every effect of the catalog with random coefficients.
+fn set_effects(d: &mut Design, rng: &mut Rng) {
+    use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
+    d.effects.skin_friction = Some(SkinFrictionSpec {
+        scale: rng.range(0.5, 3.0),
+        transition_re: rng.range(1e4, 1e5),
+    });
+    d.effects.body_sideslip_lift = Some(SideslipSpec {
+        cy_beta: rng.range(0.1, 2.0),
+        x_cp_m: rng.range(-0.05, 0.08),
+    });
+    d.effects.peduncle_drag = Some(PeduncleSpec {
+        cd: rng.range(0.5, 2.0),
+        height_m: rng.range(0.005, 0.03),
+    });
+    d.effects.lift_stall = Some(StallSpec {
+        stall_deg: rng.range(6.0, 25.0),
+        cd90: rng.range(0.8, 2.0),
+    });
+}
+
 /// The Rust twin of each probe slot, in `shaders/probe.wgsl`'s order.
 fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     let sw = &j.swimmer;
@@ -145,6 +175,8 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[44] = 0.0;
     o[45..58].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
     o[58] = 0.0;
+    let e = sw.effects.load(v, w, &m);
+    o[59..62].copy_from_slice(&[e[0], e[1], e[5]]);
     o
 }
 
@@ -270,10 +302,12 @@ fn every_device_function_matches_its_rust_twin() {
         ),
         ("derivative planar: phase rate", vec![dp(12)], 1e-6, 0.0),
         ("derivative planar: gimbal flag", vec![58], 0.0, 0.0),
+        ("effects_load: force [N]", vec![59, 60], 1e-4, 1e-9),
+        ("effects_load: moment [N m]", vec![61], 1e-4, 1e-10),
     ];
     assert_eq!(
         functions.iter().map(|f| f.1.len()).sum::<usize>(),
-        59,
+        62,
         "every probe slot is compared"
     );
     let mut worst = vec![0.0f64; functions.len()];
@@ -285,6 +319,20 @@ fn every_device_function_matches_its_rust_twin() {
         let planar_state = i % 2 == 1;
         let (cf_force, pf_force) = angle_floors(j);
         let amp = motion_amplitudes(j);
+        // The effects' loads take the fin's heave rate from fin_motion, which is allowed an
+        // error of 1e-4 of its amplitude (above): what that moves them by is their floor.
+        let (ef_force, ef_moment) = {
+            let s0 = &j.initial;
+            let (v, w) = (
+                [s0[idx::U], s0[idx::V], s0[idx::W]],
+                [s0[idx::P], s0[idx::Q], s0[idx::R]],
+            );
+            let m = j.swimmer.transmission.motion(&j.inputs.tail, s0[idx::PHASE]);
+            let mut m2 = m;
+            m2.h_dot += 1e-4 * amp[2];
+            let (a, b) = (j.swimmer.effects.load(v, w, &m), j.swimmer.effects.load(v, w, &m2));
+            ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
+        };
         for (fi, (name, slots, rel, floor)) in functions.iter().enumerate() {
             // A load that is linear in an angle of attack carries that angle's f32 error.
             let floor = floor
@@ -293,6 +341,8 @@ fn every_device_function_matches_its_rust_twin() {
                     "caudal_load: moment [N m]" => cf_force * j.swimmer.caudal_fin.x_m.abs(),
                     "pectoral_load: force" => pf_force,
                     "pectoral_load: moment" => pf_force * 0.2,
+                    "effects_load: force [N]" => ef_force,
+                    "effects_load: moment [N m]" => ef_moment,
                     _ => 0.0,
                 };
             // The planar derivative is defined on planar states only.
@@ -326,6 +376,8 @@ fn every_device_function_matches_its_rust_twin() {
         }
     }
     assert!(recorded >= 50, "only {recorded} recorded-fin instances");
+    let with_effects = jobs.iter().filter(|j| j.swimmer.effects.any()).count();
+    assert!(with_effects >= 150, "only {with_effects} instances with the effects on");
     eprintln!(
         "GPU functions on {}: worst error / allowance",
         gpu.adapter_name()
