@@ -1,0 +1,123 @@
+//! The effect catalog in motion: each effect enabled alone changes the swimmer's motion in the
+//! direction its physics says, and leaves it alone where its physics says nothing happens.
+
+use caudal::design::{Design, PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
+use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
+use caudal::model::swimmer::{Mode, idx};
+
+/// A planar run of the prototype at its own commands, from rest: steady speed, RMS of sway
+/// and yaw rate over the last 10 s, and the summary.
+fn run(d: &Design, seconds: f64) -> (f64, f64, f64, caudal::engine::simulate::Summary) {
+    let sw = d.swimmer();
+    let cfg = SimConfig {
+        duration_s: seconds,
+        dt_s: 0.002,
+        frame_rate_hz: 30.0,
+        mode: Mode::Planar,
+        inputs: d.default_inputs(),
+        initial: rest_state(),
+    };
+    let tr = simulate(&sw, &cfg);
+    let s = summarize(d, &sw, &cfg, &tr);
+    let tail: Vec<_> = tr.states[tr.states.len() - 300..].to_vec();
+    let rms = |k: usize| (tail.iter().map(|x| x[k] * x[k]).sum::<f64>() / tail.len() as f64).sqrt();
+    (s.steady_surge_speed_m_s, rms(idx::V), rms(idx::R), s)
+}
+
+fn base() -> Design {
+    Design::mcmastercarp()
+}
+
+/// Skin friction is a drag: the steady speed falls, and falls further at twice the friction.
+#[test]
+fn skin_friction_slows_the_swimmer() {
+    let (u0, ..) = run(&base(), 40.0);
+    let mut d = base();
+    d.effects.skin_friction = Some(SkinFrictionSpec {
+        scale: 1.0,
+        transition_re: 5e5,
+    });
+    let (u1, ..) = run(&d, 40.0);
+    d.effects.skin_friction.as_mut().unwrap().scale = 2.0;
+    let (u2, ..) = run(&d, 40.0);
+    eprintln!("skin friction: speed {u0:.4} -> {u1:.4} -> {u2:.4} m/s");
+    assert!(u1 < u0 && u2 < u1, "{u0} {u1} {u2}");
+}
+
+/// The side force opposes sideslip: the body's sway oscillation shrinks as C_Yβ grows.
+#[test]
+fn sideslip_lift_resists_sway() {
+    let (_, v0, ..) = run(&base(), 30.0);
+    let mut d = base();
+    d.effects.body_sideslip_lift = Some(SideslipSpec {
+        cy_beta: 1.0,
+        x_cp_m: 0.0,
+    });
+    let (_, v1, ..) = run(&d, 30.0);
+    d.effects.body_sideslip_lift.as_mut().unwrap().cy_beta = 3.0;
+    let (_, v2, ..) = run(&d, 30.0);
+    eprintln!("sideslip lift: RMS sway {v0:.5} -> {v1:.5} -> {v2:.5} m/s");
+    assert!(v1 < v0 && v2 < v1, "{v0} {v1} {v2}");
+}
+
+/// The moving peduncle's drag resists the tail's sweep: it does nothing while the tail is
+/// still (a coasting body's motion is bit for bit the same), and with the tail beating it
+/// pushes the body the other way, so the recoil (the yaw oscillation) grows.
+#[test]
+fn peduncle_drag_acts_only_on_the_moving_tail() {
+    let mut still = base();
+    still.tail.amp_deg = 0.0;
+    let mut init = rest_state();
+    init[idx::U] = 0.2;
+    init[idx::V] = 0.01;
+    init[idx::R] = 0.1;
+    let coast = |d: &Design| {
+        let sw = d.swimmer();
+        simulate(
+            &sw,
+            &SimConfig {
+                duration_s: 5.0,
+                dt_s: 0.002,
+                frame_rate_hz: 30.0,
+                mode: Mode::Planar,
+                inputs: d.default_inputs(),
+                initial: init,
+            },
+        )
+        .states
+    };
+    let a = coast(&still);
+    still.effects.peduncle_drag = Some(PeduncleSpec {
+        cd: 1.2,
+        height_m: 0.02,
+    });
+    assert_eq!(a, coast(&still), "a still tail: no peduncle drag");
+    let (_, _, r0, _) = run(&base(), 30.0);
+    let mut d = base();
+    d.effects.peduncle_drag = Some(PeduncleSpec {
+        cd: 1.2,
+        height_m: 0.02,
+    });
+    let (_, _, r1, _) = run(&d, 30.0);
+    eprintln!("peduncle drag: RMS yaw rate {r0:.4} -> {r1:.4} rad/s");
+    assert!(r1 > r0, "{r0} {r1}");
+}
+
+/// Stall caps the fin's lift: with the stall angle below the run's peak angle of attack the
+/// swimmer is slower; with it well above, nothing changes (the blend is 1e-7 away).
+#[test]
+fn stall_below_the_peak_angle_of_attack_costs_thrust() {
+    let (u0, .., s0) = run(&base(), 40.0);
+    let peak = s0.max_angle_of_attack_deg;
+    let mut d = base();
+    d.effects.lift_stall = Some(StallSpec {
+        stall_deg: 0.6 * peak,
+        cd90: 1.2,
+    });
+    let (u1, ..) = run(&d, 40.0);
+    d.effects.lift_stall.as_mut().unwrap().stall_deg = peak + 15.0;
+    let (u2, ..) = run(&d, 40.0);
+    eprintln!("stall: peak α {peak:.1}°, speed {u0:.4} -> {u1:.4} (stall at 60 %) / {u2:.4} (above)");
+    assert!(u1 < 0.98 * u0, "{u0} {u1}");
+    assert!((u2 - u0).abs() < 1e-4 * u0, "{u0} {u2}");
+}
