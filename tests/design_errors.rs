@@ -378,7 +378,12 @@ fn effect_errors_name_the_key() {
     assert_eq!(again.effects, d.effects);
     assert_eq!(
         d.effects.enabled(),
-        ["skin_friction", "body_sideslip_lift", "peduncle_drag", "lift_stall"]
+        [
+            "skin_friction",
+            "body_sideslip_lift",
+            "peduncle_drag",
+            "lift_stall"
+        ]
     );
 }
 

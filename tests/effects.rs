@@ -117,7 +117,9 @@ fn stall_below_the_peak_angle_of_attack_costs_thrust() {
     let (u1, ..) = run(&d, 40.0);
     d.effects.lift_stall.as_mut().unwrap().stall_deg = peak + 15.0;
     let (u2, ..) = run(&d, 40.0);
-    eprintln!("stall: peak α {peak:.1}°, speed {u0:.4} -> {u1:.4} (stall at 60 %) / {u2:.4} (above)");
+    eprintln!(
+        "stall: peak α {peak:.1}°, speed {u0:.4} -> {u1:.4} (stall at 60 %) / {u2:.4} (above)"
+    );
     assert!(u1 < 0.98 * u0, "{u0} {u1}");
     assert!((u2 - u0).abs() < 1e-4 * u0, "{u0} {u2}");
 }

@@ -658,3 +658,84 @@ fn shooting_fit_recovers_known_coefficients() {
         );
     }
 }
+
+/// Each effect's coefficient is fitted back from noisy runs of a design with that effect at a
+/// known value (the model's own runs with the examples' noise, `synthetic` above; recovery from
+/// a richer truth model is the truth generator's job), starting 40-60 % away: within 10 %.
+///
+/// Not `lift_stall`: measured on these runs (truth 12°), the output error falls monotonically
+/// from 18° to its 5° bound (cost 1.98 to 1.85, and 8.4 without stall), because the replay
+/// drives the fin by its recorded, noisy angle, and near the stall angle that noise
+/// (1° before smoothing) changes the lift most; its angle is not identifiable from replays
+/// driven by recorded fin angles. Identifying it needs the commands as the drive.
+#[test]
+fn effect_coefficients_are_recovered() {
+    use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
+    type Setup = fn(&mut Design, f64);
+    let cases: [(&str, Setup, f64, f64); 3] = [
+        (
+            "effects.skin_friction.scale",
+            |d, v| {
+                d.effects.skin_friction = Some(SkinFrictionSpec {
+                    scale: v,
+                    transition_re: 5e5,
+                })
+            },
+            2.0,
+            1.0,
+        ),
+        (
+            "effects.body_sideslip_lift.cy_beta",
+            |d, v| {
+                d.effects.body_sideslip_lift = Some(SideslipSpec {
+                    cy_beta: v,
+                    x_cp_m: 0.04,
+                })
+            },
+            2.0,
+            0.8,
+        ),
+        (
+            "effects.peduncle_drag.cd",
+            |d, v| {
+                d.effects.peduncle_drag = Some(PeduncleSpec {
+                    cd: v,
+                    height_m: 0.02,
+                })
+            },
+            1.5,
+            0.8,
+        ),
+    ];
+    for (name, setup, truth, start) in cases {
+        let mut t = Design::mcmastercarp();
+        setup(&mut t, truth);
+        let recs = runs(&t);
+        let mut from = Design::mcmastercarp();
+        setup(&mut from, start);
+        let free = vec![name.to_string()];
+        let pb = Problem::new(&from, &free, &recs[..2]).unwrap();
+        let (theta, _, _) =
+            fit::output_error(&pb, &[start], &[true], 40, &caudal::engine::Backend::Cpu).unwrap();
+        eprintln!(
+            "{name}: start {start}, fitted {:.4}, truth {truth}",
+            theta[0]
+        );
+        assert!(
+            (theta[0] - truth).abs() < 0.1 * truth,
+            "{name}: {} against {truth}",
+            theta[0]
+        );
+    }
+    // An effect the design does not enable cannot be fitted.
+    let recs = runs(&truth());
+    let e = Problem::new(
+        &Design::mcmastercarp(),
+        &["effects.peduncle_drag.cd".to_string()],
+        &recs,
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("[effects.peduncle_drag]"), "{e}");
+}

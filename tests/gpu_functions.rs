@@ -327,10 +327,16 @@ fn every_device_function_matches_its_rust_twin() {
                 [s0[idx::U], s0[idx::V], s0[idx::W]],
                 [s0[idx::P], s0[idx::Q], s0[idx::R]],
             );
-            let m = j.swimmer.transmission.motion(&j.inputs.tail, s0[idx::PHASE]);
+            let m = j
+                .swimmer
+                .transmission
+                .motion(&j.inputs.tail, s0[idx::PHASE]);
             let mut m2 = m;
             m2.h_dot += 1e-4 * amp[2];
-            let (a, b) = (j.swimmer.effects.load(v, w, &m), j.swimmer.effects.load(v, w, &m2));
+            let (a, b) = (
+                j.swimmer.effects.load(v, w, &m),
+                j.swimmer.effects.load(v, w, &m2),
+            );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
         };
         for (fi, (name, slots, rel, floor)) in functions.iter().enumerate() {
@@ -377,7 +383,10 @@ fn every_device_function_matches_its_rust_twin() {
     }
     assert!(recorded >= 50, "only {recorded} recorded-fin instances");
     let with_effects = jobs.iter().filter(|j| j.swimmer.effects.any()).count();
-    assert!(with_effects >= 150, "only {with_effects} instances with the effects on");
+    assert!(
+        with_effects >= 150,
+        "only {with_effects} instances with the effects on"
+    );
     eprintln!(
         "GPU functions on {}: worst error / allowance",
         gpu.adapter_name()

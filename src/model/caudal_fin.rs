@@ -344,7 +344,8 @@ pub struct CaudalFin {
 /// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
 /// turns towards the normal force of a flat plate, C_N = C_D,90·sin α, with lift and drag
 /// components C_N·cos α and C_N·sin α; the two are blended by a logistic weight
-/// σ = 1/(1 + exp(−M(|α| − α_s))) of sharpness M = [`STALL_SHARPNESS`] (about 2° wide):
+/// σ = 1/(1 + exp(−M(|α| − α_s))) of sharpness M = [`STALL_SHARPNESS`] (σ from 0.12 to 0.88
+/// over α_s ± 4°: low-aspect-ratio swept fins stall softly):
 ///
 /// ```text
 /// C_L = (1 − σ)·a·α + σ·C_D,90·sin α·cos α
@@ -364,7 +365,7 @@ pub struct Stall {
 }
 
 /// The logistic blend's sharpness M (per rad).
-pub const STALL_SHARPNESS: f64 = 60.0;
+pub const STALL_SHARPNESS: f64 = 30.0;
 
 impl Stall {
     /// C_L and C_D at angle of attack `alpha` from the attached-flow `cl_lin`, `cd_lin`.
@@ -461,9 +462,10 @@ mod tests {
             let (cl, cd) = lin(al);
             st.blend(al, cl, cd)
         };
-        let (cl, cd) = at(0.1);
-        assert_relative_eq!(cl, lin(0.1).0, max_relative = 1e-3);
-        assert_relative_eq!(cd, lin(0.1).1, max_relative = 1e-3);
+        // σ(0.05) = 1/(1 + e^{30·(0.262 − 0.05)}) = 1.7e-3.
+        let (cl, cd) = at(0.05);
+        assert_relative_eq!(cl, lin(0.05).0, max_relative = 2e-3);
+        assert_relative_eq!(cd, lin(0.05).1, max_relative = 2e-3);
         assert_relative_eq!(at(PI / 4.0).0, 0.6, max_relative = 1e-6);
         let (cl90, cd90) = at(PI / 2.0);
         assert!(cl90.abs() < 1e-12);

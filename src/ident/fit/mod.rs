@@ -76,7 +76,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 9] = [
+pub const KNOWN: [Coefficient; 15] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -121,6 +121,37 @@ pub const KNOWN: [Coefficient; 9] = [
         name: "caudal_fin.cd0",
         lower: 0.0,
         upper: 1.0,
+    },
+    // The effect catalog's coefficients (the design must enable the effect).
+    Coefficient {
+        name: "effects.skin_friction.scale",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "effects.body_sideslip_lift.cy_beta",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "effects.body_sideslip_lift.x_cp_m",
+        lower: -20.0,
+        upper: 20.0,
+    },
+    Coefficient {
+        name: "effects.peduncle_drag.cd",
+        lower: 0.0,
+        upper: 5.0,
+    },
+    Coefficient {
+        name: "effects.lift_stall.stall_deg",
+        lower: 5.0,
+        upper: 45.0,
+    },
+    Coefficient {
+        name: "effects.lift_stall.cd90",
+        lower: 0.01,
+        upper: 3.0,
     },
 ];
 
@@ -203,6 +234,20 @@ impl<'a> Problem<'a> {
                 return Err(FitError::Settings(format!(
                     "--free {name}: the design has no pectoral fins"
                 )));
+            }
+            if let Some(effect) = name
+                .strip_prefix("effects.")
+                .and_then(|r| r.split('.').next())
+                && keys::key(name).is_ok_and(|k| k.get(design).is_none())
+            {
+                return Err(FitError::Settings(format!(
+                    "--free {name}: the design does not enable [effects.{effect}]"
+                )));
+            }
+            if c.name == "effects.body_sideslip_lift.x_cp_m" {
+                // On the body.
+                c.lower = design.body.nose_x_m - design.body.length_m;
+                c.upper = design.body.nose_x_m;
             }
             if c.name == "caudal_fin.lift_slope_scale" {
                 let p = design.caudal_planform();
