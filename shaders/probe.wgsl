@@ -14,7 +14,7 @@
 //   [25, 31) kirchhoff                                  added_mass.rs AddedMass::kirchhoff
 //   [31, 44) derivative, 6-DOF; [44] its gimbal flag   swimmer.rs Swimmer::derivative
 //   [45, 58) derivative, planar; [58] its flag
-//   [59, 62) effects_load: X, Y, N                     effects/mod.rs Effects::load rows 0, 1, 5
+//   [59, 64) effects_load: X, Y, Z, M, N               effects/mod.rs Effects::load rows 0, 1, 2, 4, 5
 
 const PROBE_OUT: u32 = 64u;
 
@@ -72,8 +72,10 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     probe_out[o + 44u] = f32(d6.ok);
     probe_out[o + 58u] = f32(dpl.ok);
-    let el = effects_load(v.x, v.y, w.z, m.h_dot);
-    probe_out[o + 59u] = el.x;
-    probe_out[o + 60u] = el.y;
-    probe_out[o + 61u] = el.z;
+    let el = effects_load(s, m.h_dot);
+    probe_out[o + 59u] = el[0];
+    probe_out[o + 60u] = el[1];
+    probe_out[o + 61u] = el[2];
+    probe_out[o + 62u] = el[4];
+    probe_out[o + 63u] = el[5];
 }

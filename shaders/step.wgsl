@@ -159,10 +159,13 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     return out;
 }
 
-// effects/mod.rs Effects::load: the catalog's additive terms, as (X, Y, N)
-fn effects_load(u: f32, v: f32, r: f32, h_dot: f32) -> vec3<f32> {
+// effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N]
+fn effects_load(s: array<f32, 13>, h_dot: f32) -> array<f32, 6> {
     let e = &params[I].effects;
-    var out = vec3<f32>(0.0, 0.0, 0.0);
+    let u = s[6];
+    let v = s[7];
+    let r = s[11];
+    var out: array<f32, 6>;
     // effects/skin_friction.rs SkinFriction::load
     if (((*e).flags & EFFECT_SKIN_FRICTION) != 0u) {
         let au = abs(u);
@@ -173,13 +176,41 @@ fn effects_load(u: f32, v: f32, r: f32, h_dot: f32) -> vec3<f32> {
         } else {
             f = u * au * (0.074 * pow(re, -0.2) - (*e).skin_a / re);
         }
-        out.x -= (*e).skin_k * f;
+        out[0] -= (*e).skin_k * f;
+    }
+    // effects/wave_drag.rs WaveDrag::load
+    if (((*e).flags & EFFECT_WAVE) != 0u) {
+        let u2 = u * u;
+        if (u2 >= 1e-12) {
+            out[0] -= (*e).wave_k * u * abs(u) * exp(-(*e).wave_two_g_h / u2);
+        }
+    }
+    // effects/tether.rs Tether::load, with the first column of ᵇR_i (eq. 3.6)
+    if (((*e).flags & EFFECT_TETHER) != 0u) {
+        let sf = sin(s[3]);
+        let cf = cos(s[3]);
+        let st = sin(s[4]);
+        let ct = cos(s[4]);
+        let sp = sin(s[5]);
+        let cp = cos(s[5]);
+        let r00 = cp * ct;
+        let r10 = -sp * cf + cp * st * sf;
+        let r20 = sp * sf + cp * st * cf;
+        let xa = (*e).tether_attach;
+        let x_att = s[0] + r00 * xa;
+        let xd = r00 * u + r10 * (v + r * xa) + r20 * (s[8] - s[10] * xa);
+        let f = -(*e).tether_k * (x_att - (*e).tether_anchor) - (*e).tether_c * xd;
+        out[0] += r00 * f;
+        out[1] += r10 * f;
+        out[2] += r20 * f;
+        out[4] -= xa * r20 * f;
+        out[5] += xa * r10 * f;
     }
     // effects/sideslip.rs SideslipLift::load
     if (((*e).flags & EFFECT_SIDESLIP) != 0u) {
         let y = -(*e).side_k * sqrt(u * u + v * v) * v;
-        out.y += y;
-        out.z += (*e).side_x_cp * y;
+        out[1] += y;
+        out[5] += (*e).side_x_cp * y;
     }
     // effects/peduncle.rs PeduncleDrag::load
     if (((*e).flags & EFFECT_PEDUNCLE) != 0u) {
@@ -189,8 +220,8 @@ fn effects_load(u: f32, v: f32, r: f32, h_dot: f32) -> vec3<f32> {
             let w0 = v + x * r;
             let w = w0 + s * h_dot;
             let f = -(*e).ped_k * (abs(w) * w - abs(w0) * w0);
-            out.y += f;
-            out.z += x * f;
+            out[1] += f;
+            out[5] += x * f;
         }
     }
     return out;
@@ -356,11 +387,11 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
             total[k] += l[k];
         }
     }
-    if ((*p).effects.flags & (EFFECT_SKIN_FRICTION | EFFECT_SIDESLIP | EFFECT_PEDUNCLE)) != 0u {
-        let el = effects_load(v.x, v.y, w.z, motion.h_dot);
-        total[0] += el.x;
-        total[1] += el.y;
-        total[5] += el.z;
+    if ((*p).effects.flags & ~EFFECT_STALL) != 0u {
+        let el = effects_load(s, motion.h_dot);
+        for (var k = 0u; k < 6u; k++) {
+            total[k] += el[k];
+        }
     }
     let c = coriolis(v, w);
     let kc = kirchhoff(v, w);

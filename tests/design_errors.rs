@@ -351,7 +351,9 @@ fn with_every_effect() -> String {
         + "\n[effects.skin_friction]\nscale = 1.2\ntransition_re = 4e5\n\
            \n[effects.body_sideslip_lift]\ncy_beta = 0.4\nx_cp_m = 0.03\n\
            \n[effects.peduncle_drag]\ncd = 1.1\nheight_m = 0.02\n\
-           \n[effects.lift_stall]\nstall_deg = 18.0\ncd90 = 1.3\n"
+           \n[effects.lift_stall]\nstall_deg = 18.0\ncd90 = 1.3\n\
+           \n[effects.tether]\nstiffness_n_m = 0.5\ndamping_n_s_m = 0.1\nanchor_x_m = 0.3\nattach_x_m = 0.02\n\
+           \n[effects.wave_drag]\ncw = 0.2\ndepth_m = 0.05\n"
 }
 
 /// An effect's bad coefficient and an unknown effect are named.
@@ -382,7 +384,9 @@ fn effect_errors_name_the_key() {
             "skin_friction",
             "body_sideslip_lift",
             "peduncle_drag",
-            "lift_stall"
+            "lift_stall",
+            "tether",
+            "wave_drag"
         ]
     );
 }

@@ -123,3 +123,55 @@ fn stall_below_the_peak_angle_of_attack_costs_thrust() {
     assert!(u1 < 0.98 * u0, "{u0} {u1}");
     assert!((u2 - u0).abs() < 1e-4 * u0, "{u0} {u2}");
 }
+
+/// A tether to a dolly on the start line holds the swimmer back: it ends nearer the line, and
+/// nearer still with a stiffer cable.
+#[test]
+fn tether_holds_the_swimmer_near_the_dolly() {
+    let end_x = |d: &Design| {
+        let sw = d.swimmer();
+        let tr = simulate(
+            &sw,
+            &SimConfig {
+                duration_s: 30.0,
+                dt_s: 0.002,
+                frame_rate_hz: 30.0,
+                mode: Mode::Planar,
+                inputs: d.default_inputs(),
+                initial: rest_state(),
+            },
+        );
+        tr.states.last().unwrap()[idx::X]
+    };
+    let x0 = end_x(&base());
+    let mut d = base();
+    d.effects.tether = Some(caudal::design::TetherSpec {
+        stiffness_n_m: 0.002,
+        damping_n_s_m: 0.0,
+        anchor_x_m: 0.0,
+        attach_x_m: 0.0,
+    });
+    let x1 = end_x(&d);
+    d.effects.tether.as_mut().unwrap().stiffness_n_m = 0.01;
+    let x2 = end_x(&d);
+    eprintln!("tether: end x {x0:.3} -> {x1:.3} -> {x2:.3} m");
+    assert!(x1 < x0 && x2 < x1 && x2 > 0.0, "{x0} {x1} {x2}");
+}
+
+/// Wave drag slows a swimmer near the surface and fades with depth.
+#[test]
+fn wave_drag_slows_near_the_surface() {
+    let (u0, ..) = run(&base(), 40.0);
+    let at = |depth: f64| {
+        let mut d = base();
+        d.effects.wave_drag = Some(caudal::design::WaveDragSpec {
+            cw: 0.5,
+            depth_m: depth,
+        });
+        run(&d, 40.0).0
+    };
+    let (shallow, deep) = (at(0.0005), at(0.01));
+    eprintln!("wave drag: speed {u0:.4}, at 0.5 mm {shallow:.4}, at 10 mm {deep:.4} m/s");
+    assert!(shallow < deep && deep <= u0, "{u0} {shallow} {deep}");
+    assert!(shallow < 0.99 * u0, "{u0} {shallow}");
+}

@@ -672,7 +672,20 @@ fn shooting_fit_recovers_known_coefficients() {
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 3] = [
+    let cases: [(&str, Setup, f64, f64); 4] = [
+        (
+            "effects.tether.stiffness_n_m",
+            |d, v| {
+                d.effects.tether = Some(caudal::design::TetherSpec {
+                    stiffness_n_m: v,
+                    damping_n_s_m: 0.0,
+                    anchor_x_m: 0.25,
+                    attach_x_m: 0.0,
+                })
+            },
+            0.02,
+            0.01,
+        ),
         (
             "effects.skin_friction.scale",
             |d, v| {

@@ -75,6 +75,19 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
                     stall_deg: r.range(6.0, 25.0),
                     cd90: r.range(0.8, 2.0),
                 });
+                // The tether as a damper only: a spring holds the swimmer near its anchor,
+                // and a mean speed near zero has no relative error to compare (the
+                // function probe tests the spring).
+                d.effects.tether = Some(caudal::design::TetherSpec {
+                    stiffness_n_m: 0.0,
+                    damping_n_s_m: r.range(0.0, 0.05),
+                    anchor_x_m: r.range(-0.5, 0.5),
+                    attach_x_m: r.range(-0.05, 0.08),
+                });
+                d.effects.wave_drag = Some(caudal::design::WaveDragSpec {
+                    cw: r.range(0.05, 0.5),
+                    depth_m: r.range(0.01, 0.1),
+                });
             }
             d.validate(std::path::Path::new("random")).unwrap();
             Job::new(d.swimmer(), d.default_inputs(), rest_state())

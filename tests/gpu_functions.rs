@@ -148,6 +148,16 @@ fn set_effects(d: &mut Design, rng: &mut Rng) {
         stall_deg: rng.range(6.0, 25.0),
         cd90: rng.range(0.8, 2.0),
     });
+    d.effects.tether = Some(caudal::design::TetherSpec {
+        stiffness_n_m: rng.range(0.0, 2.0),
+        damping_n_s_m: rng.range(0.0, 1.0),
+        anchor_x_m: rng.range(-0.5, 0.5),
+        attach_x_m: rng.range(-0.05, 0.08),
+    });
+    d.effects.wave_drag = Some(caudal::design::WaveDragSpec {
+        cw: rng.range(0.05, 0.5),
+        depth_m: rng.range(0.01, 0.1),
+    });
 }
 
 /// The Rust twin of each probe slot, in `shaders/probe.wgsl`'s order.
@@ -175,8 +185,9 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[44] = 0.0;
     o[45..58].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
     o[58] = 0.0;
-    let e = sw.effects.load(v, w, &m);
-    o[59..62].copy_from_slice(&[e[0], e[1], e[5]]);
+    let rot = caudal::model::frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
+    let e = sw.effects.load(s[idx::X], v, w, &rot, &m);
+    o[59..64].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
     o
 }
 
@@ -302,12 +313,12 @@ fn every_device_function_matches_its_rust_twin() {
         ),
         ("derivative planar: phase rate", vec![dp(12)], 1e-6, 0.0),
         ("derivative planar: gimbal flag", vec![58], 0.0, 0.0),
-        ("effects_load: force [N]", vec![59, 60], 1e-4, 1e-9),
-        ("effects_load: moment [N m]", vec![61], 1e-4, 1e-10),
+        ("effects_load: force [N]", vec![59, 60, 61], 1e-4, 1e-9),
+        ("effects_load: moment [N m]", vec![62, 63], 1e-4, 1e-10),
     ];
     assert_eq!(
         functions.iter().map(|f| f.1.len()).sum::<usize>(),
-        62,
+        64,
         "every probe slot is compared"
     );
     let mut worst = vec![0.0f64; functions.len()];
@@ -333,9 +344,15 @@ fn every_device_function_matches_its_rust_twin() {
                 .motion(&j.inputs.tail, s0[idx::PHASE]);
             let mut m2 = m;
             m2.h_dot += 1e-4 * amp[2];
+            let rot = caudal::model::frames::body_from_inertial(
+                s0[idx::PHI],
+                s0[idx::THETA],
+                s0[idx::PSI],
+            );
+            let x = s0[idx::X];
             let (a, b) = (
-                j.swimmer.effects.load(v, w, &m),
-                j.swimmer.effects.load(v, w, &m2),
+                j.swimmer.effects.load(x, v, w, &rot, &m),
+                j.swimmer.effects.load(x, v, w, &rot, &m2),
             );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
         };

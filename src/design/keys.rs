@@ -266,6 +266,12 @@ fn pectoral() -> Vec<Key> {
         k!("effects.peduncle_drag.cd", "1", "cross-flow drag coefficient of the moving peduncle", [0.0, 5.0]; opt |d| d.effects.peduncle_drag => |e| e.cd),
         k!("effects.peduncle_drag.height_m", "m", "the peduncle's height, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.peduncle_drag => |e| e.height_m),
         k!("effects.lift_stall.stall_deg", "deg", "caudal fin stall angle", [5.0, 45.0]; opt |d| d.effects.lift_stall => |e| e.stall_deg),
+        k!("effects.tether.stiffness_n_m", "N/m", "tether stiffness", [0.0, 100.0]; opt |d| d.effects.tether => |e| e.stiffness_n_m),
+        k!("effects.tether.damping_n_s_m", "N·s/m", "tether damping", [0.0, 100.0]; opt |d| d.effects.tether => |e| e.damping_n_s_m),
+        k!("effects.tether.anchor_x_m", "m", "the dolly's line in the tank's x", [-100.0, 100.0]; opt |d| d.effects.tether => |e| e.anchor_x_m),
+        k!("effects.tether.attach_x_m", "m", "body-frame x of the tether's attachment, on the body", [-20.0, 20.0], dependent; opt |d| d.effects.tether => |e| e.attach_x_m),
+        k!("effects.wave_drag.cw", "1", "wave drag coefficient at the surface on the frontal area", [0.0, 2.0]; opt |d| d.effects.wave_drag => |e| e.cw),
+        k!("effects.wave_drag.depth_m", "m", "depth of the body's axis below the surface", [0.0, 100.0], open_low; opt |d| d.effects.wave_drag => |e| e.depth_m),
         k!("effects.lift_stall.cd90", "1", "flat-plate normal force coefficient past stall", [0.0, 3.0], open_low; opt |d| d.effects.lift_stall => |e| e.cd90),
     ]
 }

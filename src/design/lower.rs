@@ -179,7 +179,7 @@ impl Design {
 
     /// The catalog's additive effects, lowered (see `model::effects`).
     fn lower_effects(&self, hull: &crate::model::hull::Hull) -> crate::model::effects::Effects {
-        use crate::model::effects::{PeduncleDrag, SideslipLift, SkinFriction};
+        use crate::model::effects::{PeduncleDrag, SideslipLift, SkinFriction, Tether, WaveDrag};
         let rho = self.fluid.density_kg_m3;
         let e = &self.effects;
         crate::model::effects::Effects {
@@ -212,6 +212,16 @@ impl Design {
                     self.tail.plate_x_m,
                     self.caudal_fin.hc_x_m,
                 )
+            }),
+            tether: e.tether.as_ref().map(|t| Tether {
+                stiffness: t.stiffness_n_m,
+                damping: t.damping_n_s_m,
+                anchor_x_m: t.anchor_x_m,
+                attach_x_m: t.attach_x_m,
+            }),
+            wave_drag: e.wave_drag.as_ref().map(|w| WaveDrag {
+                k: 0.5 * rho * hull.frontal_area_m2() * w.cw,
+                two_g_h: 2.0 * self.fluid.gravity_m_s2 * w.depth_m,
             }),
         }
     }

@@ -443,6 +443,32 @@ fn default_cd90() -> f64 {
     1.2
 }
 
+/// `[effects.tether]` (see `model::effects::tether`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TetherSpec {
+    /// Stiffness k (N/m), [0, 100].
+    pub stiffness_n_m: f64,
+    /// Damping c (N·s/m, default 0), [0, 100].
+    #[serde(default)]
+    pub damping_n_s_m: f64,
+    /// The dolly's line in the tank's x (m), [−100, 100].
+    pub anchor_x_m: f64,
+    /// The attachment's body-frame x (m, default 0), on the body.
+    #[serde(default)]
+    pub attach_x_m: f64,
+}
+
+/// `[effects.wave_drag]` (see `model::effects::wave_drag`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaveDragSpec {
+    /// Wave drag coefficient at the surface on the frontal area, [0, 2].
+    pub cw: f64,
+    /// Depth of the body's axis below the surface (m), (0, 100].
+    pub depth_m: f64,
+}
+
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -459,6 +485,12 @@ pub struct EffectsSpec {
     /// The caudal fin's stall.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift_stall: Option<StallSpec>,
+    /// A cable to the camera dolly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether: Option<TetherSpec>,
+    /// Wave resistance near the surface.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wave_drag: Option<WaveDragSpec>,
 }
 
 impl EffectsSpec {
@@ -481,6 +513,12 @@ impl EffectsSpec {
         }
         if self.lift_stall.is_some() {
             v.push("lift_stall");
+        }
+        if self.tether.is_some() {
+            v.push("tether");
+        }
+        if self.wave_drag.is_some() {
+            v.push("wave_drag");
         }
         v
     }

@@ -275,6 +275,21 @@ impl Design {
             c.range("effects.lift_stall.stall_deg", s.stall_deg, 5.0, 45.0)?;
             c.open_low("effects.lift_stall.cd90", s.cd90, 0.0, 3.0)?;
         }
+        if let Some(t) = &e.tether {
+            c.range("effects.tether.stiffness_n_m", t.stiffness_n_m, 0.0, 100.0)?;
+            c.range("effects.tether.damping_n_s_m", t.damping_n_s_m, 0.0, 100.0)?;
+            c.range("effects.tether.anchor_x_m", t.anchor_x_m, -100.0, 100.0)?;
+            c.range(
+                "effects.tether.attach_x_m",
+                t.attach_x_m,
+                tail_end,
+                b.nose_x_m,
+            )?;
+        }
+        if let Some(w) = &e.wave_drag {
+            c.range("effects.wave_drag.cw", w.cw, 0.0, 2.0)?;
+            c.open_low("effects.wave_drag.depth_m", w.depth_m, 0.0, 100.0)?;
+        }
         if let Some(s) = &self.servo {
             c.open_low("servo.torque_limit_n_m", s.torque_limit_n_m, 0.0, 100.0)?;
             c.open_low("servo.rate_limit_rad_s", s.rate_limit_rad_s, 0.0, 100.0)?;

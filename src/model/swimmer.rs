@@ -172,7 +172,17 @@ impl Swimmer {
             }
         }
         if self.effects.any() {
-            let e = self.effects.load(v, w, &motion);
+            // Planar mode passes no rotation: yaw alone (φ = θ = 0).
+            let yaw;
+            let r = match mode {
+                Mode::Planar => {
+                    let (sp, cp) = s[idx::PSI].sin_cos();
+                    yaw = [[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]];
+                    &yaw
+                }
+                Mode::SixDof => rot,
+            };
+            let e = self.effects.load(s[idx::X], v, w, r, &motion);
             for k in 0..6 {
                 total[k] += e[k];
             }

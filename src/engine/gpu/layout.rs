@@ -185,7 +185,8 @@ gpu_struct! {
     /// The effect catalog's enabled terms (Rust: `model::effects::Effects` and the caudal
     /// fin's `Stall`); a term is on where its bit of `flags` is set.
     pub struct EffectsGpu {
-        /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] | [`EFFECT_STALL`].
+        /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
+        /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -209,6 +210,18 @@ gpu_struct! {
         pub stall_alpha: f32,
         /// Stall C_D,90.
         pub stall_cd90: f32,
+        /// Tether stiffness (N/m).
+        pub tether_k: f32,
+        /// Tether damping (N·s/m).
+        pub tether_c: f32,
+        /// Tether anchor line x (m).
+        pub tether_anchor: f32,
+        /// Tether attachment body x (m).
+        pub tether_attach: f32,
+        /// Wave drag ½ρA·C_w (kg/m).
+        pub wave_k: f32,
+        /// Wave drag 2gh (m²/s²).
+        pub wave_two_g_h: f32,
     }
 }
 
@@ -220,6 +233,10 @@ pub const EFFECT_SIDESLIP: u32 = 2;
 pub const EFFECT_PEDUNCLE: u32 = 4;
 /// Of `lift_stall`.
 pub const EFFECT_STALL: u32 = 8;
+/// Of `tether`.
+pub const EFFECT_TETHER: u32 = 16;
+/// Of `wave_drag`.
+pub const EFFECT_WAVE: u32 = 32;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -289,8 +306,8 @@ gpu_struct! {
         pub ref_steps_per_frame: u32,
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
-        /// Explicit padding to a multiple of 16 bytes (800).
-        pub _padding: [u32; 2],
+        /// Explicit padding to a multiple of 16 bytes (832).
+        pub _padding: [u32; 4],
     }
 }
 
@@ -472,7 +489,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 2],
+            _padding: [0; 4],
         }
     }
 }
@@ -498,6 +515,18 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.ped_k = p.k as f32;
         g.ped_x0 = p.x[0] as f32;
         g.ped_dx = (p.x[0] - p.x[1]) as f32;
+    }
+    if let Some(t) = &e.tether {
+        g.flags |= EFFECT_TETHER;
+        g.tether_k = t.stiffness as f32;
+        g.tether_c = t.damping as f32;
+        g.tether_anchor = t.anchor_x_m as f32;
+        g.tether_attach = t.attach_x_m as f32;
+    }
+    if let Some(w) = &e.wave_drag {
+        g.flags |= EFFECT_WAVE;
+        g.wave_k = w.k as f32;
+        g.wave_two_g_h = w.two_g_h as f32;
     }
     if let Some(s) = &sw.caudal_fin.stall {
         g.flags |= EFFECT_STALL;

@@ -4,8 +4,8 @@
 
 use super::layout::{
     DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, EFFECT_PEDUNCLE, EFFECT_SIDESLIP,
-    EFFECT_SKIN_FRICTION, EFFECT_STALL, TRANSMISSION_LINEAR, TRANSMISSION_RECORDED, WORKGROUP_SIZE,
-    wgsl_structs,
+    EFFECT_SKIN_FRICTION, EFFECT_STALL, EFFECT_TETHER, EFFECT_WAVE, TRANSMISSION_LINEAR,
+    TRANSMISSION_RECORDED, WORKGROUP_SIZE, wgsl_structs,
 };
 use crate::model::caudal_fin::STALL_SHARPNESS;
 use crate::model::drag::DRAG_STATIONS;
@@ -29,6 +29,8 @@ pub fn prelude() -> String {
          const EFFECT_SIDESLIP: u32 = {EFFECT_SIDESLIP}u;\n\
          const EFFECT_PEDUNCLE: u32 = {EFFECT_PEDUNCLE}u;\n\
          const EFFECT_STALL: u32 = {EFFECT_STALL}u;\n\
+         const EFFECT_TETHER: u32 = {EFFECT_TETHER}u;\n\
+         const EFFECT_WAVE: u32 = {EFFECT_WAVE}u;\n\
          const PEDUNCLE_STATIONS: u32 = {PEDUNCLE_STATIONS}u;\n\
          const STALL_SHARPNESS: f32 = {STALL_SHARPNESS:?};\n\n{}",
         wgsl_structs()

@@ -76,7 +76,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 15] = [
+pub const KNOWN: [Coefficient; 19] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -152,6 +152,26 @@ pub const KNOWN: [Coefficient; 15] = [
         name: "effects.lift_stall.cd90",
         lower: 0.01,
         upper: 3.0,
+    },
+    Coefficient {
+        name: "effects.tether.stiffness_n_m",
+        lower: 0.0,
+        upper: 100.0,
+    },
+    Coefficient {
+        name: "effects.tether.damping_n_s_m",
+        lower: 0.0,
+        upper: 100.0,
+    },
+    Coefficient {
+        name: "effects.tether.anchor_x_m",
+        lower: -100.0,
+        upper: 100.0,
+    },
+    Coefficient {
+        name: "effects.wave_drag.cw",
+        lower: 0.0,
+        upper: 2.0,
     },
 ];
 

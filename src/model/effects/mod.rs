@@ -8,6 +8,8 @@
 //! | `body_sideslip_lift` | [`sideslip`] | the body's side force in sideslip, at a centre of pressure (thesis 3.5.2) |
 //! | `peduncle_drag` | [`peduncle`] | resistive cross-flow drag of the peduncle's own lateral motion |
 //! | `lift_stall` | `caudal_fin.rs` ([`crate::model::caudal_fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
+//! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
+//! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
 //!
 //! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
 //! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
@@ -15,12 +17,17 @@
 pub mod peduncle;
 pub mod sideslip;
 pub mod skin_friction;
+pub mod tether;
+pub mod wave_drag;
 
 use crate::model::caudal_fin::FinMotion;
+use crate::model::frames::Mat3;
 
 pub use peduncle::PeduncleDrag;
 pub use sideslip::SideslipLift;
 pub use skin_friction::SkinFriction;
+pub use tether::Tether;
+pub use wave_drag::WaveDrag;
 
 /// The additive effects a swimmer has enabled (`lift_stall` lives in the caudal fin).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -31,6 +38,10 @@ pub struct Effects {
     pub body_sideslip_lift: Option<SideslipLift>,
     /// `peduncle_drag`.
     pub peduncle_drag: Option<PeduncleDrag>,
+    /// `tether`.
+    pub tether: Option<Tether>,
+    /// `wave_drag`.
+    pub wave_drag: Option<WaveDrag>,
 }
 
 impl Effects {
@@ -40,15 +51,26 @@ impl Effects {
         self.skin_friction.is_some()
             || self.body_sideslip_lift.is_some()
             || self.peduncle_drag.is_some()
+            || self.tether.is_some()
+            || self.wave_drag.is_some()
     }
 
-    /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at body velocities `v`, `w`
-    /// with the fin's motion `m`.
+    /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at inertial x `x`, body
+    /// velocities `v`, `w`, rotation `rot` (body from inertial) and the fin's motion `m`.
     #[inline]
-    pub fn load(&self, v: [f64; 3], w: [f64; 3], m: &FinMotion) -> [f64; 6] {
+    pub fn load(&self, x: f64, v: [f64; 3], w: [f64; 3], rot: &Mat3, m: &FinMotion) -> [f64; 6] {
         let mut out = [0.0; 6];
         if let Some(s) = &self.skin_friction {
             out[0] += s.load(v[0]);
+        }
+        if let Some(s) = &self.wave_drag {
+            out[0] += s.load(v[0]);
+        }
+        if let Some(t) = &self.tether {
+            let l = t.load(x, v, w, rot);
+            for k in 0..6 {
+                out[k] += l[k];
+            }
         }
         if let Some(s) = &self.body_sideslip_lift {
             let [y, n] = s.load(v[0], v[1]);
