@@ -72,7 +72,7 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     probe_out[o + 44u] = f32(d6.ok);
     probe_out[o + 58u] = f32(dpl.ok);
-    let el = effects_load(s, m.h_dot);
+    let el = effects_load(s, relative_velocity(s), m.h_dot);
     probe_out[o + 59u] = el[0];
     probe_out[o + 60u] = el[1];
     probe_out[o + 61u] = el[2];

@@ -159,11 +159,36 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     return out;
 }
 
-// effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N]
-fn effects_load(s: array<f32, 13>, h_dot: f32) -> array<f32, 6> {
+// effects/current.rs and swimmer.rs loads: the body's velocity relative to the water,
+// ν − ᵇR_i·V (ν itself without a current)
+fn relative_velocity(s: array<f32, 13>) -> vec3<f32> {
     let e = &params[I].effects;
-    let u = s[6];
-    let v = s[7];
+    let v = vec3<f32>(s[6], s[7], s[8]);
+    if (((*e).flags & EFFECT_CURRENT) == 0u) {
+        return v;
+    }
+    let sf = sin(s[3]);
+    let cf = cos(s[3]);
+    let st = sin(s[4]);
+    let ct = cos(s[4]);
+    let sp = sin(s[5]);
+    let cp = cos(s[5]);
+    let cx = (*e).current_x;
+    let cy = (*e).current_y;
+    let cb = vec3<f32>(
+        cp * ct * cx + sp * ct * cy,
+        (-sp * cf + cp * st * sf) * cx + (cp * cf + sp * st * sf) * cy,
+        (sp * sf + cp * st * cf) * cx + (-cp * sf + sp * st * cf) * cy,
+    );
+    return v - cb;
+}
+
+// effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N], at the
+// velocity relative to the water vr (the tether at the ground velocity in s)
+fn effects_load(s: array<f32, 13>, vr: vec3<f32>, h_dot: f32) -> array<f32, 6> {
+    let e = &params[I].effects;
+    let u = vr.x;
+    let v = vr.y;
     let r = s[11];
     var out: array<f32, 6>;
     // effects/skin_friction.rs SkinFriction::load
@@ -198,7 +223,7 @@ fn effects_load(s: array<f32, 13>, h_dot: f32) -> array<f32, 6> {
         let r20 = sp * sf + cp * st * cf;
         let xa = (*e).tether_attach;
         let x_att = s[0] + r00 * xa;
-        let xd = r00 * u + r10 * (v + r * xa) + r20 * (s[8] - s[10] * xa);
+        let xd = r00 * s[6] + r10 * (s[7] + r * xa) + r20 * (s[8] - s[10] * xa);
         let f = -(*e).tether_k * (x_att - (*e).tether_anchor) - (*e).tether_c * xd;
         out[0] += r00 * f;
         out[1] += r10 * f;
@@ -344,16 +369,6 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     var out: Deriv;
     let v = vec3<f32>(s[6], s[7], s[8]);
     let w = vec3<f32>(s[9], s[10], s[11]);
-    let motion = fin_motion(s[12]);
-    let fin = caudal_load(v.x, v.y, w.z, motion);
-    out.fin = fin;
-    out.h_dot = motion.h_dot;
-    out.d[12] = TWO_PI * (*p).inputs.freq_hz;
-    var total: array<f32, 6>;
-    let dp = drag_planar(v.x, v.y, w.z);
-    total[0] = dp.x;
-    total[1] = dp.y;
-    total[5] = dp.z;
     // body_from_inertial (frames.rs), needed by hydrostatics and the kinematics in 6-DOF
     let sf = sin(s[3]);
     let cf = cos(s[3]);
@@ -361,8 +376,20 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     let ct = cos(s[4]);
     let sp = sin(s[5]);
     let cp = cos(s[5]);
+    // The fluid's loads see the velocity relative to the water (effects/current.rs)
+    let vr = relative_velocity(s);
+    let motion = fin_motion(s[12]);
+    let fin = caudal_load(vr.x, vr.y, w.z, motion);
+    out.fin = fin;
+    out.h_dot = motion.h_dot;
+    out.d[12] = TWO_PI * (*p).inputs.freq_hz;
+    var total: array<f32, 6>;
+    let dp = drag_planar(vr.x, vr.y, w.z);
+    total[0] = dp.x;
+    total[1] = dp.y;
+    total[5] = dp.z;
     if (!planar) {
-        let dv = drag_vertical(v.z, w.y);
+        let dv = drag_vertical(vr.z, w.y);
         total[2] = dv.x;
         total[4] = dv.y;
         // hydrostatics.rs: gravity's direction in Σb is the third column of ᵇR_i
@@ -382,19 +409,26 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     total[1] += fin.fy;
     total[5] += fin.n;
     if ((*p).has_pectoral != 0u) {
-        let l = pectoral_load(v, w);
+        let l = pectoral_load(vr, w);
         for (var k = 0u; k < 6u; k++) {
             total[k] += l[k];
         }
     }
-    if ((*p).effects.flags & ~EFFECT_STALL) != 0u {
-        let el = effects_load(s, motion.h_dot);
+    if ((*p).effects.flags & ~(EFFECT_STALL | EFFECT_CURRENT)) != 0u {
+        let el = effects_load(s, vr, motion.h_dot);
         for (var k = 0u; k < 6u; k++) {
             total[k] += el[k];
         }
     }
+    if (((*p).effects.flags & EFFECT_CURRENT) != 0u) {
+        // −M_A·(ω × ᵇR_i·V, 0)
+        let t = cross3(w, v - vr);
+        for (var j = 0u; j < 6u; j++) {
+            total[j] -= (*p).m_a[j * 6u] * t.x + (*p).m_a[j * 6u + 1u] * t.y + (*p).m_a[j * 6u + 2u] * t.z;
+        }
+    }
     let c = coriolis(v, w);
-    let kc = kirchhoff(v, w);
+    let kc = kirchhoff(vr, w);
     for (var j = 0u; j < 6u; j++) {
         total[j] += kc[j] - c[j];
     }

@@ -175,3 +175,66 @@ fn wave_drag_slows_near_the_surface() {
     assert!(shallow < deep && deep <= u0, "{u0} {shallow} {deep}");
     assert!(shallow < 0.99 * u0, "{u0} {shallow}");
 }
+
+/// Galilean invariance: in a uniform current, a swimmer that starts at rest relative to the
+/// water follows exactly the still-water trajectory carried along by V·t, in 6-DOF (heading,
+/// body velocities relative to the water, pitch and roll too), while its ground velocity is
+/// the relative one plus the current.
+#[test]
+fn a_current_carries_the_still_water_motion_along() {
+    use caudal::model::frames::{body_from_inertial, mul};
+    let (vx, vy) = (0.03, -0.02);
+    let mut d = base();
+    d.tail.bias_deg = 5.0; // a turn, so the body-frame current turns
+    let still = d.clone();
+    d.effects.ambient_current = Some(caudal::design::CurrentSpec {
+        x_m_s: vx,
+        y_m_s: vy,
+    });
+    for mode in [Mode::Planar, Mode::SixDof] {
+        let run = |d: &Design, carried: bool| {
+            let sw = d.swimmer();
+            let mut init = rest_state();
+            init[idx::PSI] = 0.4;
+            if carried {
+                let cb = mul(&body_from_inertial(0.0, 0.0, 0.4), [vx, vy, 0.0]);
+                init[idx::U] = cb[0];
+                init[idx::V] = cb[1];
+            }
+            simulate(
+                &sw,
+                &SimConfig {
+                    duration_s: 12.0,
+                    dt_s: 0.002,
+                    frame_rate_hz: 30.0,
+                    mode,
+                    inputs: d.default_inputs(),
+                    initial: init,
+                },
+            )
+            .states
+        };
+        let a = run(&still, false);
+        let b = run(&d, true);
+        let mut worst: f64 = 0.0;
+        for (k, (sa, sb)) in a.iter().zip(&b).enumerate() {
+            let t = k as f64 / 30.0;
+            worst = worst
+                .max((sb[idx::X] - sa[idx::X] - vx * t).abs())
+                .max((sb[idx::Y] - sa[idx::Y] - vy * t).abs())
+                .max((sb[idx::PSI] - sa[idx::PSI]).abs())
+                .max((sb[idx::THETA] - sa[idx::THETA]).abs());
+            let cb = mul(
+                &body_from_inertial(sb[idx::PHI], sb[idx::THETA], sb[idx::PSI]),
+                [vx, vy, 0.0],
+            );
+            for (i, c) in [(idx::U, cb[0]), (idx::V, cb[1]), (idx::W, cb[2])] {
+                worst = worst.max((sb[i] - c - sa[i]).abs());
+            }
+        }
+        eprintln!("{mode:?}: worst departure from the carried still-water motion {worst:.2e}");
+        assert!(worst < 1e-9, "{mode:?}: {worst}");
+        let turned = (a.last().unwrap()[idx::PSI] - 0.4).abs();
+        assert!(turned > 0.1, "it turned by {turned}");
+    }
+}

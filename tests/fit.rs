@@ -672,7 +672,18 @@ fn shooting_fit_recovers_known_coefficients() {
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 4] = [
+    let cases: [(&str, Setup, f64, f64); 5] = [
+        (
+            "effects.ambient_current.y_m_s",
+            |d, v| {
+                d.effects.ambient_current = Some(caudal::design::CurrentSpec {
+                    x_m_s: 0.0,
+                    y_m_s: v,
+                })
+            },
+            0.02,
+            0.01,
+        ),
         (
             "effects.tether.stiffness_n_m",
             |d, v| {

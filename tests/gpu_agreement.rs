@@ -88,6 +88,13 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
                     cw: r.range(0.05, 0.5),
                     depth_m: r.range(0.01, 0.1),
                 });
+                // A current of up to a tenth of the swimmers' speed: the thrust power is
+                // F_x times the ground speed, so against a strong current the efficiency
+                // approaches zero and has no relative error to compare.
+                d.effects.ambient_current = Some(caudal::design::CurrentSpec {
+                    x_m_s: r.range(-0.01, 0.01),
+                    y_m_s: r.range(-0.01, 0.01),
+                });
             }
             d.validate(std::path::Path::new("random")).unwrap();
             Job::new(d.swimmer(), d.default_inputs(), rest_state())

@@ -158,6 +158,25 @@ fn set_effects(d: &mut Design, rng: &mut Rng) {
         cw: rng.range(0.05, 0.5),
         depth_m: rng.range(0.01, 0.1),
     });
+    d.effects.ambient_current = Some(caudal::design::CurrentSpec {
+        x_m_s: rng.range(-0.05, 0.05),
+        y_m_s: rng.range(-0.05, 0.05),
+    });
+}
+
+/// The velocity relative to the water (`swimmer.rs` loads, `relative_velocity` in WGSL).
+fn relative(
+    sw: &caudal::model::swimmer::Swimmer,
+    v: [f64; 3],
+    rot: &caudal::model::frames::Mat3,
+) -> [f64; 3] {
+    match sw.effects.ambient_current {
+        Some(c) => {
+            let cb = c.in_body(rot);
+            [v[0] - cb[0], v[1] - cb[1], v[2] - cb[2]]
+        }
+        None => v,
+    }
 }
 
 /// The Rust twin of each probe slot, in `shaders/probe.wgsl`'s order.
@@ -186,7 +205,8 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[45..58].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
     o[58] = 0.0;
     let rot = caudal::model::frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
-    let e = sw.effects.load(s[idx::X], v, w, &rot, &m);
+    let vr = relative(sw, v, &rot);
+    let e = sw.effects.load(s[idx::X], vr, v, w, &rot, &m);
     o[59..64].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
     o
 }
@@ -351,8 +371,12 @@ fn every_device_function_matches_its_rust_twin() {
             );
             let x = s0[idx::X];
             let (a, b) = (
-                j.swimmer.effects.load(x, v, w, &rot, &m),
-                j.swimmer.effects.load(x, v, w, &rot, &m2),
+                j.swimmer
+                    .effects
+                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m),
+                j.swimmer
+                    .effects
+                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m2),
             );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
         };

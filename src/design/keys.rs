@@ -272,6 +272,8 @@ fn pectoral() -> Vec<Key> {
         k!("effects.tether.attach_x_m", "m", "body-frame x of the tether's attachment, on the body", [-20.0, 20.0], dependent; opt |d| d.effects.tether => |e| e.attach_x_m),
         k!("effects.wave_drag.cw", "1", "wave drag coefficient at the surface on the frontal area", [0.0, 2.0]; opt |d| d.effects.wave_drag => |e| e.cw),
         k!("effects.wave_drag.depth_m", "m", "depth of the body's axis below the surface", [0.0, 100.0], open_low; opt |d| d.effects.wave_drag => |e| e.depth_m),
+        k!("effects.ambient_current.x_m_s", "m/s", "uniform current along the tank's x", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.x_m_s),
+        k!("effects.ambient_current.y_m_s", "m/s", "uniform current along the tank's y", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.y_m_s),
         k!("effects.lift_stall.cd90", "1", "flat-plate normal force coefficient past stall", [0.0, 3.0], open_low; opt |d| d.effects.lift_stall => |e| e.cd90),
     ]
 }

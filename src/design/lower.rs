@@ -219,6 +219,12 @@ impl Design {
                 anchor_x_m: t.anchor_x_m,
                 attach_x_m: t.attach_x_m,
             }),
+            ambient_current: e
+                .ambient_current
+                .as_ref()
+                .map(|a| crate::model::effects::Current {
+                    v: [a.x_m_s, a.y_m_s, 0.0],
+                }),
             wave_drag: e.wave_drag.as_ref().map(|w| WaveDrag {
                 k: 0.5 * rho * hull.frontal_area_m2() * w.cw,
                 two_g_h: 2.0 * self.fluid.gravity_m_s2 * w.depth_m,

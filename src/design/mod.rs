@@ -469,6 +469,18 @@ pub struct WaveDragSpec {
     pub depth_m: f64,
 }
 
+/// `[effects.ambient_current]` (see `model::effects::current`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentSpec {
+    /// The current along the tank's x (m/s), [−2, 2].
+    #[serde(default)]
+    pub x_m_s: f64,
+    /// Along the tank's y (m/s), [−2, 2].
+    #[serde(default)]
+    pub y_m_s: f64,
+}
+
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -491,6 +503,9 @@ pub struct EffectsSpec {
     /// Wave resistance near the surface.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wave_drag: Option<WaveDragSpec>,
+    /// A uniform current in the tank.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ambient_current: Option<CurrentSpec>,
 }
 
 impl EffectsSpec {
@@ -519,6 +534,9 @@ impl EffectsSpec {
         }
         if self.wave_drag.is_some() {
             v.push("wave_drag");
+        }
+        if self.ambient_current.is_some() {
+            v.push("ambient_current");
         }
         v
     }

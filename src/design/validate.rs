@@ -290,6 +290,10 @@ impl Design {
             c.range("effects.wave_drag.cw", w.cw, 0.0, 2.0)?;
             c.open_low("effects.wave_drag.depth_m", w.depth_m, 0.0, 100.0)?;
         }
+        if let Some(a) = &e.ambient_current {
+            c.range("effects.ambient_current.x_m_s", a.x_m_s, -2.0, 2.0)?;
+            c.range("effects.ambient_current.y_m_s", a.y_m_s, -2.0, 2.0)?;
+        }
         if let Some(s) = &self.servo {
             c.open_low("servo.torque_limit_n_m", s.torque_limit_n_m, 0.0, 100.0)?;
             c.open_low("servo.rate_limit_rad_s", s.rate_limit_rad_s, 0.0, 100.0)?;

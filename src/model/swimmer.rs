@@ -147,8 +147,24 @@ impl Swimmer {
     /// Every load term at state `s`, summed (eq. 3.56-3.61 with 3.14-3.15 and 3.33-3.34).
     #[inline]
     pub fn loads(&self, s: &State, inp: &Inputs, mode: Mode, rot: &frames::Mat3) -> Loads {
-        let v = [s[idx::U], s[idx::V], s[idx::W]];
+        let vg = [s[idx::U], s[idx::V], s[idx::W]];
         let w = [s[idx::P], s[idx::Q], s[idx::R]];
+        // Planar mode passes no rotation: the effects that need one get yaw alone (φ = θ = 0).
+        let yaw;
+        let rot = match mode {
+            Mode::Planar if self.effects.any() => {
+                let (sp, cp) = s[idx::PSI].sin_cos();
+                yaw = [[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]];
+                &yaw
+            }
+            _ => rot,
+        };
+        // The fluid's loads see the velocity relative to the water (ambient_current).
+        let current = self.effects.ambient_current.map(|c| c.in_body(rot));
+        let v = match current {
+            Some(cb) => [vg[0] - cb[0], vg[1] - cb[1], vg[2] - cb[2]],
+            None => vg,
+        };
         let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
         let fin = self.caudal_fin.load(v[0], v[1], w[2], &motion);
         let mut total = match mode {
@@ -172,32 +188,31 @@ impl Swimmer {
             }
         }
         if self.effects.any() {
-            // Planar mode passes no rotation: yaw alone (φ = θ = 0).
-            let yaw;
-            let r = match mode {
-                Mode::Planar => {
-                    let (sp, cp) = s[idx::PSI].sin_cos();
-                    yaw = [[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]];
-                    &yaw
-                }
-                Mode::SixDof => rot,
-            };
-            let e = self.effects.load(s[idx::X], v, w, r, &motion);
+            let e = self.effects.load(s[idx::X], v, vg, w, rot, &motion);
             for k in 0..6 {
                 total[k] += e[k];
             }
         }
+        if let Some(cb) = current {
+            // −M_A·(ω × ᵇR_i·V, 0): the added mass follows the relative acceleration.
+            let t = crate::model::effects::Current::turning(w, cb);
+            let ma = &self.added_mass.m;
+            for (j, tot) in total.iter_mut().enumerate() {
+                *tot -= ma[j][0] * t[0] + ma[j][1] * t[1] + ma[j][2] * t[2];
+            }
+        }
         match mode {
             Mode::Planar => {
-                // The same terms' free rows, without the products of held (zero) velocities.
-                let c = self.mass.coriolis_planar(v[0], v[1], w[2]);
+                // The same terms' free rows, without the products of held (zero) velocities;
+                // the rigid body's at the ground velocity, the fluid's at the relative one.
+                let c = self.mass.coriolis_planar(vg[0], vg[1], w[2]);
                 let k = self.added_mass.kirchhoff_planar(v[0], v[1], w[2]);
                 for (i, &row) in PLANAR.iter().enumerate() {
                     total[row] += k[i] - c[i];
                 }
             }
             Mode::SixDof => {
-                let c = self.mass.coriolis(v, w);
+                let c = self.mass.coriolis(vg, w);
                 let k = self.added_mass.kirchhoff(v, w);
                 for j in 0..6 {
                     total[j] += k[j] - c[j];

@@ -186,7 +186,7 @@ gpu_struct! {
     /// fin's `Stall`); a term is on where its bit of `flags` is set.
     pub struct EffectsGpu {
         /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
-        /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`].
+        /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -222,6 +222,10 @@ gpu_struct! {
         pub wave_k: f32,
         /// Wave drag 2gh (m²/s²).
         pub wave_two_g_h: f32,
+        /// Current along the tank's x (m/s).
+        pub current_x: f32,
+        /// Along its y (m/s).
+        pub current_y: f32,
     }
 }
 
@@ -237,6 +241,8 @@ pub const EFFECT_STALL: u32 = 8;
 pub const EFFECT_TETHER: u32 = 16;
 /// Of `wave_drag`.
 pub const EFFECT_WAVE: u32 = 32;
+/// Of `ambient_current`.
+pub const EFFECT_CURRENT: u32 = 64;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -307,7 +313,7 @@ gpu_struct! {
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
         /// Explicit padding to a multiple of 16 bytes (832).
-        pub _padding: [u32; 4],
+        pub _padding: [u32; 2],
     }
 }
 
@@ -489,7 +495,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 4],
+            _padding: [0; 2],
         }
     }
 }
@@ -527,6 +533,11 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.flags |= EFFECT_WAVE;
         g.wave_k = w.k as f32;
         g.wave_two_g_h = w.two_g_h as f32;
+    }
+    if let Some(c) = &e.ambient_current {
+        g.flags |= EFFECT_CURRENT;
+        g.current_x = c.v[0] as f32;
+        g.current_y = c.v[1] as f32;
     }
     if let Some(s) = &sw.caudal_fin.stall {
         g.flags |= EFFECT_STALL;

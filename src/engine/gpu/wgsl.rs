@@ -3,7 +3,7 @@
 //! `shaders/step.wgsl`, which declares neither.
 
 use super::layout::{
-    DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, EFFECT_PEDUNCLE, EFFECT_SIDESLIP,
+    DIVERGED_GIMBAL_LOCK, DIVERGED_NON_FINITE, EFFECT_CURRENT, EFFECT_PEDUNCLE, EFFECT_SIDESLIP,
     EFFECT_SKIN_FRICTION, EFFECT_STALL, EFFECT_TETHER, EFFECT_WAVE, TRANSMISSION_LINEAR,
     TRANSMISSION_RECORDED, WORKGROUP_SIZE, wgsl_structs,
 };
@@ -31,6 +31,7 @@ pub fn prelude() -> String {
          const EFFECT_STALL: u32 = {EFFECT_STALL}u;\n\
          const EFFECT_TETHER: u32 = {EFFECT_TETHER}u;\n\
          const EFFECT_WAVE: u32 = {EFFECT_WAVE}u;\n\
+         const EFFECT_CURRENT: u32 = {EFFECT_CURRENT}u;\n\
          const PEDUNCLE_STATIONS: u32 = {PEDUNCLE_STATIONS}u;\n\
          const STALL_SHARPNESS: f32 = {STALL_SHARPNESS:?};\n\n{}",
         wgsl_structs()

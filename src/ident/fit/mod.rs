@@ -76,7 +76,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 19] = [
+pub const KNOWN: [Coefficient; 21] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -171,6 +171,16 @@ pub const KNOWN: [Coefficient; 19] = [
     Coefficient {
         name: "effects.wave_drag.cw",
         lower: 0.0,
+        upper: 2.0,
+    },
+    Coefficient {
+        name: "effects.ambient_current.x_m_s",
+        lower: -2.0,
+        upper: 2.0,
+    },
+    Coefficient {
+        name: "effects.ambient_current.y_m_s",
+        lower: -2.0,
         upper: 2.0,
     },
 ];

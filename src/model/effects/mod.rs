@@ -10,10 +10,12 @@
 //! | `lift_stall` | `caudal_fin.rs` ([`crate::model::caudal_fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
 //! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
 //! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
+//! | `ambient_current` | [`current`] | a uniform current in the tank: the fluid's loads at the velocity relative to the water |
 //!
 //! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
 //! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
 
+pub mod current;
 pub mod peduncle;
 pub mod sideslip;
 pub mod skin_friction;
@@ -23,6 +25,7 @@ pub mod wave_drag;
 use crate::model::caudal_fin::FinMotion;
 use crate::model::frames::Mat3;
 
+pub use current::Current;
 pub use peduncle::PeduncleDrag;
 pub use sideslip::SideslipLift;
 pub use skin_friction::SkinFriction;
@@ -42,6 +45,8 @@ pub struct Effects {
     pub tether: Option<Tether>,
     /// `wave_drag`.
     pub wave_drag: Option<WaveDrag>,
+    /// `ambient_current`.
+    pub ambient_current: Option<Current>,
 }
 
 impl Effects {
@@ -53,12 +58,22 @@ impl Effects {
             || self.peduncle_drag.is_some()
             || self.tether.is_some()
             || self.wave_drag.is_some()
+            || self.ambient_current.is_some()
     }
 
     /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at inertial x `x`, body
-    /// velocities `v`, `w`, rotation `rot` (body from inertial) and the fin's motion `m`.
+    /// velocity relative to the water `v` (the ground velocity `vg` for the tether), angular
+    /// velocity `w`, rotation `rot` (body from inertial) and the fin's motion `m`.
     #[inline]
-    pub fn load(&self, x: f64, v: [f64; 3], w: [f64; 3], rot: &Mat3, m: &FinMotion) -> [f64; 6] {
+    pub fn load(
+        &self,
+        x: f64,
+        v: [f64; 3],
+        vg: [f64; 3],
+        w: [f64; 3],
+        rot: &Mat3,
+        m: &FinMotion,
+    ) -> [f64; 6] {
         let mut out = [0.0; 6];
         if let Some(s) = &self.skin_friction {
             out[0] += s.load(v[0]);
@@ -67,7 +82,7 @@ impl Effects {
             out[0] += s.load(v[0]);
         }
         if let Some(t) = &self.tether {
-            let l = t.load(x, v, w, rot);
+            let l = t.load(x, vg, w, rot);
             for k in 0..6 {
                 out[k] += l[k];
             }
