@@ -15,8 +15,9 @@
 //   [31, 44) derivative, 6-DOF; [44] its gimbal flag   swimmer.rs Swimmer::derivative
 //   [45, 58) derivative, planar; [58] its flag
 //   [59, 64) effects_load: X, Y, Z, M, N               effects/mod.rs Effects::load rows 0, 1, 2, 4, 5
+//   [64]     heave_acceleration                          caudal_fin.rs Transmission::heave_acceleration
 
-const PROBE_OUT: u32 = 64u;
+const PROBE_OUT: u32 = 72u;
 
 @group(0) @binding(9) var<storage, read> probe_in: array<GpuState>;
 @group(0) @binding(10) var<storage, read_write> probe_out: array<f32>;
@@ -72,10 +73,11 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     probe_out[o + 44u] = f32(d6.ok);
     probe_out[o + 58u] = f32(dpl.ok);
-    let el = effects_load(s, relative_velocity(s), m.h_dot);
+    let el = effects_load(s, relative_velocity(s), m);
     probe_out[o + 59u] = el[0];
     probe_out[o + 60u] = el[1];
     probe_out[o + 61u] = el[2];
     probe_out[o + 62u] = el[4];
     probe_out[o + 63u] = el[5];
+    probe_out[o + 64u] = heave_acceleration(s[12]);
 }

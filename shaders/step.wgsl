@@ -88,6 +88,40 @@ fn recorded(t: f32, k: u32) -> vec2<f32> {
     return vec2<f32>(value, d / period);
 }
 
+// caudal_fin.rs catmull_rom_second: the spline's second derivative
+fn recorded_second(t: f32, k: u32) -> f32 {
+    let p = &params[I];
+    let n = (*p).fin_len;
+    let period = (*p).fin_period;
+    if (n < 2u) {
+        return 0.0;
+    }
+    let x = clamp(t / period, 0.0, f32(n - 1u));
+    let i = min(u32(floor(x)), n - 2u);
+    let f = x - f32(i);
+    let i0 = select(i - 1u, 0u, i == 0u);
+    let i3 = min(i + 2u, n - 1u);
+    let base = (*p).fin_offset;
+    let p0 = fin_samples[(base + i0) * 2u + k];
+    let p1 = fin_samples[(base + i) * 2u + k];
+    let p2 = fin_samples[(base + i + 1u) * 2u + k];
+    let p3 = fin_samples[(base + i3) * 2u + k];
+    let m1 = 0.5 * (p2 - p0);
+    let m2 = 0.5 * (p3 - p1);
+    let d2 = (12.0 * f - 6.0) * p1 + (6.0 * f - 4.0) * m1 + (-12.0 * f + 6.0) * p2 + (6.0 * f - 2.0) * m2;
+    return d2 / (period * period);
+}
+
+// caudal_fin.rs Transmission::heave_acceleration (linear and recorded)
+fn heave_acceleration(phase: f32) -> f32 {
+    let p = &params[I];
+    if ((*p).transmission_kind == TRANSMISSION_RECORDED) {
+        return recorded_second(phase, 1u);
+    }
+    let omega = TWO_PI * (*p).inputs.freq_hz;
+    return (*p).transmission.tail_length_m * (*p).inputs.amp_rad * omega * omega * sin(phase);
+}
+
 // caudal_fin.rs Transmission::motion (linear and recorded)
 fn fin_motion(phase: f32) -> Motion {
     let p = &params[I];
@@ -185,8 +219,9 @@ fn relative_velocity(s: array<f32, 13>) -> vec3<f32> {
 
 // effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N], at the
 // velocity relative to the water vr (the tether at the ground velocity in s)
-fn effects_load(s: array<f32, 13>, vr: vec3<f32>, h_dot: f32) -> array<f32, 6> {
+fn effects_load(s: array<f32, 13>, vr: vec3<f32>, m: Motion) -> array<f32, 6> {
     let e = &params[I].effects;
+    let h_dot = m.h_dot;
     let u = vr.x;
     let v = vr.y;
     let r = s[11];
@@ -208,6 +243,26 @@ fn effects_load(s: array<f32, 13>, vr: vec3<f32>, h_dot: f32) -> array<f32, 6> {
         let u2 = u * u;
         if (u2 >= 1e-12) {
             out[0] -= (*e).wave_k * u * abs(u) * exp(-(*e).wave_two_g_h / u2);
+        }
+    }
+    // effects/tail.rs TailInertia::load and ReactiveThrust::load
+    if (((*e).flags & (EFFECT_TAIL_INERTIA | EFFECT_REACTIVE)) != 0u) {
+        let hdd = heave_acceleration(s[12]);
+        let xp = params[I].caudal.pivot_x_m;
+        let xt = params[I].caudal.x_m;
+        let lt = xp - xt;
+        if (((*e).flags & EFFECT_TAIL_INERTIA) != 0u) {
+            let mt = (*e).tail_mass;
+            out[1] -= 0.5 * mt * hdd;
+            out[5] -= mt * hdd * (0.5 * xp - lt / 3.0);
+        }
+        if (((*e).flags & EFFECT_REACTIVE) != 0u) {
+            let ma = (*e).reactive_ma;
+            let w = h_dot - u * m.h / lt;
+            out[0] += ma * (w * h_dot - 0.5 * w * w);
+            let y = -ma * (hdd - u * h_dot / lt);
+            out[1] += y;
+            out[5] += xt * y;
         }
     }
     // effects/tether.rs Tether::load, with the first column of ᵇR_i (eq. 3.6)
@@ -415,7 +470,7 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
         }
     }
     if ((*p).effects.flags & ~(EFFECT_STALL | EFFECT_CURRENT)) != 0u {
-        let el = effects_load(s, vr, motion.h_dot);
+        let el = effects_load(s, vr, motion);
         for (var k = 0u; k < 6u; k++) {
             total[k] += el[k];
         }

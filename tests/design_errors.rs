@@ -354,7 +354,9 @@ fn with_every_effect() -> String {
            \n[effects.lift_stall]\nstall_deg = 18.0\ncd90 = 1.3\n\
            \n[effects.tether]\nstiffness_n_m = 0.5\ndamping_n_s_m = 0.1\nanchor_x_m = 0.3\nattach_x_m = 0.02\n\
            \n[effects.wave_drag]\ncw = 0.2\ndepth_m = 0.05\n\
-           \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n"
+           \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n\
+           \n[effects.tail_inertia]\nmass_kg = 0.02\n\
+           \n[effects.body_reactive_thrust]\nheight_m = 0.015\nscale = 1.1\n"
 }
 
 /// An effect's bad coefficient and an unknown effect are named.
@@ -388,7 +390,9 @@ fn effect_errors_name_the_key() {
             "lift_stall",
             "tether",
             "wave_drag",
-            "ambient_current"
+            "ambient_current",
+            "tail_inertia",
+            "body_reactive_thrust"
         ]
     );
 }

@@ -238,3 +238,32 @@ fn a_current_carries_the_still_water_motion_along() {
         assert!(turned > 0.1, "it turned by {turned}");
     }
 }
+
+/// The tail's recoil shakes the body: with the tail's mass in, the yaw oscillation grows.
+#[test]
+fn tail_inertia_adds_recoil() {
+    let (_, _, r0, _) = run(&base(), 30.0);
+    let mut d = base();
+    d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec { mass_kg: 0.05 });
+    let (_, _, r1, _) = run(&d, 30.0);
+    eprintln!("tail inertia: RMS yaw rate {r0:.4} -> {r1:.4} rad/s");
+    assert!(r1 > r0, "{r0} {r1}");
+}
+
+/// Lighthill's reactive thrust of a beating peduncle is positive here (its tip's lateral
+/// speed ḣ exceeds u·h/L_t): the swimmer goes faster, the more so the deeper the peduncle.
+#[test]
+fn reactive_thrust_speeds_the_swimmer_up() {
+    let (u0, ..) = run(&base(), 40.0);
+    let at = |h: f64| {
+        let mut d = base();
+        d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
+            height_m: h,
+            scale: 1.0,
+        });
+        run(&d, 40.0).0
+    };
+    let (u1, u2) = (at(0.01), at(0.02));
+    eprintln!("reactive thrust: speed {u0:.4} -> {u1:.4} (10 mm) -> {u2:.4} m/s (20 mm)");
+    assert!(u1 > u0 && u2 > u1, "{u0} {u1} {u2}");
+}

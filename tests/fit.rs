@@ -668,11 +668,20 @@ fn shooting_fit_recovers_known_coefficients() {
 /// drives the fin by its recorded, noisy angle, and near the stall angle that noise
 /// (1° before smoothing) changes the lift most; its angle is not identifiable from replays
 /// driven by recorded fin angles. Identifying it needs the commands as the drive.
+///
+/// Nor `body_reactive_thrust`: its scale comes back at 0.21 against 1.0, because its thrust is
+/// quadratic in the recorded heave rate, whose noise inflates it in every replay.
 #[test]
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 5] = [
+    let cases: [(&str, Setup, f64, f64); 6] = [
+        (
+            "effects.tail_inertia.mass_kg",
+            |d, v| d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec { mass_kg: v }),
+            0.03,
+            0.015,
+        ),
         (
             "effects.ambient_current.y_m_s",
             |d, v| {

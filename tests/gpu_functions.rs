@@ -162,6 +162,13 @@ fn set_effects(d: &mut Design, rng: &mut Rng) {
         x_m_s: rng.range(-0.05, 0.05),
         y_m_s: rng.range(-0.05, 0.05),
     });
+    d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
+        mass_kg: rng.range(0.005, 0.05),
+    });
+    d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
+        height_m: rng.range(0.005, 0.03),
+        scale: rng.range(0.5, 2.0),
+    });
 }
 
 /// The velocity relative to the water (`swimmer.rs` loads, `relative_velocity` in WGSL).
@@ -206,8 +213,12 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[58] = 0.0;
     let rot = caudal::model::frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
     let vr = relative(sw, v, &rot);
-    let e = sw.effects.load(s[idx::X], vr, v, w, &rot, &m);
+    let hdd = sw
+        .transmission
+        .heave_acceleration(&j.inputs.tail, s[idx::PHASE]);
+    let e = sw.effects.load(s[idx::X], vr, v, w, &rot, &m, hdd);
     o[59..64].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
+    o[64] = hdd;
     o
 }
 
@@ -231,6 +242,28 @@ fn motion_amplitudes(j: &Job) -> [f64; 4] {
         }
     }
     out
+}
+
+/// The largest |ḧ| around the probed phase (as [`motion_amplitudes`]).
+fn heave_acceleration_amplitude(j: &Job) -> f64 {
+    let ph = j.initial[idx::PHASE];
+    let phases: Vec<f64> = match &j.swimmer.transmission {
+        Transmission::Recorded(r) => (-4..=4)
+            .map(|k| (ph + k as f64 * r.period_s).max(0.0))
+            .collect(),
+        _ => (0..8)
+            .map(|k| ph + k as f64 * std::f64::consts::FRAC_PI_4)
+            .collect(),
+    };
+    phases
+        .iter()
+        .map(|p| {
+            j.swimmer
+                .transmission
+                .heave_acceleration(&j.inputs.tail, *p)
+                .abs()
+        })
+        .fold(0.0, f64::max)
 }
 
 /// dF/dα·δα of the caudal and pectoral fins for δα = 2e-6 rad: an angle of attack is the
@@ -335,10 +368,11 @@ fn every_device_function_matches_its_rust_twin() {
         ("derivative planar: gimbal flag", vec![58], 0.0, 0.0),
         ("effects_load: force [N]", vec![59, 60, 61], 1e-4, 1e-9),
         ("effects_load: moment [N m]", vec![62, 63], 1e-4, 1e-10),
+        ("heave_acceleration [m/s2]", vec![64], 1e-4, 1e-7),
     ];
     assert_eq!(
         functions.iter().map(|f| f.1.len()).sum::<usize>(),
-        64,
+        65,
         "every probe slot is compared"
     );
     let mut worst = vec![0.0f64; functions.len()];
@@ -364,6 +398,11 @@ fn every_device_function_matches_its_rust_twin() {
                 .motion(&j.inputs.tail, s0[idx::PHASE]);
             let mut m2 = m;
             m2.h_dot += 1e-4 * amp[2];
+            let hdd = j
+                .swimmer
+                .transmission
+                .heave_acceleration(&j.inputs.tail, s0[idx::PHASE]);
+            let hdd2 = hdd + 1e-4 * heave_acceleration_amplitude(j);
             let rot = caudal::model::frames::body_from_inertial(
                 s0[idx::PHI],
                 s0[idx::THETA],
@@ -373,10 +412,10 @@ fn every_device_function_matches_its_rust_twin() {
             let (a, b) = (
                 j.swimmer
                     .effects
-                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m),
+                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m, hdd),
                 j.swimmer
                     .effects
-                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m2),
+                    .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m2, hdd2),
             );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
         };
@@ -400,6 +439,8 @@ fn every_device_function_matches_its_rust_twin() {
             // with the value at this instant (a heave rate near its zero crossing).
             let scale = if name.starts_with("fin_motion") {
                 slots.iter().map(|&k| amp[k]).fold(0.0, f64::max)
+            } else if name.starts_with("heave_acceleration") {
+                heave_acceleration_amplitude(j)
             } else {
                 slots.iter().map(|&k| c[k].abs()).fold(0.0, f64::max)
             };

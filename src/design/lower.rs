@@ -219,6 +219,21 @@ impl Design {
                 anchor_x_m: t.anchor_x_m,
                 attach_x_m: t.attach_x_m,
             }),
+            tail_inertia: e
+                .tail_inertia
+                .as_ref()
+                .map(|t| crate::model::effects::TailInertia {
+                    mass_kg: t.mass_kg,
+                    pivot_x_m: self.tail.plate_x_m,
+                    tail_length_m: self.tail_length_m(),
+                }),
+            body_reactive_thrust: e.body_reactive_thrust.as_ref().map(|r| {
+                crate::model::effects::ReactiveThrust {
+                    m_a: r.scale * std::f64::consts::PI * rho * (0.5 * r.height_m).powi(2),
+                    fin_x_m: self.caudal_fin.hc_x_m,
+                    tail_length_m: self.tail_length_m(),
+                }
+            }),
             ambient_current: e
                 .ambient_current
                 .as_ref()

@@ -481,6 +481,25 @@ pub struct CurrentSpec {
     pub y_m_s: f64,
 }
 
+/// `[effects.tail_inertia]` (see `model::effects::tail`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TailInertiaSpec {
+    /// The tail's mass with its lateral added mass (kg), (0, mass.mass_kg].
+    pub mass_kg: f64,
+}
+
+/// `[effects.body_reactive_thrust]` (see `model::effects::tail`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReactiveSpec {
+    /// The peduncle's height at its trailing edge (m), (0, body.max_height_m].
+    pub height_m: f64,
+    /// Scale on its 2-D added mass πρ(h/2)² (default 1), [0, 5].
+    #[serde(default = "default_one")]
+    pub scale: f64,
+}
+
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -506,6 +525,12 @@ pub struct EffectsSpec {
     /// A uniform current in the tank.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ambient_current: Option<CurrentSpec>,
+    /// The tail segments' recoil.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tail_inertia: Option<TailInertiaSpec>,
+    /// Lighthill's reactive loads at the peduncle's trailing edge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_reactive_thrust: Option<ReactiveSpec>,
 }
 
 impl EffectsSpec {
@@ -537,6 +562,12 @@ impl EffectsSpec {
         }
         if self.ambient_current.is_some() {
             v.push("ambient_current");
+        }
+        if self.tail_inertia.is_some() {
+            v.push("tail_inertia");
+        }
+        if self.body_reactive_thrust.is_some() {
+            v.push("body_reactive_thrust");
         }
         v
     }

@@ -290,6 +290,23 @@ impl Design {
             c.range("effects.wave_drag.cw", w.cw, 0.0, 2.0)?;
             c.open_low("effects.wave_drag.depth_m", w.depth_m, 0.0, 100.0)?;
         }
+        if let Some(t) = &e.tail_inertia {
+            c.open_low(
+                "effects.tail_inertia.mass_kg",
+                t.mass_kg,
+                0.0,
+                self.mass.mass_kg,
+            )?;
+        }
+        if let Some(r) = &e.body_reactive_thrust {
+            c.open_low(
+                "effects.body_reactive_thrust.height_m",
+                r.height_m,
+                0.0,
+                b.max_height_m,
+            )?;
+            c.range("effects.body_reactive_thrust.scale", r.scale, 0.0, 5.0)?;
+        }
         if let Some(a) = &e.ambient_current {
             c.range("effects.ambient_current.x_m_s", a.x_m_s, -2.0, 2.0)?;
             c.range("effects.ambient_current.y_m_s", a.y_m_s, -2.0, 2.0)?;

@@ -168,6 +168,30 @@ pub struct RecordedFin {
     pub h: Vec<f64>,
 }
 
+/// The second derivative of [`catmull_rom`] (piecewise linear: the spline is C¹, not C²).
+fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
+    let n = v.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let x = (t / period).clamp(0.0, (n - 1) as f64);
+    let i = (x.floor() as usize).min(n - 2);
+    let f = x - i as f64;
+    let p = |k: i64| v[k.clamp(0, n as i64 - 1) as usize];
+    let (p0, p1, p2, p3) = (
+        p(i as i64 - 1),
+        p(i as i64),
+        p(i as i64 + 1),
+        p(i as i64 + 2),
+    );
+    let (m1, m2) = (0.5 * (p2 - p0), 0.5 * (p3 - p1));
+    let d2 = (12.0 * f - 6.0) * p1
+        + (6.0 * f - 4.0) * m1
+        + (-12.0 * f + 6.0) * p2
+        + (6.0 * f - 2.0) * m2;
+    d2 / (period * period)
+}
+
 fn catmull_rom(v: &[f64], period: f64, t: f64) -> (f64, f64) {
     let n = v.len();
     if n == 0 {
@@ -260,6 +284,26 @@ impl Transmission {
                     h_dot: h7_dot + v.marker7_to_hc_m * ct * theta_dot,
                     theta,
                 }
+            }
+        }
+    }
+
+    /// The fin's heave acceleration ḧ_T (m/s²) for tail phase `phase` under `cmd`: exact for
+    /// the linear transmission, the spline's second derivative for a recorded fin, a central
+    /// difference of the heave rate (over 1e-4 s) for an identified one.
+    pub fn heave_acceleration(&self, cmd: &TailCommand, phase: f64) -> f64 {
+        match self {
+            Transmission::Linear(t) => {
+                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                t.tail_length_m * cmd.amp_rad * omega * omega * phase.sin()
+            }
+            Transmission::Recorded(r) => catmull_rom_second(&r.h, r.period_s, phase),
+            Transmission::Volterra(_) => {
+                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                let dt = 1e-4;
+                let a = self.motion(cmd, phase + omega * dt).h_dot;
+                let b = self.motion(cmd, phase - omega * dt).h_dot;
+                (a - b) / (2.0 * dt)
             }
         }
     }

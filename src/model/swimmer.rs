@@ -188,7 +188,13 @@ impl Swimmer {
             }
         }
         if self.effects.any() {
-            let e = self.effects.load(s[idx::X], v, vg, w, rot, &motion);
+            let h_ddot = if self.effects.needs_heave_acceleration() {
+                self.transmission
+                    .heave_acceleration(&inp.tail, s[idx::PHASE])
+            } else {
+                0.0
+            };
+            let e = self.effects.load(s[idx::X], v, vg, w, rot, &motion, h_ddot);
             for k in 0..6 {
                 total[k] += e[k];
             }

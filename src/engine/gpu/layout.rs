@@ -186,7 +186,8 @@ gpu_struct! {
     /// fin's `Stall`); a term is on where its bit of `flags` is set.
     pub struct EffectsGpu {
         /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
-        /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`].
+        /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`] |
+        /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -226,6 +227,10 @@ gpu_struct! {
         pub current_x: f32,
         /// Along its y (m/s).
         pub current_y: f32,
+        /// Tail inertia m_t (kg).
+        pub tail_mass: f32,
+        /// Reactive thrust m_a (kg/m).
+        pub reactive_ma: f32,
     }
 }
 
@@ -243,6 +248,10 @@ pub const EFFECT_TETHER: u32 = 16;
 pub const EFFECT_WAVE: u32 = 32;
 /// Of `ambient_current`.
 pub const EFFECT_CURRENT: u32 = 64;
+/// Of `tail_inertia`.
+pub const EFFECT_TAIL_INERTIA: u32 = 128;
+/// Of `body_reactive_thrust`.
+pub const EFFECT_REACTIVE: u32 = 256;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -312,8 +321,8 @@ gpu_struct! {
         pub ref_steps_per_frame: u32,
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
-        /// Explicit padding to a multiple of 16 bytes (832).
-        pub _padding: [u32; 2],
+        /// Explicit padding to a multiple of 16 bytes (848).
+        pub _padding: [u32; 4],
     }
 }
 
@@ -495,7 +504,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 2],
+            _padding: [0; 4],
         }
     }
 }
@@ -538,6 +547,14 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.flags |= EFFECT_CURRENT;
         g.current_x = c.v[0] as f32;
         g.current_y = c.v[1] as f32;
+    }
+    if let Some(t) = &e.tail_inertia {
+        g.flags |= EFFECT_TAIL_INERTIA;
+        g.tail_mass = t.mass_kg as f32;
+    }
+    if let Some(r) = &e.body_reactive_thrust {
+        g.flags |= EFFECT_REACTIVE;
+        g.reactive_ma = r.m_a as f32;
     }
     if let Some(s) = &sw.caudal_fin.stall {
         g.flags |= EFFECT_STALL;

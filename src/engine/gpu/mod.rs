@@ -17,7 +17,7 @@ pub const STEP_WGSL: &str = include_str!("../../../shaders/step.wgsl");
 pub const PROBE_WGSL: &str = include_str!("../../../shaders/probe.wgsl");
 
 /// Values the probe writes per instance (`shaders/probe.wgsl` documents their order).
-pub const PROBE_OUT: usize = 64;
+pub const PROBE_OUT: usize = 72;
 
 /// Steps advanced per dispatch (keeps each submission short, for drivers with watchdogs).
 pub const STEPS_PER_DISPATCH: u64 = 500;

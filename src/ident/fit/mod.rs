@@ -76,7 +76,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 21] = [
+pub const KNOWN: [Coefficient; 23] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -182,6 +182,16 @@ pub const KNOWN: [Coefficient; 21] = [
         name: "effects.ambient_current.y_m_s",
         lower: -2.0,
         upper: 2.0,
+    },
+    Coefficient {
+        name: "effects.tail_inertia.mass_kg",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "effects.body_reactive_thrust.scale",
+        lower: 0.0,
+        upper: 5.0,
     },
 ];
 

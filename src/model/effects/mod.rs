@@ -11,6 +11,8 @@
 //! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
 //! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
 //! | `ambient_current` | [`current`] | a uniform current in the tank: the fluid's loads at the velocity relative to the water |
+//! | `tail_inertia` | [`tail`] | the recoil of the tail segments' lateral accelerations |
+//! | `body_reactive_thrust` | [`tail`] | Lighthill's reactive (added-mass) loads at the peduncle's trailing edge |
 //!
 //! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
 //! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
@@ -19,6 +21,7 @@ pub mod current;
 pub mod peduncle;
 pub mod sideslip;
 pub mod skin_friction;
+pub mod tail;
 pub mod tether;
 pub mod wave_drag;
 
@@ -29,6 +32,7 @@ pub use current::Current;
 pub use peduncle::PeduncleDrag;
 pub use sideslip::SideslipLift;
 pub use skin_friction::SkinFriction;
+pub use tail::{ReactiveThrust, TailInertia};
 pub use tether::Tether;
 pub use wave_drag::WaveDrag;
 
@@ -47,6 +51,10 @@ pub struct Effects {
     pub wave_drag: Option<WaveDrag>,
     /// `ambient_current`.
     pub ambient_current: Option<Current>,
+    /// `tail_inertia`.
+    pub tail_inertia: Option<TailInertia>,
+    /// `body_reactive_thrust`.
+    pub body_reactive_thrust: Option<ReactiveThrust>,
 }
 
 impl Effects {
@@ -59,12 +67,24 @@ impl Effects {
             || self.tether.is_some()
             || self.wave_drag.is_some()
             || self.ambient_current.is_some()
+            || self.needs_heave_acceleration()
+    }
+
+    /// Whether a term needs the fin's heave acceleration.
+    #[inline]
+    pub fn needs_heave_acceleration(&self) -> bool {
+        self.tail_inertia.is_some() || self.body_reactive_thrust.is_some()
     }
 
     /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at inertial x `x`, body
     /// velocity relative to the water `v` (the ground velocity `vg` for the tether), angular
-    /// velocity `w`, rotation `rot` (body from inertial) and the fin's motion `m`.
+    /// velocity `w`, rotation `rot` (body from inertial), the fin's motion `m` and its heave
+    /// acceleration `h_ddot` (used only where [`Effects::needs_heave_acceleration`]).
     #[inline]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state's parts the terms read, passed as the loads already have them"
+    )]
     pub fn load(
         &self,
         x: f64,
@@ -73,6 +93,7 @@ impl Effects {
         w: [f64; 3],
         rot: &Mat3,
         m: &FinMotion,
+        h_ddot: f64,
     ) -> [f64; 6] {
         let mut out = [0.0; 6];
         if let Some(s) = &self.skin_friction {
@@ -80,6 +101,17 @@ impl Effects {
         }
         if let Some(s) = &self.wave_drag {
             out[0] += s.load(v[0]);
+        }
+        if let Some(t) = &self.tail_inertia {
+            let [y, n] = t.load(h_ddot);
+            out[1] += y;
+            out[5] += n;
+        }
+        if let Some(r) = &self.body_reactive_thrust {
+            let [x, y, n] = r.load(v[0], m.h, m.h_dot, h_ddot);
+            out[0] += x;
+            out[1] += y;
+            out[5] += n;
         }
         if let Some(t) = &self.tether {
             let l = t.load(x, vg, w, rot);

@@ -1,0 +1,120 @@
+//! The tail's own dynamics, which the thesis' quasi-steady fin leaves out: the tail plate's
+//! servo sweeps the peduncle and fin sideways, its lateral displacement growing linearly from 0
+//! at the pivot x_p to the fin's heave h at its hydrodynamic centre (x_p − L_t), so a point a
+//! fraction s along the tail moves sideways by s·h and accelerates by s·ḧ.
+//!
+//! `tail_inertia`: the recoil of the tail segments' accelerations on the body, for a tail of
+//! mass m_t (its own and its lateral added mass) spread evenly along it:
+//!
+//! ```text
+//! Y = −∫ μ·s·ḧ ds = −m_t·ḧ/2,   N = −∫ μ·s·ḧ·x(s) ds = −m_t·ḧ·(x_p/2 − L_t/3)
+//! ```
+//!
+//! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
+//! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
+//! water there has lateral velocity w = ḣ + u·∂h/∂x = ḣ − u·h/L_t relative to the section, whose
+//! virtual mass per length is m_a = scale·πρ(h_p/2)² (the 2-D added mass of a plate of height
+//! h_p). The reactive loads are the momentum shed:
+//!
+//! ```text
+//! X = m_a·(w·ḣ − w²/2),   Y = −m_a·(ḧ − u·ḣ/L_t),   N = x_T·Y
+//! ```
+//!
+//! whose cycle mean is Lighthill's ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩).
+
+/// `tail_inertia`, lowered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TailInertia {
+    /// The tail's mass with its lateral added mass m_t (kg).
+    pub mass_kg: f64,
+    /// The pivot's x (m).
+    pub pivot_x_m: f64,
+    /// The tail's length L_t (m).
+    pub tail_length_m: f64,
+}
+
+impl TailInertia {
+    /// Side force and yaw moment at heave acceleration `h_ddot`.
+    #[inline]
+    pub fn load(&self, h_ddot: f64) -> [f64; 2] {
+        let y = -0.5 * self.mass_kg * h_ddot;
+        let n = -self.mass_kg * h_ddot * (0.5 * self.pivot_x_m - self.tail_length_m / 3.0);
+        [y, n]
+    }
+}
+
+/// `body_reactive_thrust`, lowered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReactiveThrust {
+    /// m_a at the trailing edge (kg/m).
+    pub m_a: f64,
+    /// The fin's x, where the peduncle ends (m).
+    pub fin_x_m: f64,
+    /// The tail's length L_t (m).
+    pub tail_length_m: f64,
+}
+
+impl ReactiveThrust {
+    /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h`, rate `h_dot` and
+    /// acceleration `h_ddot`.
+    #[inline]
+    pub fn load(&self, u: f64, h: f64, h_dot: f64, h_ddot: f64) -> [f64; 3] {
+        let w = h_dot - u * h / self.tail_length_m;
+        let x = self.m_a * (w * h_dot - 0.5 * w * w);
+        let y = -self.m_a * (h_ddot - u * h_dot / self.tail_length_m);
+        [x, y, self.fin_x_m * y]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// A uniform rod pinned at x_p: its resultant acts at its centroid, half way, and its
+    /// moment about O_b is the integral ∫ s·x(s) over it (x_p/2 − L/3 per unit m·ḧ).
+    #[test]
+    fn recoil_of_a_uniform_rod() {
+        let t = TailInertia {
+            mass_kg: 0.04,
+            pivot_x_m: -0.06,
+            tail_length_m: 0.09,
+        };
+        let [y, n] = t.load(2.0);
+        assert_relative_eq!(y, -0.04, max_relative = 1e-12);
+        // Midpoint sum of the rod in 10⁵ pieces.
+        let k = 100_000;
+        let (mut fy, mut mz) = (0.0, 0.0);
+        for i in 0..k {
+            let s = (i as f64 + 0.5) / k as f64;
+            let f = -0.04 / k as f64 * s * 2.0;
+            fy += f;
+            mz += f * (-0.06 - s * 0.09);
+        }
+        assert_relative_eq!(y, fy, max_relative = 1e-9);
+        assert_relative_eq!(n, mz, max_relative = 1e-8);
+    }
+
+    /// Lighthill's mean thrust for h = H sin ωt at speed U: ½m_a·(H²ω²/2 − U²H²/(2L²)).
+    #[test]
+    fn lighthill_mean_thrust() {
+        let r = ReactiveThrust {
+            m_a: 0.3,
+            fin_x_m: -0.15,
+            tail_length_m: 0.09,
+        };
+        let (hh, om, u) = (0.02, 2.0 * std::f64::consts::PI, 0.1);
+        let n = 10_000;
+        let mean = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                let (s, c) = (om * t).sin_cos();
+                r.load(u, hh * s, hh * om * c, -hh * om * om * s)[0]
+            })
+            .sum::<f64>()
+            / n as f64;
+        let want = 0.5 * 0.3 * (0.5 * hh * hh * om * om - u * u * hh * hh / (2.0 * 0.09 * 0.09));
+        assert_relative_eq!(mean, want, max_relative = 1e-9);
+        assert!(mean > 0.0, "a fast enough beat thrusts");
+    }
+}
