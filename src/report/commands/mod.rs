@@ -164,6 +164,27 @@ fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {
             f.sweep_le_deg, f.sweep_half_chord_deg, f.lift_slope_per_rad
         )?;
     }
+    let effects = d.effects.enabled();
+    writeln!(
+        out,
+        "  effects           {}",
+        if effects.is_empty() {
+            "none (the thesis model)".to_string()
+        } else {
+            effects.join(", ")
+        }
+    )?;
+    if let Some(s) = &d.servo {
+        writeln!(
+            out,
+            "  tail servo        {:.3} N·m, {:.3} rad/s{}",
+            s.torque_limit_n_m,
+            s.rate_limit_rad_s,
+            s.model
+                .as_ref()
+                .map_or(String::new(), |m| format!(" ({m})"))
+        )?;
+    }
     Ok(())
 }
 
