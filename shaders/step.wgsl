@@ -48,10 +48,11 @@ struct FinLoad {
     fy: f32,
     n: f32,
     alpha: f32,
+    speed: f32,
 }
 
 struct Deriv {
-    d: array<f32, 13>,
+    d: array<f32, STATE_LEN>,
     fin: FinLoad,
     h_dot: f32,
     ok: u32,  // 0 ok, 1 gimbal lock
@@ -154,7 +155,8 @@ fn fin_motion(phase: f32) -> Motion {
 }
 
 // caudal_fin.rs CaudalFin::load
-fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
+// with the lift at the effective angle alpha_e under unsteady_lift (CaudalFin::load_at)
+fn caudal_load(u: f32, v: f32, r: f32, m: Motion, alpha_e: f32) -> FinLoad {
     let p = &params[I];
     let x_m = (*p).caudal.x_m;
     var out: FinLoad;
@@ -174,13 +176,17 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     } else if (alpha < -PI) {
         alpha += TWO_PI;
     }
-    var cl = (*p).caudal.lift_slope * alpha;
+    var al = alpha;
+    if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+        al = alpha_e;
+    }
+    var cl = (*p).caudal.lift_slope * al;
     var cd = (*p).caudal.cd0 + cl * cl / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
     // caudal_fin.rs Stall::blend (lift_stall)
     if (((*p).effects.flags & EFFECT_STALL) != 0u) {
-        let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(alpha) - (*p).effects.stall_alpha)));
-        let sa = sin(alpha);
-        let ca = cos(alpha);
+        let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_alpha)));
+        let sa = sin(al);
+        let ca = cos(al);
         let cd90 = (*p).effects.stall_cd90;
         cl = (1.0 - sigma) * cl + sigma * cd90 * sa * ca;
         cd = (1.0 - sigma) * cd + sigma * cd90 * sa * sa;
@@ -190,12 +196,13 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion) -> FinLoad {
     out.fy = q * (cl * ex - cd * ey);
     out.n = x_m * out.fy - m.h * out.fx;
     out.alpha = alpha;
+    out.speed = speed;
     return out;
 }
 
 // effects/current.rs and swimmer.rs loads: the body's velocity relative to the water,
 // ν − ᵇR_i·V (ν itself without a current)
-fn relative_velocity(s: array<f32, 13>) -> vec3<f32> {
+fn relative_velocity(s: array<f32, STATE_LEN>) -> vec3<f32> {
     let e = &params[I].effects;
     let v = vec3<f32>(s[6], s[7], s[8]);
     if (((*e).flags & EFFECT_CURRENT) == 0u) {
@@ -219,7 +226,7 @@ fn relative_velocity(s: array<f32, 13>) -> vec3<f32> {
 
 // effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N], at the
 // velocity relative to the water vr (the tether at the ground velocity in s)
-fn effects_load(s: array<f32, 13>, vr: vec3<f32>, m: Motion) -> array<f32, 6> {
+fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32, 6> {
     let e = &params[I].effects;
     let h_dot = m.h_dot;
     let u = vr.x;
@@ -419,7 +426,7 @@ fn kirchhoff(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
 }
 
 // swimmer.rs Swimmer::derivative_and_loads
-fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
+fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
     let p = &params[I];
     var out: Deriv;
     let v = vec3<f32>(s[6], s[7], s[8]);
@@ -434,8 +441,12 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     // The fluid's loads see the velocity relative to the water (effects/current.rs)
     let vr = relative_velocity(s);
     let motion = fin_motion(s[12]);
-    let fin = caudal_load(vr.x, vr.y, w.z, motion);
+    let fin = caudal_load(vr.x, vr.y, w.z, motion, s[13]);
     out.fin = fin;
+    // caudal_fin.rs Unsteady::rate
+    if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+        out.d[13] = (fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
+    }
     out.h_dot = motion.h_dot;
     out.d[12] = TWO_PI * (*p).inputs.freq_hz;
     var total: array<f32, 6>;
@@ -525,9 +536,9 @@ fn derivative(s: array<f32, 13>, planar: bool) -> Deriv {
     return out;
 }
 
-fn axpy(s: array<f32, 13>, h: f32, k: array<f32, 13>) -> array<f32, 13> {
-    var o: array<f32, 13>;
-    for (var i = 0u; i < 13u; i++) {
+fn axpy(s: array<f32, STATE_LEN>, h: f32, k: array<f32, STATE_LEN>) -> array<f32, STATE_LEN> {
+    var o: array<f32, STATE_LEN>;
+    for (var i = 0u; i < STATE_LEN; i++) {
         o[i] = s[i] + h * k[i];
     }
     return o;
@@ -567,8 +578,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let p = &params[i];
-    var s: array<f32, 13>;
-    for (var k = 0u; k < 13u; k++) {
+    var s: array<f32, STATE_LEN>;
+    for (var k = 0u; k < STATE_LEN; k++) {
         s[k] = states[i].s[k];
     }
     s[12] = tail_phase(run.k0);
@@ -586,9 +597,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             acc.diverged_kind = DIVERGED_GIMBAL_LOCK;
             break;
         }
-        var next: array<f32, 13>;
+        var next: array<f32, STATE_LEN>;
         var ok = true;
-        for (var j = 0u; j < 13u; j++) {
+        for (var j = 0u; j < STATE_LEN; j++) {
             next[j] = s[j] + h6 * (k1.d[j] + 2.0 * (k2.d[j] + k3.d[j]) + k4.d[j]);
             ok = ok && finite(next[j]);
         }
@@ -643,7 +654,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
     }
-    for (var k = 0u; k < 13u; k++) {
+    for (var k = 0u; k < STATE_LEN; k++) {
         states[i].s[k] = s[k];
     }
     accs[i] = acc;

@@ -356,7 +356,8 @@ fn with_every_effect() -> String {
            \n[effects.wave_drag]\ncw = 0.2\ndepth_m = 0.05\n\
            \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n\
            \n[effects.tail_inertia]\nmass_kg = 0.02\n\
-           \n[effects.body_reactive_thrust]\nheight_m = 0.015\nscale = 1.1\n"
+           \n[effects.body_reactive_thrust]\nheight_m = 0.015\nscale = 1.1\n\
+           \n[effects.unsteady_lift]\nlag_semichords = 2.5\n"
 }
 
 /// An effect's bad coefficient and an unknown effect are named.
@@ -392,7 +393,8 @@ fn effect_errors_name_the_key() {
             "wave_drag",
             "ambient_current",
             "tail_inertia",
-            "body_reactive_thrust"
+            "body_reactive_thrust",
+            "unsteady_lift"
         ]
     );
 }

@@ -267,3 +267,77 @@ fn reactive_thrust_speeds_the_swimmer_up() {
     eprintln!("reactive thrust: speed {u0:.4} -> {u1:.4} (10 mm) -> {u2:.4} m/s (20 mm)");
     assert!(u1 > u0 && u2 > u1, "{u0} {u1} {u2}");
 }
+
+/// The fin's circulation lags its angle of attack: over the steady beats the effective angle
+/// α_e peaks lower than the quasi-steady α (Theodorsen's |C(κ)| < 1), the more so the longer
+/// the lag. (The speed moves too, but which way depends on the design: with the lift's phase
+/// shifted and its peak, and so its induced drag, lowered, this prototype goes faster.) A
+/// lagged swimmer still mirrors exactly under opposite biases, its lag state with it.
+#[test]
+fn unsteady_lift_lags_the_angle_of_attack() {
+    let ratio = |k: f64| {
+        let mut d = base();
+        d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec { lag_semichords: k });
+        let sw = d.swimmer();
+        let cfg = SimConfig {
+            duration_s: 30.0,
+            dt_s: 0.002,
+            frame_rate_hz: 30.0,
+            mode: Mode::Planar,
+            inputs: d.default_inputs(),
+            initial: rest_state(),
+        };
+        let tr = simulate(&sw, &cfg);
+        let s = summarize(&d, &sw, &cfg, &tr);
+        let peak_e = tr.states[tr.states.len() - 300..]
+            .iter()
+            .map(|x| x[idx::ALPHA_E].abs())
+            .fold(0.0, f64::max);
+        (
+            peak_e / s.max_angle_of_attack_deg.to_radians(),
+            s.steady_surge_speed_m_s,
+        )
+    };
+    let ((r1, u1), (r6, u6)) = (ratio(1.0), ratio(6.0));
+    eprintln!(
+        "unsteady lift: peak α_e / peak α {r1:.3} (1 semichord, {u1:.4} m/s), {r6:.3} (6, {u6:.4} m/s)"
+    );
+    assert!(r6 < r1 && r1 < 1.0 && r6 > 0.2, "{r1} {r6}");
+    let mut d = base();
+    d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
+        lag_semichords: 3.0,
+    });
+    let sw = d.swimmer();
+    let go = |bias: f64, phase: f64| {
+        let mut inputs = d.default_inputs();
+        inputs.tail.bias_rad = bias.to_radians();
+        let mut init = rest_state();
+        init[idx::PHASE] = phase;
+        simulate(
+            &sw,
+            &SimConfig {
+                duration_s: 10.0,
+                dt_s: 0.002,
+                frame_rate_hz: 10.0,
+                mode: Mode::Planar,
+                inputs,
+                initial: init,
+            },
+        )
+        .states
+    };
+    let (a, b) = (go(6.0, 0.0), go(-6.0, std::f64::consts::PI));
+    let lag_seen = a.iter().map(|s| s[idx::ALPHA_E].abs()).fold(0.0, f64::max);
+    assert!(lag_seen > 0.05, "the lag state moves: {lag_seen}");
+    for (sa, sb) in a.iter().zip(&b) {
+        for k in [idx::X, idx::U] {
+            assert!((sa[k] - sb[k]).abs() < 1e-9 * (1.0 + sa[k].abs()));
+        }
+        for k in [idx::Y, idx::PSI, idx::V, idx::R, idx::ALPHA_E] {
+            assert!(
+                (sa[k] + sb[k]).abs() < 1e-9 * (1.0 + sa[k].abs()),
+                "state {k}"
+            );
+        }
+    }
+}

@@ -675,7 +675,15 @@ fn shooting_fit_recovers_known_coefficients() {
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 6] = [
+    let cases: [(&str, Setup, f64, f64); 7] = [
+        (
+            "effects.unsteady_lift.lag_semichords",
+            |d, v| {
+                d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec { lag_semichords: v })
+            },
+            4.0,
+            2.0,
+        ),
         (
             "effects.tail_inertia.mass_kg",
             |d, v| d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec { mass_kg: v }),

@@ -98,6 +98,9 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
                 d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
                     mass_kg: r.range(0.002, 0.02),
                 });
+                d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
+                    lag_semichords: r.range(0.5, 6.0),
+                });
                 // body_reactive_thrust is left out of the whole runs: its device function
                 // matches (tests/gpu_functions.rs, 4 % of the allowance), but measured on
                 // 1000-design runs with it on, the fin power and final velocities differed

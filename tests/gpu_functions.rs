@@ -102,6 +102,10 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             s[idx::Q] = rng.range(-0.5, 0.5);
             s[idx::R] = rng.range(-0.5, 0.5);
             s[idx::PHASE] = rng.range(0.0, std::f64::consts::TAU);
+            if sw.caudal_fin.unsteady.is_some() {
+                // The lag state, from its own stream.
+                s[idx::ALPHA_E] = Rng(0xa1fa + i as u64).range(-0.4, 0.4);
+            }
             if i % 2 == 1 {
                 // A planar state: heave, roll and pitch held at zero, as planar runs keep them
                 // (the planar equations drop the products of held velocities).
@@ -169,6 +173,9 @@ fn set_effects(d: &mut Design, rng: &mut Rng) {
         height_m: rng.range(0.005, 0.03),
         scale: rng.range(0.5, 2.0),
     });
+    d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
+        lag_semichords: rng.range(0.5, 6.0),
+    });
 }
 
 /// The velocity relative to the water (`swimmer.rs` loads, `relative_velocity` in WGSL).
@@ -195,7 +202,13 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     let mut o = [f64::NAN; PROBE_OUT];
     let m = sw.transmission.motion(&j.inputs.tail, s[idx::PHASE]);
     o[0..4].copy_from_slice(&[m.theta_tp, m.h, m.h_dot, m.theta]);
-    let f = sw.caudal_fin.load(v[0], v[1], w[2], &m);
+    let f = sw.caudal_fin.load_at(
+        v[0],
+        v[1],
+        w[2],
+        &m,
+        sw.caudal_fin.unsteady.map(|_| s[idx::ALPHA_E]),
+    );
     o[4..8].copy_from_slice(&[f.fx, f.fy, f.n, f.alpha]);
     let pl = sw
         .pectoral_fins
@@ -207,18 +220,18 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[17..19].copy_from_slice(&[full[2], full[4]]);
     o[19..25].copy_from_slice(&sw.mass.coriolis(v, w));
     o[25..31].copy_from_slice(&sw.added_mass.kirchhoff(v, w));
-    o[31..44].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::SixDof).unwrap());
-    o[44] = 0.0;
-    o[45..58].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
-    o[58] = 0.0;
+    o[31..45].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::SixDof).unwrap());
+    o[45] = 0.0;
+    o[46..60].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
+    o[60] = 0.0;
     let rot = caudal::model::frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
     let vr = relative(sw, v, &rot);
     let hdd = sw
         .transmission
         .heave_acceleration(&j.inputs.tail, s[idx::PHASE]);
     let e = sw.effects.load(s[idx::X], vr, v, w, &rot, &m, hdd);
-    o[59..64].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
-    o[64] = hdd;
+    o[61..66].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
+    o[66] = hdd;
     o
 }
 
@@ -296,7 +309,7 @@ fn every_device_function_matches_its_rust_twin() {
     // Each function's outputs in groups of one unit: (name, slots, relative allowance on the
     // group's largest |value|, absolute floor in the group's unit).
     let d6 = |k: usize| 31 + k;
-    let dp = |k: usize| 45 + k;
+    let dp = |k: usize| 46 + k;
     let functions: Vec<(&str, Vec<usize>, f64, f64)> = vec![
         ("fin_motion: pitch angles [rad]", vec![0, 3], 1e-4, 1e-6),
         ("fin_motion: heave [m]", vec![1], 1e-4, 1e-9),
@@ -339,7 +352,8 @@ fn every_device_function_matches_its_rust_twin() {
             1e-6,
         ),
         ("derivative 6-DOF: phase rate", vec![d6(12)], 1e-6, 0.0),
-        ("derivative 6-DOF: gimbal flag", vec![44], 0.0, 0.0),
+        ("derivative 6-DOF: lag rate", vec![d6(13)], 1e-3, 1e-6),
+        ("derivative 6-DOF: gimbal flag", vec![45], 0.0, 0.0),
         (
             "derivative planar: position rate",
             vec![dp(0), dp(1), dp(2)],
@@ -365,14 +379,15 @@ fn every_device_function_matches_its_rust_twin() {
             1e-6,
         ),
         ("derivative planar: phase rate", vec![dp(12)], 1e-6, 0.0),
-        ("derivative planar: gimbal flag", vec![58], 0.0, 0.0),
-        ("effects_load: force [N]", vec![59, 60, 61], 1e-4, 1e-9),
-        ("effects_load: moment [N m]", vec![62, 63], 1e-4, 1e-10),
-        ("heave_acceleration [m/s2]", vec![64], 1e-4, 1e-7),
+        ("derivative planar: lag rate", vec![dp(13)], 1e-3, 1e-6),
+        ("derivative planar: gimbal flag", vec![60], 0.0, 0.0),
+        ("effects_load: force [N]", vec![61, 62, 63], 1e-4, 1e-9),
+        ("effects_load: moment [N m]", vec![64, 65], 1e-4, 1e-10),
+        ("heave_acceleration [m/s2]", vec![66], 1e-4, 1e-7),
     ];
     assert_eq!(
         functions.iter().map(|f| f.1.len()).sum::<usize>(),
-        65,
+        67,
         "every probe slot is compared"
     );
     let mut worst = vec![0.0f64; functions.len()];

@@ -149,6 +149,8 @@ fn mirrored(s: &State, mode: Mode) -> State {
         m[idx::PHI] = -m[idx::PHI];
         m[idx::P] = -m[idx::P];
     }
+    // The fin's effective angle of attack (a state under unsteady_lift) mirrors too.
+    m[idx::ALPHA_E] = -m[idx::ALPHA_E];
     m
 }
 
@@ -182,7 +184,7 @@ fn opposite_biases_mirror() {
             let b = run(&d, mode, -bias, PI, 12.0);
             for (sa, sb) in a.iter().zip(&b) {
                 let m = mirrored(sb, mode);
-                for k in 0..STATE_LEN - 1 {
+                for k in (0..STATE_LEN).filter(|&k| k != idx::PHASE) {
                     assert!(
                         (sa[k] - m[k]).abs() < 1e-9 * (1.0 + sa[k].abs()),
                         "{mode:?} bias {bias}: state {k}: {} vs {}",

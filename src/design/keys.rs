@@ -277,6 +277,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.tail_inertia.mass_kg", "kg", "the tail's mass with its lateral added mass, at most the body's", [0.0, 1e4], open_low, dependent; opt |d| d.effects.tail_inertia => |e| e.mass_kg),
         k!("effects.body_reactive_thrust.height_m", "m", "the peduncle's height at its trailing edge, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.body_reactive_thrust => |e| e.height_m),
         k!("effects.body_reactive_thrust.scale", "1", "scale on the trailing edge's 2-D added mass", [0.0, 5.0]; opt |d| d.effects.body_reactive_thrust => |e| e.scale),
+        k!("effects.unsteady_lift.lag_semichords", "1", "the fin's circulation lag in semichords travelled", [0.1, 20.0]; opt |d| d.effects.unsteady_lift => |e| e.lag_semichords),
         k!("effects.lift_stall.cd90", "1", "flat-plate normal force coefficient past stall", [0.0, 3.0], open_low; opt |d| d.effects.lift_stall => |e| e.cd90),
     ]
 }

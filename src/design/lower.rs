@@ -136,6 +136,11 @@ impl Design {
                     alpha_s: s.stall_deg.to_radians(),
                     cd90: s.cd90,
                 }),
+            unsteady: self.effects.unsteady_lift.as_ref().map(|u| {
+                crate::model::caudal_fin::Unsteady {
+                    two_over_kc: 2.0 / (u.lag_semichords * cp.mac_m()),
+                }
+            }),
         };
         let transmission = match &self.volterra {
             Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {

@@ -500,6 +500,19 @@ pub struct ReactiveSpec {
     pub scale: f64,
 }
 
+/// `[effects.unsteady_lift]` (see `model::caudal_fin::Unsteady`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnsteadySpec {
+    /// The lag k in semichords travelled (default 3), [0.1, 20].
+    #[serde(default = "default_lag")]
+    pub lag_semichords: f64,
+}
+
+fn default_lag() -> f64 {
+    3.0
+}
+
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -531,6 +544,9 @@ pub struct EffectsSpec {
     /// Lighthill's reactive loads at the peduncle's trailing edge.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body_reactive_thrust: Option<ReactiveSpec>,
+    /// The fin's circulation lag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unsteady_lift: Option<UnsteadySpec>,
 }
 
 impl EffectsSpec {
@@ -568,6 +584,9 @@ impl EffectsSpec {
         }
         if self.body_reactive_thrust.is_some() {
             v.push("body_reactive_thrust");
+        }
+        if self.unsteady_lift.is_some() {
+            v.push("unsteady_lift");
         }
         v
     }

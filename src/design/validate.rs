@@ -307,6 +307,14 @@ impl Design {
             )?;
             c.range("effects.body_reactive_thrust.scale", r.scale, 0.0, 5.0)?;
         }
+        if let Some(u) = &e.unsteady_lift {
+            c.range(
+                "effects.unsteady_lift.lag_semichords",
+                u.lag_semichords,
+                0.1,
+                20.0,
+            )?;
+        }
         if let Some(a) = &e.ambient_current {
             c.range("effects.ambient_current.x_m_s", a.x_m_s, -2.0, 2.0)?;
             c.range("effects.ambient_current.y_m_s", a.y_m_s, -2.0, 2.0)?;

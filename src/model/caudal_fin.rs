@@ -383,6 +383,39 @@ pub struct CaudalFin {
     pub pivot_x_m: f64,
     /// The `lift_stall` effect, if the design enables it.
     pub stall: Option<Stall>,
+    /// The `unsteady_lift` effect, if the design enables it.
+    pub unsteady: Option<Unsteady>,
+}
+
+/// `unsteady_lift`: the fin's circulation, and so its lift, lags its quasi-steady angle of
+/// attack α (eq. 3.45). The catalog's form is Wagner's indicial response reduced to one
+/// exponential: the effective angle α_e, an added state, relaxes towards α over a time of
+/// `lag_semichords` semichords travelled,
+///
+/// ```text
+/// dα_e/dt = (α − α_e)·2U/(k·c̄),   C_L = a·α_e (and the stall and induced drag at α_e)
+/// ```
+///
+/// with U the fin's speed through the water and c̄ its mean aerodynamic chord. At reduced
+/// frequency κ = ωc̄/(2U) the lift's amplitude falls by 1/√(1 + (kκ)²) and lags by atan(kκ),
+/// a first-order fit of Theodorsen's C(κ) (Wagner 1925; Jones 1938, NACA Report 629, whose
+/// two-exponential fit of Wagner's function has its slower pole at 0.0455 and faster at 0.3
+/// per semichord; k ≈ 2-4 matches C(κ)'s phase for κ = 0.1-0.5; Leishman 2006, *Principles of
+/// Helicopter Aerodynamics*, §8.14). The flow direction, and so the lift's and drag's
+/// directions, stay instantaneous. A replay starts α_e at 0; its transient lasts a few
+/// semichords (a few hundredths of a second).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unsteady {
+    /// 2/(k·c̄) (1/m).
+    pub two_over_kc: f64,
+}
+
+impl Unsteady {
+    /// dα_e/dt at quasi-steady angle `alpha`, effective angle `alpha_e` and fin speed `speed`.
+    #[inline]
+    pub fn rate(&self, alpha: f64, alpha_e: f64, speed: f64) -> f64 {
+        (alpha - alpha_e) * speed * self.two_over_kc
+    }
 }
 
 /// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
@@ -443,14 +476,23 @@ pub struct FinLoad {
     pub fy: f64,
     /// Yaw moment about O_b (N·m).
     pub n: f64,
-    /// Angle of attack α (rad).
+    /// Quasi-steady angle of attack α (rad).
     pub alpha: f64,
+    /// The fin's speed through the water U (m/s).
+    pub speed: f64,
 }
 
 impl CaudalFin {
-    /// Loads for body velocities u, v, yaw rate r and the fin motion `m`.
+    /// Loads for body velocities u, v, yaw rate r and the fin motion `m` (quasi-steady).
     #[inline]
     pub fn load(&self, u: f64, v: f64, r: f64, m: &FinMotion) -> FinLoad {
+        self.load_at(u, v, r, m, None)
+    }
+
+    /// [`CaudalFin::load`] with the lift at the effective angle `alpha_e` where
+    /// `unsteady_lift` gives one.
+    #[inline]
+    pub fn load_at(&self, u: f64, v: f64, r: f64, m: &FinMotion, alpha_e: Option<f64>) -> FinLoad {
         let vx = u - r * m.h;
         let vy = v + r * self.x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
@@ -467,11 +509,12 @@ impl CaudalFin {
         } else if alpha < -std::f64::consts::PI {
             alpha += 2.0 * std::f64::consts::PI;
         }
-        let cl = self.lift_slope_per_rad * alpha;
+        let al = alpha_e.unwrap_or(alpha);
+        let cl = self.lift_slope_per_rad * al;
         let cd = self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
         let (cl, cd) = match &self.stall {
             None => (cl, cd),
-            Some(st) => st.blend(alpha, cl, cd),
+            Some(st) => st.blend(al, cl, cd),
         };
         let q = self.half_rho_s * v2;
         // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e.
@@ -482,6 +525,7 @@ impl CaudalFin {
             fy,
             n: self.x_m * fy - m.h * fx,
             alpha,
+            speed,
         }
     }
 }
@@ -523,6 +567,49 @@ mod tests {
         assert!((peak - st.alpha_s).abs() < 0.05, "peak at {peak}");
     }
 
+    /// `unsteady_lift`: a step in α at constant speed U relaxes as 1 − e^{−t/τ} with
+    /// τ = k·c̄/(2U) (RK4 on the rate against the closed form), and a sinusoidal α at reduced
+    /// frequency κ = ωc̄/(2U) comes out scaled by 1/√(1 + (kκ)²).
+    #[test]
+    fn unsteady_lag_is_first_order_in_semichords() {
+        let (k, c, speed) = (3.0, 0.015, 0.2);
+        let u = Unsteady {
+            two_over_kc: 2.0 / (k * c),
+        };
+        let tau = k * c / (2.0 * speed);
+        let (mut ae, dt) = (0.0, tau / 1000.0);
+        for _ in 0..1000 {
+            let f = |a: f64| u.rate(0.1, a, speed);
+            let (k1, k2) = (f(ae), f(ae + 0.5 * dt * f(ae)));
+            let k3 = f(ae + 0.5 * dt * k2);
+            let k4 = f(ae + dt * k3);
+            ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        assert_relative_eq!(ae, 0.1 * (1.0 - (-1.0f64).exp()), max_relative = 1e-9);
+        // Sinusoid: integrate 40 periods, take the last one's amplitude.
+        let kappa = 0.3;
+        let omega = kappa * 2.0 * speed / c;
+        let (mut ae, mut t, mut peak) = (0.0f64, 0.0, 0.0f64);
+        let dt = 2.0 * PI / omega / 2000.0;
+        for step in 0..80_000 {
+            let f = |tt: f64, a: f64| u.rate(0.1 * (omega * tt).sin(), a, speed);
+            let k1 = f(t, ae);
+            let k2 = f(t + 0.5 * dt, ae + 0.5 * dt * k1);
+            let k3 = f(t + 0.5 * dt, ae + 0.5 * dt * k2);
+            let k4 = f(t + dt, ae + dt * k3);
+            ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            t += dt;
+            if step >= 78_000 {
+                peak = peak.max(ae.abs());
+            }
+        }
+        assert_relative_eq!(
+            peak,
+            0.1 / (1.0 + (k * kappa).powi(2)).sqrt(),
+            max_relative = 1e-4
+        );
+    }
+
     /// The hinge moment is the fin force's moment about the pivot from the lever arms: the
     /// force acts at the hydrodynamic centre (x_T, h), so about (x_p, 0) it is
     /// (x_T − x_p)·F_y − h·F_x.
@@ -545,6 +632,7 @@ mod tests {
         CaudalFin {
             pivot_x_m: -0.05,
             stall: None,
+            unsteady: None,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,
             lift_slope_per_rad: 4.35,

@@ -166,7 +166,8 @@ impl Swimmer {
             None => vg,
         };
         let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
-        let fin = self.caudal_fin.load(v[0], v[1], w[2], &motion);
+        let alpha_e = self.caudal_fin.unsteady.map(|_| s[idx::ALPHA_E]);
+        let fin = self.caudal_fin.load_at(v[0], v[1], w[2], &motion, alpha_e);
         let mut total = match mode {
             Mode::Planar => {
                 let [x, y, n] = self.body_drag.load_planar(v[0], v[1], w[2]);
@@ -244,6 +245,11 @@ impl Swimmer {
     ) -> Result<(State, Loads), StepError> {
         let mut d = [0.0; STATE_LEN];
         d[idx::PHASE] = 2.0 * std::f64::consts::PI * inp.tail.freq_hz;
+        let lag = |loads: &Loads| {
+            self.caudal_fin.unsteady.map_or(0.0, |u| {
+                u.rate(loads.fin.alpha, s[idx::ALPHA_E], loads.fin.speed)
+            })
+        };
         let loads = match mode {
             Mode::Planar => {
                 let loads = self.loads(s, inp, mode, &IDENTITY);
@@ -257,6 +263,7 @@ impl Swimmer {
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
+                d[idx::ALPHA_E] = lag(&loads);
                 loads
             }
             Mode::SixDof => {
@@ -275,6 +282,7 @@ impl Swimmer {
                 )
                 .ok_or(StepError::GimbalLock)?;
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
+                d[idx::ALPHA_E] = lag(&loads);
                 loads
             }
         };

@@ -187,7 +187,7 @@ gpu_struct! {
     pub struct EffectsGpu {
         /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
         /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`] |
-        /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`].
+        /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`] | [`EFFECT_UNSTEADY`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -231,6 +231,8 @@ gpu_struct! {
         pub tail_mass: f32,
         /// Reactive thrust m_a (kg/m).
         pub reactive_ma: f32,
+        /// Unsteady lift 2/(k·c̄) (1/m).
+        pub unsteady_two_over_kc: f32,
     }
 }
 
@@ -252,6 +254,8 @@ pub const EFFECT_CURRENT: u32 = 64;
 pub const EFFECT_TAIL_INERTIA: u32 = 128;
 /// Of `body_reactive_thrust`.
 pub const EFFECT_REACTIVE: u32 = 256;
+/// Of `unsteady_lift`.
+pub const EFFECT_UNSTEADY: u32 = 512;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -322,7 +326,7 @@ gpu_struct! {
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
         /// Explicit padding to a multiple of 16 bytes (848).
-        pub _padding: [u32; 4],
+        pub _padding: [u32; 3],
     }
 }
 
@@ -504,7 +508,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 4],
+            _padding: [0; 3],
         }
     }
 }
@@ -555,6 +559,10 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
     if let Some(r) = &e.body_reactive_thrust {
         g.flags |= EFFECT_REACTIVE;
         g.reactive_ma = r.m_a as f32;
+    }
+    if let Some(u) = &sw.caudal_fin.unsteady {
+        g.flags |= EFFECT_UNSTEADY;
+        g.unsteady_two_over_kc = u.two_over_kc as f32;
     }
     if let Some(s) = &sw.caudal_fin.stall {
         g.flags |= EFFECT_STALL;

@@ -76,7 +76,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 23] = [
+pub const KNOWN: [Coefficient; 24] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -192,6 +192,11 @@ pub const KNOWN: [Coefficient; 23] = [
         name: "effects.body_reactive_thrust.scale",
         lower: 0.0,
         upper: 5.0,
+    },
+    Coefficient {
+        name: "effects.unsteady_lift.lag_semichords",
+        lower: 0.1,
+        upper: 20.0,
     },
 ];
 
