@@ -8,12 +8,17 @@
 //! mean hydrodynamic chord from the planform. See `designs/mcmastercarp.toml` for every key
 //! with its meaning.
 
+mod effects;
 mod inspect;
 pub mod keys;
 mod load;
 mod lower;
 mod validate;
 
+pub use effects::{
+    CurrentSpec, EffectsSpec, PeduncleSpec, ReactiveSpec, SideslipSpec, SkinFrictionSpec,
+    StallSpec, TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
+};
 pub use inspect::{FinReport, Inspection};
 pub use load::{load, load_text};
 
@@ -381,215 +386,6 @@ pub struct PectoralFinSpec {
 pub struct Markers {
     /// Undeformed body-frame x of markers 1..8 (m), decreasing; marker 3 is O_b (0).
     pub body_x_m: Vec<f64>,
-}
-
-/// `[effects.skin_friction]` (see `model::effects::skin_friction`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SkinFrictionSpec {
-    /// Scale on the flat-plate law (default 1), [0, 10].
-    #[serde(default = "default_one")]
-    pub scale: f64,
-    /// Laminar-turbulent transition Reynolds number (default 5e5), [1e4, 1e7].
-    #[serde(default = "default_transition_re")]
-    pub transition_re: f64,
-}
-
-fn default_transition_re() -> f64 {
-    5e5
-}
-
-/// `[effects.body_sideslip_lift]` (see `model::effects::sideslip`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SideslipSpec {
-    /// Side-force slope C_Yβ on (π/4)·l·h (per rad), [0, 10].
-    pub cy_beta: f64,
-    /// Centre of pressure x_cp (m), on the body.
-    pub x_cp_m: f64,
-}
-
-/// `[effects.peduncle_drag]` (see `model::effects::peduncle`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PeduncleSpec {
-    /// Cross-flow drag coefficient (default 1.2), [0, 5].
-    #[serde(default = "default_peduncle_cd")]
-    pub cd: f64,
-    /// The peduncle's height (m), (0, body.max_height_m].
-    pub height_m: f64,
-}
-
-fn default_peduncle_cd() -> f64 {
-    1.2
-}
-
-/// `[effects.lift_stall]` (see `model::caudal_fin::Stall`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StallSpec {
-    /// Stall angle (deg, default 15), [5, 45].
-    #[serde(default = "default_stall_deg")]
-    pub stall_deg: f64,
-    /// Flat-plate normal force coefficient C_D,90 (default 1.2), (0, 3].
-    #[serde(default = "default_cd90")]
-    pub cd90: f64,
-}
-
-fn default_stall_deg() -> f64 {
-    15.0
-}
-fn default_cd90() -> f64 {
-    1.2
-}
-
-/// `[effects.tether]` (see `model::effects::tether`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TetherSpec {
-    /// Stiffness k (N/m), [0, 100].
-    pub stiffness_n_m: f64,
-    /// Damping c (N·s/m, default 0), [0, 100].
-    #[serde(default)]
-    pub damping_n_s_m: f64,
-    /// The dolly's line in the tank's x (m), [−100, 100].
-    pub anchor_x_m: f64,
-    /// The attachment's body-frame x (m, default 0), on the body.
-    #[serde(default)]
-    pub attach_x_m: f64,
-}
-
-/// `[effects.wave_drag]` (see `model::effects::wave_drag`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WaveDragSpec {
-    /// Wave drag coefficient at the surface on the frontal area, [0, 2].
-    pub cw: f64,
-    /// Depth of the body's axis below the surface (m), (0, 100].
-    pub depth_m: f64,
-}
-
-/// `[effects.ambient_current]` (see `model::effects::current`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CurrentSpec {
-    /// The current along the tank's x (m/s), [−2, 2].
-    #[serde(default)]
-    pub x_m_s: f64,
-    /// Along the tank's y (m/s), [−2, 2].
-    #[serde(default)]
-    pub y_m_s: f64,
-}
-
-/// `[effects.tail_inertia]` (see `model::effects::tail`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TailInertiaSpec {
-    /// The tail's mass with its lateral added mass (kg), (0, mass.mass_kg].
-    pub mass_kg: f64,
-}
-
-/// `[effects.body_reactive_thrust]` (see `model::effects::tail`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReactiveSpec {
-    /// The peduncle's height at its trailing edge (m), (0, body.max_height_m].
-    pub height_m: f64,
-    /// Scale on its 2-D added mass πρ(h/2)² (default 1), [0, 5].
-    #[serde(default = "default_one")]
-    pub scale: f64,
-}
-
-/// `[effects.unsteady_lift]` (see `model::caudal_fin::Unsteady`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UnsteadySpec {
-    /// The lag k in semichords travelled (default 3), [0.1, 20].
-    #[serde(default = "default_lag")]
-    pub lag_semichords: f64,
-}
-
-fn default_lag() -> f64 {
-    3.0
-}
-
-/// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EffectsSpec {
-    /// Skin friction.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub skin_friction: Option<SkinFrictionSpec>,
-    /// The body's side force in sideslip.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub body_sideslip_lift: Option<SideslipSpec>,
-    /// The moving peduncle's cross-flow drag.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub peduncle_drag: Option<PeduncleSpec>,
-    /// The caudal fin's stall.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lift_stall: Option<StallSpec>,
-    /// A cable to the camera dolly.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tether: Option<TetherSpec>,
-    /// Wave resistance near the surface.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub wave_drag: Option<WaveDragSpec>,
-    /// A uniform current in the tank.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ambient_current: Option<CurrentSpec>,
-    /// The tail segments' recoil.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tail_inertia: Option<TailInertiaSpec>,
-    /// Lighthill's reactive loads at the peduncle's trailing edge.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub body_reactive_thrust: Option<ReactiveSpec>,
-    /// The fin's circulation lag.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub unsteady_lift: Option<UnsteadySpec>,
-}
-
-impl EffectsSpec {
-    /// Whether none is enabled.
-    pub fn is_empty(&self) -> bool {
-        *self == Self::default()
-    }
-
-    /// The names of those enabled.
-    pub fn enabled(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        if self.skin_friction.is_some() {
-            v.push("skin_friction");
-        }
-        if self.body_sideslip_lift.is_some() {
-            v.push("body_sideslip_lift");
-        }
-        if self.peduncle_drag.is_some() {
-            v.push("peduncle_drag");
-        }
-        if self.lift_stall.is_some() {
-            v.push("lift_stall");
-        }
-        if self.tether.is_some() {
-            v.push("tether");
-        }
-        if self.wave_drag.is_some() {
-            v.push("wave_drag");
-        }
-        if self.ambient_current.is_some() {
-            v.push("ambient_current");
-        }
-        if self.tail_inertia.is_some() {
-            v.push("tail_inertia");
-        }
-        if self.body_reactive_thrust.is_some() {
-            v.push("body_reactive_thrust");
-        }
-        if self.unsteady_lift.is_some() {
-            v.push("unsteady_lift");
-        }
-        v
-    }
 }
 
 /// The tail servo: the torque and rate it can give the tail plate.

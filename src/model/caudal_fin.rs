@@ -34,6 +34,7 @@
 //! Wahab (2008), sections 3.6.2-3.6.3 and 5.4 (figure 5-15).
 
 use super::lifting_surface::induced_drag_coefficient;
+pub use crate::model::effects::fin::{STALL_SHARPNESS, Stall, Unsteady};
 
 /// The pilot's tail command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -387,76 +388,6 @@ pub struct CaudalFin {
     pub unsteady: Option<Unsteady>,
 }
 
-/// `unsteady_lift`: the fin's circulation, and so its lift, lags its quasi-steady angle of
-/// attack α (eq. 3.45). The catalog's form is Wagner's indicial response reduced to one
-/// exponential: the effective angle α_e, an added state, relaxes towards α over a time of
-/// `lag_semichords` semichords travelled,
-///
-/// ```text
-/// dα_e/dt = (α − α_e)·2U/(k·c̄),   C_L = a·α_e (and the stall and induced drag at α_e)
-/// ```
-///
-/// with U the fin's speed through the water and c̄ its mean aerodynamic chord. At reduced
-/// frequency κ = ωc̄/(2U) the lift's amplitude falls by 1/√(1 + (kκ)²) and lags by atan(kκ),
-/// a first-order fit of Theodorsen's C(κ) (Wagner 1925; Jones 1938, NACA Report 629, whose
-/// two-exponential fit of Wagner's function has its slower pole at 0.0455 and faster at 0.3
-/// per semichord; k ≈ 2-4 matches C(κ)'s phase for κ = 0.1-0.5; Leishman 2006, *Principles of
-/// Helicopter Aerodynamics*, §8.14). The flow direction, and so the lift's and drag's
-/// directions, stay instantaneous. A replay starts α_e at 0; its transient lasts a few
-/// semichords (a few hundredths of a second).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Unsteady {
-    /// 2/(k·c̄) (1/m).
-    pub two_over_kc: f64,
-}
-
-impl Unsteady {
-    /// dα_e/dt at quasi-steady angle `alpha`, effective angle `alpha_e` and fin speed `speed`.
-    #[inline]
-    pub fn rate(&self, alpha: f64, alpha_e: f64, speed: f64) -> f64 {
-        (alpha - alpha_e) * speed * self.two_over_kc
-    }
-}
-
-/// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
-/// turns towards the normal force of a flat plate, C_N = C_D,90·sin α, with lift and drag
-/// components C_N·cos α and C_N·sin α; the two are blended by a logistic weight
-/// σ = 1/(1 + exp(−M(|α| − α_s))) of sharpness M = [`STALL_SHARPNESS`] (σ from 0.12 to 0.88
-/// over α_s ± 4°: low-aspect-ratio swept fins stall softly):
-///
-/// ```text
-/// C_L = (1 − σ)·a·α + σ·C_D,90·sin α·cos α
-/// C_D = (1 − σ)·(C_D0 + C_L,lin²/(π e AR)) + σ·C_D,90·sin² α
-/// ```
-///
-/// Hoerner & Borst (1985), *Fluid-Dynamic Lift*, ch. 4 (post-stall flat-plate normal force);
-/// the blend as in Spoelstra's and Mahmood's flapping-wing models (e.g. Dickinson, Lehmann &
-/// Sane 1999, Science 284, whose C_L and C_D reach 1.8 and 3.4 near 45° and 90° on a revolving
-/// plate, larger than the steady C_D,90 of about 1.2-2 used here).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stall {
-    /// Stall angle α_s (rad).
-    pub alpha_s: f64,
-    /// Flat-plate normal force coefficient C_D,90.
-    pub cd90: f64,
-}
-
-/// The logistic blend's sharpness M (per rad).
-pub const STALL_SHARPNESS: f64 = 30.0;
-
-impl Stall {
-    /// C_L and C_D at angle of attack `alpha` from the attached-flow `cl_lin`, `cd_lin`.
-    #[inline]
-    pub fn blend(&self, alpha: f64, cl_lin: f64, cd_lin: f64) -> (f64, f64) {
-        let sigma = 1.0 / (1.0 + (-STALL_SHARPNESS * (alpha.abs() - self.alpha_s)).exp());
-        let (s, c) = alpha.sin_cos();
-        (
-            (1.0 - sigma) * cl_lin + sigma * self.cd90 * s * c,
-            (1.0 - sigma) * cd_lin + sigma * self.cd90 * s * s,
-        )
-    }
-}
-
 impl FinLoad {
     /// The moment of the fin's load about the tail plate's pivot at (`pivot_x_m`, 0): what the
     /// servo must hold (N·m; the tail's own inertia and the fin's moment about its
@@ -535,80 +466,6 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
-
-    /// `lift_stall`: attached flow well below α_s, the flat plate's C_L = C_D,90/2 at 45° and
-    /// C_L = 0, C_D = C_D,90 at 90°; lift peaks near α_s.
-    #[test]
-    fn stall_blends_to_the_flat_plate() {
-        let st = Stall {
-            alpha_s: 15f64.to_radians(),
-            cd90: 1.2,
-        };
-        let a = 4.0;
-        let lin = |al: f64| (a * al, 0.01 + (a * al).powi(2) / (PI * 7.0 * 0.8));
-        let at = |al: f64| {
-            let (cl, cd) = lin(al);
-            st.blend(al, cl, cd)
-        };
-        // σ(0.05) = 1/(1 + e^{30·(0.262 − 0.05)}) = 1.7e-3.
-        let (cl, cd) = at(0.05);
-        assert_relative_eq!(cl, lin(0.05).0, max_relative = 2e-3);
-        assert_relative_eq!(cd, lin(0.05).1, max_relative = 2e-3);
-        assert_relative_eq!(at(PI / 4.0).0, 0.6, max_relative = 1e-6);
-        let (cl90, cd90) = at(PI / 2.0);
-        assert!(cl90.abs() < 1e-12);
-        assert_relative_eq!(cd90, 1.2, max_relative = 1e-9);
-        // Odd in α, and the peak lift is near the stall angle.
-        assert_relative_eq!(at(-0.5).0, -at(0.5).0, max_relative = 1e-12);
-        let peak = (0..900)
-            .map(|k| k as f64 * 0.001)
-            .max_by(|x, y| at(*x).0.total_cmp(&at(*y).0))
-            .unwrap();
-        assert!((peak - st.alpha_s).abs() < 0.05, "peak at {peak}");
-    }
-
-    /// `unsteady_lift`: a step in α at constant speed U relaxes as 1 − e^{−t/τ} with
-    /// τ = k·c̄/(2U) (RK4 on the rate against the closed form), and a sinusoidal α at reduced
-    /// frequency κ = ωc̄/(2U) comes out scaled by 1/√(1 + (kκ)²).
-    #[test]
-    fn unsteady_lag_is_first_order_in_semichords() {
-        let (k, c, speed) = (3.0, 0.015, 0.2);
-        let u = Unsteady {
-            two_over_kc: 2.0 / (k * c),
-        };
-        let tau = k * c / (2.0 * speed);
-        let (mut ae, dt) = (0.0, tau / 1000.0);
-        for _ in 0..1000 {
-            let f = |a: f64| u.rate(0.1, a, speed);
-            let (k1, k2) = (f(ae), f(ae + 0.5 * dt * f(ae)));
-            let k3 = f(ae + 0.5 * dt * k2);
-            let k4 = f(ae + dt * k3);
-            ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        }
-        assert_relative_eq!(ae, 0.1 * (1.0 - (-1.0f64).exp()), max_relative = 1e-9);
-        // Sinusoid: integrate 40 periods, take the last one's amplitude.
-        let kappa = 0.3;
-        let omega = kappa * 2.0 * speed / c;
-        let (mut ae, mut t, mut peak) = (0.0f64, 0.0, 0.0f64);
-        let dt = 2.0 * PI / omega / 2000.0;
-        for step in 0..80_000 {
-            let f = |tt: f64, a: f64| u.rate(0.1 * (omega * tt).sin(), a, speed);
-            let k1 = f(t, ae);
-            let k2 = f(t + 0.5 * dt, ae + 0.5 * dt * k1);
-            let k3 = f(t + 0.5 * dt, ae + 0.5 * dt * k2);
-            let k4 = f(t + dt, ae + dt * k3);
-            ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-            t += dt;
-            if step >= 78_000 {
-                peak = peak.max(ae.abs());
-            }
-        }
-        assert_relative_eq!(
-            peak,
-            0.1 / (1.0 + (k * kappa).powi(2)).sqrt(),
-            max_relative = 1e-4
-        );
-    }
 
     /// The hinge moment is the fin force's moment about the pivot from the lever arms: the
     /// force acts at the hydrodynamic centre (x_T, h), so about (x_p, 0) it is

@@ -17,7 +17,7 @@
 //! fixed): the free rows (surge, sway, yaw) of the same equations, solved with the inverse of
 //! the matching 3x3 block of M, as in the thesis' experiments.
 //!
-//! The state is `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase]` (see [`idx`]).
+//! The state is `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, α_e]` (see [`idx`]; α_e only under `unsteady_lift`).
 //!
 //! ## Reference
 //!

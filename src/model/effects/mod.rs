@@ -7,7 +7,7 @@
 //! | `skin_friction` | [`skin_friction`] | flat-plate friction on the wetted area, laminar and turbulent, with a form factor |
 //! | `body_sideslip_lift` | [`sideslip`] | the body's side force in sideslip, at a centre of pressure (thesis 3.5.2) |
 //! | `peduncle_drag` | [`peduncle`] | resistive cross-flow drag of the peduncle's own lateral motion |
-//! | `lift_stall` | `caudal_fin.rs` ([`crate::model::caudal_fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
+//! | `lift_stall` | [`fin`] ([`fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
 //! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
 //! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
 //! | `ambient_current` | [`current`] | a uniform current in the tank: the fluid's loads at the velocity relative to the water |
@@ -18,6 +18,7 @@
 //! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
 
 pub mod current;
+pub mod fin;
 pub mod peduncle;
 pub mod sideslip;
 pub mod skin_friction;
