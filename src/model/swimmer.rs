@@ -149,10 +149,12 @@ impl Swimmer {
     pub fn loads(&self, s: &State, inp: &Inputs, mode: Mode, rot: &frames::Mat3) -> Loads {
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
         let w = [s[idx::P], s[idx::Q], s[idx::R]];
+        // The catalog's terms: one test when none is on (the thesis model's fast path).
+        let on = self.effects.any();
         // Planar mode passes no rotation: the effects that need one get yaw alone (φ = θ = 0).
         let yaw;
         let rot = match mode {
-            Mode::Planar if self.effects.any() => {
+            Mode::Planar if on => {
                 let (sp, cp) = s[idx::PSI].sin_cos();
                 yaw = [[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]];
                 &yaw
@@ -160,7 +162,11 @@ impl Swimmer {
             _ => rot,
         };
         // The fluid's loads see the velocity relative to the water (ambient_current).
-        let current = self.effects.ambient_current.map(|c| c.in_body(rot));
+        let current = if on {
+            self.effects.ambient_current.map(|c| c.in_body(rot))
+        } else {
+            None
+        };
         let v = match current {
             Some(cb) => [vg[0] - cb[0], vg[1] - cb[1], vg[2] - cb[2]],
             None => vg,
@@ -188,7 +194,7 @@ impl Swimmer {
                 total[k] += l[k];
             }
         }
-        if self.effects.any() {
+        if on {
             let h_ddot = if self.effects.needs_heave_acceleration() {
                 self.transmission
                     .heave_acceleration(&inp.tail, s[idx::PHASE])
