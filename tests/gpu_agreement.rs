@@ -116,7 +116,7 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
 fn agree(mode: Mode, seed: u64, effects: bool) {
     let Some(gpu) = runner() else { return };
     let jobs = random_jobs(1000, seed, effects);
-    assert!(jobs.iter().all(|j| j.swimmer.effects.any() == effects));
+    assert!(jobs.iter().all(|j| j.swimmer.effects().any() == effects));
     let cfg = BatchConfig {
         mode,
         dt_s: 0.004,

@@ -184,7 +184,7 @@ fn relative(
     v: [f64; 3],
     rot: &caudal::model::frames::Mat3,
 ) -> [f64; 3] {
-    match sw.effects.ambient_current {
+    match sw.effects().ambient_current {
         Some(c) => {
             let cb = c.in_body(rot);
             [v[0] - cb[0], v[1] - cb[1], v[2] - cb[2]]
@@ -229,7 +229,7 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     let hdd = sw
         .transmission
         .heave_acceleration(&j.inputs.tail, s[idx::PHASE]);
-    let e = sw.effects.load(s[idx::X], vr, v, w, &rot, &m, hdd);
+    let e = sw.effects().load(s[idx::X], vr, v, w, &rot, &m, hdd);
     o[61..66].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
     o[66] = hdd;
     o
@@ -426,10 +426,10 @@ fn every_device_function_matches_its_rust_twin() {
             let x = s0[idx::X];
             let (a, b) = (
                 j.swimmer
-                    .effects
+                    .effects()
                     .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m, hdd),
                 j.swimmer
-                    .effects
+                    .effects()
                     .load(x, relative(&j.swimmer, v, &rot), v, w, &rot, &m2, hdd2),
             );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
@@ -479,7 +479,7 @@ fn every_device_function_matches_its_rust_twin() {
         }
     }
     assert!(recorded >= 50, "only {recorded} recorded-fin instances");
-    let with_effects = jobs.iter().filter(|j| j.swimmer.effects.any()).count();
+    let with_effects = jobs.iter().filter(|j| j.swimmer.effects().any()).count();
     assert!(
         with_effects >= 150,
         "only {with_effects} instances with the effects on"

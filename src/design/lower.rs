@@ -178,7 +178,7 @@ impl Design {
             self.body.length_m,
             self.fluid.kinematic_viscosity_m2_s,
         )?;
-        sw.effects = self.lower_effects(&hull);
+        sw.set_effects(self.lower_effects(&hull));
         Some(sw)
     }
 

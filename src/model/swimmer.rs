@@ -75,8 +75,11 @@ pub struct Swimmer {
     pub length_m: f64,
     /// Kinematic viscosity (m²/s).
     pub nu_m2_s: f64,
-    /// The catalog's additive effects the design enables (none by default).
-    pub effects: crate::model::effects::Effects,
+    /// The catalog's additive effects the design enables (none by default; set with
+    /// [`Swimmer::set_effects`], read with [`Swimmer::effects`]).
+    effects: crate::model::effects::Effects,
+    /// Whether any of them is on, cached: the thesis model's loads test this once.
+    effects_on: bool,
     m_inv: [[f64; 6]; 6],
     m_inv_planar: [[f64; 3]; 3],
 }
@@ -129,9 +132,21 @@ impl Swimmer {
             length_m,
             nu_m2_s,
             effects: Default::default(),
+            effects_on: false,
             m_inv: std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)])),
             m_inv_planar: std::array::from_fn(|i| std::array::from_fn(|j| inv_p[(i, j)])),
         })
+    }
+
+    /// The catalog's additive effects.
+    pub fn effects(&self) -> &crate::model::effects::Effects {
+        &self.effects
+    }
+
+    /// Sets the catalog's additive effects.
+    pub fn set_effects(&mut self, effects: crate::model::effects::Effects) {
+        self.effects_on = effects.any();
+        self.effects = effects;
     }
 
     /// The inverses of the apparent mass matrix and of its surge-sway-yaw block.
@@ -150,7 +165,7 @@ impl Swimmer {
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
         let w = [s[idx::P], s[idx::Q], s[idx::R]];
         // The catalog's terms: one test when none is on (the thesis model's fast path).
-        let on = self.effects.any();
+        let on = self.effects_on;
         // Planar mode passes no rotation: the effects that need one get yaw alone (φ = θ = 0).
         let yaw;
         let rot = match mode {

@@ -516,7 +516,7 @@ impl Params {
 /// The effect catalog's terms of `sw`, rounded to f32.
 fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
     let mut g = EffectsGpu::zeroed();
-    let e = &sw.effects;
+    let e = sw.effects();
     if let Some(s) = &e.skin_friction {
         g.flags |= EFFECT_SKIN_FRICTION;
         g.skin_k = s.k as f32;
