@@ -267,7 +267,7 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
             let ma = (*e).reactive_ma;
             let w = h_dot - u * m.h / lt;
             out[0] += ma * (w * h_dot - 0.5 * w * w);
-            let y = -ma * (hdd - u * h_dot / lt);
+            let y = -u * ma * w;
             out[1] += y;
             out[5] += xt * y;
         }

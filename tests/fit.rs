@@ -669,8 +669,9 @@ fn shooting_fit_recovers_known_coefficients() {
 /// (1° before smoothing) changes the lift most; its angle is not identifiable from replays
 /// driven by recorded fin angles. Identifying it needs the commands as the drive.
 ///
-/// Nor `body_reactive_thrust`: its scale comes back at 0.21 against 1.0, because its thrust is
-/// quadratic in the recorded heave rate, whose noise inflates it in every replay.
+/// Nor `body_reactive_thrust`: its scale comes back at 0.60 against 1.0. Its effect on these
+/// runs is small (0.3 % of the speed for a 10 mm peduncle), and its thrust is quadratic in the
+/// recorded heave rate, whose noise inflates it in every replay.
 #[test]
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};

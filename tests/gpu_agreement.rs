@@ -101,11 +101,10 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
                 d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
                     lag_semichords: r.range(0.5, 6.0),
                 });
-                // body_reactive_thrust is left out of the whole runs: its device function
-                // matches (tests/gpu_functions.rs, 4 % of the allowance), but measured on
-                // 1000-design runs with it on, the fin power and final velocities differed
-                // by 1.3 times the tolerances (heights 5-15 mm) and slow instances' mean
-                // speed by 15 times (4-10 mm). Not yet understood: see the session note.
+                d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
+                    height_m: r.range(0.005, 0.015),
+                    scale: r.range(0.5, 1.5),
+                });
             }
             d.validate(std::path::Path::new("random")).unwrap();
             Job::new(d.swimmer(), d.default_inputs(), rest_state())
@@ -225,8 +224,7 @@ fn gpu_agrees_with_cpu_planar() {
     agree(Mode::Planar, 0x5eed_0001, false);
 }
 
-/// The same with every effect of the catalog on at random coefficients, except
-/// `body_reactive_thrust` (see below).
+/// The same with every effect of the catalog on, at random coefficients.
 #[test]
 fn gpu_agrees_with_cpu_with_every_effect_on() {
     agree(Mode::Planar, 0x5eed_0003, true);

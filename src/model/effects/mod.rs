@@ -68,13 +68,14 @@ impl Effects {
             || self.tether.is_some()
             || self.wave_drag.is_some()
             || self.ambient_current.is_some()
-            || self.needs_heave_acceleration()
+            || self.tail_inertia.is_some()
+            || self.body_reactive_thrust.is_some()
     }
 
     /// Whether a term needs the fin's heave acceleration.
     #[inline]
     pub fn needs_heave_acceleration(&self) -> bool {
-        self.tail_inertia.is_some() || self.body_reactive_thrust.is_some()
+        self.tail_inertia.is_some()
     }
 
     /// Their summed loads in the body frame `[X, Y, Z, K, M, N]` at inertial x `x`, body
@@ -109,7 +110,7 @@ impl Effects {
             out[5] += n;
         }
         if let Some(r) = &self.body_reactive_thrust {
-            let [x, y, n] = r.load(v[0], m.h, m.h_dot, h_ddot);
+            let [x, y, n] = r.load(v[0], m.h, m.h_dot);
             out[0] += x;
             out[1] += y;
             out[5] += n;

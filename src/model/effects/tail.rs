@@ -14,13 +14,17 @@
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
 //! water there has lateral velocity w = ḣ + u·∂h/∂x = ḣ − u·h/L_t relative to the section, whose
 //! virtual mass per length is m_a = scale·πρ(h_p/2)² (the 2-D added mass of a plate of height
-//! h_p). The reactive loads are the momentum shed:
+//! h_p). The reactive loads are the momentum the trailing edge sheds into the wake, its thrust
+//! and its lateral force (the rate of change of the lateral momentum still carried along the
+//! tail belongs to the tail's added mass, in `tail_inertia`):
 //!
 //! ```text
-//! X = m_a·(w·ḣ − w²/2),   Y = −m_a·(ḧ − u·ḣ/L_t),   N = x_T·Y
+//! X = m_a·(w·ḣ − w²/2),   Y = −u·m_a·w,   N = x_T·Y
 //! ```
 //!
-//! whose cycle mean is Lighthill's ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩).
+//! whose cycle mean is Lighthill's ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). (A first version had
+//! Y = −m_a·(ḧ − u·ḣ/L_t), a force per unit length taken as a force: wrong in its units and
+//! hundreds of times too large; found when its whole-run GPU agreement failed.)
 
 /// `tail_inertia`, lowered.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,13 +59,12 @@ pub struct ReactiveThrust {
 }
 
 impl ReactiveThrust {
-    /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h`, rate `h_dot` and
-    /// acceleration `h_ddot`.
+    /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h` and rate `h_dot`.
     #[inline]
-    pub fn load(&self, u: f64, h: f64, h_dot: f64, h_ddot: f64) -> [f64; 3] {
+    pub fn load(&self, u: f64, h: f64, h_dot: f64) -> [f64; 3] {
         let w = h_dot - u * h / self.tail_length_m;
         let x = self.m_a * (w * h_dot - 0.5 * w * w);
-        let y = -self.m_a * (h_ddot - u * h_dot / self.tail_length_m);
+        let y = -u * self.m_a * w;
         [x, y, self.fin_x_m * y]
     }
 }
@@ -109,12 +112,17 @@ mod tests {
             .map(|i| {
                 let t = i as f64 / n as f64;
                 let (s, c) = (om * t).sin_cos();
-                r.load(u, hh * s, hh * om * c, -hh * om * om * s)[0]
+                r.load(u, hh * s, hh * om * c)[0]
             })
             .sum::<f64>()
             / n as f64;
         let want = 0.5 * 0.3 * (0.5 * hh * hh * om * om - u * u * hh * hh / (2.0 * 0.09 * 0.09));
         assert_relative_eq!(mean, want, max_relative = 1e-9);
         assert!(mean > 0.0, "a fast enough beat thrusts");
+        // The lateral force is the shed lateral momentum, −u·m_a·w, in newtons.
+        let l = r.load(0.1, 0.01, 0.2);
+        let w = 0.2 - 0.1 * 0.01 / 0.09;
+        assert_relative_eq!(l[1], -0.1 * 0.3 * w, max_relative = 1e-12);
+        assert_relative_eq!(l[2], -0.15 * l[1], max_relative = 1e-12);
     }
 }
