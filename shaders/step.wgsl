@@ -62,17 +62,20 @@ fn cross3(a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
     return cross(a, b);
 }
 
-// caudal_fin.rs catmull_rom: value and rate of sample series `k` (0 θ, 1 h) at time t
-fn recorded(t: f32, k: u32) -> vec2<f32> {
+// caudal_fin.rs catmull_rom_segment: the spline segment holding time t (needs fin_len >= 2)
+struct Segment {
+    f: f32,
+    p1: f32,
+    p2: f32,
+    m1: f32,
+    m2: f32,
+}
+
+fn recorded_segment(t: f32, k: u32) -> Segment {
     let p = &params[I];
     let n = (*p).fin_len;
-    let period = (*p).fin_period;
-    if (n < 2u) {
-        return vec2<f32>(fin_samples[(*p).fin_offset * 2u + k], 0.0);
-    }
-    let x = clamp(t / period, 0.0, f32(n - 1u));
+    let x = clamp(t / (*p).fin_period, 0.0, f32(n - 1u));
     let i = min(u32(floor(x)), n - 2u);
-    let f = x - f32(i);
     let i0 = select(i - 1u, 0u, i == 0u);
     let i3 = min(i + 2u, n - 1u);
     let base = (*p).fin_offset;
@@ -80,37 +83,34 @@ fn recorded(t: f32, k: u32) -> vec2<f32> {
     let p1 = fin_samples[(base + i) * 2u + k];
     let p2 = fin_samples[(base + i + 1u) * 2u + k];
     let p3 = fin_samples[(base + i3) * 2u + k];
-    let m1 = 0.5 * (p2 - p0);
-    let m2 = 0.5 * (p3 - p1);
+    return Segment(x - f32(i), p1, p2, 0.5 * (p2 - p0), 0.5 * (p3 - p1));
+}
+
+// caudal_fin.rs catmull_rom: the recorded fin's channel k (0 θ, 1 h) and its rate at time t
+fn recorded(t: f32, k: u32) -> vec2<f32> {
+    let p = &params[I];
+    if ((*p).fin_len < 2u) {
+        return vec2<f32>(fin_samples[(*p).fin_offset * 2u + k], 0.0);
+    }
+    let g = recorded_segment(t, k);
+    let f = g.f;
     let f2 = f * f;
     let f3 = f2 * f;
-    let value = (2.0 * f3 - 3.0 * f2 + 1.0) * p1 + (f3 - 2.0 * f2 + f) * m1 + (-2.0 * f3 + 3.0 * f2) * p2 + (f3 - f2) * m2;
-    let d = (6.0 * f2 - 6.0 * f) * p1 + (3.0 * f2 - 4.0 * f + 1.0) * m1 + (-6.0 * f2 + 6.0 * f) * p2 + (3.0 * f2 - 2.0 * f) * m2;
-    return vec2<f32>(value, d / period);
+    let value = (2.0 * f3 - 3.0 * f2 + 1.0) * g.p1 + (f3 - 2.0 * f2 + f) * g.m1 + (-2.0 * f3 + 3.0 * f2) * g.p2 + (f3 - f2) * g.m2;
+    let d = (6.0 * f2 - 6.0 * f) * g.p1 + (3.0 * f2 - 4.0 * f + 1.0) * g.m1 + (-6.0 * f2 + 6.0 * f) * g.p2 + (3.0 * f2 - 2.0 * f) * g.m2;
+    return vec2<f32>(value, d / (*p).fin_period);
 }
 
 // caudal_fin.rs catmull_rom_second: the spline's second derivative
 fn recorded_second(t: f32, k: u32) -> f32 {
     let p = &params[I];
-    let n = (*p).fin_len;
-    let period = (*p).fin_period;
-    if (n < 2u) {
+    if ((*p).fin_len < 2u) {
         return 0.0;
     }
-    let x = clamp(t / period, 0.0, f32(n - 1u));
-    let i = min(u32(floor(x)), n - 2u);
-    let f = x - f32(i);
-    let i0 = select(i - 1u, 0u, i == 0u);
-    let i3 = min(i + 2u, n - 1u);
-    let base = (*p).fin_offset;
-    let p0 = fin_samples[(base + i0) * 2u + k];
-    let p1 = fin_samples[(base + i) * 2u + k];
-    let p2 = fin_samples[(base + i + 1u) * 2u + k];
-    let p3 = fin_samples[(base + i3) * 2u + k];
-    let m1 = 0.5 * (p2 - p0);
-    let m2 = 0.5 * (p3 - p1);
-    let d2 = (12.0 * f - 6.0) * p1 + (6.0 * f - 4.0) * m1 + (-12.0 * f + 6.0) * p2 + (6.0 * f - 2.0) * m2;
-    return d2 / (period * period);
+    let g = recorded_segment(t, k);
+    let f = g.f;
+    let d2 = (12.0 * f - 6.0) * g.p1 + (6.0 * f - 4.0) * g.m1 + (-12.0 * f + 6.0) * g.p2 + (6.0 * f - 2.0) * g.m2;
+    return d2 / ((*p).fin_period * (*p).fin_period);
 }
 
 // caudal_fin.rs Transmission::heave_acceleration (linear and recorded)

@@ -169,15 +169,16 @@ pub struct RecordedFin {
     pub h: Vec<f64>,
 }
 
-/// The second derivative of [`catmull_rom`] (piecewise linear: the spline is C¹, not C²).
-fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
+/// The segment of a Catmull-Rom spline through samples `v` (period `period`) that holds time
+/// `t` (clamped to the samples): its four control values and the fraction f into it, with
+/// the tangents m1, m2; `None` for fewer than two samples.
+fn catmull_rom_segment(v: &[f64], period: f64, t: f64) -> Option<(f64, f64, f64, f64, f64)> {
     let n = v.len();
     if n < 2 {
-        return 0.0;
+        return None;
     }
     let x = (t / period).clamp(0.0, (n - 1) as f64);
     let i = (x.floor() as usize).min(n - 2);
-    let f = x - i as f64;
     let p = |k: i64| v[k.clamp(0, n as i64 - 1) as usize];
     let (p0, p1, p2, p3) = (
         p(i as i64 - 1),
@@ -185,7 +186,14 @@ fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
         p(i as i64 + 1),
         p(i as i64 + 2),
     );
-    let (m1, m2) = (0.5 * (p2 - p0), 0.5 * (p3 - p1));
+    Some((x - i as f64, p1, p2, 0.5 * (p2 - p0), 0.5 * (p3 - p1)))
+}
+
+/// The second derivative of [`catmull_rom`] (piecewise linear: the spline is C¹, not C²).
+fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
+    let Some((f, p1, p2, m1, m2)) = catmull_rom_segment(v, period, t) else {
+        return 0.0;
+    };
     let d2 = (12.0 * f - 6.0) * p1
         + (6.0 * f - 4.0) * m1
         + (-12.0 * f + 6.0) * p2
@@ -194,24 +202,9 @@ fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
 }
 
 fn catmull_rom(v: &[f64], period: f64, t: f64) -> (f64, f64) {
-    let n = v.len();
-    if n == 0 {
-        return (0.0, 0.0);
-    }
-    if n == 1 {
-        return (v[0], 0.0);
-    }
-    let x = (t / period).clamp(0.0, (n - 1) as f64);
-    let i = (x.floor() as usize).min(n - 2);
-    let f = x - i as f64;
-    let p = |k: i64| v[k.clamp(0, n as i64 - 1) as usize];
-    let (p0, p1, p2, p3) = (
-        p(i as i64 - 1),
-        p(i as i64),
-        p(i as i64 + 1),
-        p(i as i64 + 2),
-    );
-    let (m1, m2) = (0.5 * (p2 - p0), 0.5 * (p3 - p1));
+    let Some((f, p1, p2, m1, m2)) = catmull_rom_segment(v, period, t) else {
+        return (v.first().copied().unwrap_or(0.0), 0.0);
+    };
     let (f2, f3) = (f * f, f * f * f);
     let value = (2.0 * f3 - 3.0 * f2 + 1.0) * p1
         + (f3 - 2.0 * f2 + f) * m1
