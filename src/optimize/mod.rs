@@ -22,7 +22,7 @@ pub mod work;
 
 use crate::design::{Design, keys};
 use crate::model::swimmer::Mode;
-use crate::sweep::{Hold, col};
+use crate::sweep::{Hold, apply_hold, col};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -347,20 +347,6 @@ fn load_design(name: &str, origin: &Path, key: &str) -> Result<Design, OptimizeE
     }
     let p = origin.parent().unwrap_or(Path::new(".")).join(name);
     crate::design::load(&p).map_err(|e| spec_err(origin, format!("{key} = \"{name}\": {e}")))
-}
-
-fn apply_hold(d: &mut Design, hold: Hold) {
-    let p = d.caudal_planform();
-    match hold {
-        Hold::Span => {
-            d.caudal_fin.fin.span_m = Some(p.span_m);
-            d.caudal_fin.fin.area_m2 = None;
-        }
-        Hold::Area => {
-            d.caudal_fin.fin.area_m2 = Some(p.area_m2);
-            d.caudal_fin.fin.span_m = None;
-        }
-    }
 }
 
 impl Problem {

@@ -30,15 +30,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
 
 /// The work directory of the output `out`.
 pub fn work_dir(out: &Path) -> PathBuf {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let base = out
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    parent.join(format!(".{base}.optimize-work"))
+    crate::sweep::checkpoint::hidden_sibling(out, "optimize-work")
 }
 
 fn row_json(r: &Row) -> serde_json::Value {

@@ -53,6 +53,12 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
 
 /// The work directory of the output `out`.
 pub fn work_dir(out: &Path) -> PathBuf {
+    hidden_sibling(out, "sweep-work")
+}
+
+/// `.NAME.KIND` beside the output `out` named NAME: where a command keeps the work that lets
+/// an interrupted run resume (the sweep's chunks, the optimiser's batches).
+pub fn hidden_sibling(out: &Path, kind: &str) -> PathBuf {
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -61,7 +67,7 @@ pub fn work_dir(out: &Path) -> PathBuf {
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    parent.join(format!(".{base}.sweep-work"))
+    parent.join(format!(".{base}.{kind}"))
 }
 
 fn identity(sweep: &Sweep) -> String {

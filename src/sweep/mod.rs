@@ -160,6 +160,22 @@ pub struct Sweep {
     pub mode: Mode,
 }
 
+/// Gives the design's caudal fin by its span or by its area (whichever `hold` keeps fixed
+/// while its aspect ratio varies), at its present planform.
+pub fn apply_hold(d: &mut Design, hold: Hold) {
+    let p = d.caudal_planform();
+    match hold {
+        Hold::Span => {
+            d.caudal_fin.fin.span_m = Some(p.span_m);
+            d.caudal_fin.fin.area_m2 = None;
+        }
+        Hold::Area => {
+            d.caudal_fin.fin.area_m2 = Some(p.area_m2);
+            d.caudal_fin.fin.span_m = None;
+        }
+    }
+}
+
 fn spec_err(path: &Path, message: String) -> SweepError {
     SweepError::Spec {
         path: path.to_path_buf(),
@@ -243,18 +259,7 @@ impl Sweep {
         mode: Mode,
         origin: &Path,
     ) -> Result<Self, SweepError> {
-        match spec.hold {
-            Hold::Span => {
-                let p = base.caudal_planform();
-                base.caudal_fin.fin.span_m = Some(p.span_m);
-                base.caudal_fin.fin.area_m2 = None;
-            }
-            Hold::Area => {
-                let p = base.caudal_planform();
-                base.caudal_fin.fin.area_m2 = Some(p.area_m2);
-                base.caudal_fin.fin.span_m = None;
-            }
-        }
+        apply_hold(&mut base, spec.hold);
         let mut axes = Vec::new();
         let mut axis_keys = Vec::new();
         for (i, a) in spec.axis.iter().enumerate() {
