@@ -57,54 +57,8 @@ fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
             }
             if effects {
                 // Every effect of the catalog at random coefficients (their own stream).
-                use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
                 let mut r = Rng(seed ^ (0xeffec7 + i as u64));
-                d.effects.skin_friction = Some(SkinFrictionSpec {
-                    scale: r.range(0.5, 3.0),
-                    transition_re: r.range(1e4, 1e5),
-                });
-                d.effects.body_sideslip_lift = Some(SideslipSpec {
-                    cy_beta: r.range(0.1, 2.0),
-                    x_cp_m: r.range(-0.05, 0.08),
-                });
-                d.effects.peduncle_drag = Some(PeduncleSpec {
-                    cd: r.range(0.5, 2.0),
-                    height_m: r.range(0.005, 0.03),
-                });
-                d.effects.lift_stall = Some(StallSpec {
-                    stall_deg: r.range(6.0, 25.0),
-                    cd90: r.range(0.8, 2.0),
-                });
-                // The tether as a damper only: a spring holds the swimmer near its anchor,
-                // and a mean speed near zero has no relative error to compare (the
-                // function probe tests the spring).
-                d.effects.tether = Some(caudal::design::TetherSpec {
-                    stiffness_n_m: 0.0,
-                    damping_n_s_m: r.range(0.0, 0.05),
-                    anchor_x_m: r.range(-0.5, 0.5),
-                    attach_x_m: r.range(-0.05, 0.08),
-                });
-                d.effects.wave_drag = Some(caudal::design::WaveDragSpec {
-                    cw: r.range(0.05, 0.5),
-                    depth_m: r.range(0.01, 0.1),
-                });
-                // A current of up to a tenth of the swimmers' speed: the thrust power is
-                // F_x times the ground speed, so against a strong current the efficiency
-                // approaches zero and has no relative error to compare.
-                d.effects.ambient_current = Some(caudal::design::CurrentSpec {
-                    x_m_s: r.range(-0.01, 0.01),
-                    y_m_s: r.range(-0.01, 0.01),
-                });
-                d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
-                    mass_kg: r.range(0.002, 0.02),
-                });
-                d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
-                    lag_semichords: r.range(0.5, 6.0),
-                });
-                d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
-                    height_m: r.range(0.005, 0.015),
-                    scale: r.range(0.5, 1.5),
-                });
+                common::set_every_effect(&mut d, &mut r, true);
             }
             d.validate(std::path::Path::new("random")).unwrap();
             Job::new(d.swimmer(), d.default_inputs(), rest_state())

@@ -87,7 +87,7 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
                 // Every effect of the catalog, at random coefficients (a transition Reynolds
                 // number low enough that both friction laws are met).
                 // (their own stream, so the other draws are those of the instances without)
-                set_effects(&mut d, &mut Rng(0xeffec7 + i as u64));
+                common::set_every_effect(&mut d, &mut Rng(0xeffec7 + i as u64), false);
             }
             d.validate(std::path::Path::new("random")).unwrap();
             let mut sw = d.swimmer();
@@ -131,51 +131,6 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             Job::new(sw, d.default_inputs(), s)
         })
         .collect()
-}
-
-/// Enables every effect of the catalog with random coefficients.
-fn set_effects(d: &mut Design, rng: &mut Rng) {
-    use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
-    d.effects.skin_friction = Some(SkinFrictionSpec {
-        scale: rng.range(0.5, 3.0),
-        transition_re: rng.range(1e4, 1e5),
-    });
-    d.effects.body_sideslip_lift = Some(SideslipSpec {
-        cy_beta: rng.range(0.1, 2.0),
-        x_cp_m: rng.range(-0.05, 0.08),
-    });
-    d.effects.peduncle_drag = Some(PeduncleSpec {
-        cd: rng.range(0.5, 2.0),
-        height_m: rng.range(0.005, 0.03),
-    });
-    d.effects.lift_stall = Some(StallSpec {
-        stall_deg: rng.range(6.0, 25.0),
-        cd90: rng.range(0.8, 2.0),
-    });
-    d.effects.tether = Some(caudal::design::TetherSpec {
-        stiffness_n_m: rng.range(0.0, 2.0),
-        damping_n_s_m: rng.range(0.0, 1.0),
-        anchor_x_m: rng.range(-0.5, 0.5),
-        attach_x_m: rng.range(-0.05, 0.08),
-    });
-    d.effects.wave_drag = Some(caudal::design::WaveDragSpec {
-        cw: rng.range(0.05, 0.5),
-        depth_m: rng.range(0.01, 0.1),
-    });
-    d.effects.ambient_current = Some(caudal::design::CurrentSpec {
-        x_m_s: rng.range(-0.05, 0.05),
-        y_m_s: rng.range(-0.05, 0.05),
-    });
-    d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
-        mass_kg: rng.range(0.005, 0.05),
-    });
-    d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
-        height_m: rng.range(0.005, 0.03),
-        scale: rng.range(0.5, 2.0),
-    });
-    d.effects.unsteady_lift = Some(caudal::design::UnsteadySpec {
-        lag_semichords: rng.range(0.5, 6.0),
-    });
 }
 
 /// The velocity relative to the water (`swimmer.rs` loads, `relative_velocity` in WGSL).

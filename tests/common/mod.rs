@@ -403,3 +403,57 @@ pub fn rig_fixtures() -> &'static Path {
     })
     .path()
 }
+
+/// Enables every effect of the catalog on `d` at random coefficients from `r`. With
+/// `whole_runs`, the ranges suit 30 s runs compared by relative metrics: the tether only
+/// damps (a spring holds the swimmer near its anchor, and a mean speed near zero has no
+/// relative error to compare; the function probe tests the spring), the current stays under
+/// a tenth of the swimmers' speed (the thrust power is F_x times the ground speed, so against
+/// a strong current the efficiency approaches zero), and the tail and peduncle are smaller.
+pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs: bool) {
+    use caudal::design::*;
+    let pick = |r: &mut Rng, probe: (f64, f64), run: (f64, f64)| {
+        let (lo, hi) = if whole_runs { run } else { probe };
+        r.range(lo, hi)
+    };
+    d.effects.skin_friction = Some(SkinFrictionSpec {
+        scale: r.range(0.5, 3.0),
+        transition_re: r.range(1e4, 1e5),
+    });
+    d.effects.body_sideslip_lift = Some(SideslipSpec {
+        cy_beta: r.range(0.1, 2.0),
+        x_cp_m: r.range(-0.05, 0.08),
+    });
+    d.effects.peduncle_drag = Some(PeduncleSpec {
+        cd: r.range(0.5, 2.0),
+        height_m: r.range(0.005, 0.03),
+    });
+    d.effects.lift_stall = Some(StallSpec {
+        stall_deg: r.range(6.0, 25.0),
+        cd90: r.range(0.8, 2.0),
+    });
+    d.effects.tether = Some(TetherSpec {
+        stiffness_n_m: pick(r, (0.0, 2.0), (0.0, 0.0)),
+        damping_n_s_m: pick(r, (0.0, 1.0), (0.0, 0.05)),
+        anchor_x_m: r.range(-0.5, 0.5),
+        attach_x_m: r.range(-0.05, 0.08),
+    });
+    d.effects.wave_drag = Some(WaveDragSpec {
+        cw: r.range(0.05, 0.5),
+        depth_m: r.range(0.01, 0.1),
+    });
+    d.effects.ambient_current = Some(CurrentSpec {
+        x_m_s: pick(r, (-0.05, 0.05), (-0.01, 0.01)),
+        y_m_s: pick(r, (-0.05, 0.05), (-0.01, 0.01)),
+    });
+    d.effects.tail_inertia = Some(TailInertiaSpec {
+        mass_kg: pick(r, (0.005, 0.05), (0.002, 0.02)),
+    });
+    d.effects.body_reactive_thrust = Some(ReactiveSpec {
+        height_m: pick(r, (0.005, 0.03), (0.005, 0.015)),
+        scale: pick(r, (0.5, 2.0), (0.5, 1.5)),
+    });
+    d.effects.unsteady_lift = Some(UnsteadySpec {
+        lag_semichords: r.range(0.5, 6.0),
+    });
+}
