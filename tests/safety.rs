@@ -106,6 +106,23 @@ fn every_writing_command_refuses_what_caudal_did_not_write() {
         &d,
     );
 
+    let d = users_dir(root, "optimize");
+    refused(
+        &caudal(&[
+            "optimize",
+            "designs/optimize-fin.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            &s(&d),
+        ]),
+        &d,
+    );
+    assert!(
+        !root.join(".optimize.optimize-work").exists(),
+        "no work left behind"
+    );
+
     // The fit writes files: one caudal did not write is refused, and so is a directory, both
     // before the fit runs (and before any GPU is opened).
     let d = users_dir(root, "fit");
