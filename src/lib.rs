@@ -15,6 +15,7 @@
 //! | [`design`] | the design schema, validation, lowering to a swimmer, inspection, the key registry |
 //! | [`engine`] | jobs, backends, the stepping loop with observers, metrics, CPU and GPU runners |
 //! | [`track`] | vision, Savitzky-Golay, splines, marker tracking |
+//! | [`truth`] | the tank: a richer swimmer, pilot and rig that writes runs to test against (not the model) |
 //! | [`ident`] | replay, Volterra identification, the coefficient fit |
 //! | [`sweep`] | sweep files, running them, results and merging |
 //! | [`optimize`] | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
@@ -29,3 +30,4 @@ pub mod optimize;
 pub mod report;
 pub mod sweep;
 pub mod track;
+pub mod truth;

@@ -49,6 +49,10 @@ enum Command {
     /// Identify the tail's kinematic response from recorded runs.
     #[command(subcommand)]
     Identify(Identify),
+    /// Generate recorded runs (swimmer-run/1, through the whole measurement chain) from a
+    /// higher-fidelity tank that is not caudal's model: a multi-link viscoelastic tail, a
+    /// servo, a late pilot, and any catalog effect at a chosen magnitude.
+    Truth(cmd::TruthArgs),
     /// Join shard directories of one sweep into exactly what an unsharded run writes.
     Merge(cmd::MergeArgs),
 }
@@ -76,6 +80,7 @@ fn run() -> anyhow::Result<()> {
         Command::Fit(a) => cmd::fit(a, &mut out),
         Command::Identify(Identify::Volterra(a)) => cmd::identify_volterra(a, &mut out),
         Command::Merge(a) => cmd::merge(a, &mut out),
+        Command::Truth(a) => cmd::truth(a, &mut out),
     }
 }
 

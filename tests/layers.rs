@@ -6,19 +6,20 @@
 use std::path::Path;
 
 /// Layers, lowest first, with what each may import.
-const ALLOWED: [(&str, &[&str]); 9] = [
+const ALLOWED: [(&str, &[&str]); 10] = [
     ("model", &[]),
     ("io", &["model"]),
     ("design", &["model", "io"]),
     ("engine", &["model", "io", "design"]),
     ("track", &["model", "io"]),
+    ("truth", &["model", "io", "design", "track"]),
     ("ident", &["model", "io", "design", "engine", "track"]),
     ("sweep", &["model", "io", "design", "engine"]),
     ("optimize", &["model", "io", "design", "engine", "sweep"]),
     (
         "report",
         &[
-            "model", "io", "design", "engine", "track", "ident", "sweep", "optimize",
+            "model", "io", "design", "truth", "engine", "track", "ident", "sweep", "optimize",
         ],
     ),
 ];
@@ -105,4 +106,27 @@ fn no_source_file_is_over_700_lines() {
         "main.rs is {} lines",
         main.lines().count()
     );
+}
+
+#[test]
+fn the_truth_takes_only_geometry_from_the_model() {
+    // `caudal truth` must not be caudal's model in disguise: from `crate::model` it may use the
+    // hull's sections and the fin's planform, never the loads, the state or the stepping loop.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/truth");
+    let mut fs = Vec::new();
+    files(&root, &mut fs);
+    let mut bad = Vec::new();
+    for f in fs {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let uses_model = line.match_indices("crate::model::").any(|(i, _)| {
+                let rest = &line[i + 14..];
+                !(rest.starts_with("hull") || rest.starts_with("lifting_surface"))
+            });
+            if uses_model || line.contains(".swimmer(") {
+                bad.push(format!("{}:{}: {}", f.display(), n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "the truth uses the model's physics:\n{}", bad.join("\n"));
 }

@@ -33,7 +33,7 @@ impl Design {
         )
     }
 
-    pub(super) fn planform(f: &FinSpec) -> Planform {
+    pub fn planform(f: &FinSpec) -> Planform {
         let sweep = f.sweep_le_deg.to_radians();
         match (f.span_m, f.area_m2) {
             (Some(b), _) => Planform::from_span(b, f.aspect_ratio, f.taper, sweep),

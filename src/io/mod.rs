@@ -4,5 +4,6 @@
 pub mod camera;
 pub mod markers;
 pub mod output;
+pub mod rng;
 pub mod run;
 pub mod volterra;

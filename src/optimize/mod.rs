@@ -16,7 +16,7 @@
 
 pub mod cmaes;
 pub mod nsga2;
-pub mod rng;
+pub use crate::io::rng;
 pub mod run;
 pub mod work;
 

@@ -1,0 +1,96 @@
+//! `caudal truth`: the tank's recordings of a case.
+
+use crate::io::output::{check_dir, write_dir_atomically};
+use crate::truth::Case;
+use anyhow::Result;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Generate recorded runs from a higher-fidelity tank (not caudal's model).
+#[derive(Debug, Clone, clap::Args)]
+pub struct TruthArgs {
+    /// The case file (caudal-truth/1): design, effects, pilot, measurement, runs.
+    case: PathBuf,
+    /// Output collection directory (one swimmer-run/1 run per [[run]], and truth.json).
+    #[arg(long)]
+    out: PathBuf,
+    /// Seed (overrides the case's); the same case and seed give the same bytes.
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+/// The labels of a generated collection: what the tank had switched on.
+pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
+    let e = &case.effects;
+    let mut on = serde_json::Map::new();
+    let mut put = |name: &str, v: serde_json::Value| {
+        on.insert(name.into(), v);
+    };
+    if let Some((s, tr)) = e.skin_friction {
+        put("skin_friction", serde_json::json!({"scale": s, "transition_re": tr}));
+    }
+    if let Some(a) = e.lift_stall {
+        put("lift_stall", serde_json::json!({"stall_deg": a.to_degrees()}));
+    }
+    if let Some(s) = e.unsteady_lift {
+        put("unsteady_lift", serde_json::json!({"scale": s}));
+    }
+    if let Some(c) = e.body_sideslip_lift {
+        put("body_sideslip_lift", serde_json::json!({"cy": c}));
+    }
+    if let Some([k, c, slack, ax, at]) = e.tether {
+        put(
+            "tether",
+            serde_json::json!({"stiffness_n_m": k, "damping_n_s_m": c, "slack_m": slack,
+                "anchor_x_m": ax, "attach_x_m": at}),
+        );
+    }
+    if let Some([s, d, sh]) = e.ambient_current {
+        put(
+            "ambient_current",
+            serde_json::json!({"speed_m_s": s, "direction_deg": d.to_degrees(), "shear": sh}),
+        );
+    }
+    if let Some(c) = e.wave_drag {
+        put("wave_drag", serde_json::json!({"cw": c}));
+    }
+    if let Some(h) = e.body_reactive_thrust {
+        put("body_reactive_thrust", serde_json::json!({"height_m": h}));
+    }
+    if let Some(m) = e.tail_inertia {
+        put("tail_inertia", serde_json::json!({"mass_kg": m}));
+    }
+    if let Some((cd, h)) = e.peduncle_drag {
+        put("peduncle_drag", serde_json::json!({"cd": cd, "height_m": h}));
+    }
+    serde_json::json!({
+        "format": "caudal-truth-labels/1",
+        "seed": seed,
+        "design": case.design.name,
+        "effects": on,
+        "runs": case.runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
+    })
+}
+
+/// `caudal truth`.
+pub fn truth(args: TruthArgs, out: &mut dyn Write) -> Result<()> {
+    let case = Case::load(&args.case)?;
+    check_dir(&args.out)?;
+    let seed = args.seed.unwrap_or(case.seed);
+    let t0 = std::time::Instant::now();
+    let files = crate::truth::generate(&case, seed)?;
+    let mut all: BTreeMap<&str, Vec<u8>> = files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    let label = serde_json::to_vec_pretty(&labels(&case, seed))?;
+    all.insert("truth.json", label);
+    write_dir_atomically(&args.out, &all)?;
+    writeln!(
+        out,
+        "wrote {} runs ({} files) to {} in {:.1} s (seed {seed})",
+        case.runs.len(),
+        all.len(),
+        args.out.display(),
+        t0.elapsed().as_secs_f64()
+    )?;
+    Ok(())
+}
