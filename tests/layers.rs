@@ -128,5 +128,9 @@ fn the_truth_takes_only_geometry_from_the_model() {
             }
         }
     }
-    assert!(bad.is_empty(), "the truth uses the model's physics:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "the truth uses the model's physics:\n{}",
+        bad.join("\n")
+    );
 }

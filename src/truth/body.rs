@@ -235,9 +235,7 @@ impl Chain {
                 a[0][c] = l[0];
                 a[1][c] = l[1];
             }
-            for c in 2..=2 + k {
-                a[2][c] = 1.0;
-            }
+            a[2][2..=2 + k].fill(1.0);
             let vel = pose.to_link(k, pose.velocity(&jac));
             let w = pose.beta_dot[k];
             let nu = [vel[0], vel[1], w];
@@ -404,4 +402,3 @@ pub fn chain(
         rotor_inertia,
     }
 }
-

@@ -128,7 +128,10 @@ impl<'a> Reader<'a> {
     fn only(&self, keys: &[&str]) -> Result<(), CaseError> {
         for k in self.table.keys() {
             if !keys.contains(&k.as_str()) {
-                return Err(self.err(k, format!("unknown key; expected one of {}", keys.join(", "))));
+                return Err(self.err(
+                    k,
+                    format!("unknown key; expected one of {}", keys.join(", ")),
+                ));
             }
         }
         Ok(())
@@ -227,7 +230,13 @@ fn effects(r: &Reader) -> Result<TankEffects, CaseError> {
                 e.body_sideslip_lift = Some(t.num("cy", Some(1.0), 0.0, 10.0)?);
             }
             "tether" => {
-                t.only(&["stiffness_n_m", "damping_n_s_m", "slack_m", "anchor_x_m", "attach_x_m"])?;
+                t.only(&[
+                    "stiffness_n_m",
+                    "damping_n_s_m",
+                    "slack_m",
+                    "anchor_x_m",
+                    "attach_x_m",
+                ])?;
                 e.tether = Some([
                     t.num("stiffness_n_m", None, 0.0, 100.0)?,
                     t.num("damping_n_s_m", Some(0.05), 0.0, 100.0)?,
@@ -240,13 +249,17 @@ fn effects(r: &Reader) -> Result<TankEffects, CaseError> {
                 t.only(&["speed_m_s", "direction_deg", "shear"])?;
                 e.ambient_current = Some([
                     t.num("speed_m_s", None, 0.0, 1.0)?,
-                    t.num("direction_deg", Some(-90.0), -360.0, 360.0)?.to_radians(),
+                    t.num("direction_deg", Some(-90.0), -360.0, 360.0)?
+                        .to_radians(),
                     t.num("shear", Some(0.2), -1.0, 1.0)?,
                 ]);
             }
             "wave_drag" => {
-                t.only(&["cw"])?;
-                e.wave_drag = Some(t.num("cw", None, 0.0, 10.0)?);
+                t.only(&["cw", "depth_m"])?;
+                e.wave_drag = Some((
+                    t.num("cw", None, 0.0, 10.0)?,
+                    t.num("depth_m", Some(0.02), 0.001, 10.0)?,
+                ));
             }
             "body_reactive_thrust" => {
                 t.only(&["height_m"])?;
@@ -271,22 +284,35 @@ fn effects(r: &Reader) -> Result<TankEffects, CaseError> {
 
 fn run(r: &Reader, k: usize) -> Result<RunSpec, CaseError> {
     r.only(&[
-        "name", "kind", "swim_s", "coast_s", "freq_hz", "amp_deg", "start", "bias_deg",
-        "turn_at_s", "turn_deg",
+        "name",
+        "kind",
+        "swim_s",
+        "coast_s",
+        "freq_hz",
+        "amp_deg",
+        "start",
+        "bias_deg",
+        "turn_at_s",
+        "turn_deg",
     ])?;
     let name = r
         .string("name")?
         .map(str::to_string)
         .unwrap_or_else(|| format!("run-{:02}", k + 1));
     if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-        return Err(r.err("name", "a directory name (no slashes, not starting with '.')"));
+        return Err(r.err(
+            "name",
+            "a directory name (no slashes, not starting with '.')",
+        ));
     }
     let kind = r.string("kind")?.unwrap_or("straight");
     let amp = r.num("amp_deg", Some(17.0), 0.0, 80.0)?.to_radians();
     let freq = |r: &Reader| r.num("freq_hz", Some(0.85), 0.05, 10.0);
     let plan = match kind {
         "straight" => {
-            r.only(&["name", "kind", "swim_s", "coast_s", "freq_hz", "amp_deg", "start"])?;
+            r.only(&[
+                "name", "kind", "swim_s", "coast_s", "freq_hz", "amp_deg", "start",
+            ])?;
             Plan::Straight {
                 freq_hz: freq(r)?,
                 amp_rad: amp,
@@ -300,7 +326,9 @@ fn run(r: &Reader, k: usize) -> Result<RunSpec, CaseError> {
             angle_rad: r.num("turn_deg", Some(180.0), 1.0, 3600.0)?.to_radians(),
         },
         "sweep" => {
-            r.only(&["name", "kind", "swim_s", "coast_s", "freq_hz", "amp_deg", "start"])?;
+            r.only(&[
+                "name", "kind", "swim_s", "coast_s", "freq_hz", "amp_deg", "start",
+            ])?;
             let f = r
                 .nums("freq_hz", 2)?
                 .ok_or_else(|| r.err("freq_hz", "a sweep needs freq_hz = [low, high]"))?;
@@ -380,7 +408,12 @@ impl Case {
             let d = measurement;
             measurement = Measurement {
                 position_noise_m: m.num("position_noise_m", Some(d.position_noise_m), 0.0, 0.1)?,
-                heading_noise_rad: m.num("heading_noise_rad", Some(d.heading_noise_rad), 0.0, 1.0)?,
+                heading_noise_rad: m.num(
+                    "heading_noise_rad",
+                    Some(d.heading_noise_rad),
+                    0.0,
+                    1.0,
+                )?,
                 tail_noise_rad: m.num("tail_noise_rad", Some(d.tail_noise_rad), 0.0, 1.0)?,
                 pixel_noise_px: m.num("pixel_noise_px", Some(d.pixel_noise_px), 0.0, 20.0)?,
                 drop_rate: m.num("drop_rate", Some(d.drop_rate), 0.0, 0.5)?,
@@ -420,7 +453,9 @@ impl Case {
         let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
         names.sort_unstable();
         if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-            return Err(r.err("run", format!("two runs are named \"{}\"", w[0])).into());
+            return Err(r
+                .err("run", format!("two runs are named \"{}\"", w[0]))
+                .into());
         }
         Ok(Self {
             design,

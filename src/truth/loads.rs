@@ -10,8 +10,8 @@
 //! | `body_sideslip_lift` | one force at a centre of pressure | distributed over the strips aft of the widest section (Allen & Perkins 1951 cross-flow) |
 //! | `tether` | a spring-damper | a cable that is slack until taut, to a point moving with the dolly |
 //! | `ambient_current` | uniform | uniform in the Kirchhoff terms, sheared across the tank in the strip drag |
-//! | `wave_drag` | its own depth law | a Froude-number rise Fr²/(Fr² + 0.04) at a given coefficient |
-//! | `body_reactive_thrust` | Lighthill's force at the trailing edge | a deeper peduncle: more added mass on the tail links, whose Kirchhoff terms give the reactive force |
+//! | `wave_drag` | Havelock's exp(−2gh/u²) decay | a rise with the depth Froude number, Fr_h²/(Fr_h² + 0.04), Fr_h = u/√(g h) |
+//! | `body_reactive_thrust` | Lighthill's lateral force −u·m·w at the peduncle | a deeper peduncle: more added mass on the tail links, and Lighthill's large-amplitude trailing-edge reaction (½mw², −umw) in the peduncle's own frame |
 //! | `tail_inertia` | a lumped recoil | a ballast mass on the fin core, in the chain's mass matrix |
 //! | `peduncle_drag` | one cross-flow term | cross-flow drag on every strip of the tail plate and peduncle |
 
@@ -69,8 +69,8 @@ pub struct TankEffects {
     pub tether: Option<[f64; 5]>,
     /// Current: speed (m/s), direction from i x (rad), shear across the tank (fraction per 0.3 m).
     pub ambient_current: Option<[f64; 3]>,
-    /// Wave drag coefficient on the frontal area.
-    pub wave_drag: Option<f64>,
+    /// Wave drag coefficient on the frontal area and the depth of the body's top (m).
+    pub wave_drag: Option<(f64, f64)>,
     /// Added peduncle fairing height (m), in added mass only.
     pub body_reactive_thrust: Option<f64>,
     /// Ballast on the fin core (kg).
@@ -195,11 +195,20 @@ impl Loads {
                 let mut f = [0.0, -half_rho * cd * 2.0 * s.rz * s.ds * w.abs() * w];
                 if let Some((scale, transition)) = e.skin_friction {
                     let cf = local_friction(u.abs() * s.from_nose / self.nu, transition);
-                    f[0] -= half_rho * scale * self.form_factor * cf * s.perimeter() * s.ds * u.abs() * u;
+                    f[0] -= half_rho
+                        * scale
+                        * self.form_factor
+                        * cf
+                        * s.perimeter()
+                        * s.ds
+                        * u.abs()
+                        * u;
                 }
                 match link.kind {
                     StripKind::ForeBody => {
-                        if let (Some(cy), true) = (e.body_sideslip_lift, s.xi < self.sideslip_from_xi) {
+                        if let (Some(cy), true) =
+                            (e.body_sideslip_lift, s.xi < self.sideslip_from_xi)
+                        {
                             f[1] -= half_rho * cy * 2.0 * s.rz * s.ds * u.abs() * w;
                         }
                     }
@@ -219,8 +228,8 @@ impl Loads {
         let c = self.current_at(g);
         let [u, _] = pose.to_link(0, [v[0] - c[0], v[1] - c[1]]);
         let mut cx = self.cd_axial;
-        if let Some(cw) = e.wave_drag {
-            let fr2 = u * u / (9.81 * self.length);
+        if let Some((cw, depth)) = e.wave_drag {
+            let fr2 = u * u / (9.81 * depth);
             cx += cw * fr2 / (fr2 + 0.04);
         }
         add_point_force(
@@ -239,6 +248,24 @@ impl Loads {
                 let t = (k_t * (len - slack) + c_t * rate).max(0.0);
                 add_point_force(&mut q, &jac, [-t * d[0] / len, -t * d[1] / len]);
             }
+        }
+        if let Some(h) = e.body_reactive_thrust {
+            // Lighthill's (1971) large-amplitude elongated-body reaction at the peduncle's
+            // trailing edge (the end of link 2): the lateral momentum m·w of the water leaves
+            // the body at the tangential speed u and its pressure adds ½·m·w² along the
+            // tangent, F = (½ m w², −u m w) in the link's frame, m = ρπh²/4.
+            let xi = chain.links[2].next_joint_xi;
+            let p = pose.point(2, xi);
+            let jac = pose.jacobian(2, p);
+            let v = pose.velocity(&jac);
+            let c = self.current_at(p);
+            let [u, w] = pose.to_link(2, [v[0] - c[0], v[1] - c[1]]);
+            let m = self.rho * std::f64::consts::PI * 0.25 * h * h;
+            add_point_force(
+                &mut q,
+                &jac,
+                pose.from_link(2, [0.5 * m * w * w, -u * m * w]),
+            );
         }
         let fin = self.fin_load(pose, aux, &mut q);
         (q, fin)

@@ -40,6 +40,10 @@ pub struct TruthFrame {
     pub pose: [f64; 3],
     /// θ_TP, h_TP, θ_CF, h_CF.
     pub tail: [f64; 4],
+    /// The true joint angles φ1 (the tail plate), φ2, φ3 (rad).
+    pub joints: [f64; 3],
+    /// The fin's quasi-steady and effective (lagged) angles of attack (rad).
+    pub fin_alpha: [f64; 2],
     /// The markers' inertial positions (m).
     pub markers: Vec<[f64; 2]>,
     /// The dolly's i y (m).
@@ -82,7 +86,11 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
         let drop = k > 5 && rng.uniform() < m.drop_rate;
         dropped.push(drop);
         let mut noisy = |v: f64, sd: f64| {
-            if drop { f64::NAN } else { v + sd * rng.normal() }
+            if drop {
+                f64::NAN
+            } else {
+                v + sd * rng.normal()
+            }
         };
         let row = [
             f.t,
@@ -107,7 +115,8 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
         let cam_y = f.dolly_y + 0.004 * (0.7 * f.t + ph1).sin() + 0.0015 * (2.3 * f.t + ph2).sin();
         let spacing = cam.tank_marker_spacing_m;
         let first = ((cam_y - 0.45) / spacing).floor() as i64;
-        let leds = (first..first + (0.9 / spacing) as i64 + 2).map(|j| [cam.tank_marker_x_m, j as f64 * spacing]);
+        let leds = (first..first + (0.9 / spacing) as i64 + 2)
+            .map(|j| [cam.tank_marker_x_m, j as f64 * spacing]);
         let n_body = f.markers.len();
         for (i, p) in f.markers.iter().copied().chain(leds).enumerate() {
             let (px, py) = cam.distort(

@@ -178,7 +178,9 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
         cd_axial: 0.35,
         frontal_area: hull.frontal_area_m2(),
         length: hull.length_m,
-        form_factor: 1.0 + 1.5 * (d_max / hull.length_m).powf(1.5) + 7.0 * (d_max / hull.length_m).powi(3),
+        form_factor: 1.0
+            + 1.5 * (d_max / hull.length_m).powf(1.5)
+            + 7.0 * (d_max / hull.length_m).powi(3),
         sideslip_from_xi: widest,
         fin: Fin {
             area: plan.area_m2,
@@ -268,7 +270,12 @@ pub fn simulate(
     let stations: Vec<(usize, f64)> = design
         .markers
         .as_ref()
-        .map(|m| m.body_x_m.iter().map(|&x| marker_station(tank, pivot, x)).collect())
+        .map(|m| {
+            m.body_x_m
+                .iter()
+                .map(|&x| marker_station(tank, pivot, x))
+                .collect()
+        })
         .unwrap_or_default();
     let mut pilot = Pilot::new(spec.plan.clone(), *pilot, spec.swim_s, spec.start[2], seed);
     let mut s = tank.rest(spec.start[0], spec.start[1], spec.start[2]);
@@ -297,12 +304,16 @@ pub fn simulate(
                 (b[0], b[1])
             })
             .collect();
-        let (theta_tp, h_tp, theta_cf, h_cf) = crate::track::tail_angles(&body)
-            .unwrap_or((tp, 0.0, cf, 0.0));
+        let (theta_tp, h_tp, theta_cf, h_cf) =
+            crate::track::tail_angles(&body).unwrap_or((tp, 0.0, cf, 0.0));
         frames.push(TruthFrame {
             t,
             pose: [s[0], s[1], s[2]],
             tail: [theta_tp, h_tp, theta_cf, h_cf],
+            joints: [s[3], s[4], s[5]],
+            fin_alpha: tank
+                .rate(&s, set, &stick)
+                .map_or([f64::NAN; 2], |(_, f)| [f.alpha, f.alpha_e]),
             markers,
             dolly_y: Tank::dolly(&s),
             stick: [stick.freq_hz, stick.amp_rad, stick.bias_rad],
@@ -348,7 +359,10 @@ pub const FPS: f64 = 30.0;
 
 /// The collection's files (paths relative to its directory), for `case` with `seed`.
 pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u8>>> {
-    let cam = Camera::parse(measure::THESIS_CAMERA, std::path::Path::new("<thesis camera>"))?;
+    let cam = Camera::parse(
+        measure::THESIS_CAMERA,
+        std::path::Path::new("<thesis camera>"),
+    )?;
     let tank = tank(&case.design, &case.effects);
     let mut files = BTreeMap::new();
     let results: Vec<_> = {
@@ -379,7 +393,10 @@ pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u
             r.swim_s
         );
         let dir = &r.name;
-        files.insert(format!("{dir}/run.toml"), meta(&case.design, dir, notes).to_toml().into_bytes());
+        files.insert(
+            format!("{dir}/run.toml"),
+            meta(&case.design, dir, notes).to_toml().into_bytes(),
+        );
         files.insert(
             format!("{dir}/kinematics.csv"),
             Kinematics { columns: m.columns }.to_csv().into_bytes(),
@@ -392,7 +409,7 @@ pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u
         if case.frames {
             let mut by_frame: Vec<Vec<crate::io::markers::Blob>> = vec![Vec::new(); frames.len()];
             for b in &m.blobs {
-                by_frame[b.frame].push(b.clone());
+                by_frame[b.frame].push(*b);
             }
             for (i, blobs) in by_frame.iter().enumerate() {
                 if !m.dropped[i] {

@@ -11,10 +11,10 @@ mod truth;
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
-pub use truth::{TruthArgs, labels as truth_labels, truth};
 pub use recorded::{
     FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,
 };
+pub use truth::{TruthArgs, labels as truth_labels, truth};
 
 use crate::design::Design;
 use crate::engine::Backend;

@@ -28,10 +28,16 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
         on.insert(name.into(), v);
     };
     if let Some((s, tr)) = e.skin_friction {
-        put("skin_friction", serde_json::json!({"scale": s, "transition_re": tr}));
+        put(
+            "skin_friction",
+            serde_json::json!({"scale": s, "transition_re": tr}),
+        );
     }
     if let Some(a) = e.lift_stall {
-        put("lift_stall", serde_json::json!({"stall_deg": a.to_degrees()}));
+        put(
+            "lift_stall",
+            serde_json::json!({"stall_deg": a.to_degrees()}),
+        );
     }
     if let Some(s) = e.unsteady_lift {
         put("unsteady_lift", serde_json::json!({"scale": s}));
@@ -52,8 +58,8 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
             serde_json::json!({"speed_m_s": s, "direction_deg": d.to_degrees(), "shear": sh}),
         );
     }
-    if let Some(c) = e.wave_drag {
-        put("wave_drag", serde_json::json!({"cw": c}));
+    if let Some((c, d)) = e.wave_drag {
+        put("wave_drag", serde_json::json!({"cw": c, "depth_m": d}));
     }
     if let Some(h) = e.body_reactive_thrust {
         put("body_reactive_thrust", serde_json::json!({"height_m": h}));
@@ -62,7 +68,10 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
         put("tail_inertia", serde_json::json!({"mass_kg": m}));
     }
     if let Some((cd, h)) = e.peduncle_drag {
-        put("peduncle_drag", serde_json::json!({"cd": cd, "height_m": h}));
+        put(
+            "peduncle_drag",
+            serde_json::json!({"cd": cd, "height_m": h}),
+        );
     }
     serde_json::json!({
         "format": "caudal-truth-labels/1",
@@ -80,7 +89,8 @@ pub fn truth(args: TruthArgs, out: &mut dyn Write) -> Result<()> {
     let seed = args.seed.unwrap_or(case.seed);
     let t0 = std::time::Instant::now();
     let files = crate::truth::generate(&case, seed)?;
-    let mut all: BTreeMap<&str, Vec<u8>> = files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    let mut all: BTreeMap<&str, Vec<u8>> =
+        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     let label = serde_json::to_vec_pretty(&labels(&case, seed))?;
     all.insert("truth.json", label);
     write_dir_atomically(&args.out, &all)?;

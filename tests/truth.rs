@@ -1,0 +1,404 @@
+//! `caudal truth`, the tank: its mechanics against conservation laws, its pilot and rig against
+//! their definitions, each effect against the direction of its physics, and its recordings
+//! against what caudal's own tracker recovers from them.
+
+mod common;
+
+use caudal::truth::body::{NQ, Pose};
+use caudal::truth::{Case, generate, simulate, tank};
+use std::path::Path;
+
+fn case(text: &str) -> Case {
+    Case::parse(text, Path::new("case.toml")).unwrap()
+}
+
+const HEAD: &str = "format = \"caudal-truth/1\"\n";
+
+/// A straight swim (10 s and 3 s of coasting) from mid-tank, with `effects` appended.
+fn straight(effects: &str) -> Case {
+    case(&format!(
+        "{HEAD}[pilot]\nirregularity = 0.0\nheading_hold = false\n{effects}\n\
+         [[run]]\nname = \"s\"\nswim_s = 10.0\ncoast_s = 3.0\nstart = [0.3, 0.4, 90.0]\n"
+    ))
+}
+
+fn frames(c: &Case) -> Vec<caudal::truth::measure::TruthFrame> {
+    let t = tank(&c.design, &c.effects);
+    simulate(&t, &c.design, &c.runs[0], &c.pilot, 30.0, 7).unwrap()
+}
+
+#[test]
+fn the_same_case_and_seed_give_the_same_bytes() {
+    let c = straight("");
+    let a = generate(&c, 3).unwrap();
+    let b = generate(&c, 3).unwrap();
+    assert_eq!(a, b);
+    let other = generate(&c, 4).unwrap();
+    assert_ne!(a["s/kinematics.csv"], other["s/kinematics.csv"]);
+    assert!(a.contains_key("s/run.toml") && a.contains_key("s/markers.csv"));
+}
+
+/// Energy and linear impulse of the links and their water, with every dissipation and drive
+/// removed: only the chain's inertia, its added mass (Kirchhoff's terms) and the joints'
+/// equilibrium springs. Both are conserved by the exact equations; RK4 at 0.25 ms drifts
+/// by its truncation error only.
+#[test]
+fn the_free_chain_conserves_energy_and_impulse() {
+    let c = straight("");
+    let t = tank(&c.design, &c.effects);
+    let springs = [t.joints[0].k_inf, t.joints[1].k_inf];
+    let rate = |x: &[f64; 2 * NQ]| -> [f64; 2 * NQ] {
+        let (q, qd): ([f64; NQ], [f64; NQ]) = (
+            std::array::from_fn(|i| x[i]),
+            std::array::from_fn(|i| x[NQ + i]),
+        );
+        let pose = Pose::new(&t.chain, &q, &qd);
+        let mut f = [0.0; NQ];
+        f[4] = -springs[0] * q[4];
+        f[5] = -springs[1] * q[5];
+        let qdd = t.chain.accelerations(&pose, &f, [0.0; 2]).unwrap();
+        std::array::from_fn(|i| if i < NQ { qd[i] } else { qdd[i - NQ] })
+    };
+    let energy = |x: &[f64; 2 * NQ]| {
+        let mut s = t.rest(0.0, 0.0, 0.0);
+        s[..2 * NQ].copy_from_slice(x);
+        // Rotor spinning with φ1: the tank's kinetic energy includes it.
+        t.kinetic_energy(&s) + 0.5 * (springs[0] * x[4] * x[4] + springs[1] * x[5] * x[5])
+    };
+    let impulse = |x: &[f64; 2 * NQ]| {
+        let (q, qd): ([f64; NQ], [f64; NQ]) = (
+            std::array::from_fn(|i| x[i]),
+            std::array::from_fn(|i| x[NQ + i]),
+        );
+        let pose = Pose::new(&t.chain, &q, &qd);
+        let mut p = [0.0; 2];
+        for (k, l) in t.chain.links.iter().enumerate() {
+            let g = pose.point(k, l.xi_g);
+            let v = pose.to_link(k, pose.velocity(&pose.jacobian(k, g)));
+            let w = pose.beta_dot[k];
+            let [m11, m22, m26, _] = l.added;
+            let lin = [(l.mass + m11) * v[0], (l.mass + m22) * v[1] + m26 * w];
+            let i = pose.from_link(k, lin);
+            p[0] += i[0];
+            p[1] += i[1];
+        }
+        p
+    };
+    let mut x = [0.0; 2 * NQ];
+    x[2] = 0.3;
+    x[3] = 0.2;
+    x[4] = -0.3;
+    x[5] = 0.4;
+    x[NQ] = 0.05;
+    x[NQ + 1] = -0.02;
+    x[NQ + 2] = 0.4;
+    x[NQ + 3] = 2.0;
+    x[NQ + 4] = -3.0;
+    x[NQ + 5] = 1.0;
+    let (e0, p0) = (energy(&x), impulse(&x));
+    let dt: f64 = std::env::var("DT")
+        .map(|v| v.parse().unwrap())
+        .unwrap_or(2.5e-4);
+    for _ in 0..(2.0 / dt) as usize {
+        let add = |a: &[f64; 2 * NQ], k: &[f64; 2 * NQ], h: f64| -> [f64; 2 * NQ] {
+            std::array::from_fn(|i| a[i] + h * k[i])
+        };
+        let k1 = rate(&x);
+        let k2 = rate(&add(&x, &k1, 0.5 * dt));
+        let k3 = rate(&add(&x, &k2, 0.5 * dt));
+        let k4 = rate(&add(&x, &k3, dt));
+        x = std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    let (e1, p1) = (energy(&x), impulse(&x));
+    assert!((e1 / e0 - 1.0).abs() < 1e-6, "energy {e0} -> {e1}");
+    let scale = p0[0].hypot(p0[1]);
+    assert!(
+        (p1[0] - p0[0]).hypot(p1[1] - p0[1]) < 1e-6 * scale,
+        "impulse {p0:?} -> {p1:?}"
+    );
+    // It moved: the joints swung and the body recoiled.
+    assert!((x[4] + 0.3).abs() > 0.05 && (x[2] - 0.3).abs() > 1e-3);
+}
+
+#[test]
+fn it_swims_forward_and_a_positive_bias_turns_it_to_port() {
+    let f = frames(&straight(""));
+    let (first, last) = (&f[0], f.last().unwrap());
+    let ahead = last.pose[1] - first.pose[1];
+    assert!(ahead > 0.3, "swam {ahead} m along its heading in 13 s");
+    assert!((last.pose[0] - first.pose[0]).abs() < 0.1 * ahead);
+    // The tail plate follows the stick; the compliant fin swings further than the plate.
+    let amp = |v: &dyn Fn(&caudal::truth::measure::TruthFrame) -> f64| {
+        f[60..300].iter().map(|x| v(x).abs()).fold(0.0f64, f64::max)
+    };
+    let plate = amp(&|x| x.joints[0]);
+    let fin = amp(&|x| x.tail[2]);
+    assert!(
+        (plate - 17f64.to_radians()).abs() < 0.1 * 17f64.to_radians(),
+        "plate {plate}"
+    );
+    assert!(fin > plate, "θ_CF {fin} against the plate's {plate}");
+    // Coasting: the tail comes to rest and the swimmer slows.
+    let speed = |k: usize| (f[k + 15].pose[1] - f[k - 15].pose[1]) / 1.0;
+    assert!(speed(f.len() - 16) < speed(300));
+    let turn = case(&format!(
+        "{HEAD}[[run]]\nkind = \"turn\"\nswim_s = 8.0\ncoast_s = 1.0\nbias_deg = 40.0\nturn_at_s = 2.0\nturn_deg = 90.0\nstart = [0.2, 0.4, 90.0]\n"
+    ));
+    let f = frames(&turn);
+    let psi = f.last().unwrap().pose[2];
+    assert!(psi < 90f64.to_radians() - 0.7, "ψ ended at {psi} rad");
+}
+
+/// Mean speed along i y over the swim (m/s), the yaw's oscillation (rad) and the mean x (m).
+fn metrics(f: &[caudal::truth::measure::TruthFrame]) -> (f64, f64, f64) {
+    let (a, b) = (90, 300);
+    // Progress along the heading, i y.
+    let dist = f[b].pose[1] - f[a].pose[1];
+    let psi: Vec<f64> = f[a..b].iter().map(|x| x.pose[2]).collect();
+    let mean = psi.iter().sum::<f64>() / psi.len() as f64;
+    let yaw = (psi.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / psi.len() as f64).sqrt();
+    let x = f[a..].iter().map(|x| x.pose[0]).sum::<f64>() / (f.len() - a) as f64;
+    (dist / ((b - a) as f64 / 30.0), yaw, x)
+}
+
+#[test]
+fn each_effect_moves_the_swimmer_the_way_its_physics_says() {
+    let (u0, yaw0, x0) = metrics(&frames(&straight("")));
+    let with = |e: &str| metrics(&frames(&straight(e)));
+    let slower = |name: &str, e: &str| {
+        let (u, _, _) = with(e);
+        assert!(u < 0.97 * u0, "{name}: {u} m/s against {u0} m/s without it");
+    };
+    slower("skin_friction", "[effects.skin_friction]\nscale = 2.0");
+    slower("wave_drag", "[effects.wave_drag]\ncw = 2.0\ndepth_m = 0.02");
+    slower("lift_stall", "[effects.lift_stall]\nstall_deg = 6.0");
+    // The circulation lags the angle of attack: the effective angle swings less than the
+    // quasi-steady one, and behind it (Wagner; at the tail beat's reduced frequency
+    // k = πfc/U > 1 the attenuation is strong).
+    let f = frames(&straight("[effects.unsteady_lift]\nscale = 1.0"));
+    let rms = |i: usize| {
+        let a: Vec<f64> = f[90..300].iter().map(|x| x.fin_alpha[i]).collect();
+        (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt()
+    };
+    assert!(
+        rms(1) < 0.8 * rms(0),
+        "α_e rms {} against α's {}",
+        rms(1),
+        rms(0)
+    );
+    let lag = |shift: usize| -> f64 {
+        f[90..300]
+            .iter()
+            .zip(&f[90 + shift..300 + shift])
+            .map(|(a, b)| a.fin_alpha[0] * b.fin_alpha[1])
+            .sum()
+    };
+    assert!(lag(2) > lag(0), "α_e does not lag α");
+    // A tether to a dolly line at i x = 0.45 pulls the swimmer across the tank towards it.
+    let (_, _, x) = with("[effects.tether]\nstiffness_n_m = 0.5\nslack_m = 0.0\nanchor_x_m = 0.45");
+    assert!(x > x0 + 0.02, "tether: mean x {x} against {x0}");
+    // A ballast on the fin makes its recoil larger: the head yaws more.
+    let (_, yaw, _) = with("[effects.tail_inertia]\nmass_kg = 0.02");
+    assert!(yaw > 1.05 * yaw0, "tail_inertia: yaw {yaw} against {yaw0}");
+    // Cross-flow lift and the peduncle's drag resist the body's lateral motion: less yaw.
+    let (_, yaw, _) = with("[effects.body_sideslip_lift]\ncy = 5.0");
+    assert!(
+        yaw < 0.99 * yaw0,
+        "body_sideslip_lift: yaw {yaw} against {yaw0}"
+    );
+    // (The peduncle's drag also speeds this swimmer up, 0.029 against 0.025 m/s when this
+    // was written: Taylor's (1952) resistive thrust of a segment swept faster than it advances.)
+    let (_, yaw, _) = with("[effects.peduncle_drag]\nheight_m = 0.03");
+    assert!(yaw < 0.99 * yaw0, "peduncle_drag: yaw {yaw} against {yaw0}");
+    // A deeper peduncle sheds lateral momentum at its trailing edge: Lighthill's reactive
+    // thrust, ½·m·⟨w²⟩ along the tangent, speeds the swimmer up.
+    let (u, _, _) = with("[effects.body_reactive_thrust]\nheight_m = 0.03");
+    assert!(
+        u > 1.03 * u0,
+        "body_reactive_thrust: {u} m/s against {u0} m/s"
+    );
+}
+
+/// In a uniform current, a swimmer that starts at rest relative to the water follows its
+/// still-water path carried along by V·t (Galilean invariance of the water-relative loads and
+/// of Kirchhoff's terms in a moving fluid).
+#[test]
+fn a_uniform_current_carries_the_still_water_swim_along() {
+    let still = straight("");
+    let moving =
+        straight("[effects.ambient_current]\nspeed_m_s = 0.03\ndirection_deg = -60.0\nshear = 0.0");
+    let v = [
+        0.03 * (-60f64).to_radians().cos(),
+        0.03 * (-60f64).to_radians().sin(),
+    ];
+    let stick = caudal::truth::sim::Stick {
+        freq_hz: 0.85,
+        amp_rad: 0.3,
+        bias_rad: 0.05,
+    };
+    let run = |c: &Case, v: [f64; 2]| {
+        let t = tank(&c.design, &c.effects);
+        let mut s = t.rest(0.3, 0.4, 1.2);
+        s[NQ] = v[0];
+        s[NQ + 1] = v[1];
+        let dt = 1.0 / 900.0;
+        for _ in 0..2700 {
+            let set = caudal::truth::sim::Tank::setpoint(&s, &stick);
+            s = t.step(&s, set, &stick, dt).unwrap();
+        }
+        s
+    };
+    let (a, b) = (run(&still, [0.0; 2]), run(&moving, v));
+    let travelled = (a[0] - 0.3).hypot(a[1] - 0.4);
+    assert!(travelled > 0.005, "the still-water swim went {travelled} m");
+    for i in 0..2 {
+        assert!(
+            (b[i] - v[i] * 3.0 - a[i]).abs() < 1e-9,
+            "coordinate {i}: {} against {}",
+            b[i] - v[i] * 3.0,
+            a[i]
+        );
+    }
+    assert!((a[2] - b[2]).abs() < 1e-9 && (a[3] - b[3]).abs() < 1e-9);
+}
+
+#[test]
+fn the_rig_records_what_the_tracker_recovers() {
+    let c = case(&format!(
+        "{HEAD}frames = true\n[[run]]\nname = \"r\"\nswim_s = 2.0\ncoast_s = 0.5\nstart = [0.3, 0.4, 90.0]\n"
+    ));
+    let files = generate(&c, 5).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bytes) in &files {
+        let p = dir.path().join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+    let run = caudal::io::run::Run::load(&dir.path().join("r")).unwrap();
+    let pngs = files.keys().filter(|k| k.ends_with(".png")).count();
+    let dropped = run
+        .kinematics
+        .column("x_m")
+        .unwrap()
+        .iter()
+        .filter(|v| v.is_nan())
+        .count();
+    assert_eq!(
+        pngs + dropped,
+        run.kinematics.len(),
+        "one PNG per recorded frame"
+    );
+    for from_frames in [false, true] {
+        let out = caudal::track::track_run(&dir.path().join("r"), from_frames, &Default::default())
+            .unwrap();
+        let k = &out.kinematics;
+        let rms = |c: &str, offset: f64| {
+            let (a, b) = (run.kinematics.column(c).unwrap(), k.column(c).unwrap());
+            let d: Vec<f64> = a
+                .iter()
+                .zip(b)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(x, y)| x - y - offset)
+                .collect();
+            (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt()
+        };
+        // y is known to the tracker only up to the LEDs' spacing.
+        let dy = {
+            let (a, b) = (
+                run.kinematics.column("y_m").unwrap(),
+                k.column("y_m").unwrap(),
+            );
+            let d = a[0] - b[0];
+            (d / 0.1).round() * 0.1
+        };
+        assert!(
+            rms("x_m", 0.0) < 1e-3,
+            "x rms {} (frames: {from_frames})",
+            rms("x_m", 0.0)
+        );
+        assert!(rms("y_m", dy) < 1e-3, "y rms {}", rms("y_m", dy));
+        assert!(rms("psi_rad", 0.0) < 0.02, "ψ rms {}", rms("psi_rad", 0.0));
+        assert!(
+            rms("theta_cf_rad", 0.0) < 0.04,
+            "θ_CF rms {}",
+            rms("theta_cf_rad", 0.0)
+        );
+    }
+}
+
+#[test]
+fn the_pilot_is_late_quantised_and_lets_go_on_time() {
+    let c = case(&format!(
+        "{HEAD}[[run]]\nkind = \"turn\"\nswim_s = 6.0\ncoast_s = 1.0\nbias_deg = 30.0\nturn_at_s = 2.0\nstart = [0.2, 0.4, 90.0]\n"
+    ));
+    let f = frames(&c);
+    for x in &f {
+        for (v, q) in x.stick.iter().zip([0.005, 0.0025, 0.0025]) {
+            assert!(
+                ((v / q).round() * q - v).abs() < 1e-9,
+                "{v} is not a multiple of {q}"
+            );
+        }
+    }
+    let first_bias = f
+        .iter()
+        .find(|x| x.stick[2] > 0.1)
+        .expect("the pilot turned");
+    assert!(
+        first_bias.t > 2.0 + 0.05,
+        "bias at {} s, before a reaction",
+        first_bias.t
+    );
+    // Coasting from 6 s: the amplitude falls at the stick's rate from then on, to zero.
+    let after: Vec<f64> = f
+        .iter()
+        .filter(|x| x.t >= 6.0)
+        .map(|x| x.stick[1])
+        .collect();
+    assert!(after.windows(2).all(|w| w[1] <= w[0]), "{after:?}");
+    assert_eq!(*after.last().unwrap(), 0.0);
+}
+
+#[test]
+fn bad_cases_are_refused_with_the_key() {
+    let bad = |text: &str, key: &str| {
+        let e = Case::parse(text, Path::new("case.toml")).expect_err(text);
+        let msg = format!("{e:#}");
+        assert!(msg.contains("case.toml") && msg.contains(key), "{msg}");
+    };
+    let run = "[[run]]\nswim_s = 2.0\n";
+    bad(&format!("{HEAD}colour = 3\n{run}"), "colour");
+    bad("format = \"x\"\n[[run]]\n", "format");
+    bad(
+        &format!("{HEAD}[effects.magnetism]\nx = 1\n{run}"),
+        "magnetism",
+    );
+    bad(
+        &format!("{HEAD}[effects.tether]\ndamping_n_s_m = 1\n{run}"),
+        "effects.tether.stiffness_n_m",
+    );
+    bad(
+        &format!("{HEAD}[effects.skin_friction]\nscale = -1\n{run}"),
+        "effects.skin_friction.scale",
+    );
+    bad(&format!("{HEAD}[[run]]\nkind = \"loop\"\n"), "run[0].kind");
+    bad(
+        &format!("{HEAD}[[run]]\nkind = \"sweep\"\nfreq_hz = 1.0\n"),
+        "run[0].freq_hz",
+    );
+    bad(
+        &format!("{HEAD}[[run]]\nswim_s = 1\nbias_deg = 3\n"),
+        "run[0].bias_deg",
+    );
+    bad(HEAD, "run");
+    bad(
+        &format!("{HEAD}[[run]]\nname = \"a\"\n[[run]]\nname = \"a\"\n"),
+        "named \"a\"",
+    );
+    // A run that would leave the tank stops with the run, the time and the marker.
+    let c = case(&format!(
+        "{HEAD}[[run]]\nname = \"long\"\nswim_s = 60.0\nstart = [0.3, 2.2, 90.0]\n"
+    ));
+    let e = generate(&c, 1).expect_err("left the tank");
+    assert!(format!("{e}").contains("long: marker"), "{e}");
+}
