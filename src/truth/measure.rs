@@ -119,12 +119,21 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
             .map(|j| [cam.tank_marker_x_m, j as f64 * spacing]);
         let n_body = f.markers.len();
         for (i, p) in f.markers.iter().copied().chain(leds).enumerate() {
-            let (px, py) = cam.distort(
+            let (xn, yn) = (
                 (p[0] - CAMERA_X_M) / cam.marker_plane_depth_m,
                 (p[1] - cam_y) / cam.marker_plane_depth_m,
             );
+            let (px, py) = cam.distort(xn, yn);
             let [w, h] = cam.image_size_px.map(f64::from);
-            let in_image = (3.0..w - 3.0).contains(&px) && (3.0..h - 3.0).contains(&py);
+            // In the field of view: a ray well outside it would be folded back into the image
+            // by the distortion polynomial, which holds only inside. A margin of a quarter of
+            // the pinhole image's size keeps every ray the lens can bend in.
+            let pin = (
+                cam.focal_px[0] * xn + cam.principal_point_px[0],
+                cam.focal_px[1] * yn + cam.principal_point_px[1],
+            );
+            let in_view = (-0.25 * w..1.25 * w).contains(&pin.0) && (-0.25 * h..1.25 * h).contains(&pin.1);
+            let in_image = in_view && (3.0..w - 3.0).contains(&px) && (3.0..h - 3.0).contains(&py);
             let in_margin = (cam.tank_margin_px[0]..=cam.tank_margin_px[1]).contains(&px);
             // A body marker in the LED margin is not reported (DATA_FORMAT.md).
             if in_image && (i >= n_body || !in_margin) {
