@@ -46,6 +46,10 @@ enum Command {
     /// (Clarabel QP), then output error over whole training runs; reports NRMSE per channel on
     /// training and held-out runs and writes the fitted design and fit.json.
     Fit(cmd::FitArgs),
+    /// Diagnose the sim-to-real gap of recorded runs: a gap map (channel x band x phase against
+    /// the noise floor), each catalog effect refitted alone, a joint sparse selection (Clarabel
+    /// lasso), the verdict with held-out shrinkage, calibrated.toml and an HTML report.
+    Diagnose(cmd::DiagnoseArgs),
     /// Identify the tail's kinematic response from recorded runs.
     #[command(subcommand)]
     Identify(Identify),
@@ -81,6 +85,7 @@ fn run() -> anyhow::Result<()> {
         Command::Identify(Identify::Volterra(a)) => cmd::identify_volterra(a, &mut out),
         Command::Merge(a) => cmd::merge(a, &mut out),
         Command::Truth(a) => cmd::truth(a, &mut out),
+        Command::Diagnose(a) => cmd::diagnose(a, &mut out),
     }
 }
 

@@ -1,6 +1,7 @@
 //! Identification from recorded runs: replay in the model, the finite Volterra series of the
 //! tail (thesis section 5.3), and the fit of hydrodynamic coefficients.
 
+pub mod diagnose;
 pub mod fit;
 pub mod replay;
 pub mod volterra;

@@ -2,6 +2,7 @@
 //! assemble each command's output directory.
 
 pub mod commands;
+pub mod diagnose;
 pub mod exit;
 pub mod figures;
 pub mod optimize;

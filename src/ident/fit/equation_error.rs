@@ -122,26 +122,41 @@ pub(super) fn solve_bounded_ls(
     bw: &nalgebra::DVector<f64>,
     free: &[Coefficient],
 ) -> Result<(Vec<f64>, String), FitError> {
+    let lower: Vec<f64> = free.iter().map(|c| c.lower).collect();
+    let upper: Vec<f64> = free.iter().map(|c| c.upper).collect();
+    bounded_qp(jw, bw, &vec![0.0; free.len()], &lower, &upper)
+}
+
+/// `minimise ‖J·θ − b‖² + lᵀθ  subject to  lower ≤ θ ≤ upper`, a Clarabel QP: the bounded
+/// least squares of both fit stages and, with a linear term l ≥ 0 on non-negative variables,
+/// the L1-penalised (lasso) selection of `caudal diagnose`. The solution and the status.
+pub fn bounded_qp(
+    jw: &nalgebra::DMatrix<f64>,
+    bw: &nalgebra::DVector<f64>,
+    linear: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+) -> Result<(Vec<f64>, String), FitError> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
         DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
     };
-    let p = free.len();
+    let p = lower.len();
     let jtj = jw.transpose() * jw;
     let jtb = jw.transpose() * bw;
     let dense: Vec<Vec<f64>> = (0..p)
         .map(|i| (0..p).map(|j| 2.0 * jtj[(i, j)]).collect())
         .collect();
     let pm = CscMatrix::from(&dense).to_triu();
-    let q: Vec<f64> = (0..p).map(|i| -2.0 * jtb[i]).collect();
+    let q: Vec<f64> = (0..p).map(|i| -2.0 * jtb[i] + linear[i]).collect();
     // θ ≤ upper and −θ ≤ −lower.
     let mut a = vec![vec![0.0; p]; 2 * p];
     let mut b = vec![0.0; 2 * p];
     for i in 0..p {
         a[i][i] = 1.0;
-        b[i] = free[i].upper;
+        b[i] = upper[i];
         a[p + i][i] = -1.0;
-        b[p + i] = -free[i].lower;
+        b[p + i] = -lower[i];
     }
     let am = CscMatrix::from(&a);
     let settings = DefaultSettingsBuilder::default()

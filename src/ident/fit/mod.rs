@@ -45,9 +45,10 @@ mod output_error;
 mod profile;
 mod uncertainty;
 
-pub use equation_error::{Estimate, QpResult, equation_error};
+pub use equation_error::{Estimate, QpResult, bounded_qp, equation_error};
 pub use output_error::{
-    Jacobian, bulk_cost, bulk_residuals, cost, jacobian, output_error, steps_per_frame,
+    Jacobian, bulk_cost, bulk_residuals, cost, jacobian, output_error, output_error_from,
+    steps_per_frame,
 };
 pub use profile::{CHI2_1_95, Profile, least_certain, profiles};
 pub use uncertainty::{

@@ -295,6 +295,24 @@ pub fn output_error(
     Ok((best.theta, best.cost, iterations))
 }
 
+/// The output error from one start, every coefficient free: the estimate, its cost and the
+/// iterations taken.
+pub fn output_error_from(
+    pb: &Problem,
+    start: &[f64],
+    max_iter: usize,
+    backend: &Backend,
+) -> Result<(Vec<f64>, f64, usize), FitError> {
+    let (ends, iterations) = levenberg_marquardt(
+        pb,
+        vec![(start.to_vec(), vec![true; start.len()])],
+        max_iter,
+        backend,
+    )?;
+    let end = ends.into_iter().next().expect("one start");
+    Ok((end.theta, end.cost, iterations))
+}
+
 /// Where one start of [`levenberg_marquardt`] ended.
 pub(super) struct End {
     /// The coefficients.
