@@ -50,6 +50,9 @@ enum Command {
     /// the noise floor), each catalog effect refitted alone, a joint sparse selection (Clarabel
     /// lasso), the verdict with held-out shrinkage, calibrated.toml and an HTML report.
     Diagnose(cmd::DiagnoseArgs),
+    /// Check the diagnosis on data whose effect is withheld: truth-generator cases (none, one
+    /// or two random effects), calibrated on a nominal collection, diagnosed blind, scored.
+    GapBench(cmd::GapBenchArgs),
     /// Identify the tail's kinematic response from recorded runs.
     #[command(subcommand)]
     Identify(Identify),
@@ -86,6 +89,7 @@ fn run() -> anyhow::Result<()> {
         Command::Merge(a) => cmd::merge(a, &mut out),
         Command::Truth(a) => cmd::truth(a, &mut out),
         Command::Diagnose(a) => cmd::diagnose(a, &mut out),
+        Command::GapBench(a) => cmd::gap_bench(a, &mut out),
     }
 }
 

@@ -5,7 +5,7 @@
 //! | 0 | success (a sweep with diverged instances succeeds: they are flagged in its results) |
 //! | 2 | usage or input error: bad arguments, an unreadable or invalid design, sweep, run or camera file, no GPU when `--backend gpu` asks for one |
 //! | 3 | divergence: the simulation or replay left the model's domain (the output says when and why) |
-//! | 4 | solver failure: the fit's solver or identification failed |
+//! | 4 | solver failure: the fit's solver or identification failed, or a gap-bench scored below its `--min-accuracy` |
 //! | 5 | output error: an output path is in the way (caudal never replaces what it did not write) or writing failed |
 
 /// Usage or input error.
@@ -35,6 +35,9 @@ pub fn code(e: &anyhow::Error) -> i32 {
         }
         if cause.is::<crate::io::output::OutputError>() {
             return OUTPUT;
+        }
+        if cause.is::<crate::report::commands::BelowAccuracy>() {
+            return SOLVER;
         }
         if let Some(f) = cause.downcast_ref::<crate::ident::fit::FitError>()
             && matches!(f, crate::ident::fit::FitError::Solver(_))

@@ -4,6 +4,7 @@
 pub mod commands;
 pub mod diagnose;
 pub mod exit;
+pub mod gapbench;
 pub mod figures;
 pub mod optimize;
 pub mod plot;

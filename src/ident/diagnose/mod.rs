@@ -218,7 +218,8 @@ pub struct Verdict {
     /// Confidence 1/(1 + e^(−criterion/2)) (the criterion as a log Bayes factor; 0 without
     /// effects).
     pub confidence: f64,
-    /// What remains of the u, v, r residual energy over its noise floor, with the chosen model.
+    /// What remains of the residual energy over its noise floor with the chosen model: the
+    /// largest ratio over u, v and r.
     pub remaining_over_noise: f64,
     /// The verdict in words.
     pub words: String,
@@ -234,7 +235,8 @@ pub struct Diagnosis {
     pub skipped: Vec<(String, String)>,
     /// The λ path of the joint selection.
     pub path: Vec<select::PathPoint>,
-    /// The joint refit of the selection, if it chose anything.
+    /// The model the verdict rests on (the joint refit or one member of the support), else
+    /// the joint refit of the selection if it chose anything.
     pub joint: Option<Fitted>,
     /// The held-out noise floor by cell.
     pub noise_floor: Energies,
@@ -331,15 +333,17 @@ fn fit_with(
     evaluate(names.join("+"), names, &d, &free, &theta, req)
 }
 
-fn uvr_energy(e: &Energies) -> f64 {
+/// The largest, over u, v and r, of a residual's energy over its noise floor.
+fn over_noise(e: &Energies, floor: &Energies) -> f64 {
+    let sum = |x: &Energies, c: usize| -> f64 {
+        (0..gap::PHASES.len())
+            .flat_map(|p| (0..gap::BANDS.len()).map(move |b| (p, b)))
+            .map(|(p, b)| x.0[Energies::at(c, p, b)])
+            .sum()
+    };
     (0..3)
-        .map(|c| {
-            (0..gap::PHASES.len())
-                .flat_map(|p| (0..gap::BANDS.len()).map(move |b| (p, b)))
-                .map(|(p, b)| e.0[Energies::at(c, p, b)])
-                .sum::<f64>()
-        })
-        .sum()
+        .map(|c| sum(e, c) / sum(floor, c).max(1e-300))
+        .fold(0.0, f64::max)
 }
 
 /// Runs a diagnosis.
@@ -407,18 +411,23 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         }
     };
     let ss0 = base.heldout_cost;
-    let judged = joint.as_ref().map(|j| {
-        let k = j.coefficients.len() - base.coefficients.len();
-        (j, select::criterion(ss0, j.heldout_cost, k, n_eff))
-    });
-    let floor = uvr_energy(&noise_floor).max(1e-300);
+    let k_of = |f: &Fitted| f.coefficients.len() - base.coefficients.len();
+    // The joint refit and each member of the support refitted alone, judged on the held-out
+    // runs by the criterion: the best of them, if any beats the parametric fit. (A joint
+    // refit can end in a worse local minimum than one of its members.)
+    let mut options: Vec<&Fitted> = joint.iter().collect();
+    options.extend(chosen.iter().map(|&i| &candidates[i]));
+    let judged = options
+        .into_iter()
+        .map(|f| (f, select::criterion(ss0, f.heldout_cost, k_of(f), n_eff)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
     let verdict = match judged {
         Some((j, crit)) if crit > 0.0 => Verdict {
             kind: "effects",
             effects: j.effects.clone(),
             criterion: crit,
             confidence: 1.0 / (1.0 + (-crit / 2.0).exp()),
-            remaining_over_noise: uvr_energy(&j.energies) / floor,
+            remaining_over_noise: over_noise(&j.energies, &noise_floor),
             words: format!(
                 "{} explain{} the gap: the held-out output error falls from {:.3} to {:.3} (criterion {:.1})",
                 j.effects.join(" and "),
@@ -429,7 +438,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
             ),
         },
         other => {
-            let remaining = uvr_energy(&base.energies) / floor;
+            let remaining = over_noise(&base.energies, &noise_floor);
             let crit = other.map_or(0.0, |o| o.1);
             if remaining > UNEXPLAINED_OVER_NOISE {
                 Verdict {
@@ -456,16 +465,16 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
             }
         }
     };
-    let calibrated = match (&verdict.kind, &joint) {
-        (&"effects", Some(j)) => j.design.clone(),
-        _ => base.design.clone(),
-    };
+    let chosen_model = judged.filter(|j| j.1 > 0.0).map(|j| j.0.clone());
+    let calibrated = chosen_model
+        .as_ref()
+        .map_or_else(|| base.design.clone(), |j| j.design.clone());
     Ok(Diagnosis {
         base,
         candidates,
         skipped,
         path,
-        joint,
+        joint: chosen_model.or(joint),
         noise_floor,
         n_eff,
         verdict,

@@ -26,10 +26,10 @@ pub struct DiagnoseArgs {
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
     /// Output-error iterations of the parametric fit.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 60)]
     max_iter: usize,
     /// Output-error iterations of each candidate's refit.
-    #[arg(long, default_value_t = 15)]
+    #[arg(long, default_value_t = 25)]
     candidate_iter: usize,
     /// Output directory (diagnosis.json, calibrated.toml, report.html, gap_map.png, overlay.png).
     #[arg(long)]
@@ -226,4 +226,264 @@ pub fn print_summary(d: &Diagnosis, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// Check the diagnosis on data whose effect is withheld: generate cases with the truth
+/// generator (random effects: none, one or two, random magnitudes and pilots), calibrate on a
+/// nominal collection, diagnose each case from the calibrated design without its labels, and
+/// score (confusion matrix, exact-set accuracy, false alarms, shrinkage, accuracy against the
+/// effect's size in noise units).
+#[derive(Debug, Clone, clap::Args)]
+pub struct GapBenchArgs {
+    /// Cases to generate and diagnose.
+    #[arg(long, default_value_t = 12)]
+    cases: usize,
+    /// Seed of the cases' effects, magnitudes, pilots and noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Where the fits' replays run: auto, gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Output-error iterations of each parametric fit.
+    #[arg(long, default_value_t = 60)]
+    max_iter: usize,
+    /// Output-error iterations of each candidate's refit.
+    #[arg(long, default_value_t = 25)]
+    candidate_iter: usize,
+    /// Fail (exit 4) when the exact-set accuracy is below this fraction.
+    #[arg(long)]
+    min_accuracy: Option<f64>,
+    /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The bench failed its stated accuracy.
+#[derive(Debug, thiserror::Error)]
+#[error("gap-bench: exact-set accuracy {accuracy:.2} is below the stated {min:.2}")]
+pub struct BelowAccuracy {
+    /// Measured.
+    pub accuracy: f64,
+    /// Stated.
+    pub min: f64,
+}
+
+fn write_case(case: &crate::truth::Case, dir: &Path) -> Result<()> {
+    let files = crate::truth::generate(case, case.seed)?;
+    for (name, bytes) in files {
+        let p = dir.join(name);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        std::fs::write(&p, bytes)?;
+    }
+    Ok(())
+}
+
+/// `caudal gap-bench`.
+pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
+    use crate::io::rng::Rng;
+    use crate::report::gapbench as gb;
+    check_dir(&args.out)?;
+    let design = Design::mcmastercarp();
+    let (backend, line) =
+        crate::engine::Backend::select_for(args.backend, &design.swimmer().transmission)?;
+    eprintln!("fits: {line}");
+    let t0 = std::time::Instant::now();
+    let work = tempfile_dir()?;
+    let mut rng = Rng::new(args.seed);
+    let iters = (args.max_iter, args.candidate_iter);
+    // A case whose swimmer would leave the tank is drawn again (new pilot and starts).
+    let draw = |rng: &mut Rng, effects: &crate::truth::loads::TankEffects, dir: &Path| -> Result<crate::truth::Case> {
+        for _ in 0..8 {
+            let c = gb::case_of(&design, effects.clone(), rng);
+            match write_case(&c, dir) {
+                Ok(()) => return Ok(c),
+                Err(e) if e.to_string().contains("left the") => {
+                    let _ = std::fs::remove_dir_all(dir);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        bail!("gap-bench: no draw of the case kept the swimmer in the tank")
+    };
+    let nominal_dir = work.path.join("nominal");
+    draw(&mut rng, &Default::default(), &nominal_dir)?;
+    eprintln!("[{:6.1} s] calibrating on the nominal collection", t0.elapsed().as_secs_f64());
+    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true)?;
+    let calibrated = cal.calibrated.clone();
+    eprintln!(
+        "[{:6.1} s] calibrated: verdict {} {:?}",
+        t0.elapsed().as_secs_f64(),
+        cal.verdict.kind,
+        cal.verdict.effects
+    );
+    let mut rows = Vec::new();
+    let mut results = Vec::new();
+    for i in 0..args.cases {
+        let labels = gb::draw_labels(&mut rng);
+        let mut effects = crate::truth::loads::TankEffects::default();
+        for l in &labels {
+            gb::apply(&mut effects, l, &mut rng);
+        }
+        let dir = work.path.join(format!("case-{:03}", i + 1));
+        let case = draw(&mut rng, &effects, &dir)?;
+        let snr = gb::signal_over_noise(&case);
+        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &backend, iters, true)?;
+        let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
+        let pred = d.verdict.effects.clone();
+        let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {
+            f.map(|f| {
+                let s = crate::report::diagnose::shrinkage(f, &d.base);
+                (s[0] + s[1] + s[2]) / 3.0
+            })
+        };
+        let true_model = (truth.len() == 1)
+            .then(|| d.candidates.iter().find(|c| c.name == truth[0]))
+            .flatten();
+        let pred_model = d.joint.as_ref().filter(|_| d.verdict.kind == "effects");
+        eprintln!(
+            "[{:6.1} s] case {}/{}: truth {:?} (signal {:.0}x noise), verdict {} {:?}",
+            t0.elapsed().as_secs_f64(),
+            i + 1,
+            args.cases,
+            truth,
+            snr,
+            d.verdict.kind,
+            pred
+        );
+        rows.push(serde_json::json!({
+            "case": i + 1, "labels": labels, "signal_over_noise": snr,
+            "verdict": d.verdict, "predicted": pred,
+            "true_effect_shrinkage": shrink(true_model), "predicted_shrinkage": shrink(pred_model),
+            "pilot": {"reaction_s": case.pilot.reaction_s, "irregularity": case.pilot.irregularity},
+        }));
+        results.push((truth, pred));
+    }
+    let scores = gb::score(&results);
+    let accuracy = scores.exact as f64 / scores.cases.max(1) as f64;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = bench_summary(&scores, &rows, wall);
+    let json = serde_json::json!({
+        "format": "caudal-gap-bench/1", "seed": args.seed, "cases": rows, "scores": scores,
+        "exact_set_accuracy": accuracy, "calibration": {"verdict": cal.verdict},
+        "ranges": gb::RANGES.iter().map(|(n, k, lo, hi)| serde_json::json!({"effect": n, "key": k, "from": lo, "to": hi})).collect::<Vec<_>>(),
+        "wall_s": wall,
+    });
+    let png = accuracy_png(&rows)?;
+    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
+    files.insert("gap-bench.json", (serde_json::to_string_pretty(&json)? + "\n").into_bytes());
+    files.insert("summary.md", summary.clone().into_bytes());
+    files.insert("accuracy.png", png);
+    write_dir_atomically(&args.out, &files)?;
+    drop(work);
+    write!(out, "{summary}")?;
+    if let Some(min) = args.min_accuracy
+        && accuracy < min
+    {
+        return Err(BelowAccuracy { accuracy, min }.into());
+    }
+    Ok(())
+}
+
+/// A temporary directory caudal made (and removes, with everything in it, when dropped).
+struct TempDir {
+    path: PathBuf,
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+fn tempfile_dir() -> Result<TempDir> {
+    let path = std::env::temp_dir().join(format!("caudal-gap-bench-{}", std::process::id()));
+    if path.exists() {
+        bail!("{} exists: another gap-bench of this process id is running, or left it", path.display());
+    }
+    std::fs::create_dir_all(&path)?;
+    Ok(TempDir { path })
+}
+
+fn bench_summary(s: &crate::report::gapbench::Scores, rows: &[serde_json::Value], wall: f64) -> String {
+    let mut t = format!(
+        "# caudal gap-bench\n\n{} cases in {:.0} s: exact-set accuracy {}/{} = {:.2}; false alarms {}/{} effect-free cases\n\n| effect | cases with it | detected |\n|---|---|---|\n",
+        s.cases,
+        wall,
+        s.exact,
+        s.cases,
+        s.exact as f64 / s.cases.max(1) as f64,
+        s.false_alarms,
+        s.effect_free
+    );
+    for (e, (n, k)) in &s.per_effect {
+        t.push_str(&format!("| {e} | {n} | {k} |\n"));
+    }
+    t.push_str("\nConfusion (rows: true effects, columns: predicted; \"none\" for no effect):\n\n");
+    let cols: std::collections::BTreeSet<&String> = s.confusion.values().flat_map(|m| m.keys()).collect();
+    t.push_str("| true \\ predicted |");
+    for c in &cols {
+        t.push_str(&format!(" {c} |"));
+    }
+    t.push_str("\n|---|");
+    for _ in &cols {
+        t.push_str("---|");
+    }
+    t.push('\n');
+    for (r, m) in &s.confusion {
+        t.push_str(&format!("| {r} |"));
+        for c in &cols {
+            t.push_str(&format!(" {} |", m.get(*c).copied().unwrap_or(0)));
+        }
+        t.push('\n');
+    }
+    let pairs: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| Some((r["true_effect_shrinkage"].as_f64()?, r["predicted_shrinkage"].as_f64()?)))
+        .collect();
+    if !pairs.is_empty() {
+        let mae = pairs.iter().map(|(a, b)| (a - b).abs()).sum::<f64>() / pairs.len() as f64;
+        t.push_str(&format!(
+            "\nPredicted against true-effect shrinkage (mean of u, v, r; single-effect cases with a verdict): mean |difference| {mae:.3} over {} cases\n",
+            pairs.len()
+        ));
+    }
+    t
+}
+
+fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>> {
+    // Per effect case: (log10 signal over noise, 1 if its set was found exactly).
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r["labels"].as_array().is_some_and(|a| !a.is_empty()))
+        .filter_map(|r| {
+            let snr = r["signal_over_noise"].as_f64()?;
+            let mut t: Vec<String> = r["labels"].as_array()?.iter().filter_map(|l| l["name"].as_str().map(String::from)).collect();
+            let mut p: Vec<String> = r["predicted"].as_array()?.iter().filter_map(|x| x.as_str().map(String::from)).collect();
+            t.sort();
+            p.sort();
+            Some((snr.max(1e-3).log10(), if t == p { 1.0 } else { 0.0 }))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Accuracy in bins of about four cases along the signal.
+    let binned: Vec<(f64, f64)> = pts
+        .chunks(4)
+        .map(|c| {
+            let n = c.len() as f64;
+            (c.iter().map(|p| p.0).sum::<f64>() / n, c.iter().map(|p| p.1).sum::<f64>() / n)
+        })
+        .collect();
+    let groups = vec![
+        ("each case (1 found, 0 not)".to_string(), None, 4, pts),
+        ("accuracy in bins of 4".to_string(), Some(0), 6, binned),
+    ];
+    Ok(crate::report::plot::scatter_png(
+        "gap-bench: exact-set accuracy against the effect's size",
+        "log10 (effect's path difference / position noise)",
+        "found",
+        &groups,
+        true,
+    )?)
 }

@@ -11,7 +11,10 @@ mod truth;
 
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
-pub use diagnose::{DiagnoseArgs, diagnose, diagnosis_of, load_split, outputs as diagnosis_outputs};
+pub use diagnose::{
+    BelowAccuracy, DiagnoseArgs, GapBenchArgs, diagnose, diagnosis_of, gap_bench, load_split,
+    outputs as diagnosis_outputs,
+};
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
 pub use recorded::{
     FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,

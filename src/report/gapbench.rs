@@ -1,0 +1,237 @@
+//! `caudal gap-bench`: the diagnosis checked on data whose effect is withheld. Cases come from
+//! the truth generator (`crate::truth`) with random effects (none, one or two at once, at
+//! random magnitudes in stated ranges) and random pilots; a lab's protocol is run on them
+//! (calibrate on a nominal collection, then diagnose each case from the calibrated design)
+//! without the labels; the predictions are scored.
+
+use crate::io::rng::Rng;
+use crate::truth::Case;
+use crate::truth::loads::TankEffects;
+use crate::truth::pilot::{PilotSpec, Plan};
+
+/// An effect's magnitude range in the bench, in the truth case's own parameter (the first of
+/// the case file's keys for that effect).
+pub const RANGES: [(&str, &str, f64, f64); 10] = [
+    ("skin_friction", "scale", 1.0, 4.0),
+    ("lift_stall", "stall_deg", 15.0, 6.0),
+    ("unsteady_lift", "scale", 0.5, 3.0),
+    ("body_sideslip_lift", "cy", 1.0, 6.0),
+    ("tether", "stiffness_n_m", 0.05, 0.5),
+    ("ambient_current", "speed_m_s", 0.005, 0.03),
+    ("wave_drag", "cw", 0.5, 3.0),
+    ("body_reactive_thrust", "height_m", 0.01, 0.04),
+    ("tail_inertia", "mass_kg", 0.005, 0.03),
+    ("peduncle_drag", "height_m", 0.01, 0.04),
+];
+
+/// One effect switched on in a case: its name, magnitude fraction in [0, 1] of its range, and
+/// the parameter's value.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Label {
+    /// The catalog's name.
+    pub name: &'static str,
+    /// Where in its range (0 the low end, 1 the high end).
+    pub magnitude: f64,
+    /// The parameter's value.
+    pub value: f64,
+}
+
+/// Switches `label` on in `e` (the other parameters at their case-file defaults; the tether
+/// taut, the current at a random direction and shear from `rng`).
+pub fn apply(e: &mut TankEffects, label: &Label, rng: &mut Rng) {
+    let v = label.value;
+    match label.name {
+        "skin_friction" => e.skin_friction = Some((v, 5e5)),
+        "lift_stall" => e.lift_stall = Some(v.to_radians()),
+        "unsteady_lift" => e.unsteady_lift = Some(v),
+        "body_sideslip_lift" => e.body_sideslip_lift = Some(v),
+        "tether" => e.tether = Some([v, 0.2 * v.sqrt(), 0.0, 0.2 + 0.2 * rng.uniform(), 0.04]),
+        "ambient_current" => {
+            e.ambient_current = Some([v, std::f64::consts::TAU * rng.uniform(), 0.4 * rng.uniform() - 0.2])
+        }
+        "wave_drag" => e.wave_drag = Some((v, 0.02)),
+        "body_reactive_thrust" => e.body_reactive_thrust = Some(v),
+        "tail_inertia" => e.tail_inertia = Some(v),
+        "peduncle_drag" => e.peduncle_drag = Some((1.9, v)),
+        other => unreachable!("no bench range for {other}"),
+    }
+}
+
+/// Draws a case's labels: none, one or two effects, each a third of the time.
+pub fn draw_labels(rng: &mut Rng) -> Vec<Label> {
+    let n = rng.below(3);
+    let mut picked: Vec<usize> = Vec::new();
+    while picked.len() < n {
+        let k = rng.below(RANGES.len());
+        if !picked.contains(&k) {
+            picked.push(k);
+        }
+    }
+    picked.sort_unstable();
+    picked
+        .into_iter()
+        .map(|k| {
+            let (name, _, lo, hi) = RANGES[k];
+            let m = rng.uniform();
+            Label {
+                name,
+                magnitude: m,
+                value: lo + m * (hi - lo),
+            }
+        })
+        .collect()
+}
+
+/// The bench's collection of three runs (a straight swim, a turn of random direction, a
+/// frequency sweep) with a random pilot, from `rng`.
+pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut Rng) -> Case {
+    let port = rng.uniform() < 0.5;
+    let freq = 0.75 + 0.2 * rng.uniform();
+    let amp = (15.0 + 5.0 * rng.uniform()).to_radians();
+    let y0 = 0.9 + 0.3 * rng.uniform();
+    let runs = vec![
+        crate::truth::case::RunSpec {
+            name: "run-01".into(),
+            plan: Plan::Straight { freq_hz: freq, amp_rad: amp },
+            swim_s: 14.0,
+            coast_s: 5.0,
+            start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
+        },
+        crate::truth::case::RunSpec {
+            name: "run-02".into(),
+            plan: Plan::Turn {
+                freq_hz: freq,
+                amp_rad: amp,
+                bias_rad: if port { 45f64 } else { -45.0 }.to_radians(),
+                at_s: 3.0,
+                angle_rad: std::f64::consts::PI,
+            },
+            swim_s: 20.0,
+            coast_s: 5.0,
+            start: [if port { 0.12 } else { 0.48 }, y0 + 0.2, 90f64.to_radians()],
+        },
+        crate::truth::case::RunSpec {
+            name: "run-03".into(),
+            plan: Plan::Sweep {
+                freq_hz: [0.55, 1.15],
+                amp_rad: amp,
+            },
+            swim_s: 16.0,
+            coast_s: 5.0,
+            start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
+        },
+    ];
+    Case {
+        design: design.clone(),
+        seed: rng.next_u64() >> 11,
+        frames: false,
+        measurement: Default::default(),
+        pilot: PilotSpec {
+            reaction_s: 0.2 + 0.4 * rng.uniform(),
+            irregularity: 0.01 + 0.05 * rng.uniform(),
+            heading_hold: true,
+        },
+        effects,
+        runs,
+    }
+}
+
+/// The effect's signal in units of the measurement noise: the RMS difference of O_b's path
+/// with and without the case's effects, over the held-out run, divided by the position noise.
+pub fn signal_over_noise(case: &Case) -> f64 {
+    let run = case.runs.last().expect("three runs");
+    let sim = |e: &TankEffects| {
+        let t = crate::truth::tank(&case.design, e);
+        crate::truth::simulate(&t, &case.design, run, &case.pilot, crate::truth::FPS, case.seed).ok()
+    };
+    let (Some(a), Some(b)) = (sim(&TankEffects::default()), sim(&case.effects)) else {
+        return f64::NAN;
+    };
+    let ss: f64 = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (p.pose[0] - q.pose[0]).powi(2) + (p.pose[1] - q.pose[1]).powi(2))
+        .sum();
+    (ss / a.len() as f64).sqrt() / case.measurement.position_noise_m
+}
+
+/// Scores of a bench.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Scores {
+    /// Cases.
+    pub cases: usize,
+    /// Cases whose predicted set equals the true set.
+    pub exact: usize,
+    /// Effect-free cases, and those with a predicted effect (false alarms).
+    pub effect_free: usize,
+    /// False alarms on effect-free cases.
+    pub false_alarms: usize,
+    /// Per effect: (cases with it, cases where it was predicted).
+    pub per_effect: std::collections::BTreeMap<String, (usize, usize)>,
+    /// Confusion counts: (true, predicted) over the effects and "none".
+    pub confusion: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
+}
+
+/// Scores predictions against labels.
+pub fn score(results: &[(Vec<String>, Vec<String>)]) -> Scores {
+    use std::collections::BTreeMap;
+    let mut s = Scores {
+        cases: results.len(),
+        exact: 0,
+        effect_free: 0,
+        false_alarms: 0,
+        per_effect: BTreeMap::new(),
+        confusion: BTreeMap::new(),
+    };
+    for (truth, pred) in results {
+        let (mut t, mut p) = (truth.clone(), pred.clone());
+        t.sort();
+        p.sort();
+        if t == p {
+            s.exact += 1;
+        }
+        if t.is_empty() {
+            s.effect_free += 1;
+            if !p.is_empty() {
+                s.false_alarms += 1;
+            }
+        }
+        for e in &t {
+            let entry = s.per_effect.entry(e.clone()).or_insert((0, 0));
+            entry.0 += 1;
+            if p.contains(e) {
+                entry.1 += 1;
+            }
+        }
+        let none = vec!["none".to_string()];
+        let tt = if t.is_empty() { &none } else { &t };
+        let pp = if p.is_empty() { &none } else { &p };
+        for a in tt {
+            for b in pp {
+                *s.confusion.entry(a.clone()).or_default().entry(b.clone()).or_default() += 1;
+            }
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_count_exact_sets_and_false_alarms() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let r = vec![
+            (s(&[]), s(&[])),
+            (s(&[]), s(&["tether"])),
+            (s(&["tether"]), s(&["tether"])),
+            (s(&["tether", "skin_friction"]), s(&["skin_friction"])),
+        ];
+        let sc = score(&r);
+        assert_eq!((sc.cases, sc.exact, sc.effect_free, sc.false_alarms), (4, 2, 2, 1));
+        assert_eq!(sc.per_effect["tether"], (2, 1));
+        assert_eq!(sc.confusion["none"]["tether"], 1);
+        assert_eq!(sc.confusion["tether"]["skin_friction"], 1);
+    }
+}
