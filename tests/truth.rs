@@ -395,10 +395,22 @@ fn bad_cases_are_refused_with_the_key() {
         &format!("{HEAD}[[run]]\nname = \"a\"\n[[run]]\nname = \"a\"\n"),
         "named \"a\"",
     );
-    // A run that would leave the tank stops with the run, the time and the marker.
+    // A run that reaches the wall is cut half a second before it, as a lab stops recording;
+    // one that would keep less than 6 s is refused with the run, the time and the marker.
     let c = case(&format!(
-        "{HEAD}[[run]]\nname = \"long\"\nswim_s = 60.0\nstart = [0.3, 2.2, 90.0]\n"
+        "{HEAD}[[run]]\nname = \"long\"\nswim_s = 60.0\nstart = [0.3, 1.9, 90.0]\n"
     ));
-    let e = generate(&c, 1).expect_err("left the tank");
-    assert!(format!("{e}").contains("long: marker"), "{e}");
+    let files = generate(&c, 1).unwrap();
+    let toml = String::from_utf8(files["long/run.toml"].clone()).unwrap();
+    assert!(toml.contains("reached the tank wall"), "{toml}");
+    let kin = String::from_utf8(files["long/kinematics.csv"].clone()).unwrap();
+    let rows = kin.lines().count() - 1;
+    assert!((180..1800).contains(&rows), "{rows} frames");
+    let c = case(&format!(
+        "{HEAD}[[run]]\nname = \"short\"\nswim_s = 60.0\nstart = [0.3, 2.5, 90.0]\n"
+    ));
+    let Err(e) = generate(&c, 1) else {
+        panic!("a run that leaves the tank at once was written")
+    };
+    assert!(format!("{e}").contains("short: marker"), "{e}");
 }

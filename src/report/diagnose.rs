@@ -15,13 +15,31 @@ fn pe<E: std::fmt::Display>(e: E) -> PlotError {
 
 /// Words for the channels, phases and bands.
 fn channel_word(c: usize) -> &'static str {
-    ["surge (u)", "sway (v)", "yaw rate (r)", "heading (ψ)", "x", "y"][c]
+    [
+        "surge (u)",
+        "sway (v)",
+        "yaw rate (r)",
+        "heading (ψ)",
+        "x",
+        "y",
+    ][c]
 }
 fn phase_word(p: usize) -> &'static str {
-    ["during start-up", "in steady swimming", "while turning", "while coasting", "in the frequency sweep"][p]
+    [
+        "during start-up",
+        "in steady swimming",
+        "while turning",
+        "while coasting",
+        "in the frequency sweep",
+    ][p]
 }
 fn band_word(b: usize) -> &'static str {
-    ["slow drift", "at the tail-beat frequency", "at its second harmonic", "above the second harmonic"][b]
+    [
+        "slow drift",
+        "at the tail-beat frequency",
+        "at its second harmonic",
+        "above the second harmonic",
+    ][b]
 }
 
 /// One cell of the gap map.
@@ -46,22 +64,26 @@ pub struct Cell {
 /// The gap map's cells.
 pub fn cells(e: &Energies, floor: &Energies) -> Vec<Cell> {
     let mut out = Vec::new();
-    for c in 0..CHANNELS.len() {
+    for (c, cname) in CHANNELS.iter().enumerate() {
         let total: f64 = (0..PHASES.len())
             .flat_map(|p| (0..BANDS.len()).map(move |b| (p, b)))
             .map(|(p, b)| e.0[Energies::at(c, p, b)])
             .sum();
-        for p in 0..PHASES.len() {
-            for b in 0..BANDS.len() {
+        for (p, pname) in PHASES.iter().enumerate() {
+            for (b, bname) in BANDS.iter().enumerate() {
                 let i = Energies::at(c, p, b);
                 out.push(Cell {
-                    channel: CHANNELS[c],
-                    phase: PHASES[p],
-                    band: BANDS[b],
+                    channel: cname,
+                    phase: pname,
+                    band: bname,
                     energy: e.0[i],
                     share: if total > 0.0 { e.0[i] / total } else { 0.0 },
                     noise_floor: floor.0[i],
-                    over_noise: if floor.0[i] > 0.0 { e.0[i] / floor.0[i] } else { f64::INFINITY },
+                    over_noise: if floor.0[i] > 0.0 {
+                        e.0[i] / floor.0[i]
+                    } else {
+                        f64::INFINITY
+                    },
                 });
             }
         }
@@ -114,14 +136,21 @@ pub fn gap_map_png(cells: &[Cell], title: &str) -> Result<Vec<u8>, PlotError> {
         let ch = (h as i32 - top - 30) / CHANNELS.len() as i32;
         root.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 20)))
             .map_err(pe)?;
-        for p in 0..PHASES.len() {
+        for (p, pname) in PHASES.iter().enumerate() {
             let x = left + (p * BANDS.len()) as i32 * cw;
-            root.draw(&Text::new(PHASES[p].replace('_', " "), (x + 4, top - 50), ("sans-serif", 16)))
+            root.draw(&Text::new(
+                pname.replace('_', " "),
+                (x + 4, top - 50),
+                ("sans-serif", 16),
+            ))
+            .map_err(pe)?;
+            for (b, label) in ["slow", "f", "2f", ">2f"].iter().enumerate() {
+                root.draw(&Text::new(
+                    *label,
+                    (x + b as i32 * cw + 6, top - 24),
+                    ("sans-serif", 13),
+                ))
                 .map_err(pe)?;
-            for b in 0..BANDS.len() {
-                let label = ["slow", "f", "2f", ">2f"][b];
-                root.draw(&Text::new(label, (x + b as i32 * cw + 6, top - 24), ("sans-serif", 13)))
-                    .map_err(pe)?;
             }
         }
         for (c, name) in CHANNELS.iter().enumerate() {
@@ -131,11 +160,11 @@ pub fn gap_map_png(cells: &[Cell], title: &str) -> Result<Vec<u8>, PlotError> {
                 ("sans-serif", 15),
             ))
             .map_err(pe)?;
-            for p in 0..PHASES.len() {
-                for b in 0..BANDS.len() {
+            for (p, pname) in PHASES.iter().enumerate() {
+                for (b, bname) in BANDS.iter().enumerate() {
                     let cell = cells
                         .iter()
-                        .find(|x| x.channel == *name && x.phase == PHASES[p] && x.band == BANDS[b]);
+                        .find(|x| x.channel == *name && x.phase == *pname && x.band == *bname);
                     let Some(cell) = cell else { continue };
                     let x0 = left + (p * BANDS.len() + b) as i32 * cw;
                     let y0 = top + c as i32 * ch;
@@ -143,10 +172,17 @@ pub fn gap_map_png(cells: &[Cell], title: &str) -> Result<Vec<u8>, PlotError> {
                     let colour = if cell.energy <= 0.0 {
                         RGBColor(235, 235, 235)
                     } else {
-                        RGBColor(255, (255.0 * (1.0 - 0.85 * s.sqrt())) as u8, (255.0 * (1.0 - s.sqrt())) as u8)
+                        RGBColor(
+                            255,
+                            (255.0 * (1.0 - 0.85 * s.sqrt())) as u8,
+                            (255.0 * (1.0 - s.sqrt())) as u8,
+                        )
                     };
-                    root.draw(&Rectangle::new([(x0, y0), (x0 + cw - 2, y0 + ch - 2)], colour.filled()))
-                        .map_err(pe)?;
+                    root.draw(&Rectangle::new(
+                        [(x0, y0), (x0 + cw - 2, y0 + ch - 2)],
+                        colour.filled(),
+                    ))
+                    .map_err(pe)?;
                     if cell.energy > 0.0 && cell.share >= 0.005 {
                         root.draw(&Text::new(
                             format!("{:.0}%", 100.0 * cell.share),
@@ -175,7 +211,11 @@ pub fn base64(bytes: &[u8]) -> String {
     const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
     for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
         let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
         for i in 0..4 {
             if i <= chunk.len() {
@@ -189,7 +229,11 @@ pub fn base64(bytes: &[u8]) -> String {
 }
 
 fn channel_map(v: &[f64; 6]) -> BTreeMap<String, f64> {
-    CHANNELS.iter().map(|c| c.to_string()).zip(v.iter().copied()).collect()
+    CHANNELS
+        .iter()
+        .map(|c| c.to_string())
+        .zip(v.iter().copied())
+        .collect()
 }
 
 /// Shrinkage per channel of `f` against the parametric fit: 1 − NRMSE_f / NRMSE_base.
@@ -224,7 +268,11 @@ pub fn json(d: &Diagnosis, runs: (&[String], &[String]), wall_s: f64) -> serde_j
         .iter()
         .enumerate()
         .map(|(c, n)| {
-            let t: f64 = cells.iter().filter(|x| x.channel == *n).map(|x| x.noise_floor).sum();
+            let t: f64 = cells
+                .iter()
+                .filter(|x| x.channel == *n)
+                .map(|x| x.noise_floor)
+                .sum();
             let _ = c;
             (n.to_string(), t)
         })
@@ -249,7 +297,9 @@ pub fn json(d: &Diagnosis, runs: (&[String], &[String]), wall_s: f64) -> serde_j
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// report.html: the verdict, the gap map, the overlay and the candidates' table.
@@ -274,7 +324,10 @@ pub fn html(d: &Diagnosis, gap_png: &[u8], overlay_png: Option<&[u8]>, title: &s
         h.push_str(&format!("<li>{}</li>", esc(&w)));
     }
     h.push_str("</ul>");
-    h.push_str(&format!("<img alt=\"gap map\" src=\"data:image/png;base64,{}\" width=\"1400\">", base64(gap_png)));
+    h.push_str(&format!(
+        "<img alt=\"gap map\" src=\"data:image/png;base64,{}\" width=\"1400\">",
+        base64(gap_png)
+    ));
     if let Some(p) = overlay_png {
         h.push_str(&format!(
             "<h2>Held-out run: recorded, fitted, fitted with the verdict's effects</h2><img alt=\"overlay\" src=\"data:image/png;base64,{}\" width=\"1400\">",
@@ -293,9 +346,13 @@ pub fn html(d: &Diagnosis, gap_png: &[u8], overlay_png: Option<&[u8]>, title: &s
     }
     for f in rows {
         let s = shrinkage(f, &d.base);
-        h.push_str(&format!("<tr><td style=\"text-align:left\">{}</td><td>{:.4}</td>", esc(&f.name), f.heldout_cost));
-        for c in 0..CHANNELS.len() {
-            h.push_str(&format!("<td>{:.3}</td><td>{:+.0} %</td>", f.heldout_nrmse[c], 100.0 * s[c]));
+        h.push_str(&format!(
+            "<tr><td style=\"text-align:left\">{}</td><td>{:.4}</td>",
+            esc(&f.name),
+            f.heldout_cost
+        ));
+        for (n, sh) in f.heldout_nrmse.iter().zip(s) {
+            h.push_str(&format!("<td>{n:.3}</td><td>{:+.0} %</td>", 100.0 * sh));
         }
         let coefs: Vec<String> = f
             .coefficients
@@ -303,7 +360,10 @@ pub fn html(d: &Diagnosis, gap_png: &[u8], overlay_png: Option<&[u8]>, title: &s
             .filter(|(n, _)| f.name == "parametric" || n.starts_with("effects."))
             .map(|(n, v)| format!("{n} = {v:.4}"))
             .collect();
-        h.push_str(&format!("<td style=\"text-align:left\">{}</td></tr>", esc(&coefs.join(", "))));
+        h.push_str(&format!(
+            "<td style=\"text-align:left\">{}</td></tr>",
+            esc(&coefs.join(", "))
+        ));
     }
     h.push_str("</table>");
     for (n, why) in &d.skipped {
@@ -315,7 +375,8 @@ pub fn html(d: &Diagnosis, gap_png: &[u8], overlay_png: Option<&[u8]>, title: &s
 
 /// The overlay of the first held-out run: recorded, parametric and the verdict's model.
 pub fn overlay_png(d: &Diagnosis, rec: &Recording) -> Option<Vec<u8>> {
-    let mut sims: Vec<(&str, &crate::ident::replay::Replayed)> = vec![("fitted", d.base.replays.first()?)];
+    let mut sims: Vec<(&str, &crate::ident::replay::Replayed)> =
+        vec![("fitted", d.base.replays.first()?)];
     let chosen = d.joint.as_ref().filter(|_| d.verdict.kind == "effects");
     let label = chosen.map(|j| format!("fitted + {}", j.effects.join(" + ")));
     if let (Some(j), Some(l)) = (chosen, label.as_deref()) {

@@ -17,7 +17,7 @@ pub const RANGES: [(&str, &str, f64, f64); 10] = [
     ("unsteady_lift", "scale", 0.5, 3.0),
     ("body_sideslip_lift", "cy", 1.0, 6.0),
     ("tether", "stiffness_n_m", 0.05, 0.5),
-    ("ambient_current", "speed_m_s", 0.005, 0.03),
+    ("ambient_current", "speed_m_s", 0.003, 0.015),
     ("wave_drag", "cw", 0.5, 3.0),
     ("body_reactive_thrust", "height_m", 0.01, 0.04),
     ("tail_inertia", "mass_kg", 0.005, 0.03),
@@ -47,7 +47,11 @@ pub fn apply(e: &mut TankEffects, label: &Label, rng: &mut Rng) {
         "body_sideslip_lift" => e.body_sideslip_lift = Some(v),
         "tether" => e.tether = Some([v, 0.2 * v.sqrt(), 0.0, 0.2 + 0.2 * rng.uniform(), 0.04]),
         "ambient_current" => {
-            e.ambient_current = Some([v, std::f64::consts::TAU * rng.uniform(), 0.4 * rng.uniform() - 0.2])
+            e.ambient_current = Some([
+                v,
+                std::f64::consts::TAU * rng.uniform(),
+                0.4 * rng.uniform() - 0.2,
+            ])
         }
         "wave_drag" => e.wave_drag = Some((v, 0.02)),
         "body_reactive_thrust" => e.body_reactive_thrust = Some(v),
@@ -88,12 +92,15 @@ pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut R
     let port = rng.uniform() < 0.5;
     let freq = 0.75 + 0.2 * rng.uniform();
     let amp = (15.0 + 5.0 * rng.uniform()).to_radians();
-    let y0 = 0.9 + 0.3 * rng.uniform();
+    let y0 = 0.5 + 0.3 * rng.uniform();
     let runs = vec![
         crate::truth::case::RunSpec {
             name: "run-01".into(),
-            plan: Plan::Straight { freq_hz: freq, amp_rad: amp },
-            swim_s: 14.0,
+            plan: Plan::Straight {
+                freq_hz: freq,
+                amp_rad: amp,
+            },
+            swim_s: 12.0,
             coast_s: 5.0,
             start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
         },
@@ -108,7 +115,7 @@ pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut R
             },
             swim_s: 20.0,
             coast_s: 5.0,
-            start: [if port { 0.12 } else { 0.48 }, y0 + 0.2, 90f64.to_radians()],
+            start: [if port { 0.12 } else { 0.48 }, y0 + 0.5, 90f64.to_radians()],
         },
         crate::truth::case::RunSpec {
             name: "run-03".into(),
@@ -116,7 +123,7 @@ pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut R
                 freq_hz: [0.55, 1.15],
                 amp_rad: amp,
             },
-            swim_s: 16.0,
+            swim_s: 14.0,
             coast_s: 5.0,
             start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
         },
@@ -142,7 +149,15 @@ pub fn signal_over_noise(case: &Case) -> f64 {
     let run = case.runs.last().expect("three runs");
     let sim = |e: &TankEffects| {
         let t = crate::truth::tank(&case.design, e);
-        crate::truth::simulate(&t, &case.design, run, &case.pilot, crate::truth::FPS, case.seed).ok()
+        crate::truth::simulate(
+            &t,
+            &case.design,
+            run,
+            &case.pilot,
+            crate::truth::FPS,
+            case.seed,
+        )
+        .ok()
     };
     let (Some(a), Some(b)) = (sim(&TankEffects::default()), sim(&case.effects)) else {
         return f64::NAN;
@@ -208,7 +223,11 @@ pub fn score(results: &[(Vec<String>, Vec<String>)]) -> Scores {
         let pp = if p.is_empty() { &none } else { &p };
         for a in tt {
             for b in pp {
-                *s.confusion.entry(a.clone()).or_default().entry(b.clone()).or_default() += 1;
+                *s.confusion
+                    .entry(a.clone())
+                    .or_default()
+                    .entry(b.clone())
+                    .or_default() += 1;
             }
         }
     }
@@ -229,7 +248,10 @@ mod tests {
             (s(&["tether", "skin_friction"]), s(&["skin_friction"])),
         ];
         let sc = score(&r);
-        assert_eq!((sc.cases, sc.exact, sc.effect_free, sc.false_alarms), (4, 2, 2, 1));
+        assert_eq!(
+            (sc.cases, sc.exact, sc.effect_free, sc.false_alarms),
+            (4, 2, 2, 1)
+        );
         assert_eq!(sc.per_effect["tether"], (2, 1));
         assert_eq!(sc.confusion["none"]["tether"], 1);
         assert_eq!(sc.confusion["tether"]["skin_friction"], 1);

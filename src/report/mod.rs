@@ -4,8 +4,8 @@
 pub mod commands;
 pub mod diagnose;
 pub mod exit;
-pub mod gapbench;
 pub mod figures;
+pub mod gapbench;
 pub mod optimize;
 pub mod plot;
 pub mod sweep;

@@ -132,7 +132,8 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
                 cam.focal_px[0] * xn + cam.principal_point_px[0],
                 cam.focal_px[1] * yn + cam.principal_point_px[1],
             );
-            let in_view = (-0.25 * w..1.25 * w).contains(&pin.0) && (-0.25 * h..1.25 * h).contains(&pin.1);
+            let in_view =
+                (-0.25 * w..1.25 * w).contains(&pin.0) && (-0.25 * h..1.25 * h).contains(&pin.1);
             let in_image = in_view && (3.0..w - 3.0).contains(&px) && (3.0..h - 3.0).contains(&py);
             let in_margin = (cam.tank_margin_px[0]..=cam.tank_margin_px[1]).contains(&px);
             // A body marker in the LED margin is not reported (DATA_FORMAT.md).

@@ -222,6 +222,31 @@ fn marker_station(tank: &Tank, pivot: f64, x: f64) -> (usize, f64) {
     (3, -s)
 }
 
+/// The shortest run a recording cut at the wall keeps (s).
+pub const MIN_RECORDED_S: f64 = 6.0;
+
+/// Cuts a run where the swimmer reaches the tank's wall, half a second before any marker
+/// leaves it, as a lab stops a recording; an error if less than [`MIN_RECORDED_S`] remain.
+/// The frames kept, and the time of the cut if there was one.
+pub fn cut_at_wall(
+    run: &str,
+    mut frames: Vec<TruthFrame>,
+) -> Result<(Vec<TruthFrame>, Option<f64>), TruthError> {
+    let Err(e) = check_in_tank(run, &frames) else {
+        return Ok((frames, None));
+    };
+    let keep = frames.iter().take_while(|f| f.t < e.t - 0.5).count();
+    if (keep as f64) / FPS < MIN_RECORDED_S {
+        return Err(TruthError {
+            why: format!("{} (only {:.1} s before it)", e.why, keep as f64 / FPS),
+            ..e
+        });
+    }
+    frames.truncate(keep);
+    let t = frames.last().map_or(0.0, |f| f.t);
+    Ok((frames, Some(t)))
+}
+
 /// Checks that every marker of every frame of run `run` stays in the tank.
 pub fn check_in_tank(run: &str, frames: &[TruthFrame]) -> Result<(), TruthError> {
     for f in frames {
@@ -373,12 +398,12 @@ pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u
             .map(|(k, r)| {
                 let run_seed = seed.wrapping_mul(0x9E37_79B9).wrapping_add(k as u64 + 1);
                 simulate(&tank, &case.design, r, &case.pilot, FPS, run_seed)
-                    .and_then(|f| check_in_tank(&r.name, &f).map(|()| (k, f, run_seed)))
+                    .and_then(|f| cut_at_wall(&r.name, f).map(|(f, cut)| (k, f, run_seed, cut)))
             })
             .collect()
     };
     for res in results {
-        let (k, frames, run_seed) = res?;
+        let (k, frames, run_seed, cut) = res?;
         let r = &case.runs[k];
         let mut rng = Rng::new(run_seed ^ 0x00AB_CDEF);
         let m = measure::measure(&frames, &case.measurement, &cam, &mut rng);
@@ -388,10 +413,15 @@ pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u
             pilot::Plan::Turn { .. } => "turn to starboard",
             pilot::Plan::Sweep { .. } => "frequency sweep",
         };
-        let notes = format!(
+        let mut notes = format!(
             "caudal truth: {kind} from rest, coasting from {:.1} s",
             r.swim_s
         );
+        if let Some(t) = cut {
+            notes.push_str(&format!(
+                "; stopped at {t:.2} s as the swimmer reached the tank wall"
+            ));
+        }
         let dir = &r.name;
         files.insert(
             format!("{dir}/run.toml"),

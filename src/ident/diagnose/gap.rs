@@ -157,7 +157,10 @@ fn bins(n: usize, period_s: f64, f0: f64) -> Vec<(usize, f64)> {
     (0..n)
         .map(|j| {
             let jj = j.min(n - j);
-            (band_of(jj as f64 / (n as f64 * period_s), f0), 1.0 / n as f64)
+            (
+                band_of(jj as f64 / (n as f64 * period_s), f0),
+                1.0 / n as f64,
+            )
         })
         .collect()
 }

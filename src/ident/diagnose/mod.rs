@@ -21,8 +21,8 @@ pub mod select;
 
 use crate::design::Design;
 use crate::design::{
-    CurrentSpec, PeduncleSpec, ReactiveSpec, SideslipSpec, SkinFrictionSpec, StallSpec, TailInertiaSpec,
-    TetherSpec, UnsteadySpec, WaveDragSpec,
+    CurrentSpec, PeduncleSpec, ReactiveSpec, SideslipSpec, SkinFrictionSpec, StallSpec,
+    TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
 };
 use crate::engine::Backend;
 use crate::ident::fit::{
@@ -73,7 +73,11 @@ pub const CANDIDATES: [Candidate; 10] = [
     Candidate {
         name: "unsteady_lift",
         keys: &["effects.unsteady_lift.lag_semichords"],
-        enable: |d, _| d.effects.unsteady_lift = Some(UnsteadySpec { lag_semichords: 1.0 }),
+        enable: |d, _| {
+            d.effects.unsteady_lift = Some(UnsteadySpec {
+                lag_semichords: 1.0,
+            })
+        },
         enabled: |d| d.effects.unsteady_lift.is_some(),
     },
     Candidate {
@@ -312,7 +316,11 @@ fn fit_with(
     req: &Request,
 ) -> Result<Fitted, FitError> {
     let mean_x = {
-        let xs: Vec<f64> = req.train.iter().flat_map(|r| r.pose[0].iter().copied()).collect();
+        let xs: Vec<f64> = req
+            .train
+            .iter()
+            .flat_map(|r| r.pose[0].iter().copied())
+            .collect();
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
     };
     let mut d = base.design.clone();
@@ -357,8 +365,21 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         req.train.len()
     ));
     let qp = equation_error(&pb)?;
-    let (theta, _, _) = output_error(&pb, &qp.theta, &vec![true; free.len()], req.base_iter, req.backend)?;
-    let base = evaluate("parametric".into(), Vec::new(), req.design, &free, &theta, req)?;
+    let (theta, _, _) = output_error(
+        &pb,
+        &qp.theta,
+        &vec![true; free.len()],
+        req.base_iter,
+        req.backend,
+    )?;
+    let base = evaluate(
+        "parametric".into(),
+        Vec::new(),
+        req.design,
+        &free,
+        &theta,
+        req,
+    )?;
     let floors: Vec<Energies> = req
         .heldout
         .iter()
@@ -366,7 +387,10 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         .map(|(r, s)| gap::noise_floor(r, *s))
         .collect();
     let noise_floor = gap::total(&floors);
-    let todo: Vec<&Candidate> = CANDIDATES.iter().filter(|c| !(c.enabled)(req.design)).collect();
+    let todo: Vec<&Candidate> = CANDIDATES
+        .iter()
+        .filter(|c| !(c.enabled)(req.design))
+        .collect();
     let mut candidates = Vec::new();
     let mut skipped = Vec::new();
     for (i, c) in todo.iter().enumerate() {
@@ -381,7 +405,12 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
     let columns: Vec<select::Column> = candidates
         .iter()
         .map(|f| select::Column {
-            train: base.train_residuals.iter().zip(&f.train_residuals).map(|(a, b)| a - b).collect(),
+            train: base
+                .train_residuals
+                .iter()
+                .zip(&f.train_residuals)
+                .map(|(a, b)| a - b)
+                .collect(),
             heldout: base
                 .heldout_residuals
                 .iter()
@@ -392,21 +421,32 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         })
         .collect();
     (req.progress)("joint selection (lasso path, Clarabel)");
-    let (path, chosen) = select::select(&base.train_residuals, &base.heldout_residuals, &columns, n_eff)?;
+    let (path, chosen) = select::select(
+        &base.train_residuals,
+        &base.heldout_residuals,
+        &columns,
+        n_eff,
+    )?;
     let joint = match chosen.len() {
         0 => None,
         1 => Some(candidates[chosen[0]].clone()),
         _ => {
             (req.progress)(&format!(
                 "joint refit of {}",
-                chosen.iter().map(|&i| candidates[i].name.as_str()).collect::<Vec<_>>().join(" + ")
+                chosen
+                    .iter()
+                    .map(|&i| candidates[i].name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
             ));
             let effects: Vec<&Candidate> = chosen
                 .iter()
                 .filter_map(|&i| CANDIDATES.iter().find(|c| c.name == candidates[i].name))
                 .collect();
-            let starts: Vec<(String, f64)> =
-                chosen.iter().flat_map(|&i| candidates[i].coefficients.clone()).collect();
+            let starts: Vec<(String, f64)> = chosen
+                .iter()
+                .flat_map(|&i| candidates[i].coefficients.clone())
+                .collect();
             fit_with(&base, &effects, &starts, req.candidate_iter, req).ok()
         }
     };

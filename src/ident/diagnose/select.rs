@@ -68,7 +68,11 @@ pub fn effective_samples(r: &[f64]) -> f64 {
     let m = r.iter().sum::<f64>() / n;
     let var: f64 = r.iter().map(|v| (v - m).powi(2)).sum();
     let cov: f64 = r.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum();
-    let rho = if var > 0.0 { (cov / var).clamp(0.0, 0.999) } else { 0.0 };
+    let rho = if var > 0.0 {
+        (cov / var).clamp(0.0, 0.999)
+    } else {
+        0.0
+    };
     (n * (1.0 - rho) / (1.0 + rho)).max(2.0)
 }
 
@@ -150,7 +154,11 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let dirs: Vec<Vec<f64>> = (0..4)
-            .map(|e| (0..n).map(|i| ((i * (e + 1)) as f64 * 0.05).sin()).collect())
+            .map(|e| {
+                (0..n)
+                    .map(|i| ((i * (e + 1)) as f64 * 0.05).sin())
+                    .collect()
+            })
             .collect();
         let make = |coef: [f64; 4], noise: &mut dyn FnMut() -> f64| -> Vec<f64> {
             (0..n)

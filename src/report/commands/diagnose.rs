@@ -53,7 +53,12 @@ pub fn load_split(
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or(run.meta.name.clone());
-        let col = |c: &str| run.kinematics.column(c).map(|v| v.to_vec()).unwrap_or_default();
+        let col = |c: &str| {
+            run.kinematics
+                .column(c)
+                .map(|v| v.to_vec())
+                .unwrap_or_default()
+        };
         let dt = rec.period_s;
         noise.push([
             gap::raw_noise(&col("x_m"), dt),
@@ -143,8 +148,15 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let names = |r: &[Recording]| r.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
     let (trn, hon) = (names(&tr), names(&ho));
-    let files = outputs(&d, &ho, (&trn, &hon), wall, &args.collection.display().to_string())?;
-    let refs: BTreeMap<&str, Vec<u8>> = files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    let files = outputs(
+        &d,
+        &ho,
+        (&trn, &hon),
+        wall,
+        &args.collection.display().to_string(),
+    )?;
+    let refs: BTreeMap<&str, Vec<u8>> =
+        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     write_dir_atomically(&args.out, &refs)?;
     print_summary(&d, out)?;
     writeln!(
@@ -167,7 +179,9 @@ pub fn outputs(
     let cells = rd::cells(&d.base.energies, &d.noise_floor);
     let gap_png = rd::gap_map_png(
         &cells,
-        &format!("Gap map of {what}: share of each channel's held-out residual energy (and x noise floor)"),
+        &format!(
+            "Gap map of {what}: share of each channel's held-out residual energy (and x noise floor)"
+        ),
     )?;
     let overlay = heldout.first().and_then(|h| rd::overlay_png(d, h));
     let mut files = BTreeMap::new();
@@ -176,7 +190,10 @@ pub fn outputs(
         (serde_json::to_string_pretty(&rd::json(d, runs, wall_s))? + "\n").into_bytes(),
     );
     let mut cal = d.calibrated.clone();
-    cal.name = format!("{}-calibrated", d.base.design.name.trim_end_matches("-calibrated"));
+    cal.name = format!(
+        "{}-calibrated",
+        d.base.design.name.trim_end_matches("-calibrated")
+    );
     files.insert(
         "calibrated.toml".to_string(),
         format!(
@@ -189,7 +206,13 @@ pub fn outputs(
     );
     files.insert(
         "report.html".to_string(),
-        rd::html(d, &gap_png, overlay.as_deref(), &format!("caudal diagnose: {what}")).into_bytes(),
+        rd::html(
+            d,
+            &gap_png,
+            overlay.as_deref(),
+            &format!("caudal diagnose: {what}"),
+        )
+        .into_bytes(),
     );
     files.insert("gap_map.png".to_string(), gap_png);
     if let Some(o) = overlay {
@@ -202,12 +225,19 @@ pub fn outputs(
 pub fn print_summary(d: &Diagnosis, out: &mut dyn Write) -> Result<()> {
     use crate::report::diagnose as rd;
     let v = &d.verdict;
-    writeln!(out, "verdict: {} {:?} (confidence {:.2})", v.kind, v.effects, v.confidence)?;
+    writeln!(
+        out,
+        "verdict: {} {:?} (confidence {:.2})",
+        v.kind, v.effects, v.confidence
+    )?;
     writeln!(out, "  {}", v.words)?;
     for w in rd::in_words(&rd::cells(&d.base.energies, &d.noise_floor)) {
         writeln!(out, "  gap: {w}")?;
     }
-    writeln!(out, "  model                      held-out cost   shrinkage u      v      r")?;
+    writeln!(
+        out,
+        "  model                      held-out cost   shrinkage u      v      r"
+    )?;
     let mut rows = vec![&d.base];
     rows.extend(d.candidates.iter());
     if let Some(j) = &d.joint {
@@ -294,22 +324,30 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     let mut rng = Rng::new(args.seed);
     let iters = (args.max_iter, args.candidate_iter);
     // A case whose swimmer would leave the tank is drawn again (new pilot and starts).
-    let draw = |rng: &mut Rng, effects: &crate::truth::loads::TankEffects, dir: &Path| -> Result<crate::truth::Case> {
-        for _ in 0..8 {
+    let draw = |rng: &mut Rng,
+                effects: &crate::truth::loads::TankEffects,
+                dir: &Path|
+     -> Result<crate::truth::Case> {
+        let mut last = String::new();
+        for _ in 0..12 {
             let c = gb::case_of(&design, effects.clone(), rng);
             match write_case(&c, dir) {
                 Ok(()) => return Ok(c),
                 Err(e) if e.to_string().contains("left the") => {
+                    last = e.to_string();
                     let _ = std::fs::remove_dir_all(dir);
                 }
                 Err(e) => return Err(e),
             }
         }
-        bail!("gap-bench: no draw of the case kept the swimmer in the tank")
+        bail!("gap-bench: no draw of the case kept the swimmer in the tank (the last: {last})")
     };
     let nominal_dir = work.path.join("nominal");
     draw(&mut rng, &Default::default(), &nominal_dir)?;
-    eprintln!("[{:6.1} s] calibrating on the nominal collection", t0.elapsed().as_secs_f64());
+    eprintln!(
+        "[{:6.1} s] calibrating on the nominal collection",
+        t0.elapsed().as_secs_f64()
+    );
     let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true)?;
     let calibrated = cal.calibrated.clone();
     eprintln!(
@@ -372,7 +410,10 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     });
     let png = accuracy_png(&rows)?;
     let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    files.insert("gap-bench.json", (serde_json::to_string_pretty(&json)? + "\n").into_bytes());
+    files.insert(
+        "gap-bench.json",
+        (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
+    );
     files.insert("summary.md", summary.clone().into_bytes());
     files.insert("accuracy.png", png);
     write_dir_atomically(&args.out, &files)?;
@@ -400,13 +441,20 @@ impl Drop for TempDir {
 fn tempfile_dir() -> Result<TempDir> {
     let path = std::env::temp_dir().join(format!("caudal-gap-bench-{}", std::process::id()));
     if path.exists() {
-        bail!("{} exists: another gap-bench of this process id is running, or left it", path.display());
+        bail!(
+            "{} exists: another gap-bench of this process id is running, or left it",
+            path.display()
+        );
     }
     std::fs::create_dir_all(&path)?;
     Ok(TempDir { path })
 }
 
-fn bench_summary(s: &crate::report::gapbench::Scores, rows: &[serde_json::Value], wall: f64) -> String {
+fn bench_summary(
+    s: &crate::report::gapbench::Scores,
+    rows: &[serde_json::Value],
+    wall: f64,
+) -> String {
     let mut t = format!(
         "# caudal gap-bench\n\n{} cases in {:.0} s: exact-set accuracy {}/{} = {:.2}; false alarms {}/{} effect-free cases\n\n| effect | cases with it | detected |\n|---|---|---|\n",
         s.cases,
@@ -421,7 +469,8 @@ fn bench_summary(s: &crate::report::gapbench::Scores, rows: &[serde_json::Value]
         t.push_str(&format!("| {e} | {n} | {k} |\n"));
     }
     t.push_str("\nConfusion (rows: true effects, columns: predicted; \"none\" for no effect):\n\n");
-    let cols: std::collections::BTreeSet<&String> = s.confusion.values().flat_map(|m| m.keys()).collect();
+    let cols: std::collections::BTreeSet<&String> =
+        s.confusion.values().flat_map(|m| m.keys()).collect();
     t.push_str("| true \\ predicted |");
     for c in &cols {
         t.push_str(&format!(" {c} |"));
@@ -440,7 +489,12 @@ fn bench_summary(s: &crate::report::gapbench::Scores, rows: &[serde_json::Value]
     }
     let pairs: Vec<(f64, f64)> = rows
         .iter()
-        .filter_map(|r| Some((r["true_effect_shrinkage"].as_f64()?, r["predicted_shrinkage"].as_f64()?)))
+        .filter_map(|r| {
+            Some((
+                r["true_effect_shrinkage"].as_f64()?,
+                r["predicted_shrinkage"].as_f64()?,
+            ))
+        })
         .collect();
     if !pairs.is_empty() {
         let mae = pairs.iter().map(|(a, b)| (a - b).abs()).sum::<f64>() / pairs.len() as f64;
@@ -459,8 +513,16 @@ fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>> {
         .filter(|r| r["labels"].as_array().is_some_and(|a| !a.is_empty()))
         .filter_map(|r| {
             let snr = r["signal_over_noise"].as_f64()?;
-            let mut t: Vec<String> = r["labels"].as_array()?.iter().filter_map(|l| l["name"].as_str().map(String::from)).collect();
-            let mut p: Vec<String> = r["predicted"].as_array()?.iter().filter_map(|x| x.as_str().map(String::from)).collect();
+            let mut t: Vec<String> = r["labels"]
+                .as_array()?
+                .iter()
+                .filter_map(|l| l["name"].as_str().map(String::from))
+                .collect();
+            let mut p: Vec<String> = r["predicted"]
+                .as_array()?
+                .iter()
+                .filter_map(|x| x.as_str().map(String::from))
+                .collect();
             t.sort();
             p.sort();
             Some((snr.max(1e-3).log10(), if t == p { 1.0 } else { 0.0 }))
@@ -472,7 +534,10 @@ fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>> {
         .chunks(4)
         .map(|c| {
             let n = c.len() as f64;
-            (c.iter().map(|p| p.0).sum::<f64>() / n, c.iter().map(|p| p.1).sum::<f64>() / n)
+            (
+                c.iter().map(|p| p.0).sum::<f64>() / n,
+                c.iter().map(|p| p.1).sum::<f64>() / n,
+            )
         })
         .collect();
     let groups = vec![

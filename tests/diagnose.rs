@@ -1,0 +1,197 @@
+//! `caudal diagnose`: the gap map against Parseval and the noise floor against pure noise,
+//! and whole diagnoses of runs made by caudal's own model, where the catalog's form is the
+//! truth: an added effect is found, and effect-free runs raise no alarm.
+
+mod common;
+
+use caudal::design::{Design, TetherSpec};
+use caudal::ident::diagnose::gap::{self, BANDS, Energies, PHASES};
+use caudal::ident::replay::{Recording, Replayed};
+use caudal::model::caudal_fin::TailCommand;
+use caudal::model::swimmer::{STATE_LEN, idx};
+
+fn straight() -> TailCommand {
+    TailCommand {
+        freq_hz: 0.85,
+        amp_rad: 18.27f64.to_radians(),
+        bias_rad: 0.0,
+    }
+}
+
+/// A replay that is the recording itself, less `residual(channel, t)` on each channel.
+fn replay_less(rec: &Recording, residual: impl Fn(usize, f64) -> f64) -> Replayed {
+    let states = (0..rec.len())
+        .map(|k| {
+            let mut s = [0.0; STATE_LEN];
+            let t = rec.t[k];
+            s[idx::U] = rec.vel[0][k] - residual(0, t);
+            s[idx::V] = rec.vel[1][k] - residual(1, t);
+            s[idx::R] = rec.vel[2][k] - residual(2, t);
+            s[idx::PSI] = rec.pose[2][k] - residual(3, t);
+            s[idx::X] = rec.pose[0][k] - residual(4, t);
+            s[idx::Y] = rec.pose[1][k] - residual(5, t);
+            s
+        })
+        .collect();
+    Replayed {
+        states,
+        failure: None,
+    }
+}
+
+fn channel_total(e: &Energies, c: usize) -> f64 {
+    (0..PHASES.len())
+        .flat_map(|p| (0..BANDS.len()).map(move |b| (p, b)))
+        .map(|(p, b)| e.0[Energies::at(c, p, b)])
+        .sum()
+}
+
+#[test]
+fn the_gap_map_puts_a_known_residual_in_its_band_and_phase() {
+    let d = Design::mcmastercarp();
+    let run = common::synthetic(&d, "r", straight(), 12.0, 3);
+    let rec = Recording::standard(&run).unwrap();
+    let f0 = gap::tail_beat_hz(&rec);
+    assert!((f0 - 0.85).abs() < 1e-9, "tail beat {f0}");
+    let ph = gap::phases(&rec);
+    // Start-up first, then steady swimming, then coasting once the amplitude ramps out.
+    assert_eq!(ph[rec.start], 0);
+    let at = |t: f64| ph[(t * 30.0) as usize];
+    assert_eq!(at(8.0), 1);
+    assert_eq!(at(15.0), 3);
+    // A residual in v at the tail-beat frequency and a slow one in u.
+    let e = gap::energies(
+        &rec,
+        &replay_less(&rec, |c, t| match c {
+            0 => 0.01,
+            1 => 0.02 * (std::f64::consts::TAU * f0 * t).sin(),
+            _ => 0.0,
+        }),
+    );
+    let v_beat: f64 = (0..PHASES.len()).map(|p| e.0[Energies::at(1, p, 1)]).sum();
+    assert!(
+        v_beat > 0.8 * channel_total(&e, 1),
+        "v energy at the tail beat {v_beat} of {}",
+        channel_total(&e, 1)
+    );
+    let u_slow: f64 = (0..PHASES.len()).map(|p| e.0[Energies::at(0, p, 0)]).sum();
+    assert!((u_slow / channel_total(&e, 0) - 1.0).abs() < 1e-9);
+    // Parseval: the cells sum to Σ residual² over the frames the map covers.
+    let n: usize = (rec.start..rec.len()).count();
+    assert!(
+        (channel_total(&e, 0) / (n as f64 * 1e-4) - 1.0).abs() < 0.02,
+        "{}",
+        channel_total(&e, 0)
+    );
+    assert!(channel_total(&e, 2) == 0.0);
+}
+
+#[test]
+fn measurement_noise_alone_sits_at_the_noise_floor() {
+    // The noise-free swim against its noisy recording: the residual is the noise, filtered as
+    // the recording filters it.
+    let d = Design::mcmastercarp();
+    let cmd = straight();
+    let clean = caudal::io::run::Run {
+        meta: common::synthetic(&d, "c", cmd, 12.0, 4).meta,
+        kinematics: common::kinematics(&d, cmd, 12.0, 0.0, 4),
+    };
+    let noisy = common::synthetic(&d, "n", cmd, 12.0, 5);
+    let (rc, rn) = (
+        Recording::standard(&clean).unwrap(),
+        Recording::standard(&noisy).unwrap(),
+    );
+    let truth = Replayed {
+        states: (0..rc.len())
+            .map(|k| {
+                let mut s = [0.0; STATE_LEN];
+                s[idx::U] = rc.vel[0][k];
+                s[idx::V] = rc.vel[1][k];
+                s[idx::R] = rc.vel[2][k];
+                s[idx::PSI] = rc.pose[2][k];
+                s[idx::X] = rc.pose[0][k];
+                s[idx::Y] = rc.pose[1][k];
+                s
+            })
+            .collect(),
+        failure: None,
+    };
+    let col = |c: &str| noisy.kinematics.column(c).unwrap().to_vec();
+    let sigma = [
+        gap::raw_noise(&col("x_m"), rn.period_s),
+        gap::raw_noise(&col("y_m"), rn.period_s),
+        gap::raw_noise(&col("psi_rad"), rn.period_s),
+    ];
+    // The fixtures' noise: 0.36 mm on x, y and 8 mrad on ψ.
+    assert!((sigma[0] / 3.6e-4 - 1.0).abs() < 0.15, "σ_x {}", sigma[0]);
+    assert!((sigma[2] / 8e-3 - 1.0).abs() < 0.15, "σ_ψ {}", sigma[2]);
+    let e = gap::energies(&rn, &truth);
+    let floor = gap::noise_floor(&rn, sigma);
+    for (c, name) in ["u", "v", "r", "psi", "x", "y"].iter().enumerate() {
+        let ratio = channel_total(&e, c) / channel_total(&floor, c);
+        assert!(
+            (0.6..1.6).contains(&ratio),
+            "{name}: residual {ratio}x its noise floor"
+        );
+    }
+}
+
+/// A collection of three runs of `design` made by the model (two straight at two
+/// frequencies, a turn), noisy as the fixtures are.
+fn collection(design: &Design, dir: &std::path::Path) {
+    for (k, (f, bias)) in [(0.85, 0.0), (1.1, 6.0), (0.95, 3.0)].iter().enumerate() {
+        let cmd = TailCommand {
+            freq_hz: *f,
+            amp_rad: 18.27f64.to_radians(),
+            bias_rad: f64::to_radians(*bias),
+        };
+        let name = format!("run-{:02}", k + 1);
+        common::synthetic(design, &name, cmd, 12.0, 40 + k as u64)
+            .save(&dir.join(&name), &[])
+            .unwrap();
+    }
+}
+
+fn diagnose(dir: &std::path::Path, design: &Design) -> caudal::ident::diagnose::Diagnosis {
+    caudal::report::commands::diagnosis_of(
+        dir,
+        design,
+        &[],
+        &[],
+        &caudal::engine::Backend::Cpu,
+        (30, 15),
+        true,
+    )
+    .unwrap()
+    .0
+}
+
+#[test]
+fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
+    let truth = common::other_swimmer();
+    let start = Design::mcmastercarp();
+    let dir = tempfile::tempdir().unwrap();
+    collection(&truth, dir.path());
+    let d = diagnose(dir.path(), &start);
+    assert_ne!(
+        d.verdict.kind, "effects",
+        "false alarm: {:?} ({})",
+        d.verdict.effects, d.verdict.words
+    );
+    let mut tethered = truth.clone();
+    tethered.effects.tether = Some(TetherSpec {
+        stiffness_n_m: 0.3,
+        damping_n_s_m: 0.1,
+        anchor_x_m: 0.3,
+        attach_x_m: 0.04,
+    });
+    let dir = tempfile::tempdir().unwrap();
+    collection(&tethered, dir.path());
+    let d = diagnose(dir.path(), &start);
+    assert_eq!(d.verdict.kind, "effects", "{}", d.verdict.words);
+    assert_eq!(d.verdict.effects, vec!["tether".to_string()]);
+    let c = d.candidates.iter().find(|c| c.name == "tether").unwrap();
+    assert!(c.heldout_cost < 0.7 * d.base.heldout_cost);
+    // The calibrated design enables it.
+    assert!(d.calibrated.effects.tether.is_some());
+}
