@@ -161,6 +161,7 @@ fn diagnose(dir: &std::path::Path, design: &Design) -> caudal::ident::diagnose::
         &caudal::engine::Backend::Cpu,
         (30, 15),
         true,
+        None,
     )
     .unwrap()
     .0

@@ -61,13 +61,19 @@ pub fn apply(e: &mut TankEffects, label: &Label, rng: &mut Rng) {
     }
 }
 
+/// Effects the bench does not draw: wave drag, which at this swimmer's body-length Froude
+/// number (about 0.05) is physically negligible at any depth the body fits in (the catalog's
+/// Havelock decay exp(−2gh/u²) is below 1e-20 at 2 cm), so no diagnosis could or should
+/// find it.
+pub const NOT_DRAWN: [&str; 1] = ["wave_drag"];
+
 /// Draws a case's labels: none, one or two effects, each a third of the time.
 pub fn draw_labels(rng: &mut Rng) -> Vec<Label> {
     let n = rng.below(3);
     let mut picked: Vec<usize> = Vec::new();
     while picked.len() < n {
         let k = rng.below(RANGES.len());
-        if !picked.contains(&k) {
+        if !picked.contains(&k) && !NOT_DRAWN.contains(&RANGES[k].0) {
             picked.push(k);
         }
     }

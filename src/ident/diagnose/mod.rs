@@ -208,6 +208,10 @@ pub struct Request<'a> {
     pub backend: &'a Backend,
     /// Progress lines.
     pub progress: &'a (dyn Fn(&str) + Sync),
+    /// Each candidate's held-out criterion on a reference collection of the unchanged
+    /// prototype (diagnosed from the same design): a candidate must explain these runs by more
+    /// than it "explains" the reference, where nothing changed, to be credited.
+    pub reference: Option<&'a std::collections::BTreeMap<String, f64>>,
 }
 
 /// The verdict.
@@ -248,6 +252,8 @@ pub struct Diagnosis {
     pub n_eff: f64,
     /// The verdict.
     pub verdict: Verdict,
+    /// Each candidate's held-out criterion against the parametric fit, alone.
+    pub criteria: std::collections::BTreeMap<String, f64>,
     /// The calibrated design: the chosen model, or the parametric fit.
     pub calibrated: Design,
 }
@@ -457,9 +463,33 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
     // refit can end in a worse local minimum than one of its members.)
     let mut options: Vec<&Fitted> = joint.iter().collect();
     options.extend(chosen.iter().map(|&i| &candidates[i]));
+    let criteria: std::collections::BTreeMap<String, f64> = candidates
+        .iter()
+        .map(|f| {
+            (
+                f.name.clone(),
+                select::criterion(ss0, f.heldout_cost, k_of(f), n_eff),
+            )
+        })
+        .collect();
+    // Against a reference, every candidate is an option, credited with what it explains
+    // beyond what it explains in the reference.
+    if req.reference.is_some() {
+        options.extend(candidates.iter());
+    }
+    let credit = |f: &Fitted| -> f64 {
+        let c = select::criterion(ss0, f.heldout_cost, k_of(f), n_eff);
+        let r: f64 = req.reference.map_or(0.0, |r| {
+            f.effects
+                .iter()
+                .map(|e| r.get(e).copied().unwrap_or(0.0).max(0.0))
+                .sum()
+        });
+        c - r
+    };
     let judged = options
         .into_iter()
-        .map(|f| (f, select::criterion(ss0, f.heldout_cost, k_of(f), n_eff)))
+        .map(|f| (f, credit(f)))
         .max_by(|a, b| a.1.total_cmp(&b.1));
     let verdict = match judged {
         Some((j, crit)) if crit > 0.0 => Verdict {
@@ -518,6 +548,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         noise_floor,
         n_eff,
         verdict,
+        criteria,
         calibrated,
     })
 }

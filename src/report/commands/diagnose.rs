@@ -31,6 +31,11 @@ pub struct DiagnoseArgs {
     /// Output-error iterations of each candidate's refit.
     #[arg(long, default_value_t = 25)]
     candidate_iter: usize,
+    /// A collection of the unchanged prototype (for example the one the design was calibrated
+    /// on): each candidate is diagnosed there too, and credited here only with what it explains
+    /// beyond what it explains in the reference, where nothing changed.
+    #[arg(long)]
+    reference: Option<PathBuf>,
     /// Output directory (diagnosis.json, calibrated.toml, report.html, gap_map.png, overlay.png).
     #[arg(long)]
     out: PathBuf,
@@ -97,7 +102,12 @@ pub fn load_split(
     Ok((tr, ho, hn))
 }
 
-/// A diagnosis of `collection` from `design`, with progress on stderr.
+/// A diagnosis of `collection` from `design`, with progress on stderr, judged against the
+/// candidates' criteria on a `reference` collection if given.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the command's settings, passed through"
+)]
 pub fn diagnosis_of(
     collection: &Path,
     design: &Design,
@@ -106,6 +116,7 @@ pub fn diagnosis_of(
     backend: &crate::engine::Backend,
     iters: (usize, usize),
     quiet: bool,
+    reference: Option<&BTreeMap<String, f64>>,
 ) -> Result<(Diagnosis, Vec<Recording>, Vec<Recording>)> {
     let (tr, ho, noise) = load_split(collection, train, test)?;
     let t0 = std::time::Instant::now();
@@ -123,6 +134,7 @@ pub fn diagnosis_of(
         candidate_iter: iters.1,
         backend,
         progress: &progress,
+        reference,
     })?;
     Ok((d, tr, ho))
 }
@@ -136,14 +148,24 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
         crate::engine::Backend::select_for(args.backend, &design.swimmer().transmission)?;
     eprintln!("fits: {line}");
     let t0 = std::time::Instant::now();
+    let iters = (args.max_iter, args.candidate_iter);
+    let reference = match &args.reference {
+        Some(r) => {
+            eprintln!("reference: diagnosing {} from the same design", r.display());
+            let (d, _, _) = diagnosis_of(r, &design, &[], &[], &backend, iters, false, None)?;
+            Some(d.criteria)
+        }
+        None => None,
+    };
     let (d, tr, ho) = diagnosis_of(
         &args.collection,
         &design,
         &args.train,
         &args.test,
         &backend,
-        (args.max_iter, args.candidate_iter),
+        iters,
         false,
+        reference.as_ref(),
     )?;
     let wall = t0.elapsed().as_secs_f64();
     let names = |r: &[Recording]| r.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
@@ -348,8 +370,20 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         "[{:6.1} s] calibrating on the nominal collection",
         t0.elapsed().as_secs_f64()
     );
-    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true)?;
+    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true, None)?;
     let calibrated = cal.calibrated.clone();
+    // The lab's reference: the nominal collection diagnosed again from the calibrated design.
+    let (refd, _, _) = diagnosis_of(
+        &nominal_dir,
+        &calibrated,
+        &[],
+        &[],
+        &backend,
+        iters,
+        true,
+        None,
+    )?;
+    let reference = refd.criteria.clone();
     eprintln!(
         "[{:6.1} s] calibrated: verdict {} {:?}",
         t0.elapsed().as_secs_f64(),
@@ -367,7 +401,16 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         let dir = work.path.join(format!("case-{:03}", i + 1));
         let case = draw(&mut rng, &effects, &dir)?;
         let snr = gb::signal_over_noise(&case);
-        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &backend, iters, true)?;
+        let (d, _, _) = diagnosis_of(
+            &dir,
+            &calibrated,
+            &[],
+            &[],
+            &backend,
+            iters,
+            true,
+            Some(&reference),
+        )?;
         let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
         let pred = d.verdict.effects.clone();
         let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {
