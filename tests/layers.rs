@@ -119,6 +119,9 @@ fn the_truth_takes_only_geometry_from_the_model() {
     for f in fs {
         let text = std::fs::read_to_string(&f).unwrap();
         for (n, line) in text.lines().enumerate() {
+            if line.trim_start().starts_with("//") {
+                continue; // a comment may name the model it differs from
+            }
             let uses_model = line.match_indices("crate::model::").any(|(i, _)| {
                 let rest = &line[i + 14..];
                 !(rest.starts_with("hull") || rest.starts_with("lifting_surface"))
