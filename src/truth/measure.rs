@@ -62,23 +62,16 @@ pub struct Measured {
     pub dropped: Vec<bool>,
 }
 
-const COLUMNS: [&str; 11] = [
-    "t_s",
-    "x_m",
-    "y_m",
-    "psi_rad",
-    "theta_tp_rad",
-    "h_tp_m",
-    "theta_cf_rad",
-    "h_cf_m",
-    "cmd_freq_hz",
-    "cmd_amp_rad",
-    "cmd_bias_rad",
-];
+/// `kinematics.csv`'s columns: the format's own, then the pilot's commands.
+fn columns() -> impl Iterator<Item = &'static str> {
+    crate::io::run::REQUIRED_COLUMNS
+        .into_iter()
+        .chain(crate::io::run::COMMAND_COLUMNS)
+}
 
 /// Measures `frames` with `m`'s noise through `cam`, from the random stream `rng`.
 pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut Rng) -> Measured {
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(frames.len()); COLUMNS.len()];
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(frames.len()); columns().count()];
     let mut blobs = Vec::new();
     let mut dropped = Vec::with_capacity(frames.len());
     let (ph1, ph2) = (rng.uniform() * 6.3, rng.uniform() * 6.3);
@@ -149,7 +142,7 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
         }
     }
     Measured {
-        columns: COLUMNS.iter().map(|c| c.to_string()).zip(cols).collect(),
+        columns: columns().map(str::to_string).zip(cols).collect(),
         blobs,
         dropped,
     }

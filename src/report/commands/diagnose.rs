@@ -22,15 +22,8 @@ pub struct DiagnoseArgs {
     /// Runs to hold out (names); default: the last run.
     #[arg(long, num_args = 1..)]
     test: Vec<String>,
-    /// Where the fits' replays run: auto, gpu or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    backend: BackendChoice,
-    /// Output-error iterations of the parametric fit.
-    #[arg(long, default_value_t = 60)]
-    max_iter: usize,
-    /// Output-error iterations of each candidate's refit.
-    #[arg(long, default_value_t = 25)]
-    candidate_iter: usize,
+    #[command(flatten)]
+    fits: FitSettings,
     /// A collection of the unchanged prototype (for example the one the design was calibrated
     /// on): each candidate is diagnosed there too, and credited here only with what it explains
     /// beyond what it explains in the reference, where nothing changed.
@@ -39,6 +32,20 @@ pub struct DiagnoseArgs {
     /// Output directory (diagnosis.json, calibrated.toml, report.html, gap_map.png, overlay.png).
     #[arg(long)]
     out: PathBuf,
+}
+
+/// How a diagnosis fits: where the replays run and the output-error iterations.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FitSettings {
+    /// Where the fits' replays run: auto, gpu or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Output-error iterations of each parametric fit.
+    #[arg(long, default_value_t = 60)]
+    max_iter: usize,
+    /// Output-error iterations of each candidate's refit.
+    #[arg(long, default_value_t = 25)]
+    candidate_iter: usize,
 }
 
 /// The recordings of a collection split into training and held-out runs (held out: `test`,
@@ -145,10 +152,10 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&args.out)?;
     let design = load_design(&args.design)?;
     let (backend, line) =
-        crate::engine::Backend::select_for(args.backend, &design.swimmer().transmission)?;
+        crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
     eprintln!("fits: {line}");
     let t0 = std::time::Instant::now();
-    let iters = (args.max_iter, args.candidate_iter);
+    let iters = (args.fits.max_iter, args.fits.candidate_iter);
     let reference = match &args.reference {
         Some(r) => {
             eprintln!("reference: diagnosing {} from the same design", r.display());
@@ -293,15 +300,8 @@ pub struct GapBenchArgs {
     /// Seed of the cases' effects, magnitudes, pilots and noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Where the fits' replays run: auto, gpu or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    backend: BackendChoice,
-    /// Output-error iterations of each parametric fit.
-    #[arg(long, default_value_t = 60)]
-    max_iter: usize,
-    /// Output-error iterations of each candidate's refit.
-    #[arg(long, default_value_t = 25)]
-    candidate_iter: usize,
+    #[command(flatten)]
+    fits: FitSettings,
     /// Fail (exit 4) when the exact-set accuracy is below this fraction.
     #[arg(long)]
     min_accuracy: Option<f64>,
@@ -339,12 +339,12 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&args.out)?;
     let design = Design::mcmastercarp();
     let (backend, line) =
-        crate::engine::Backend::select_for(args.backend, &design.swimmer().transmission)?;
+        crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
     eprintln!("fits: {line}");
     let t0 = std::time::Instant::now();
     let work = tempfile_dir()?;
     let mut rng = Rng::new(args.seed);
-    let iters = (args.max_iter, args.candidate_iter);
+    let iters = (args.fits.max_iter, args.fits.candidate_iter);
     // A case whose swimmer would leave the tank is drawn again (new pilot and starts).
     let draw = |rng: &mut Rng,
                 effects: &crate::truth::loads::TankEffects,
@@ -458,6 +458,32 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
     );
     files.insert("summary.md", summary.clone().into_bytes());
+    let mut csv =
+        String::from("case,true_effects,magnitudes,signal_over_noise,verdict,predicted,exact\n");
+    for (r, (t, p)) in rows.iter().zip(&results) {
+        let mags: Vec<String> = r["labels"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|l| format!("{:.3}", l["magnitude"].as_f64().unwrap_or(f64::NAN)))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let (mut ts, mut ps) = (t.clone(), p.clone());
+        ts.sort();
+        ps.sort();
+        csv.push_str(&format!(
+            "{},{},{},{:.1},{},{},{}\n",
+            r["case"],
+            t.join("+"),
+            mags.join("+"),
+            r["signal_over_noise"].as_f64().unwrap_or(f64::NAN),
+            r["verdict"]["kind"].as_str().unwrap_or(""),
+            p.join("+"),
+            ts == ps
+        ));
+    }
+    files.insert("results.csv", csv.into_bytes());
     files.insert("accuracy.png", png);
     write_dir_atomically(&args.out, &files)?;
     drop(work);
