@@ -123,6 +123,24 @@ fn every_writing_command_refuses_what_caudal_did_not_write() {
         "no work left behind"
     );
 
+    let d = users_dir(root, "truth");
+    refused(
+        &caudal(&["truth", "designs/truth-nominal.toml", "--out", &s(&d)]),
+        &d,
+    );
+
+    let d = users_dir(root, "diagnose");
+    refused(
+        &caudal(&["diagnose", &s(&runs), "--backend", "cpu", "--out", &s(&d)]),
+        &d,
+    );
+
+    let d = users_dir(root, "gap-bench");
+    refused(
+        &caudal(&["gap-bench", "--cases", "1", "--backend", "cpu", "--out", &s(&d)]),
+        &d,
+    );
+
     // The fit writes files: one caudal did not write is refused, and so is a directory, both
     // before the fit runs (and before any GPU is opened).
     let d = users_dir(root, "fit");
@@ -234,6 +252,19 @@ fn exit_codes() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(summary["failure"].is_string());
+    // 2: a bad truth case names the file and the key.
+    let case = t.path().join("case.toml");
+    std::fs::write(&case, "format = \"caudal-truth/1\"\n[effects.tether]\n[[run]]\n").unwrap();
+    let o = caudal(&["truth", &s(&case), "--out", &s(&t.path().join("tr"))]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("effects.tether.stiffness_n_m"), "{}", text(&o));
+    assert!(!t.path().join("tr").exists());
+    // 4: a gap-bench below its stated accuracy (the mapping; a bench run is slow).
+    let e = anyhow::Error::new(caudal::report::commands::BelowAccuracy {
+        accuracy: 0.1,
+        min: 0.5,
+    });
+    assert_eq!(caudal::report::exit::code(&e), 4);
     // 4: a solver failure maps to 4 (the mapping: Clarabel failing outright is not provoked
     // from the command line).
     let e = anyhow::Error::new(caudal::ident::fit::FitError::Solver("status x".into()));
