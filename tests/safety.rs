@@ -137,7 +137,15 @@ fn every_writing_command_refuses_what_caudal_did_not_write() {
 
     let d = users_dir(root, "gap-bench");
     refused(
-        &caudal(&["gap-bench", "--cases", "1", "--backend", "cpu", "--out", &s(&d)]),
+        &caudal(&[
+            "gap-bench",
+            "--cases",
+            "1",
+            "--backend",
+            "cpu",
+            "--out",
+            &s(&d),
+        ]),
         &d,
     );
 
@@ -254,10 +262,18 @@ fn exit_codes() {
     assert!(summary["failure"].is_string());
     // 2: a bad truth case names the file and the key.
     let case = t.path().join("case.toml");
-    std::fs::write(&case, "format = \"caudal-truth/1\"\n[effects.tether]\n[[run]]\n").unwrap();
+    std::fs::write(
+        &case,
+        "format = \"caudal-truth/1\"\n[effects.tether]\n[[run]]\n",
+    )
+    .unwrap();
     let o = caudal(&["truth", &s(&case), "--out", &s(&t.path().join("tr"))]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("effects.tether.stiffness_n_m"), "{}", text(&o));
+    assert!(
+        text(&o).contains("effects.tether.stiffness_n_m"),
+        "{}",
+        text(&o)
+    );
     assert!(!t.path().join("tr").exists());
     // 4: a gap-bench below its stated accuracy (the mapping; a bench run is slow).
     let e = anyhow::Error::new(caudal::report::commands::BelowAccuracy {

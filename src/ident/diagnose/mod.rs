@@ -510,7 +510,8 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         other => {
             let remaining = over_noise(&base.energies, &noise_floor);
             let crit = other.map_or(0.0, |o| o.1);
-            if remaining > UNEXPLAINED_OVER_NOISE {
+            let worst = base.heldout_nrmse[..3].iter().copied().fold(0.0, f64::max);
+            if remaining > UNEXPLAINED_OVER_NOISE && worst > NEGLIGIBLE_NRMSE {
                 Verdict {
                     kind: "unexplained",
                     effects: Vec::new(),
@@ -529,7 +530,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
                     confidence: 0.0,
                     remaining_over_noise: remaining,
                     words: format!(
-                        "the refitted design explains the runs: no candidate beats it beyond what noise allows (residual {remaining:.1}x its noise floor)"
+                        "the refitted design explains the runs: no candidate beats it beyond what noise allows (held-out NRMSE of u, v, r at most {worst:.3}; residual {remaining:.1}x its noise floor)"
                     ),
                 }
             }
@@ -556,3 +557,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
 /// The residual energy over its noise floor above which a gap no candidate removes is called
 /// "unexplained" rather than noise the parametric fit leaves.
 pub const UNEXPLAINED_OVER_NOISE: f64 = 10.0;
+
+/// A held-out NRMSE of u, v and r all below this is no gap to explain, whatever the noise
+/// floor (runs with little or no measurement noise have a floor near zero).
+pub const NEGLIGIBLE_NRMSE: f64 = 0.1;
