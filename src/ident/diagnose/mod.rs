@@ -347,6 +347,22 @@ fn fit_with(
     evaluate(names.join("+"), names, &d, &free, &theta, req)
 }
 
+/// Whether any of a model's effect coefficients ended at a physical bound: at the "off" end
+/// the effect is absent, at the far end the data push it beyond the physical range (it is
+/// standing in for something else). Such a model is not credited with the gap.
+pub fn at_a_bound(f: &Fitted) -> bool {
+    f.coefficients.iter().any(|(name, v)| {
+        name.starts_with("effects.")
+            && crate::ident::fit::KNOWN
+                .iter()
+                .find(|c| c.name == name)
+                .is_some_and(|c| {
+                    let tol = 1e-3 * (c.upper - c.lower);
+                    *v <= c.lower + tol || *v >= c.upper - tol
+                })
+    })
+}
+
 /// The largest, over u, v and r, of a residual's energy over its noise floor.
 fn over_noise(e: &Energies, floor: &Energies) -> f64 {
     let sum = |x: &Energies, c: usize| -> f64 {
@@ -478,6 +494,9 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         options.extend(candidates.iter());
     }
     let credit = |f: &Fitted| -> f64 {
+        if at_a_bound(f) {
+            return f64::NEG_INFINITY;
+        }
         let c = select::criterion(ss0, f.heldout_cost, k_of(f), n_eff);
         let r: f64 = req.reference.map_or(0.0, |r| {
             f.effects

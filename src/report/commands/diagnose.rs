@@ -305,6 +305,10 @@ pub struct GapBenchArgs {
     /// Fail (exit 4) when the exact-set accuracy is below this fraction.
     #[arg(long)]
     min_accuracy: Option<f64>,
+    /// Also keep each case's diagnosis (`cases/case-NNN/diagnosis.json`, its `report.html`)
+    /// and `labels.json`, to see why a case was missed.
+    #[arg(long)]
+    keep_diagnoses: bool,
     /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png).
     #[arg(long)]
     out: PathBuf,
@@ -392,6 +396,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     );
     let mut rows = Vec::new();
     let mut results = Vec::new();
+    let mut kept: BTreeMap<String, Vec<u8>> = BTreeMap::new();
     for i in 0..args.cases {
         let labels = gb::draw_labels(&mut rng);
         let mut effects = crate::truth::loads::TankEffects::default();
@@ -439,6 +444,21 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
             "true_effect_shrinkage": shrink(true_model), "predicted_shrinkage": shrink(pred_model),
             "pilot": {"reaction_s": case.pilot.reaction_s, "irregularity": case.pilot.irregularity},
         }));
+        if args.keep_diagnoses {
+            let names = |r: &[Recording]| r.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
+            let (tr, ho) = load_split(&dir, &[], &[]).map(|(a, b, _)| (names(&a), b))?;
+            let files = outputs(&d, &ho, (&tr, &names(&ho)), 0.0, &format!("case {}", i + 1))?;
+            for name in ["diagnosis.json", "report.html"] {
+                kept.insert(
+                    format!("cases/case-{:03}/{name}", i + 1),
+                    files[name].clone(),
+                );
+            }
+            kept.insert(
+                format!("cases/case-{:03}/labels.json", i + 1),
+                serde_json::to_vec_pretty(&labels)?,
+            );
+        }
         results.push((truth, pred));
     }
     let scores = gb::score(&results);
@@ -485,6 +505,9 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     }
     files.insert("results.csv", csv.into_bytes());
     files.insert("accuracy.png", png);
+    for (k, v) in &kept {
+        files.insert(k.as_str(), v.clone());
+    }
     write_dir_atomically(&args.out, &files)?;
     drop(work);
     write!(out, "{summary}")?;
