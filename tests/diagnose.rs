@@ -195,4 +195,13 @@ fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
     assert!(c.heldout_cost < 0.7 * d.base.heldout_cost);
     // The calibrated design enables it.
     assert!(d.calibrated.effects.tether.is_some());
+    // A model whose effect coefficient ends at a physical bound is not credited.
+    assert!(!caudal::ident::diagnose::at_a_bound(c));
+    let mut at = c.clone();
+    for (name, v) in at.coefficients.iter_mut() {
+        if name == "effects.tether.stiffness_n_m" {
+            *v = 100.0; // its upper bound
+        }
+    }
+    assert!(caudal::ident::diagnose::at_a_bound(&at));
 }
