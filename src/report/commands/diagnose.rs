@@ -376,24 +376,6 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     );
     let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true, None)?;
     let calibrated = cal.calibrated.clone();
-    // The lab's reference: the nominal collection diagnosed again from the calibrated design.
-    let (refd, _, _) = diagnosis_of(
-        &nominal_dir,
-        &calibrated,
-        &[],
-        &[],
-        &backend,
-        iters,
-        true,
-        None,
-    )?;
-    let reference = refd.criteria.clone();
-    eprintln!(
-        "[{:6.1} s] calibrated: verdict {} {:?}",
-        t0.elapsed().as_secs_f64(),
-        cal.verdict.kind,
-        cal.verdict.effects
-    );
     let mut rows = Vec::new();
     let mut results = Vec::new();
     let mut kept: BTreeMap<String, Vec<u8>> = BTreeMap::new();
@@ -406,16 +388,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         let dir = work.path.join(format!("case-{:03}", i + 1));
         let case = draw(&mut rng, &effects, &dir)?;
         let snr = gb::signal_over_noise(&case);
-        let (d, _, _) = diagnosis_of(
-            &dir,
-            &calibrated,
-            &[],
-            &[],
-            &backend,
-            iters,
-            true,
-            Some(&reference),
-        )?;
+        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &backend, iters, true, None)?;
         let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
         let pred = d.verdict.effects.clone();
         let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {
