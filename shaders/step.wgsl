@@ -202,26 +202,29 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, alpha_e: f32) -> FinLoad {
 
 // effects/current.rs and swimmer.rs loads: the body's velocity relative to the water,
 // ν − ᵇR_i·V (ν itself without a current)
-fn relative_velocity(s: array<f32, STATE_LEN>) -> vec3<f32> {
-    let e = &params[I].effects;
-    let v = vec3<f32>(s[6], s[7], s[8]);
-    if (((*e).flags & EFFECT_CURRENT) == 0u) {
-        return v;
-    }
+// frames.rs body_from_inertial, its first two columns: the tank's i x and i y axes in Σb
+// (eq. 3.6), for the terms that act along the tank (the current, the tether)
+fn inertial_axes_in_body(s: array<f32, STATE_LEN>) -> array<vec3<f32>, 2> {
     let sf = sin(s[3]);
     let cf = cos(s[3]);
     let st = sin(s[4]);
     let ct = cos(s[4]);
     let sp = sin(s[5]);
     let cp = cos(s[5]);
-    let cx = (*e).current_x;
-    let cy = (*e).current_y;
-    let cb = vec3<f32>(
-        cp * ct * cx + sp * ct * cy,
-        (-sp * cf + cp * st * sf) * cx + (cp * cf + sp * st * sf) * cy,
-        (sp * sf + cp * st * cf) * cx + (-cp * sf + sp * st * cf) * cy,
+    return array<vec3<f32>, 2>(
+        vec3<f32>(cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * st * cf),
+        vec3<f32>(sp * ct, cp * cf + sp * st * sf, -cp * sf + sp * st * cf),
     );
-    return v - cb;
+}
+
+fn relative_velocity(s: array<f32, STATE_LEN>) -> vec3<f32> {
+    let e = &params[I].effects;
+    let v = vec3<f32>(s[6], s[7], s[8]);
+    if (((*e).flags & EFFECT_CURRENT) == 0u) {
+        return v;
+    }
+    let a = inertial_axes_in_body(s);
+    return v - (a[0] * (*e).current_x + a[1] * (*e).current_y);
 }
 
 // effects/mod.rs Effects::load: the catalog's additive terms, [X, Y, Z, K, M, N], at the
@@ -274,15 +277,10 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
     }
     // effects/tether.rs Tether::load, with the first column of ᵇR_i (eq. 3.6)
     if (((*e).flags & EFFECT_TETHER) != 0u) {
-        let sf = sin(s[3]);
-        let cf = cos(s[3]);
-        let st = sin(s[4]);
-        let ct = cos(s[4]);
-        let sp = sin(s[5]);
-        let cp = cos(s[5]);
-        let r00 = cp * ct;
-        let r10 = -sp * cf + cp * st * sf;
-        let r20 = sp * sf + cp * st * cf;
+        let ix = inertial_axes_in_body(s)[0];
+        let r00 = ix.x;
+        let r10 = ix.y;
+        let r20 = ix.z;
         let xa = (*e).tether_attach;
         let x_att = s[0] + r00 * xa;
         let xd = r00 * s[6] + r10 * (s[7] + r * xa) + r20 * (s[8] - s[10] * xa);
