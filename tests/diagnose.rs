@@ -205,3 +205,20 @@ fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
     }
     assert!(caudal::ident::diagnose::at_a_bound(&at));
 }
+
+#[test]
+fn each_candidate_knows_whether_a_design_enables_it() {
+    for c in &caudal::ident::diagnose::CANDIDATES {
+        let mut d = Design::mcmastercarp();
+        assert!(!c.enabled(&d), "{} enabled in the built-in design", c.name);
+        (c.enable)(&mut d, 0.3);
+        assert!(c.enabled(&d), "{} not enabled after enable", c.name);
+        assert!(
+            caudal::ident::diagnose::base_free(&d)
+                .iter()
+                .any(|k| k == c.keys[0]),
+            "{}'s keys are not fitted once it is on",
+            c.name
+        );
+    }
+}

@@ -266,14 +266,12 @@ pub fn json(d: &Diagnosis, runs: (&[String], &[String]), wall_s: f64) -> serde_j
     let cells = cells(&d.base.energies, &d.noise_floor);
     let noise: BTreeMap<String, f64> = CHANNELS
         .iter()
-        .enumerate()
-        .map(|(c, n)| {
+        .map(|n| {
             let t: f64 = cells
                 .iter()
                 .filter(|x| x.channel == *n)
                 .map(|x| x.noise_floor)
                 .sum();
-            let _ = c;
             (n.to_string(), t)
         })
         .collect();

@@ -282,8 +282,8 @@ const STRIPS: [usize; 4] = [24, 6, 6, 8];
 
 /// Builds the chain of a body `hull` whose tail plate pivots at body x `pivot_x`, of total
 /// mass `mass_kg` with `points` (body x, kg) on the fore-body and the rest spread by volume,
-/// fluid density `rho`, a fin of added mass `fin_added` (kg) centred at body x `fin_x` and of
-/// mass `fin_mass`, and `loads` for the strips' kinds.
+/// fluid density `rho`, a fin `(fin_x, fin_mass, fin_added)` (its centre's body x, its mass
+/// and its plate's added mass, kg) and the servo rotor's reflected inertia.
 pub fn chain(
     hull: &Hull,
     pivot_x: f64,

@@ -42,8 +42,14 @@ pub struct Candidate {
     pub keys: &'static [&'static str],
     /// Switches it on at its start values; `mean_x` is the training runs' mean i x.
     pub enable: fn(&mut Design, f64),
-    /// Whether the design already has it.
-    pub enabled: fn(&Design) -> bool,
+}
+
+impl Candidate {
+    /// Whether the design already enables it: its first key has a value (the key registry's
+    /// test, as `Problem::new` makes it).
+    pub fn enabled(&self, d: &Design) -> bool {
+        crate::design::keys::key(self.keys[0]).is_ok_and(|k| k.get(d).is_some())
+    }
 }
 
 /// The ten candidates, in the catalog's order.
@@ -57,7 +63,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 transition_re: 5e5,
             })
         },
-        enabled: |d| d.effects.skin_friction.is_some(),
     },
     Candidate {
         name: "lift_stall",
@@ -68,7 +73,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 cd90: 1.2,
             })
         },
-        enabled: |d| d.effects.lift_stall.is_some(),
     },
     Candidate {
         name: "unsteady_lift",
@@ -78,7 +82,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 lag_semichords: 1.0,
             })
         },
-        enabled: |d| d.effects.unsteady_lift.is_some(),
     },
     Candidate {
         name: "body_sideslip_lift",
@@ -89,7 +92,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 x_cp_m: 0.0,
             })
         },
-        enabled: |d| d.effects.body_sideslip_lift.is_some(),
     },
     Candidate {
         name: "tether",
@@ -106,7 +108,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 attach_x_m: 0.04,
             })
         },
-        enabled: |d| d.effects.tether.is_some(),
     },
     Candidate {
         name: "ambient_current",
@@ -120,7 +121,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 y_m_s: 0.0,
             })
         },
-        enabled: |d| d.effects.ambient_current.is_some(),
     },
     Candidate {
         name: "wave_drag",
@@ -131,7 +131,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 depth_m: 0.02,
             })
         },
-        enabled: |d| d.effects.wave_drag.is_some(),
     },
     Candidate {
         name: "body_reactive_thrust",
@@ -142,13 +141,11 @@ pub const CANDIDATES: [Candidate; 10] = [
                 scale: 0.3,
             })
         },
-        enabled: |d| d.effects.body_reactive_thrust.is_some(),
     },
     Candidate {
         name: "tail_inertia",
         keys: &["effects.tail_inertia.mass_kg"],
         enable: |d, _| d.effects.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.005 }),
-        enabled: |d| d.effects.tail_inertia.is_some(),
     },
     Candidate {
         name: "peduncle_drag",
@@ -159,7 +156,6 @@ pub const CANDIDATES: [Candidate; 10] = [
                 height_m: 0.015,
             })
         },
-        enabled: |d| d.effects.peduncle_drag.is_some(),
     },
 ];
 
@@ -261,7 +257,7 @@ pub struct Diagnosis {
 /// The free coefficients of a design: the default set and those of the effects it enables.
 pub fn base_free(d: &Design) -> Vec<String> {
     let mut free: Vec<String> = DEFAULT_FREE.iter().map(|s| s.to_string()).collect();
-    for c in CANDIDATES.iter().filter(|c| (c.enabled)(d)) {
+    for c in CANDIDATES.iter().filter(|c| c.enabled(d)) {
         free.extend(c.keys.iter().map(|k| k.to_string()));
     }
     free
@@ -411,7 +407,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
     let noise_floor = gap::total(&floors);
     let todo: Vec<&Candidate> = CANDIDATES
         .iter()
-        .filter(|c| !(c.enabled)(req.design))
+        .filter(|c| !c.enabled(req.design))
         .collect();
     let mut candidates = Vec::new();
     let mut skipped = Vec::new();
