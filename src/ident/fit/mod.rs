@@ -449,12 +449,26 @@ fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f
         .collect()
 }
 
-/// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
-pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
-    let started = std::time::Instant::now();
+/// A collection's runs split as `caudal fit` and `caudal diagnose` split them: held out the
+/// `test` runs (default: the last run), trained on the `train` runs (default: all the others),
+/// each recording with the run it was prepared from. `what` names the caller in the error
+/// for a collection of one run.
+#[allow(clippy::type_complexity, reason = "the two halves of the split")]
+pub fn split_collection(
+    collection: &std::path::Path,
+    train: &[String],
+    test: &[String],
+    what: &str,
+) -> Result<
+    (
+        Vec<(Recording, crate::io::run::Run)>,
+        Vec<(Recording, crate::io::run::Run)>,
+    ),
+    FitError,
+> {
     let bad = |m: String| FitError::Settings(m);
     let mut recs = Vec::new();
-    let dirs = crate::io::run::collection(req.collection).map_err(|e| bad(e.to_string()))?;
+    let dirs = crate::io::run::collection(collection).map_err(|e| bad(e.to_string()))?;
     for dir in dirs {
         let run = crate::io::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
         let name = dir
@@ -463,33 +477,40 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             .unwrap_or(run.meta.name.clone());
         let mut rec = Recording::standard(&run)?;
         rec.name = name;
-        recs.push(rec);
+        recs.push((rec, run));
     }
-    for n in req.train.iter().chain(req.test) {
-        if !recs.iter().any(|r| &r.name == n) {
-            return Err(bad(format!(
-                "run `{n}` is not in {}",
-                req.collection.display()
-            )));
+    for n in train.iter().chain(test) {
+        if !recs.iter().any(|(r, _)| &r.name == n) {
+            return Err(bad(format!("run `{n}` is not in {}", collection.display())));
         }
     }
-    let test_names: Vec<String> = if req.test.is_empty() {
+    let test_names: Vec<String> = if test.is_empty() {
         if recs.len() < 2 {
             return Err(bad(format!(
-                "{}: a fit needs at least two runs (one held out); give --test to choose",
-                req.collection.display()
+                "{}: {what} needs at least two runs (one held out); give --test to choose",
+                collection.display()
             )));
         }
-        vec![recs[recs.len() - 1].name.clone()]
+        vec![recs[recs.len() - 1].0.name.clone()]
     } else {
-        req.test.to_vec()
+        test.to_vec()
     };
-    let (held, fit_recs): (Vec<Recording>, Vec<Recording>) =
-        recs.into_iter().partition(|r| test_names.contains(&r.name));
-    let fit_recs: Vec<Recording> = fit_recs
+    let (held, rest): (Vec<_>, Vec<_>) = recs
         .into_iter()
-        .filter(|r| req.train.is_empty() || req.train.contains(&r.name))
+        .partition(|(r, _)| test_names.contains(&r.name));
+    let fit = rest
+        .into_iter()
+        .filter(|(r, _)| train.is_empty() || train.contains(&r.name))
         .collect();
+    Ok((fit, held))
+}
+
+/// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
+pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
+    let started = std::time::Instant::now();
+    let (fit_recs, held) = split_collection(req.collection, req.train, req.test, "a fit")?;
+    let fit_recs: Vec<Recording> = fit_recs.into_iter().map(|(r, _)| r).collect();
+    let held: Vec<Recording> = held.into_iter().map(|(r, _)| r).collect();
     let free: Vec<String> = if req.free.is_empty() {
         DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
     } else {

@@ -48,65 +48,37 @@ pub struct FitSettings {
     candidate_iter: usize,
 }
 
-/// The recordings of a collection split into training and held-out runs (held out: `test`,
-/// or the last run), with the raw noise of each held-out run's x, y and ψ.
+/// The recordings of a collection split into training and held-out runs as `caudal fit`
+/// splits them (`ident::fit::split_collection`), with the raw noise of each held-out run's
+/// x, y and ψ.
 #[allow(clippy::type_complexity, reason = "a private tuple of the split")]
 pub fn load_split(
     collection: &Path,
     train: &[String],
     test: &[String],
 ) -> Result<(Vec<Recording>, Vec<Recording>, Vec<[f64; 3]>)> {
-    let mut recs = Vec::new();
-    let mut noise = Vec::new();
-    for dir in crate::io::run::collection(collection)? {
-        let run = crate::io::run::Run::load(&dir)?;
-        let mut rec = Recording::standard(&run)?;
-        rec.name = dir
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or(run.meta.name.clone());
-        let col = |c: &str| {
-            run.kinematics
-                .column(c)
-                .map(|v| v.to_vec())
-                .unwrap_or_default()
-        };
-        let dt = rec.period_s;
-        noise.push([
-            gap::raw_noise(&col("x_m"), dt),
-            gap::raw_noise(&col("y_m"), dt),
-            gap::raw_noise(&col("psi_rad"), dt),
-        ]);
-        recs.push(rec);
-    }
-    for n in train.iter().chain(test) {
-        if !recs.iter().any(|r| &r.name == n) {
-            bail!("run `{n}` is not in {}", collection.display());
-        }
-    }
-    if recs.len() < 2 && test.is_empty() {
-        bail!(
-            "{}: a diagnosis needs at least two runs (one held out); give --test to choose",
-            collection.display()
-        );
-    }
-    let held_names: Vec<String> = if test.is_empty() {
-        vec![recs[recs.len() - 1].name.clone()]
-    } else {
-        test.to_vec()
-    };
-    let mut tr = Vec::new();
-    let mut ho = Vec::new();
-    let mut hn = Vec::new();
-    for (r, n) in recs.into_iter().zip(noise) {
-        if held_names.contains(&r.name) {
-            ho.push(r);
-            hn.push(n);
-        } else if train.is_empty() || train.contains(&r.name) {
-            tr.push(r);
-        }
-    }
-    Ok((tr, ho, hn))
+    let (tr, ho) = crate::ident::fit::split_collection(collection, train, test, "a diagnosis")?;
+    let noise = ho
+        .iter()
+        .map(|(rec, run)| {
+            let col = |c: &str| {
+                run.kinematics
+                    .column(c)
+                    .map(|v| v.to_vec())
+                    .unwrap_or_default()
+            };
+            [
+                gap::raw_noise(&col("x_m"), rec.period_s),
+                gap::raw_noise(&col("y_m"), rec.period_s),
+                gap::raw_noise(&col("psi_rad"), rec.period_s),
+            ]
+        })
+        .collect();
+    Ok((
+        tr.into_iter().map(|(r, _)| r).collect(),
+        ho.into_iter().map(|(r, _)| r).collect(),
+        noise,
+    ))
 }
 
 /// A diagnosis of `collection` from `design`, with progress on stderr, judged against the
