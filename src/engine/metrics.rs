@@ -12,7 +12,8 @@
 //! efficiency    η = ⟨P_T⟩ / ⟨P_F⟩            cost of transport  ⟨P_F⟩ / (m·ū)  (J/(kg·m))
 //! ```
 
-use crate::model::swimmer::{Loads, State, StepError, idx};
+use crate::model::num::Real;
+use crate::model::swimmer::{Loads, STATE_LEN, State, StepError, idx};
 
 /// The stepping loop's observer that accumulates an instance's metrics (and, given a
 /// reference, its tracking error) as it steps.
@@ -79,6 +80,13 @@ impl Windows {
         }
     }
 
+    /// Whether [`Accumulator::observe`] does anything at step `k` (a surge sample or a
+    /// window step).
+    #[inline(always)]
+    pub fn observes(&self, k: u64) -> bool {
+        k.is_multiple_of(self.sample_every) || k >= self.prev_start
+    }
+
     /// Length of the window (steps).
     pub fn window_steps(&self) -> u64 {
         self.steps - self.window_start
@@ -117,6 +125,23 @@ pub struct Accumulator {
     pub residuals: Vec<[f64; 3]>,
 }
 
+/// What the window sums take from one step that started from `s` with first-stage loads `l`:
+/// `[u, |(u, v)|, r, P_T, P_F, |α|, |hinge moment|]` (the last two are peaks, the rest sums),
+/// in every lane: the scalar and the SIMD runners both use it.
+#[inline(always)]
+pub fn step_terms<T: Real>(s: &[T; STATE_LEN], l: &Loads<T>, pivot_x_m: T) -> [T; 7] {
+    let (u, v) = (s[idx::U], s[idx::V]);
+    [
+        u,
+        (u * u + v * v).sqrt(),
+        s[idx::R],
+        l.fin.fx * u,
+        -(l.fin.fy * l.motion.h_dot),
+        l.fin.alpha.abs(),
+        l.fin.hinge_moment(pivot_x_m).abs(),
+    ]
+}
+
 impl Accumulator {
     /// Records step `k` that started from `s` with first-stage loads `l`.
     #[inline]
@@ -126,18 +151,22 @@ impl Accumulator {
             self.u_samples.push(u);
         }
         if k >= w.window_start {
-            self.sum_u += u;
-            self.sum_speed += u.hypot(s[idx::V]);
-            self.sum_r += s[idx::R];
-            self.sum_thrust_power += l.fin.fx * u;
-            self.sum_fin_power -= l.fin.fy * l.motion.h_dot;
-            self.max_alpha = self.max_alpha.max(l.fin.alpha.abs());
-            self.max_hinge_moment = self
-                .max_hinge_moment
-                .max(l.fin.hinge_moment(pivot_x_m).abs());
+            self.add_window(&step_terms(s, l, pivot_x_m));
         } else if k >= w.prev_start {
             self.sum_u_prev += u;
         }
+    }
+
+    /// Adds one window step's [`step_terms`].
+    #[inline(always)]
+    pub fn add_window(&mut self, t: &[f64; 7]) {
+        self.sum_u += t[0];
+        self.sum_speed += t[1];
+        self.sum_r += t[2];
+        self.sum_thrust_power += t[3];
+        self.sum_fin_power += t[4];
+        self.max_alpha = self.max_alpha.max(t[5]);
+        self.max_hinge_moment = self.max_hinge_moment.max(t[6]);
     }
 }
 

@@ -1,12 +1,16 @@
 //! Many swimmer instances at once, each with its own design and tail gains.
 //!
-//! The CPU runner ([`cpu`]) advances every instance with the f64 Rust step on a rayon pool and
-//! accumulates the summary metrics of [`metrics`] as it goes; it is the reference the tests
-//! trust. The GPU runner ([`gpu`]) lowers each instance to the f32 layout of [`layout`] and
-//! advances it in `shaders/step.wgsl`.
+//! The scalar CPU runner ([`cpu`]) advances every instance with the f64 Rust step on a rayon
+//! pool and accumulates the summary metrics of [`metrics`] as it goes; it is the reference the
+//! tests trust. The SIMD runner ([`simd`]) advances the same generic step on packs of 4 or 8
+//! instances in vector lanes, with the same results to rounding; it is what `--backend cpu`
+//! runs. The GPU runner ([`gpu`]) lowers each instance to the f32 layout of [`gpu::layout`]
+//! and advances it in `shaders/step.wgsl`.
 
 pub mod cpu;
 pub mod gpu;
+pub mod roofline;
+pub mod simd;
 
 pub mod metrics;
 pub mod record;
@@ -116,8 +120,10 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
 
 /// Where a batch runs.
 pub enum Backend {
-    /// The f64 rayon runner.
+    /// The f64 rayon runner at SIMD width ([`simd`]).
     Cpu,
+    /// The scalar f64 rayon runner ([`cpu`]), the reference.
+    CpuScalar,
     /// The wgpu runner on an adapter.
     Gpu(Box<gpu::GpuRunner>),
 }
@@ -132,8 +138,10 @@ pub enum BackendChoice {
     Auto,
     /// A GPU adapter, or an error.
     Gpu,
-    /// The f64 rayon runner.
+    /// The f64 rayon runner at SIMD width.
     Cpu,
+    /// The scalar f64 rayon runner, the reference the SIMD one is tested against.
+    CpuScalar,
 }
 
 impl BackendChoice {
@@ -143,6 +151,7 @@ impl BackendChoice {
             BackendChoice::Auto => "auto",
             BackendChoice::Gpu => "gpu",
             BackendChoice::Cpu => "cpu",
+            BackendChoice::CpuScalar => "cpu-scalar",
         }
     }
 }
@@ -164,9 +173,24 @@ impl Backend {
     /// error if none opens), or `auto` (a real GPU when there is one, else the CPU). Returns it
     /// with a line that says what was chosen and, for `auto` on the CPU, why.
     pub fn select(choice: BackendChoice) -> Result<(Self, String), BackendError> {
-        let cpu_line = || format!("backend cpu ({} threads)", rayon::current_num_threads());
+        let cpu_line = || {
+            let isa = simd::Isa::detect();
+            format!(
+                "backend cpu ({} threads, {} lanes of {})",
+                rayon::current_num_threads(),
+                isa.lanes(),
+                isa.name()
+            )
+        };
         match choice {
             BackendChoice::Cpu => Ok((Backend::Cpu, cpu_line())),
+            BackendChoice::CpuScalar => Ok((
+                Backend::CpuScalar,
+                format!(
+                    "backend cpu-scalar ({} threads)",
+                    rayon::current_num_threads()
+                ),
+            )),
             BackendChoice::Gpu => {
                 let g = gpu::GpuRunner::new().map_err(BackendError::NoGpu)?;
                 let line = format!("backend gpu on {}", g.adapter_name());
@@ -210,6 +234,7 @@ impl Backend {
             return Self::select(choice);
         }
         match choice {
+            BackendChoice::CpuScalar => Self::select(choice),
             BackendChoice::Auto | BackendChoice::Cpu => Ok((
                 Backend::Cpu,
                 format!(
@@ -224,10 +249,11 @@ impl Backend {
         }
     }
 
-    /// `"cpu"` or `"gpu"`.
+    /// `"cpu"`, `"cpu-scalar"` or `"gpu"`.
     pub fn name(&self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
+            Backend::CpuScalar => "cpu-scalar",
             Backend::Gpu(_) => "gpu",
         }
     }
@@ -235,7 +261,7 @@ impl Backend {
     /// The adapter's name on the GPU.
     pub fn adapter(&self) -> Option<String> {
         match self {
-            Backend::Cpu => None,
+            Backend::Cpu | Backend::CpuScalar => None,
             Backend::Gpu(g) => Some(g.adapter_name()),
         }
     }
@@ -248,7 +274,8 @@ impl Backend {
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Vec<Outcome>, BackendError> {
         match self {
-            Backend::Cpu => Ok(cpu::run(jobs, cfg, &|done| progress(done, jobs.len()))),
+            Backend::Cpu => Ok(simd::run(jobs, cfg, &|done| progress(done, jobs.len()))),
+            Backend::CpuScalar => Ok(cpu::run(jobs, cfg, &|done| progress(done, jobs.len()))),
             Backend::Gpu(g) => Ok(g.run_with_progress(jobs, cfg, progress)?),
         }
     }

@@ -43,6 +43,7 @@
 //! Wahab (2008), section 3.5.1; Lamb, *Hydrodynamics* (1932), §373; Newman (1977), §4.13.
 
 use super::hull::Hull;
+use super::num::Real;
 use std::f64::consts::PI;
 
 /// Lamb's added-mass coefficients of a prolate spheroid.
@@ -83,10 +84,12 @@ impl LambCoefficients {
 
 /// The 6x6 added-mass matrix, ν = (u, v, w, p, q, r), SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AddedMass {
+pub struct AddedMass<T = f64> {
     /// The symmetric matrix M_A.
-    pub m: [[f64; 6]; 6],
+    pub m: [[T; 6]; 6],
 }
+
+crate::model::num::gather_fields!(AddedMass { m });
 
 impl AddedMass {
     /// Lamb's exact added mass of a prolate spheroid with semi-axes `a` (along b x) and `b`,
@@ -136,14 +139,20 @@ impl AddedMass {
         m[4][2] = m[2][4];
         Self { m }
     }
+}
 
+impl<T: Real> AddedMass<T> {
     /// The Kirchhoff terms −C_A(ν)·ν of eq. 3.33-3.34 (everything but −M_A·ν̇).
-    #[inline]
-    pub fn kirchhoff(&self, v: [f64; 3], w: [f64; 3]) -> [f64; 6] {
+    #[inline(always)]
+    pub fn kirchhoff(&self, v: [T; 3], w: [T; 3]) -> [T; 6] {
         let nu = [v[0], v[1], v[2], w[0], w[1], w[2]];
-        let mut p = [0.0; 6];
+        let mut p = [T::zero(); 6];
         for (i, row) in self.m.iter().enumerate() {
-            p[i] = row.iter().zip(nu).map(|(a, b)| a * b).sum();
+            let mut acc = row[0] * nu[0];
+            for k in 1..6 {
+                acc += row[k] * nu[k];
+            }
+            p[i] = acc;
         }
         let p1 = [p[0], p[1], p[2]];
         let p2 = [p[3], p[4], p[5]];
@@ -161,11 +170,11 @@ impl AddedMass {
     }
 }
 
-impl AddedMass {
+impl<T: Real> AddedMass<T> {
     /// The surge, sway and yaw rows of [`AddedMass::kirchhoff`] when heave, roll and pitch are
     /// held (w = p = q = 0): the same terms with the zero products left out.
-    #[inline]
-    pub fn kirchhoff_planar(&self, u: f64, v: f64, r: f64) -> [f64; 3] {
+    #[inline(always)]
+    pub fn kirchhoff_planar(&self, u: T, v: T, r: T) -> [T; 3] {
         let m = &self.m;
         let p1x = m[0][0] * u + m[0][1] * v + m[0][5] * r;
         let p1y = m[1][0] * u + m[1][1] * v + m[1][5] * r;

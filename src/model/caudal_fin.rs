@@ -34,48 +34,99 @@
 //! Wahab (2008), sections 3.6.2-3.6.3 and 5.4 (figure 5-15).
 
 use super::lifting_surface::induced_drag_coefficient;
+use super::fin_tables::catmull_rom_second;
+pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTransmission};
+use super::num::{Gather, Real};
 pub use crate::model::effects::fin::{STALL_SHARPNESS, Stall, Unsteady};
 
 /// The pilot's tail command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TailCommand {
+pub struct TailCommand<T = f64> {
     /// Tail beat frequency f (Hz, ≥ 0).
-    pub freq_hz: f64,
+    pub freq_hz: T,
     /// Tail plate amplitude A (rad).
-    pub amp_rad: f64,
+    pub amp_rad: T,
     /// Tail plate bias B (rad).
-    pub bias_rad: f64,
+    pub bias_rad: T,
+}
+
+crate::model::num::gather_fields!(TailCommand { freq_hz, amp_rad, bias_rad });
+
+impl<T: Real> TailCommand<T> {
+    /// Lane `i`'s command.
+    #[inline]
+    pub fn lane(&self, i: usize) -> TailCommand {
+        TailCommand {
+            freq_hz: self.freq_hz.lane(i),
+            amp_rad: self.amp_rad.lane(i),
+            bias_rad: self.bias_rad.lane(i),
+        }
+    }
 }
 
 /// The fin's motion at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FinMotion {
+pub struct FinMotion<T = f64> {
     /// Tail plate angle θ_TP (rad).
-    pub theta_tp: f64,
+    pub theta_tp: T,
     /// Heave h_T of the fin's hydrodynamic centre (m).
-    pub h: f64,
+    pub h: T,
     /// Heave rate ḣ_T (m/s).
-    pub h_dot: f64,
+    pub h_dot: T,
     /// Pitch θ_T (rad).
-    pub theta: f64,
+    pub theta: T,
+}
+
+impl<T: Real> FinMotion<T> {
+    /// From each lane's motion.
+    #[inline]
+    pub fn from_lanes(f: impl Fn(usize) -> FinMotion) -> Self {
+        let m: Vec<FinMotion> = (0..T::LANES).map(f).collect();
+        Self {
+            theta_tp: T::from_lanes(|i| m[i].theta_tp),
+            h: T::from_lanes(|i| m[i].h),
+            h_dot: T::from_lanes(|i| m[i].h_dot),
+            theta: T::from_lanes(|i| m[i].theta),
+        }
+    }
+
+    /// Lane `i`'s motion.
+    #[inline]
+    pub fn lane(&self, i: usize) -> FinMotion {
+        FinMotion {
+            theta_tp: self.theta_tp.lane(i),
+            h: self.h.lane(i),
+            h_dot: self.h_dot.lane(i),
+            theta: self.theta.lane(i),
+        }
+    }
 }
 
 /// The linear transmission of section 3.6.2.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinearTransmission {
+pub struct LinearTransmission<T = f64> {
     /// Tail length L_t from the tail plate to the fin's hydrodynamic centre (m, > 0).
-    pub tail_length_m: f64,
+    pub tail_length_m: T,
     /// Pitch/heave ratio κ = Θ_To/(H_To/L_t) (dimensionless, ≥ 0).
-    pub pitch_heave_ratio: f64,
+    pub pitch_heave_ratio: T,
     /// Phase φ_T by which pitch leads heave (rad).
-    pub pitch_phase_rad: f64,
+    pub pitch_phase_rad: T,
     /// Static pitch per unit tail plate bias g_b (1 for a rigid tail).
-    pub pitch_bias_gain: f64,
+    pub pitch_bias_gain: T,
     /// cos φ_T, precomputed by [`LinearTransmission::new`].
-    pub pitch_phase_cos: f64,
+    pub pitch_phase_cos: T,
     /// sin φ_T, precomputed by [`LinearTransmission::new`].
-    pub pitch_phase_sin: f64,
+    pub pitch_phase_sin: T,
 }
+
+crate::model::num::gather_fields!(LinearTransmission {
+    tail_length_m,
+    pitch_heave_ratio,
+    pitch_phase_rad,
+    pitch_bias_gain,
+    pitch_phase_cos,
+    pitch_phase_sin,
+});
 
 impl LinearTransmission {
     /// From the tail length (m), pitch/heave ratio, pitch phase lead (rad) and bias gain.
@@ -96,132 +147,11 @@ impl LinearTransmission {
     }
 }
 
-/// A finite Volterra series from the tail plate angle (thesis section 5.3), as identified by
-/// `data::volterra`: ŷ(t) = Σ_terms c·Π u(t − i·T) over the term's lags i.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VolterraKernel {
-    /// Memory (lags 0..lags−1), at most [`MAX_LAGS`].
-    pub lags: usize,
-    /// Sample period T (s).
-    pub sample_period_s: f64,
-    /// Each term's lag indices (empty: the constant).
-    pub terms: Vec<Vec<usize>>,
-    /// Each term's coefficient.
-    pub coefficients: Vec<f64>,
-}
-
-/// The longest memory a Volterra transmission may have.
-pub const MAX_LAGS: usize = 64;
-
-impl VolterraKernel {
-    /// Output and its rate for lagged inputs `u[i] = u(t − i·T)` and their rates.
-    #[inline]
-    pub fn eval_with_rate(&self, u: &[f64], udot: &[f64]) -> (f64, f64) {
-        let (mut y, mut yd) = (0.0, 0.0);
-        for (t, c) in self.terms.iter().zip(&self.coefficients) {
-            let mut v = 1.0;
-            for &i in t {
-                v *= u[i];
-            }
-            y += c * v;
-            for (a, &i) in t.iter().enumerate() {
-                let mut others = 1.0;
-                for (b, &j) in t.iter().enumerate() {
-                    if b != a {
-                        others *= u[j];
-                    }
-                }
-                yd += c * udot[i] * others;
-            }
-        }
-        (y, yd)
-    }
-}
-
-/// The identified transmission: Volterra series from the tail plate angle θ_TP to the fin's
-/// pitch θ_CF and to its lateral displacement at marker 7, h_CF; the heave at the fin's
-/// hydrodynamic centre follows along the rigid fin, h_T = h_CF + d·sin θ_CF with d the
-/// hydrodynamic centre's x minus marker 7's. Under a constant command the tail plate angle at
-/// the lags is known exactly from the phase, θ_TP(t − iT) = A·sin(φ − ωiT) + B, so the series
-/// needs no stored history.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VolterraTransmission {
-    /// θ_TP → θ_CF.
-    pub pitch: VolterraKernel,
-    /// θ_TP → h_CF (marker 7).
-    pub heave: VolterraKernel,
-    /// d = x_T − x_7 (m).
-    pub marker7_to_hc_m: f64,
-}
-
-/// A recorded caudal fin motion, sampled at a fixed period, for replaying a run: the fin is
-/// driven by what it did in the tank. Between samples it is interpolated by cubic Hermite
-/// (Catmull-Rom) pieces, which also give the heave rate.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecordedFin {
-    /// Sample period (s).
-    pub period_s: f64,
-    /// Tail plate angle θ_TP per sample (rad), reported but not used for the loads.
-    pub theta_tp: Vec<f64>,
-    /// Fin pitch θ_T per sample (rad).
-    pub theta: Vec<f64>,
-    /// Heave of the hydrodynamic centre h_T per sample (m).
-    pub h: Vec<f64>,
-}
-
-/// The segment of a Catmull-Rom spline through samples `v` (period `period`) that holds time
-/// `t` (clamped to the samples): its four control values and the fraction f into it, with
-/// the tangents m1, m2; `None` for fewer than two samples.
-fn catmull_rom_segment(v: &[f64], period: f64, t: f64) -> Option<(f64, f64, f64, f64, f64)> {
-    let n = v.len();
-    if n < 2 {
-        return None;
-    }
-    let x = (t / period).clamp(0.0, (n - 1) as f64);
-    let i = (x.floor() as usize).min(n - 2);
-    let p = |k: i64| v[k.clamp(0, n as i64 - 1) as usize];
-    let (p0, p1, p2, p3) = (
-        p(i as i64 - 1),
-        p(i as i64),
-        p(i as i64 + 1),
-        p(i as i64 + 2),
-    );
-    Some((x - i as f64, p1, p2, 0.5 * (p2 - p0), 0.5 * (p3 - p1)))
-}
-
-/// The second derivative of [`catmull_rom`] (piecewise linear: the spline is C¹, not C²).
-fn catmull_rom_second(v: &[f64], period: f64, t: f64) -> f64 {
-    let Some((f, p1, p2, m1, m2)) = catmull_rom_segment(v, period, t) else {
-        return 0.0;
-    };
-    let d2 = (12.0 * f - 6.0) * p1
-        + (6.0 * f - 4.0) * m1
-        + (-12.0 * f + 6.0) * p2
-        + (6.0 * f - 2.0) * m2;
-    d2 / (period * period)
-}
-
-fn catmull_rom(v: &[f64], period: f64, t: f64) -> (f64, f64) {
-    let Some((f, p1, p2, m1, m2)) = catmull_rom_segment(v, period, t) else {
-        return (v.first().copied().unwrap_or(0.0), 0.0);
-    };
-    let (f2, f3) = (f * f, f * f * f);
-    let value = (2.0 * f3 - 3.0 * f2 + 1.0) * p1
-        + (f3 - 2.0 * f2 + f) * m1
-        + (-2.0 * f3 + 3.0 * f2) * p2
-        + (f3 - f2) * m2;
-    let d = (6.0 * f2 - 6.0 * f) * p1
-        + (3.0 * f2 - 4.0 * f + 1.0) * m1
-        + (-6.0 * f2 + 6.0 * f) * p2
-        + (3.0 * f2 - 2.0 * f) * m2;
-    (value, d / period)
-}
-
 /// Turns tail plate motion into caudal fin heave and pitch; swappable.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Transmission {
+pub enum Transmission<T = f64> {
     /// Section 3.6.2.
-    Linear(LinearTransmission),
+    Linear(LinearTransmission<T>),
     /// Identified from recorded runs (section 5.3).
     Volterra(Box<VolterraTransmission>),
     /// A recorded fin motion (replay). The tail phase state carries the time since the first
@@ -229,14 +159,15 @@ pub enum Transmission {
     Recorded(Box<RecordedFin>),
 }
 
-impl Transmission {
-    /// The fin motion for tail phase `phase` (rad) under `cmd`.
-    #[inline]
-    pub fn motion(&self, cmd: &TailCommand, phase: f64) -> FinMotion {
+impl<T: Real> Transmission<T> {
+    /// The fin motion for tail phase `phase` (rad) under `cmd` (the identified and recorded
+    /// transmissions lane by lane: they read tables).
+    #[inline(always)]
+    pub fn motion(&self, cmd: &TailCommand<T>, phase: T) -> FinMotion<T> {
         match self {
             Transmission::Linear(t) => {
                 let (s, c) = phase.sin_cos();
-                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                let omega = cmd.freq_hz * (2.0 * std::f64::consts::PI);
                 let theta_tp = cmd.amp_rad * s + cmd.bias_rad;
                 FinMotion {
                     theta_tp,
@@ -249,35 +180,9 @@ impl Transmission {
                         + t.pitch_bias_gain * cmd.bias_rad,
                 }
             }
-            Transmission::Recorded(r) => {
-                let (theta, _) = catmull_rom(&r.theta, r.period_s, phase);
-                let (h, h_dot) = catmull_rom(&r.h, r.period_s, phase);
-                let (theta_tp, _) = catmull_rom(&r.theta_tp, r.period_s, phase);
-                FinMotion {
-                    theta_tp,
-                    h,
-                    h_dot,
-                    theta,
-                }
-            }
+            Transmission::Recorded(r) => FinMotion::from_lanes(|i| r.motion(phase.lane(i))),
             Transmission::Volterra(v) => {
-                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
-                let n = v.pitch.lags.max(v.heave.lags).min(MAX_LAGS);
-                let (mut u, mut ud) = ([0.0; MAX_LAGS], [0.0; MAX_LAGS]);
-                for i in 0..n {
-                    let (s, c) = (phase - omega * i as f64 * v.pitch.sample_period_s).sin_cos();
-                    u[i] = cmd.amp_rad * s + cmd.bias_rad;
-                    ud[i] = cmd.amp_rad * omega * c;
-                }
-                let (theta, theta_dot) = v.pitch.eval_with_rate(&u, &ud);
-                let (h7, h7_dot) = v.heave.eval_with_rate(&u, &ud);
-                let (st, ct) = theta.sin_cos();
-                FinMotion {
-                    theta_tp: u[0],
-                    h: h7 + v.marker7_to_hc_m * st,
-                    h_dot: h7_dot + v.marker7_to_hc_m * ct * theta_dot,
-                    theta,
-                }
+                FinMotion::from_lanes(|i| v.motion(&cmd.lane(i), phase.lane(i)))
             }
         }
     }
@@ -285,23 +190,52 @@ impl Transmission {
     /// The fin's heave acceleration ḧ_T (m/s²) for tail phase `phase` under `cmd`: exact for
     /// the linear transmission, the spline's second derivative for a recorded fin, a central
     /// difference of the heave rate (over 1e-4 s) for an identified one.
-    pub fn heave_acceleration(&self, cmd: &TailCommand, phase: f64) -> f64 {
+    #[inline(always)]
+    pub fn heave_acceleration(&self, cmd: &TailCommand<T>, phase: T) -> T {
         match self {
             Transmission::Linear(t) => {
-                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
+                let omega = cmd.freq_hz * (2.0 * std::f64::consts::PI);
                 t.tail_length_m * cmd.amp_rad * omega * omega * phase.sin()
             }
-            Transmission::Recorded(r) => catmull_rom_second(&r.h, r.period_s, phase),
-            Transmission::Volterra(_) => {
-                let omega = 2.0 * std::f64::consts::PI * cmd.freq_hz;
-                let dt = 1e-4;
-                let a = self.motion(cmd, phase + omega * dt).h_dot;
-                let b = self.motion(cmd, phase - omega * dt).h_dot;
-                (a - b) / (2.0 * dt)
+            Transmission::Recorded(r) => {
+                T::from_lanes(|i| catmull_rom_second(&r.h, r.period_s, phase.lane(i)))
+            }
+            Transmission::Volterra(v) => {
+                T::from_lanes(|i| v.heave_acceleration(&cmd.lane(i), phase.lane(i)))
             }
         }
     }
+}
 
+impl Gather for Transmission {
+    type Packed<V: Real> = Transmission<V>;
+    /// Linear transmissions pack lane by lane; a recorded or identified one only when every
+    /// instance has the same.
+    fn gather<V: Real>(items: &[&Self]) -> Option<Transmission<V>> {
+        match items[0] {
+            Transmission::Linear(_) => {
+                let l: Option<Vec<&LinearTransmission>> = items
+                    .iter()
+                    .map(|t| match t {
+                        Transmission::Linear(l) => Some(l),
+                        _ => None,
+                    })
+                    .collect();
+                Some(Transmission::Linear(LinearTransmission::gather::<V>(&l?)?))
+            }
+            Transmission::Recorded(r) => items
+                .iter()
+                .all(|t| matches!(t, Transmission::Recorded(o) if o == r))
+                .then(|| Transmission::Recorded(r.clone())),
+            Transmission::Volterra(v) => items
+                .iter()
+                .all(|t| matches!(t, Transmission::Volterra(o) if o == v))
+                .then(|| Transmission::Volterra(v.clone())),
+        }
+    }
+}
+
+impl Transmission {
     /// Heave amplitude H_To (m) for a tail plate amplitude `amp_rad` (for an identified
     /// transmission, half the peak-to-peak heave over a cycle of 1 Hz and no bias).
     pub fn heave_amplitude_m(&self, amp_rad: f64) -> f64 {
@@ -360,79 +294,112 @@ impl Transmission {
 
 /// The caudal fin's precomputed constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CaudalFin {
+pub struct CaudalFin<T = f64> {
     /// Body-frame x of the hydrodynamic centre x_T (m, negative: behind O_b).
-    pub x_m: f64,
+    pub x_m: T,
     /// ½ρS (kg/m).
-    pub half_rho_s: f64,
+    pub half_rho_s: T,
     /// Lift-curve slope a (per rad, eq. 3.51), times the design's lift-slope scale.
-    pub lift_slope_per_rad: f64,
+    pub lift_slope_per_rad: T,
     /// Aspect ratio.
-    pub aspect_ratio: f64,
+    pub aspect_ratio: T,
     /// Oswald factor e in (0, 1].
-    pub oswald: f64,
+    pub oswald: T,
     /// Zero-lift (profile) drag coefficient C_D0 (≥ 0).
-    pub cd0: f64,
+    pub cd0: T,
     /// Body-frame x of the tail plate's pivot (m): the servo holds the fin's load about it.
-    pub pivot_x_m: f64,
+    pub pivot_x_m: T,
     /// The `lift_stall` effect, if the design enables it.
-    pub stall: Option<Stall>,
+    pub stall: Option<Stall<T>>,
     /// The `unsteady_lift` effect, if the design enables it.
-    pub unsteady: Option<Unsteady>,
+    pub unsteady: Option<Unsteady<T>>,
 }
 
-impl FinLoad {
+crate::model::num::gather_fields!(CaudalFin {
+    x_m,
+    half_rho_s,
+    lift_slope_per_rad,
+    aspect_ratio,
+    oswald,
+    cd0,
+    pivot_x_m,
+    stall,
+    unsteady,
+});
+
+impl<T: Real> FinLoad<T> {
     /// The moment of the fin's load about the tail plate's pivot at (`pivot_x_m`, 0): what the
     /// servo must hold (N·m; the tail's own inertia and the fin's moment about its
     /// hydrodynamic centre left out, as in the thesis' quasi-steady fin, section 3.6).
-    #[inline]
-    pub fn hinge_moment(&self, pivot_x_m: f64) -> f64 {
+    #[inline(always)]
+    pub fn hinge_moment(&self, pivot_x_m: T) -> T {
         self.n - pivot_x_m * self.fy
     }
 }
 
 /// The fin's forces with the quantities the summaries need.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FinLoad {
+pub struct FinLoad<T = f64> {
     /// Force along b x (N).
-    pub fx: f64,
+    pub fx: T,
     /// Force along b y (N).
-    pub fy: f64,
+    pub fy: T,
     /// Yaw moment about O_b (N·m).
-    pub n: f64,
+    pub n: T,
     /// Quasi-steady angle of attack α (rad).
-    pub alpha: f64,
+    pub alpha: T,
     /// The fin's speed through the water U (m/s).
-    pub speed: f64,
+    pub speed: T,
 }
 
-impl CaudalFin {
-    /// Loads for body velocities u, v, yaw rate r and the fin motion `m` (quasi-steady).
+impl<T: Real> FinLoad<T> {
+    /// Lane `i`'s load.
     #[inline]
-    pub fn load(&self, u: f64, v: f64, r: f64, m: &FinMotion) -> FinLoad {
+    pub fn lane(&self, i: usize) -> FinLoad {
+        FinLoad {
+            fx: self.fx.lane(i),
+            fy: self.fy.lane(i),
+            n: self.n.lane(i),
+            alpha: self.alpha.lane(i),
+            speed: self.speed.lane(i),
+        }
+    }
+}
+
+impl<T: Real> CaudalFin<T> {
+    /// Loads for body velocities u, v, yaw rate r and the fin motion `m` (quasi-steady).
+    #[inline(always)]
+    pub fn load(&self, u: T, v: T, r: T, m: &FinMotion<T>) -> FinLoad<T> {
         self.load_at(u, v, r, m, None)
     }
 
     /// [`CaudalFin::load`] with the lift at the effective angle `alpha_e` where
     /// `unsteady_lift` gives one.
-    #[inline]
-    pub fn load_at(&self, u: f64, v: f64, r: f64, m: &FinMotion, alpha_e: Option<f64>) -> FinLoad {
+    #[inline(always)]
+    pub fn load_at(
+        &self,
+        u: T,
+        v: T,
+        r: T,
+        m: &FinMotion<T>,
+        alpha_e: Option<T>,
+    ) -> FinLoad<T> {
+        use std::f64::consts::PI;
         let vx = u - r * m.h;
         let vy = v + r * self.x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
-        if v2 < 1e-24 {
-            return FinLoad::default();
-        }
+        // A fin at rest in the water has no load (a lane select: the other lanes go on).
+        let still = v2.lt(T::c(1e-24));
         let speed = v2.sqrt();
         let (ex, ey) = (vx / speed, vy / speed);
         let beta = vy.atan2(vx);
         // Wrap θ − β to (−π, π] so a fin moving backwards meets its trailing edge first.
-        let mut alpha = m.theta - beta;
-        if alpha > std::f64::consts::PI {
-            alpha -= 2.0 * std::f64::consts::PI;
-        } else if alpha < -std::f64::consts::PI {
-            alpha += 2.0 * std::f64::consts::PI;
-        }
+        let a0 = m.theta - beta;
+        let alpha = T::select(
+            a0.gt(T::c(PI)),
+            a0 - 2.0 * PI,
+            T::select(a0.lt(T::c(-PI)), a0 + 2.0 * PI, a0),
+        );
         let al = alpha_e.unwrap_or(alpha);
         let cl = self.lift_slope_per_rad * al;
         let cd = self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
@@ -444,12 +411,13 @@ impl CaudalFin {
         // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e.
         let fx = q * (-cl * ey - cd * ex);
         let fy = q * (cl * ex - cd * ey);
+        let z = T::zero();
         FinLoad {
-            fx,
-            fy,
-            n: self.x_m * fy - m.h * fx,
-            alpha,
-            speed,
+            fx: T::select(still, z, fx),
+            fy: T::select(still, z, fy),
+            n: T::select(still, z, self.x_m * fy - m.h * fx),
+            alpha: T::select(still, z, alpha),
+            speed: T::select(still, z, speed),
         }
     }
 }

@@ -19,22 +19,25 @@
 //! Wahab (2008), section 3.5.3; Hoerner, *Fluid-Dynamic Drag* (1965), ch. 3.
 
 use super::hull::Hull;
+use super::num::Real;
 
 /// Stations the cross-flow drag is evaluated at per step.
 pub const DRAG_STATIONS: usize = 16;
 
 /// Precomputed body drag.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodyDrag {
+pub struct BodyDrag<T = f64> {
     /// Axial ½ρ·C_D,x·A_front (kg/m).
-    pub k_axial: f64,
+    pub k_axial: T,
     /// Station x (m).
-    pub x: [f64; DRAG_STATIONS],
+    pub x: [T; DRAG_STATIONS],
     /// Lateral ½ρ·C_D·2rz·dx per station (kg/m).
-    pub k_lateral: [f64; DRAG_STATIONS],
+    pub k_lateral: [T; DRAG_STATIONS],
     /// Vertical ½ρ·C_D·2ry·dx per station (kg/m).
-    pub k_vertical: [f64; DRAG_STATIONS],
+    pub k_vertical: [T; DRAG_STATIONS],
 }
+
+crate::model::num::gather_fields!(BodyDrag { k_axial, x, k_lateral, k_vertical });
 
 impl BodyDrag {
     /// From the hull, fluid density `rho` and scale factors on the lateral (sway, yaw, heave,
@@ -76,11 +79,14 @@ impl BodyDrag {
         }
     }
 
+}
+
+impl<T: Real> BodyDrag<T> {
     /// Planar loads (X, Y, N) for body velocities u, v, r.
-    #[inline]
-    pub fn load_planar(&self, u: f64, v: f64, r: f64) -> [f64; 3] {
-        let mut y = 0.0;
-        let mut n = 0.0;
+    #[inline(always)]
+    pub fn load_planar(&self, u: T, v: T, r: T) -> [T; 3] {
+        let mut y = T::zero();
+        let mut n = T::zero();
         for j in 0..DRAG_STATIONS {
             let vl = v + r * self.x[j];
             let f = -self.k_lateral[j] * vl.abs() * vl;
@@ -91,18 +97,18 @@ impl BodyDrag {
     }
 
     /// Six-axis loads for ν = (u, v, w, p, q, r).
-    #[inline]
-    pub fn load(&self, v: [f64; 3], w: [f64; 3]) -> [f64; 6] {
+    #[inline(always)]
+    pub fn load(&self, v: [T; 3], w: [T; 3]) -> [T; 6] {
         let [x, y, n] = self.load_planar(v[0], v[1], w[2]);
-        let mut z = 0.0;
-        let mut m = 0.0;
+        let mut z = T::zero();
+        let mut m = T::zero();
         for j in 0..DRAG_STATIONS {
             let wl = v[2] - w[1] * self.x[j];
             let f = -self.k_vertical[j] * wl.abs() * wl;
             z += f;
             m -= f * self.x[j];
         }
-        [x, y, z, 0.0, m, n]
+        [x, y, z, T::zero(), m, n]
     }
 }
 

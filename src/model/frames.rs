@@ -20,12 +20,15 @@
 /// The largest |pitch| the Euler-angle state accepts (rad): 85°.
 pub const PITCH_LIMIT_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 
+use super::num::Real;
+
 /// A 3x3 matrix as rows.
-pub type Mat3 = [[f64; 3]; 3];
+pub type Mat3<T = f64> = [[T; 3]; 3];
 
 /// The rotation `ᵇR_i` of eq. 3.6 that maps inertial components to body components
 /// (`ᵇv = ᵇR_i · ⁱṙ`, eq. 3.4). The thesis names it `ⁱR_b`; its rows are those printed in 3.6.
-pub fn body_from_inertial(phi: f64, theta: f64, psi: f64) -> Mat3 {
+#[inline(always)]
+pub fn body_from_inertial<T: Real>(phi: T, theta: T, psi: T) -> Mat3<T> {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
@@ -37,8 +40,8 @@ pub fn body_from_inertial(phi: f64, theta: f64, psi: f64) -> Mat3 {
 }
 
 /// `R · x`.
-#[inline]
-pub fn mul(r: &Mat3, x: [f64; 3]) -> [f64; 3] {
+#[inline(always)]
+pub fn mul<T: Real>(r: &Mat3<T>, x: [T; 3]) -> [T; 3] {
     [
         r[0][0] * x[0] + r[0][1] * x[1] + r[0][2] * x[2],
         r[1][0] * x[0] + r[1][1] * x[1] + r[1][2] * x[2],
@@ -47,8 +50,8 @@ pub fn mul(r: &Mat3, x: [f64; 3]) -> [f64; 3] {
 }
 
 /// `Rᵀ · x` (eq. 3.7: the inverse of an orthonormal matrix is its transpose).
-#[inline]
-pub fn mul_transpose(r: &Mat3, x: [f64; 3]) -> [f64; 3] {
+#[inline(always)]
+pub fn mul_transpose<T: Real>(r: &Mat3<T>, x: [T; 3]) -> [T; 3] {
     [
         r[0][0] * x[0] + r[1][0] * x[1] + r[2][0] * x[2],
         r[0][1] * x[0] + r[1][1] * x[1] + r[2][1] * x[2],
@@ -67,14 +70,20 @@ pub fn euler_rate_matrix(phi: f64, theta: f64) -> Mat3 {
 /// `None` when |θ| > [`PITCH_LIMIT_RAD`] (see the module notes).
 #[inline]
 pub fn euler_rates(phi: f64, theta: f64, pqr: [f64; 3]) -> Option<[f64; 3]> {
-    if theta.abs() > PITCH_LIMIT_RAD {
-        return None;
-    }
+    let (rates, locked) = euler_rates_masked(phi, theta, pqr);
+    if locked { None } else { Some(rates) }
+}
+
+/// [`euler_rates`] per lane: the rates, and where |θ| > [`PITCH_LIMIT_RAD`] (those lanes'
+/// rates are meaningless).
+#[inline(always)]
+pub fn euler_rates_masked<T: Real>(phi: T, theta: T, pqr: [T; 3]) -> ([T; 3], T::Mask) {
+    let locked = theta.abs().gt(T::c(PITCH_LIMIT_RAD));
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let [p, q, r] = pqr;
     let a = q * sf + r * cf;
-    Some([p + a * st / ct, q * cf - r * sf, a / ct])
+    ([p + a * st / ct, q * cf - r * sf, a / ct], locked)
 }
 
 #[cfg(test)]

@@ -15,25 +15,28 @@
 //! Wahab (2008), section 3.4.
 
 use super::frames::Mat3;
+use super::num::Real;
 use super::rigid_body::cross;
 
 /// Weight and buoyancy with their points of action.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hydrostatics {
+pub struct Hydrostatics<T = f64> {
     /// Weight m·g (N).
-    pub weight_n: f64,
+    pub weight_n: T,
     /// Buoyancy ρ·V·g (N).
-    pub buoyancy_n: f64,
+    pub buoyancy_n: T,
     /// Centre of mass ᵇr_m (m).
-    pub com_m: [f64; 3],
+    pub com_m: [T; 3],
     /// Centre of buoyancy ᵇr_B (m).
-    pub cob_m: [f64; 3],
+    pub cob_m: [T; 3],
 }
 
-impl Hydrostatics {
+crate::model::num::gather_fields!(Hydrostatics { weight_n, buoyancy_n, com_m, cob_m });
+
+impl<T: Real> Hydrostatics<T> {
     /// Body-frame force and moment about O_b for the rotation `r` = ᵇR_i (eq. 3.32).
-    #[inline]
-    pub fn load(&self, r: &Mat3) -> [f64; 6] {
+    #[inline(always)]
+    pub fn load(&self, r: &Mat3<T>) -> [T; 6] {
         // ᵇR_i·(0, 0, 1) is the third column of ᵇR_i: the direction of gravity in Σb.
         let down = [r[0][2], r[1][2], r[2][2]];
         let fw = down.map(|d| d * self.weight_n);

@@ -117,9 +117,9 @@ pub fn lift_coefficient(lift_slope_per_rad: f64, alpha_rad: f64) -> f64 {
 }
 
 /// Induced drag coefficient C_Di = C_L² / (π·AR·e) (thesis eq. 3.53), `oswald` e in (0, 1].
-#[inline]
-pub fn induced_drag_coefficient(cl: f64, aspect_ratio: f64, oswald: f64) -> f64 {
-    cl * cl / (PI * aspect_ratio * oswald)
+#[inline(always)]
+pub fn induced_drag_coefficient<T: super::num::Real>(cl: T, aspect_ratio: T, oswald: T) -> T {
+    cl * cl / (T::c(PI) * aspect_ratio * oswald)
 }
 
 /// A symmetric NACA 4-digit section ("00tt").

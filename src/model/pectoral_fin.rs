@@ -22,42 +22,56 @@
 //! Wahab (2008), sections 3.7-3.8.
 
 use super::lifting_surface::induced_drag_coefficient;
+use super::num::Real;
 
 /// The pectoral fin command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PectoralCommand {
+pub struct PectoralCommand<T = f64> {
     /// Collective pitch (rad, nose up positive).
-    pub collective_rad: f64,
+    pub collective_rad: T,
     /// Differential pitch (rad): right fin +, left fin −.
-    pub differential_rad: f64,
+    pub differential_rad: T,
 }
+
+crate::model::num::gather_fields!(PectoralCommand { collective_rad, differential_rad });
 
 /// The pectoral pair's precomputed constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PectoralFins {
+pub struct PectoralFins<T = f64> {
     /// Body-frame x of the hydrodynamic centres (m).
-    pub x_m: f64,
+    pub x_m: T,
     /// Lateral offset |y| of each fin's hydrodynamic centre (m).
-    pub y_m: f64,
+    pub y_m: T,
     /// ½ρ·S/2 per fin (kg/m).
-    pub half_rho_s_each: f64,
+    pub half_rho_s_each: T,
     /// Lift-curve slope a (per rad).
-    pub lift_slope_per_rad: f64,
+    pub lift_slope_per_rad: T,
     /// Aspect ratio of the pair.
-    pub aspect_ratio: f64,
+    pub aspect_ratio: T,
     /// Oswald factor.
-    pub oswald: f64,
+    pub oswald: T,
     /// Flat-plate normal-force drag coefficient (on projected area).
-    pub plate_cd: f64,
+    pub plate_cd: T,
     /// Profile drag coefficient at zero lift.
-    pub cd0: f64,
+    pub cd0: T,
 }
 
-impl PectoralFins {
+crate::model::num::gather_fields!(PectoralFins {
+    x_m,
+    y_m,
+    half_rho_s_each,
+    lift_slope_per_rad,
+    aspect_ratio,
+    oswald,
+    plate_cd,
+    cd0,
+});
+
+impl<T: Real> PectoralFins<T> {
     /// Six-axis loads for ν = (u, v, w, p, q, r).
-    #[inline]
-    pub fn load(&self, v: [f64; 3], w: [f64; 3], cmd: &PectoralCommand) -> [f64; 6] {
-        let mut out = [0.0; 6];
+    #[inline(always)]
+    pub fn load(&self, v: [T; 3], w: [T; 3], cmd: &PectoralCommand<T>) -> [T; 6] {
+        let mut out = [T::zero(); 6];
         for (y_k, delta) in [
             (self.y_m, cmd.collective_rad + cmd.differential_rad),
             (-self.y_m, cmd.collective_rad - cmd.differential_rad),
@@ -65,27 +79,24 @@ impl PectoralFins {
             let uk = v[0] - w[2] * y_k;
             let wk = v[2] + w[0] * y_k - w[1] * self.x_m;
             let v2 = uk * uk + wk * wk;
-            if v2 < 1e-24 {
-                continue;
-            }
+            // No load below 1e-12 m/s (a lane select: the other lanes go on).
+            let still = v2.lt(T::c(1e-24));
             // Level flight (always, in planar mode) has α_f = atan2(0, u > 0) = 0 exactly,
             // so sin α_f = 0 and cos α_f = 1.
-            let level = wk == 0.0 && uk > 0.0;
-            let af = if level { 0.0 } else { wk.atan2(uk) };
+            let level = !wk.abs().gt(T::zero()) & uk.gt(T::zero());
+            let af = T::select(level, T::zero(), wk.atan2(uk));
             let alpha = delta + af;
             let cl = self.lift_slope_per_rad * alpha;
             let cd = self.cd0
                 + self.plate_cd * alpha.sin().abs()
                 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
             let q = self.half_rho_s_each * v2;
-            let (s, c) = if level {
-                (0.0, 1.0)
-            } else {
-                let inv = 1.0 / v2.sqrt();
-                (wk * inv, uk * inv) // sin α_f, cos α_f
-            };
-            let fx = q * (cl * s - cd * c);
-            let fz = q * (-cl * c - cd * s);
+            let inv = T::c(1.0) / v2.sqrt();
+            // sin α_f, cos α_f
+            let s = T::select(level, T::zero(), wk * inv);
+            let c = T::select(level, T::c(1.0), uk * inv);
+            let fx = T::select(still, T::zero(), q * (cl * s - cd * c));
+            let fz = T::select(still, T::zero(), q * (-cl * c - cd * s));
             out[0] += fx;
             out[2] += fz;
             out[3] += y_k * fz;

@@ -26,6 +26,7 @@
 
 use super::frames::Mat3;
 use super::hull::Hull;
+use super::num::Real;
 
 /// A point mass (kg) at a body-frame position (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,14 +39,16 @@ pub struct PointMass {
 
 /// Mass, centre of mass and inertia tensor about O_b.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MassProperties {
+pub struct MassProperties<T = f64> {
     /// Total mass m_b (kg, eq. 3.22).
-    pub mass_kg: f64,
+    pub mass_kg: T,
     /// Centre of mass ᵇr_m (m).
-    pub com_m: [f64; 3],
+    pub com_m: [T; 3],
     /// Inertia tensor I_b about O_b (kg·m², eq. 3.25).
-    pub inertia_kg_m2: Mat3,
+    pub inertia_kg_m2: Mat3<T>,
 }
+
+crate::model::num::gather_fields!(MassProperties { mass_kg, com_m, inertia_kg_m2 });
 
 impl MassProperties {
     /// From the lumped masses of eq. 3.24: the material mass `total_mass_kg − Σ points` spread
@@ -114,11 +117,13 @@ impl MassProperties {
         }
         out
     }
+}
 
+impl<T: Real> MassProperties<T> {
     /// The Coriolis and centripetal terms C_RB(ν)·ν (the velocity-dependent parts of eq. 3.14
     /// and 3.19-3.21), to be moved to the right-hand side with a minus sign.
-    #[inline]
-    pub fn coriolis(&self, v: [f64; 3], w: [f64; 3]) -> [f64; 6] {
+    #[inline(always)]
+    pub fn coriolis(&self, v: [T; 3], w: [T; 3]) -> [T; 6] {
         let m = self.mass_kg;
         let wv = cross(w, v);
         let wwr = cross(w, cross(w, self.com_m));
@@ -136,11 +141,11 @@ impl MassProperties {
     }
 }
 
-impl MassProperties {
+impl<T: Real> MassProperties<T> {
     /// The surge, sway and yaw rows of [`MassProperties::coriolis`] when heave, roll and
     /// pitch are held (w = p = q = 0): the same terms with the zero products left out.
-    #[inline]
-    pub fn coriolis_planar(&self, u: f64, v: f64, r: f64) -> [f64; 3] {
+    #[inline(always)]
+    pub fn coriolis_planar(&self, u: T, v: T, r: T) -> [T; 3] {
         let m = self.mass_kg;
         let [xg, yg, _] = self.com_m;
         // m(ω×v + ω×(ω×r_m)) and the z part of ω×(Iω) + m r_m×(ω×v), with ω = (0, 0, r).
@@ -153,8 +158,8 @@ impl MassProperties {
 }
 
 /// a × b.
-#[inline]
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+#[inline(always)]
+pub fn cross<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -162,8 +167,8 @@ pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-#[inline]
-fn mat_vec(m: &Mat3, x: [f64; 3]) -> [f64; 3] {
+#[inline(always)]
+fn mat_vec<T: Real>(m: &Mat3<T>, x: [T; 3]) -> [T; 3] {
     super::frames::mul(m, x)
 }
 

@@ -28,19 +28,23 @@ use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission
 use super::drag::BodyDrag;
 use super::frames;
 use super::hydrostatics::Hydrostatics;
+use super::num::{Gather, Mask, Real};
 use super::pectoral_fin::{PectoralCommand, PectoralFins};
 use super::rigid_body::MassProperties;
+use crate::model::effects::Effects;
 
 pub use super::state::{Mode, STATE_LEN, State, idx};
 
 /// The commands at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Inputs {
+pub struct Inputs<T = f64> {
     /// Tail command.
-    pub tail: TailCommand,
+    pub tail: TailCommand<T>,
     /// Pectoral fin command.
-    pub pectoral: PectoralCommand,
+    pub pectoral: PectoralCommand<T>,
 }
+
+crate::model::num::gather_fields!(Inputs { tail, pectoral });
 
 /// Why a step could not be taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -56,43 +60,97 @@ pub enum StepError {
 
 /// Everything a step needs, computed once from the design.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Swimmer {
+pub struct Swimmer<T = f64> {
     /// Rigid-body mass properties.
-    pub mass: MassProperties,
+    pub mass: MassProperties<T>,
     /// Added mass.
-    pub added_mass: AddedMass,
+    pub added_mass: AddedMass<T>,
     /// Weight and buoyancy.
-    pub hydrostatics: Hydrostatics,
+    pub hydrostatics: Hydrostatics<T>,
     /// Body drag.
-    pub body_drag: BodyDrag,
+    pub body_drag: BodyDrag<T>,
     /// Caudal fin.
-    pub caudal_fin: CaudalFin,
+    pub caudal_fin: CaudalFin<T>,
     /// Tail plate to fin transmission.
-    pub transmission: Transmission,
+    pub transmission: Transmission<T>,
     /// Pectoral fins, if the design has them.
-    pub pectoral_fins: Option<PectoralFins>,
+    pub pectoral_fins: Option<PectoralFins<T>>,
     /// Body length (m), for BL/s and the Reynolds number.
-    pub length_m: f64,
+    pub length_m: T,
     /// Kinematic viscosity (m²/s).
-    pub nu_m2_s: f64,
+    pub nu_m2_s: T,
     /// The catalog's additive effects the design enables (none by default; set with
     /// [`Swimmer::set_effects`], read with [`Swimmer::effects`]).
-    effects: crate::model::effects::Effects,
+    effects: Effects<T>,
     /// Whether any of them is on, cached: the thesis model's loads test this once.
     effects_on: bool,
-    m_inv: [[f64; 6]; 6],
-    m_inv_planar: [[f64; 3]; 3],
+    m_inv: [[T; 6]; 6],
+    m_inv_planar: [[T; 3]; 3],
+}
+
+/// Swimmers pack into lanes when they share a structure: the same optional terms (pectoral
+/// fins, each effect, the fin's stall and lag) and transmission kind.
+impl Gather for Swimmer {
+    type Packed<V: Real> = Swimmer<V>;
+    fn gather<V: Real>(items: &[&Self]) -> Option<Swimmer<V>> {
+        macro_rules! g {
+            ($f:ident) => {
+                Gather::gather::<V>(&items.iter().map(|s| &s.$f).collect::<Vec<_>>())?
+            };
+        }
+        Some(Swimmer {
+            mass: g!(mass),
+            added_mass: g!(added_mass),
+            hydrostatics: g!(hydrostatics),
+            body_drag: g!(body_drag),
+            caudal_fin: g!(caudal_fin),
+            transmission: g!(transmission),
+            pectoral_fins: g!(pectoral_fins),
+            length_m: g!(length_m),
+            nu_m2_s: g!(nu_m2_s),
+            effects: g!(effects),
+            effects_on: items[0].effects_on,
+            m_inv: g!(m_inv),
+            m_inv_planar: g!(m_inv_planar),
+        })
+    }
 }
 
 /// The loads of one evaluation, by term.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Loads {
+pub struct Loads<T = f64> {
     /// The sum of all terms (right-hand side of M·ν̇).
-    pub total: [f64; 6],
+    pub total: [T; 6],
     /// The caudal fin's load.
-    pub fin: FinLoad,
+    pub fin: FinLoad<T>,
     /// The fin's motion.
-    pub motion: FinMotion,
+    pub motion: FinMotion<T>,
+}
+
+impl<T: Real> Loads<T> {
+    /// Lane `i`'s loads.
+    #[inline]
+    pub fn lane(&self, i: usize) -> Loads {
+        Loads {
+            total: super::num::lane_of(&self.total, i),
+            fin: self.fin.lane(i),
+            motion: self.motion.lane(i),
+        }
+    }
+}
+
+/// One RK4 step of every lane: the next state, the loads of the first stage, and where it
+/// failed.
+#[derive(Debug, Clone, Copy)]
+pub struct Stepped<T: Real> {
+    /// The state after the step (meaningless in a failed lane).
+    pub next: [T; STATE_LEN],
+    /// The loads at the step's start.
+    pub loads: Loads<T>,
+    /// Lanes whose pitch passed the limit in some stage.
+    pub gimbal_lock: T::Mask,
+    /// Lanes whose next state is not finite.
+    pub non_finite: T::Mask,
 }
 
 /// The free rows in planar mode.
@@ -138,13 +196,8 @@ impl Swimmer {
         })
     }
 
-    /// The catalog's additive effects.
-    pub fn effects(&self) -> &crate::model::effects::Effects {
-        &self.effects
-    }
-
     /// Sets the catalog's additive effects.
-    pub fn set_effects(&mut self, effects: crate::model::effects::Effects) {
+    pub fn set_effects(&mut self, effects: Effects) {
         self.effects_on = effects.any();
         self.effects = effects;
     }
@@ -159,9 +212,93 @@ impl Swimmer {
         apparent_mass(&self.mass, &self.added_mass)
     }
 
-    /// Every load term at state `s`, summed (eq. 3.56-3.61 with 3.14-3.15 and 3.33-3.34).
+    /// The time derivative of the state.
     #[inline]
-    pub fn loads(&self, s: &State, inp: &Inputs, mode: Mode, rot: &frames::Mat3) -> Loads {
+    pub fn derivative(&self, s: &State, inp: &Inputs, mode: Mode) -> Result<State, StepError> {
+        self.derivative_and_loads(s, inp, mode).map(|(d, _)| d)
+    }
+
+    /// The time derivative of the state and the loads it came from.
+    #[inline]
+    pub fn derivative_and_loads(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+    ) -> Result<(State, Loads), StepError> {
+        let (d, loads, locked) = self.derivative_lanes(s, inp, mode);
+        if locked {
+            Err(StepError::GimbalLock)
+        } else {
+            Ok((d, loads))
+        }
+    }
+
+    /// One classical RK4 step of `dt` seconds with the inputs held over the step.
+    #[inline]
+    pub fn step_rk4(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+        dt: f64,
+    ) -> Result<State, StepError> {
+        self.step_rk4_with_loads(s, inp, mode, dt).map(|(n, _)| n)
+    }
+
+    /// One RK4 step, also returning the loads at the step's start (its first stage), which
+    /// the batch's power metrics use at no extra cost.
+    #[inline]
+    pub fn step_rk4_with_loads(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        mode: Mode,
+        dt: f64,
+    ) -> Result<(State, Loads), StepError> {
+        let st = self.rk4(s, inp, mode, dt);
+        if st.gimbal_lock {
+            Err(StepError::GimbalLock)
+        } else if st.non_finite {
+            Err(StepError::NonFinite)
+        } else {
+            Ok((st.next, st.loads))
+        }
+    }
+
+    /// Kinetic energy of body and entrained fluid, ½νᵀ(M_RB + M_A)ν (J).
+    pub fn kinetic_energy(&self, s: &State) -> f64 {
+        let m = self.apparent_mass();
+        let nu = &s[idx::U..idx::U + 6];
+        let mut e = 0.0;
+        for i in 0..6 {
+            for j in 0..6 {
+                e += nu[i] * m[i][j] * nu[j];
+            }
+        }
+        0.5 * e
+    }
+}
+
+
+/// The per-step physics, once, for any [`Real`]: `f64` is the reference, [`super::num::Lanes`]
+/// the same lines on N instances at once.
+impl<T: Real> Swimmer<T> {
+    /// The catalog's additive effects.
+    pub fn effects(&self) -> &Effects<T> {
+        &self.effects
+    }
+
+    /// Every load term at state `s`, summed (eq. 3.56-3.61 with 3.14-3.15 and 3.33-3.34).
+    #[inline(always)]
+    pub fn loads(
+        &self,
+        s: &[T; STATE_LEN],
+        inp: &Inputs<T>,
+        mode: Mode,
+        rot: &frames::Mat3<T>,
+    ) -> Loads<T> {
+        let (zero, one) = (T::zero(), T::c(1.0));
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
         let w = [s[idx::P], s[idx::Q], s[idx::R]];
         // The catalog's terms: one test when none is on (the thesis model's fast path).
@@ -171,7 +308,7 @@ impl Swimmer {
         let rot = match mode {
             Mode::Planar if on => {
                 let (sp, cp) = s[idx::PSI].sin_cos();
-                yaw = [[cp, sp, 0.0], [-sp, cp, 0.0], [0.0, 0.0, 1.0]];
+                yaw = [[cp, sp, zero], [-sp, cp, zero], [zero, zero, one]];
                 &yaw
             }
             _ => rot,
@@ -192,7 +329,7 @@ impl Swimmer {
         let mut total = match mode {
             Mode::Planar => {
                 let [x, y, n] = self.body_drag.load_planar(v[0], v[1], w[2]);
-                [x, y, 0.0, 0.0, 0.0, n]
+                [x, y, zero, zero, zero, n]
             }
             Mode::SixDof => {
                 let d = self.body_drag.load(v, w);
@@ -214,7 +351,7 @@ impl Swimmer {
                 self.transmission
                     .heave_acceleration(&inp.tail, s[idx::PHASE])
             } else {
-                0.0
+                zero
             };
             let e = self.effects.load(s[idx::X], v, vg, w, rot, &motion, h_ddot);
             for k in 0..6 {
@@ -250,30 +387,25 @@ impl Swimmer {
         Loads { total, fin, motion }
     }
 
-    /// The time derivative of the state.
-    #[inline]
-    pub fn derivative(&self, s: &State, inp: &Inputs, mode: Mode) -> Result<State, StepError> {
-        self.derivative_and_loads(s, inp, mode).map(|(d, _)| d)
-    }
-
-    /// The time derivative of the state and the loads it came from.
-    #[inline]
-    pub fn derivative_and_loads(
+    /// The time derivative of the state, the loads it came from, and the lanes whose pitch
+    /// passed [`frames::PITCH_LIMIT_RAD`] (their derivative is meaningless).
+    #[inline(always)]
+    pub fn derivative_lanes(
         &self,
-        s: &State,
-        inp: &Inputs,
+        s: &[T; STATE_LEN],
+        inp: &Inputs<T>,
         mode: Mode,
-    ) -> Result<(State, Loads), StepError> {
-        let mut d = [0.0; STATE_LEN];
-        d[idx::PHASE] = 2.0 * std::f64::consts::PI * inp.tail.freq_hz;
-        let lag = |loads: &Loads| {
-            self.caudal_fin.unsteady.map_or(0.0, |u| {
+    ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
+        let mut d = [T::zero(); STATE_LEN];
+        d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
+        let lag = |loads: &Loads<T>| {
+            self.caudal_fin.unsteady.map_or(T::zero(), |u| {
                 u.rate(loads.fin.alpha, s[idx::ALPHA_E], loads.fin.speed)
             })
         };
-        let loads = match mode {
+        match mode {
             Mode::Planar => {
-                let loads = self.loads(s, inp, mode, &IDENTITY);
+                let loads = self.loads(s, inp, mode, &identity());
                 let f = [loads.total[0], loads.total[1], loads.total[5]];
                 for (i, &row) in PLANAR.iter().enumerate() {
                     let m = &self.m_inv_planar[i];
@@ -285,91 +417,69 @@ impl Swimmer {
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
                 d[idx::ALPHA_E] = lag(&loads);
-                loads
+                (d, loads, T::Mask::splat(false))
             }
             Mode::SixDof => {
                 let rot = frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
                 let loads = self.loads(s, inp, mode, &rot);
                 for i in 0..6 {
                     let m = &self.m_inv[i];
-                    d[idx::U + i] = (0..6).map(|j| m[j] * loads.total[j]).sum();
+                    let mut acc = m[0] * loads.total[0];
+                    for j in 1..6 {
+                        acc += m[j] * loads.total[j];
+                    }
+                    d[idx::U + i] = acc;
                 }
                 let p = frames::mul_transpose(&rot, [s[idx::U], s[idx::V], s[idx::W]]);
                 d[idx::X..idx::X + 3].copy_from_slice(&p);
-                let e = frames::euler_rates(
+                let (e, locked) = frames::euler_rates_masked(
                     s[idx::PHI],
                     s[idx::THETA],
                     [s[idx::P], s[idx::Q], s[idx::R]],
-                )
-                .ok_or(StepError::GimbalLock)?;
+                );
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
                 d[idx::ALPHA_E] = lag(&loads);
-                loads
+                (d, loads, locked)
             }
-        };
-        Ok((d, loads))
+        }
     }
 
-    /// One classical RK4 step of `dt` seconds with the inputs held over the step.
-    #[inline]
-    pub fn step_rk4(
-        &self,
-        s: &State,
-        inp: &Inputs,
-        mode: Mode,
-        dt: f64,
-    ) -> Result<State, StepError> {
-        self.step_rk4_with_loads(s, inp, mode, dt).map(|(n, _)| n)
-    }
-
-    /// One RK4 step, also returning the loads at the step's start (its first stage), which
-    /// the batch's power metrics use at no extra cost.
-    #[inline]
-    pub fn step_rk4_with_loads(
-        &self,
-        s: &State,
-        inp: &Inputs,
-        mode: Mode,
-        dt: f64,
-    ) -> Result<(State, Loads), StepError> {
-        let (k1, loads) = self.derivative_and_loads(s, inp, mode)?;
-        let k2 = self.derivative(&axpy(s, 0.5 * dt, &k1), inp, mode)?;
-        let k3 = self.derivative(&axpy(s, 0.5 * dt, &k2), inp, mode)?;
-        let k4 = self.derivative(&axpy(s, dt, &k3), inp, mode)?;
-        let mut out = *s;
+    /// One classical RK4 step of `dt` seconds with the inputs held over the step, in every
+    /// lane.
+    #[inline(always)]
+    pub fn rk4(&self, s: &[T; STATE_LEN], inp: &Inputs<T>, mode: Mode, dt: f64) -> Stepped<T> {
+        let (k1, loads, g1) = self.derivative_lanes(s, inp, mode);
+        let (k2, _, g2) = self.derivative_lanes(&axpy(s, 0.5 * dt, &k1), inp, mode);
+        let (k3, _, g3) = self.derivative_lanes(&axpy(s, 0.5 * dt, &k2), inp, mode);
+        let (k4, _, g4) = self.derivative_lanes(&axpy(s, dt, &k3), inp, mode);
         let h6 = dt / 6.0;
+        let mut next = *s;
+        let mut bad = T::Mask::splat(false);
         for i in 0..STATE_LEN {
-            out[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            next[i] += (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * h6;
+            bad = bad | !next[i].is_finite();
         }
-        if out.iter().all(|x| x.is_finite()) {
-            Ok((out, loads))
-        } else {
-            Err(StepError::NonFinite)
+        Stepped {
+            next,
+            loads,
+            gimbal_lock: g1 | g2 | g3 | g4,
+            non_finite: bad,
         }
-    }
-
-    /// Kinetic energy of body and entrained fluid, ½νᵀ(M_RB + M_A)ν (J).
-    pub fn kinetic_energy(&self, s: &State) -> f64 {
-        let m = self.apparent_mass();
-        let nu = &s[idx::U..idx::U + 6];
-        let mut e = 0.0;
-        for i in 0..6 {
-            for j in 0..6 {
-                e += nu[i] * m[i][j] * nu[j];
-            }
-        }
-        0.5 * e
     }
 }
 
-const IDENTITY: frames::Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+#[inline(always)]
+fn identity<T: Real>() -> frames::Mat3<T> {
+    let (z, o) = (T::zero(), T::c(1.0));
+    [[o, z, z], [z, o, z], [z, z, o]]
+}
 
 fn apparent_mass(mass: &MassProperties, added: &AddedMass) -> [[f64; 6]; 6] {
     let rb = mass.mass_matrix();
     std::array::from_fn(|i| std::array::from_fn(|j| rb[i][j] + added.m[i][j]))
 }
 
-#[inline]
-fn axpy(s: &State, h: f64, k: &State) -> State {
-    std::array::from_fn(|i| s[i] + h * k[i])
+#[inline(always)]
+fn axpy<T: Real>(s: &[T; STATE_LEN], h: f64, k: &[T; STATE_LEN]) -> [T; STATE_LEN] {
+    std::array::from_fn(|i| s[i] + k[i] * h)
 }

@@ -14,25 +14,29 @@
 //! velocity. Its test is Galilean invariance: in the current, a swimmer that starts at rest
 //! relative to the water follows the still-water trajectory carried along by V·t.
 
+use crate::model::num::Real;
+
 use crate::model::frames::{Mat3, mul};
 
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Current {
+pub struct Current<T = f64> {
     /// The current along the tank's x and y (m/s).
-    pub v: [f64; 3],
+    pub v: [T; 3],
 }
 
-impl Current {
+crate::model::num::gather_fields!(Current { v });
+
+impl<T: Real> Current<T> {
     /// The current in the body frame, ᵇR_i·V.
-    #[inline]
-    pub fn in_body(&self, rot: &Mat3) -> [f64; 3] {
+    #[inline(always)]
+    pub fn in_body(&self, rot: &Mat3<T>) -> [T; 3] {
         mul(rot, self.v)
     }
 
     /// ω × ᵇR_i·V, the relative acceleration's extra term (with `cb` = ᵇR_i·V).
-    #[inline]
-    pub fn turning(w: [f64; 3], cb: [f64; 3]) -> [f64; 3] {
+    #[inline(always)]
+    pub fn turning(w: [T; 3], cb: [T; 3]) -> [T; 3] {
         [
             w[1] * cb[2] - w[2] * cb[1],
             w[2] * cb[0] - w[0] * cb[2],

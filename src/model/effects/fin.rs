@@ -1,6 +1,8 @@
 //! The catalog's two changes to the caudal fin's own load (`caudal_fin.rs`
 //! `CaudalFin::load_at`): `lift_stall` and `unsteady_lift`.
 
+use crate::model::num::Real;
+
 /// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
 /// turns towards the normal force of a flat plate, C_N = C_D,90·sin α, with lift and drag
 /// components C_N·cos α and C_N·sin α; the two are blended by a logistic weight
@@ -17,25 +19,28 @@
 /// Sane 1999, Science 284, whose C_L and C_D reach 1.8 and 3.4 near 45° and 90° on a revolving
 /// plate, larger than the steady C_D,90 of about 1.2-2 used here).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stall {
+pub struct Stall<T = f64> {
     /// Stall angle α_s (rad).
-    pub alpha_s: f64,
+    pub alpha_s: T,
     /// Flat-plate normal force coefficient C_D,90.
-    pub cd90: f64,
+    pub cd90: T,
 }
+
+crate::model::num::gather_fields!(Stall { alpha_s, cd90 });
 
 /// The logistic blend's sharpness M (per rad).
 pub const STALL_SHARPNESS: f64 = 30.0;
 
-impl Stall {
+impl<T: Real> Stall<T> {
     /// C_L and C_D at angle of attack `alpha` from the attached-flow `cl_lin`, `cd_lin`.
-    #[inline]
-    pub fn blend(&self, alpha: f64, cl_lin: f64, cd_lin: f64) -> (f64, f64) {
-        let sigma = 1.0 / (1.0 + (-STALL_SHARPNESS * (alpha.abs() - self.alpha_s)).exp());
+    #[inline(always)]
+    pub fn blend(&self, alpha: T, cl_lin: T, cd_lin: T) -> (T, T) {
+        let one = T::c(1.0);
+        let sigma = one / (one + ((alpha.abs() - self.alpha_s) * -STALL_SHARPNESS).exp());
         let (s, c) = alpha.sin_cos();
         (
-            (1.0 - sigma) * cl_lin + sigma * self.cd90 * s * c,
-            (1.0 - sigma) * cd_lin + sigma * self.cd90 * s * s,
+            (one - sigma) * cl_lin + sigma * self.cd90 * s * c,
+            (one - sigma) * cd_lin + sigma * self.cd90 * s * s,
         )
     }
 }
@@ -58,15 +63,17 @@ impl Stall {
 /// directions, stay instantaneous. A replay starts α_e at 0; its transient lasts a few
 /// semichords (a few hundredths of a second).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Unsteady {
+pub struct Unsteady<T = f64> {
     /// 2/(k·c̄) (1/m).
-    pub two_over_kc: f64,
+    pub two_over_kc: T,
 }
 
-impl Unsteady {
+crate::model::num::gather_fields!(Unsteady { two_over_kc });
+
+impl<T: Real> Unsteady<T> {
     /// dα_e/dt at quasi-steady angle `alpha`, effective angle `alpha_e` and fin speed `speed`.
-    #[inline]
-    pub fn rate(&self, alpha: f64, alpha_e: f64, speed: f64) -> f64 {
+    #[inline(always)]
+    pub fn rate(&self, alpha: T, alpha_e: T, speed: T) -> T {
         (alpha - alpha_e) * speed * self.two_over_kc
     }
 }

@@ -28,6 +28,7 @@ pub mod wave_drag;
 
 use crate::model::caudal_fin::FinMotion;
 use crate::model::frames::Mat3;
+use crate::model::num::Real;
 
 pub use current::Current;
 pub use peduncle::PeduncleDrag;
@@ -39,26 +40,37 @@ pub use wave_drag::WaveDrag;
 
 /// The additive effects a swimmer has enabled (`lift_stall` lives in the caudal fin).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Effects {
+pub struct Effects<T = f64> {
     /// `skin_friction`.
-    pub skin_friction: Option<SkinFriction>,
+    pub skin_friction: Option<SkinFriction<T>>,
     /// `body_sideslip_lift`.
-    pub body_sideslip_lift: Option<SideslipLift>,
+    pub body_sideslip_lift: Option<SideslipLift<T>>,
     /// `peduncle_drag`.
-    pub peduncle_drag: Option<PeduncleDrag>,
+    pub peduncle_drag: Option<PeduncleDrag<T>>,
     /// `tether`.
-    pub tether: Option<Tether>,
+    pub tether: Option<Tether<T>>,
     /// `wave_drag`.
-    pub wave_drag: Option<WaveDrag>,
+    pub wave_drag: Option<WaveDrag<T>>,
     /// `ambient_current`.
-    pub ambient_current: Option<Current>,
+    pub ambient_current: Option<Current<T>>,
     /// `tail_inertia`.
-    pub tail_inertia: Option<TailInertia>,
+    pub tail_inertia: Option<TailInertia<T>>,
     /// `body_reactive_thrust`.
-    pub body_reactive_thrust: Option<ReactiveThrust>,
+    pub body_reactive_thrust: Option<ReactiveThrust<T>>,
 }
 
-impl Effects {
+crate::model::num::gather_fields!(Effects {
+    skin_friction,
+    body_sideslip_lift,
+    peduncle_drag,
+    tether,
+    wave_drag,
+    ambient_current,
+    tail_inertia,
+    body_reactive_thrust,
+});
+
+impl<T: Real> Effects<T> {
     /// Whether any additive effect is on.
     #[inline]
     pub fn any(&self) -> bool {
@@ -82,22 +94,22 @@ impl Effects {
     /// velocity relative to the water `v` (the ground velocity `vg` for the tether), angular
     /// velocity `w`, rotation `rot` (body from inertial), the fin's motion `m` and its heave
     /// acceleration `h_ddot` (used only where [`Effects::needs_heave_acceleration`]).
-    #[inline]
+    #[inline(always)]
     #[allow(
         clippy::too_many_arguments,
         reason = "the state's parts the terms read, passed as the loads already have them"
     )]
     pub fn load(
         &self,
-        x: f64,
-        v: [f64; 3],
-        vg: [f64; 3],
-        w: [f64; 3],
-        rot: &Mat3,
-        m: &FinMotion,
-        h_ddot: f64,
-    ) -> [f64; 6] {
-        let mut out = [0.0; 6];
+        x: T,
+        v: [T; 3],
+        vg: [T; 3],
+        w: [T; 3],
+        rot: &Mat3<T>,
+        m: &FinMotion<T>,
+        h_ddot: T,
+    ) -> [T; 6] {
+        let mut out = [T::zero(); 6];
         if let Some(s) = &self.skin_friction {
             out[0] += s.load(v[0]);
         }

@@ -16,19 +16,23 @@
 //! [`PEDUNCLE_STATIONS`] equal segments from the pivot to the fin. It is zero when the tail
 //! is still.
 
+use crate::model::num::Real;
+
 /// Stations along the peduncle.
 pub const PEDUNCLE_STATIONS: usize = 8;
 
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PeduncleDrag {
+pub struct PeduncleDrag<T = f64> {
     /// Station x (m).
-    pub x: [f64; PEDUNCLE_STATIONS],
+    pub x: [T; PEDUNCLE_STATIONS],
     /// Station fraction of the fin's lateral displacement.
-    pub s: [f64; PEDUNCLE_STATIONS],
+    pub s: [T; PEDUNCLE_STATIONS],
     /// ½ρ·C_d·h_p·Δx per station (kg/m).
-    pub k: f64,
+    pub k: T,
 }
+
+crate::model::num::gather_fields!(PeduncleDrag { x, s, k });
 
 impl PeduncleDrag {
     /// From density, C_d, the peduncle height, the pivot's x and the fin's hydrodynamic
@@ -43,10 +47,13 @@ impl PeduncleDrag {
         }
     }
 
+}
+
+impl<T: Real> PeduncleDrag<T> {
     /// Side force Y (N) and yaw moment N (N·m) at sway v, yaw rate r and fin heave rate ḣ.
-    #[inline]
-    pub fn load(&self, v: f64, r: f64, h_dot: f64) -> [f64; 2] {
-        let (mut y, mut n) = (0.0, 0.0);
+    #[inline(always)]
+    pub fn load(&self, v: T, r: T, h_dot: T) -> [T; 2] {
+        let (mut y, mut n) = (T::zero(), T::zero());
         for i in 0..PEDUNCLE_STATIONS {
             let w0 = v + self.x[i] * r;
             let w = w0 + self.s[i] * h_dot;

@@ -15,19 +15,23 @@
 //! Fossen (2011), *Handbook of Marine Craft Hydrodynamics and Motion Control*, §6.4 (the same
 //! form for a hull's lift in drift).
 
+use crate::model::num::Real;
+
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SideslipLift {
+pub struct SideslipLift<T = f64> {
     /// ½ρ·S_ref·C_Yβ (kg/m).
-    pub k: f64,
+    pub k: T,
     /// The centre of pressure x_cp (m).
-    pub x_cp_m: f64,
+    pub x_cp_m: T,
 }
 
-impl SideslipLift {
+crate::model::num::gather_fields!(SideslipLift { k, x_cp_m });
+
+impl<T: Real> SideslipLift<T> {
     /// Side force Y (N) and yaw moment N (N·m) at body velocities u, v.
-    #[inline]
-    pub fn load(&self, u: f64, v: f64) -> [f64; 2] {
+    #[inline(always)]
+    pub fn load(&self, u: T, v: T) -> [T; 2] {
         let y = -self.k * (u * u + v * v).sqrt() * v;
         [y, self.x_cp_m * y]
     }

@@ -13,18 +13,22 @@
 //! 0.074·Re^(−1/5) − 1700/Re for Re_tr = 5·10⁵); Hoerner (1965), *Fluid-Dynamic Drag*, ch. 6,
 //! eq. 6-27. At McMasterCarp's Re of 2-5·10⁴ the flow is laminar and C_f is 0.006-0.009.
 
+use crate::model::num::Real;
+
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SkinFriction {
+pub struct SkinFriction<T = f64> {
     /// ½ρ·S_wet·(1 + k)·scale (kg/m).
-    pub k: f64,
+    pub k: T,
     /// l/ν (s/m).
-    pub l_over_nu: f64,
+    pub l_over_nu: T,
     /// The transition Reynolds number.
-    pub transition_re: f64,
+    pub transition_re: T,
     /// Prandtl's A for that transition.
-    pub a: f64,
+    pub a: T,
 }
+
+crate::model::num::gather_fields!(SkinFriction { k, l_over_nu, transition_re, a });
 
 /// The friction coefficient of a flat plate at Reynolds number `re` with transition at `re_tr`.
 pub fn friction_coefficient(re: f64, re_tr: f64) -> f64 {
@@ -59,18 +63,20 @@ impl SkinFriction {
         }
     }
 
+}
+
+impl<T: Real> SkinFriction<T> {
     /// The axial force X (N) at surge speed `u`.
-    #[inline]
-    pub fn load(&self, u: f64) -> f64 {
+    #[inline(always)]
+    pub fn load(&self, u: T) -> T {
         let au = u.abs();
         let re = au * self.l_over_nu;
         // u·|u|·C_f without dividing by a vanishing Re: the laminar law as u·√|u|·1.328/√(l/ν).
-        let f = if re < self.transition_re {
-            1.328 * u * au.sqrt() / self.l_over_nu.sqrt()
-        } else {
-            u * au * (0.074 * re.powf(-0.2) - self.a / re)
-        };
-        -self.k * f
+        // Both laws are evaluated and the lane's selected (the turbulent one is meaningless
+        // below the transition, down to Re = 0).
+        let laminar = T::c(1.328) * u * au.sqrt() / self.l_over_nu.sqrt();
+        let turbulent = u * au * (re.powf(-0.2) * 0.074 - self.a / re);
+        -self.k * T::select(re.lt(self.transition_re), laminar, turbulent)
     }
 }
 

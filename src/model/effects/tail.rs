@@ -26,44 +26,50 @@
 //! Y = −m_a·(ḧ − u·ḣ/L_t), a force per unit length taken as a force: wrong in its units and
 //! hundreds of times too large; found when its whole-run GPU agreement failed.)
 
+use crate::model::num::Real;
+
 /// `tail_inertia`, lowered.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TailInertia {
+pub struct TailInertia<T = f64> {
     /// The tail's mass with its lateral added mass m_t (kg).
-    pub mass_kg: f64,
+    pub mass_kg: T,
     /// The pivot's x (m).
-    pub pivot_x_m: f64,
+    pub pivot_x_m: T,
     /// The tail's length L_t (m).
-    pub tail_length_m: f64,
+    pub tail_length_m: T,
 }
 
-impl TailInertia {
+crate::model::num::gather_fields!(TailInertia { mass_kg, pivot_x_m, tail_length_m });
+
+impl<T: Real> TailInertia<T> {
     /// Side force and yaw moment at heave acceleration `h_ddot`.
-    #[inline]
-    pub fn load(&self, h_ddot: f64) -> [f64; 2] {
-        let y = -0.5 * self.mass_kg * h_ddot;
-        let n = -self.mass_kg * h_ddot * (0.5 * self.pivot_x_m - self.tail_length_m / 3.0);
+    #[inline(always)]
+    pub fn load(&self, h_ddot: T) -> [T; 2] {
+        let y = T::c(-0.5) * self.mass_kg * h_ddot;
+        let n = -self.mass_kg * h_ddot * (T::c(0.5) * self.pivot_x_m - self.tail_length_m / 3.0);
         [y, n]
     }
 }
 
 /// `body_reactive_thrust`, lowered.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReactiveThrust {
+pub struct ReactiveThrust<T = f64> {
     /// m_a at the trailing edge (kg/m).
-    pub m_a: f64,
+    pub m_a: T,
     /// The fin's x, where the peduncle ends (m).
-    pub fin_x_m: f64,
+    pub fin_x_m: T,
     /// The tail's length L_t (m).
-    pub tail_length_m: f64,
+    pub tail_length_m: T,
 }
 
-impl ReactiveThrust {
+crate::model::num::gather_fields!(ReactiveThrust { m_a, fin_x_m, tail_length_m });
+
+impl<T: Real> ReactiveThrust<T> {
     /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h` and rate `h_dot`.
-    #[inline]
-    pub fn load(&self, u: f64, h: f64, h_dot: f64) -> [f64; 3] {
+    #[inline(always)]
+    pub fn load(&self, u: T, h: T, h_dot: T) -> [T; 3] {
         let w = h_dot - u * h / self.tail_length_m;
-        let x = self.m_a * (w * h_dot - 0.5 * w * w);
+        let x = self.m_a * (w * h_dot - T::c(0.5) * w * w);
         let y = -u * self.m_a * w;
         [x, y, self.fin_x_m * y]
     }

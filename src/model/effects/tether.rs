@@ -13,32 +13,36 @@
 //! x_a on the body's axis. Fossen (2011), *Handbook of Marine Craft Hydrodynamics and Motion
 //! Control*, §11.3 (a mooring line as a spring-damper on its fairlead).
 
+use crate::model::num::Real;
+
 use crate::model::frames::Mat3;
 
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tether {
+pub struct Tether<T = f64> {
     /// Stiffness k (N/m).
-    pub stiffness: f64,
+    pub stiffness: T,
     /// Damping c (N·s/m).
-    pub damping: f64,
+    pub damping: T,
     /// The dolly's line x (m).
-    pub anchor_x_m: f64,
+    pub anchor_x_m: T,
     /// The attachment's body-frame x (m).
-    pub attach_x_m: f64,
+    pub attach_x_m: T,
 }
 
-impl Tether {
+crate::model::num::gather_fields!(Tether { stiffness, damping, anchor_x_m, attach_x_m });
+
+impl<T: Real> Tether<T> {
     /// Loads `[X, Y, Z, K, M, N]` at inertial x `x`, body velocities `v`, `w` and rotation `r`
     /// (body from inertial).
-    #[inline]
-    pub fn load(&self, x: f64, v: [f64; 3], w: [f64; 3], r: &Mat3) -> [f64; 6] {
+    #[inline(always)]
+    pub fn load(&self, x: T, v: [T; 3], w: [T; 3], r: &Mat3<T>) -> [T; 6] {
         let xa = self.attach_x_m;
         let x_att = x + r[0][0] * xa;
         let xd = r[0][0] * v[0] + r[1][0] * (v[1] + w[2] * xa) + r[2][0] * (v[2] - w[1] * xa);
         let f = -self.stiffness * (x_att - self.anchor_x_m) - self.damping * xd;
         let fb = [r[0][0] * f, r[1][0] * f, r[2][0] * f];
-        [fb[0], fb[1], fb[2], 0.0, -xa * fb[2], xa * fb[1]]
+        [fb[0], fb[1], fb[2], T::zero(), -xa * fb[2], xa * fb[1]]
     }
 }
 

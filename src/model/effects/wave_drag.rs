@@ -12,24 +12,26 @@
 //! Havelock's (1932, Proc. R. Soc. A 138) far-field decay for a submerged source; Newman
 //! (1977), *Marine Hydrodynamics*, §6.19.
 
+use crate::model::num::Real;
+
 /// The lowered term.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WaveDrag {
+pub struct WaveDrag<T = f64> {
     /// ½ρ·A·C_w (kg/m).
-    pub k: f64,
+    pub k: T,
     /// 2·g·h (m²/s²).
-    pub two_g_h: f64,
+    pub two_g_h: T,
 }
 
-impl WaveDrag {
+crate::model::num::gather_fields!(WaveDrag { k, two_g_h });
+
+impl<T: Real> WaveDrag<T> {
     /// The axial force X (N) at surge speed `u`.
-    #[inline]
-    pub fn load(&self, u: f64) -> f64 {
+    #[inline(always)]
+    pub fn load(&self, u: T) -> T {
         let u2 = u * u;
-        if u2 < 1e-12 {
-            return 0.0;
-        }
-        -self.k * u * u.abs() * (-self.two_g_h / u2).exp()
+        let x = -self.k * u * u.abs() * (-self.two_g_h / u2).exp();
+        T::select(u2.lt(T::c(1e-12)), T::zero(), x)
     }
 }
 

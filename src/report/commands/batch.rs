@@ -221,9 +221,20 @@ pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
 /// Instance-steps per second of the batch runner on McMasterCarp variants (planar RK4).
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
-    /// auto (both side by side when a GPU adapter opens), gpu or cpu.
+    /// auto (the CPU at SIMD width and scalar side by side, and the GPU when a hardware
+    /// adapter opens), gpu, cpu (SIMD and scalar side by side) or cpu-scalar.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// Threads for the CPU runners (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Turn the catalog's effects on (every one, at its default coefficients).
+    #[arg(long)]
+    effects: bool,
+    /// Also count one step's floating-point work and report FLOP/s against this core's
+    /// measured peak.
+    #[arg(long)]
+    roofline: bool,
     /// Instances (each with its own caudal fin aspect ratio).
     #[arg(long, default_value_t = 256)]
     instances: usize,
@@ -242,12 +253,18 @@ const BENCH_DT_S: f64 = 0.002;
 pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     let BenchArgs {
         backend,
+        threads,
+        effects,
+        roofline,
         instances,
         steps,
         six_dof,
     } = args;
     if instances == 0 || steps == 0 {
         bail!("--instances and --steps must be at least 1");
+    }
+    if threads == Some(0) {
+        bail!("--threads must be at least 1");
     }
     // Every instance is held at once: refuse what cannot fit rather than abort on it.
     let need =
@@ -260,16 +277,95 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
             budget as f64 / (1u64 << 30) as f64
         );
     }
-    // auto: both side by side when a GPU adapter opens, else the CPU with the reason.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()?;
+    // The report is buffered: the pool's threads cannot share the caller's writer.
+    let mut report = Vec::new();
+    let r = pool.install(|| {
+        bench_on(
+            backend,
+            effects,
+            roofline,
+            instances,
+            steps,
+            six_dof,
+            &mut report,
+        )
+    });
+    out.write_all(&report)?;
+    r
+}
+
+/// Every catalog effect on, at moderate coefficients, for `caudal bench --effects`.
+fn every_effect(d: &mut Design) {
+    use crate::design::*;
+    let e = &mut d.effects;
+    e.skin_friction = Some(SkinFrictionSpec {
+        scale: 1.0,
+        transition_re: 5e5,
+    });
+    e.body_sideslip_lift = Some(SideslipSpec {
+        cy_beta: 0.5,
+        x_cp_m: 0.02,
+    });
+    e.peduncle_drag = Some(PeduncleSpec {
+        cd: 1.2,
+        height_m: 0.01,
+    });
+    e.lift_stall = Some(StallSpec {
+        stall_deg: 15.0,
+        cd90: 1.2,
+    });
+    e.tether = Some(TetherSpec {
+        stiffness_n_m: 0.0,
+        damping_n_s_m: 0.02,
+        anchor_x_m: 0.0,
+        attach_x_m: 0.02,
+    });
+    e.wave_drag = Some(WaveDragSpec {
+        cw: 0.1,
+        depth_m: 0.05,
+    });
+    e.ambient_current = Some(CurrentSpec {
+        x_m_s: 0.005,
+        y_m_s: -0.005,
+    });
+    e.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.01 });
+    e.body_reactive_thrust = Some(ReactiveSpec {
+        height_m: 0.01,
+        scale: 1.0,
+    });
+    e.unsteady_lift = Some(UnsteadySpec {
+        lag_semichords: 2.0,
+    });
+}
+
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the bench's own settings, unpacked once by `bench`"
+)]
+fn bench_on(
+    backend: BackendChoice,
+    effects: bool,
+    roofline: bool,
+    instances: usize,
+    steps: u64,
+    six_dof: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    // auto and cpu: the CPU at SIMD width and scalar side by side (and auto adds a hardware
+    // GPU when one opens).
     let mut backends = Vec::new();
     match backend {
-        BackendChoice::Auto => {
-            let (b, line) = Backend::select(BackendChoice::Auto)?;
+        BackendChoice::Auto | BackendChoice::Cpu => {
+            let (b, line) = Backend::select(backend)?;
             writeln!(out, "{line}")?;
             if b.name() == "gpu" {
                 backends.push(b);
             }
             backends.push(Backend::Cpu);
+            backends.push(Backend::CpuScalar);
         }
         other => {
             let (b, line) = Backend::select(other)?;
@@ -277,7 +373,11 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
             backends.push(b);
         }
     }
-    let d = Design::mcmastercarp();
+    let mut d = Design::mcmastercarp();
+    if effects {
+        every_effect(&mut d);
+        d.validate(std::path::Path::new("caudal bench --effects"))?;
+    }
     let ar = crate::design::keys::key("caudal_fin.aspect_ratio")?;
     let jobs: Vec<crate::engine::Job> = (0..instances)
         .map(|k| {
@@ -292,10 +392,18 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         &[(Mode::Planar, "planar")]
     };
+    let threads = rayon::current_num_threads();
+    let isa = crate::engine::simd::Isa::detect();
+    let mut rates = Vec::new();
     for b in &backends {
-        let label = match b.adapter() {
-            Some(a) => format!("gpu, {a}"),
-            None => format!("cpu, {} threads", rayon::current_num_threads()),
+        let label = match b {
+            Backend::Gpu(_) => format!("gpu, {}", b.adapter().unwrap_or_default()),
+            Backend::Cpu => format!(
+                "cpu simd, {} lanes of {}, {threads} threads",
+                isa.lanes(),
+                isa.name()
+            ),
+            Backend::CpuScalar => format!("cpu scalar, {threads} threads"),
         };
         for &(mode, name) in modes {
             let dt = BENCH_DT_S;
@@ -309,11 +417,47 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
             let wall = started.elapsed().as_secs_f64();
             let diverged = outcomes.iter().filter(|o| o.acc.diverged.is_some()).count();
             let rate = instances as f64 * cfg.steps() as f64 / wall;
+            rates.push((b.name(), mode, rate));
             writeln!(
                 out,
-                "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s ({diverged} diverged)",
-                cfg.steps()
+                "  {name:<6} [{label}] {instances} instances x {} steps in {wall:.3} s: {rate:.3e} instance-steps/s, {:.3e} per thread ({diverged} diverged)",
+                cfg.steps(),
+                rate / threads as f64
             )?;
+        }
+    }
+    if roofline {
+        let sw = &jobs[0].swimmer;
+        let peak = crate::engine::roofline::peak_flops(isa);
+        writeln!(
+            out,
+            "roofline (one core; peak {:.2e} FLOP/s measured with {} FMA lanes of {}, {:.2e} without FMA):",
+            peak,
+            isa.lanes(),
+            isa.name(),
+            peak / 2.0
+        )?;
+        for &(mode, name) in modes {
+            let c = crate::engine::roofline::step_counts(sw, &jobs[0].inputs, mode, BENCH_DT_S);
+            writeln!(
+                out,
+                "  {name:<6} one RK4 step: {} add, {} mul, {} div, {} sqrt, {} sin_cos, {} atan2, {} exp, {} ln, {} compare/select/abs",
+                c.add, c.mul, c.div, c.sqrt, c.sin_cos, c.atan2, c.exp, c.ln, c.other
+            )?;
+            for &(bn, m, rate) in &rates {
+                if m != mode || bn == "gpu" {
+                    continue;
+                }
+                let per_core = rate / threads as f64;
+                let flops = per_core * c.arithmetic() as f64;
+                writeln!(
+                    out,
+                    "         {bn:<10} {:.2e} arithmetic FLOP/s per core = {:.1} % of peak ({:.1} % of the no-FMA peak the step can reach)",
+                    flops,
+                    100.0 * flops / peak,
+                    200.0 * flops / peak
+                )?;
+            }
         }
     }
     Ok(())

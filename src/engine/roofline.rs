@@ -1,0 +1,78 @@
+//! What one RK4 step costs in floating-point work, and what a core can do: the two halves of
+//! the roofline `caudal bench --roofline` reports.
+//!
+//! The counts come from running the generic step once with [`Counted`] numbers, so they are
+//! the code's own (every add, multiply, divide, square root and transcendental call the step
+//! makes), not a hand count. The peak is measured: independent chains of fused multiply-adds
+//! in vector lanes, compiled for the instruction set [`Isa::detect`] picks, for long enough to
+//! time. Rust never fuses a·b + c on its own, so the step's arithmetic can reach at most half
+//! of that peak.
+
+use super::simd::Isa;
+use crate::model::num::{Counted, Gather, count::OpCounts};
+use crate::model::swimmer::{Inputs, Mode, Swimmer};
+
+/// The operations of one RK4 step of `sw` under `inp` from rest (state zero but for the tail
+/// phase, a quarter beat in).
+pub fn step_counts(sw: &Swimmer, inp: &Inputs, mode: Mode, dt: f64) -> OpCounts {
+    let c: Swimmer<Counted> = Swimmer::gather(&[sw]).expect("one swimmer always packs");
+    let ci: Inputs<Counted> = Inputs::gather(&[inp]).expect("one input always packs");
+    let mut s = [Counted(0.0); crate::model::swimmer::STATE_LEN];
+    s[crate::model::swimmer::idx::PHASE] = Counted(std::f64::consts::FRAC_PI_2);
+    s[crate::model::swimmer::idx::U] = Counted(0.05);
+    OpCounts::of(|| c.rk4(&s, &ci, mode, dt)).0
+}
+
+/// FLOP/s of one core in fused multiply-adds (two FLOPs each) at the width of `isa`.
+pub fn peak_flops(isa: Isa) -> f64 {
+    let iters = 20_000_000u64;
+    let started = std::time::Instant::now();
+    let sink = match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::detect` found AVX-512F and FMA on this CPU.
+        Isa::Avx512 => unsafe { fma_avx512(iters) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::detect` found AVX2 and FMA on this CPU.
+        Isa::Avx2 => unsafe { fma_avx2(iters) },
+        _ => fma_chains::<2>(iters),
+    };
+    let wall = started.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    let lanes = match isa {
+        Isa::Avx512 => 8,
+        Isa::Avx2 => 4,
+        Isa::Baseline => 2,
+    };
+    (iters * CHAINS as u64 * lanes * 2) as f64 / wall
+}
+
+/// Independent accumulators: enough to cover an FMA's latency (4 cycles) on two ports.
+const CHAINS: usize = 12;
+
+#[inline(always)]
+fn fma_chains<const N: usize>(iters: u64) -> f64 {
+    let x = std::hint::black_box(0.999_999_9);
+    let y = std::hint::black_box(1e-7);
+    let mut acc = [[1.0f64; N]; CHAINS];
+    for _ in 0..iters {
+        for a in acc.iter_mut() {
+            for l in a.iter_mut() {
+                *l = l.mul_add(x, y);
+            }
+        }
+    }
+    acc.iter().flatten().sum()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+fn fma_avx512(iters: u64) -> f64 {
+    fma_chains::<8>(iters)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn fma_avx2(iters: u64) -> f64 {
+    fma_chains::<4>(iters)
+}
+

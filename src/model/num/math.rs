@@ -1,0 +1,224 @@
+//! Branch-free sin/cos, atan2, exp and ln in plain f64 arithmetic and bit operations, so that a
+//! loop of them over lanes vectorises (std's libm calls do not). Each is a range reduction and
+//! a truncated Taylor series whose first omitted term is below 1e-17 of the result on the
+//! reduced range, so they agree with libm to a few ulp (tested against it below).
+//!
+//! - sin/cos: x = q·π/2 + r, |r| ≤ π/4, with π/2 in three 33-bit pieces (Cody & Waite 1980,
+//!   as in fdlibm's `__ieee754_rem_pio2`); q·π/2 is exact for |q| < 2²⁰ (|x| < 1.6e6 rad).
+//!   Series to r¹⁷ and r¹⁸ (the omitted terms (π/4)¹⁹/19! ≈ 8e-20, (π/4)²⁰/20! ≈ 3e-21).
+//! - atan2: the ratio a = min/max of |y|, |x| in [0, 1], halved twice with
+//!   atan a = 2·atan(a/(1 + √(1 + a²))) to |b| ≤ tan(π/16) ≈ 0.199, then the series to b²⁵
+//!   (omitted b²⁷/27 < 1e-20); the octant by selects.
+//! - exp: x = n·ln 2 + r, |r| ≤ ln 2 / 2, series to r¹⁴ (omitted 0.347¹⁵/15! ≈ 1e-19), 2ⁿ by the
+//!   exponent bits; x clamped to [−708, 708].
+//! - ln: x = 2ᵉ·m, m in [√½, √2), ln m = 2·atanh s with s = (m − 1)/(m + 1), |s| ≤ 0.172,
+//!   series to s²¹ (omitted s²³/23 < 1e-19). For x > 0 and finite (the physics takes it of a
+//!   Reynolds number); elsewhere the value is meaningless and the caller selects it away.
+//!
+//! Rounding to an integer is the "magic number" add of 1.5·2⁵² (round to nearest, even), which
+//! also leaves the integer in the low bits of the sum.
+
+const MAGIC: f64 = 6755399441055744.0; // 1.5·2⁵²
+
+/// Nearest integer to `x` (|x| < 2⁵¹) as an f64, and its low bits.
+#[inline(always)]
+fn round_magic(x: f64) -> (f64, u64) {
+    let t = x + MAGIC;
+    (t - MAGIC, t.to_bits().wrapping_sub(MAGIC.to_bits()))
+}
+
+const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
+const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
+const SIGN: u64 = 0x8000_0000_0000_0000;
+
+/// (sin x, cos x).
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    let (q, qi) = round_magic(x * std::f64::consts::FRAC_2_PI);
+    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+    let z = r * r;
+    // sin r = r·(1 − z/3! + z²/5! − ...), cos r = 1 − z/2! + z²/4! − ...
+    let s = r
+        * (1.0
+            + z * (-1.0 / 6.0
+                + z * (1.0 / 120.0
+                    + z * (-1.0 / 5040.0
+                        + z * (1.0 / 362880.0
+                            + z * (-1.0 / 39916800.0
+                                + z * (1.0 / 6227020800.0
+                                    + z * (-1.0 / 1307674368000.0
+                                        + z * (1.0 / 355687428096000.0)))))))));
+    let c = 1.0
+        + z * (-0.5
+            + z * (1.0 / 24.0
+                + z * (-1.0 / 720.0
+                    + z * (1.0 / 40320.0
+                        + z * (-1.0 / 3628800.0
+                            + z * (1.0 / 479001600.0
+                                + z * (-1.0 / 87178291200.0
+                                    + z * (1.0 / 20922789888000.0
+                                        + z * (-1.0 / 6402373705728000.0)))))))));
+    // Quadrant q mod 4: sin x = (s, c, −s, −c), cos x = (c, −s, −c, s).
+    let swap = qi & 1 == 1;
+    let (sx, cx) = if swap { (c, s) } else { (s, c) };
+    let sin_neg = (qi & 2) << 62;
+    let cos_neg = (qi.wrapping_add(1) & 2) << 62;
+    (
+        f64::from_bits(sx.to_bits() ^ sin_neg),
+        f64::from_bits(cx.to_bits() ^ cos_neg),
+    )
+}
+
+/// atan2(y, x), as libm's on finite arguments (0 for (0, 0); the sign of a zero y kept).
+#[inline(always)]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let (ay, ax) = (y.abs(), x.abs());
+    let steep = ay > ax;
+    let (num, den) = if steep { (ax, ay) } else { (ay, ax) };
+    let a = if den > 0.0 { num / den } else { 0.0 };
+    let b1 = a / (1.0 + (1.0 + a * a).sqrt());
+    let b = b1 / (1.0 + (1.0 + b1 * b1).sqrt());
+    let z = b * b;
+    let mut p = 1.0 / 25.0;
+    p = p * z - 1.0 / 23.0;
+    p = p * z + 1.0 / 21.0;
+    p = p * z - 1.0 / 19.0;
+    p = p * z + 1.0 / 17.0;
+    p = p * z - 1.0 / 15.0;
+    p = p * z + 1.0 / 13.0;
+    p = p * z - 1.0 / 11.0;
+    p = p * z + 1.0 / 9.0;
+    p = p * z - 1.0 / 7.0;
+    p = p * z + 1.0 / 5.0;
+    p = p * z - 1.0 / 3.0;
+    p = p * z + 1.0;
+    let t = 4.0 * b * p;
+    let t = if steep {
+        std::f64::consts::FRAC_PI_2 - t
+    } else {
+        t
+    };
+    let t = if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
+        std::f64::consts::PI - t
+    } else {
+        t
+    };
+    f64::from_bits(t.to_bits() | (y.to_bits() & SIGN))
+}
+
+const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
+
+/// eˣ (x clamped to [−708, 708], where 2ⁿ stays a normal number).
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    let x = x.clamp(-708.0, 708.0);
+    let (n, ni) = round_magic(x * std::f64::consts::LOG2_E);
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 87178291200.0; // 1/14!
+    p = p * r + 1.0 / 6227020800.0;
+    p = p * r + 1.0 / 479001600.0;
+    p = p * r + 1.0 / 39916800.0;
+    p = p * r + 1.0 / 3628800.0;
+    p = p * r + 1.0 / 362880.0;
+    p = p * r + 1.0 / 40320.0;
+    p = p * r + 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    let scale = f64::from_bits(ni.wrapping_add(1023) << 52);
+    p * scale
+}
+
+/// ln x for finite x > 0 (normal numbers).
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m = f64::from_bits((bits & 0x000F_FFFF_FFFF_FFFF) | 0x3FF0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    let m = if big { 0.5 * m } else { m };
+    let e = if big { e + 1 } else { e };
+    // e as f64 through the magic number (|e| < 2¹¹).
+    let ef = f64::from_bits(MAGIC.to_bits().wrapping_add(e as u64)) - MAGIC;
+    let s = (m - 1.0) / (m + 1.0);
+    let z = s * s;
+    let mut p = 1.0 / 21.0;
+    p = p * z + 1.0 / 19.0;
+    p = p * z + 1.0 / 17.0;
+    p = p * z + 1.0 / 15.0;
+    p = p * z + 1.0 / 13.0;
+    p = p * z + 1.0 / 11.0;
+    p = p * z + 1.0 / 9.0;
+    p = p * z + 1.0 / 7.0;
+    p = p * z + 1.0 / 5.0;
+    p = p * z + 1.0 / 3.0;
+    p = p * z + 1.0;
+    ef * LN2_HI + (2.0 * s * p + ef * LN2_LO)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        let scale = a.abs().max(b.abs()).max(f64::MIN_POSITIVE);
+        (a - b).abs() / (scale * f64::EPSILON)
+    }
+
+    #[test]
+    fn sin_cos_agree_with_libm() {
+        let mut worst: f64 = 0.0;
+        for k in 0..200_001 {
+            let x = -5000.0 + k as f64 * 0.05 + 1e-3 * (k as f64).sin();
+            let (s, c) = sin_cos(x);
+            // Absolute against |x|·ε: near a zero of sin the relative error of any
+            // reduction grows.
+            let tol = 4.0 * f64::EPSILON * x.abs().max(1.0);
+            assert!((s - x.sin()).abs() <= tol, "sin {x}: {s} vs {}", x.sin());
+            assert!((c - x.cos()).abs() <= tol, "cos {x}: {c} vs {}", x.cos());
+            if x.abs() < 10.0 {
+                worst = worst.max((s - x.sin()).abs() / f64::EPSILON);
+            }
+        }
+        assert!(worst < 2.0, "{worst} ε");
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn atan2_agrees_with_libm_in_every_octant() {
+        for i in 0..2000 {
+            for r in [1e-9, 0.01, 0.3, 1.0, 7.0, 1e4] {
+                let t = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / 2000.0 + 1e-4;
+                let (y, x) = (r * t.sin(), r * t.cos());
+                let (a, b) = (atan2(y, x), y.atan2(x));
+                assert!(ulps(a, b) < 4.0, "atan2({y}, {x}) = {a} vs {b}");
+            }
+        }
+        assert_eq!(atan2(0.0, 0.0), 0.0);
+        assert_eq!(atan2(0.0, 1.0), 0.0);
+        assert_eq!(atan2(1.0, 0.0), std::f64::consts::FRAC_PI_2);
+        assert_eq!(atan2(0.0, -1.0), std::f64::consts::PI);
+        assert_eq!(atan2(-0.0, -1.0), -std::f64::consts::PI);
+    }
+
+    #[test]
+    fn exp_and_ln_agree_with_libm() {
+        for k in 0..100_000 {
+            let x = -700.0 + k as f64 * 0.014 + 1e-5;
+            assert!(ulps(exp(x), x.exp()) < 4.0, "exp {x}: {} vs {}", exp(x), x.exp());
+        }
+        assert_eq!(exp(0.0), 1.0);
+        for k in 0..100_000 {
+            let x = 1.07_f64.powf(k as f64 * 0.01 - 500.0);
+            let tol = 4.0 * f64::EPSILON * x.ln().abs().max(1.0);
+            assert!((ln(x) - x.ln()).abs() <= tol, "ln {x}: {} vs {}", ln(x), x.ln());
+        }
+        assert_eq!(ln(1.0), 0.0);
+    }
+}
