@@ -1,4 +1,5 @@
-//! The RK4 step of one swimmer, 6-DOF and planar: instance-steps per second on one core.
+//! The RK4 step of one swimmer, 6-DOF and planar (instance-steps per second on one core), and
+//! the CPU batch runners, scalar and SIMD, on 1 and 2 threads.
 
 use caudal::design::Design;
 use caudal::engine::simulate::rest_state;
@@ -30,35 +31,45 @@ fn step(c: &mut Criterion) {
 
 criterion_group!(benches, step);
 
-/// The CPU batch runner over 64 instances, on 1 and 2 threads.
+/// The CPU batch runners, scalar and SIMD side by side, over 256 instances on 1 and 2
+/// threads, planar and 6-DOF.
 fn batch(c: &mut Criterion) {
-    use caudal::engine::{BatchConfig, Job, cpu};
+    use caudal::engine::{BatchConfig, Job, cpu, simd};
     let d = Design::mcmastercarp();
-    let jobs: Vec<Job> = (0..64)
+    let jobs: Vec<Job> = (0..256)
         .map(|k| {
             let mut dk = d.clone();
-            dk.caudal_fin.fin.aspect_ratio = 3.0 + 0.1 * k as f64;
+            dk.caudal_fin.fin.aspect_ratio = 3.0 + 0.03 * k as f64;
             Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
         })
         .collect();
-    let cfg = BatchConfig {
-        mode: Mode::Planar,
-        dt_s: 0.002,
-        duration_s: 2.0,
-    };
-    let mut g = c.benchmark_group("cpu_batch_planar");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(jobs.len() as u64 * cfg.steps()));
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        g.bench_function(format!("{threads}_threads"), |b| {
-            b.iter(|| pool.install(|| cpu::run(black_box(&jobs), &cfg, &|_| {})))
-        });
+    for (group, mode) in [
+        ("cpu_batch_planar", Mode::Planar),
+        ("cpu_batch_6dof", Mode::SixDof),
+    ] {
+        let cfg = BatchConfig {
+            mode,
+            dt_s: 0.002,
+            duration_s: 1.0,
+        };
+        let mut g = c.benchmark_group(group);
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(jobs.len() as u64 * cfg.steps()));
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            g.bench_function(format!("scalar_{threads}_threads"), |b| {
+                b.iter(|| pool.install(|| cpu::run(black_box(&jobs), &cfg, &|_| {})))
+            });
+            let isa = simd::Isa::detect();
+            g.bench_function(format!("simd_{}_{threads}_threads", isa.name()), |b| {
+                b.iter(|| pool.install(|| simd::run(black_box(&jobs), &cfg, &|_| {})))
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(batches, batch);

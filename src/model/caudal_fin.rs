@@ -391,7 +391,6 @@ impl<T: Real> CaudalFin<T> {
         // A fin at rest in the water has no load (a lane select: the other lanes go on).
         let still = v2.lt(T::c(1e-24));
         let speed = v2.sqrt();
-        let (ex, ey) = (vx / speed, vy / speed);
         let beta = vy.atan2(vx);
         // Wrap θ − β to (−π, π] so a fin moving backwards meets its trailing edge first.
         let a0 = m.theta - beta;
@@ -407,10 +406,11 @@ impl<T: Real> CaudalFin<T> {
             None => (cl, cd),
             Some(st) => st.blend(al, cl, cd),
         };
-        let q = self.half_rho_s * v2;
-        // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e.
-        let fx = q * (-cl * ey - cd * ex);
-        let fy = q * (cl * ex - cd * ey);
+        // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e,
+        // on q = ½ρS|V|², with e = V/|V|: q·e = ½ρS|V|·V, no division.
+        let k = self.half_rho_s * speed;
+        let fx = k * (-cl * vy - cd * vx);
+        let fy = k * (cl * vx - cd * vy);
         let z = T::zero();
         FinLoad {
             fx: T::select(still, z, fx),

@@ -83,7 +83,8 @@ pub fn euler_rates_masked<T: Real>(phi: T, theta: T, pqr: [T; 3]) -> ([T; 3], T:
     let (st, ct) = theta.sin_cos();
     let [p, q, r] = pqr;
     let a = q * sf + r * cf;
-    ([p + a * st / ct, q * cf - r * sf, a / ct], locked)
+    let inv_ct = T::c(1.0) / ct;
+    ([p + a * st * inv_ct, q * cf - r * sf, a * inv_ct], locked)
 }
 
 #[cfg(test)]

@@ -90,13 +90,12 @@ impl<T: Real> PectoralFins<T> {
             let cd = self.cd0
                 + self.plate_cd * alpha.sin().abs()
                 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
-            let q = self.half_rho_s_each * v2;
-            let inv = T::c(1.0) / v2.sqrt();
-            // sin α_f, cos α_f
-            let s = T::select(level, T::zero(), wk * inv);
-            let c = T::select(level, T::c(1.0), uk * inv);
-            let fx = T::select(still, T::zero(), q * (cl * s - cd * c));
-            let fz = T::select(still, T::zero(), q * (-cl * c - cd * s));
+            // q·(sin α_f, cos α_f) with q = ½ρS|V|²/2: ½ρS/2·|V|·(w, u), no division.
+            let k = self.half_rho_s_each * v2.sqrt();
+            let qs = T::select(level, T::zero(), k * wk);
+            let qc = T::select(level, self.half_rho_s_each * v2, k * uk);
+            let fx = T::select(still, T::zero(), cl * qs - cd * qc);
+            let fz = T::select(still, T::zero(), -cl * qc - cd * qs);
             out[0] += fx;
             out[2] += fz;
             out[3] += y_k * fz;

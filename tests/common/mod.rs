@@ -7,6 +7,8 @@
 
 #![allow(dead_code, reason = "each test binary uses some of these")]
 
+pub mod agreement;
+
 use caudal::design::Design;
 use caudal::engine::stepper::{Frames, PerFrame, advance};
 use caudal::io::camera::Camera;

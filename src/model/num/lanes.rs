@@ -126,6 +126,10 @@ impl<const N: usize> Mask for LaneMask<N> {
         Self([b; N])
     }
     #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> bool) -> Self {
+        Self(std::array::from_fn(f))
+    }
+    #[inline(always)]
     fn any(self) -> bool {
         self.0.iter().any(|&b| b)
     }

@@ -6,9 +6,9 @@
 //! - sin/cos: x = q·π/2 + r, |r| ≤ π/4, with π/2 in three 33-bit pieces (Cody & Waite 1980,
 //!   as in fdlibm's `__ieee754_rem_pio2`); q·π/2 is exact for |q| < 2²⁰ (|x| < 1.6e6 rad).
 //!   Series to r¹⁷ and r¹⁸ (the omitted terms (π/4)¹⁹/19! ≈ 8e-20, (π/4)²⁰/20! ≈ 3e-21).
-//! - atan2: the ratio a = min/max of |y|, |x| in [0, 1], halved twice with
-//!   atan a = 2·atan(a/(1 + √(1 + a²))) to |b| ≤ tan(π/16) ≈ 0.199, then the series to b²⁵
-//!   (omitted b²⁷/27 < 1e-20); the octant by selects.
+//! - atan2: the ratio a = min/max of |y|, |x| in [0, 1], moved by atan a = atan c +
+//!   atan((a − c)/(1 + a·c)) with c = 0, tan(π/8) or 1 to |b| ≤ tan(π/16) ≈ 0.199 (one
+//!   division), then the series to b²⁵ (omitted b²⁷/27 < 1e-20); the octant by selects.
 //! - exp: x = n·ln 2 + r, |r| ≤ ln 2 / 2, series to r¹⁴ (omitted 0.347¹⁵/15! ≈ 1e-19), 2ⁿ by the
 //!   exponent bits; x clamped to [−708, 708].
 //! - ln: x = 2ᵉ·m, m in [√½, √2), ln m = 2·atanh s with s = (m − 1)/(m + 1), |s| ≤ 0.172,
@@ -73,12 +73,35 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// atan2(y, x), as libm's on finite arguments (0 for (0, 0); the sign of a zero y kept).
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_8, PI};
+    // tan(π/16), tan(3π/16), tan(π/8).
+    const T1: f64 = 0.198_912_367_379_658;
+    const T3: f64 = 0.668_178_637_919_298_9;
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
     let (ay, ax) = (y.abs(), x.abs());
     let steep = ay > ax;
     let (num, den) = if steep { (ax, ay) } else { (ay, ax) };
-    let a = if den > 0.0 { num / den } else { 0.0 };
-    let b1 = a / (1.0 + (1.0 + a * a).sqrt());
-    let b = b1 / (1.0 + (1.0 + b1 * b1).sqrt());
+    // a = num/den in [0, 1], reduced to |b| ≤ tan(π/16) by atan a = atan c + atan((a − c)/(1 + a·c))
+    // with c = 0, tan(π/8) or 1: the numerator and denominator are chosen before the one
+    // division.
+    let hi = num > T3 * den;
+    let mid = num > T1 * den;
+    let c = if hi {
+        1.0
+    } else if mid {
+        TAN_PI_8
+    } else {
+        0.0
+    };
+    let offset = if hi {
+        FRAC_PI_4
+    } else if mid {
+        FRAC_PI_8
+    } else {
+        0.0
+    };
+    let (n, d) = (num - c * den, den + c * num);
+    let b = if d > 0.0 { n / d } else { 0.0 };
     let z = b * b;
     let mut p = 1.0 / 25.0;
     p = p * z - 1.0 / 23.0;
@@ -93,14 +116,10 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     p = p * z + 1.0 / 5.0;
     p = p * z - 1.0 / 3.0;
     p = p * z + 1.0;
-    let t = 4.0 * b * p;
-    let t = if steep {
-        std::f64::consts::FRAC_PI_2 - t
-    } else {
-        t
-    };
+    let t = offset + b * p;
+    let t = if steep { FRAC_PI_2 - t } else { t };
     let t = if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
-        std::f64::consts::PI - t
+        PI - t
     } else {
         t
     };

@@ -30,6 +30,8 @@ pub use lanes::Lanes;
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// `b` in every lane.
     fn splat(b: bool) -> Self;
+    /// Lane `i` from `f(i)`.
+    fn from_fn(f: impl FnMut(usize) -> bool) -> Self;
     /// Whether any lane is set.
     fn any(self) -> bool;
     /// Lane `i`.
@@ -40,6 +42,10 @@ impl Mask for bool {
     #[inline(always)]
     fn splat(b: bool) -> Self {
         b
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        f(0)
     }
     #[inline(always)]
     fn any(self) -> bool {

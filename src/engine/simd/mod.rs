@@ -1,11 +1,11 @@
-//! The CPU batch at SIMD width: instances packed N to a vector ([`Lanes<N>`]), advanced by
+//! The CPU batch at SIMD width: instances packed N to a vector register, advanced by
 //! the same generic step as the scalar reference ([`Swimmer::rk4`]), on a rayon pool over
 //! packs.
 //!
 //! The instruction set is chosen at run time ([`Isa::detect`]): the pack loop is compiled
-//! three times, for AVX-512 (8 lanes), AVX2 with FMA (4 lanes, two vectors of them for
-//! independent work) and the x86-64 baseline SSE2 (4 lanes as two pairs), and the widest the
-//! CPU has runs. A binary built for a generic x86-64 therefore still uses AVX-512 where it is
+//! three times, for AVX-512 (8 lanes in a zmm register, `x86::F64x8`), AVX2 with FMA (4 lanes
+//! in a ymm, `x86::F64x4`) and the target's baseline (4 lanes as [`Lanes<4>`], loops LLVM
+//! turns into SSE2 pairs), and the widest the CPU has runs. A binary built for a generic x86-64 therefore still uses AVX-512 where it is
 //! present. Elsewhere the baseline loop runs (what LLVM makes of it for that target).
 //!
 //! A pack holds N consecutive jobs of one structure (see [`Gather`]); jobs that do not pack
@@ -15,9 +15,11 @@
 //! step it failed, exactly as the scalar loop flags it, and frozen at its last good state; the
 //! other lanes go on.
 
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
 use super::metrics::{Accumulator, Windows, step_terms};
 use super::{BatchConfig, Job, Outcome, run_one};
-use crate::model::num::lanes::LaneMask;
 use crate::model::num::{Gather, Lanes, Mask, Real, lane_of};
 use crate::model::swimmer::{Inputs, STATE_LEN, State, StepError, Swimmer};
 use rayon::prelude::*;
@@ -102,10 +104,7 @@ pub fn run_with(
     let per: Vec<Vec<Outcome>> = chunks
         .par_iter()
         .map(|chunk| {
-            let out = match isa {
-                Isa::Avx512 => pack::<8>(chunk, cfg, isa),
-                Isa::Avx2 | Isa::Baseline => pack::<4>(chunk, cfg, isa),
-            };
+            let out = pack(chunk, cfg, isa);
             progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
             out
         })
@@ -113,61 +112,74 @@ pub fn run_with(
     per.into_iter().flatten().collect()
 }
 
-/// One pack: gathered into lanes if its jobs share a structure, else one by one.
-fn pack<const N: usize>(chunk: &[Job], cfg: &BatchConfig, isa: Isa) -> Vec<Outcome> {
-    let lanes: Vec<&Job> = (0..N).map(|i| &chunk[i.min(chunk.len() - 1)]).collect();
-    let sw: Option<Swimmer<Lanes<N>>> =
-        Swimmer::gather(&lanes.iter().map(|j| &j.swimmer).collect::<Vec<_>>());
-    let inp: Option<Inputs<Lanes<N>>> =
-        Inputs::gather(&lanes.iter().map(|j| &j.inputs).collect::<Vec<_>>());
-    let (Some(sw), Some(inp)) = (sw, inp) else {
-        return chunk.iter().map(|j| run_one(j, cfg)).collect();
-    };
-    let p = Pack {
-        sw,
-        inp,
-        jobs: &lanes,
-        real: chunk.len(),
-    };
+/// One pack, with the lane type of `isa`.
+fn pack(chunk: &[Job], cfg: &BatchConfig, isa: Isa) -> Vec<Outcome> {
     #[cfg(target_arch = "x86_64")]
     {
         match isa {
             // SAFETY: `Isa::best` found these features on this CPU.
-            Isa::Avx512 => return unsafe { pack_avx512(&p, cfg) },
-            Isa::Avx2 => return unsafe { pack_avx2(&p, cfg) },
+            Isa::Avx512 => return unsafe { pack_avx512(chunk, cfg) },
+            // SAFETY: as above.
+            Isa::Avx2 => return unsafe { pack_avx2(chunk, cfg) },
             Isa::Baseline => {}
         }
     }
     let _ = isa;
-    advance_pack(&p, cfg)
-}
-
-/// A pack's instances in lanes, with their jobs (padded to N).
-struct Pack<'a, const N: usize> {
-    sw: Swimmer<Lanes<N>>,
-    inp: Inputs<Lanes<N>>,
-    jobs: &'a [&'a Job],
-    /// How many lanes are real jobs.
-    real: usize,
+    pack_in::<Lanes<4>>(chunk, cfg)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-fn pack_avx512<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> {
-    advance_pack(p, cfg)
+fn pack_avx512(chunk: &[Job], cfg: &BatchConfig) -> Vec<Outcome> {
+    pack_in::<x86::F64x8>(chunk, cfg)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn pack_avx2<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> {
-    advance_pack(p, cfg)
+fn pack_avx2(chunk: &[Job], cfg: &BatchConfig) -> Vec<Outcome> {
+    pack_in::<x86::F64x4>(chunk, cfg)
+}
+
+/// One pack: gathered into lanes if its jobs share a structure (padded to a full pack with
+/// copies of the last), else one by one on the scalar path.
+#[inline(always)]
+fn pack_in<V: Real>(chunk: &[Job], cfg: &BatchConfig) -> Vec<Outcome> {
+    let lanes: Vec<&Job> = (0..V::LANES)
+        .map(|i| &chunk[i.min(chunk.len() - 1)])
+        .collect();
+    let sw: Option<Swimmer<V>> =
+        Swimmer::gather(&lanes.iter().map(|j| &j.swimmer).collect::<Vec<_>>());
+    let inp: Option<Inputs<V>> =
+        Inputs::gather(&lanes.iter().map(|j| &j.inputs).collect::<Vec<_>>());
+    let (Some(sw), Some(inp)) = (sw, inp) else {
+        return chunk.iter().map(|j| run_one(j, cfg)).collect();
+    };
+    advance_pack(
+        &Pack {
+            sw,
+            inp,
+            jobs: &lanes,
+            real: chunk.len(),
+        },
+        cfg,
+    )
+}
+
+/// A pack's instances in lanes, with their jobs (padded to a full pack).
+struct Pack<'a, V: Real> {
+    sw: Swimmer<V>,
+    inp: Inputs<V>,
+    jobs: &'a [&'a Job],
+    /// How many lanes are real jobs.
+    real: usize,
 }
 
 /// The stepping loop of [`super::stepper::advance`] with [`super::metrics::Observe`], in
 /// lanes: the same steps, windows, samples and tracking as [`run_one`], the window sums in
 /// lanes too (each lane's own window, by mask).
 #[inline(always)]
-fn advance_pack<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> {
+fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
+    let n = V::LANES;
     let steps = cfg.steps();
     let dt = cfg.dt_s;
     let windows: Vec<Windows> = p
@@ -177,36 +189,35 @@ fn advance_pack<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> 
         .collect();
     // The surge samples' spacing depends on dt alone: one for the pack.
     let sample_every = windows[0].sample_every;
-    let window_start = Lanes::<N>::from_lanes(|i| windows[i].window_start as f64);
-    let prev_start = Lanes::<N>::from_lanes(|i| windows[i].prev_start as f64);
+    let window_start = V::from_lanes(|i| windows[i].window_start as f64);
+    let prev_start = V::from_lanes(|i| windows[i].prev_start as f64);
     let first_observed = windows.iter().map(|w| w.prev_start).min().unwrap_or(0);
-    let mut accs: Vec<Accumulator> = (0..N).map(|_| Accumulator::default()).collect();
-    let (mut sums, mut peaks, mut prev) = ([Lanes::<N>::zero(); 5], [Lanes::<N>::zero(); 2], Lanes::<N>::zero());
+    let mut accs: Vec<Accumulator> = (0..n).map(|_| Accumulator::default()).collect();
+    let (mut sums, mut peaks, mut prev) = ([V::zero(); 5], [V::zero(); 2], V::zero());
     let pivot = p.sw.caudal_fin.pivot_x_m;
-    let mut s: [Lanes<N>; STATE_LEN] =
-        std::array::from_fn(|k| Lanes(std::array::from_fn(|i| p.jobs[i].initial[k])));
-    let mut alive = [true; N];
-    let mut finals: [State; N] = std::array::from_fn(|i| p.jobs[i].initial);
+    let mut s: [V; STATE_LEN] = std::array::from_fn(|k| V::from_lanes(|i| p.jobs[i].initial[k]));
+    let mut alive = vec![true; n];
+    let mut finals: Vec<State> = p.jobs.iter().map(|j| j.initial).collect();
     for k in 0..steps {
         let st = p.sw.rk4(&s, &p.inp, cfg.mode, dt);
         let failed = st.gimbal_lock | st.non_finite;
         // The lanes that observe this step: alive before it, and it succeeded.
-        let ok = LaneMask(alive) & !failed;
+        let ok = V::Mask::from_fn(|i| alive[i]) & !failed;
         if k >= first_observed {
             let t = step_terms(&s, &st.loads, pivot);
-            let kf = Lanes::<N>::c(k as f64);
+            let kf = V::c(k as f64);
             let in_window = !kf.lt(window_start) & ok;
             let in_prev = !kf.lt(prev_start) & !in_window & ok;
             for (sum, x) in sums.iter_mut().zip(&t) {
-                *sum += Lanes::select(in_window, *x, Lanes::zero());
+                *sum += V::select(in_window, *x, V::zero());
             }
             for (peak, x) in peaks.iter_mut().zip(&t[5..]) {
-                *peak = Lanes::select(in_window, peak.max(*x), *peak);
+                *peak = V::select(in_window, peak.max(*x), *peak);
             }
-            prev += Lanes::select(in_prev, t[0], Lanes::zero());
+            prev += V::select(in_prev, t[0], V::zero());
         }
         let sample = k.is_multiple_of(sample_every);
-        for i in 0..N {
+        for i in 0..n {
             if !alive[i] {
                 continue;
             }
@@ -222,7 +233,7 @@ fn advance_pack<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> 
                 continue;
             }
             if sample {
-                accs[i].u_samples.push(s[crate::model::swimmer::idx::U].0[i]);
+                accs[i].u_samples.push(s[crate::model::swimmer::idx::U].lane(i));
             }
             if let Some(r) = p.jobs[i].reference.as_deref()
                 && (k + 1).is_multiple_of(r.steps_per_frame)
@@ -236,7 +247,7 @@ fn advance_pack<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> 
             for (i, a) in alive.iter().enumerate() {
                 if !a {
                     for (x, f) in next.iter_mut().zip(&finals[i]) {
-                        x.0[i] = *f;
+                        *x = V::from_lanes(|j| if j == i { *f } else { x.lane(j) });
                     }
                 }
             }
@@ -249,18 +260,22 @@ fn advance_pack<const N: usize>(p: &Pack<N>, cfg: &BatchConfig) -> Vec<Outcome> 
     (0..p.real)
         .map(|i| {
             let mut acc = std::mem::take(&mut accs[i]);
-            acc.sum_u = sums[0].0[i];
-            acc.sum_speed = sums[1].0[i];
-            acc.sum_r = sums[2].0[i];
-            acc.sum_thrust_power = sums[3].0[i];
-            acc.sum_fin_power = sums[4].0[i];
-            acc.max_alpha = peaks[0].0[i];
-            acc.max_hinge_moment = peaks[1].0[i];
-            acc.sum_u_prev = prev.0[i];
+            acc.sum_u = sums[0].lane(i);
+            acc.sum_speed = sums[1].lane(i);
+            acc.sum_r = sums[2].lane(i);
+            acc.sum_thrust_power = sums[3].lane(i);
+            acc.sum_fin_power = sums[4].lane(i);
+            acc.max_alpha = peaks[0].lane(i);
+            acc.max_hinge_moment = peaks[1].lane(i);
+            acc.sum_u_prev = prev.lane(i);
             Outcome {
                 acc,
                 windows: windows[i],
-                final_state: if alive[i] { lane_of(&s, i) } else { finals[i] },
+                final_state: if alive[i] {
+                    lane_of(&s, i)
+                } else {
+                    finals[i]
+                },
             }
         })
         .collect()

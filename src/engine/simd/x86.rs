@@ -1,0 +1,349 @@
+//! The lane types of the AVX-512 and AVX2 pack loops: one x86 vector register each, every
+//! operation one instruction (`core::arch` intrinsics), the transcendental functions the
+//! portable polynomials of `model::num::math` over the register's lanes (a loop LLVM
+//! vectorises).
+//!
+//! Why not [`Lanes`](crate::model::num::Lanes) here too: its operations are loops over lanes,
+//! and LLVM unrolls a loop of 8 before it vectorises, then vectorises the physics' own loops
+//! (drag stations, 6x6 products) across the wrong axis, with gathers (measured: 816 gathers in
+//! the AVX-512 pack loop, 4.0e6 planar instance-steps/s). A register type leaves it nothing
+//! to re-vectorise.
+//!
+//! # Safety
+//!
+//! The types are private to the SIMD runner, and a value of one is made only inside the pack
+//! loop compiled for its instruction set, which runs only after `Isa::best` found that set on
+//! this CPU. Their operations are `#[inline(always)]` so the intrinsics inline into that loop.
+
+#![allow(
+    unsafe_code,
+    reason = "x86 intrinsics; see the module's safety note"
+)]
+
+use crate::model::num::{Mask, Real, math};
+use std::arch::x86_64::*;
+use std::ops::{
+    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+};
+
+macro_rules! lane_type {
+    ($t:ident, $m:ident, $reg:ty, $n:literal, $set1:ident, $load:ident, $add:ident, $sub:ident,
+     $mul:ident, $div:ident, $sqrt:ident, $min:ident, $max:ident, $xor:ident,
+     $andnot:ident) => {
+        /// One vector register of f64 lanes.
+        #[derive(Clone, Copy)]
+        #[repr(transparent)]
+        pub(crate) struct $t(pub(crate) $reg);
+
+        impl $t {
+            #[inline(always)]
+            fn to_array(self) -> [f64; $n] {
+                // SAFETY: the register and the array have the same size, every bit pattern is
+                // an f64.
+                unsafe { std::mem::transmute::<$reg, [f64; $n]>(self.0) }
+            }
+            #[inline(always)]
+            fn from_array(a: [f64; $n]) -> Self {
+                // SAFETY: see the module note; an unaligned load of a local array.
+                $t(unsafe { $load(a.as_ptr()) })
+            }
+            #[inline(always)]
+            fn splat(x: f64) -> $reg {
+                // SAFETY: see the module note.
+                unsafe { $set1(x) }
+            }
+            #[inline(always)]
+            fn map(self, f: impl Fn(f64) -> f64) -> Self {
+                let a = self.to_array();
+                let mut o = [0.0; $n];
+                for i in 0..$n {
+                    o[i] = f(a[i]);
+                }
+                Self::from_array(o)
+            }
+        }
+
+        impl std::fmt::Debug for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                self.to_array().fmt(f)
+            }
+        }
+
+        impl Default for $t {
+            #[inline(always)]
+            fn default() -> Self {
+                $t(Self::splat(0.0))
+            }
+        }
+
+        impl PartialEq for $t {
+            fn eq(&self, o: &Self) -> bool {
+                self.to_array() == o.to_array()
+            }
+        }
+
+        lane_type!(@op $t, Add, add, AddAssign, add_assign, $add);
+        lane_type!(@op $t, Sub, sub, SubAssign, sub_assign, $sub);
+        lane_type!(@op $t, Mul, mul, MulAssign, mul_assign, $mul);
+        lane_type!(@op $t, Div, div, DivAssign, div_assign, $div);
+
+        impl Neg for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $xor(self.0, Self::splat(-0.0)) })
+            }
+        }
+
+        impl Real for $t {
+            type Mask = $m;
+            const LANES: usize = $n;
+
+            #[inline(always)]
+            fn c(x: f64) -> Self {
+                $t(Self::splat(x))
+            }
+            #[inline(always)]
+            fn lane(self, i: usize) -> f64 {
+                self.to_array()[i]
+            }
+            #[inline(always)]
+            fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
+                Self::from_array(std::array::from_fn(f))
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $andnot(Self::splat(-0.0), self.0) })
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $sqrt(self.0) })
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                let a = self.to_array();
+                let (mut s, mut c) = ([0.0; $n], [0.0; $n]);
+                for i in 0..$n {
+                    (s[i], c[i]) = math::sin_cos(a[i]);
+                }
+                (Self::from_array(s), Self::from_array(c))
+            }
+            #[inline(always)]
+            fn atan2(self, x: Self) -> Self {
+                let (a, b) = (self.to_array(), x.to_array());
+                let mut o = [0.0; $n];
+                for i in 0..$n {
+                    o[i] = math::atan2(a[i], b[i]);
+                }
+                Self::from_array(o)
+            }
+            #[inline(always)]
+            fn exp(self) -> Self {
+                self.map(math::exp)
+            }
+            #[inline(always)]
+            fn ln(self) -> Self {
+                self.map(math::ln)
+            }
+            #[inline(always)]
+            fn min(self, o: Self) -> Self {
+                // min_pd(o, self) is self unless o < self.
+                // SAFETY: see the module note.
+                $t(unsafe { $min(o.0, self.0) })
+            }
+            #[inline(always)]
+            fn max(self, o: Self) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $max(o.0, self.0) })
+            }
+            #[inline(always)]
+            fn lt(self, o: Self) -> $m {
+                $m::cmp_lt(self.0, o.0)
+            }
+            #[inline(always)]
+            fn gt(self, o: Self) -> $m {
+                $m::cmp_lt(o.0, self.0)
+            }
+            #[inline(always)]
+            fn select(m: $m, a: Self, b: Self) -> Self {
+                $t(m.blend(a.0, b.0))
+            }
+            #[inline(always)]
+            fn is_finite(self) -> $m {
+                $m::cmp_lt(self.abs().0, Self::splat(f64::INFINITY))
+            }
+        }
+    };
+    (@op $t:ident, $tr:ident, $f:ident, $tra:ident, $fa:ident, $intr:ident) => {
+        impl $tr for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $intr(self.0, o.0) })
+            }
+        }
+        impl $tr<f64> for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: f64) -> Self {
+                // SAFETY: see the module note.
+                $t(unsafe { $intr(self.0, Self::splat(o)) })
+            }
+        }
+        impl $tra for $t {
+            #[inline(always)]
+            fn $fa(&mut self, o: Self) {
+                *self = $tr::$f(*self, o);
+            }
+        }
+    };
+}
+
+lane_type!(
+    F64x8, M8, __m512d, 8, _mm512_set1_pd, _mm512_loadu_pd, _mm512_add_pd, _mm512_sub_pd,
+    _mm512_mul_pd, _mm512_div_pd, _mm512_sqrt_pd, _mm512_min_pd, _mm512_max_pd, _mm512_xor_pd,
+    _mm512_andnot_pd
+);
+lane_type!(
+    F64x4, M4, __m256d, 4, _mm256_set1_pd, _mm256_loadu_pd, _mm256_add_pd, _mm256_sub_pd,
+    _mm256_mul_pd, _mm256_div_pd, _mm256_sqrt_pd, _mm256_min_pd, _mm256_max_pd, _mm256_xor_pd,
+    _mm256_andnot_pd
+);
+
+/// AVX-512's lane mask: one bit a lane.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) struct M8(__mmask8);
+
+impl M8 {
+    #[inline(always)]
+    fn cmp_lt(a: __m512d, b: __m512d) -> Self {
+        // SAFETY: see the module note.
+        M8(unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) })
+    }
+    #[inline(always)]
+    fn blend(self, a: __m512d, b: __m512d) -> __m512d {
+        // SAFETY: see the module note (mask_blend takes its second operand where set).
+        unsafe { _mm512_mask_blend_pd(self.0, b, a) }
+    }
+}
+
+impl BitAnd for M8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        M8(self.0 & o.0)
+    }
+}
+
+impl BitOr for M8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        M8(self.0 | o.0)
+    }
+}
+
+impl Not for M8 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        M8(!self.0)
+    }
+}
+
+impl Mask for M8 {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        M8(if b { 0xff } else { 0 })
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        M8((0..8).fold(0, |m, i| m | ((f(i) as u8) << i)))
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0 != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        (self.0 >> i) & 1 == 1
+    }
+}
+
+/// AVX2's lane mask: all ones or all zeros a lane.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M4(__m256d);
+
+impl M4 {
+    #[inline(always)]
+    fn cmp_lt(a: __m256d, b: __m256d) -> Self {
+        // SAFETY: see the module note.
+        M4(unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) })
+    }
+    #[inline(always)]
+    fn blend(self, a: __m256d, b: __m256d) -> __m256d {
+        // SAFETY: see the module note (blendv takes its second operand where set).
+        unsafe { _mm256_blendv_pd(b, a, self.0) }
+    }
+    #[inline(always)]
+    fn bits(self) -> i32 {
+        // SAFETY: see the module note.
+        unsafe { _mm256_movemask_pd(self.0) }
+    }
+    #[inline(always)]
+    fn of_bits(b: i32) -> Self {
+        let l = |i: i32| if (b >> i) & 1 == 1 { -1i64 } else { 0 };
+        // SAFETY: see the module note.
+        M4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(l(3), l(2), l(1), l(0))) })
+    }
+}
+
+impl BitAnd for M4 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        // SAFETY: see the module note.
+        M4(unsafe { _mm256_and_pd(self.0, o.0) })
+    }
+}
+
+impl BitOr for M4 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        // SAFETY: see the module note.
+        M4(unsafe { _mm256_or_pd(self.0, o.0) })
+    }
+}
+
+impl Not for M4 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        // SAFETY: see the module note.
+        M4(unsafe { _mm256_xor_pd(self.0, Self::splat(true).0) })
+    }
+}
+
+impl Mask for M4 {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        Self::of_bits(if b { 0xf } else { 0 })
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        Self::of_bits((0..4).fold(0, |m, i| m | ((f(i) as i32) << i)))
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.bits() != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        (self.bits() >> i) & 1 == 1
+    }
+}
