@@ -97,8 +97,15 @@ fn a_diverging_lane_is_flagged_and_its_neighbours_go_on() {
     };
     let mixed = simd::run(&jobs, &cfg, &|_| {});
     let scalar = cpu::run(&jobs[2..3], &cfg, &|_| {});
-    let (k, why) = mixed[2].acc.diverged.expect("the absurd instance is flagged");
-    assert_eq!(scalar[0].acc.diverged, Some((k, why)), "at the scalar loop's step");
+    let (k, why) = mixed[2]
+        .acc
+        .diverged
+        .expect("the absurd instance is flagged");
+    assert_eq!(
+        scalar[0].acc.diverged,
+        Some((k, why)),
+        "at the scalar loop's step"
+    );
     assert_eq!(mixed[2].final_state, scalar[0].final_state);
     for i in [0, 1, 3, 7] {
         let alone = simd::run(&jobs[i..i + 1], &cfg, &|_| {});
@@ -129,7 +136,10 @@ fn mixed_structures_fall_back_to_the_scalar_path() {
     let v = simd::run_with(Isa::Baseline, &jobs, &cfg, &|_| {});
     let c = cpu::run(&jobs, &cfg, &|_| {});
     for k in 0..4 {
-        assert_eq!(v[k], c[k], "job {k}: a pack that cannot form is the scalar path");
+        assert_eq!(
+            v[k], c[k],
+            "job {k}: a pack that cannot form is the scalar path"
+        );
     }
 }
 
@@ -154,8 +164,7 @@ fn the_derivative_in_lanes_is_each_lanes_derivative() {
                 s
             })
             .collect();
-        let s: [Lanes<4>; STATE_LEN] =
-            std::array::from_fn(|k| Lanes::from_lanes(|i| states[i][k]));
+        let s: [Lanes<4>; STATE_LEN] = std::array::from_fn(|k| Lanes::from_lanes(|i| states[i][k]));
         for mode in [Mode::Planar, Mode::SixDof] {
             let (d, loads, _) = sw.derivative_lanes(&s, &inp, mode);
             for (i, (job, st)) in jobs.iter().zip(&states).enumerate() {
@@ -181,9 +190,11 @@ fn the_derivative_in_lanes_is_each_lanes_derivative() {
 
 /// The counting type counts what the step's structure says: per derivative evaluation of
 /// the prototype (with pectoral fins), planar: the tail phase and the heading (2 sin_cos), the
-/// caudal fin's and each pectoral fin's flow angle (3 atan2), their speeds (3 sqrt), the
-/// pectoral fins' sin α (2 sin_cos); 6-DOF adds the rotation's three angles and the Euler
-/// rates' two (5 sin_cos) and drops the heading's. Four evaluations a step.
+/// caudal fin's flow angle (1 atan2; the pectoral fins meet the flow level, their atan2 is
+/// skipped), the three fins' speeds (3 sqrt), the pectoral fins' sin α (2 sin_cos); 6-DOF:
+/// the tail phase and the attitude's three angles, shared by the rotation and the Euler rates
+/// (4 sin_cos), the pectoral fins' flow angles too (3 atan2). Four evaluations a step, the
+/// two midpoint stages sharing the tail phase's sin_cos (one fewer a step).
 #[test]
 fn the_counting_type_counts_the_steps_structure() {
     let d = Design::mcmastercarp();
@@ -191,9 +202,9 @@ fn the_counting_type_counts_the_steps_structure() {
     let sw = d.swimmer();
     let inp = d.default_inputs();
     let p = caudal::engine::roofline::step_counts(&sw, &inp, Mode::Planar, 0.002);
-    assert_eq!((p.sin_cos, p.atan2, p.sqrt, p.exp, p.ln), (16, 12, 12, 0, 0));
+    assert_eq!((p.sin_cos, p.atan2, p.sqrt, p.exp, p.ln), (15, 4, 12, 0, 0));
     let s = caudal::engine::roofline::step_counts(&sw, &inp, Mode::SixDof, 0.002);
-    assert_eq!((s.sin_cos, s.atan2, s.sqrt), (32, 12, 12));
+    assert_eq!((s.sin_cos, s.atan2, s.sqrt), (23, 12, 12));
     assert!(s.arithmetic() > p.arithmetic());
     // Deterministic: the same step counts the same.
     assert_eq!(

@@ -12,14 +12,30 @@ use super::simd::Isa;
 use crate::model::num::{Counted, Gather, count::OpCounts};
 use crate::model::swimmer::{Inputs, Mode, Swimmer};
 
-/// The operations of one RK4 step of `sw` under `inp` from rest (state zero but for the tail
-/// phase, a quarter beat in).
+/// The operations of one RK4 step of `sw` under `inp` in a swimming state: forward at
+/// 0.05 m/s with some sway and yaw, a quarter beat in, and in 6-DOF some heave, roll, pitch and
+/// their rates (so the pectoral fins meet the flow at an angle; in planar mode they meet it
+/// level, and their flow angle's atan2 is skipped).
 pub fn step_counts(sw: &Swimmer, inp: &Inputs, mode: Mode, dt: f64) -> OpCounts {
+    use crate::model::swimmer::{STATE_LEN, idx};
     let c: Swimmer<Counted> = Swimmer::gather(&[sw]).expect("one swimmer always packs");
     let ci: Inputs<Counted> = Inputs::gather(&[inp]).expect("one input always packs");
-    let mut s = [Counted(0.0); crate::model::swimmer::STATE_LEN];
-    s[crate::model::swimmer::idx::PHASE] = Counted(std::f64::consts::FRAC_PI_2);
-    s[crate::model::swimmer::idx::U] = Counted(0.05);
+    let mut s = [Counted(0.0); STATE_LEN];
+    s[idx::PHASE] = Counted(std::f64::consts::FRAC_PI_2);
+    s[idx::U] = Counted(0.05);
+    s[idx::V] = Counted(0.005);
+    s[idx::R] = Counted(0.02);
+    if mode == Mode::SixDof {
+        for (k, x) in [
+            (idx::PHI, 0.02),
+            (idx::THETA, 0.03),
+            (idx::W, 0.002),
+            (idx::P, 0.01),
+            (idx::Q, -0.01),
+        ] {
+            s[k] = Counted(x);
+        }
+    }
     OpCounts::of(|| c.rk4(&s, &ci, mode, dt)).0
 }
 
@@ -75,4 +91,3 @@ fn fma_avx512(iters: u64) -> f64 {
 fn fma_avx2(iters: u64) -> f64 {
     fma_chains::<4>(iters)
 }
-

@@ -33,9 +33,9 @@
 //!
 //! Wahab (2008), sections 3.6.2-3.6.3 and 5.4 (figure 5-15).
 
-use super::lifting_surface::induced_drag_coefficient;
 use super::fin_tables::catmull_rom_second;
 pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTransmission};
+use super::lifting_surface::induced_drag_coefficient;
 use super::num::{Gather, Real};
 pub use crate::model::effects::fin::{STALL_SHARPNESS, Stall, Unsteady};
 
@@ -50,7 +50,11 @@ pub struct TailCommand<T = f64> {
     pub bias_rad: T,
 }
 
-crate::model::num::gather_fields!(TailCommand { freq_hz, amp_rad, bias_rad });
+crate::model::num::gather_fields!(TailCommand {
+    freq_hz,
+    amp_rad,
+    bias_rad
+});
 
 impl<T: Real> TailCommand<T> {
     /// Lane `i`'s command.
@@ -376,14 +380,7 @@ impl<T: Real> CaudalFin<T> {
     /// [`CaudalFin::load`] with the lift at the effective angle `alpha_e` where
     /// `unsteady_lift` gives one.
     #[inline(always)]
-    pub fn load_at(
-        &self,
-        u: T,
-        v: T,
-        r: T,
-        m: &FinMotion<T>,
-        alpha_e: Option<T>,
-    ) -> FinLoad<T> {
+    pub fn load_at(&self, u: T, v: T, r: T, m: &FinMotion<T>, alpha_e: Option<T>) -> FinLoad<T> {
         use std::f64::consts::PI;
         let vx = u - r * m.h;
         let vy = v + r * self.x_m + m.h_dot;

@@ -37,7 +37,12 @@ pub struct BodyDrag<T = f64> {
     pub k_vertical: [T; DRAG_STATIONS],
 }
 
-crate::model::num::gather_fields!(BodyDrag { k_axial, x, k_lateral, k_vertical });
+crate::model::num::gather_fields!(BodyDrag {
+    k_axial,
+    x,
+    k_lateral,
+    k_vertical
+});
 
 impl BodyDrag {
     /// From the hull, fluid density `rho` and scale factors on the lateral (sway, yaw, heave,
@@ -78,7 +83,6 @@ impl BodyDrag {
             k_vertical,
         }
     }
-
 }
 
 impl<T: Real> BodyDrag<T> {

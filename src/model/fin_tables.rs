@@ -125,7 +125,6 @@ pub(crate) fn catmull_rom(v: &[f64], period: f64, t: f64) -> (f64, f64) {
     (value, d / period)
 }
 
-
 impl VolterraTransmission {
     /// The fin motion for tail phase `phase` (rad) under `cmd`.
     pub fn motion(&self, cmd: &TailCommand, phase: f64) -> FinMotion {
@@ -172,4 +171,3 @@ impl RecordedFin {
         }
     }
 }
-

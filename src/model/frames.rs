@@ -29,9 +29,36 @@ pub type Mat3<T = f64> = [[T; 3]; 3];
 /// (`ᵇv = ᵇR_i · ⁱṙ`, eq. 3.4). The thesis names it `ⁱR_b`; its rows are those printed in 3.6.
 #[inline(always)]
 pub fn body_from_inertial<T: Real>(phi: T, theta: T, psi: T) -> Mat3<T> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    body_from_inertial_sc(&Attitude::of(phi, theta, psi))
+}
+
+/// The sines and cosines of an attitude, computed once for the rotation and the Euler rates.
+#[derive(Debug, Clone, Copy)]
+pub struct Attitude<T> {
+    /// sin φ, cos φ.
+    pub phi: (T, T),
+    /// sin θ, cos θ.
+    pub theta: (T, T),
+    /// sin ψ, cos ψ.
+    pub psi: (T, T),
+}
+
+impl<T: Real> Attitude<T> {
+    /// Of roll `phi`, pitch `theta` and heading `psi`.
+    #[inline(always)]
+    pub fn of(phi: T, theta: T, psi: T) -> Self {
+        Self {
+            phi: phi.sin_cos(),
+            theta: theta.sin_cos(),
+            psi: psi.sin_cos(),
+        }
+    }
+}
+
+/// [`body_from_inertial`] from the attitude's sines and cosines.
+#[inline(always)]
+pub fn body_from_inertial_sc<T: Real>(a: &Attitude<T>) -> Mat3<T> {
+    let ((sf, cf), (st, ct), (sp, cp)) = (a.phi, a.theta, a.psi);
     [
         [cp * ct, sp * ct, -st],
         [-sp * cf + cp * st * sf, cp * cf + sp * st * sf, sf * ct],
@@ -78,9 +105,18 @@ pub fn euler_rates(phi: f64, theta: f64, pqr: [f64; 3]) -> Option<[f64; 3]> {
 /// rates are meaningless).
 #[inline(always)]
 pub fn euler_rates_masked<T: Real>(phi: T, theta: T, pqr: [T; 3]) -> ([T; 3], T::Mask) {
+    euler_rates_sc(theta, phi.sin_cos(), theta.sin_cos(), pqr)
+}
+
+/// [`euler_rates_masked`] from the sines and cosines of φ and θ (and θ for the limit).
+#[inline(always)]
+pub fn euler_rates_sc<T: Real>(
+    theta: T,
+    (sf, cf): (T, T),
+    (st, ct): (T, T),
+    pqr: [T; 3],
+) -> ([T; 3], T::Mask) {
     let locked = theta.abs().gt(T::c(PITCH_LIMIT_RAD));
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
     let [p, q, r] = pqr;
     let a = q * sf + r * cf;
     let inv_ct = T::c(1.0) / ct;

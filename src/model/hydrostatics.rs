@@ -31,7 +31,12 @@ pub struct Hydrostatics<T = f64> {
     pub cob_m: [T; 3],
 }
 
-crate::model::num::gather_fields!(Hydrostatics { weight_n, buoyancy_n, com_m, cob_m });
+crate::model::num::gather_fields!(Hydrostatics {
+    weight_n,
+    buoyancy_n,
+    com_m,
+    cob_m
+});
 
 impl<T: Real> Hydrostatics<T> {
     /// Body-frame force and moment about O_b for the rotation `r` = ᵇR_i (eq. 3.32).

@@ -22,7 +22,7 @@
 //! Wahab (2008), sections 3.7-3.8.
 
 use super::lifting_surface::induced_drag_coefficient;
-use super::num::Real;
+use super::num::{Mask, Real};
 
 /// The pectoral fin command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -33,7 +33,10 @@ pub struct PectoralCommand<T = f64> {
     pub differential_rad: T,
 }
 
-crate::model::num::gather_fields!(PectoralCommand { collective_rad, differential_rad });
+crate::model::num::gather_fields!(PectoralCommand {
+    collective_rad,
+    differential_rad
+});
 
 /// The pectoral pair's precomputed constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,7 +87,12 @@ impl<T: Real> PectoralFins<T> {
             // Level flight (always, in planar mode) has α_f = atan2(0, u > 0) = 0 exactly,
             // so sin α_f = 0 and cos α_f = 1.
             let level = !wk.abs().gt(T::zero()) & uk.gt(T::zero());
-            let af = T::select(level, T::zero(), wk.atan2(uk));
+            // Where every lane is level (always, forward in planar mode), atan2 is skipped.
+            let af = if level.all() {
+                T::zero()
+            } else {
+                T::select(level, T::zero(), wk.atan2(uk))
+            };
             let alpha = delta + af;
             let cl = self.lift_slope_per_rad * alpha;
             let cd = self.cd0

@@ -48,7 +48,11 @@ pub struct MassProperties<T = f64> {
     pub inertia_kg_m2: Mat3<T>,
 }
 
-crate::model::num::gather_fields!(MassProperties { mass_kg, com_m, inertia_kg_m2 });
+crate::model::num::gather_fields!(MassProperties {
+    mass_kg,
+    com_m,
+    inertia_kg_m2
+});
 
 impl MassProperties {
     /// From the lumped masses of eq. 3.24: the material mass `total_mass_kg − Σ points` spread

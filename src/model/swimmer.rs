@@ -280,7 +280,6 @@ impl Swimmer {
     }
 }
 
-
 /// The per-step physics, once, for any [`Real`]: `f64` is the reference, [`super::num::Lanes`]
 /// the same lines on N instances at once.
 impl<T: Real> Swimmer<T> {
@@ -297,6 +296,20 @@ impl<T: Real> Swimmer<T> {
         inp: &Inputs<T>,
         mode: Mode,
         rot: &frames::Mat3<T>,
+    ) -> Loads<T> {
+        let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
+        self.loads_at(s, inp, mode, rot, motion)
+    }
+
+    /// [`Swimmer::loads`] with the fin's motion at the state's tail phase given.
+    #[inline(always)]
+    fn loads_at(
+        &self,
+        s: &[T; STATE_LEN],
+        inp: &Inputs<T>,
+        mode: Mode,
+        rot: &frames::Mat3<T>,
+        motion: FinMotion<T>,
     ) -> Loads<T> {
         let (zero, one) = (T::zero(), T::c(1.0));
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
@@ -323,7 +336,6 @@ impl<T: Real> Swimmer<T> {
             Some(cb) => [vg[0] - cb[0], vg[1] - cb[1], vg[2] - cb[2]],
             None => vg,
         };
-        let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
         let alpha_e = self.caudal_fin.unsteady.map(|_| s[idx::ALPHA_E]);
         let fin = self.caudal_fin.load_at(v[0], v[1], w[2], &motion, alpha_e);
         let mut total = match mode {
@@ -396,6 +408,19 @@ impl<T: Real> Swimmer<T> {
         inp: &Inputs<T>,
         mode: Mode,
     ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
+        let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
+        self.derivative_at(s, inp, mode, motion)
+    }
+
+    /// [`Swimmer::derivative_lanes`] with the fin's motion at the state's tail phase given.
+    #[inline(always)]
+    fn derivative_at(
+        &self,
+        s: &[T; STATE_LEN],
+        inp: &Inputs<T>,
+        mode: Mode,
+        motion: FinMotion<T>,
+    ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
         let mut d = [T::zero(); STATE_LEN];
         d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
         let lag = |loads: &Loads<T>| {
@@ -405,7 +430,7 @@ impl<T: Real> Swimmer<T> {
         };
         match mode {
             Mode::Planar => {
-                let loads = self.loads(s, inp, mode, &identity());
+                let loads = self.loads_at(s, inp, mode, &identity(), motion);
                 let f = [loads.total[0], loads.total[1], loads.total[5]];
                 for (i, &row) in PLANAR.iter().enumerate() {
                     let m = &self.m_inv_planar[i];
@@ -420,8 +445,9 @@ impl<T: Real> Swimmer<T> {
                 (d, loads, T::Mask::splat(false))
             }
             Mode::SixDof => {
-                let rot = frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
-                let loads = self.loads(s, inp, mode, &rot);
+                let att = frames::Attitude::of(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
+                let rot = frames::body_from_inertial_sc(&att);
+                let loads = self.loads_at(s, inp, mode, &rot, motion);
                 for i in 0..6 {
                     let m = &self.m_inv[i];
                     let mut acc = m[0] * loads.total[0];
@@ -432,9 +458,10 @@ impl<T: Real> Swimmer<T> {
                 }
                 let p = frames::mul_transpose(&rot, [s[idx::U], s[idx::V], s[idx::W]]);
                 d[idx::X..idx::X + 3].copy_from_slice(&p);
-                let (e, locked) = frames::euler_rates_masked(
-                    s[idx::PHI],
+                let (e, locked) = frames::euler_rates_sc(
                     s[idx::THETA],
+                    att.phi,
+                    att.theta,
                     [s[idx::P], s[idx::Q], s[idx::R]],
                 );
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
@@ -449,8 +476,13 @@ impl<T: Real> Swimmer<T> {
     #[inline(always)]
     pub fn rk4(&self, s: &[T; STATE_LEN], inp: &Inputs<T>, mode: Mode, dt: f64) -> Stepped<T> {
         let (k1, loads, g1) = self.derivative_lanes(s, inp, mode);
-        let (k2, _, g2) = self.derivative_lanes(&axpy(s, 0.5 * dt, &k1), inp, mode);
-        let (k3, _, g3) = self.derivative_lanes(&axpy(s, 0.5 * dt, &k2), inp, mode);
+        let s2 = axpy(s, 0.5 * dt, &k1);
+        // The tail phase advances at the commanded rate whatever the state, so the two
+        // midpoint stages share it exactly (the same sum of the same numbers) and the fin's
+        // motion there.
+        let mid = self.transmission.motion(&inp.tail, s2[idx::PHASE]);
+        let (k2, _, g2) = self.derivative_at(&s2, inp, mode, mid);
+        let (k3, _, g3) = self.derivative_at(&axpy(s, 0.5 * dt, &k2), inp, mode, mid);
         let (k4, _, g4) = self.derivative_lanes(&axpy(s, dt, &k3), inp, mode);
         let h6 = dt / 6.0;
         let mut next = *s;

@@ -40,7 +40,6 @@ pub fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
         .collect()
 }
 
-
 /// The worst error over tolerance of `b` against the reference `a`, per check (mean surge
 /// speed, mean speed, fin power, peak servo torque, efficiency, final velocities, final pose),
 /// with where it was; panics if the two disagree on which instances diverged.

@@ -233,7 +233,9 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
                 continue;
             }
             if sample {
-                accs[i].u_samples.push(s[crate::model::swimmer::idx::U].lane(i));
+                accs[i]
+                    .u_samples
+                    .push(s[crate::model::swimmer::idx::U].lane(i));
             }
             if let Some(r) = p.jobs[i].reference.as_deref()
                 && (k + 1).is_multiple_of(r.steps_per_frame)
@@ -271,11 +273,7 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
             Outcome {
                 acc,
                 windows: windows[i],
-                final_state: if alive[i] {
-                    lane_of(&s, i)
-                } else {
-                    finals[i]
-                },
+                final_state: if alive[i] { lane_of(&s, i) } else { finals[i] },
             }
         })
         .collect()

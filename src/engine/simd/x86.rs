@@ -15,10 +15,7 @@
 //! loop compiled for its instruction set, which runs only after `Isa::best` found that set on
 //! this CPU. Their operations are `#[inline(always)]` so the intrinsics inline into that loop.
 
-#![allow(
-    unsafe_code,
-    reason = "x86 intrinsics; see the module's safety note"
-)]
+#![allow(unsafe_code, reason = "x86 intrinsics; see the module's safety note")]
 
 use crate::model::num::{Mask, Real, math};
 use std::arch::x86_64::*;
@@ -204,13 +201,37 @@ macro_rules! lane_type {
 }
 
 lane_type!(
-    F64x8, M8, __m512d, 8, _mm512_set1_pd, _mm512_loadu_pd, _mm512_add_pd, _mm512_sub_pd,
-    _mm512_mul_pd, _mm512_div_pd, _mm512_sqrt_pd, _mm512_min_pd, _mm512_max_pd, _mm512_xor_pd,
+    F64x8,
+    M8,
+    __m512d,
+    8,
+    _mm512_set1_pd,
+    _mm512_loadu_pd,
+    _mm512_add_pd,
+    _mm512_sub_pd,
+    _mm512_mul_pd,
+    _mm512_div_pd,
+    _mm512_sqrt_pd,
+    _mm512_min_pd,
+    _mm512_max_pd,
+    _mm512_xor_pd,
     _mm512_andnot_pd
 );
 lane_type!(
-    F64x4, M4, __m256d, 4, _mm256_set1_pd, _mm256_loadu_pd, _mm256_add_pd, _mm256_sub_pd,
-    _mm256_mul_pd, _mm256_div_pd, _mm256_sqrt_pd, _mm256_min_pd, _mm256_max_pd, _mm256_xor_pd,
+    F64x4,
+    M4,
+    __m256d,
+    4,
+    _mm256_set1_pd,
+    _mm256_loadu_pd,
+    _mm256_add_pd,
+    _mm256_sub_pd,
+    _mm256_mul_pd,
+    _mm256_div_pd,
+    _mm256_sqrt_pd,
+    _mm256_min_pd,
+    _mm256_max_pd,
+    _mm256_xor_pd,
     _mm256_andnot_pd
 );
 

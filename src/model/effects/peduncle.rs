@@ -46,7 +46,6 @@ impl PeduncleDrag {
             k: 0.5 * rho * cd * height_m * dx,
         }
     }
-
 }
 
 impl<T: Real> PeduncleDrag<T> {

@@ -28,7 +28,12 @@ pub struct SkinFriction<T = f64> {
     pub a: T,
 }
 
-crate::model::num::gather_fields!(SkinFriction { k, l_over_nu, transition_re, a });
+crate::model::num::gather_fields!(SkinFriction {
+    k,
+    l_over_nu,
+    transition_re,
+    a
+});
 
 /// The friction coefficient of a flat plate at Reynolds number `re` with transition at `re_tr`.
 pub fn friction_coefficient(re: f64, re_tr: f64) -> f64 {
@@ -62,7 +67,6 @@ impl SkinFriction {
             a: prandtl_a(re_tr),
         }
     }
-
 }
 
 impl<T: Real> SkinFriction<T> {

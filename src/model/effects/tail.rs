@@ -39,7 +39,11 @@ pub struct TailInertia<T = f64> {
     pub tail_length_m: T,
 }
 
-crate::model::num::gather_fields!(TailInertia { mass_kg, pivot_x_m, tail_length_m });
+crate::model::num::gather_fields!(TailInertia {
+    mass_kg,
+    pivot_x_m,
+    tail_length_m
+});
 
 impl<T: Real> TailInertia<T> {
     /// Side force and yaw moment at heave acceleration `h_ddot`.
@@ -62,7 +66,11 @@ pub struct ReactiveThrust<T = f64> {
     pub tail_length_m: T,
 }
 
-crate::model::num::gather_fields!(ReactiveThrust { m_a, fin_x_m, tail_length_m });
+crate::model::num::gather_fields!(ReactiveThrust {
+    m_a,
+    fin_x_m,
+    tail_length_m
+});
 
 impl<T: Real> ReactiveThrust<T> {
     /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h` and rate `h_dot`.

@@ -30,7 +30,12 @@ pub struct Tether<T = f64> {
     pub attach_x_m: T,
 }
 
-crate::model::num::gather_fields!(Tether { stiffness, damping, anchor_x_m, attach_x_m });
+crate::model::num::gather_fields!(Tether {
+    stiffness,
+    damping,
+    anchor_x_m,
+    attach_x_m
+});
 
 impl<T: Real> Tether<T> {
     /// Loads `[X, Y, Z, K, M, N]` at inertial x `x`, body velocities `v`, `w` and rotation `r`

@@ -21,7 +21,9 @@ pub mod lanes;
 pub mod math;
 
 use std::fmt::Debug;
-use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign};
+use std::ops::{
+    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+};
 
 pub use count::Counted;
 pub use lanes::Lanes;
@@ -36,6 +38,11 @@ pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output
     fn from_fn(f: impl FnMut(usize) -> bool) -> Self;
     /// Whether any lane is set.
     fn any(self) -> bool;
+    /// Whether every lane is set.
+    #[inline(always)]
+    fn all(self) -> bool {
+        !(!self).any()
+    }
     /// Lane `i`.
     fn lane(self, i: usize) -> bool;
 }
