@@ -23,9 +23,8 @@
 
 use caudal::design::Design;
 use caudal::engine::gpu::GpuRunner;
-use caudal::engine::simulate::{rest_state, summary_of};
-use caudal::engine::{BatchConfig, Job, cpu};
-use caudal::model::swimmer::{Mode, idx};
+use caudal::engine::{BatchConfig, cpu};
+use caudal::model::swimmer::Mode;
 
 mod common;
 

@@ -34,7 +34,7 @@ fn agree(mode: Mode, seed: u64, effects: bool, duration_s: f64) {
         Isa::detect().name()
     );
     let (worst, at) = worst_disagreement(&jobs, &c, &v, mode, cfg.dt_s);
-    eprintln!("{mode:?}: worst error / tolerance per check: {worst:.3e?}");
+    eprintln!("{mode:?}: worst error / tolerance per check: {worst:?}");
     for (w, at) in worst.iter().zip(&at) {
         assert!(*w <= 1.0, "{mode:?}: {at}");
     }

@@ -451,8 +451,8 @@ impl<T: Real> Swimmer<T> {
                 for i in 0..6 {
                     let m = &self.m_inv[i];
                     let mut acc = m[0] * loads.total[0];
-                    for j in 1..6 {
-                        acc += m[j] * loads.total[j];
+                    for (mj, tj) in m.iter().zip(&loads.total).skip(1) {
+                        acc += *mj * *tj;
                     }
                     d[idx::U + i] = acc;
                 }

@@ -52,7 +52,7 @@ pub fn worst_disagreement(
 ) -> ([f64; 7], [String; 7]) {
     let mut worst = [0.0f64; 7];
     let mut worst_at: [String; 7] = Default::default();
-    for (k, ((job, a), b)) in jobs.iter().zip(&c).zip(&g).enumerate() {
+    for (k, ((job, a), b)) in jobs.iter().zip(c).zip(g).enumerate() {
         assert_eq!(
             a.acc.diverged.is_some(),
             b.acc.diverged.is_some(),

@@ -70,6 +70,7 @@ fn tick(f: impl FnOnce(&mut OpCounts)) {
 
 macro_rules! counted_op {
     ($tr:ident, $f:ident, $tra:ident, $fa:ident, $op:tt, $field:ident) => {
+        #[allow(clippy::suspicious_arithmetic_impl, reason = "the impl counts the operation")]
         impl $tr for Counted {
             type Output = Self;
             #[inline]
@@ -78,6 +79,7 @@ macro_rules! counted_op {
                 Counted(self.0 $op o.0)
             }
         }
+        #[allow(clippy::suspicious_arithmetic_impl, reason = "the impl counts the operation")]
         impl $tr<f64> for Counted {
             type Output = Self;
             #[inline]

@@ -33,29 +33,17 @@ impl<const N: usize> Default for Lanes<N> {
 
 #[inline(always)]
 fn map<const N: usize>(a: Lanes<N>, f: impl Fn(f64) -> f64) -> Lanes<N> {
-    let mut o = [0.0; N];
-    for i in 0..N {
-        o[i] = f(a.0[i]);
-    }
-    Lanes(o)
+    Lanes(a.0.map(f))
 }
 
 #[inline(always)]
 fn zip<const N: usize>(a: Lanes<N>, b: Lanes<N>, f: impl Fn(f64, f64) -> f64) -> Lanes<N> {
-    let mut o = [0.0; N];
-    for i in 0..N {
-        o[i] = f(a.0[i], b.0[i]);
-    }
-    Lanes(o)
+    Lanes(std::array::from_fn(|i| f(a.0[i], b.0[i])))
 }
 
 #[inline(always)]
 fn cmp<const N: usize>(a: Lanes<N>, b: Lanes<N>, f: impl Fn(f64, f64) -> bool) -> LaneMask<N> {
-    let mut o = [false; N];
-    for i in 0..N {
-        o[i] = f(a.0[i], b.0[i]);
-    }
-    LaneMask(o)
+    LaneMask(std::array::from_fn(|i| f(a.0[i], b.0[i])))
 }
 
 macro_rules! binop {
@@ -202,18 +190,12 @@ impl<const N: usize> Real for Lanes<N> {
     }
     #[inline(always)]
     fn select(m: LaneMask<N>, a: Self, b: Self) -> Self {
-        let mut o = [0.0; N];
-        for i in 0..N {
-            o[i] = if m.0[i] { a.0[i] } else { b.0[i] };
-        }
-        Self(o)
+        Self(std::array::from_fn(
+            |i| if m.0[i] { a.0[i] } else { b.0[i] },
+        ))
     }
     #[inline(always)]
     fn is_finite(self) -> LaneMask<N> {
-        let mut o = [false; N];
-        for i in 0..N {
-            o[i] = self.0[i].is_finite();
-        }
-        LaneMask(o)
+        LaneMask(self.0.map(f64::is_finite))
     }
 }
