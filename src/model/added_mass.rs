@@ -154,23 +154,50 @@ impl<T: Real> AddedMass<T> {
             }
             p[i] = acc;
         }
-        let p1 = [p[0], p[1], p[2]];
-        let p2 = [p[3], p[4], p[5]];
-        let f = super::rigid_body::cross(w, p1);
-        let m1 = super::rigid_body::cross(w, p2);
-        let m2 = super::rigid_body::cross(v, p1);
-        [
-            -f[0],
-            -f[1],
-            -f[2],
-            -m1[0] - m2[0],
-            -m1[1] - m2[1],
-            -m1[2] - m2[2],
-        ]
+        kirchhoff_of(v, w, [p[0], p[1], p[2]], [p[3], p[4], p[5]])
     }
 }
 
+/// Strip theory's nonzero entries of M_A (eq. 3.36-3.37 with m11): the diagonal and the
+/// sway-yaw and heave-pitch couplings.
+const STRIP: [(usize, usize); 10] = [
+    (0, 0),
+    (1, 1),
+    (2, 2),
+    (3, 3),
+    (4, 4),
+    (5, 5),
+    (1, 5),
+    (5, 1),
+    (2, 4),
+    (4, 2),
+];
+
+/// Whether every entry of `m` outside strip theory's pattern is zero.
+pub fn has_strip_pattern(m: &[[f64; 6]; 6]) -> bool {
+    (0..6).all(|i| (0..6).all(|j| STRIP.contains(&(i, j)) || m[i][j] == 0.0))
+}
+
 impl<T: Real> AddedMass<T> {
+    /// [`AddedMass::kirchhoff`] for a matrix with strip theory's pattern
+    /// ([`has_strip_pattern`]): the same products, those with a zero entry left out (the same
+    /// value but for the sign of a zero).
+    #[inline(always)]
+    pub fn kirchhoff_strip(&self, v: [T; 3], w: [T; 3]) -> [T; 6] {
+        let m = &self.m;
+        let p1 = [
+            m[0][0] * v[0],
+            m[1][1] * v[1] + m[1][5] * w[2],
+            m[2][2] * v[2] + m[2][4] * w[1],
+        ];
+        let p2 = [
+            m[3][3] * w[0],
+            m[4][2] * v[2] + m[4][4] * w[1],
+            m[5][1] * v[1] + m[5][5] * w[2],
+        ];
+        kirchhoff_of(v, w, p1, p2)
+    }
+
     /// The surge, sway and yaw rows of [`AddedMass::kirchhoff`] when heave, roll and pitch are
     /// held (w = p = q = 0): the same terms with the zero products left out.
     #[inline(always)]
@@ -181,6 +208,22 @@ impl<T: Real> AddedMass<T> {
         // −ω×p₁ with ω = (0, 0, r); −(ω×p₂ + v×p₁)_z, where ω×p₂ has no z part.
         [r * p1y, -r * p1x, -(u * p1y - v * p1x)]
     }
+}
+
+/// −(ω × p₁, ω × p₂ + v × p₁) for the fluid's momenta p = M_A·ν (eq. 3.33-3.34).
+#[inline(always)]
+fn kirchhoff_of<T: Real>(v: [T; 3], w: [T; 3], p1: [T; 3], p2: [T; 3]) -> [T; 6] {
+    let f = super::rigid_body::cross(w, p1);
+    let m1 = super::rigid_body::cross(w, p2);
+    let m2 = super::rigid_body::cross(v, p1);
+    [
+        -f[0],
+        -f[1],
+        -f[2],
+        -m1[0] - m2[0],
+        -m1[1] - m2[1],
+        -m1[2] - m2[2],
+    ]
 }
 
 /// Semi-axes (a, b) of the prolate spheroid with the hull's length and volume.

@@ -84,6 +84,11 @@ pub struct Swimmer<T = f64> {
     effects: Effects<T>,
     /// Whether any of them is on, cached: the thesis model's loads test this once.
     effects_on: bool,
+    /// Whether the added-mass matrix has strip theory's pattern (the diagonal, (1,5) and (2,4)
+    /// and their mirrors; every other entry zero), so the Kirchhoff terms skip the zero
+    /// products. Set only when a SIMD pack is gathered, from the lanes' matrices as they are
+    /// then; the scalar swimmer takes the dense products.
+    added_mass_sparse: bool,
     m_inv: [[T; 6]; 6],
     m_inv_planar: [[T; 3]; 3],
 }
@@ -110,6 +115,9 @@ impl Gather for Swimmer {
             nu_m2_s: g!(nu_m2_s),
             effects: g!(effects),
             effects_on: items[0].effects_on,
+            added_mass_sparse: items
+                .iter()
+                .all(|s| super::added_mass::has_strip_pattern(&s.added_mass.m)),
             m_inv: g!(m_inv),
             m_inv_planar: g!(m_inv_planar),
         })
@@ -191,6 +199,7 @@ impl Swimmer {
             nu_m2_s,
             effects: Default::default(),
             effects_on: false,
+            added_mass_sparse: false,
             m_inv: std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)])),
             m_inv_planar: std::array::from_fn(|i| std::array::from_fn(|j| inv_p[(i, j)])),
         })
@@ -390,7 +399,11 @@ impl<T: Real> Swimmer<T> {
             }
             Mode::SixDof => {
                 let c = self.mass.coriolis(vg, w);
-                let k = self.added_mass.kirchhoff(v, w);
+                let k = if self.added_mass_sparse {
+                    self.added_mass.kirchhoff_strip(v, w)
+                } else {
+                    self.added_mass.kirchhoff(v, w)
+                };
                 for j in 0..6 {
                     total[j] += k[j] - c[j];
                 }
