@@ -277,7 +277,6 @@ impl Not for M8 {
 }
 
 impl Mask for M8 {
-    const LANES: usize = 8;
     #[inline(always)]
     fn splat(b: bool) -> Self {
         M8(if b { 0xff } else { 0 })
@@ -352,7 +351,6 @@ impl Not for M4 {
 }
 
 impl Mask for M4 {
-    const LANES: usize = 4;
     #[inline(always)]
     fn splat(b: bool) -> Self {
         Self::of_bits(if b { 0xf } else { 0 })

@@ -109,7 +109,6 @@ impl<const N: usize> Not for LaneMask<N> {
 }
 
 impl<const N: usize> Mask for LaneMask<N> {
-    const LANES: usize = N;
     #[inline(always)]
     fn splat(b: bool) -> Self {
         Self([b; N])

@@ -30,8 +30,6 @@ pub use lanes::Lanes;
 
 /// A lane mask: one bool per lane.
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
-    /// Lanes.
-    const LANES: usize;
     /// `b` in every lane.
     fn splat(b: bool) -> Self;
     /// Lane `i` from `f(i)`.
@@ -48,7 +46,6 @@ pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output
 }
 
 impl Mask for bool {
-    const LANES: usize = 1;
     #[inline(always)]
     fn splat(b: bool) -> Self {
         b
