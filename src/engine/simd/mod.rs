@@ -32,7 +32,7 @@ pub enum Isa {
     Avx512,
     /// AVX2 with FMA: 4 f64 lanes a vector.
     Avx2,
-    /// The target's baseline (SSE2 on x86-64: 2 f64 lanes a vector).
+    /// The target's baseline: 4 lanes as array loops (SSE2 pairs on x86-64).
     Baseline,
 }
 
@@ -67,6 +67,16 @@ impl Isa {
         Isa::Baseline
     }
 
+    /// `self`, or `best` where `self` is wider.
+    fn within(self, best: Isa) -> Isa {
+        let rank = |i: Isa| match i {
+            Isa::Baseline => 0,
+            Isa::Avx2 => 1,
+            Isa::Avx512 => 2,
+        };
+        if rank(self) > rank(best) { best } else { self }
+    }
+
     /// Instances a pack holds.
     pub fn lanes(self) -> usize {
         match self {
@@ -91,13 +101,15 @@ pub fn run(jobs: &[Job], cfg: &BatchConfig, progress: &(dyn Fn(usize) + Sync)) -
     run_with(Isa::detect(), jobs, cfg, progress)
 }
 
-/// [`run`] with a given instruction set (one the CPU has: [`Isa::detect`] or narrower).
+/// [`run`] with a given instruction set; one wider than this CPU has is narrowed to the widest
+/// it has.
 pub fn run_with(
     isa: Isa,
     jobs: &[Job],
     cfg: &BatchConfig,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Vec<Outcome> {
+    let isa = isa.within(Isa::best());
     let n = isa.lanes();
     let done = AtomicUsize::new(0);
     let chunks: Vec<&[Job]> = jobs.chunks(n).collect();
@@ -117,7 +129,7 @@ fn pack(chunk: &[Job], cfg: &BatchConfig, isa: Isa) -> Vec<Outcome> {
     #[cfg(target_arch = "x86_64")]
     {
         match isa {
-            // SAFETY: `Isa::best` found these features on this CPU.
+            // SAFETY: `run_with` narrowed `isa` to what `Isa::best` found on this CPU.
             Isa::Avx512 => return unsafe { pack_avx512(chunk, cfg) },
             // SAFETY: as above.
             Isa::Avx2 => return unsafe { pack_avx2(chunk, cfg) },
@@ -193,7 +205,9 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
     let prev_start = V::from_lanes(|i| windows[i].prev_start as f64);
     let first_observed = windows.iter().map(|w| w.prev_start).min().unwrap_or(0);
     let mut accs: Vec<Accumulator> = (0..n).map(|_| Accumulator::default()).collect();
-    let (mut sums, mut peaks, mut prev) = ([V::zero(); 5], [V::zero(); 2], V::zero());
+    // The window's sums (the first five of `step_terms`) and peaks (the last two), and the sum
+    // over the window before it.
+    let (mut window, mut prev) = ([V::zero(); 7], V::zero());
     let pivot = p.sw.caudal_fin.pivot_x_m;
     let mut s: [V; STATE_LEN] = std::array::from_fn(|k| V::from_lanes(|i| p.jobs[i].initial[k]));
     let mut alive = vec![true; n];
@@ -208,10 +222,10 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
             let kf = V::c(k as f64);
             let in_window = !kf.lt(window_start) & ok;
             let in_prev = !kf.lt(prev_start) & !in_window & ok;
-            for (sum, x) in sums.iter_mut().zip(&t) {
+            for (sum, x) in window[..5].iter_mut().zip(&t) {
                 *sum += V::select(in_window, *x, V::zero());
             }
-            for (peak, x) in peaks.iter_mut().zip(&t[5..]) {
+            for (peak, x) in window[5..].iter_mut().zip(&t[5..]) {
                 *peak = V::select(in_window, peak.max(*x), *peak);
             }
             prev += V::select(in_prev, t[0], V::zero());
@@ -262,13 +276,9 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
     (0..p.real)
         .map(|i| {
             let mut acc = std::mem::take(&mut accs[i]);
-            acc.sum_u = sums[0].lane(i);
-            acc.sum_speed = sums[1].lane(i);
-            acc.sum_r = sums[2].lane(i);
-            acc.sum_thrust_power = sums[3].lane(i);
-            acc.sum_fin_power = sums[4].lane(i);
-            acc.max_alpha = peaks[0].lane(i);
-            acc.max_hinge_moment = peaks[1].lane(i);
+            // From zero sums and peaks (|α| and the hinge moment's magnitude are ≥ 0), adding
+            // the lane's totals once sets them.
+            acc.add_window(&lane_of(&window, i));
             acc.sum_u_prev = prev.lane(i);
             Outcome {
                 acc,
