@@ -82,10 +82,14 @@ pub struct FinMotion<T = f64> {
 }
 
 impl<T: Real> FinMotion<T> {
-    /// From each lane's motion.
+    /// From each lane's motion (on the stack: the scalar replay calls this every evaluation).
     #[inline]
     pub fn from_lanes(f: impl Fn(usize) -> FinMotion) -> Self {
-        let m: Vec<FinMotion> = (0..T::LANES).map(f).collect();
+        const { assert!(T::LANES <= crate::model::num::MAX_LANES) };
+        let mut m = [FinMotion::default(); crate::model::num::MAX_LANES];
+        for (i, mi) in m.iter_mut().enumerate().take(T::LANES) {
+            *mi = f(i);
+        }
         Self {
             theta_tp: T::from_lanes(|i| m[i].theta_tp),
             h: T::from_lanes(|i| m[i].h),

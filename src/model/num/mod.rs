@@ -28,6 +28,10 @@ use std::ops::{
 pub use count::Counted;
 pub use lanes::Lanes;
 
+/// The most lanes a [`Real`] may hold (AVX-512's 8; checked at compile time where a lane
+/// buffer is kept on the stack).
+pub const MAX_LANES: usize = 8;
+
 /// A lane mask: one bool per lane.
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// `b` in every lane.
@@ -129,11 +133,6 @@ pub trait Real:
     fn sin(self) -> Self {
         self.sin_cos().0
     }
-    /// cos x.
-    #[inline(always)]
-    fn cos(self) -> Self {
-        self.sin_cos().1
-    }
     /// xᵖ for x > 0.
     #[inline(always)]
     fn powf(self, p: f64) -> Self {
@@ -193,10 +192,6 @@ impl Real for f64 {
     #[inline(always)]
     fn sin(self) -> Self {
         f64::sin(self)
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        f64::cos(self)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
@@ -287,12 +282,6 @@ macro_rules! gather_fields {
 }
 
 pub(crate) use gather_fields;
-
-/// Packs `N` f64 arrays into one array of lanes.
-#[inline]
-pub fn gather_array<V: Real, const K: usize>(items: &[&[f64; K]]) -> [V; K] {
-    std::array::from_fn(|k| V::from_lanes(|i| items[i][k]))
-}
 
 /// Lane `i` of an array of lanes.
 #[inline(always)]
