@@ -307,10 +307,15 @@ impl<T: Real> Swimmer<T> {
         rot: &frames::Mat3<T>,
     ) -> Loads<T> {
         let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
-        self.loads_at(s, inp, mode, rot, motion)
+        let heading = match mode {
+            Mode::Planar if self.effects_on => s[idx::PSI].sin_cos(),
+            _ => (T::zero(), T::c(1.0)),
+        };
+        self.loads_at(s, inp, mode, rot, motion, heading)
     }
 
-    /// [`Swimmer::loads`] with the fin's motion at the state's tail phase given.
+    /// [`Swimmer::loads`] with the fin's motion at the state's tail phase given, and in planar
+    /// mode (sin ψ, cos ψ), which the effects' rotation takes (read only when one is on).
     #[inline(always)]
     fn loads_at(
         &self,
@@ -319,6 +324,7 @@ impl<T: Real> Swimmer<T> {
         mode: Mode,
         rot: &frames::Mat3<T>,
         motion: FinMotion<T>,
+        (sp, cp): (T, T),
     ) -> Loads<T> {
         let (zero, one) = (T::zero(), T::c(1.0));
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
@@ -329,7 +335,6 @@ impl<T: Real> Swimmer<T> {
         let yaw;
         let rot = match mode {
             Mode::Planar if on => {
-                let (sp, cp) = s[idx::PSI].sin_cos();
                 yaw = [[cp, sp, zero], [-sp, cp, zero], [zero, zero, one]];
                 &yaw
             }
@@ -443,13 +448,14 @@ impl<T: Real> Swimmer<T> {
         };
         match mode {
             Mode::Planar => {
-                let loads = self.loads_at(s, inp, mode, &identity(), motion);
+                // The heading's sines, for the kinematics and the effects' rotation alike.
+                let (sp, cp) = s[idx::PSI].sin_cos();
+                let loads = self.loads_at(s, inp, mode, &identity(), motion, (sp, cp));
                 let f = [loads.total[0], loads.total[1], loads.total[5]];
                 for (i, &row) in PLANAR.iter().enumerate() {
                     let m = &self.m_inv_planar[i];
                     d[idx::U + row] = m[0] * f[0] + m[1] * f[1] + m[2] * f[2];
                 }
-                let (sp, cp) = s[idx::PSI].sin_cos();
                 let (u, v) = (s[idx::U], s[idx::V]);
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
@@ -460,7 +466,7 @@ impl<T: Real> Swimmer<T> {
             Mode::SixDof => {
                 let att = frames::Attitude::of(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
                 let rot = frames::body_from_inertial_sc(&att);
-                let loads = self.loads_at(s, inp, mode, &rot, motion);
+                let loads = self.loads_at(s, inp, mode, &rot, motion, att.psi);
                 for i in 0..6 {
                     let m = &self.m_inv[i];
                     let mut acc = m[0] * loads.total[0];
