@@ -28,7 +28,7 @@ use caudal::model::swimmer::Mode;
 
 mod common;
 
-use common::agreement::{random_jobs, worst_disagreement};
+use common::agreement::{assert_agree, random_jobs};
 
 fn runner() -> Option<GpuRunner> {
     common::gpu_runner("GPU agreement")
@@ -53,11 +53,7 @@ fn agree(mode: Mode, seed: u64, effects: bool) {
         "{mode:?}: GPU {tg:.2} s, CPU {tc:.2} s for {} instance-steps",
         jobs.len() as u64 * cfg.steps()
     );
-    let (worst, worst_at) = worst_disagreement(&jobs, &c, &g, mode, cfg.dt_s);
-    eprintln!("{mode:?}: worst error / tolerance per check: {worst:.3?}");
-    for (w, at) in worst.iter().zip(&worst_at) {
-        assert!(*w <= 1.0, "{mode:?}: {at}");
-    }
+    assert_agree(&jobs, &c, &g, mode, cfg.dt_s, "GPU against CPU");
 }
 
 #[test]

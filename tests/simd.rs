@@ -14,7 +14,7 @@ use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, Swimmer};
 
 mod common;
 
-use common::agreement::{random_jobs, worst_disagreement};
+use common::agreement::{assert_agree, random_jobs};
 
 fn agree(mode: Mode, seed: u64, effects: bool, duration_s: f64) {
     let jobs = random_jobs(1000, seed, effects);
@@ -33,11 +33,7 @@ fn agree(mode: Mode, seed: u64, effects: bool, duration_s: f64) {
         "{mode:?} (effects {effects}): SIMD ({}) {tv:.2} s, scalar {tc:.2} s",
         Isa::detect().name()
     );
-    let (worst, at) = worst_disagreement(&jobs, &c, &v, mode, cfg.dt_s);
-    eprintln!("{mode:?}: worst error / tolerance per check: {worst:?}");
-    for (w, at) in worst.iter().zip(&at) {
-        assert!(*w <= 1.0, "{mode:?}: {at}");
-    }
+    assert_agree(&jobs, &c, &v, mode, cfg.dt_s, "SIMD against scalar");
 }
 
 #[test]
@@ -74,10 +70,7 @@ fn every_instruction_set_agrees() {
             continue;
         }
         let v = simd::run_with(isa, &jobs, &cfg, &|_| {});
-        let (worst, at) = worst_disagreement(&jobs, &c, &v, cfg.mode, cfg.dt_s);
-        for (w, at) in worst.iter().zip(&at) {
-            assert!(*w <= 1.0, "{}: {at}", isa.name());
-        }
+        assert_agree(&jobs, &c, &v, cfg.mode, cfg.dt_s, isa.name());
     }
 }
 

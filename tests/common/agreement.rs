@@ -134,3 +134,20 @@ pub fn worst_disagreement(
     }
     (worst, worst_at)
 }
+
+/// Asserts that `b` agrees with the reference `a` on every check of [`worst_disagreement`],
+/// printing the worst error over tolerance per check (`label` names the comparison).
+pub fn assert_agree(
+    jobs: &[Job],
+    a: &[Outcome],
+    b: &[Outcome],
+    mode: Mode,
+    dt_s: f64,
+    label: &str,
+) {
+    let (worst, at) = worst_disagreement(jobs, a, b, mode, dt_s);
+    eprintln!("{label} {mode:?}: worst error / tolerance per check: {worst:?}");
+    for (w, at) in worst.iter().zip(&at) {
+        assert!(*w <= 1.0, "{label} {mode:?}: {at}");
+    }
+}
