@@ -255,10 +255,64 @@ fn bench_and_sweep_commands() {
 #[test]
 fn replay_and_fit_commands() {
     let own = tempfile::tempdir().unwrap();
-    replay_and_fit(&common::collection(own.path()));
+    let data = common::collection(own.path());
+    replay_and_fit(&data);
+    paired_fit(&data);
     if let Some(d) = common::shared("open-nominal") {
         replay_and_fit(&d);
     }
+}
+
+/// A collection paired with itself: its twins become the starting design's own replays, so
+/// the paired fit must return the starting design (its output error is zero there). A
+/// reference without a run's twin is refused with the run's name.
+fn paired_fit(data: &Path) {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = |reference: &Path, out: &str| {
+        caudal()
+            .arg("fit")
+            .arg(data)
+            .args([
+                "--free",
+                "drag.axial_scale,drag.lateral_scale,caudal_fin.lift_slope_scale",
+                "--max-iter",
+                "8",
+                "--shooting",
+                "--backend",
+                "cpu",
+                "--reference",
+            ])
+            .arg(reference)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let out = fit(data, "p.toml");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("p.fit.json")).unwrap()).unwrap();
+    assert_eq!(
+        j["reference"],
+        serde_json::json!(data.display().to_string())
+    );
+    for k in [
+        "drag.axial_scale",
+        "drag.lateral_scale",
+        "caudal_fin.lift_slope_scale",
+    ] {
+        let v = j["free"][k]["value"].as_f64().unwrap();
+        assert!((v - 1.0).abs() < 1e-6, "{k} = {v}");
+    }
+    let out = fit(&data.join("run-01"), "q.toml");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run-02") && err.contains("reference"), "{err}");
+    assert!(!dir.path().join("q.toml").exists());
 }
 
 fn replay_and_fit(data: &Path) {

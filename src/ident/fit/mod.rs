@@ -42,6 +42,7 @@
 
 mod equation_error;
 mod output_error;
+mod paired;
 mod profile;
 mod uncertainty;
 
@@ -50,6 +51,7 @@ pub use output_error::{
     Jacobian, bulk_cost, bulk_residuals, cost, jacobian, output_error, output_error_from,
     steps_per_frame,
 };
+pub use paired::subtract_reference;
 pub use profile::{CHI2_1_95, Profile, least_certain, profiles};
 pub use uncertainty::{
     Direction, Uncertainty, directions, sensitivity, uncertainty, uncertainty_of,
@@ -396,6 +398,9 @@ pub struct FitRequest<'a> {
     pub window_s: f64,
     /// Fit the output error on those windows (multiple shooting) instead of whole runs.
     pub shooting: bool,
+    /// Paired runs: a collection of the same runs without the change under study; the
+    /// starting design's residual on each is subtracted from its twin ([`subtract_reference`]).
+    pub reference: Option<&'a std::path::Path>,
 }
 
 /// Everything `caudal fit` prints and writes.
@@ -449,6 +454,27 @@ fn mean_nrmse(m: &BTreeMap<String, BTreeMap<String, f64>>) -> BTreeMap<String, f
         .collect()
 }
 
+/// Every run of a collection (or the one run a run directory holds), prepared for fitting,
+/// each named by its directory.
+pub fn recordings(
+    collection: &std::path::Path,
+) -> Result<Vec<(Recording, crate::io::run::Run)>, FitError> {
+    let bad = |m: String| FitError::Settings(m);
+    let mut recs = Vec::new();
+    let dirs = crate::io::run::collection(collection).map_err(|e| bad(e.to_string()))?;
+    for dir in dirs {
+        let run = crate::io::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or(run.meta.name.clone());
+        let mut rec = Recording::standard(&run)?;
+        rec.name = name;
+        recs.push((rec, run));
+    }
+    Ok(recs)
+}
+
 /// A collection's runs split as `caudal fit` and `caudal diagnose` split them: held out the
 /// `test` runs (default: the last run), trained on the `train` runs (default: all the others),
 /// each recording with the run it was prepared from. `what` names the caller in the error
@@ -467,18 +493,7 @@ pub fn split_collection(
     FitError,
 > {
     let bad = |m: String| FitError::Settings(m);
-    let mut recs = Vec::new();
-    let dirs = crate::io::run::collection(collection).map_err(|e| bad(e.to_string()))?;
-    for dir in dirs {
-        let run = crate::io::run::Run::load(&dir).map_err(|e| bad(e.to_string()))?;
-        let name = dir
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or(run.meta.name.clone());
-        let mut rec = Recording::standard(&run)?;
-        rec.name = name;
-        recs.push((rec, run));
-    }
+    let recs = recordings(collection)?;
     for n in train.iter().chain(test) {
         if !recs.iter().any(|(r, _)| &r.name == n) {
             return Err(bad(format!("run `{n}` is not in {}", collection.display())));
@@ -509,8 +524,16 @@ pub fn split_collection(
 pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let started = std::time::Instant::now();
     let (fit_recs, held) = split_collection(req.collection, req.train, req.test, "a fit")?;
-    let fit_recs: Vec<Recording> = fit_recs.into_iter().map(|(r, _)| r).collect();
-    let held: Vec<Recording> = held.into_iter().map(|(r, _)| r).collect();
+    let mut fit_recs: Vec<Recording> = fit_recs.into_iter().map(|(r, _)| r).collect();
+    let mut held: Vec<Recording> = held.into_iter().map(|(r, _)| r).collect();
+    let window_frames =
+        |recs: &[Recording]| ((req.window_s / recs[0].period_s).round() as usize).max(2);
+    if let Some(dir) = req.reference {
+        let reference: Vec<Recording> = recordings(dir)?.into_iter().map(|(r, _)| r).collect();
+        let w = req.shooting.then(|| window_frames(&fit_recs));
+        fit_recs = subtract_reference(req.design, &reference, &fit_recs, w)?;
+        held = subtract_reference(req.design, &reference, &held, w)?;
+    }
     let free: Vec<String> = if req.free.is_empty() {
         DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
     } else {
@@ -519,8 +542,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let d = req.design;
     let mut pb = Problem::new(d, &free, &fit_recs)?;
     if req.shooting {
-        let period = fit_recs[0].period_s;
-        pb.shooting_frames = Some(((req.window_s / period).round() as usize).max(2));
+        pb.shooting_frames = Some(window_frames(&fit_recs));
     }
     let qp = equation_error(&pb)?;
     // Every coefficient is free in the output error: what the data cannot tell apart is held
@@ -602,7 +624,8 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "heldout_windowed": held_w.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
-        "window_s": req.window_s,
+        "window_s": req.window_s, "shooting": req.shooting,
+        "reference": req.reference.map(|p| p.display().to_string()),
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,
         "uncertainty": unc,

@@ -390,6 +390,14 @@ pub struct FitArgs {
     /// (multiple shooting), instead of on whole free-running replays.
     #[arg(long)]
     shooting: bool,
+    /// Paired runs: a collection of the same runs (same names, same pilot programme) recorded
+    /// without the change under study (no tether, the pump off). The starting design's
+    /// residual on each of them is subtracted from its twin before fitting, so that what the
+    /// model misses in every run is not fitted into the coefficients. Start from a design
+    /// calibrated on that collection, free only the change's coefficients, and add
+    /// --shooting (the residuals then compare like states).
+    #[arg(long)]
+    reference: Option<PathBuf>,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
     max_iter: usize,
@@ -408,12 +416,16 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         free,
         window_s,
         shooting,
+        reference,
         max_iter,
         backend,
         out: out_path,
     } = args;
     // Every input and output path is checked before any work (and before a GPU is opened).
     crate::io::run::collection(&collection)?;
+    if let Some(r) = &reference {
+        crate::io::run::collection(r)?;
+    }
     let dir = out_path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -448,6 +460,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         backend: &fit_backend,
         window_s,
         shooting,
+        reference: reference.as_deref(),
     })?;
     let mut files = vec![
         (

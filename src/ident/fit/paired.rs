@@ -1,0 +1,79 @@
+//! Paired runs: fitting what a change did, not what the model misses in every run.
+//!
+//! A lab that wants one effect's coefficient (a tether's stiffness, a current's speed) can
+//! record each run twice with the same pilot programme: once with the change under study (the
+//! cable attached, the pump on) and once without it, the *reference*. The model's replay of a
+//! reference run leaves a residual d_R = y_R − ŷ_R that has nothing to do with the change:
+//! the baseline physics the model lacks (a compliant tail, richer fluid loads). The paired
+//! fit assumes that residual carries over to the twin, y_E ≈ ŷ_E(θ) + d_R, and fits θ on
+//! y_E − d_R. Without the subtraction, every free coefficient competes to absorb d_R, and the
+//! effect's coefficient comes back biased by whatever part of d_R looks like its signature.
+//!
+//! The residual is taken on the fitted channels (u, v, r) and the same replays the output
+//! error uses: whole free-running replays, or (multiple shooting) windows re-initialised from
+//! the recorded state, with the same window boundaries, so that each window of the twin has
+//! its own reference window's residual removed and starts from the twin's recorded state
+//! (the residual is zero at a window's first frame).
+//!
+//! The assumption fails where the change moves the swimmer into states the reference never
+//! visited (then d_R is the residual of other states); the shooting windows keep the
+//! comparison local, which is why the paired fit is best run with `--shooting`. It is the
+//! control run of any experiment, applied to the model's error instead of to the data.
+
+use super::FitError;
+use crate::design::Design;
+use crate::ident::replay::{self, Drive, Recording};
+use crate::model::swimmer::{Mode, idx};
+
+/// Each of `recs` less `design`'s residual on its twin in `reference` (the run of the same
+/// name), on u, v and r: from whole replays, or windows of `window_frames` frames (multiple
+/// shooting) as the output error replays them. Frames past the end of the twin, or where the
+/// twin's replay has no state (before its first replayed frame, or after a failure), become
+/// missing (NaN), so the fit leaves them out.
+pub fn subtract_reference(
+    design: &Design,
+    reference: &[Recording],
+    recs: &[Recording],
+    window_frames: Option<usize>,
+) -> Result<Vec<Recording>, FitError> {
+    let bad = |m: String| FitError::Settings(m);
+    let sw = design.swimmer();
+    recs.iter()
+        .map(|e| {
+            let r = reference.iter().find(|r| r.name == e.name).ok_or_else(|| {
+                bad(format!(
+                    "paired fit: run `{}` has no run of that name in the reference collection",
+                    e.name
+                ))
+            })?;
+            if (r.period_s - e.period_s).abs() > 1e-9 * e.period_s {
+                return Err(bad(format!(
+                    "paired fit: run `{}` is recorded at {} s per frame, its reference at {}",
+                    e.name, e.period_s, r.period_s
+                )));
+            }
+            // The twin's first replayed frame, so that the windows fall where the twin's do.
+            let mut r = r.clone();
+            r.start = e.start.min(r.len().saturating_sub(1));
+            let (s, inputs) = replay::prepare(&sw, &r, Drive::Fin, design.caudal_fin.hc_x_m)?;
+            let spf = replay::steps_per_frame(&r);
+            let rep = match window_frames {
+                Some(w) => replay::replay_windowed(&s, &inputs, &r, Mode::Planar, spf, w),
+                None => replay::replay(&s, &inputs, &r, Mode::Planar, spf),
+            };
+            let mut out = e.clone();
+            for (c, k) in [idx::U, idx::V, idx::R].into_iter().enumerate() {
+                for (f, y) in out.vel[c].iter_mut().enumerate() {
+                    let d = match (r.vel[c].get(f), rep.states.get(f)) {
+                        // Before both replays start: nothing is compared there.
+                        (Some(_), Some(_)) if f < r.start => 0.0,
+                        (Some(yr), Some(st)) => yr - st[k],
+                        _ => f64::NAN,
+                    };
+                    *y -= d;
+                }
+            }
+            Ok(out)
+        })
+        .collect()
+}
