@@ -145,11 +145,20 @@ fn paired_runs_recover_a_cross_current_from_the_tank() {
     }
 }
 
-/// A run without a twin in the reference is refused with its name.
+/// A run longer than its twin is cut to the twin's length, each frame less the twin's
+/// residual; a run without a twin in the reference is refused with its name.
 #[test]
-fn a_run_without_its_twin_is_refused() {
+fn a_longer_run_is_cut_and_a_run_without_its_twin_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let recs = recordings(&case(TankEffects::default()), dir.path());
+    let short: Vec<Recording> = recs.iter().map(|r| r.truncated(200)).collect();
+    let cut =
+        fit::subtract_reference(&Design::mcmastercarp(), &short, &recs, Some(WINDOW)).unwrap();
+    for (c, r) in cut.iter().zip(&recs) {
+        assert_eq!(c.len(), 200);
+        assert!(c.vel.iter().flatten().all(|v| v.is_finite()), "{}", c.name);
+        assert_eq!(c.pose, r.truncated(200).pose);
+    }
     let err = fit::subtract_reference(&Design::mcmastercarp(), &recs[..1], &recs[1..], None)
         .unwrap_err()
         .to_string();

@@ -193,6 +193,25 @@ impl Recording {
         self.t.len()
     }
 
+    /// The first `n` frames (all of them if there are fewer).
+    pub fn truncated(&self, n: usize) -> Self {
+        let n = n.min(self.len());
+        let cut = |v: &Vec<f64>| v[..n].to_vec();
+        Self {
+            name: self.name.clone(),
+            period_s: self.period_s,
+            t: cut(&self.t),
+            pose: self.pose.each_ref().map(cut),
+            vel: self.vel.each_ref().map(cut),
+            acc: self.acc.each_ref().map(cut),
+            tail: self.tail.each_ref().map(cut),
+            commands: self.commands.as_ref().map(|c| c.each_ref().map(cut)),
+            marker_body_x_m: self.marker_body_x_m.clone(),
+            filled: self.filled[..n].to_vec(),
+            start: self.start.min(n.saturating_sub(1)),
+        }
+    }
+
     /// No frames.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()

@@ -526,6 +526,12 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let (fit_recs, held) = split_collection(req.collection, req.train, req.test, "a fit")?;
     let mut fit_recs: Vec<Recording> = fit_recs.into_iter().map(|(r, _)| r).collect();
     let mut held: Vec<Recording> = held.into_iter().map(|(r, _)| r).collect();
+    if fit_recs.is_empty() {
+        return Err(FitError::Settings(format!(
+            "{}: no run is left to fit on (every run is held out)",
+            req.collection.display()
+        )));
+    }
     let window_frames =
         |recs: &[Recording]| ((req.window_s / recs[0].period_s).round() as usize).max(2);
     if let Some(dir) = req.reference {

@@ -27,9 +27,9 @@ use crate::model::swimmer::{Mode, idx};
 
 /// Each of `recs` less `design`'s residual on its twin in `reference` (the run of the same
 /// name), on u, v and r: from whole replays, or windows of `window_frames` frames (multiple
-/// shooting) as the output error replays them. Frames past the end of the twin, or where the
-/// twin's replay has no state (before its first replayed frame, or after a failure), become
-/// missing (NaN), so the fit leaves them out.
+/// shooting) as the output error replays them. A run longer than its twin is cut to the
+/// twin's length (past it there is no residual to remove). A twin the design cannot replay
+/// to its end is an error: its residual is unknown from there on.
 pub fn subtract_reference(
     design: &Design,
     reference: &[Recording],
@@ -52,25 +52,27 @@ pub fn subtract_reference(
                     e.name, e.period_s, r.period_s
                 )));
             }
-            // The twin's first replayed frame, so that the windows fall where the twin's do.
-            let mut r = r.clone();
-            r.start = e.start.min(r.len().saturating_sub(1));
+            let mut out = e.truncated(r.len());
+            // The twin from the run's first replayed frame, so that the windows fall where
+            // the run's do.
+            let mut r = r.truncated(out.len());
+            r.start = out.start;
             let (s, inputs) = replay::prepare(&sw, &r, Drive::Fin, design.caudal_fin.hc_x_m)?;
             let spf = replay::steps_per_frame(&r);
             let rep = match window_frames {
                 Some(w) => replay::replay_windowed(&s, &inputs, &r, Mode::Planar, spf, w),
                 None => replay::replay(&s, &inputs, &r, Mode::Planar, spf),
             };
-            let mut out = e.clone();
+            if let Some(why) = &rep.failure {
+                return Err(bad(format!(
+                    "paired fit: the starting design's replay of reference run `{}` failed {why}",
+                    r.name
+                )));
+            }
             for (c, k) in [idx::U, idx::V, idx::R].into_iter().enumerate() {
-                for (f, y) in out.vel[c].iter_mut().enumerate() {
-                    let d = match (r.vel[c].get(f), rep.states.get(f)) {
-                        // Before both replays start: nothing is compared there.
-                        (Some(_), Some(_)) if f < r.start => 0.0,
-                        (Some(yr), Some(st)) => yr - st[k],
-                        _ => f64::NAN,
-                    };
-                    *y -= d;
+                // Before the first replayed frame nothing is compared.
+                for f in r.start..out.len() {
+                    out.vel[c][f] -= r.vel[c][f] - rep.states[f][k];
                 }
             }
             Ok(out)
