@@ -275,21 +275,33 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
             out[5] += xt * y;
         }
     }
-    // effects/tether.rs Tether::load, with the first column of ᵇR_i (eq. 3.6)
+    // effects/tether.rs Tether::load, with the first two columns of ᵇR_i (eq. 3.6): the
+    // cable from the attachment to the dolly at (anchor, y − τ_d·ẏ), its damper along it
     if (((*e).flags & EFFECT_TETHER) != 0u) {
-        let ix = inertial_axes_in_body(s)[0];
-        let r00 = ix.x;
-        let r10 = ix.y;
-        let r20 = ix.z;
+        let ax = inertial_axes_in_body(s);
+        let ix = ax[0];
+        let iy = ax[1];
         let xa = (*e).tether_attach;
-        let x_att = s[0] + r00 * xa;
-        let xd = r00 * s[6] + r10 * (s[7] + r * xa) + r20 * (s[8] - s[10] * xa);
-        let f = -(*e).tether_k * (x_att - (*e).tether_anchor) - (*e).tether_c * xd;
-        out[0] += r00 * f;
-        out[1] += r10 * f;
-        out[2] += r20 * f;
-        out[4] -= xa * r20 * f;
-        out[5] += xa * r10 * f;
+        let ra = r * xa;
+        let rq = s[10] * xa;
+        let dx = s[0] + ix.x * xa - (*e).tether_anchor;
+        let y_dot = iy.x * s[6] + iy.y * s[7] + iy.z * s[8];
+        let dy = iy.x * xa + (*e).tether_lag * y_dot;
+        let ddx = ix.x * s[6] + ix.y * (s[7] + ra) + ix.z * (s[8] - rq);
+        let ddy = iy.y * ra - iy.z * rq;
+        let d2 = dx * dx + dy * dy;
+        var along = 0.0;
+        if (d2 > 1e-12) {
+            along = (*e).tether_c * (dx * ddx + dy * ddy) / d2;
+        }
+        let fx = -((*e).tether_k + along) * dx;
+        let fy = -((*e).tether_k + along) * dy;
+        let fb = ix * fx + iy * fy;
+        out[0] += fb.x;
+        out[1] += fb.y;
+        out[2] += fb.z;
+        out[4] -= xa * fb.z;
+        out[5] += xa * fb.y;
     }
     // effects/sideslip.rs SideslipLift::load
     if (((*e).flags & EFFECT_SIDESLIP) != 0u) {

@@ -185,6 +185,7 @@ fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
         damping_n_s_m: 0.1,
         anchor_x_m: 0.3,
         attach_x_m: 0.04,
+        dolly_lag_s: 0.0,
     });
     let dir = tempfile::tempdir().unwrap();
     collection(&tethered, dir.path());

@@ -150,12 +150,47 @@ fn tether_holds_the_swimmer_near_the_dolly() {
         damping_n_s_m: 0.0,
         anchor_x_m: 0.0,
         attach_x_m: 0.0,
+        dolly_lag_s: 0.0,
     });
     let x1 = end_x(&d);
     d.effects.tether.as_mut().unwrap().stiffness_n_m = 0.01;
     let x2 = end_x(&d);
     eprintln!("tether: end x {x0:.3} -> {x1:.3} -> {x2:.3} m");
     assert!(x1 < x0 && x2 < x1 && x2 > 0.0, "{x0} {x1} {x2}");
+}
+
+/// A swimmer heading along the tank's y, its cable to a dolly on its own line x: with the dolly
+/// right over it the cable is slack across the tank and pulls nothing; a dolly that lags behind
+/// pulls it back along the tank, more the longer the lag (the steady pull is k·τ_d·ẏ).
+#[test]
+fn a_lagging_dolly_holds_the_swimmer_back_along_the_tank() {
+    let end_y = |lag: f64| {
+        let mut d = base();
+        d.effects.tether = Some(caudal::design::TetherSpec {
+            stiffness_n_m: 0.01,
+            damping_n_s_m: 0.0,
+            anchor_x_m: 0.0,
+            attach_x_m: 0.0,
+            dolly_lag_s: lag,
+        });
+        let mut init = rest_state();
+        init[idx::PSI] = std::f64::consts::FRAC_PI_2;
+        let tr = simulate(
+            &d.swimmer(),
+            &SimConfig {
+                duration_s: 30.0,
+                dt_s: 0.002,
+                frame_rate_hz: 30.0,
+                mode: Mode::Planar,
+                inputs: d.default_inputs(),
+                initial: init,
+            },
+        );
+        tr.states.last().unwrap()[idx::Y]
+    };
+    let (y0, y1, y2) = (end_y(0.0), end_y(0.5), end_y(2.0));
+    eprintln!("dolly lag: end y {y0:.3} -> {y1:.3} -> {y2:.3} m");
+    assert!(y1 < y0 && y2 < y1 && y2 > 0.0, "{y0} {y1} {y2}");
 }
 
 /// Wave drag slows a swimmer near the surface and fades with depth.

@@ -710,6 +710,7 @@ fn effect_coefficients_are_recovered() {
                     damping_n_s_m: 0.0,
                     anchor_x_m: 0.25,
                     attach_x_m: 0.0,
+                    dolly_lag_s: 0.0,
                 })
             },
             0.02,

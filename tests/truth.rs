@@ -414,3 +414,27 @@ fn bad_cases_are_refused_with_the_key() {
     };
     assert!(format!("{e}").contains("short: marker"), "{e}");
 }
+
+/// The catalog's tether takes the dolly to trail the swimmer by τ_d·ẏ (a first-order follower
+/// in steady tracking); the tank's operator is the whole first-order lag. On a straight swim
+/// from rest and its coast, the quasi-steady trail stays within a fifth of the tank's own
+/// (RMS), where a dolly taken to be right over the swimmer is wrong by all of it.
+#[test]
+fn the_dolly_trails_the_swimmer_by_its_lag_times_its_speed() {
+    let f = frames(&straight(""));
+    let tau = caudal::truth::DOLLY_LAG_S;
+    let (mut miss, mut trail) = (0.0, 0.0);
+    for w in f.windows(3) {
+        let y_dot = (w[2].pose[1] - w[0].pose[1]) / (w[2].t - w[0].t);
+        let e = w[1].pose[1] - w[1].dolly_y;
+        miss += (e - tau * y_dot).powi(2);
+        trail += e * e;
+    }
+    let ratio = (miss / trail).sqrt();
+    eprintln!(
+        "dolly trail rms {:.1} mm, quasi-steady miss {:.0} %",
+        1e3 * (trail / (f.len() - 2) as f64).sqrt(),
+        100.0 * ratio
+    );
+    assert!(trail > 0.0 && ratio < 0.2, "{ratio}");
+}

@@ -96,10 +96,14 @@ fn the_tank_calibrates_to_physical_coefficients_once_the_tail_recoils() {
 /// 9.9-11.2 mm/s against the tank's 10 (this draw 9.9), unpaired 5.7-11.3: without the
 /// nominal twin, the baseline's residual is partly fitted into the current.
 ///
-/// Not the tether: paired, its stiffness comes back at 0.13-0.19 N/m against 0.2 over the same
-/// five draws (unpaired 0.12-0.16). The tank's cable runs to the dolly, which lags the swimmer
-/// along the tank; the catalog's tether pulls across the tank only (its x-component is the
-/// tank's exactly), so the fit has no term for the cable's along-track pull.
+/// Not the tether, even with the catalog's cable running to a lagging dolly
+/// (`effects.tether.dolly_lag_s` at the tank's 0.6 s, the rig's geometry and damping given).
+/// Measured on this draw, paired: a strong cable (0.2 N/m, 4 cm ahead of O_b, its dolly line
+/// through the start) comes back at 0.64 N/m; the tank's swimmer is reeled backwards 0.4 m by
+/// it, a state the nominal twin never visited. A weak one (0.02 N/m at O_b, 10 cm across the
+/// tank) comes back at 0.0136 with the dolly's lag and 0.0117 without it, and 0.0145 on 6 s
+/// windows: the fit's cost changes by a fifth between no cable and the true one, too little to
+/// pin it.
 #[test]
 fn paired_runs_recover_a_cross_current_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();

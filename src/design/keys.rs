@@ -270,6 +270,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.tether.damping_n_s_m", "N·s/m", "tether damping", [0.0, 100.0]; opt |d| d.effects.tether => |e| e.damping_n_s_m),
         k!("effects.tether.anchor_x_m", "m", "the dolly's line in the tank's x", [-100.0, 100.0]; opt |d| d.effects.tether => |e| e.anchor_x_m),
         k!("effects.tether.attach_x_m", "m", "body-frame x of the tether's attachment, on the body", [-20.0, 20.0], dependent; opt |d| d.effects.tether => |e| e.attach_x_m),
+        k!("effects.tether.dolly_lag_s", "s", "the camera dolly's lag behind the swimmer along the tank", [0.0, 10.0]; opt |d| d.effects.tether => |e| e.dolly_lag_s),
         k!("effects.wave_drag.cw", "1", "wave drag coefficient at the surface on the frontal area", [0.0, 2.0]; opt |d| d.effects.wave_drag => |e| e.cw),
         k!("effects.wave_drag.depth_m", "m", "depth of the body's axis below the surface", [0.0, 100.0], open_low; opt |d| d.effects.wave_drag => |e| e.depth_m),
         k!("effects.ambient_current.x_m_s", "m/s", "uniform current along the tank's x", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.x_m_s),

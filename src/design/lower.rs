@@ -223,6 +223,7 @@ impl Design {
                 damping: t.damping_n_s_m,
                 anchor_x_m: t.anchor_x_m,
                 attach_x_m: t.attach_x_m,
+                dolly_lag_s: t.dolly_lag_s,
             }),
             tail_inertia: e
                 .tail_inertia

@@ -279,6 +279,7 @@ impl Design {
             c.range("effects.tether.stiffness_n_m", t.stiffness_n_m, 0.0, 100.0)?;
             c.range("effects.tether.damping_n_s_m", t.damping_n_s_m, 0.0, 100.0)?;
             c.range("effects.tether.anchor_x_m", t.anchor_x_m, -100.0, 100.0)?;
+            c.range("effects.tether.dolly_lag_s", t.dolly_lag_s, 0.0, 10.0)?;
             c.range(
                 "effects.tether.attach_x_m",
                 t.attach_x_m,

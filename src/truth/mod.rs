@@ -52,6 +52,9 @@ pub const PEDUNCLE_STIFFNESS: f64 = 0.006;
 /// The fin root's stiffness (N m/rad), assumed.
 pub const FIN_STIFFNESS: f64 = 0.03;
 
+/// The dolly operator's lag behind the swimmer along the tank (s): ẏ_d = (y − y_d)/τ_d.
+pub const DOLLY_LAG_S: f64 = 0.6;
+
 /// Second moment of a link's rigid and added mass about link coordinate `xi` (kg m²).
 fn second_moment(l: &body::Link, xi: f64) -> f64 {
     let d = l.xi_g - xi;
@@ -202,7 +205,7 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
         loads,
         servo,
         joints: [joint(j2, PEDUNCLE_STIFFNESS), joint(j3, FIN_STIFFNESS)],
-        dolly_lag_s: 0.6,
+        dolly_lag_s: DOLLY_LAG_S,
     }
 }
 

@@ -439,6 +439,7 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
         damping_n_s_m: pick(r, (0.0, 1.0), (0.0, 0.05)),
         anchor_x_m: r.range(-0.5, 0.5),
         attach_x_m: r.range(-0.05, 0.08),
+        dolly_lag_s: r.range(0.0, 1.5),
     });
     d.effects.wave_drag = Some(WaveDragSpec {
         cw: r.range(0.05, 0.5),

@@ -219,6 +219,8 @@ gpu_struct! {
         pub tether_anchor: f32,
         /// Tether attachment body x (m).
         pub tether_attach: f32,
+        /// Tether dolly lag (s).
+        pub tether_lag: f32,
         /// Wave drag ½ρA·C_w (kg/m).
         pub wave_k: f32,
         /// Wave drag 2gh (m²/s²).
@@ -326,7 +328,7 @@ gpu_struct! {
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
         /// Explicit padding to a multiple of 16 bytes (848).
-        pub _padding: [u32; 3],
+        pub _padding: [u32; 2],
     }
 }
 
@@ -508,7 +510,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 3],
+            _padding: [0; 2],
         }
     }
 }
@@ -541,6 +543,7 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.tether_c = t.damping as f32;
         g.tether_anchor = t.anchor_x_m as f32;
         g.tether_attach = t.attach_x_m as f32;
+        g.tether_lag = t.dolly_lag_s as f32;
     }
     if let Some(w) = &e.wave_drag {
         g.flags |= EFFECT_WAVE;

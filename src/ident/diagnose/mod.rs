@@ -106,6 +106,7 @@ pub const CANDIDATES: [Candidate; 10] = [
                 damping_n_s_m: 0.01,
                 anchor_x_m: x,
                 attach_x_m: 0.04,
+                dolly_lag_s: 0.0,
             })
         },
     },

@@ -322,6 +322,7 @@ fn every_effect(d: &mut Design) {
         damping_n_s_m: 0.02,
         anchor_x_m: 0.0,
         attach_x_m: 0.02,
+        dolly_lag_s: 0.5,
     });
     e.wave_drag = Some(WaveDragSpec {
         cw: 0.1,

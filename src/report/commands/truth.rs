@@ -49,7 +49,8 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
         put(
             "tether",
             serde_json::json!({"stiffness_n_m": k, "damping_n_s_m": c, "slack_m": slack,
-                "anchor_x_m": ax, "attach_x_m": at}),
+                "anchor_x_m": ax, "attach_x_m": at,
+                "dolly_lag_s": crate::truth::DOLLY_LAG_S}),
         );
     }
     if let Some([s, d, sh]) = e.ambient_current {
