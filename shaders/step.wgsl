@@ -276,23 +276,21 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         }
     }
     // effects/tether.rs Tether::load, with the first two columns of ᵇR_i (eq. 3.6): the
-    // cable from the attachment to the dolly at (anchor, y − τ_d·ẏ), its damper along it
+    // cable from the attachment to the dolly at (anchor, y_att − τ_d·ẏ_att), its damper along it
     if (((*e).flags & EFFECT_TETHER) != 0u) {
         let ax = inertial_axes_in_body(s);
         let ix = ax[0];
         let iy = ax[1];
         let xa = (*e).tether_attach;
-        let ra = r * xa;
-        let rq = s[10] * xa;
+        let vy = s[7] + r * xa;
+        let vz = s[8] - s[10] * xa;
         let dx = s[0] + ix.x * xa - (*e).tether_anchor;
-        let y_dot = iy.x * s[6] + iy.y * s[7] + iy.z * s[8];
-        let dy = iy.x * xa + (*e).tether_lag * y_dot;
-        let ddx = ix.x * s[6] + ix.y * (s[7] + ra) + ix.z * (s[8] - rq);
-        let ddy = iy.y * ra - iy.z * rq;
+        let ddx = ix.x * s[6] + ix.y * vy + ix.z * vz;
+        let dy = (*e).tether_lag * (iy.x * s[6] + iy.y * vy + iy.z * vz);
         let d2 = dx * dx + dy * dy;
         var along = 0.0;
-        if (d2 > 1e-12) {
-            along = (*e).tether_c * (dx * ddx + dy * ddy) / d2;
+        if (d2 >= 1e-12) {
+            along = (*e).tether_c * dx * ddx / d2;
         }
         let fx = -((*e).tether_k + along) * dx;
         let fy = -((*e).tether_k + along) * dy;

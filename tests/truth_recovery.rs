@@ -96,14 +96,16 @@ fn the_tank_calibrates_to_physical_coefficients_once_the_tail_recoils() {
 /// 9.9-11.2 mm/s against the tank's 10 (this draw 9.9), unpaired 5.7-11.3: without the
 /// nominal twin, the baseline's residual is partly fitted into the current.
 ///
-/// Not the tether, even with the catalog's cable running to a lagging dolly
-/// (`effects.tether.dolly_lag_s` at the tank's 0.6 s, the rig's geometry and damping given).
-/// Measured on this draw, paired: a strong cable (0.2 N/m, 4 cm ahead of O_b, its dolly line
-/// through the start) comes back at 0.64 N/m; the tank's swimmer is reeled backwards 0.4 m by
-/// it, a state the nominal twin never visited. A weak one (0.02 N/m at O_b, 10 cm across the
-/// tank) comes back at 0.0136 with the dolly's lag and 0.0117 without it, and 0.0145 on 6 s
-/// windows: the fit's cost changes by a fifth between no cable and the true one, too little to
-/// pin it.
+/// Not the tether, with or without the catalog's lagging dolly (`effects.tether.dolly_lag_s`;
+/// the tank's operator lags 0.6 s), the rig's geometry and damping given. Measured paired: a
+/// strong cable (0.2 N/m, 4 cm ahead of O_b, its dolly line through the start) comes back at
+/// 0.14-0.18 N/m over five draws with no lag, and at 0.37 on this draw with the tank's lag.
+/// The tank's operator follows O_b, not the attachment, so its cable always pulls back by
+/// k·x_a and reels the swimmer backwards 0.4 m, a state its nominal twin never visited, where
+/// the catalog's trailing dolly (τ_d·ẏ, ẏ < 0) pulls the wrong way. A weak one (0.02 N/m at
+/// O_b, 10 cm across the tank) comes back at 0.0136 with the lag and 0.0117 without (0.0145 on
+/// 6 s windows): the fit's cost changes by a fifth between no cable and the true one, too
+/// little to pin it.
 #[test]
 fn paired_runs_recover_a_cross_current_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();

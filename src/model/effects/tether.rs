@@ -1,28 +1,26 @@
 //! `tether`: a cable from the swimmer to the camera dolly. The dolly runs along the tank's y
-//! axis on the line x = x_anchor and keeps the body's origin O_b (marker 3, the camera's
-//! tracking point) in view, trailing it: its operator follows as a first-order lag of time
-//! τ_d, ẏ_d = (y − y_d)/τ_d, whose steady tracking error is y − y_d = τ_d·ẏ. Taken
-//! quasi-steadily (the swimmer's speed along the tank changes slowly against τ_d; the τ_d·ÿ
-//! term is left out), the cable runs from the attachment to (x_anchor, y − τ_d·ẏ) and is a taut,
-//! light spring of zero rest length with a damper along its axis (its own drag and sag left
-//! out):
+//! axis on the line x = x_anchor and keeps the cable's attachment in view, trailing it: its
+//! operator follows as a first-order lag of time τ_d, ẏ_d = (y_att − y_d)/τ_d, whose steady
+//! tracking error is y_att − y_d = τ_d·ẏ_att. Taken quasi-steadily (the swimmer's speed along
+//! the tank changes slowly against τ_d; the τ_d·ÿ terms are left out), the cable runs from the
+//! attachment to (x_anchor, y_att − τ_d·ẏ_att) and is a taut, light spring of zero rest length
+//! with a damper along its axis (its own drag and sag left out):
 //!
 //! ```text
-//! d = (x_att − x_anchor,  R₀₁·x_a + τ_d·ẏ)           (attachment from the dolly, in the tank)
-//! ḋ = (ẋ_att,  R₁₁·r·x_a − R₂₁·q·x_a)                 (τ_d·ÿ left out)
-//! F = −k·d − c·(d·ḋ/|d|²)·d                           (F = −c·ḋ along the cable's axis)
+//! d = (x_att − x_anchor,  τ_d·ẏ_att),   ḋ = (ẋ_att, 0)   (the attachment from the dolly)
+//! F = −k·d − c·(d·ḋ/|d|²)·d                             (F = −c·ḋ along the cable's axis)
 //! x_att = x + R₀₀·x_a,   ẋ_att = R₀₀·u + R₁₀·(v + r·x_a) + R₂₀·(w − q·x_a)
-//! ẏ = R₀₁·u + R₁₁·v + R₂₁·w                           (O_b's speed along the tank)
+//! ẏ_att = R₀₁·u + R₁₁·(v + r·x_a) + R₂₁·(w − q·x_a)
 //! F_b = ᵇR_i·(F_x, F_y, 0),   M_b = (x_a, 0, 0) × F_b
 //! ```
 //!
 //! with ᵇR_i the body-from-inertial rotation (eq. 3.6; rows R₀, R₁, R₂) and the attachment at
-//! x_a on the body's axis. With τ_d = 0 and the attachment at O_b the cable lies across the
-//! tank and this is a spring-damper on x alone. The dolly's lag matters: a swimmer at
-//! 0.1 m/s with τ_d = 0.6 s pulls 6 cm of cable along the tank, as much as a 20-40 cm cable
-//! across it puts out of line by a few centimetres. Fossen (2011), *Handbook of Marine Craft
-//! Hydrodynamics and Motion Control*, §11.3 (a mooring line as a spring-damper on its
-//! fairlead).
+//! x_a on the body's axis. With τ_d = 0 the cable lies across the tank and this is a
+//! spring-damper on x alone. The lag matters: a swimmer at 0.1 m/s with τ_d = 0.6 s puts 6 cm
+//! of cable along the tank. (The truth tank's operator follows O_b instead, so there a cable
+//! attached ahead of O_b also pulls back by k·x_a·sin ψ: a richer form this one leaves out.)
+//! Fossen (2011), *Handbook of Marine Craft Hydrodynamics and Motion Control*, §11.3 (a mooring
+//! line as a spring-damper on its fairlead).
 
 use crate::model::num::Real;
 
@@ -39,7 +37,7 @@ pub struct Tether<T = f64> {
     pub anchor_x_m: T,
     /// The attachment's body-frame x (m).
     pub attach_x_m: T,
-    /// The dolly's lag τ_d behind O_b along the tank (s).
+    /// The dolly's lag τ_d behind the attachment along the tank (s).
     pub dolly_lag_s: T,
 }
 
@@ -57,19 +55,13 @@ impl<T: Real> Tether<T> {
     #[inline(always)]
     pub fn load(&self, x: T, v: [T; 3], w: [T; 3], r: &Mat3<T>) -> [T; 6] {
         let xa = self.attach_x_m;
-        let (ra, rq) = (w[2] * xa, w[1] * xa);
+        let (vy, vz) = (v[1] + w[2] * xa, v[2] - w[1] * xa);
         let dx = x + r[0][0] * xa - self.anchor_x_m;
-        let y_dot = r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2];
-        let dy = r[0][1] * xa + self.dolly_lag_s * y_dot;
-        let ddx = r[0][0] * v[0] + r[1][0] * (v[1] + ra) + r[2][0] * (v[2] - rq);
-        let ddy = r[1][1] * ra - r[2][1] * rq;
+        let ddx = r[0][0] * v[0] + r[1][0] * vy + r[2][0] * vz;
+        let dy = self.dolly_lag_s * (r[0][1] * v[0] + r[1][1] * vy + r[2][1] * vz);
         let d2 = dx * dx + dy * dy;
         // At the dolly itself the cable has no direction, and the damper no force.
-        let along = T::select(
-            d2.lt(T::c(1e-12)),
-            T::zero(),
-            self.damping * (dx * ddx + dy * ddy) / d2,
-        );
+        let along = T::select(d2.lt(T::c(1e-12)), T::zero(), self.damping * dx * ddx / d2);
         let fx = -(self.stiffness + along) * dx;
         let fy = -(self.stiffness + along) * dy;
         let fb = [
@@ -97,26 +89,26 @@ mod tests {
         }
     }
 
-    /// At rest with the dolly over O_b, a displacement Δ past the anchor pulls back with k·Δ
-    /// along −x in the tank and k·x_a·sin ψ along −y (the attachment is ahead of O_b): seen from
-    /// a body yawed by ψ, F_b = ᵇR_i·F, with moment x_a·F_by.
+    /// At rest, a displacement Δ past the anchor pulls back with k·Δ along −x in the tank: seen
+    /// from a body yawed by ψ that is (−kΔ cos ψ, kΔ sin ψ), with moment x_a·F_y; at rest the
+    /// dolly is right over the attachment, whatever its lag.
     #[test]
-    fn spring_pulls_the_attachment_back_towards_the_dolly() {
+    fn spring_pulls_back_along_the_tank_x() {
         let t = tether(0.6);
         let psi: f64 = 0.7;
         let r = body_from_inertial(0.0, 0.0, psi);
-        // The attachment 0.3 m past the anchor, 0.05·sin ψ ahead of O_b along the tank.
+        // The attachment 0.3 m past the anchor.
         let x = 0.1 + 0.3 - 0.05 * psi.cos();
         let l = t.load(x, [0.0; 3], [0.0; 3], &r);
-        let (fx, fy) = (-2.0 * 0.3, -2.0 * 0.05 * psi.sin());
-        assert_relative_eq!(l[0], fx * psi.cos() + fy * psi.sin(), max_relative = 1e-12);
-        assert_relative_eq!(l[1], -fx * psi.sin() + fy * psi.cos(), max_relative = 1e-12);
+        assert_relative_eq!(l[0], -2.0 * 0.3 * psi.cos(), max_relative = 1e-12);
+        assert_relative_eq!(l[1], 2.0 * 0.3 * psi.sin(), max_relative = 1e-12);
         assert_relative_eq!(l[5], 0.05 * l[1], max_relative = 1e-12);
         assert_eq!(l[2], 0.0);
     }
 
     /// The damper acts along the cable: moving at 0.2 m/s along the tank's x with the cable
-    /// across it (heading along x, O_b at the attachment's y), −c·0.2 along x and nothing along y.
+    /// across it (heading along x, so the dolly is over the attachment), −c·0.2 along x and
+    /// nothing along y.
     #[test]
     fn damper_acts_along_the_cable() {
         let t = Tether {
@@ -129,17 +121,17 @@ mod tests {
         assert_eq!(l[1], 0.0);
     }
 
-    /// Swimming steadily at V along the tank (heading +y), the dolly trails O_b by τ_d·V: the
-    /// cable pulls back along −y with k·(x_a + τ_d·V), and the attachment's y moves with O_b so
-    /// the damper sees only the cable's stretch across the tank (none here).
+    /// Swimming steadily at V along the tank (heading +y) on the dolly's line, the dolly trails
+    /// the attachment by τ_d·V: the cable pulls back along −y with k·τ_d·V; with no lag it
+    /// pulls nothing.
     #[test]
     fn a_lagging_dolly_pulls_the_swimmer_back_along_the_tank() {
         let t = tether(0.6);
         let r = body_from_inertial(0.0, 0.0, std::f64::consts::FRAC_PI_2);
         let l = t.load(0.1, [0.1, 0.0, 0.0], [0.0; 3], &r);
-        assert_relative_eq!(l[0], -2.0 * (0.05 + 0.6 * 0.1), max_relative = 1e-12);
+        assert_relative_eq!(l[0], -2.0 * 0.6 * 0.1, max_relative = 1e-12);
         assert!(l[1].abs() < 1e-15, "{}", l[1]);
         let still = tether(0.0).load(0.1, [0.1, 0.0, 0.0], [0.0; 3], &r);
-        assert_relative_eq!(still[0], -2.0 * 0.05, max_relative = 1e-12);
+        assert!(still.iter().all(|f| f.abs() < 1e-15), "{still:?}");
     }
 }
