@@ -438,3 +438,48 @@ fn the_dolly_trails_the_swimmer_by_its_lag_times_its_speed() {
     );
     assert!(trail > 0.0 && ratio < 0.2, "{ratio}");
 }
+
+/// The stated equivalence between the tank's distributed cross-flow lift and the catalog's one
+/// force at a centre of pressure (`Loads::sideslip_equivalent`): on the straight body in steady
+/// sideslip (β = 0.1, no yaw rate) the tank's side force and yaw moment about O_b, with the
+/// effect on less off, are the catalog's at the equivalent C_Yβ and x_cp, to the catalog's
+/// U = √(u² + v²) against the tank's |u| (0.5 %).
+#[test]
+fn the_tanks_sideslip_lift_is_the_catalogs_at_its_equivalent() {
+    let d = caudal::design::Design::mcmastercarp();
+    let hull = d.hull();
+    let s_ref = std::f64::consts::FRAC_PI_4 * hull.length_m * 2.0 * hull.max_rz_m;
+    let cy = 3.0;
+    let on = caudal::truth::loads::TankEffects {
+        body_sideslip_lift: Some(cy),
+        ..Default::default()
+    };
+    let (t_on, t_off) = (tank(&d, &on), tank(&d, &Default::default()));
+    let (u, v) = (0.1, 0.01);
+    let q = [0.3, 0.5, 0.0, 0.0, 0.0, 0.0];
+    let qd = [u, v, 0.0, 0.0, 0.0, 0.0];
+    let aux = caudal::truth::loads::Aux {
+        separation: 1.0,
+        ..Default::default()
+    };
+    let load = |t: &caudal::truth::sim::Tank| {
+        t.loads
+            .generalised(&t.chain, &Pose::new(&t.chain, &q, &qd), &aux)
+            .0
+    };
+    let (a, b) = (load(&t_on), load(&t_off));
+    let (y, n) = (a[1] - b[1], a[2] - b[2]);
+    let (c_eq, x_cp) = t_on.loads.sideslip_equivalent(&t_on.chain, cy, s_ref);
+    let cat = caudal::model::effects::SideslipLift {
+        k: 0.5 * d.fluid.density_kg_m3 * s_ref * c_eq,
+        x_cp_m: x_cp,
+    }
+    .load(u, v);
+    eprintln!(
+        "equivalent C_Yβ {c_eq:.4} at x_cp {x_cp:.4} m: tank Y {y:.3e} N, N {n:.3e} N m; catalog {cat:?}"
+    );
+    assert!(y < 0.0 && (cat[0] / y - 1.0).abs() < 0.01, "{y} {cat:?}");
+    assert!((cat[1] / n - 1.0).abs() < 0.01, "{n} {cat:?}");
+    // The lateral area aft of the widest section is a third of the hull's S_ref.
+    assert!((0.2..0.5).contains(&(c_eq / cy)), "{c_eq}");
+}

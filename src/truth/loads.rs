@@ -158,6 +158,25 @@ pub fn local_friction(re_x: f64, transition: f64) -> f64 {
 }
 
 impl Loads {
+    /// The catalog's `body_sideslip_lift` that matches the tank's cross-flow lift of strip
+    /// coefficient `cy` on the straight fore-body in steady sideslip: (C_Yβ, x_cp (m)).
+    /// The tank's side force is −½ρ·c_y·|u|·Σ a_i·v over the strips aft of the widest
+    /// section (a_i = 2 r_z Δs their lateral area), at their area centroid; the catalog's is
+    /// −½ρ·S_ref·C_Yβ·U·v at x_cp, so C_Yβ = c_y·Σa_i/S_ref and x_cp = Σa_i ξ_i/Σa_i
+    /// (U = |u| to second order in β; the yaw rate's share, Σa_i ξ_i r, has no counterpart).
+    pub fn sideslip_equivalent(&self, chain: &Chain, cy: f64, s_ref: f64) -> (f64, f64) {
+        let (mut area, mut moment) = (0.0, 0.0);
+        for s in chain.links[0]
+            .strips
+            .iter()
+            .filter(|s| s.xi < self.sideslip_from_xi)
+        {
+            area += 2.0 * s.rz * s.ds;
+            moment += s.xi * 2.0 * s.rz * s.ds;
+        }
+        (cy * area / s_ref, moment / area)
+    }
+
     /// The current at an inertial point (m/s).
     pub fn current_at(&self, p: [f64; 2]) -> [f64; 2] {
         match self.effects.ambient_current {
