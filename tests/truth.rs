@@ -483,3 +483,45 @@ fn the_tanks_sideslip_lift_is_the_catalogs_at_its_equivalent() {
     // The lateral area aft of the widest section is a third of the hull's S_ref.
     assert!((0.2..0.5).contains(&(c_eq / cy)), "{c_eq}");
 }
+
+/// The tank's strip-by-strip friction (local Blasius on each strip's distance from the nose,
+/// Hoerner's form factor) against the catalog's one flat-plate law on the whole wetted area, on
+/// the straight body at this swimmer's speeds, both at scale 3: within 7 % (the tank's 0.95-0.98
+/// of the catalog's when this was written), so the catalog's equivalent of a tank scale s is
+/// about 0.97·s and a fit that reads 5 for the tank's 3 is a real miss, not a difference of
+/// forms.
+#[test]
+fn the_tanks_skin_friction_is_the_catalogs_on_the_straight_body() {
+    let mut d = caudal::design::Design::mcmastercarp();
+    let scale = 3.0;
+    let on = caudal::truth::loads::TankEffects {
+        skin_friction: Some((scale, 5e5)),
+        ..Default::default()
+    };
+    let (t_on, t_off) = (tank(&d, &on), tank(&d, &Default::default()));
+    d.effects.skin_friction = Some(caudal::design::SkinFrictionSpec {
+        scale,
+        transition_re: 5e5,
+    });
+    let catalog = d.swimmer().effects().skin_friction.unwrap();
+    let aux = caudal::truth::loads::Aux {
+        separation: 1.0,
+        ..Default::default()
+    };
+    for u in [0.05, 0.075, 0.1] {
+        let q = [0.3, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let qd = [u, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let x = |t: &caudal::truth::sim::Tank| {
+            t.loads
+                .generalised(&t.chain, &Pose::new(&t.chain, &q, &qd), &aux)
+                .0[0]
+        };
+        let tank_x = x(&t_on) - x(&t_off);
+        let ratio = tank_x / catalog.load(u);
+        eprintln!(
+            "u {u}: tank {tank_x:.3e} N, catalog {:.3e} N, ratio {ratio:.3}",
+            catalog.load(u)
+        );
+        assert!((0.93..1.0).contains(&ratio), "u {u}: ratio {ratio}");
+    }
+}
