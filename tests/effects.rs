@@ -3,7 +3,7 @@
 
 use caudal::design::{Design, PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
 use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
-use caudal::model::swimmer::{Mode, idx};
+use caudal::model::swimmer::{Mode, State, idx};
 
 /// A planar run of the prototype at its own commands, from rest: steady speed, RMS of sway
 /// and yaw rate over the last 10 s, and the summary.
@@ -26,6 +26,22 @@ fn run(d: &Design, seconds: f64) -> (f64, f64, f64, caudal::engine::simulate::Su
 
 fn base() -> Design {
     Design::mcmastercarp()
+}
+
+/// The state after 30 s of the prototype's own commands from `initial` (planar).
+fn end_state(d: &Design, initial: State) -> State {
+    let tr = simulate(
+        &d.swimmer(),
+        &SimConfig {
+            duration_s: 30.0,
+            dt_s: 0.002,
+            frame_rate_hz: 30.0,
+            mode: Mode::Planar,
+            inputs: d.default_inputs(),
+            initial,
+        },
+    );
+    *tr.states.last().unwrap()
 }
 
 /// Skin friction is a drag: the steady speed falls, and falls further at twice the friction.
@@ -128,21 +144,7 @@ fn stall_below_the_peak_angle_of_attack_costs_thrust() {
 /// nearer still with a stiffer cable.
 #[test]
 fn tether_holds_the_swimmer_near_the_dolly() {
-    let end_x = |d: &Design| {
-        let sw = d.swimmer();
-        let tr = simulate(
-            &sw,
-            &SimConfig {
-                duration_s: 30.0,
-                dt_s: 0.002,
-                frame_rate_hz: 30.0,
-                mode: Mode::Planar,
-                inputs: d.default_inputs(),
-                initial: rest_state(),
-            },
-        );
-        tr.states.last().unwrap()[idx::X]
-    };
+    let end_x = |d: &Design| end_state(d, rest_state())[idx::X];
     let x0 = end_x(&base());
     let mut d = base();
     d.effects.tether = Some(caudal::design::TetherSpec {
@@ -175,18 +177,7 @@ fn a_lagging_dolly_holds_the_swimmer_back_along_the_tank() {
         });
         let mut init = rest_state();
         init[idx::PSI] = std::f64::consts::FRAC_PI_2;
-        let tr = simulate(
-            &d.swimmer(),
-            &SimConfig {
-                duration_s: 30.0,
-                dt_s: 0.002,
-                frame_rate_hz: 30.0,
-                mode: Mode::Planar,
-                inputs: d.default_inputs(),
-                initial: init,
-            },
-        );
-        tr.states.last().unwrap()[idx::Y]
+        end_state(&d, init)[idx::Y]
     };
     let (y0, y1, y2) = (end_y(0.0), end_y(0.5), end_y(2.0));
     eprintln!("dolly lag: end y {y0:.3} -> {y1:.3} -> {y2:.3} m");
