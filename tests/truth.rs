@@ -446,9 +446,8 @@ fn the_dolly_trails_the_swimmer_by_its_lag_times_its_speed() {
 /// U = √(u² + v²) against the tank's |u| (0.5 %).
 #[test]
 fn the_tanks_sideslip_lift_is_the_catalogs_at_its_equivalent() {
-    let d = caudal::design::Design::mcmastercarp();
-    let hull = d.hull();
-    let s_ref = std::f64::consts::FRAC_PI_4 * hull.length_m * 2.0 * hull.max_rz_m;
+    let mut d = caudal::design::Design::mcmastercarp();
+    let s_ref = d.hull().lateral_area_m2();
     let cy = 3.0;
     let on = caudal::truth::loads::TankEffects {
         body_sideslip_lift: Some(cy),
@@ -470,11 +469,11 @@ fn the_tanks_sideslip_lift_is_the_catalogs_at_its_equivalent() {
     let (a, b) = (load(&t_on), load(&t_off));
     let (y, n) = (a[1] - b[1], a[2] - b[2]);
     let (c_eq, x_cp) = t_on.loads.sideslip_equivalent(&t_on.chain, cy, s_ref);
-    let cat = caudal::model::effects::SideslipLift {
-        k: 0.5 * d.fluid.density_kg_m3 * s_ref * c_eq,
+    d.effects.body_sideslip_lift = Some(caudal::design::SideslipSpec {
+        cy_beta: c_eq,
         x_cp_m: x_cp,
-    }
-    .load(u, v);
+    });
+    let cat = d.swimmer().effects().body_sideslip_lift.unwrap().load(u, v);
     eprintln!(
         "equivalent C_Yβ {c_eq:.4} at x_cp {x_cp:.4} m: tank Y {y:.3e} N, N {n:.3e} N m; catalog {cat:?}"
     );

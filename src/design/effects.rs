@@ -81,8 +81,8 @@ pub struct TetherSpec {
     /// The attachment's body-frame x (m, default 0), on the body.
     #[serde(default)]
     pub attach_x_m: f64,
-    /// The dolly's lag τ_d behind the swimmer along the tank (s, default 0: right over O_b),
-    /// [0, 10].
+    /// The dolly's lag τ_d behind the attachment along the tank (s, default 0: right over
+    /// it), [0, 10].
     #[serde(default)]
     pub dolly_lag_s: f64,
 }

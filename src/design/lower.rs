@@ -200,13 +200,7 @@ impl Design {
                 )
             }),
             body_sideslip_lift: e.body_sideslip_lift.as_ref().map(|s| SideslipLift {
-                k: 0.5
-                    * rho
-                    * std::f64::consts::FRAC_PI_4
-                    * hull.length_m
-                    * 2.0
-                    * hull.max_rz_m
-                    * s.cy_beta,
+                k: 0.5 * rho * hull.lateral_area_m2() * s.cy_beta,
                 x_cp_m: s.x_cp_m,
             }),
             peduncle_drag: e.peduncle_drag.as_ref().map(|p| {

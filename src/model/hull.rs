@@ -162,6 +162,12 @@ impl Hull {
     pub fn frontal_area_m2(&self) -> f64 {
         PI * self.max_ry_m * self.max_rz_m
     }
+
+    /// Lateral projected area of the elliptic-planform hull (π/4)·l·h, h = 2·rz_max (m²): the
+    /// reference area of `body_sideslip_lift`.
+    pub fn lateral_area_m2(&self) -> f64 {
+        PI / 4.0 * self.length_m * 2.0 * self.max_rz_m
+    }
 }
 
 #[cfg(test)]
