@@ -5,7 +5,7 @@
 //! values. The fixtures are generated here (`caudal::truth`), nothing is read from
 //! `../shared`.
 
-use caudal::design::{CurrentSpec, Design, TailInertiaSpec};
+use caudal::design::{CurrentSpec, Design, TailInertiaSpec, TetherSpec};
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
 use caudal::io::rng::Rng;
@@ -21,6 +21,21 @@ const WINDOW: usize = 90;
 fn case(effects: TankEffects) -> Case {
     let mut rng = Rng::new(5);
     caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects, &mut rng)
+}
+
+/// The runs of several draws with `effects`, each run named by its draw.
+fn pooled(effects: &TankEffects, draws: &[u64], dir: &Path) -> Vec<Recording> {
+    let mut out = Vec::new();
+    for &s in draws {
+        let mut rng = Rng::new(s);
+        let c =
+            caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
+        for mut r in recordings(&c, &dir.join(format!("draw-{s}"))) {
+            r.name = format!("draw-{s}-{}", r.name);
+            out.push(r);
+        }
+    }
+    out
 }
 
 fn recordings(case: &Case, dir: &Path) -> Vec<Recording> {
@@ -91,48 +106,122 @@ fn the_tank_calibrates_to_physical_coefficients_once_the_tail_recoils() {
     assert!((0.02..0.5).contains(&tail[5]), "tail mass {}", tail[5]);
 }
 
-/// From that calibration, a cross current fitted from its runs paired with the nominal ones,
-/// on 3 s windows: within 10 % of the tank's. Measured over five draws of the runs: paired
-/// 9.9-11.2 mm/s against the tank's 10 (this draw 9.9), unpaired 5.7-11.3: without the
-/// nominal twin, the baseline's residual is partly fitted into the current.
+/// The catalog's `drag.lateral_scale` that matches the tank's fore-body: the tank's sway drag
+/// area over the catalog's for the hull ahead of the tail plate (`drag.aft_scale` 0).
+fn tank_lateral_scale() -> f64 {
+    let mut d = Design::mcmastercarp();
+    d.drag.aft_scale = 0.0;
+    let t = caudal::truth::tank(&d, &TankEffects::default());
+    let half_rho = 0.5 * d.fluid.density_kg_m3;
+    let catalog: f64 = d.swimmer().body_drag.k_lateral.iter().sum::<f64>() / half_rho;
+    t.loads.fore_body_sway_area(&t.chain) / catalog
+}
+
+/// The thesis' hull is one rigid body to its tail end, so the slices aft of the tail plate
+/// damp sway and yaw with the body's v + r·x, the farthest slices most. On the tank's robot
+/// (as on the thesis' prototype) those slices are the peduncle the plate swings. With them
+/// left to the tail (`drag.aft_scale = 0`) the calibration's lateral drag comes back at the
+/// tank's own fore-body value, and the cost is lower. With the rigid hull the fit can only
+/// thin all of the hull's drag to stand in for the over-damped yaw.
 ///
-/// Not the tether, with or without the catalog's lagging dolly (`effects.tether.dolly_lag_s`;
-/// the tank's operator lags 0.6 s), the rig's geometry and damping given. Measured paired: a
-/// strong cable (0.2 N/m, 4 cm ahead of O_b, its dolly line through the start) comes back at
-/// 0.14-0.18 N/m over five draws with no lag, and at 0.37 on this draw with the tank's lag.
-/// The tank's operator follows O_b, not the attachment, so its cable always pulls back by
-/// k·x_a and reels the swimmer backwards 0.4 m, a state its nominal twin never visited, where
-/// the catalog's trailing dolly (τ_d·ẏ, ẏ < 0) pulls the wrong way. A weak one (0.02 N/m at
-/// O_b, 10 cm across the tank) comes back at 0.0136 with the lag and 0.0117 without (0.0145 on
-/// 6 s windows): the fit's cost changes by a fifth between no cable and the true one, too
-/// little to pin it.
+/// Measured over eight draws at aft 0: lateral drag 0.83-0.92 of the catalog's (the tank's
+/// equivalent is 0.93), the other four within 15 % of 1. With the rigid hull, on four of them:
+/// 0.28-0.39, and on the three compared the cost 3-7 % higher.
 #[test]
-fn paired_runs_recover_a_cross_current_from_the_tank() {
+fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_drag() {
     let dir = tempfile::tempdir().unwrap();
-    let nominal = recordings(&case(TankEffects::default()), &dir.path().join("nominal"));
+    let nominal = recordings(&case(TankEffects::default()), dir.path());
     let (d, free) = calibration_set(true);
+    let (rigid, rigid_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    let mut d0 = d.clone();
+    d0.drag.aft_scale = 0.0;
+    let (tail, tail_cost) = fit(&d0, &free, &nominal, Some(WINDOW));
+    let target = tank_lateral_scale();
+    eprintln!("tank's lateral drag equivalent {target:.3}");
+    eprintln!("rigid hull: {rigid:.3?}, cost {rigid_cost:.3}");
+    eprintln!("aft hull to the tail: {tail:.3?}, cost {tail_cost:.3}");
+    assert!((0.85..1.0).contains(&target), "{target}");
+    let lateral = free.iter().position(|k| k == "drag.lateral_scale").unwrap();
+    assert!(
+        (tail[lateral] / target - 1.0).abs() < 0.15,
+        "lateral drag {} against the tank's {target}",
+        tail[lateral]
+    );
+    assert!(
+        rigid[lateral] < 0.5,
+        "rigid hull: lateral {}",
+        rigid[lateral]
+    );
+    for (name, v) in free.iter().zip(&tail).take(DEFAULT_FREE.len()) {
+        assert!((0.85..=1.15).contains(v), "{name} = {v}");
+    }
+    assert!(tail_cost < rigid_cost, "{tail_cost} against {rigid_cost}");
+}
+
+/// The lab's protocol for an effect: calibrate the base (the default free set, the tail's mass,
+/// the hull aft of the tail plate left to the tail) on nominal runs, then fit the effect's
+/// coefficient from its runs paired with the nominal ones, on 3 s windows. Three draws of the
+/// bench's runs are pooled (nine runs), as a lab would record more than one of each.
+///
+/// Measured on four pooled sets of three draws (this set first):
+/// - a cross current of 10 mm/s: 9.7, 9.7, 9.6, 10.0 mm/s; unpaired 8.2-10.3 (on single draws
+///   with the rigid hull, 9.9-11.2 paired, 5.7-11.3 unpaired);
+/// - a weak tether (0.02 N/m at O_b, 10 cm across the tank, its damping, dolly line and the
+///   operator's 0.6 s lag given): 0.0185, 0.0201, 0.0188, 0.0228 N/m; single draws 0.0168-0.0215
+///   (seven of eight within 10 %). With the rigid hull the calibration's lateral drag of
+///   0.35 read it at 0.0136, and holding that drag at 1 read 0.0174-0.0291.
+///
+/// Not the sideslip: 0.48-0.77 of its equivalent 0.98 (`Loads::sideslip_equivalent`) on the
+/// same sets. Not the strong tether: a cable of 0.2 N/m 4 cm ahead of O_b reels the swimmer
+/// 0.4 m backwards (the tank's operator follows O_b, the catalog's dolly the attachment), a
+/// state its nominal twin never visited.
+#[test]
+fn paired_runs_recover_a_cross_current_and_a_tether_from_the_tank() {
+    let dir = tempfile::tempdir().unwrap();
+    let draws = [5, 6, 7];
+    let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
     let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
     let calibrated = Problem::new(&d, &free, &nominal)
         .unwrap()
         .design_with(&theta);
     type Setup = fn(&mut TankEffects, &mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 1] = [(
-        "effects.ambient_current.x_m_s",
-        |t, d, v| {
-            // Uniform (no shear), across the swimming direction.
-            t.ambient_current = Some([v, 0.0, 0.0]);
-            d.effects.ambient_current = Some(CurrentSpec {
-                x_m_s: v,
-                y_m_s: 0.0,
-            });
-        },
-        0.01,
-        0.005,
-    )];
+    let cases: [(&str, Setup, f64, f64); 2] = [
+        (
+            "effects.ambient_current.x_m_s",
+            |t, d, v| {
+                // Uniform (no shear), across the swimming direction.
+                t.ambient_current = Some([v, 0.0, 0.0]);
+                d.effects.ambient_current = Some(CurrentSpec {
+                    x_m_s: v,
+                    y_m_s: 0.0,
+                });
+            },
+            0.01,
+            0.005,
+        ),
+        (
+            "effects.tether.stiffness_n_m",
+            |t, d, k| {
+                // Stiffness, damping, slack, the dolly's line, the attachment.
+                t.tether = Some([k, 0.01, 0.0, 0.2, 0.0]);
+                d.effects.tether = Some(TetherSpec {
+                    stiffness_n_m: k,
+                    damping_n_s_m: 0.01,
+                    anchor_x_m: 0.2,
+                    attach_x_m: 0.0,
+                    dolly_lag_s: caudal::truth::DOLLY_LAG_S,
+                });
+            },
+            0.02,
+            0.01,
+        ),
+    ];
     for (key, setup, truth, start) in cases {
         let mut effects = TankEffects::default();
         setup(&mut effects, &mut Design::mcmastercarp(), truth);
-        let recs = recordings(&case(effects), &dir.path().join(key));
+        let recs = pooled(&effects, &draws, &dir.path().join(key));
         let mut from = calibrated.clone();
         setup(&mut TankEffects::default(), &mut from, start);
         let free = vec![key.to_string()];

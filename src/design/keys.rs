@@ -195,6 +195,7 @@ pub static KEYS: std::sync::LazyLock<Vec<Key>> = std::sync::LazyLock::new(|| {
         k!("added_mass.scale.yaw", "1", "scale on the yaw added inertia", [0.0, 10.0]; |d| d.added_mass.scale[5]),
         k!("drag.lateral_scale", "1", "scale on the cross-flow section drag", [0.0, 100.0]; |d| d.drag.lateral_scale),
         k!("drag.axial_scale", "1", "scale on the axial drag", [0.0, 100.0]; |d| d.drag.axial_scale),
+        k!("drag.aft_scale", "1", "scale on the sway and yaw drag of the hull aft of the tail plate (0: it swings with the tail)", [0.0, 10.0]; |d| d.drag.aft_scale),
         k!("tail.plate_x_m", "m", "body-frame x of the tail plate, behind O_b and ahead of the tail end", [-20.0, 0.0], dependent; |d| d.tail.plate_x_m),
         k!("tail.pitch_heave_ratio", "1", "pitch/heave ratio κ = Θ_To/(H_To/L_t)", [0.0, 10.0]; |d| d.tail.pitch_heave_ratio),
         k!("tail.pitch_phase_deg", "deg", "phase by which fin pitch leads heave", [-180.0, 180.0]; |d| d.tail.pitch_phase_deg),

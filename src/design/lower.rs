@@ -116,7 +116,13 @@ impl Design {
             com_m: mass.com_m,
             cob_m: hull.centre_of_buoyancy_m(),
         };
-        let drag = BodyDrag::from_hull(&hull, rho, self.drag.lateral_scale, self.drag.axial_scale);
+        let drag = BodyDrag::from_hull(
+            &hull,
+            rho,
+            self.drag.lateral_scale,
+            self.drag.axial_scale,
+            (self.tail.plate_x_m, self.drag.aft_scale),
+        );
         let cf = &self.caudal_fin.fin;
         let cp = self.caudal_planform();
         let caudal = CaudalFin {

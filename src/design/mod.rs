@@ -261,6 +261,12 @@ pub struct DragSpec {
     /// Scale on the axial drag, [0, 100].
     #[serde(default = "default_one")]
     pub axial_scale: f64,
+    /// Scale on the sway and yaw cross-flow drag of the hull's slices aft of the tail plate,
+    /// [0, 10]: 1 treats them as the rigid body's (the thesis); 0 as the tail's, which they are
+    /// on a robot whose tail plate swings the peduncle (their drag then belongs to
+    /// `peduncle_drag`).
+    #[serde(default = "default_one")]
+    pub aft_scale: f64,
 }
 
 impl Default for DragSpec {
@@ -268,6 +274,7 @@ impl Default for DragSpec {
         Self {
             lateral_scale: 1.0,
             axial_scale: 1.0,
+            aft_scale: 1.0,
         }
     }
 }

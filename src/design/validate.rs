@@ -199,6 +199,7 @@ impl Design {
             c.range(&format!("added_mass.scale[{k}]"), s, 0.0, 10.0)?;
         }
         c.range("drag.lateral_scale", self.drag.lateral_scale, 0.0, 100.0)?;
+        c.range("drag.aft_scale", self.drag.aft_scale, 0.0, 10.0)?;
         c.range("drag.axial_scale", self.drag.axial_scale, 0.0, 100.0)?;
         let t = &self.tail;
         let tail_end = b.nose_x_m - b.length_m;

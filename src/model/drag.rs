@@ -46,8 +46,22 @@ crate::model::num::gather_fields!(BodyDrag {
 
 impl BodyDrag {
     /// From the hull, fluid density `rho` and scale factors on the lateral (sway, yaw, heave,
-    /// pitch) and axial coefficients (1 = thesis model).
-    pub fn from_hull(hull: &Hull, rho: f64, lateral_scale: f64, axial_scale: f64) -> Self {
+    /// pitch) and axial coefficients (1 = thesis model); `aft` = (x_p, s_aft) scales the sway
+    /// and yaw drag of the slices aft of the tail plate at x_p once more by s_aft.
+    ///
+    /// The thesis integrates eq. 3.40 over the whole hull as one rigid body. On its prototype
+    /// (and the robots built like it) the hull aft of the tail plate is the peduncle the plate
+    /// swings: its cross-flow is the tail's, s·ḣ, not the body's v + r·x, and with r·x at the
+    /// hull's far end it is the body's largest yaw damper. s_aft = 0 leaves it to the tail's
+    /// terms (`peduncle_drag`). The thesis' own comparison found the model over-damped
+    /// (REFERENCES.md, chapter 5); see the README's measurement of this key.
+    pub fn from_hull(
+        hull: &Hull,
+        rho: f64,
+        lateral_scale: f64,
+        axial_scale: f64,
+        aft: (f64, f64),
+    ) -> Self {
         let c_axial = 1.1 * hull.max_rz_m / (0.5 * hull.length_m);
         let k_axial = 0.5 * rho * c_axial * hull.frontal_area_m2() * axial_scale;
         let mut x = [0.0; DRAG_STATIONS];
@@ -61,7 +75,8 @@ impl BodyDrag {
                 continue;
             }
             // eq. 3.40 times the face 2R_n: 1.1·(R_n/R_a)·2R_n
-            let kl = 0.5 * rho * 1.1 * s.rz / s.ry * 2.0 * s.rz * s.dx * lateral_scale;
+            let side = if s.x < aft.0 { aft.1 } else { 1.0 };
+            let kl = 0.5 * rho * 1.1 * s.rz / s.ry * 2.0 * s.rz * s.dx * lateral_scale * side;
             let kv = 0.5 * rho * 1.1 * s.ry / s.rz * 2.0 * s.ry * s.dx * lateral_scale;
             k_lateral[j] += kl;
             k_vertical[j] += kv;
@@ -130,7 +145,7 @@ mod tests {
             radius_frac: vec![1.0, 1.0],
         };
         let hull = Hull::new(0.5, 0.25, 0.04, 0.04, &p, 64);
-        let d = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0);
+        let d = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0, (-1.0, 1.0));
         let [_, y, n] = d.load_planar(0.0, 0.2, 0.0);
         assert_relative_eq!(
             y,
@@ -146,11 +161,40 @@ mod tests {
         assert_relative_eq!(n, exact, max_relative = 2e-2); // 16 stations vs the integral
     }
 
+    /// With the slices aft of x_p = 0 left to the tail (s_aft = 0), the cylinder's sway drag is
+    /// its fore half's, ½ρ·1.1·d·(l/2)·v², at that half's centre x = l/4; the vertical drag is
+    /// untouched; and s_aft = 1 is the whole rigid hull, exactly.
+    #[test]
+    fn the_hull_aft_of_the_tail_plate_can_be_left_to_the_tail() {
+        let p = Profile::Stations {
+            x_frac: vec![0.0, 1.0],
+            radius_frac: vec![1.0, 1.0],
+        };
+        let hull = Hull::new(0.5, 0.25, 0.04, 0.04, &p, 64);
+        let whole = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0, (-1.0, 1.0));
+        assert_eq!(
+            BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0, (0.0, 1.0)),
+            whole
+        );
+        let fore = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0, (0.0, 0.0));
+        let [_, y, n] = fore.load_planar(0.0, 0.2, 0.0);
+        let exact = -0.5 * 1000.0 * 1.1 * 0.04 * 0.25 * 0.04;
+        assert_relative_eq!(y, exact, max_relative = 1e-12);
+        assert_relative_eq!(n, exact * 0.125, max_relative = 1e-9);
+        assert_eq!(fore.k_vertical, whole.k_vertical);
+        // Pure yaw: the aft half's damping is gone, by symmetry half of the whole's.
+        let (nf, nw) = (
+            fore.load_planar(0.0, 0.0, 0.5)[2],
+            whole.load_planar(0.0, 0.0, 0.5)[2],
+        );
+        assert_relative_eq!(nf, 0.5 * nw, max_relative = 1e-9);
+    }
+
     /// Flatter sections broadside to the flow drag more (C_D ∝ R_n/R_a).
     #[test]
     fn fineness_dependence() {
         let tall = Hull::new(0.3, 0.15, 0.04, 0.08, &Profile::Ellipsoid, 64);
-        let d = BodyDrag::from_hull(&tall, 1000.0, 1.0, 1.0);
+        let d = BodyDrag::from_hull(&tall, 1000.0, 1.0, 1.0, (-1.0, 1.0));
         let s: f64 = d.k_lateral.iter().sum();
         let v: f64 = d.k_vertical.iter().sum();
         // Lateral face 2rz with C_D = 1.1·2 vs vertical face 2ry with C_D = 1.1/2: ratio 8.
@@ -160,7 +204,7 @@ mod tests {
     #[test]
     fn drag_opposes_motion() {
         let hull = Hull::new(0.3, 0.1, 0.05, 0.07, &Profile::Ellipsoid, 64);
-        let d = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0);
+        let d = BodyDrag::from_hull(&hull, 1000.0, 1.0, 1.0, (-1.0, 1.0));
         let v = [0.2, -0.1, 0.05];
         let w = [0.0, 0.3, -0.4];
         let l = d.load(v, w);

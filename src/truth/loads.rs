@@ -157,7 +157,25 @@ pub fn local_friction(re_x: f64, transition: f64) -> f64 {
     }
 }
 
+/// Cross-flow drag coefficient of an elliptic section of half-width `ry` and half-height `rz`
+/// in sway, on its face 2·rz: 1.2 round, towards 2.0 for a plate across the flow (Hoerner
+/// 1965, ch. 3).
+pub fn cross_flow_cd(ry: f64, rz: f64) -> f64 {
+    2.0 - 0.8 * (ry / rz.max(1e-9)).min(1.0)
+}
+
 impl Loads {
+    /// The fore-body's sway drag area Σ C_D·2r_z·Δs over its strips (m²): its cross-flow drag
+    /// is ½ρ times this times |w|·w at each strip. The catalog's `drag.lateral_scale` that
+    /// matches it is this over the catalog's own area of the hull ahead of the tail plate.
+    pub fn fore_body_sway_area(&self, chain: &Chain) -> f64 {
+        chain.links[0]
+            .strips
+            .iter()
+            .map(|s| cross_flow_cd(s.ry, s.rz) * 2.0 * s.rz * s.ds)
+            .sum()
+    }
+
     /// The catalog's `body_sideslip_lift` that matches the tank's cross-flow lift of strip
     /// coefficient `cy` on the straight fore-body in steady sideslip: (C_Yβ, x_cp (m)).
     /// The tank's side force is −½ρ·c_y·|u|·Σ a_i·v over the strips aft of the widest
@@ -208,9 +226,7 @@ impl Loads {
                 let v = pose.velocity(&jac);
                 let c = self.current_at(p);
                 let [u, w] = pose.to_link(k, [v[0] - c[0], v[1] - c[1]]);
-                // Cross-flow drag of the elliptic section: 1.2 round, towards 2.0 for a plate
-                // across the flow (Hoerner 1965, ch. 3).
-                let cd = 2.0 - 0.8 * (s.ry / s.rz.max(1e-9)).min(1.0);
+                let cd = cross_flow_cd(s.ry, s.rz);
                 let mut f = [0.0, -half_rho * cd * 2.0 * s.rz * s.ds * w.abs() * w];
                 if let Some((scale, transition)) = e.skin_friction {
                     let cf = local_friction(u.abs() * s.from_nose / self.nu, transition);

@@ -79,7 +79,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 25] = [
+pub const KNOWN: [Coefficient; 26] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -89,6 +89,11 @@ pub const KNOWN: [Coefficient; 25] = [
         name: "drag.lateral_scale",
         lower: 0.0,
         upper: 100.0,
+    },
+    Coefficient {
+        name: "drag.aft_scale",
+        lower: 0.0,
+        upper: 10.0,
     },
     Coefficient {
         name: "added_mass.scale.surge",
