@@ -73,7 +73,6 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
         ("pectoral_fins.collective_deg", -10.0, 10.0),
         ("pectoral_fins.differential_deg", -10.0, 10.0),
         ("pectoral_fins.cd0", 0.0, 0.05),
-        ("drag.aft_scale", 0.0, 1.5),
     ];
     (0..n)
         .map(|i| {
