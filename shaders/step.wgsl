@@ -180,8 +180,18 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, alpha_e: f32) -> FinLoad {
     if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
         al = alpha_e;
     }
+    let k_i = 1.0 / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
     var cl = (*p).caudal.lift_slope * al;
-    var cd = (*p).caudal.cd0 + cl * cl / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
+    var cd = (*p).caudal.cd0 + cl * cl * k_i;
+    // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle])
+    if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
+        let sa = sin(al);
+        let ca = cos(al);
+        let cl_p = (*p).caudal.lift_slope * sa * ca;
+        let cn_v = (*p).effects.large_angle_k_v * sa * abs(sa);
+        cl = cl_p + cn_v * ca;
+        cd = (*p).caudal.cd0 + k_i * cl_p * cl_p + cn_v * sa;
+    }
     // caudal_fin.rs Stall::blend (lift_stall)
     if (((*p).effects.flags & EFFECT_STALL) != 0u) {
         let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_alpha)));

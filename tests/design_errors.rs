@@ -345,7 +345,7 @@ fn marker_errors() {
     );
 }
 
-/// The prototype's file with every effect of the catalog enabled.
+/// The prototype's file with every effect of the catalog enabled, and the fin's large-angle law.
 fn with_every_effect() -> String {
     include_str!("../designs/mcmastercarp.toml").to_string()
         + "\n[effects.skin_friction]\nscale = 1.2\ntransition_re = 4e5\n\
@@ -357,7 +357,8 @@ fn with_every_effect() -> String {
            \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n\
            \n[effects.tail_inertia]\nmass_kg = 0.02\n\
            \n[effects.body_reactive_thrust]\nheight_m = 0.015\nscale = 1.1\n\
-           \n[effects.unsteady_lift]\nlag_semichords = 2.5\n"
+           \n[effects.unsteady_lift]\nlag_semichords = 2.5\n\
+           \n[caudal_fin.large_angle]\nk_v = 1.4\n"
 }
 
 /// An effect's bad coefficient and an unknown effect are named.
@@ -371,6 +372,20 @@ fn effect_errors_name_the_key() {
     .to_string();
     assert!(e.contains("effects.lift_stall.cd90"), "{e}");
     let e = Design::parse(
+        &with_every_effect().replace("k_v = 1.4", "k_v = -0.5"),
+        Path::new("t.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("caudal_fin.large_angle.k_v"), "{e}");
+    let e = Design::parse(
+        &with_every_effect().replace("k_v = 1.4", "kv = 1.4"),
+        Path::new("t.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("kv"), "{e}");
+    let e = Design::parse(
         &(include_str!("../designs/mcmastercarp.toml").to_string()
             + "\n[effects.wave_drgg]\nx = 1.0\n"),
         Path::new("t.toml"),
@@ -382,6 +397,7 @@ fn effect_errors_name_the_key() {
     let d = Design::parse(&with_every_effect(), Path::new("t.toml")).unwrap();
     let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();
     assert_eq!(again.effects, d.effects);
+    assert_eq!(again.caudal_fin.large_angle, d.caudal_fin.large_angle);
     assert_eq!(
         d.effects.enabled(),
         [

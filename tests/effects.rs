@@ -1,7 +1,9 @@
 //! The effect catalog in motion: each effect enabled alone changes the swimmer's motion in the
 //! direction its physics says, and leaves it alone where its physics says nothing happens.
 
-use caudal::design::{Design, PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec};
+use caudal::design::{
+    Design, LargeAngleSpec, PeduncleSpec, SideslipSpec, SkinFrictionSpec, StallSpec,
+};
 use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
 use caudal::model::swimmer::{Mode, State, idx};
 
@@ -366,4 +368,61 @@ fn unsteady_lift_lags_the_angle_of_attack() {
             );
         }
     }
+}
+
+/// The fin's large-angle law (`[caudal_fin.large_angle]`). From rest the fin meets the flow at
+/// tens of degrees, where the thesis' a·α grows without bound and the law's potential lift is
+/// at most a/2 (at 45°): the swimmer starts slower. There the cross-flow normal force on the
+/// chord adds thrust, so the start quickens as K_v grows. At the steady beat (peak α about 21°)
+/// the two laws differ by a few per cent of the lift, and the steady speed by under 3 %. At a
+/// tenth of the amplitude the swimmer is slow, so its fin still meets the flow at over 30°
+/// (the heave rate against a small forward speed): there the law's bounded lift leaves it
+/// slower (measured: 0.0186 m/s with the thesis' law, 0.0067 with this one at K_v = 0).
+#[test]
+fn the_large_angle_law_bounds_the_fins_lift_from_rest() {
+    let with = |d: &Design, k_v: Option<f64>| {
+        let mut d = d.clone();
+        d.caudal_fin.large_angle = k_v.map(|k_v| LargeAngleSpec { k_v });
+        d
+    };
+    // Surge speed 0.5 s from rest.
+    let start = |d: &Design| {
+        let tr = simulate(
+            &d.swimmer(),
+            &SimConfig {
+                duration_s: 0.5,
+                dt_s: 0.002,
+                frame_rate_hz: 30.0,
+                mode: Mode::Planar,
+                inputs: d.default_inputs(),
+                initial: rest_state(),
+            },
+        );
+        tr.states.last().unwrap()[idx::U]
+    };
+    let kvs = [None, Some(0.0), Some(1.2), Some(3.0)];
+    let early: Vec<f64> = kvs.iter().map(|&k| start(&with(&base(), k))).collect();
+    let steady: Vec<f64> = kvs
+        .iter()
+        .map(|&k| run(&with(&base(), k), 40.0).0)
+        .collect();
+    eprintln!(
+        "large angle: speed at 0.5 s {early:.4?}, steady {steady:.4?} (linear, then K_v 0, 1.2, 3)"
+    );
+    assert!(
+        early[0] > early[3] && early[3] > early[2] && early[2] > early[1],
+        "{early:?}"
+    );
+    for u in &steady[1..] {
+        assert!((u - steady[0]).abs() < 0.03 * steady[0], "{steady:?}");
+    }
+    let mut gentle = base();
+    gentle.tail.amp_deg *= 0.1;
+    let (g0, .., gs) = run(&gentle, 40.0);
+    let g1 = run(&with(&gentle, Some(0.0)), 40.0).0;
+    eprintln!(
+        "large angle, a tenth of the amplitude: peak α {:.1}°, speed {g0:.5} -> {g1:.5}",
+        gs.max_angle_of_attack_deg
+    );
+    assert!(gs.max_angle_of_attack_deg > 25.0 && g1 < g0, "{g0} {g1}");
 }

@@ -12,9 +12,10 @@
 //! | `coriolis` | `MassProperties::coriolis` |
 //! | `kirchhoff` | `AddedMass::kirchhoff` |
 //! | `derivative` (6-DOF and planar; frames and hydrostatics inline) | `Swimmer::derivative` |
-//! | `effects_load` (rows X, Y, N) and `caudal_load`'s stall | `Effects::load`, `Stall::blend` |
+//! | `effects_load` (rows X, Y, N) and `caudal_load`'s stall and large-angle law | `Effects::load`, `Stall::blend`, `LargeAngle::coefficients` |
 //!
-//! A third of the instances have every effect of the catalog on, at random coefficients.
+//! A third of the instances have every effect of the catalog on, at random coefficients, and
+//! the fin's large-angle law.
 //!
 //! ## Tolerance
 //!

@@ -5,7 +5,7 @@
 //! values. The fixtures are generated here (`caudal::truth`), nothing is read from
 //! `../shared`.
 
-use caudal::design::{CurrentSpec, Design, TailInertiaSpec, TetherSpec};
+use caudal::design::{CurrentSpec, Design, LargeAngleSpec, TailInertiaSpec, TetherSpec};
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
 use caudal::io::rng::Rng;
@@ -156,6 +156,49 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
         assert!((0.85..=1.15).contains(v), "{name} = {v}");
     }
     assert!(tail_cost < rigid_cost, "{tail_cost} against {rigid_cost}");
+}
+
+/// The tank's fin meets the flow at tens of degrees as it starts and turns, where the thesis'
+/// C_L = a·α overstates its lift. With the fin's large-angle law (`[caudal_fin.large_angle]`,
+/// its K_v at the default 1.2), the calibration (the default free set, the tail's mass, the aft
+/// hull left to the tail, pooled draws) fits the tank better and lands nearer the tank's own
+/// values: the axial drag and lift slope within 2 % of the catalog's, the lateral drag within
+/// 5 % of the tank's equivalent.
+///
+/// Measured on four pooled sets of three draws (this one first): cost 3.90, 5.74, 4.20, 5.11
+/// against 5.16, 7.67, 6.47, 7.17 with the linear law (25-35 % lower); axial drag 0.99-1.01
+/// (0.87-0.95 with the linear law), lateral 0.90-0.94 against the tank's 0.93 (0.87-0.91),
+/// lift slope 1.005-1.007 (0.989-0.996); the sway added mass falls to 0.71-0.77 (1.01-1.08)
+/// and the tail's mass to 0.063-0.065 kg (0.087-0.098). With K_v free it comes back at 1.21, its start's 1.2 (the
+/// tank's normal force coefficient is 1.6). What the better calibration does to the paired
+/// recoveries is in the README: the current stays, the tether does not.
+#[test]
+fn the_fins_large_angle_law_calibrates_the_tank_closer() {
+    let dir = tempfile::tempdir().unwrap();
+    let nominal = pooled(&TankEffects::default(), &[5, 6, 7], dir.path());
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    let (linear, linear_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
+    let (large, large_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    eprintln!("linear lift: {linear:.3?}, cost {linear_cost:.3}");
+    eprintln!("large-angle lift: {large:.3?}, cost {large_cost:.3}");
+    assert!(
+        large_cost < 0.85 * linear_cost,
+        "{large_cost} against {linear_cost}"
+    );
+    let at = |k: &str| large[free.iter().position(|f| f == k).unwrap()];
+    let target = tank_lateral_scale();
+    assert!((at("drag.axial_scale") - 1.0).abs() < 0.02, "{large:?}");
+    assert!(
+        (at("caudal_fin.lift_slope_scale") - 1.0).abs() < 0.02,
+        "{large:?}"
+    );
+    assert!(
+        (at("drag.lateral_scale") / target - 1.0).abs() < 0.05,
+        "lateral {} against the tank's {target}",
+        at("drag.lateral_scale")
+    );
 }
 
 /// The lab's protocol for an effect: calibrate the base (the default free set, the tail's mass,

@@ -204,6 +204,7 @@ pub static KEYS: std::sync::LazyLock<Vec<Key>> = std::sync::LazyLock::new(|| {
         k!("tail.amp_deg", "deg", "tail plate amplitude", [0.0, 80.0]; |d| d.tail.amp_deg),
         k!("tail.bias_deg", "deg", "tail plate bias", [-80.0, 80.0]; |d| d.tail.bias_deg),
         k!("caudal_fin.hc_x_m", "m", "body-frame x of the fin's hydrodynamic centre, behind the tail plate", [-40.0, 0.0], dependent; |d| d.caudal_fin.hc_x_m),
+        k!("caudal_fin.large_angle.k_v", "1", "the fin's vortex-lift (broadside normal force) coefficient of the large-angle law", [0.0, 3.0]; opt |d| d.caudal_fin.large_angle => |l| l.k_v),
     ];
     v.extend(fin_keys!("caudal_fin", caudal_fin.fin));
     v.extend(pectoral());

@@ -147,6 +147,10 @@ impl Design {
                     two_over_kc: 2.0 / (u.lag_semichords * cp.mac_m()),
                 }
             }),
+            large_angle: self
+                .caudal_fin
+                .large_angle
+                .map(|l| crate::model::caudal_fin::LargeAngle { k_v: l.k_v }),
         };
         let transmission = match &self.volterra {
             Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {

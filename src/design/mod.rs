@@ -89,7 +89,7 @@ const FIN_KEYS: [&str; 10] = [
 
 /// The fin tables and their own keys beside the planform's.
 const FIN_TABLES: &[(&str, &[&str])] = &[
-    ("caudal_fin", &["hc_x_m"]),
+    ("caudal_fin", &["hc_x_m", "large_angle"]),
     (
         "pectoral_fins",
         &["hc_m", "plate_cd", "collective_deg", "differential_deg"],
@@ -365,6 +365,24 @@ pub struct CaudalFinSpec {
     pub fin: FinSpec,
     /// Body-frame x of the mean hydrodynamic centre (m), behind the tail plate.
     pub hc_x_m: f64,
+    /// `[caudal_fin.large_angle]`: the fin's lift by the large-angle law instead of the thesis'
+    /// linear one (see `model::caudal_fin::LargeAngle`); absent, the thesis' law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub large_angle: Option<LargeAngleSpec>,
+}
+
+/// `[caudal_fin.large_angle]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LargeAngleSpec {
+    /// The cross-flow normal force coefficient K_v (Polhamus' vortex lift), the broadside
+    /// plate's (default 1.2, Hoerner's finite plate, as `lift_stall`'s C_D,90), [0, 3].
+    #[serde(default = "default_k_v")]
+    pub k_v: f64,
+}
+
+fn default_k_v() -> f64 {
+    1.2
 }
 
 /// The pectoral fin pair.

@@ -226,6 +226,9 @@ impl Design {
                 ),
             ));
         }
+        if let Some(l) = &self.caudal_fin.large_angle {
+            c.range("caudal_fin.large_angle.k_v", l.k_v, 0.0, 3.0)?;
+        }
         if let Some(p) = &self.pectoral_fins {
             c.fin("pectoral_fins", &p.fin)?;
             c.range("pectoral_fins.hc_m[0]", p.hc_m[0], tail_end, b.nose_x_m)?;

@@ -28,6 +28,8 @@
 //! −V, both on `½ρ|V|²S`. Projected onto the body axes the force acts at the hydrodynamic
 //! centre, so its yaw moment about O_b is `N = x_T·F_y − h_T·F_x`: the recoil that yaws the
 //! body. The fin is a vertical surface; flow along its span (heave w, pitch q) is ignored.
+//! A design may replace the linear law with the large-angle one ([`LargeAngle`]: lift
+//! (a/2)·sin 2α and a cross-flow normal force on the chord, the same slope at α → 0).
 //!
 //! ## Reference
 //!
@@ -37,7 +39,7 @@ use super::fin_tables::catmull_rom_second;
 pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTransmission};
 use super::lifting_surface::induced_drag_coefficient;
 use super::num::{Gather, Real};
-pub use crate::model::effects::fin::{STALL_SHARPNESS, Stall, Unsteady};
+pub use crate::model::effects::fin::{LargeAngle, STALL_SHARPNESS, Stall, Unsteady};
 
 /// The pilot's tail command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -321,6 +323,8 @@ pub struct CaudalFin<T = f64> {
     pub stall: Option<Stall<T>>,
     /// The `unsteady_lift` effect, if the design enables it.
     pub unsteady: Option<Unsteady<T>>,
+    /// The large-angle law (`[caudal_fin.large_angle]`), if the design chooses it.
+    pub large_angle: Option<LargeAngle<T>>,
 }
 
 crate::model::num::gather_fields!(CaudalFin {
@@ -333,6 +337,7 @@ crate::model::num::gather_fields!(CaudalFin {
     pivot_x_m,
     stall,
     unsteady,
+    large_angle,
 });
 
 impl<T: Real> FinLoad<T> {
@@ -401,8 +406,21 @@ impl<T: Real> CaudalFin<T> {
             T::select(a0.lt(T::c(-PI)), a0 + 2.0 * PI, a0),
         );
         let al = alpha_e.unwrap_or(alpha);
-        let cl = self.lift_slope_per_rad * al;
-        let cd = self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald);
+        let (cl, cd) = match &self.large_angle {
+            None => {
+                let cl = self.lift_slope_per_rad * al;
+                (
+                    cl,
+                    self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald),
+                )
+            }
+            Some(la) => la.coefficients(
+                al,
+                self.lift_slope_per_rad,
+                self.cd0,
+                induced_drag_coefficient(T::c(1.0), self.aspect_ratio, self.oswald),
+            ),
+        };
         let (cl, cd) = match &self.stall {
             None => (cl, cd),
             Some(st) => st.blend(al, cl, cd),
@@ -452,6 +470,7 @@ mod tests {
             pivot_x_m: -0.05,
             stall: None,
             unsteady: None,
+            large_angle: None,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,
             lift_slope_per_rad: 4.35,

@@ -406,7 +406,8 @@ pub fn rig_fixtures() -> &'static Path {
     .path()
 }
 
-/// Enables every effect of the catalog on `d` at random coefficients from `r`. With
+/// Enables every effect of the catalog on `d` at random coefficients from `r`, and the fin's
+/// large-angle law. With
 /// `whole_runs`, the ranges suit 30 s runs compared by relative metrics: the tether only
 /// damps (a spring holds the swimmer near its anchor, and a mean speed near zero has no
 /// relative error to compare; the function probe tests the spring), the current stays under
@@ -458,5 +459,8 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
     });
     d.effects.unsteady_lift = Some(UnsteadySpec {
         lag_semichords: r.range(0.5, 6.0),
+    });
+    d.caudal_fin.large_angle = Some(LargeAngleSpec {
+        k_v: r.range(0.0, 3.0),
     });
 }

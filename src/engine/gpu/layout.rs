@@ -187,7 +187,8 @@ gpu_struct! {
     pub struct EffectsGpu {
         /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
         /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`] |
-        /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`] | [`EFFECT_UNSTEADY`].
+        /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`] | [`EFFECT_UNSTEADY`] |
+        /// [`EFFECT_LARGE_ANGLE`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -235,6 +236,8 @@ gpu_struct! {
         pub reactive_ma: f32,
         /// Unsteady lift 2/(k·c̄) (1/m).
         pub unsteady_two_over_kc: f32,
+        /// The caudal fin's large-angle law, its cross-flow normal force K_v.
+        pub large_angle_k_v: f32,
     }
 }
 
@@ -258,6 +261,8 @@ pub const EFFECT_TAIL_INERTIA: u32 = 128;
 pub const EFFECT_REACTIVE: u32 = 256;
 /// Of `unsteady_lift`.
 pub const EFFECT_UNSTEADY: u32 = 512;
+/// Of the caudal fin's large-angle law (`[caudal_fin.large_angle]`, not a catalog effect).
+pub const EFFECT_LARGE_ANGLE: u32 = 1024;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -328,7 +333,7 @@ gpu_struct! {
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
         /// Explicit padding to a multiple of 16 bytes (848).
-        pub _padding: [u32; 2],
+        pub _padding: [u32; 1],
     }
 }
 
@@ -510,7 +515,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 2],
+            _padding: [0; 1],
         }
     }
 }
@@ -571,6 +576,10 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.flags |= EFFECT_STALL;
         g.stall_alpha = s.alpha_s as f32;
         g.stall_cd90 = s.cd90 as f32;
+    }
+    if let Some(l) = &sw.caudal_fin.large_angle {
+        g.flags |= EFFECT_LARGE_ANGLE;
+        g.large_angle_k_v = l.k_v as f32;
     }
     g
 }

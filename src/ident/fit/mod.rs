@@ -79,7 +79,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 26] = [
+pub const KNOWN: [Coefficient; 27] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -210,6 +210,11 @@ pub const KNOWN: [Coefficient; 26] = [
         name: "effects.unsteady_lift.lag_semichords",
         lower: 0.1,
         upper: 20.0,
+    },
+    Coefficient {
+        name: "caudal_fin.large_angle.k_v",
+        lower: 0.0,
+        upper: 3.0,
     },
 ];
 

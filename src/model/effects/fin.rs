@@ -1,5 +1,6 @@
 //! The catalog's two changes to the caudal fin's own load (`caudal_fin.rs`
-//! `CaudalFin::load_at`): `lift_stall` and `unsteady_lift`.
+//! `CaudalFin::load_at`), `lift_stall` and `unsteady_lift`, and the fin's large-angle law
+//! ([`LargeAngle`], `[caudal_fin.large_angle]`), a design option of the base model.
 
 use crate::model::num::Real;
 
@@ -42,6 +43,48 @@ impl<T: Real> Stall<T> {
             (one - sigma) * cl_lin + sigma * self.cd90 * s * c,
             (one - sigma) * cd_lin + sigma * self.cd90 * s * s,
         )
+    }
+}
+
+/// The fin's lift at large angles of attack (`[caudal_fin.large_angle]`, a design option of the
+/// base model, not a catalog effect): the thesis' C_L = a·α (eq. 3.52) holds for small α only,
+/// and a fin starting from rest, or turning hard, meets the flow at tens of degrees. A flapping
+/// low-aspect-ratio wing keeps a leading-edge vortex attached through its stroke, so it does not
+/// stall in the steady wing's way: its measured quasi-steady lift goes as sin 2α, peaking near
+/// 45° (Dickinson, Lehmann & Sane 1999, Science 284, fig. 3; Wang, Birch & Dickinson 2004,
+/// J. Exp. Biol. 207, eq. 4: C_L = 1.2·sin 2α), and a tuna-like caudal fin carries such a
+/// vortex too (Borazjani & Daghooghi 2013, Proc. R. Soc. B 280, 20122071). The law keeps the
+/// thesis' slope a (eq. 3.51) at α → 0 in a lift (a/2)·sin 2α perpendicular to the flow with its
+/// induced drag (eq. 3.53), and adds the separated cross-flow's normal force on the chord
+/// (Polhamus 1966, NASA TN D-3767, its vortex term K_v·sin² α; Hoerner 1965, ch. 3, in its
+/// cross-flow form), odd in α, whose drag is its own component along the flow:
+///
+/// ```text
+/// C_L,p = a·sin α·cos α,   C_N,v = K_v·sin α·|sin α|
+/// C_L = C_L,p + C_N,v·cos α,   C_D = C_D0 + C_L,p²/(π e AR) + C_N,v·sin α
+/// ```
+///
+/// At 90° the fin is a plate broadside to the flow, C_L = 0 and C_D = C_D0 + K_v, so K_v is
+/// also its broadside normal force coefficient (Hoerner 1965, *Fluid-Dynamic Drag*, ch. 3: 1.2
+/// for a finite plate to 2 in 2-D). With `lift_stall` on, the stall blends from this law's C_L
+/// and C_D instead of the linear ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LargeAngle<T = f64> {
+    /// Polhamus' vortex-lift (cross-flow normal force) coefficient K_v (≥ 0).
+    pub k_v: T,
+}
+
+crate::model::num::gather_fields!(LargeAngle { k_v });
+
+impl<T: Real> LargeAngle<T> {
+    /// C_L and C_D at angle `alpha` for lift slope `a`, profile drag `cd0` and induced-drag
+    /// factor `1/(π e AR)` = `k_i`.
+    #[inline(always)]
+    pub fn coefficients(&self, alpha: T, a: T, cd0: T, k_i: T) -> (T, T) {
+        let (s, c) = alpha.sin_cos();
+        let cl_p = a * s * c;
+        let cn_v = self.k_v * s * s.abs();
+        (cl_p + cn_v * c, cd0 + k_i * cl_p * cl_p + cn_v * s)
     }
 }
 
@@ -113,6 +156,54 @@ mod tests {
             .max_by(|x, y| at(*x).0.total_cmp(&at(*y).0))
             .unwrap();
         assert!((peak - st.alpha_s).abs() < 0.05, "peak at {peak}");
+    }
+
+    /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift
+    /// a/2 + K_v·sin² α·cos α at 45°, where without the vortex term it peaks (as the flapping
+    /// wings' measured sin 2α does), a broadside plate (C_L = 0, C_D = C_D0 + K_v) at 90°, lift
+    /// odd and drag even in α, and the vortex term's force normal to the chord.
+    #[test]
+    fn large_angle_law_keeps_the_thesis_slope_and_turns_broadside() {
+        let (a, cd0, ar, e) = (4.0, 0.01, 6.0, 0.8);
+        let k_i = 1.0 / (PI * e * ar);
+        let la = LargeAngle { k_v: 1.2 };
+        let (cl, cd) = la.coefficients(1e-4, a, cd0, k_i);
+        assert_relative_eq!(cl, a * 1e-4, max_relative = 1e-4);
+        assert_relative_eq!(cd, cd0 + k_i * (a * 1e-4f64).powi(2), max_relative = 1e-6);
+        let h = 0.5f64.sqrt();
+        let (cl45, cd45) = la.coefficients(PI / 4.0, a, cd0, k_i);
+        assert_relative_eq!(cl45, 0.5 * a + 1.2 * 0.5 * h, max_relative = 1e-12);
+        assert_relative_eq!(
+            cd45,
+            cd0 + k_i * (0.5 * a).powi(2) + 1.2 * 0.5 * h,
+            max_relative = 1e-12
+        );
+        let potential = LargeAngle { k_v: 0.0 };
+        let peak = (0..1500)
+            .map(|k| k as f64 * 0.001)
+            .max_by(|x, y| {
+                let c = |al: f64| potential.coefficients(al, a, cd0, k_i).0;
+                c(*x).total_cmp(&c(*y))
+            })
+            .unwrap();
+        assert!((peak - PI / 4.0).abs() < 2e-3, "peak at {peak}");
+        let (cl90, cd90) = la.coefficients(PI / 2.0, a, cd0, k_i);
+        assert!(cl90.abs() < 1e-12);
+        assert_relative_eq!(cd90, cd0 + 1.2, max_relative = 1e-12);
+        for al in [0.1, 0.7, 2.0] {
+            let (p, q) = (
+                la.coefficients(al, a, cd0, k_i),
+                la.coefficients(-al, a, cd0, k_i),
+            );
+            assert_relative_eq!(p.0, -q.0, max_relative = 1e-12);
+            assert_relative_eq!(p.1, q.1, max_relative = 1e-12);
+            // The vortex term alone (a = 0, C_D0 = 0), with the flow along x and lift along
+            // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and points
+            // along its normal (−sin α, cos α).
+            let (l, d) = la.coefficients(al, 0.0, 0.0, k_i);
+            assert!((-d * al.cos() + l * al.sin()).abs() < 1e-12);
+            assert!(l * al.cos() + d * al.sin() > 0.0);
+        }
     }
 
     /// `unsteady_lift`: a step in α at constant speed U relaxes as 1 − e^{−t/τ} with

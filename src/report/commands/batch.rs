@@ -297,7 +297,8 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     r
 }
 
-/// Every catalog effect on, at moderate coefficients, for `caudal bench --effects`.
+/// Every catalog effect on, at moderate coefficients, and the fin's large-angle law, for
+/// `caudal bench --effects`.
 fn every_effect(d: &mut Design) {
     use crate::design::*;
     let e = &mut d.effects;
@@ -340,6 +341,7 @@ fn every_effect(d: &mut Design) {
     e.unsteady_lift = Some(UnsteadySpec {
         lag_semichords: 2.0,
     });
+    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
 }
 
 #[allow(
