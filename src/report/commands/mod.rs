@@ -171,6 +171,17 @@ fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {
             f.sweep_le_deg, f.sweep_half_chord_deg, f.lift_slope_per_rad
         )?;
     }
+    writeln!(
+        out,
+        "  caudal fin lift   {}",
+        match &d.caudal_fin.large_angle {
+            None => "a·α (thesis eq. 3.52)".to_string(),
+            Some(l) => format!(
+                "large-angle: (a/2)·sin 2α and a normal force K_v·sin α·|sin α|, K_v = {}",
+                l.k_v
+            ),
+        }
+    )?;
     let effects = d.effects.enabled();
     writeln!(
         out,
