@@ -31,7 +31,12 @@
 //! derivative, relative to the largest |output| of the same unit from the same function (forces
 //! and moments, positions and angles apart), plus a small absolute floor in that unit (for
 //! angles 1e-6 rad: an angle of attack is a difference of two angles of ~0.3 rad, each good to
-//! a few ulp of f32's sin, cos and atan2). The phase rate 2πf must agree to 1e-6. The test prints
+//! a few ulp of f32's sin, cos and atan2). A load that depends on an angle of attack adds that
+//! angle's error (2e-6 rad) times its slope in the angle to its floor. The derivative's lag
+//! rate is a difference of two angles times a gain U·2/(k c̄) of up to a few hundred per
+//! second, from the kernel's own fin motion: it adds that angle error, and what the fin
+//! motion's allowance (1e-4 of its pitch and heave-rate amplitudes) moves α by, times the gain.
+//! The phase rate 2πf must agree to 1e-6. The test prints
 //! the worst ratio to the allowance per group.
 //!
 //! Under `CI=true` a missing adapter fails the test; elsewhere it says loudly that it did not
@@ -239,7 +244,7 @@ fn heave_acceleration_amplitude(j: &Job) -> f64 {
 /// difference of two angles of order 0.3 rad (the fin's pitch and the flow's direction), each
 /// good to a few ulp of f32's sin, cos and atan2, so where α itself is small its relative error
 /// and so the lift's is large although the absolute error is not.
-fn angle_floors(j: &Job) -> (f64, f64) {
+fn angle_floors(j: &Job) -> (f64, f64, f64) {
     const DALPHA: f64 = 2e-6;
     let sw = &j.swimmer;
     let s = &j.initial;
@@ -247,13 +252,25 @@ fn angle_floors(j: &Job) -> (f64, f64) {
     let cf = &sw.caudal_fin;
     let vx = s[idx::U] - s[idx::R] * m.h;
     let vy = s[idx::V] + s[idx::R] * cf.x_m + m.h_dot;
-    let caudal = cf.half_rho_s * (vx * vx + vy * vy) * cf.lift_slope_per_rad * DALPHA;
+    // The large-angle law's normal force adds at most 2·K_v to the load's slope in α (its
+    // lift K_v·sin α·|sin α|·cos α and drag K_v·|sin α|³ each change by under 1.2·K_v per rad).
+    let slope = cf.lift_slope_per_rad + cf.large_angle.map_or(0.0, |l| 2.0 * l.k_v);
+    let caudal = cf.half_rho_s * (vx * vx + vy * vy) * slope * DALPHA;
+    // The lag rate (α − α_e)·U·2/(k c̄) carries α's error times its gain U·2/(k c̄). The
+    // derivative takes the fin's motion from its own fin_motion, allowed 1e-4 of the pitch and
+    // heave-rate amplitudes (above): α = θ − atan2(V_y, V_x) moves by that pitch error and by
+    // the heave rate's error over U.
+    let amp = motion_amplitudes(j);
+    let speed = (vx * vx + vy * vy).sqrt();
+    let lag = cf.unsteady.map_or(0.0, |u| {
+        u.two_over_kc * (speed * (DALPHA + 1e-4 * amp[3]) + 1e-4 * amp[2])
+    });
     let pectoral = sw.pectoral_fins.as_ref().map_or(0.0, |p| {
         let uk = s[idx::U].abs() + s[idx::R].abs() * p.y_m;
         let wk = s[idx::W].abs() + s[idx::P].abs() * p.y_m + s[idx::Q].abs() * p.x_m.abs();
         2.0 * p.half_rho_s_each * (uk * uk + wk * wk) * p.lift_slope_per_rad * DALPHA
     });
-    (caudal, pectoral)
+    (caudal, pectoral, lag)
 }
 
 #[test]
@@ -353,7 +370,7 @@ fn every_device_function_matches_its_rust_twin() {
         let is_recorded = matches!(j.swimmer.transmission, Transmission::Recorded(_));
         recorded += usize::from(is_recorded);
         let planar_state = i % 2 == 1;
-        let (cf_force, pf_force) = angle_floors(j);
+        let (cf_force, pf_force, lag_rate) = angle_floors(j);
         let amp = motion_amplitudes(j);
         // The effects' loads take the fin's heave rate from fin_motion, which is allowed an
         // error of 1e-4 of its amplitude (above): what that moves them by is their floor.
@@ -395,11 +412,16 @@ fn every_device_function_matches_its_rust_twin() {
             let floor = floor
                 + match *name {
                     "caudal_load: force [N]" => cf_force,
-                    "caudal_load: moment [N m]" => cf_force * j.swimmer.caudal_fin.x_m.abs(),
+                    // x_T·F_y − h·F_x can cancel: the force's allowance times the lever arm.
+                    "caudal_load: moment [N m]" => {
+                        (cf_force + rel * c[4].abs().max(c[5].abs()))
+                            * j.swimmer.caudal_fin.x_m.abs()
+                    }
                     "pectoral_load: force" => pf_force,
                     "pectoral_load: moment" => pf_force * 0.2,
                     "effects_load: force [N]" => ef_force,
                     "effects_load: moment [N m]" => ef_moment,
+                    "derivative 6-DOF: lag rate" | "derivative planar: lag rate" => lag_rate,
                     _ => 0.0,
                 };
             // The planar derivative is defined on planar states only.
