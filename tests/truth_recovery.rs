@@ -161,16 +161,21 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
 /// The tank's fin meets the flow at tens of degrees as it starts and turns, where the thesis'
 /// C_L = a·α overstates its lift. With the fin's large-angle law (`[caudal_fin.large_angle]`,
 /// its K_v at the default 1.2), the calibration (the default free set, the tail's mass, the aft
-/// hull left to the tail, pooled draws) fits the tank better and lands nearer the tank's own
-/// values: the axial drag and lift slope within 2 % of the catalog's, the lateral drag within
-/// 5 % of the tank's equivalent.
+/// hull left to the tail, pooled draws) fits the tank better, and its drags and lift slope
+/// land nearer the tank's own values: the axial drag and lift slope within 2 % of the
+/// catalog's, the lateral drag within 5 % of the tank's equivalent. Not its sway added mass,
+/// which falls further from the tank's (below).
 ///
 /// Measured on four pooled sets of three draws (this one first): cost 3.90, 5.74, 4.20, 5.11
 /// against 5.16, 7.67, 6.47, 7.17 with the linear law (25-35 % lower); axial drag 0.99-1.01
 /// (0.87-0.95 with the linear law), lateral 0.90-0.94 against the tank's 0.93 (0.87-0.91),
-/// lift slope 1.005-1.007 (0.989-0.996); the sway added mass falls to 0.71-0.77 (1.01-1.08)
-/// and the tail's mass to 0.063-0.065 kg (0.087-0.098). With K_v free it comes back at 1.21, its start's 1.2 (the
-/// tank's normal force coefficient is 1.6). What the better calibration does to the paired
+/// lift slope 1.005-1.007 (0.989-0.996); the tail's mass falls to 0.063-0.065 kg
+/// (0.087-0.098). The sway added mass falls to 0.71-0.77 (1.01-1.08), where the tank's
+/// fore-body strips carry 0.417 kg against the catalog's whole-hull 0.416 kg: the linear law
+/// had it right. The cost falls further with K_v (3.79 at 1.6, the tank's normal force
+/// coefficient, 3.66 at 2.5, the sway added mass then 0.80 and 0.85), but fitted free K_v stays
+/// at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8), likely held there by the output error's
+/// weak prior, as a coefficient the data barely determine. What the calibration does to the paired
 /// recoveries is in the README: the current stays, the tether does not.
 #[test]
 fn the_fins_large_angle_law_calibrates_the_tank_closer() {
