@@ -361,38 +361,26 @@ fn with_every_effect() -> String {
            \n[caudal_fin.large_angle]\nk_v = 1.4\n"
 }
 
-/// An effect's bad coefficient and an unknown effect are named.
+/// An effect's bad coefficient, the fin's large-angle law's and an unknown effect or key are
+/// named, with the file.
 #[test]
 fn effect_errors_name_the_key() {
-    let e = Design::parse(
+    expect(
         &with_every_effect().replace("cd90 = 1.3", "cd90 = 4.0"),
-        Path::new("t.toml"),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("effects.lift_stall.cd90"), "{e}");
-    let e = Design::parse(
+        &["effects.lift_stall.cd90"],
+    );
+    expect(
         &with_every_effect().replace("k_v = 1.4", "k_v = -0.5"),
-        Path::new("t.toml"),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("caudal_fin.large_angle.k_v"), "{e}");
-    let e = Design::parse(
+        &["caudal_fin.large_angle.k_v"],
+    );
+    expect(
         &with_every_effect().replace("k_v = 1.4", "kv = 1.4"),
-        Path::new("t.toml"),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("kv"), "{e}");
-    let e = Design::parse(
-        &(include_str!("../designs/mcmastercarp.toml").to_string()
-            + "\n[effects.wave_drgg]\nx = 1.0\n"),
-        Path::new("t.toml"),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("wave_drgg"), "{e}");
+        &["kv", "k_v"],
+    );
+    expect(
+        &(MCMASTERCARP_TOML.to_string() + "\n[effects.wave_drgg]\nx = 1.0\n"),
+        &["wave_drgg"],
+    );
     // Written back, the effects survive.
     let d = Design::parse(&with_every_effect(), Path::new("t.toml")).unwrap();
     let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();
