@@ -173,9 +173,10 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
 /// (0.087-0.098). The sway added mass falls to 0.71-0.77 (1.01-1.08), where the tank's
 /// fore-body strips carry 0.417 kg against the catalog's whole-hull 0.416 kg: the linear law
 /// had it right. The cost falls further with K_v (3.79 at 1.6, the tank's normal force
-/// coefficient, 3.66 at 2.5, the sway added mass then 0.80 and 0.85), but fitted free K_v stays
-/// at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8), likely held there by the output error's
-/// weak prior, as a coefficient the data barely determine. What the calibration does to the paired
+/// coefficient, 3.66 at 2.5, the sway added mass then 0.80 and 0.85). Fitted with the others,
+/// K_v stays at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8): the output error's weak
+/// prior, scaled to the most sensitive combination, outweighs its small gain. Fitted alone
+/// from the calibrated design it goes to 2.70. What the calibration does to the paired
 /// recoveries is in the README: the current stays, the tether does not.
 #[test]
 fn the_fins_large_angle_law_calibrates_the_tank_closer() {
