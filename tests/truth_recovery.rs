@@ -174,8 +174,8 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
 /// fore-body strips carry 0.417 kg against the catalog's whole-hull 0.416 kg: the linear law
 /// had it right. The cost falls further with K_v (3.79 at 1.6, the tank's normal force
 /// coefficient, 3.66 at 2.5, the sway added mass then 0.80 and 0.85). Fitted with the others,
-/// K_v stays at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8): the output error's weak
-/// prior, scaled to the most sensitive combination, outweighs its small gain. Fitted alone
+/// K_v stays at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8), likely held by the output
+/// error's weak prior, which is scaled to the most sensitive combination. Fitted alone
 /// from the calibrated design it goes to 2.70. What the calibration does to the paired
 /// recoveries is in the README: the current stays, the tether does not.
 #[test]
