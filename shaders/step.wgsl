@@ -180,17 +180,20 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, alpha_e: f32) -> FinLoad {
     if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
         al = alpha_e;
     }
-    let k_i = 1.0 / (PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald);
-    var cl = (*p).caudal.lift_slope * al;
-    var cd = (*p).caudal.cd0 + cl * cl * k_i;
-    // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle])
+    let pi_ar_e = PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald;
+    var cl: f32;
+    var cd: f32;
     if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
+        // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle])
         let sa = sin(al);
         let ca = cos(al);
         let cl_p = (*p).caudal.lift_slope * sa * ca;
         let cn_v = (*p).effects.large_angle_k_v * sa * abs(sa);
         cl = cl_p + cn_v * ca;
-        cd = (*p).caudal.cd0 + k_i * cl_p * cl_p + cn_v * sa;
+        cd = (*p).caudal.cd0 + cl_p * cl_p / pi_ar_e + cn_v * sa;
+    } else {
+        cl = (*p).caudal.lift_slope * al;
+        cd = (*p).caudal.cd0 + cl * cl / pi_ar_e;
     }
     // caudal_fin.rs Stall::blend (lift_stall)
     if (((*p).effects.flags & EFFECT_STALL) != 0u) {

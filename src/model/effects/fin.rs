@@ -198,8 +198,8 @@ mod tests {
             assert_relative_eq!(p.0, -q.0, max_relative = 1e-12);
             assert_relative_eq!(p.1, q.1, max_relative = 1e-12);
             // The vortex term alone (a = 0, C_D0 = 0), with the flow along x and lift along
-            // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and points
-            // along its normal (−sin α, cos α).
+            // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and
+            // points along its normal (−sin α, cos α).
             let (l, d) = la.coefficients(al, 0.0, 0.0, k_i);
             assert!((-d * al.cos() + l * al.sin()).abs() < 1e-12);
             assert!(l * al.cos() + d * al.sin() > 0.0);
