@@ -30,12 +30,12 @@ fn base() -> Design {
     Design::mcmastercarp()
 }
 
-/// The state after 30 s of the prototype's own commands from `initial` (planar).
-fn end_state(d: &Design, initial: State) -> State {
+/// The state after `seconds` of the prototype's own commands from `initial` (planar).
+fn state_after(d: &Design, initial: State, seconds: f64) -> State {
     let tr = simulate(
         &d.swimmer(),
         &SimConfig {
-            duration_s: 30.0,
+            duration_s: seconds,
             dt_s: 0.002,
             frame_rate_hz: 30.0,
             mode: Mode::Planar,
@@ -146,7 +146,7 @@ fn stall_below_the_peak_angle_of_attack_costs_thrust() {
 /// nearer still with a stiffer cable.
 #[test]
 fn tether_holds_the_swimmer_near_the_dolly() {
-    let end_x = |d: &Design| end_state(d, rest_state())[idx::X];
+    let end_x = |d: &Design| state_after(d, rest_state(), 30.0)[idx::X];
     let x0 = end_x(&base());
     let mut d = base();
     d.effects.tether = Some(caudal::design::TetherSpec {
@@ -179,7 +179,7 @@ fn a_lagging_dolly_holds_the_swimmer_back_along_the_tank() {
         });
         let mut init = rest_state();
         init[idx::PSI] = std::f64::consts::FRAC_PI_2;
-        end_state(&d, init)[idx::Y]
+        state_after(&d, init, 30.0)[idx::Y]
     };
     let (y0, y1, y2) = (end_y(0.0), end_y(0.5), end_y(2.0));
     eprintln!("dolly lag: end y {y0:.3} -> {y1:.3} -> {y2:.3} m");
@@ -385,23 +385,12 @@ fn the_large_angle_law_bounds_the_fins_lift_from_rest() {
         d.caudal_fin.large_angle = k_v.map(|k_v| LargeAngleSpec { k_v });
         d
     };
-    // Surge speed 0.5 s from rest.
-    let start = |d: &Design| {
-        let tr = simulate(
-            &d.swimmer(),
-            &SimConfig {
-                duration_s: 0.5,
-                dt_s: 0.002,
-                frame_rate_hz: 30.0,
-                mode: Mode::Planar,
-                inputs: d.default_inputs(),
-                initial: rest_state(),
-            },
-        );
-        tr.states.last().unwrap()[idx::U]
-    };
     let kvs = [None, Some(0.0), Some(1.2), Some(3.0)];
-    let early: Vec<f64> = kvs.iter().map(|&k| start(&with(&base(), k))).collect();
+    // Surge speed 0.5 s from rest.
+    let early: Vec<f64> = kvs
+        .iter()
+        .map(|&k| state_after(&with(&base(), k), rest_state(), 0.5)[idx::U])
+        .collect();
     let steady: Vec<f64> = kvs
         .iter()
         .map(|&k| run(&with(&base(), k), 40.0).0)

@@ -407,9 +407,8 @@ pub fn rig_fixtures() -> &'static Path {
 }
 
 /// Enables every effect of the catalog on `d` at random coefficients from `r`, and the fin's
-/// large-angle law. With
-/// `whole_runs`, the ranges suit 30 s runs compared by relative metrics: the tether only
-/// damps (a spring holds the swimmer near its anchor, and a mean speed near zero has no
+/// large-angle law. With `whole_runs`, the ranges suit 30 s runs compared by relative metrics:
+/// the tether only damps (a spring holds the swimmer near its anchor, and a mean speed near zero has no
 /// relative error to compare; the function probe tests the spring), the current stays under
 /// a tenth of the swimmers' speed (the thrust power is F_x times the ground speed, so against
 /// a strong current the efficiency approaches zero), and the tail and peduncle are smaller.
