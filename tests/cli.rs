@@ -264,14 +264,16 @@ fn replay_and_fit_commands() {
 }
 
 /// A collection paired with itself: its twins become the starting design's own replays, so
-/// the paired fit must return the starting design (its output error is zero there). A
-/// reference without a run's twin is refused with the run's name.
+/// the paired fit must return the starting design (its output error is zero there), also on
+/// the runs' later parts and on u alone. A reference without a run's twin is refused with the
+/// run's name, and so is a run that ends before --from-s.
 fn paired_fit(data: &Path) {
     let dir = tempfile::tempdir().unwrap();
-    let fit = |reference: &Path, out: &str| {
+    let fit_with = |reference: &Path, out: &str, extra: &[&str]| {
         caudal()
             .arg("fit")
             .arg(data)
+            .args(extra)
             .args([
                 "--free",
                 "drag.axial_scale,drag.lateral_scale,caudal_fin.lift_slope_scale",
@@ -288,6 +290,30 @@ fn paired_fit(data: &Path) {
             .output()
             .unwrap()
     };
+    let fit = |reference: &Path, out: &str| fit_with(reference, out, &[]);
+    let out = fit_with(data, "c.toml", &["--from-s", "2", "--channels", "u"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("c.fit.json")).unwrap()).unwrap();
+    assert_eq!(j["from_s"], serde_json::json!(2.0));
+    assert_eq!(j["channels"], serde_json::json!(["u"]));
+    let v = j["free"]["drag.axial_scale"]["value"].as_f64().unwrap();
+    assert!((v - 1.0).abs() < 1e-6, "from 2 s on u: axial {v}");
+    let out = fit_with(data, "e.toml", &["--from-s", "1000"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--from-s") && err.contains("run-0") && err.contains("ends at"),
+        "{err}"
+    );
+    let out = fit_with(data, "e.toml", &["--channels", "w"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--channels"));
+    assert!(!dir.path().join("e.toml").exists());
     let out = fit(data, "p.toml");
     assert!(
         out.status.success(),

@@ -5,7 +5,9 @@
 //! values. The fixtures are generated here (`caudal::truth`), nothing is read from
 //! `../shared`.
 
-use caudal::design::{CurrentSpec, Design, LargeAngleSpec, TailInertiaSpec, TetherSpec};
+use caudal::design::{
+    CurrentSpec, Design, LargeAngleSpec, SkinFrictionSpec, TailInertiaSpec, TetherSpec,
+};
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
 use caudal::io::rng::Rng;
@@ -289,6 +291,152 @@ fn paired_runs_recover_a_cross_current_and_a_tether_from_the_tank() {
     }
 }
 
+/// The lab's drag experiment: three straight swims of 8 s from rest, each then coasting for
+/// 10 s, at a frequency and amplitude drawn near the bench's; `draws` of them, each run named
+/// by its draw.
+fn coasts(effects: &TankEffects, draws: &[u64], dir: &Path) -> Vec<Recording> {
+    let mut out = Vec::new();
+    for &s in draws {
+        let mut rng = Rng::new(s);
+        let mut c =
+            caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
+        c.runs = (0..3)
+            .map(|i| caudal::truth::case::RunSpec {
+                name: format!("coast-{i}"),
+                plan: caudal::truth::pilot::Plan::Straight {
+                    freq_hz: 0.8 + 0.3 * rng.uniform(),
+                    amp_rad: (16.0 + 6.0 * rng.uniform()).to_radians(),
+                },
+                swim_s: COAST_FROM_S,
+                coast_s: 10.0,
+                start: [0.28 + 0.04 * rng.uniform(), 0.3, 90f64.to_radians()],
+            })
+            .collect();
+        for mut r in recordings(&c, &dir.join(format!("draw-{s}"))) {
+            r.name = format!("draw-{s}-{}", r.name);
+            out.push(r);
+        }
+    }
+    out
+}
+
+/// When the coast experiment's pilot stops the tail (s).
+const COAST_FROM_S: f64 = 8.0;
+
+/// The catalog's skin-friction scale that matches the tank's strip-by-strip friction of scale
+/// `scale` on the straight body at `speeds` (least squares over them): the tank's local
+/// Blasius per strip, clamped below Re_x = 10³ near the nose, gives less than the catalog's
+/// flat plate the slower the body goes (0.89 of it at 2 cm/s, 0.95 at 5 cm/s).
+fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
+    use caudal::truth::body::Pose;
+    let mut d = Design::mcmastercarp();
+    let on = TankEffects {
+        skin_friction: Some((scale, 5e5)),
+        ..Default::default()
+    };
+    let (t_on, t_off) = (
+        caudal::truth::tank(&d, &on),
+        caudal::truth::tank(&d, &TankEffects::default()),
+    );
+    d.effects.skin_friction = Some(SkinFrictionSpec {
+        scale: 1.0,
+        transition_re: 5e5,
+    });
+    let catalog = d.swimmer().effects().skin_friction.unwrap();
+    let aux = caudal::truth::loads::Aux {
+        separation: 1.0,
+        ..Default::default()
+    };
+    let surge = |t: &caudal::truth::sim::Tank, u: f64| {
+        let q = [0.3, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let qd = [u, 0.0, 0.0, 0.0, 0.0, 0.0];
+        t.loads
+            .generalised(&t.chain, &Pose::new(&t.chain, &q, &qd), &aux)
+            .0[0]
+    };
+    let (mut num, mut den) = (0.0, 0.0);
+    for &u in speeds {
+        let c = catalog.load(u);
+        num += (surge(&t_on, u) - surge(&t_off, u)) * c;
+        den += c * c;
+    }
+    num / den
+}
+
+/// Skin friction read from coasts (`caudal fit --from-s 8 --channels u`): calibrate the base on
+/// the nominal swims (the default free set, the tail's mass, the aft hull left to the tail),
+/// then the axial drag on the nominal coasts alone, on u, then the friction's scale from the
+/// coasts with friction, paired with the nominal ones, on u. In a coast the fin's thrust is
+/// gone, so the deceleration reads the drag without the thrust model's error; the sway and
+/// yaw barely vary there, so their normalised errors are noise.
+///
+/// Measured on eight pooled sets of three draws (this set first), against the tank's scale 3
+/// whose catalog equivalent at the coasts' speeds is 2.84-2.86: 2.82, 3.04, 2.80, 2.79, 2.72,
+/// 2.82, 2.70, 2.83, all within 8 %; unpaired 2.63-2.94. On three of the sets:
+/// - without the coasts' own axial drag (the swims' calibration, 0.93, against the coasts'
+///   1.05-1.13): paired 2.37-2.63, unpaired 2.85-3.18;
+/// - from the bench's 5 s coasts after its turn and sweep: 2.90-3.23;
+/// - cut 1.5 s after the pilot stops: set 17-19 reads 2.42 (3.04 from the stop).
+///
+/// Without the base calibration (its tail mass at the start's 0.02 kg) the coasts' axial drag
+/// reads 2.4 and the friction 5.6: the tail's ring-down recoils on the body in the coast too.
+#[test]
+fn coasts_recover_the_skin_friction_from_the_tank() {
+    let dir = tempfile::tempdir().unwrap();
+    let draws = [5, 6, 7];
+    let nominal = coasts(&TankEffects::default(), &draws, &dir.path().join("nominal"));
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
+    let base = Problem::new(&d, &free, &nominal)
+        .unwrap()
+        .design_with(&theta);
+    let cut = |r: Vec<Recording>| fit::cut_from(r, COAST_FROM_S, "coast").unwrap();
+    let nominal_coasts = cut(nominal);
+    let on_u = |d: &Design, key: &str, recs: &[Recording]| {
+        let free = vec![key.to_string()];
+        let mut pb = Problem::new(d, &free, recs).unwrap();
+        pb.channels = [true, false, false];
+        let qp = fit::equation_error(&pb).unwrap();
+        let (theta, _, _) =
+            fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
+        pb.design_with(&theta)
+    };
+    let calibrated = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    let truth = 3.0;
+    let effects = TankEffects {
+        skin_friction: Some((truth, 5e5)),
+        ..Default::default()
+    };
+    let friction_coasts = cut(coasts(&effects, &draws, &dir.path().join("friction")));
+    let twins =
+        fit::subtract_reference(&calibrated, &nominal_coasts, &friction_coasts, None).unwrap();
+    let mut from = calibrated.clone();
+    from.effects.skin_friction = Some(SkinFrictionSpec {
+        scale: 1.0,
+        transition_re: 5e5,
+    });
+    let fitted = on_u(&from, "effects.skin_friction.scale", &twins)
+        .effects
+        .skin_friction
+        .unwrap()
+        .scale;
+    let speeds: Vec<f64> = friction_coasts
+        .iter()
+        .flat_map(|r| r.vel[0][r.start..].to_vec())
+        .collect();
+    let target = skin_friction_equivalent(truth, &speeds);
+    eprintln!(
+        "coasts' axial drag {:.3}; skin friction {fitted:.3} against the equivalent {target:.3}",
+        calibrated.drag.axial_scale
+    );
+    assert!((0.9 * truth..truth).contains(&target), "{target}");
+    assert!(
+        (fitted / target - 1.0).abs() < 0.1,
+        "skin friction {fitted} against {target}"
+    );
+}
+
 /// A run longer than its twin is cut to the twin's length, each frame less the twin's
 /// residual; a run without a twin in the reference is refused with its name.
 #[test]
@@ -303,6 +451,16 @@ fn a_longer_run_is_cut_and_a_run_without_its_twin_is_refused() {
         assert!(c.vel.iter().flatten().all(|v| v.is_finite()), "{}", c.name);
         assert_eq!(c.pose, r.truncated(200).pose);
     }
+    // From a time on: the frames from there, their times rebased, nothing else changed.
+    let r = &recs[0];
+    let later = r.from_time(5.0).unwrap();
+    let k = r.len() - later.len();
+    assert!(r.t[k] >= 5.0 - 1e-9 && r.t[k - 1] < 5.0, "{}", r.t[k]);
+    assert_eq!(later.t[0], 0.0);
+    assert_eq!(later.pose[0], r.pose[0][k..]);
+    assert_eq!(later.vel[2], r.vel[2][k..]);
+    assert_eq!(later.start, 0);
+    assert!(r.from_time(r.t[r.len() - 1] + 1.0).is_none());
     let err = fit::subtract_reference(&Design::mcmastercarp(), &recs[..1], &recs[1..], None)
         .unwrap_err()
         .to_string();

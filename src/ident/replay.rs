@@ -212,6 +212,31 @@ impl Recording {
         }
     }
 
+    /// The run from its first frame at or after `t0` (s from the first frame), its times
+    /// counted from there: a coast cut from the swim before it. `None` if no frame is left.
+    pub fn from_time(&self, t0: f64) -> Option<Self> {
+        let k = self
+            .t
+            .iter()
+            .position(|&t| t >= t0 - 1e-9 * self.period_s)?;
+        let cut = |v: &Vec<f64>| v[k..].to_vec();
+        Some(Self {
+            name: self.name.clone(),
+            period_s: self.period_s,
+            t: self.t[k..].iter().map(|t| t - self.t[k]).collect(),
+            pose: self.pose.each_ref().map(cut),
+            vel: self.vel.each_ref().map(cut),
+            acc: self.acc.each_ref().map(cut),
+            tail: self.tail.each_ref().map(cut),
+            commands: self.commands.as_ref().map(|c| c.each_ref().map(cut)),
+            marker_body_x_m: self.marker_body_x_m.clone(),
+            filled: self.filled[k..].to_vec(),
+            // The velocities are the whole run's filter estimates, centred at every frame from
+            // the original start on.
+            start: self.start.saturating_sub(k),
+        })
+    }
+
     /// No frames.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()

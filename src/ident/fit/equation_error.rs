@@ -187,9 +187,15 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
             10 * p
         )));
     }
+    // Each equation weighted by its mean square at the start; a channel left out of the fit
+    // (`Problem::channels`) by 0.
     let w: [f64; 3] = std::array::from_fn(|r| {
         let ms = e0.iter().map(|e| e[r] * e[r]).sum::<f64>() / n as f64;
-        1.0 / ms.max(1e-30)
+        if pb.channels[r] {
+            1.0 / ms.max(1e-30)
+        } else {
+            0.0
+        }
     });
     let weighted = |e: &[[f64; 3]]| -> nalgebra::DVector<f64> {
         nalgebra::DVector::from_fn(3 * e.len(), |i, _| e[i / 3][i % 3] * w[i % 3].sqrt())
@@ -226,7 +232,8 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
     let r_after = rms(&final_e);
     // Uncertainty and identifiability.
     let jtj = jw.transpose() * &jw;
-    let dof = (3 * n).saturating_sub(p).max(1) as f64;
+    let used = pb.channels.iter().filter(|&&c| c).count();
+    let dof = (used * n).saturating_sub(p).max(1) as f64;
     let sigma2 = final_e.norm_squared() / dof;
     let cov = jtj
         .clone()

@@ -272,6 +272,9 @@ pub struct Problem<'a> {
     /// Multiple shooting: fit the output error on windows of this many frames, each
     /// re-initialised from the recording, instead of on whole free-running replays.
     pub shooting_frames: Option<usize>,
+    /// The channels u, v, r the output error compares (all three unless told): a coast, whose
+    /// sway and yaw barely vary, is fitted on u alone.
+    pub channels: [bool; 3],
 }
 
 impl<'a> Problem<'a> {
@@ -329,6 +332,7 @@ impl<'a> Problem<'a> {
             free: out,
             train,
             shooting_frames: None,
+            channels: [true; 3],
         })
     }
 
@@ -416,6 +420,28 @@ pub struct FitRequest<'a> {
     /// Paired runs: a collection of the same runs without the change under study; the
     /// starting design's residual on each is subtracted from its twin ([`subtract_reference`]).
     pub reference: Option<&'a std::path::Path>,
+    /// Fit (and hold out) each run only from this time on (s from its first frame), its twin
+    /// in `reference` cut alike: a coast without the swim before it.
+    pub from_s: Option<f64>,
+    /// The channels u, v, r the fit compares ([`Problem::channels`]).
+    pub channels: [bool; 3],
+}
+
+/// Each run from `t0` on ([`Recording::from_time`]); a run with fewer than 10 frames left is
+/// an error that names it.
+pub fn cut_from(recs: Vec<Recording>, t0: f64, what: &str) -> Result<Vec<Recording>, FitError> {
+    recs.into_iter()
+        .map(|r| {
+            let end = r.t.last().copied().unwrap_or(0.0);
+            match r.from_time(t0) {
+                Some(c) if c.len() >= 10 => Ok(c),
+                _ => Err(FitError::Settings(format!(
+                    "--from-s {t0}: {what} run `{}` ends at {end:.2} s, leaving fewer than 10 frames",
+                    r.name
+                ))),
+            }
+        })
+        .collect()
 }
 
 /// Everything `caudal fit` prints and writes.
@@ -547,10 +573,17 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             req.collection.display()
         )));
     }
+    if let Some(t0) = req.from_s {
+        fit_recs = cut_from(fit_recs, t0, "training")?;
+        held = cut_from(held, t0, "held-out")?;
+    }
     let window_frames =
         |recs: &[Recording]| ((req.window_s / recs[0].period_s).round() as usize).max(2);
     if let Some(dir) = req.reference {
-        let reference: Vec<Recording> = recordings(dir)?.into_iter().map(|(r, _)| r).collect();
+        let mut reference: Vec<Recording> = recordings(dir)?.into_iter().map(|(r, _)| r).collect();
+        if let Some(t0) = req.from_s {
+            reference = cut_from(reference, t0, "reference")?;
+        }
         let w = req.shooting.then(|| window_frames(&fit_recs));
         fit_recs = subtract_reference(req.design, &reference, &fit_recs, w)?;
         held = subtract_reference(req.design, &reference, &held, w)?;
@@ -561,7 +594,13 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         req.free.to_vec()
     };
     let d = req.design;
+    if !req.channels.iter().any(|&c| c) {
+        return Err(FitError::Settings(
+            "--channels: expected at least one of u, v, r".into(),
+        ));
+    }
     let mut pb = Problem::new(d, &free, &fit_recs)?;
+    pb.channels = req.channels;
     if req.shooting {
         pb.shooting_frames = Some(window_frames(&fit_recs));
     }
@@ -636,6 +675,11 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let wall_s = started.elapsed().as_secs_f64();
     let train_names: Vec<String> = fit_recs.iter().map(|r| r.name.clone()).collect();
     let held_names: Vec<String> = held.iter().map(|r| r.name.clone()).collect();
+    let fitted_channels: Vec<&str> = ["u", "v", "r"]
+        .into_iter()
+        .zip(req.channels)
+        .filter_map(|(c, on)| on.then_some(c))
+        .collect();
     let json = serde_json::json!({
         "design": d.name, "free": free_json,
         "free_order": pb.free.iter().map(|c| c.name).collect::<Vec<_>>(), "solver_status": qp.status, "equations": qp.equations,
@@ -646,6 +690,8 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "heldout_windowed": held_w.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
         "window_s": req.window_s, "shooting": req.shooting,
+        "from_s": req.from_s,
+        "channels": fitted_channels,
         "reference": req.reference.map(|p| p.display().to_string()),
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,

@@ -163,14 +163,14 @@ fn evaluate(
                 out[i].cost = f64::INFINITY;
                 continue;
             }
-            for (c, sd) in spread.iter().enumerate() {
+            for (c, sd) in spread.iter().enumerate().filter(|&(c, _)| pb.channels[c]) {
                 let (sse, frames) = chunk.iter().fold((0.0, 0u64), |(s, n), o| {
                     (s + o.acc.tracking[c], n + o.acc.tracked_frames[c])
                 });
                 out[i].cost += sse / frames.max(1) as f64 / (sd * sd).max(1e-30);
             }
             if residuals {
-                for c in 0..3 {
+                for c in (0..3).filter(|&c| pb.channels[c]) {
                     let w = 1.0 / (spread[c].max(1e-15) * (measured[c].len().max(1) as f64).sqrt());
                     for &(win, f) in &measured[c] {
                         let e = chunk[win].acc.residuals.get(f).map_or(f64::NAN, |r| r[c]);

@@ -398,12 +398,32 @@ pub struct FitArgs {
     /// --shooting (the residuals then compare like states).
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// Fit and hold out each run (and its twin in --reference) only from this time on (s
+    /// from its first frame): the coast of a swim-then-coast run, whose deceleration reads
+    /// the body's drag without the fin's thrust.
+    #[arg(long, value_parser = finite(0.0, 1e5))]
+    from_s: Option<f64>,
+    /// The channels the fit compares, comma-separated (u, v, r). A straight coast's sway and
+    /// yaw barely vary, so their normalised errors are noise: fit a coast on u.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Channel::U, Channel::V, Channel::R])]
+    channels: Vec<Channel>,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
     max_iter: usize,
     /// The fitted design file to write.
     #[arg(long)]
     out: PathBuf,
+}
+
+/// A velocity channel the fit compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Channel {
+    /// Surge.
+    U,
+    /// Sway.
+    V,
+    /// Yaw rate.
+    R,
 }
 
 /// `caudal fit`.
@@ -417,6 +437,8 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         window_s,
         shooting,
         reference,
+        from_s,
+        channels,
         max_iter,
         backend,
         out: out_path,
@@ -461,6 +483,8 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         window_s,
         shooting,
         reference: reference.as_deref(),
+        from_s,
+        channels: [Channel::U, Channel::V, Channel::R].map(|c| channels.contains(&c)),
     })?;
     let mut files = vec![
         (
