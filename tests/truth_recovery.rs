@@ -367,8 +367,7 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
 /// the nominal swims (the default free set, the tail's mass, the aft hull left to the tail),
 /// then the axial drag on the nominal coasts alone, on u, then the friction's scale from the
 /// coasts with friction, paired with the nominal ones, on u. In a coast the fin's thrust is
-/// gone, so the deceleration reads the drag without the thrust model's error; the sway and
-/// yaw barely vary there, so their normalised errors are noise.
+/// gone, so the deceleration reads the drag without the thrust model's error.
 ///
 /// Measured on eight pooled sets of three draws (this set first), against the tank's scale 3
 /// whose catalog equivalent at the coasts' speeds is 2.84-2.86: 2.82, 3.04, 2.80, 2.79, 2.72,
@@ -376,6 +375,8 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
 /// - without the coasts' own axial drag (the swims' calibration, 0.93, against the coasts'
 ///   1.05-1.13): paired 2.37-2.63, unpaired 2.85-3.18;
 /// - from the bench's 5 s coasts after its turn and sweep: 2.90-3.23;
+/// - with v and r in the cost: 2.79, 3.02, 2.68 (on u: 2.82, 3.04, 2.72), its cost 5.6-10.8
+///   against 0.3-1.1, the coast's sway and yaw errors mostly noise;
 /// - cut 1.5 s after the pilot stops: set 17-19 reads 2.42 (3.04 from the stop).
 ///
 /// Without the base calibration (its tail mass at the start's 0.02 kg) the coasts' axial drag
