@@ -6,7 +6,8 @@
 //! `../shared`.
 
 use caudal::design::{
-    CurrentSpec, Design, LargeAngleSpec, SkinFrictionSpec, TailInertiaSpec, TetherSpec,
+    CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SkinFrictionSpec, TailInertiaSpec,
+    TetherSpec,
 };
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
@@ -436,6 +437,72 @@ fn coasts_recover_the_skin_friction_from_the_tank() {
         (fitted / target - 1.0).abs() < 0.1,
         "skin friction {fitted} against {target}"
     );
+}
+
+/// A ballast taped to the fin, which the lab weighs and places: the design carries it as a
+/// point mass (`[[mass.points]]`, the total mass up by as much), and the tail's recoil mass
+/// is fitted from the runs with it, paired with the nominal ones. The catalog's recoil is a
+/// uniform rod along the tail, Y = −m_t·ḧ/2, N = −m_t·ḧ·(x_p/2 − L_t/3); a point mass m at
+/// x_b, which moves sideways by σ·h (σ = (x_p − x_b)/L_t), recoils by Y = −m·σ·ḧ,
+/// N = −m·σ·ḧ·x_b. So the rod that gives its side force is 2mσ heavier, and the rod that gives
+/// its yaw moment m·σ·x_b/(x_p/2 − L_t/3) heavier; at the fin (x_b behind the rod's
+/// 2L_t/3) they differ, and no one rod mass is the point's equivalent.
+///
+/// Measured on four pooled sets of three draws (this set first), 20 g at the fin: +0.0394,
+/// +0.0386, +0.0385, +0.0398 kg (unpaired +0.036-0.038), against +0.042 by the side force and
+/// +0.053 by the yaw moment: within 8 % of the first, 25-28 % below the second. Without the
+/// point mass in the design, +0.009 (unpaired +0.008): the ballast's own inertia, which the
+/// body then lacks, cancels most of its recoil.
+#[test]
+fn a_weighed_ballast_on_the_fin_reads_as_the_tails_recoil_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    let draws = [5, 6, 7];
+    let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
+    let calibrated = Problem::new(&d, &free, &nominal)
+        .unwrap()
+        .design_with(&theta);
+    let tail_mass = |d: &Design| d.effects.tail_inertia.as_ref().unwrap().mass_kg;
+    let m = 0.02;
+    let ballasted = TankEffects {
+        tail_inertia: Some(m),
+        ..Default::default()
+    };
+    let recs = pooled(&ballasted, &draws, &dir.path().join("ballast"));
+    // Where the tank puts it: on the fin's core, a quarter chord ahead of its hydrodynamic
+    // centre.
+    let mac = Design::planform(&calibrated.caudal_fin.fin).mac_m();
+    let x_b = calibrated.caudal_fin.hc_x_m - 0.25 * mac;
+    let (x_p, l_t) = (calibrated.tail.plate_x_m, calibrated.tail_length_m());
+    let sigma = (x_p - x_b) / l_t;
+    let by_side_force = 2.0 * m * sigma;
+    let by_yaw_moment = m * sigma * x_b / (0.5 * x_p - l_t / 3.0);
+    let mut from = calibrated.clone();
+    from.mass.mass_kg += m;
+    from.mass.points.push(PointMassSpec {
+        name: "ballast".into(),
+        mass_kg: m,
+        position_m: [x_b, 0.0, 0.0],
+    });
+    let twins = fit::subtract_reference(&calibrated, &nominal, &recs, Some(WINDOW)).unwrap();
+    let key = vec!["effects.tail_inertia.mass_kg".to_string()];
+    let (paired, _) = fit(&from, &key, &twins, Some(WINDOW));
+    let rise = paired[0] - tail_mass(&calibrated);
+    eprintln!(
+        "tail mass {:.4} + {rise:.4} kg; a rod's equivalent by the side force {by_side_force:.4}, by the yaw moment {by_yaw_moment:.4}",
+        tail_mass(&calibrated)
+    );
+    assert!(
+        by_yaw_moment > 1.2 * by_side_force,
+        "{by_side_force} {by_yaw_moment}"
+    );
+    assert!(
+        (rise / by_side_force - 1.0).abs() < 0.1,
+        "the tail mass rose by {rise} against {by_side_force}"
+    );
+    assert!(rise < by_yaw_moment, "{rise} against {by_yaw_moment}");
 }
 
 /// A run longer than its twin is cut to the twin's length, each frame less the twin's
