@@ -364,11 +364,12 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
     num / den
 }
 
-/// Skin friction read from coasts (`caudal fit --from-s 8 --channels u`): calibrate the base on
-/// the nominal swims (the default free set, the tail's mass, the aft hull left to the tail),
-/// then the axial drag on the nominal coasts alone, on u, then the friction's scale from the
-/// coasts with friction, paired with the nominal ones, on u. In a coast the fin's thrust is
-/// gone, so the deceleration reads the drag without the thrust model's error.
+/// Skin friction and a head current read from coasts (`caudal fit --from-s 8 --channels u`):
+/// calibrate the base on the nominal swims (the default free set, the tail's mass, the aft
+/// hull left to the tail), then the axial drag on the nominal coasts alone, on u, then the
+/// effect's coefficient from the coasts with it, paired with the nominal ones, on u. In a
+/// coast the fin's thrust is gone, so the deceleration reads the drag without the thrust
+/// model's error.
 ///
 /// Measured on eight pooled sets of three draws (this set first), against the tank's scale 3
 /// whose catalog equivalent at the coasts' speeds is 2.84-2.86: 2.82, 3.04, 2.80, 2.79, 2.72,
@@ -382,8 +383,15 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
 ///
 /// Without the base calibration (its tail mass at the start's 0.02 kg) the coasts' axial drag
 /// reads 2.4 and the friction 5.6: the tail's ring-down recoils on the body in the coast too.
+///
+/// Then a head current of 10 mm/s from the same coasts, paired, on u: −10.7, −9.4, −11.2,
+/// −9.5, −8.5, −10.3, −10.9, −9.2 mm/s on the eight sets (six within 10 %, all within 15 %);
+/// unpaired within 0.8 mm/s of the paired. Without the coasts' own axial drag, paired −11.9,
+/// −10.6, −10.2 on sets 5-7, 8-10, 17-19. From the bench's swims it read the wrong sign (the
+/// README says why): its quasi-steady fin starts faster in the inflow, which the model's does
+/// not, and in a coast there is no fin to start.
 #[test]
-fn coasts_recover_the_skin_friction_from_the_tank() {
+fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
     let nominal = coasts(&TankEffects::default(), &draws, &dir.path().join("nominal"));
@@ -436,6 +444,30 @@ fn coasts_recover_the_skin_friction_from_the_tank() {
     assert!(
         (fitted / target - 1.0).abs() < 0.1,
         "skin friction {fitted} against {target}"
+    );
+    // A head current of 10 mm/s (against the swims, along i y), from −5 mm/s.
+    let head = -0.01;
+    let effects = TankEffects {
+        ambient_current: Some([-head, -std::f64::consts::FRAC_PI_2, 0.0]),
+        ..Default::default()
+    };
+    let current_coasts = cut(coasts(&effects, &draws, &dir.path().join("current")));
+    let twins =
+        fit::subtract_reference(&calibrated, &nominal_coasts, &current_coasts, None).unwrap();
+    let mut from = calibrated.clone();
+    from.effects.ambient_current = Some(CurrentSpec {
+        x_m_s: 0.0,
+        y_m_s: 0.5 * head,
+    });
+    let fitted = on_u(&from, "effects.ambient_current.y_m_s", &twins)
+        .effects
+        .ambient_current
+        .unwrap()
+        .y_m_s;
+    eprintln!("head current {fitted:.5} m/s against {head}");
+    assert!(
+        (fitted - head).abs() < 0.1 * head.abs(),
+        "head current {fitted} against {head}"
     );
 }
 
