@@ -419,13 +419,14 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
         ..Default::default()
     };
     let friction_coasts = cut(coasts(&effects, &draws, &dir.path().join("friction")));
-    let twins =
-        fit::subtract_reference(&calibrated, &nominal_coasts, &friction_coasts, None).unwrap();
+    // As `caudal fit --reference` does: the starting design's residual on the twins, the
+    // effect on at 0, so that it is the calibrated model's.
     let mut from = calibrated.clone();
     from.effects.skin_friction = Some(SkinFrictionSpec {
-        scale: 1.0,
+        scale: 0.0,
         transition_re: 5e5,
     });
+    let twins = fit::subtract_reference(&from, &nominal_coasts, &friction_coasts, None).unwrap();
     let fitted = on_u(&from, "effects.skin_friction.scale", &twins)
         .effects
         .skin_friction
@@ -445,20 +446,19 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
         (fitted / target - 1.0).abs() < 0.1,
         "skin friction {fitted} against {target}"
     );
-    // A head current of 10 mm/s (against the swims, along i y), from −5 mm/s.
+    // A head current of 10 mm/s (against the swims, along i y), from 0.
     let head = -0.01;
     let effects = TankEffects {
         ambient_current: Some([-head, -std::f64::consts::FRAC_PI_2, 0.0]),
         ..Default::default()
     };
     let current_coasts = cut(coasts(&effects, &draws, &dir.path().join("current")));
-    let twins =
-        fit::subtract_reference(&calibrated, &nominal_coasts, &current_coasts, None).unwrap();
     let mut from = calibrated.clone();
     from.effects.ambient_current = Some(CurrentSpec {
         x_m_s: 0.0,
-        y_m_s: 0.5 * head,
+        y_m_s: 0.0,
     });
+    let twins = fit::subtract_reference(&from, &nominal_coasts, &current_coasts, None).unwrap();
     let fitted = on_u(&from, "effects.ambient_current.y_m_s", &twins)
         .effects
         .ambient_current
