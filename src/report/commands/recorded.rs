@@ -404,7 +404,7 @@ pub struct FitArgs {
     #[arg(long, value_parser = finite(0.0, 1e5))]
     from_s: Option<f64>,
     /// The channels the fit compares, comma-separated (u, v, r). A straight coast's sway and
-    /// yaw barely vary, so their normalised errors are noise: fit a coast on u.
+    /// yaw barely vary, so their normalised errors are mostly noise: fit a coast on u.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Channel::U, Channel::V, Channel::R])]
     channels: Vec<Channel>,
     /// Output-error iterations per start (0 skips the stage).
