@@ -524,3 +524,23 @@ fn the_tanks_skin_friction_is_the_catalogs_on_the_straight_body() {
         assert!((0.93..1.0).contains(&ratio), "u {u}: ratio {ratio}");
     }
 }
+
+/// The coast protocol's two case files are twins: the same seed, pilot and runs (straight
+/// swims, then coasts), the second with the tank's skin friction added and nothing else.
+#[test]
+fn the_coast_case_files_are_twins_but_for_the_friction() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let nominal = Case::load(&root.join("truth-coasts.toml")).unwrap();
+    let friction = Case::load(&root.join("truth-coasts-friction.toml")).unwrap();
+    assert_eq!(nominal.runs, friction.runs);
+    assert_eq!((nominal.seed, nominal.pilot), (friction.seed, friction.pilot));
+    assert_eq!(nominal.design, friction.design);
+    assert_eq!(nominal.effects, caudal::truth::loads::TankEffects::default());
+    let mut only_friction = friction.effects.clone();
+    assert_eq!(only_friction.skin_friction, Some((3.0, 5e5)));
+    only_friction.skin_friction = None;
+    assert_eq!(only_friction, nominal.effects);
+    for r in &nominal.runs {
+        assert!(r.coast_s >= 10.0 && r.swim_s == 8.0, "{}", r.name);
+    }
+}
