@@ -533,9 +533,15 @@ fn the_coast_case_files_are_twins_but_for_the_friction() {
     let nominal = Case::load(&root.join("truth-coasts.toml")).unwrap();
     let friction = Case::load(&root.join("truth-coasts-friction.toml")).unwrap();
     assert_eq!(nominal.runs, friction.runs);
-    assert_eq!((nominal.seed, nominal.pilot), (friction.seed, friction.pilot));
+    assert_eq!(
+        (nominal.seed, nominal.pilot),
+        (friction.seed, friction.pilot)
+    );
     assert_eq!(nominal.design, friction.design);
-    assert_eq!(nominal.effects, caudal::truth::loads::TankEffects::default());
+    assert_eq!(
+        nominal.effects,
+        caudal::truth::loads::TankEffects::default()
+    );
     let mut only_friction = friction.effects.clone();
     assert_eq!(only_friction.skin_friction, Some((3.0, 5e5)));
     only_friction.skin_friction = None;
