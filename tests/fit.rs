@@ -676,7 +676,7 @@ fn shooting_fit_recovers_known_coefficients() {
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 7] = [
+    let cases: [(&str, Setup, f64, f64); 8] = [
         (
             "effects.unsteady_lift.lag_semichords",
             |d, v| {
@@ -734,6 +734,23 @@ fn effect_coefficients_are_recovered() {
                     cy_beta: v,
                     x_cp_m: 0.04,
                 })
+            },
+            2.0,
+            0.8,
+        ),
+        (
+            // In a cross current of 2 cm/s, which the design carries: the side force then
+            // acts on the water-relative sway.
+            "effects.body_sideslip_lift.cy_beta",
+            |d, v| {
+                d.effects.body_sideslip_lift = Some(SideslipSpec {
+                    cy_beta: v,
+                    x_cp_m: 0.04,
+                });
+                d.effects.ambient_current = Some(caudal::design::CurrentSpec {
+                    x_m_s: 0.02,
+                    y_m_s: 0.0,
+                });
             },
             2.0,
             0.8,
