@@ -101,6 +101,11 @@ fn main() {
         // SAFETY: the first statement of main, before any thread exists.
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", "/nonexistent/caudal-has-no-display") };
     }
+    // Every command's batches run on rayon's global pool: give its threads room
+    // (`engine::WORKER_STACK_BYTES`). It fails only if a pool exists already, and none does.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .stack_size(caudal::engine::WORKER_STACK_BYTES)
+        .build_global();
     if let Err(e) = run() {
         // A closed pipe (e.g. `caudal inspect | head`) is a clean stop.
         if let Some(io) = e.downcast_ref::<std::io::Error>()

@@ -7,6 +7,12 @@
 //! runs. The GPU runner ([`gpu`]) lowers each instance to the f32 layout of [`gpu::layout`]
 //! and advances it in `shaders/step.wgsl`.
 
+/// The stack of each batch worker thread (bytes). An unoptimised (dev-profile) build keeps
+/// the stepper's per-instance state in large stack frames, and rayon's default of 2 MiB
+/// overflowed in `caudal fit`'s output-error batches (measured; the release and test profiles
+/// fit in it). Only address space is reserved.
+pub const WORKER_STACK_BYTES: usize = 32 << 20;
+
 pub mod cpu;
 pub mod gpu;
 pub mod roofline;

@@ -279,6 +279,7 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
+        .stack_size(crate::engine::WORKER_STACK_BYTES)
         .build()?;
     // The report is buffered: the pool's threads cannot share the caller's writer.
     let mut report = Vec::new();
