@@ -390,6 +390,11 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
 /// −10.6, −10.2 on sets 5-7, 8-10, 17-19. From the bench's swims it read the wrong sign (the
 /// README says why): its quasi-steady fin starts faster in the inflow, which the model's does
 /// not, and in a coast there is no fin to start.
+///
+/// The eight sets were measured from a start of 1 and −5 mm/s, the twins' residual from the
+/// calibrated design; here, as `caudal fit --reference` does, the effect starts at 0 and the
+/// residual is the starting design's, which reads the same on this set (2.821, −10.69 mm/s).
+/// The tank's fore-body pressure drag is 1.18 times the catalog's axial drag.
 #[test]
 fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();
