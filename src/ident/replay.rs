@@ -193,10 +193,9 @@ impl Recording {
         self.t.len()
     }
 
-    /// The first `n` frames (all of them if there are fewer).
-    pub fn truncated(&self, n: usize) -> Self {
-        let n = n.min(self.len());
-        let cut = |v: &Vec<f64>| v[..n].to_vec();
+    /// The frames `a..b`, every channel alike, with `start` as given.
+    fn frames(&self, a: usize, b: usize, start: usize) -> Self {
+        let cut = |v: &Vec<f64>| v[a..b].to_vec();
         Self {
             name: self.name.clone(),
             period_s: self.period_s,
@@ -207,9 +206,15 @@ impl Recording {
             tail: self.tail.each_ref().map(cut),
             commands: self.commands.as_ref().map(|c| c.each_ref().map(cut)),
             marker_body_x_m: self.marker_body_x_m.clone(),
-            filled: self.filled[..n].to_vec(),
-            start: self.start.min(n.saturating_sub(1)),
+            filled: self.filled[a..b].to_vec(),
+            start,
         }
+    }
+
+    /// The first `n` frames (all of them if there are fewer).
+    pub fn truncated(&self, n: usize) -> Self {
+        let n = n.min(self.len());
+        self.frames(0, n, self.start.min(n.saturating_sub(1)))
     }
 
     /// The run from its first frame at or after `t0` (s from the first frame), its times
@@ -219,22 +224,12 @@ impl Recording {
             .t
             .iter()
             .position(|&t| t >= t0 - 1e-9 * self.period_s)?;
-        let cut = |v: &Vec<f64>| v[k..].to_vec();
-        Some(Self {
-            name: self.name.clone(),
-            period_s: self.period_s,
-            t: self.t[k..].iter().map(|t| t - self.t[k]).collect(),
-            pose: self.pose.each_ref().map(cut),
-            vel: self.vel.each_ref().map(cut),
-            acc: self.acc.each_ref().map(cut),
-            tail: self.tail.each_ref().map(cut),
-            commands: self.commands.as_ref().map(|c| c.each_ref().map(cut)),
-            marker_body_x_m: self.marker_body_x_m.clone(),
-            filled: self.filled[k..].to_vec(),
-            // The velocities are the whole run's filter estimates, centred at every frame from
-            // the original start on.
-            start: self.start.saturating_sub(k),
-        })
+        // The velocities are the whole run's filter estimates, centred at every frame from the
+        // original start on.
+        let mut out = self.frames(k, self.len(), self.start.saturating_sub(k));
+        let t0 = out.t[0];
+        out.t.iter_mut().for_each(|t| *t -= t0);
+        Some(out)
     }
 
     /// No frames.
