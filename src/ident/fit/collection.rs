@@ -170,6 +170,11 @@ pub fn split_collection(
 /// Runs the whole fit of a collection: recordings, the split, both stages, the reports.
 pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let started = std::time::Instant::now();
+    if !req.channels.iter().any(|&c| c) {
+        return Err(FitError::Settings(
+            "--channels: expected at least one of u, v, r".into(),
+        ));
+    }
     let (fit_recs, held) = split_collection(req.collection, req.train, req.test, "a fit")?;
     let mut fit_recs: Vec<Recording> = fit_recs.into_iter().map(|(r, _)| r).collect();
     let mut held: Vec<Recording> = held.into_iter().map(|(r, _)| r).collect();
@@ -200,11 +205,6 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         req.free.to_vec()
     };
     let d = req.design;
-    if !req.channels.iter().any(|&c| c) {
-        return Err(FitError::Settings(
-            "--channels: expected at least one of u, v, r".into(),
-        ));
-    }
     let mut pb = Problem::new(d, &free, &fit_recs)?;
     pb.channels = req.channels;
     if req.shooting {

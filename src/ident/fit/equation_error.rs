@@ -200,7 +200,9 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
     let weighted = |e: &[[f64; 3]]| -> nalgebra::DVector<f64> {
         nalgebra::DVector::from_fn(3 * e.len(), |i, _| e[i / 3][i % 3] * w[i % 3].sqrt())
     };
-    let rms = |v: &nalgebra::DVector<f64>| (v.norm_squared() / v.len() as f64).sqrt();
+    // Over the equations of the channels fitted (the others' rows are zero).
+    let used = pb.channels.iter().filter(|&&c| c).count();
+    let rms = |v: &nalgebra::DVector<f64>| (v.norm_squared() / (used * n).max(1) as f64).sqrt();
     let r_before = rms(&weighted(&e0));
     let mut status = String::new();
     let mut jw = nalgebra::DMatrix::zeros(3 * n, p);
@@ -232,7 +234,6 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
     let r_after = rms(&final_e);
     // Uncertainty and identifiability.
     let jtj = jw.transpose() * &jw;
-    let used = pb.channels.iter().filter(|&&c| c).count();
     let dof = (used * n).saturating_sub(p).max(1) as f64;
     let sigma2 = final_e.norm_squared() / dof;
     let cov = jtj
