@@ -82,6 +82,17 @@ fn calibration_set(with_tail: bool) -> (Design, Vec<String>) {
     (d, free)
 }
 
+/// The lab's base calibration of an effect's protocol: the default free set and the tail's
+/// mass, the hull aft of the tail plate left to the tail, fitted on `nominal` in 3 s windows.
+fn calibrated_base(nominal: &[Recording]) -> Design {
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    let (theta, _) = fit(&d, &free, nominal, Some(WINDOW));
+    Problem::new(&d, &free, nominal)
+        .unwrap()
+        .design_with(&theta)
+}
+
 /// The tank's tail is four links whose lateral accelerations recoil on the body; the model's
 /// rigid body has no such term unless `tail_inertia` is on. Calibrated without it, the fit
 /// stands the recoil in with unphysical coefficients (measured: axial drag x24, yaw added
@@ -232,12 +243,7 @@ fn paired_runs_recover_a_cross_current_and_a_tether_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
     let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
-    let (mut d, free) = calibration_set(true);
-    d.drag.aft_scale = 0.0;
-    let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
-    let calibrated = Problem::new(&d, &free, &nominal)
-        .unwrap()
-        .design_with(&theta);
+    let calibrated = calibrated_base(&nominal);
     type Setup = fn(&mut TankEffects, &mut Design, f64);
     let cases: [(&str, Setup, f64, f64); 2] = [
         (
@@ -400,14 +406,10 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
     let nominal = coasts(&TankEffects::default(), &draws, &dir.path().join("nominal"));
-    let (mut d, free) = calibration_set(true);
-    d.drag.aft_scale = 0.0;
-    let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
-    let base = Problem::new(&d, &free, &nominal)
-        .unwrap()
-        .design_with(&theta);
+    let base = calibrated_base(&nominal);
     let cut = |r: Vec<Recording>| fit::cut_from(r, COAST_FROM_S, "coast").unwrap();
     let nominal_coasts = cut(nominal);
+    // One coefficient fitted on u alone.
     let on_u = |d: &Design, key: &str, recs: &[Recording]| {
         let free = vec![key.to_string()];
         let mut pb = Problem::new(d, &free, recs).unwrap();
@@ -415,28 +417,28 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
         let qp = fit::equation_error(&pb).unwrap();
         let (theta, _, _) =
             fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
-        pb.design_with(&theta)
+        theta[0]
     };
-    let calibrated = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    let mut calibrated = base.clone();
+    calibrated.drag.axial_scale = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    // As `caudal fit --reference` does: the starting design's residual on the twins, the
+    // effect on at 0, so that it is the calibrated model's.
+    let paired = |from: &Design, key: &str, effect_coasts: &[Recording]| {
+        let twins = fit::subtract_reference(from, &nominal_coasts, effect_coasts, None).unwrap();
+        on_u(from, key, &twins)
+    };
     let truth = 3.0;
     let effects = TankEffects {
         skin_friction: Some((truth, 5e5)),
         ..Default::default()
     };
     let friction_coasts = cut(coasts(&effects, &draws, &dir.path().join("friction")));
-    // As `caudal fit --reference` does: the starting design's residual on the twins, the
-    // effect on at 0, so that it is the calibrated model's.
     let mut from = calibrated.clone();
     from.effects.skin_friction = Some(SkinFrictionSpec {
         scale: 0.0,
         transition_re: 5e5,
     });
-    let twins = fit::subtract_reference(&from, &nominal_coasts, &friction_coasts, None).unwrap();
-    let fitted = on_u(&from, "effects.skin_friction.scale", &twins)
-        .effects
-        .skin_friction
-        .unwrap()
-        .scale;
+    let fitted = paired(&from, "effects.skin_friction.scale", &friction_coasts);
     let speeds: Vec<f64> = friction_coasts
         .iter()
         .flat_map(|r| r.vel[0][r.start..].to_vec())
@@ -463,12 +465,7 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
         x_m_s: 0.0,
         y_m_s: 0.0,
     });
-    let twins = fit::subtract_reference(&from, &nominal_coasts, &current_coasts, None).unwrap();
-    let fitted = on_u(&from, "effects.ambient_current.y_m_s", &twins)
-        .effects
-        .ambient_current
-        .unwrap()
-        .y_m_s;
+    let fitted = paired(&from, "effects.ambient_current.y_m_s", &current_coasts);
     eprintln!("head current {fitted:.5} m/s against {head}");
     assert!(
         (fitted - head).abs() < 0.1 * head.abs(),
@@ -495,12 +492,7 @@ fn a_weighed_ballast_on_the_fin_reads_as_the_tails_recoil_mass() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
     let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
-    let (mut d, free) = calibration_set(true);
-    d.drag.aft_scale = 0.0;
-    let (theta, _) = fit(&d, &free, &nominal, Some(WINDOW));
-    let calibrated = Problem::new(&d, &free, &nominal)
-        .unwrap()
-        .design_with(&theta);
+    let calibrated = calibrated_base(&nominal);
     let tail_mass = |d: &Design| d.effects.tail_inertia.as_ref().unwrap().mass_kg;
     let m = 0.02;
     let ballasted = TankEffects {
