@@ -281,7 +281,7 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         }
         if (((*e).flags & EFFECT_REACTIVE) != 0u) {
             let ma = (*e).reactive_ma;
-            let w = h_dot - u * m.h / lt;
+            let w = h_dot + u * m.h / lt;
             out[0] += ma * (w * h_dot - 0.5 * w * w);
             let y = -u * ma * w;
             out[1] += y;

@@ -195,6 +195,25 @@ impl Loads {
         (cy * area / s_ref, moment / area)
     }
 
+    /// `body_reactive_thrust`'s reaction at the peduncle's trailing edge, its point and its
+    /// inertial force (N); None when the effect is off. Lighthill's (1971) large-amplitude
+    /// elongated-body reaction at the end of link 2: the lateral momentum m·w of the water
+    /// leaves the body at the tangential speed u and its pressure adds ½·m·w² along the
+    /// tangent, F = (½ m w², −u m w) in the link's frame, m = ρπh²/4.
+    pub fn trailing_edge_reaction(
+        &self,
+        chain: &Chain,
+        pose: &Pose,
+    ) -> Option<([f64; 2], [f64; 2])> {
+        let h = self.effects.body_reactive_thrust?;
+        let p = pose.point(2, chain.links[2].next_joint_xi);
+        let v = pose.velocity(&pose.jacobian(2, p));
+        let c = self.current_at(p);
+        let [u, w] = pose.to_link(2, [v[0] - c[0], v[1] - c[1]]);
+        let m = self.rho * std::f64::consts::PI * 0.25 * h * h;
+        Some((p, pose.from_link(2, [0.5 * m * w * w, -u * m * w])))
+    }
+
     /// The current at an inertial point (m/s).
     pub fn current_at(&self, p: [f64; 2]) -> [f64; 2] {
         match self.effects.ambient_current {
@@ -284,23 +303,8 @@ impl Loads {
                 add_point_force(&mut q, &jac, [-t * d[0] / len, -t * d[1] / len]);
             }
         }
-        if let Some(h) = e.body_reactive_thrust {
-            // Lighthill's (1971) large-amplitude elongated-body reaction at the peduncle's
-            // trailing edge (the end of link 2): the lateral momentum m·w of the water leaves
-            // the body at the tangential speed u and its pressure adds ½·m·w² along the
-            // tangent, F = (½ m w², −u m w) in the link's frame, m = ρπh²/4.
-            let xi = chain.links[2].next_joint_xi;
-            let p = pose.point(2, xi);
-            let jac = pose.jacobian(2, p);
-            let v = pose.velocity(&jac);
-            let c = self.current_at(p);
-            let [u, w] = pose.to_link(2, [v[0] - c[0], v[1] - c[1]]);
-            let m = self.rho * std::f64::consts::PI * 0.25 * h * h;
-            add_point_force(
-                &mut q,
-                &jac,
-                pose.from_link(2, [0.5 * m * w * w, -u * m * w]),
-            );
+        if let Some((p, f)) = self.trailing_edge_reaction(chain, pose) {
+            add_point_force(&mut q, &pose.jacobian(2, p), f);
         }
         let fin = self.fin_load(pose, aux, &mut q);
         (q, fin)

@@ -50,6 +50,8 @@ pub struct TruthFrame {
     pub dolly_y: f64,
     /// The pilot's stick as applied: frequency (Hz), amplitude and bias (rad).
     pub stick: [f64; 3],
+    /// The tank swimmer's whole state, for checks that read its loads (`Tank::pose`).
+    pub state: crate::truth::sim::TankState,
 }
 
 /// What was measured: the kinematics columns, the blobs, and which frames were dropped.

@@ -345,6 +345,7 @@ pub fn simulate(
             markers,
             dolly_y: Tank::dolly(&s),
             stick: [stick.freq_hz, stick.amp_rad, stick.bias_rad],
+            state: s,
         });
         if k + 1 == n {
             break;

@@ -12,7 +12,9 @@
 //!
 //! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
-//! water there has lateral velocity w = ḣ + u·∂h/∂x = ḣ − u·h/L_t relative to the section, whose
+//! section moves sideways relative to the water by w = ∂h/∂t + U·∂h/∂x with Lighthill's x
+//! running aft, that is w = ḣ − u·∂h/∂x_b on the body's forward x_b, and the straight tail's
+//! slope there is ∂h/∂x_b = −h/L_t, so w = ḣ + u·h/L_t. Its
 //! virtual mass per length is m_a = scale·πρ(h_p/2)² (the 2-D added mass of a plate of height
 //! h_p). The reactive loads are the momentum the trailing edge sheds into the wake, its thrust
 //! and its lateral force (the rate of change of the lateral momentum still carried along the
@@ -24,7 +26,10 @@
 //!
 //! whose cycle mean is Lighthill's ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). (A first version had
 //! Y = −m_a·(ḧ − u·ḣ/L_t), a force per unit length taken as a force: wrong in its units and
-//! hundreds of times too large; found when its whole-run GPU agreement failed.)
+//! hundreds of times too large; found when its whole-run GPU agreement failed. A second had
+//! w = ḣ − u·h/L_t, Lighthill's x taken as the body's: the cycle-mean thrust cannot tell, but
+//! the lateral force pushed a tail held at an angle further out instead of back, found when
+//! its reaction was set beside the tank's, `crate::truth::loads::Loads::trailing_edge_reaction`.)
 
 use crate::model::num::Real;
 
@@ -76,7 +81,7 @@ impl<T: Real> ReactiveThrust<T> {
     /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h` and rate `h_dot`.
     #[inline(always)]
     pub fn load(&self, u: T, h: T, h_dot: T) -> [T; 3] {
-        let w = h_dot - u * h / self.tail_length_m;
+        let w = h_dot + u * h / self.tail_length_m;
         let x = self.m_a * (w * h_dot - T::c(0.5) * w * w);
         let y = -u * self.m_a * w;
         [x, y, self.fin_x_m * y]
@@ -135,8 +140,36 @@ mod tests {
         assert!(mean > 0.0, "a fast enough beat thrusts");
         // The lateral force is the shed lateral momentum, −u·m_a·w, in newtons.
         let l = r.load(0.1, 0.01, 0.2);
-        let w = 0.2 - 0.1 * 0.01 / 0.09;
+        let w = 0.2 + 0.1 * 0.01 / 0.09;
         assert_relative_eq!(l[1], -0.1 * 0.3 * w, max_relative = 1e-12);
         assert_relative_eq!(l[2], -0.15 * l[1], max_relative = 1e-12);
+    }
+
+    /// A tail held at an angle, moving forward: the trailing edge's velocity across the
+    /// tail's own line, taken from the geometry (the section at the fin, x_p − L_t along the
+    /// body and h across, swept forward at u), gives the shed momentum's force, which acts
+    /// against the inclination like a weathervane's.
+    #[test]
+    fn an_inclined_tail_is_pushed_back_straight() {
+        let r: ReactiveThrust = ReactiveThrust {
+            m_a: 0.3,
+            fin_x_m: -0.15,
+            tail_length_m: 0.09,
+        };
+        let (u, h) = (0.1, 0.012);
+        // The tail's line from the pivot to the fin, its unit normal towards +y, and the
+        // section's velocity (u, 0) across it.
+        let (dx, dy) = (-r.tail_length_m, h);
+        let len = dx.hypot(dy);
+        let normal = [dy / len, -dx / len];
+        let w_geometric = u * normal[0];
+        let l = r.load(u, h, 0.0);
+        // Small-slope form: w = u·h/L_t against the exact cross speed u·sin(slope).
+        assert_relative_eq!(-l[1] / (u * r.m_a), w_geometric, max_relative = 0.01);
+        assert!(
+            l[1] < 0.0,
+            "the fin is out to +y, its reaction must pull it back"
+        );
+        assert!(r.load(u, -h, 0.0)[1] > 0.0);
     }
 }
