@@ -16,7 +16,7 @@
 //   [46, 60) derivative, planar; [60] its flag
 //   [61, 66) effects_load: X, Y, Z, M, N               effects/mod.rs Effects::load rows 0, 1, 2, 4, 5
 //   [66]     heave_acceleration                          caudal_fin.rs Transmission::heave_acceleration
-//   (caudal_load takes the state's α_e: CaudalFin::load_at)
+//   (caudal_load takes the state's lagging half x_α: CaudalFin::load_at)
 
 const PROBE_OUT: u32 = 72u;
 

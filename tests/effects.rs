@@ -317,9 +317,17 @@ fn unsteady_lift_lags_the_angle_of_attack() {
         };
         let tr = simulate(&sw, &cfg);
         let s = summarize(&d, &sw, &cfg, &tr);
+        // α_e = α/2 + x from the state's lagging half x and the quasi-steady α there.
         let peak_e = tr.states[tr.states.len() - 300..]
             .iter()
-            .map(|x| x[idx::ALPHA_E].abs())
+            .map(|x| {
+                let m = sw.transmission.motion(&cfg.inputs.tail, x[idx::PHASE]);
+                let alpha = sw
+                    .caudal_fin
+                    .load(x[idx::U], x[idx::V], x[idx::R], &m)
+                    .alpha;
+                caudal::model::caudal_fin::Unsteady::effective(alpha, x[idx::LAG]).abs()
+            })
             .fold(0.0, f64::max);
         (
             peak_e / s.max_angle_of_attack_deg.to_radians(),
@@ -355,13 +363,13 @@ fn unsteady_lift_lags_the_angle_of_attack() {
         .states
     };
     let (a, b) = (go(6.0, 0.0), go(-6.0, std::f64::consts::PI));
-    let lag_seen = a.iter().map(|s| s[idx::ALPHA_E].abs()).fold(0.0, f64::max);
+    let lag_seen = a.iter().map(|s| s[idx::LAG].abs()).fold(0.0, f64::max);
     assert!(lag_seen > 0.05, "the lag state moves: {lag_seen}");
     for (sa, sb) in a.iter().zip(&b) {
         for k in [idx::X, idx::U] {
             assert!((sa[k] - sb[k]).abs() < 1e-9 * (1.0 + sa[k].abs()));
         }
-        for k in [idx::Y, idx::PSI, idx::V, idx::R, idx::ALPHA_E] {
+        for k in [idx::Y, idx::PSI, idx::V, idx::R, idx::LAG] {
             assert!(
                 (sa[k] + sb[k]).abs() < 1e-9 * (1.0 + sa[k].abs()),
                 "state {k}"

@@ -110,7 +110,7 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             s[idx::PHASE] = rng.range(0.0, std::f64::consts::TAU);
             if sw.caudal_fin.unsteady.is_some() {
                 // The lag state, from its own stream.
-                s[idx::ALPHA_E] = Rng(0xa1fa + i as u64).range(-0.4, 0.4);
+                s[idx::LAG] = Rng(0xa1fa + i as u64).range(-0.4, 0.4);
             }
             if i % 2 == 1 {
                 // A planar state: heave, roll and pitch held at zero, as planar runs keep them
@@ -168,7 +168,7 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
         v[1],
         w[2],
         &m,
-        sw.caudal_fin.unsteady.map(|_| s[idx::ALPHA_E]),
+        sw.caudal_fin.unsteady.map(|_| s[idx::LAG]),
     );
     o[4..8].copy_from_slice(&[f.fx, f.fy, f.n, f.alpha]);
     let pl = sw

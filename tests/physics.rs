@@ -149,8 +149,8 @@ fn mirrored(s: &State, mode: Mode) -> State {
         m[idx::PHI] = -m[idx::PHI];
         m[idx::P] = -m[idx::P];
     }
-    // The fin's effective angle of attack (a state under unsteady_lift) mirrors too.
-    m[idx::ALPHA_E] = -m[idx::ALPHA_E];
+    // The lagging half of the fin's effective angle (a state under unsteady_lift) mirrors too.
+    m[idx::LAG] = -m[idx::LAG];
     m
 }
 

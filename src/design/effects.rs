@@ -132,13 +132,22 @@ pub struct ReactiveSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UnsteadySpec {
-    /// The lag k in semichords travelled (default 3), [0.1, 20].
+    /// The lag k in semichords travelled (default 5, the one-exponential fit of Wagner's
+    /// function), [0.1, 20].
     #[serde(default = "default_lag")]
     pub lag_semichords: f64,
 }
 
 fn default_lag() -> f64 {
-    3.0
+    5.0
+}
+
+impl Default for UnsteadySpec {
+    fn default() -> Self {
+        Self {
+            lag_semichords: default_lag(),
+        }
+    }
 }
 
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.

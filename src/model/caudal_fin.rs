@@ -386,10 +386,10 @@ impl<T: Real> CaudalFin<T> {
         self.load_at(u, v, r, m, None)
     }
 
-    /// [`CaudalFin::load`] with the lift at the effective angle `alpha_e` where
-    /// `unsteady_lift` gives one.
+    /// [`CaudalFin::load`] with the lift at the effective angle α_e = α/2 + `lagged` where
+    /// `unsteady_lift` gives its lagging half (`Unsteady::effective`).
     #[inline(always)]
-    pub fn load_at(&self, u: T, v: T, r: T, m: &FinMotion<T>, alpha_e: Option<T>) -> FinLoad<T> {
+    pub fn load_at(&self, u: T, v: T, r: T, m: &FinMotion<T>, lagged: Option<T>) -> FinLoad<T> {
         use std::f64::consts::PI;
         let vx = u - r * m.h;
         let vy = v + r * self.x_m + m.h_dot;
@@ -405,7 +405,7 @@ impl<T: Real> CaudalFin<T> {
             a0 - 2.0 * PI,
             T::select(a0.lt(T::c(-PI)), a0 + 2.0 * PI, a0),
         );
-        let al = alpha_e.unwrap_or(alpha);
+        let al = lagged.map_or(alpha, |x| Unsteady::effective(alpha, x));
         let (cl, cd) = match &self.large_angle {
             None => {
                 let cl = self.lift_slope_per_rad * al;

@@ -1,6 +1,7 @@
-//! The state vector `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, α_e]`, its indices, and which
-//! degrees of freedom are free. α_e, the caudal fin's effective angle of attack, is a state only
-//! under the `unsteady_lift` effect (it stays 0 otherwise).
+//! The state vector `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]`, its indices, and which
+//! degrees of freedom are free. x_α, the lagging half of the caudal fin's effective angle of
+//! attack α_e = α/2 + x_α, is a state only under the `unsteady_lift` effect (it stays 0
+//! otherwise).
 
 /// Indices into the state vector.
 pub mod idx {
@@ -30,14 +31,15 @@ pub mod idx {
     pub const R: usize = 11;
     /// Tail phase φ_tail (rad).
     pub const PHASE: usize = 12;
-    /// The caudal fin's effective (lagged) angle of attack α_e (rad), under `unsteady_lift`.
-    pub const ALPHA_E: usize = 13;
+    /// The lagging half x of the caudal fin's effective angle of attack α_e = α/2 + x (rad),
+    /// under `unsteady_lift` (`Unsteady`).
+    pub const LAG: usize = 13;
 }
 
 /// Length of the state vector.
 pub const STATE_LEN: usize = 14;
 
-/// The state `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, α_e]`.
+/// The state `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]`.
 pub type State = [f64; STATE_LEN];
 
 /// Which degrees of freedom are free; written `6dof` or `planar` in files.

@@ -17,7 +17,7 @@
 //! fixed): the free rows (surge, sway, yaw) of the same equations, solved with the inverse of
 //! the matching 3x3 block of M, as in the thesis' experiments.
 //!
-//! The state is `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, α_e]` (see [`idx`]; α_e only under `unsteady_lift`).
+//! The state is `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]` (see [`idx`]; x_α, the lagging half of the fin's effective angle, only under `unsteady_lift`).
 //!
 //! ## Reference
 //!
@@ -350,8 +350,8 @@ impl<T: Real> Swimmer<T> {
             Some(cb) => [vg[0] - cb[0], vg[1] - cb[1], vg[2] - cb[2]],
             None => vg,
         };
-        let alpha_e = self.caudal_fin.unsteady.map(|_| s[idx::ALPHA_E]);
-        let fin = self.caudal_fin.load_at(v[0], v[1], w[2], &motion, alpha_e);
+        let lagged = self.caudal_fin.unsteady.map(|_| s[idx::LAG]);
+        let fin = self.caudal_fin.load_at(v[0], v[1], w[2], &motion, lagged);
         let mut total = match mode {
             Mode::Planar => {
                 let [x, y, n] = self.body_drag.load_planar(v[0], v[1], w[2]);
@@ -443,7 +443,7 @@ impl<T: Real> Swimmer<T> {
         d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
         let lag = |loads: &Loads<T>| {
             self.caudal_fin.unsteady.map_or(T::zero(), |u| {
-                u.rate(loads.fin.alpha, s[idx::ALPHA_E], loads.fin.speed)
+                u.rate(loads.fin.alpha, s[idx::LAG], loads.fin.speed)
             })
         };
         match mode {
@@ -460,7 +460,7 @@ impl<T: Real> Swimmer<T> {
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
-                d[idx::ALPHA_E] = lag(&loads);
+                d[idx::LAG] = lag(&loads);
                 (d, loads, T::Mask::splat(false))
             }
             Mode::SixDof => {
@@ -484,7 +484,7 @@ impl<T: Real> Swimmer<T> {
                     [s[idx::P], s[idx::Q], s[idx::R]],
                 );
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
-                d[idx::ALPHA_E] = lag(&loads);
+                d[idx::LAG] = lag(&loads);
                 (d, loads, locked)
             }
         }

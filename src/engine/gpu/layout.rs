@@ -340,7 +340,7 @@ gpu_struct! {
 gpu_struct! {
     /// An instance's state: the 14 state values padded to 16.
     pub struct GpuState {
-        /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, α_e]`, then 2 unused.
+        /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]`, then 2 unused.
         pub s: [f32; 16],
     }
 }

@@ -52,12 +52,14 @@ fn equation_errors(design: &Design, recs: &[Recording]) -> Vec<[f64; 3]> {
             s[idx::PHASE] = rec.t[k];
             if swr.caudal_fin.unsteady.is_some() {
                 // Under unsteady_lift the lag state is not measured: the equation error takes
-                // the quasi-steady angle (the output error then replays the lag).
+                // its steady value at the quasi-steady angle (the output error then replays
+                // the lag).
                 let m = swr.transmission.motion(&inputs[k].tail, s[idx::PHASE]);
-                s[idx::ALPHA_E] = swr
-                    .caudal_fin
-                    .load(s[idx::U], s[idx::V], s[idx::R], &m)
-                    .alpha;
+                s[idx::LAG] = crate::model::caudal_fin::Unsteady::steady(
+                    swr.caudal_fin
+                        .load(s[idx::U], s[idx::V], s[idx::R], &m)
+                        .alpha,
+                );
             }
             let loads = swr.loads(
                 &s,

@@ -89,22 +89,30 @@ impl<T: Real> LargeAngle<T> {
 }
 
 /// `unsteady_lift`: the fin's circulation, and so its lift, lags its quasi-steady angle of
-/// attack α (eq. 3.45). The catalog's form is Wagner's indicial response reduced to one
-/// exponential: the effective angle α_e, an added state, relaxes towards α over a time of
-/// `lag_semichords` semichords travelled,
+/// attack α (eq. 3.45). Wagner's indicial response φ(s), the lift s semichords after a step in
+/// α as a fraction of its steady value, starts at φ(0) = ½ (the half of the circulation the
+/// step sets up at once) and tends to 1 as the starting vortex is left behind. The catalog
+/// keeps both ends with one exponential, φ(s) = 1 − ½·e^{−s/k}, k = `lag_semichords`: the
+/// effective angle is α_e = α/2 + x, whose lagging half x is an added state,
 ///
 /// ```text
-/// dα_e/dt = (α − α_e)·2U/(k·c̄),   C_L = a·α_e (and the stall and induced drag at α_e)
+/// dx/dt = (α/2 − x)·2U/(k·c̄),   α_e = α/2 + x,   C_L = a·α_e (and the stall and induced drag at α_e)
 /// ```
 ///
 /// with U the fin's speed through the water and c̄ its mean aerodynamic chord. At reduced
-/// frequency κ = ωc̄/(2U) the lift's amplitude falls by 1/√(1 + (kκ)²) and lags by atan(kκ),
-/// a first-order fit of Theodorsen's C(κ) (Wagner 1925; Jones 1938, NACA Report 629, whose
-/// two-exponential fit of Wagner's function has its slower pole at 0.0455 and faster at 0.3
-/// per semichord; k ≈ 2-4 matches C(κ)'s phase for κ = 0.1-0.5; Leishman 2006, *Principles of
-/// Helicopter Aerodynamics*, §8.14). The flow direction, and so the lift's and drag's
-/// directions, stay instantaneous. A replay starts α_e at 0; its transient lasts a few
-/// semichords (a few hundredths of a second).
+/// frequency κ = ωc̄/(2U) the lift is scaled by C(κ) = (1 + ½ikκ)/(1 + ikκ), which tends to
+/// Theodorsen's ½ at high κ. k = 5 (the default) fits R.T. Jones' two-exponential Wagner
+/// function (1938, NACA Report 629: φ = 1 − 0.165e^{−0.0455s} − 0.335e^{−0.3s}) over
+/// κ = 0.1-1 to 0.035 RMS in C (least squares on a 0.02 grid; 0.08 at κ = 0.1, 0.01 at 1; at
+/// κ = 0.5, |C| 0.595 and −16.9° against Jones' 0.612 and −15.4°). Wagner 1925; Leishman 2006, *Principles of Helicopter
+/// Aerodynamics*, §8.14. The flow direction, and so the lift's and drag's directions, stay
+/// instantaneous. A replay starts x at 0 (α_e at α/2); its transient lasts a few semichords
+/// (a few hundredths of a second).
+///
+/// (A first version lagged the whole angle, dα_e/dt = (α − α_e)·2U/(k·c̄): φ(0) = 0, so at the
+/// swimmer's κ ≈ 0.5 it lagged the lift by 56° where Wagner's lags it by 15°, and at κ = 1 it
+/// kept 0.32 of the lift where Wagner's keeps 0.54. Found setting its α_e beside the tank's
+/// Jones states on the tank's own runs, where no k brought it closer than 0.28 rad RMS.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Unsteady<T = f64> {
     /// 2/(k·c̄) (1/m).
@@ -113,11 +121,26 @@ pub struct Unsteady<T = f64> {
 
 crate::model::num::gather_fields!(Unsteady { two_over_kc });
 
+/// φ(0): the share of a step in α that the circulation follows at once.
+pub const WAGNER_INSTANT: f64 = 0.5;
+
 impl<T: Real> Unsteady<T> {
-    /// dα_e/dt at quasi-steady angle `alpha`, effective angle `alpha_e` and fin speed `speed`.
+    /// dx/dt of the lagging half `lagged` at quasi-steady angle `alpha` and fin speed `speed`.
     #[inline(always)]
-    pub fn rate(&self, alpha: T, alpha_e: T, speed: T) -> T {
-        (alpha - alpha_e) * speed * self.two_over_kc
+    pub fn rate(&self, alpha: T, lagged: T, speed: T) -> T {
+        (alpha * (1.0 - WAGNER_INSTANT) - lagged) * speed * self.two_over_kc
+    }
+
+    /// The effective angle α_e at quasi-steady angle `alpha` with the lagging half `lagged`.
+    #[inline(always)]
+    pub fn effective(alpha: T, lagged: T) -> T {
+        alpha * WAGNER_INSTANT + lagged
+    }
+
+    /// The lagging half's steady value at a held angle `alpha`.
+    #[inline(always)]
+    pub fn steady(alpha: T) -> T {
+        alpha * (1.0 - WAGNER_INSTANT)
     }
 }
 
@@ -206,11 +229,11 @@ mod tests {
         }
     }
 
-    /// `unsteady_lift`: a step in α at constant speed U relaxes as 1 − e^{−t/τ} with
+    /// `unsteady_lift`: a step in α at constant speed U gives α_e = α·(1 − ½e^{−t/τ}) with
     /// τ = k·c̄/(2U) (RK4 on the rate against the closed form), and a sinusoidal α at reduced
-    /// frequency κ = ωc̄/(2U) comes out scaled by 1/√(1 + (kκ)²).
+    /// frequency κ = ωc̄/(2U) comes out scaled by |C| = √((1 + (kκ/2)²)/(1 + (kκ)²)).
     #[test]
-    fn unsteady_lag_is_first_order_in_semichords() {
+    fn unsteady_lift_follows_half_a_step_at_once() {
         let (k, c, speed) = (3.0, 0.015, 0.2);
         let u = Unsteady {
             two_over_kc: 2.0 / (k * c),
@@ -224,7 +247,13 @@ mod tests {
             let k4 = f(ae + dt * k3);
             ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
         }
-        assert_relative_eq!(ae, 0.1 * (1.0 - (-1.0f64).exp()), max_relative = 1e-9);
+        assert_relative_eq!(
+            Unsteady::effective(0.1, ae),
+            0.1 * (1.0 - 0.5 * (-1.0f64).exp()),
+            max_relative = 1e-9
+        );
+        assert_relative_eq!(Unsteady::effective(0.1, 0.0), 0.05);
+        assert_relative_eq!(Unsteady::effective(0.1, Unsteady::steady(0.1)), 0.1);
         // Sinusoid: integrate 40 periods, take the last one's amplitude.
         let kappa = 0.3;
         let omega = kappa * 2.0 * speed / c;
@@ -239,13 +268,56 @@ mod tests {
             ae += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             t += dt;
             if step >= 78_000 {
-                peak = peak.max(ae.abs());
+                peak = peak.max(Unsteady::effective(0.1 * (omega * t).sin(), ae).abs());
             }
         }
+        let kk = (k * kappa).powi(2);
         assert_relative_eq!(
             peak,
-            0.1 / (1.0 + (k * kappa).powi(2)).sqrt(),
+            0.1 * ((1.0 + kk / 4.0) / (1.0 + kk)).sqrt(),
             max_relative = 1e-4
         );
+    }
+
+    /// The default k = 5 against R.T. Jones' two-exponential Wagner function (NACA Report 629,
+    /// φ = 1 − 0.165e^{−0.0455s} − 0.335e^{−0.3s}), whose lift at reduced frequency κ is
+    /// C_J = 1 − Σ a·iκ/(iκ + b): within 0.08 in C at κ = 0.1, 0.05 at 0.25 and 0.01 at 1
+    /// (one exponential cannot follow the slow pole's long tail), and tending to
+    /// Theodorsen's ½ at high κ; the first version's whole-angle lag at k = 3 was 0.41 off at
+    /// κ = 0.5.
+    #[test]
+    fn the_default_lag_fits_wagners_function() {
+        // (re, im) arithmetic: 1 − Σ a·iκ/(iκ + b) and (1 + ½ikκ)/(1 + ikκ).
+        let div = |(a, b): (f64, f64), (c, d): (f64, f64)| {
+            let n = c * c + d * d;
+            ((a * c + b * d) / n, (b * c - a * d) / n)
+        };
+        let jones = |kappa: f64| {
+            let mut c = (1.0, 0.0);
+            for (a, b) in [(0.165, 0.0455), (0.335, 0.3)] {
+                let t = div((0.0, a * kappa), (b, kappa));
+                c = (c.0 - t.0, c.1 - t.1);
+            }
+            c
+        };
+        let k = crate::design::UnsteadySpec::default().lag_semichords;
+        assert_relative_eq!(k, 5.0);
+        let ours = |k: f64, kappa: f64| div((1.0, 0.5 * k * kappa), (1.0, k * kappa));
+        for (kappa, tol) in [
+            (0.1, 0.08),
+            (0.25, 0.051),
+            (0.5, 0.024),
+            (0.75, 0.014),
+            (1.0, 0.01),
+        ] {
+            let (j, c) = (jones(kappa), ours(k, kappa));
+            let d = (j.0 - c.0).hypot(j.1 - c.1);
+            assert!(d < tol, "κ = {kappa}: C {c:?} against Jones' {j:?}");
+        }
+        let far = ours(k, 100.0);
+        assert_relative_eq!(far.0.hypot(far.1), 0.5, max_relative = 1e-3);
+        let old = div((1.0, 0.0), (1.0, 3.0 * 0.5));
+        let j = jones(0.5);
+        assert!((j.0 - old.0).hypot(j.1 - old.1) > 0.4);
     }
 }
