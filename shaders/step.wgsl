@@ -185,10 +185,11 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
     var cl: f32;
     var cd: f32;
     if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
-        // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle])
-        let sa = sin(al);
-        let ca = cos(al);
-        let cl_p = (*p).caudal.lift_slope * sa * ca;
+        // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle]): the potential
+        // lift at the effective angle, the vortex term at the instantaneous one
+        let cl_p = (*p).caudal.lift_slope * sin(al) * cos(al);
+        let sa = sin(alpha);
+        let ca = cos(alpha);
         let cn_v = (*p).effects.large_angle_k_v * sa * abs(sa);
         cl = cl_p + cn_v * ca;
         cd = (*p).caudal.cd0 + cl_p * cl_p / pi_ar_e + cn_v * sa;

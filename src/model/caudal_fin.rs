@@ -416,6 +416,7 @@ impl<T: Real> CaudalFin<T> {
             }
             Some(la) => la.coefficients(
                 al,
+                alpha,
                 self.lift_slope_per_rad,
                 self.cd0,
                 induced_drag_coefficient(T::c(1.0), self.aspect_ratio, self.oswald),
