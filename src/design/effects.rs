@@ -139,15 +139,7 @@ pub struct UnsteadySpec {
 }
 
 fn default_lag() -> f64 {
-    5.0
-}
-
-impl Default for UnsteadySpec {
-    fn default() -> Self {
-        Self {
-            lag_semichords: default_lag(),
-        }
-    }
+    crate::model::effects::fin::DEFAULT_LAG_SEMICHORDS
 }
 
 /// The effect catalog's terms a design enables (`[effects.NAME]`); all off by default.

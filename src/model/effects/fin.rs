@@ -125,6 +125,10 @@ pub struct Unsteady<T = f64> {
 
 crate::model::num::gather_fields!(Unsteady { two_over_kc });
 
+/// The default lag k (semichords): the one exponential's least-squares fit of Jones' Wagner
+/// function over κ = 0.1-1 (above).
+pub const DEFAULT_LAG_SEMICHORDS: f64 = 5.0;
+
 /// φ(0): the share of a step in α that the circulation follows at once.
 pub const WAGNER_INSTANT: f64 = 0.5;
 
@@ -323,8 +327,7 @@ mod tests {
             }
             c
         };
-        let k = crate::design::UnsteadySpec::default().lag_semichords;
-        assert_relative_eq!(k, 5.0);
+        let k = DEFAULT_LAG_SEMICHORDS;
         let ours = |k: f64, kappa: f64| div((1.0, 0.5 * k * kappa), (1.0, k * kappa));
         for (kappa, tol) in [
             (0.1, 0.08),

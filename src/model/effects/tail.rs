@@ -29,7 +29,7 @@
 //! hundreds of times too large; found when its whole-run GPU agreement failed. A second had
 //! w = ḣ − u·h/L_t, Lighthill's x taken as the body's: the cycle-mean thrust cannot tell, but
 //! the lateral force pushed a tail held at an angle further out instead of back, found when
-//! its reaction was set beside the tank's, `crate::truth::loads::Loads::trailing_edge_reaction`.)
+//! its reaction was set beside the reaction `caudal truth`'s tank computes at its peduncle.)
 
 use crate::model::num::Real;
 
