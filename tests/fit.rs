@@ -669,14 +669,13 @@ fn shooting_fit_recovers_known_coefficients() {
 /// (1° before smoothing) changes the lift most; its angle is not identifiable from replays
 /// driven by recorded fin angles. Identifying it needs the commands as the drive.
 ///
-/// Nor `body_reactive_thrust`: its scale comes back at 0.60 against 1.0. Its effect on these
-/// runs is small (0.3 % of the speed for a 10 mm peduncle), and its thrust is quadratic in the
-/// recorded heave rate, whose noise inflates it in every replay.
+/// `body_reactive_thrust` read 0.60 against 1.0 here while its lateral term had the wrong
+/// sign (`model::effects::tail`); with the sign fixed it reads 0.94 at a 10 mm peduncle.
 #[test]
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 8] = [
+    let cases: [(&str, Setup, f64, f64); 9] = [
         (
             "effects.unsteady_lift.lag_semichords",
             |d, v| {
@@ -765,6 +764,17 @@ fn effect_coefficients_are_recovered() {
             },
             1.5,
             0.8,
+        ),
+        (
+            "effects.body_reactive_thrust.scale",
+            |d, v| {
+                d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
+                    height_m: 0.01,
+                    scale: v,
+                })
+            },
+            1.0,
+            0.5,
         ),
     ];
     for (name, setup, truth, start) in cases {
