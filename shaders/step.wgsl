@@ -155,8 +155,8 @@ fn fin_motion(phase: f32) -> Motion {
 }
 
 // caudal_fin.rs CaudalFin::load
-// with the lift at the effective angle alpha/2 + lagged under unsteady_lift (CaudalFin::load_at,
-// Unsteady::effective)
+// with the lift at the effective angle WAGNER_INSTANT·alpha + lagged under unsteady_lift
+// (CaudalFin::load_at, Unsteady::effective)
 fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
     let p = &params[I];
     let x_m = (*p).caudal.x_m;
@@ -179,7 +179,7 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
     }
     var al = alpha;
     if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
-        al = 0.5 * alpha + lagged;
+        al = WAGNER_INSTANT * alpha + lagged;
     }
     let pi_ar_e = PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald;
     var cl: f32;
@@ -468,7 +468,7 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
     out.fin = fin;
     // caudal_fin.rs Unsteady::rate
     if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
-        out.d[13] = (0.5 * fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
+        out.d[13] = ((1.0 - WAGNER_INSTANT) * fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
     }
     out.h_dot = motion.h_dot;
     out.d[12] = TWO_PI * (*p).inputs.freq_hz;

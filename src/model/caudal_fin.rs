@@ -39,7 +39,9 @@ use super::fin_tables::catmull_rom_second;
 pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTransmission};
 use super::lifting_surface::induced_drag_coefficient;
 use super::num::{Gather, Real};
-pub use crate::model::effects::fin::{LargeAngle, STALL_SHARPNESS, Stall, Unsteady};
+pub use crate::model::effects::fin::{
+    LargeAngle, STALL_SHARPNESS, Stall, Unsteady, WAGNER_INSTANT,
+};
 
 /// The pilot's tail command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

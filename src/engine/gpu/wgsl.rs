@@ -8,7 +8,7 @@ use super::layout::{
     EFFECT_TETHER, EFFECT_UNSTEADY, EFFECT_WAVE, TRANSMISSION_LINEAR, TRANSMISSION_RECORDED,
     WORKGROUP_SIZE, wgsl_structs,
 };
-use crate::model::caudal_fin::STALL_SHARPNESS;
+use crate::model::caudal_fin::{STALL_SHARPNESS, WAGNER_INSTANT};
 use crate::model::drag::DRAG_STATIONS;
 use crate::model::effects::peduncle::PEDUNCLE_STATIONS;
 use crate::model::frames::PITCH_LIMIT_RAD;
@@ -38,7 +38,8 @@ pub fn prelude() -> String {
          const EFFECT_UNSTEADY: u32 = {EFFECT_UNSTEADY}u;\n\
          const EFFECT_LARGE_ANGLE: u32 = {EFFECT_LARGE_ANGLE}u;\n\
          const PEDUNCLE_STATIONS: u32 = {PEDUNCLE_STATIONS}u;\n\
-         const STALL_SHARPNESS: f32 = {STALL_SHARPNESS:?};\n\n{}",
+         const STALL_SHARPNESS: f32 = {STALL_SHARPNESS:?};\n\
+         const WAGNER_INSTANT: f32 = {WAGNER_INSTANT:?};\n\n{}",
         wgsl_structs()
     )
 }
