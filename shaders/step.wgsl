@@ -187,9 +187,15 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
     if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
         // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle]): the potential
         // lift at the effective angle, the vortex term at the instantaneous one
-        let cl_p = (*p).caudal.lift_slope * sin(al) * cos(al);
         let sa = sin(alpha);
         let ca = cos(alpha);
+        var sp = sa;
+        var cp = ca;
+        if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+            sp = sin(al);
+            cp = cos(al);
+        }
+        let cl_p = (*p).caudal.lift_slope * sp * cp;
         let cn_v = (*p).effects.large_angle_k_v * sa * abs(sa);
         cl = cl_p + cn_v * ca;
         cd = (*p).caudal.cd0 + cl_p * cl_p / pi_ar_e + cn_v * sa;

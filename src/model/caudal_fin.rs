@@ -407,7 +407,8 @@ impl<T: Real> CaudalFin<T> {
             a0 - 2.0 * PI,
             T::select(a0.lt(T::c(-PI)), a0 + 2.0 * PI, a0),
         );
-        let al = lagged.map_or(alpha, |x| Unsteady::effective(alpha, x));
+        let effective = lagged.map(|x| Unsteady::effective(alpha, x));
+        let al = effective.unwrap_or(alpha);
         let (cl, cd) = match &self.large_angle {
             None => {
                 let cl = self.lift_slope_per_rad * al;
@@ -417,8 +418,8 @@ impl<T: Real> CaudalFin<T> {
                 )
             }
             Some(la) => la.coefficients(
-                al,
                 alpha,
+                effective,
                 self.lift_slope_per_rad,
                 self.cd0,
                 induced_drag_coefficient(T::c(1.0), self.aspect_ratio, self.oswald),

@@ -78,14 +78,15 @@ crate::model::num::gather_fields!(LargeAngle { k_v });
 
 impl<T: Real> LargeAngle<T> {
     /// C_L and C_D at angle `alpha` for lift slope `a`, profile drag `cd0` and induced-drag
-    /// factor `1/(π e AR)` = `k_i`, the potential lift at `alpha_p`: the effective angle under
-    /// `unsteady_lift`, `alpha` otherwise. Wagner's lag is the circulation's; the separated
-    /// flow's normal force is not circulatory and stays at the instantaneous angle, as the
-    /// attached and vortex parts are split in Beddoes-Leishman's model (Leishman 2006, §10.7).
+    /// factor `1/(π e AR)` = `k_i`, the potential lift at `effective`, the effective angle
+    /// where `unsteady_lift` gives one (at `alpha` otherwise). Wagner's lag is the
+    /// circulation's; the separated flow's normal force is not circulatory and stays at the
+    /// instantaneous angle, as the attached and vortex parts are split in Beddoes-Leishman's
+    /// model (Leishman 2006, §10.7).
     #[inline(always)]
-    pub fn coefficients(&self, alpha_p: T, alpha: T, a: T, cd0: T, k_i: T) -> (T, T) {
-        let (sp, cp) = alpha_p.sin_cos();
+    pub fn coefficients(&self, alpha: T, effective: Option<T>, a: T, cd0: T, k_i: T) -> (T, T) {
         let (s, c) = alpha.sin_cos();
+        let (sp, cp) = effective.map_or((s, c), |e| e.sin_cos());
         let cl_p = a * sp * cp;
         let cn_v = self.k_v * s * s.abs();
         (cl_p + cn_v * c, cd0 + k_i * cl_p * cl_p + cn_v * s)
@@ -198,11 +199,11 @@ mod tests {
         let (a, cd0, ar, e) = (4.0, 0.01, 6.0, 0.8);
         let k_i = 1.0 / (PI * e * ar);
         let la = LargeAngle { k_v: 1.2 };
-        let (cl, cd) = la.coefficients(1e-4, 1e-4, a, cd0, k_i);
+        let (cl, cd) = la.coefficients(1e-4, None, a, cd0, k_i);
         assert_relative_eq!(cl, a * 1e-4, max_relative = 1e-4);
         assert_relative_eq!(cd, cd0 + k_i * (a * 1e-4f64).powi(2), max_relative = 1e-6);
         let h = 0.5f64.sqrt();
-        let (cl45, cd45) = la.coefficients(PI / 4.0, PI / 4.0, a, cd0, k_i);
+        let (cl45, cd45) = la.coefficients(PI / 4.0, None, a, cd0, k_i);
         assert_relative_eq!(cl45, 0.5 * a + 1.2 * 0.5 * h, max_relative = 1e-12);
         assert_relative_eq!(
             cd45,
@@ -213,25 +214,25 @@ mod tests {
         let peak = (0..1500)
             .map(|k| k as f64 * 0.001)
             .max_by(|x, y| {
-                let c = |al: f64| potential.coefficients(al, al, a, cd0, k_i).0;
+                let c = |al: f64| potential.coefficients(al, None, a, cd0, k_i).0;
                 c(*x).total_cmp(&c(*y))
             })
             .unwrap();
         assert!((peak - PI / 4.0).abs() < 2e-3, "peak at {peak}");
-        let (cl90, cd90) = la.coefficients(PI / 2.0, PI / 2.0, a, cd0, k_i);
+        let (cl90, cd90) = la.coefficients(PI / 2.0, None, a, cd0, k_i);
         assert!(cl90.abs() < 1e-12);
         assert_relative_eq!(cd90, cd0 + 1.2, max_relative = 1e-12);
         for al in [0.1, 0.7, 2.0] {
             let (p, q) = (
-                la.coefficients(al, al, a, cd0, k_i),
-                la.coefficients(-al, -al, a, cd0, k_i),
+                la.coefficients(al, None, a, cd0, k_i),
+                la.coefficients(-al, None, a, cd0, k_i),
             );
             assert_relative_eq!(p.0, -q.0, max_relative = 1e-12);
             assert_relative_eq!(p.1, q.1, max_relative = 1e-12);
             // The vortex term alone (a = 0, C_D0 = 0), with the flow along x and lift along
             // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and
             // points along its normal (−sin α, cos α).
-            let (l, d) = la.coefficients(al, al, 0.0, 0.0, k_i);
+            let (l, d) = la.coefficients(al, None, 0.0, 0.0, k_i);
             assert!((-d * al.cos() + l * al.sin()).abs() < 1e-12);
             assert!(l * al.cos() + d * al.sin() > 0.0);
         }
@@ -244,12 +245,12 @@ mod tests {
         let (a, cd0, k_i) = (4.0, 0.01, 0.05);
         let (vortex, potential) = (LargeAngle { k_v: 1.2 }, LargeAngle { k_v: 0.0 });
         for (al, ae) in [(0.6, 0.35), (-0.9, -0.2), (0.2, 0.5)] {
-            let (l, d) = vortex.coefficients(ae, al, 0.0, 0.0, k_i);
-            let (l0, d0) = vortex.coefficients(al, al, 0.0, 0.0, k_i);
+            let (l, d) = vortex.coefficients(al, Some(ae), 0.0, 0.0, k_i);
+            let (l0, d0) = vortex.coefficients(al, None, 0.0, 0.0, k_i);
             assert_relative_eq!(l, l0, max_relative = 1e-12);
             assert_relative_eq!(d, d0, max_relative = 1e-12);
-            let (l, d) = potential.coefficients(ae, al, a, cd0, k_i);
-            let (l1, d1) = potential.coefficients(ae, ae, a, cd0, k_i);
+            let (l, d) = potential.coefficients(al, Some(ae), a, cd0, k_i);
+            let (l1, d1) = potential.coefficients(ae, None, a, cd0, k_i);
             assert_relative_eq!(l, l1, max_relative = 1e-12);
             assert_relative_eq!(d, d1, max_relative = 1e-12);
             assert_relative_eq!(l, a * ae.sin() * ae.cos(), max_relative = 1e-12);
