@@ -124,14 +124,14 @@ fn the_free_chain_conserves_energy_and_impulse() {
 fn it_swims_forward_and_a_positive_bias_turns_it_to_port() {
     let f = frames(&straight(""));
     let (first, last) = (&f[0], f.last().unwrap());
-    let ahead = last.pose[1] - first.pose[1];
+    let ahead = last.pose()[1] - first.pose()[1];
     assert!(ahead > 0.3, "swam {ahead} m along its heading in 13 s");
-    assert!((last.pose[0] - first.pose[0]).abs() < 0.1 * ahead);
+    assert!((last.pose()[0] - first.pose()[0]).abs() < 0.1 * ahead);
     // The tail plate follows the stick; the compliant fin swings further than the plate.
     let amp = |v: &dyn Fn(&caudal::truth::measure::TruthFrame) -> f64| {
         f[60..300].iter().map(|x| v(x).abs()).fold(0.0f64, f64::max)
     };
-    let plate = amp(&|x| x.joints[0]);
+    let plate = amp(&|x| x.joints()[0]);
     let fin = amp(&|x| x.tail[2]);
     assert!(
         (plate - 17f64.to_radians()).abs() < 0.1 * 17f64.to_radians(),
@@ -139,13 +139,13 @@ fn it_swims_forward_and_a_positive_bias_turns_it_to_port() {
     );
     assert!(fin > plate, "θ_CF {fin} against the plate's {plate}");
     // Coasting: the tail comes to rest and the swimmer slows.
-    let speed = |k: usize| (f[k + 15].pose[1] - f[k - 15].pose[1]) / 1.0;
+    let speed = |k: usize| (f[k + 15].pose()[1] - f[k - 15].pose()[1]) / 1.0;
     assert!(speed(f.len() - 16) < speed(300));
     let turn = case(&format!(
         "{HEAD}[[run]]\nkind = \"turn\"\nswim_s = 8.0\ncoast_s = 1.0\nbias_deg = 40.0\nturn_at_s = 2.0\nturn_deg = 90.0\nstart = [0.2, 0.4, 90.0]\n"
     ));
     let f = frames(&turn);
-    let psi = f.last().unwrap().pose[2];
+    let psi = f.last().unwrap().pose()[2];
     assert!(psi < 90f64.to_radians() - 0.7, "ψ ended at {psi} rad");
 }
 
@@ -153,11 +153,11 @@ fn it_swims_forward_and_a_positive_bias_turns_it_to_port() {
 fn metrics(f: &[caudal::truth::measure::TruthFrame]) -> (f64, f64, f64) {
     let (a, b) = (90, 300);
     // Progress along the heading, i y.
-    let dist = f[b].pose[1] - f[a].pose[1];
-    let psi: Vec<f64> = f[a..b].iter().map(|x| x.pose[2]).collect();
+    let dist = f[b].pose()[1] - f[a].pose()[1];
+    let psi: Vec<f64> = f[a..b].iter().map(|x| x.pose()[2]).collect();
     let mean = psi.iter().sum::<f64>() / psi.len() as f64;
     let yaw = (psi.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / psi.len() as f64).sqrt();
-    let x = f[a..].iter().map(|x| x.pose[0]).sum::<f64>() / (f.len() - a) as f64;
+    let x = f[a..].iter().map(|x| x.pose()[0]).sum::<f64>() / (f.len() - a) as f64;
     (dist / ((b - a) as f64 / 30.0), yaw, x)
 }
 
@@ -425,8 +425,8 @@ fn the_dolly_trails_the_swimmer_by_its_lag_times_its_speed() {
     let tau = caudal::truth::DOLLY_LAG_S;
     let (mut miss, mut trail) = (0.0, 0.0);
     for w in f.windows(3) {
-        let y_dot = (w[2].pose[1] - w[0].pose[1]) / (w[2].t - w[0].t);
-        let e = w[1].pose[1] - w[1].dolly_y;
+        let y_dot = (w[2].pose()[1] - w[0].pose()[1]) / (w[2].t - w[0].t);
+        let e = w[1].pose()[1] - w[1].dolly_y();
         miss += (e - tau * y_dot).powi(2);
         trail += e * e;
     }

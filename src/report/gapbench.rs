@@ -171,7 +171,7 @@ pub fn signal_over_noise(case: &Case) -> f64 {
     let ss: f64 = a
         .iter()
         .zip(&b)
-        .map(|(p, q)| (p.pose[0] - q.pose[0]).powi(2) + (p.pose[1] - q.pose[1]).powi(2))
+        .map(|(p, q)| (p.pose()[0] - q.pose()[0]).powi(2) + (p.pose()[1] - q.pose()[1]).powi(2))
         .sum();
     (ss / a.len() as f64).sqrt() / case.measurement.position_noise_m
 }

@@ -6,6 +6,7 @@
 //! tracker would report plus the stated noise; `markers.csv` what the camera saw.
 
 use super::case::Measurement;
+use super::sim::{Tank, TankState};
 use crate::io::camera::Camera;
 use crate::io::markers::Blob;
 use crate::io::rng::Rng;
@@ -36,22 +37,33 @@ const BLOB_SIGMA_PX: f64 = 1.6;
 pub struct TruthFrame {
     /// Time (s).
     pub t: f64,
-    /// x, y, ψ of O_b.
-    pub pose: [f64; 3],
     /// θ_TP, h_TP, θ_CF, h_CF.
     pub tail: [f64; 4],
-    /// The true joint angles φ1 (the tail plate), φ2, φ3 (rad).
-    pub joints: [f64; 3],
     /// The fin's quasi-steady and effective (lagged) angles of attack (rad).
     pub fin_alpha: [f64; 2],
     /// The markers' inertial positions (m).
     pub markers: Vec<[f64; 2]>,
-    /// The dolly's i y (m).
-    pub dolly_y: f64,
     /// The pilot's stick as applied: frequency (Hz), amplitude and bias (rad).
     pub stick: [f64; 3],
-    /// The tank swimmer's whole state, for checks that read its loads (`Tank::pose`).
-    pub state: crate::truth::sim::TankState,
+    /// The tank swimmer's whole state (`Tank::pose` gives its links and their loads).
+    pub state: TankState,
+}
+
+impl TruthFrame {
+    /// x, y, ψ of O_b.
+    pub fn pose(&self) -> [f64; 3] {
+        [self.state[0], self.state[1], self.state[2]]
+    }
+
+    /// The true joint angles φ1 (the tail plate), φ2, φ3 (rad).
+    pub fn joints(&self) -> [f64; 3] {
+        [self.state[3], self.state[4], self.state[5]]
+    }
+
+    /// The dolly's i y (m).
+    pub fn dolly_y(&self) -> f64 {
+        Tank::dolly(&self.state)
+    }
 }
 
 /// What was measured: the kinematics columns, the blobs, and which frames were dropped.
@@ -89,9 +101,9 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
         };
         let row = [
             f.t,
-            noisy(f.pose[0], m.position_noise_m),
-            noisy(f.pose[1], m.position_noise_m),
-            noisy(f.pose[2], m.heading_noise_rad),
+            noisy(f.pose()[0], m.position_noise_m),
+            noisy(f.pose()[1], m.position_noise_m),
+            noisy(f.pose()[2], m.heading_noise_rad),
             noisy(f.tail[0], m.tail_noise_rad),
             noisy(f.tail[1], m.position_noise_m),
             noisy(f.tail[2], m.tail_noise_rad),
@@ -107,7 +119,8 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
             continue;
         }
         // The operator's hand on the dolly: a slow sway and a faster tremor.
-        let cam_y = f.dolly_y + 0.004 * (0.7 * f.t + ph1).sin() + 0.0015 * (2.3 * f.t + ph2).sin();
+        let cam_y =
+            f.dolly_y() + 0.004 * (0.7 * f.t + ph1).sin() + 0.0015 * (2.3 * f.t + ph2).sin();
         let spacing = cam.tank_marker_spacing_m;
         let first = ((cam_y - 0.45) / spacing).floor() as i64;
         let leds = (first..first + (0.9 / spacing) as i64 + 2)

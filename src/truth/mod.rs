@@ -336,14 +336,11 @@ pub fn simulate(
             crate::track::tail_angles(&body).unwrap_or((tp, 0.0, cf, 0.0));
         frames.push(TruthFrame {
             t,
-            pose: [s[0], s[1], s[2]],
             tail: [theta_tp, h_tp, theta_cf, h_cf],
-            joints: [s[3], s[4], s[5]],
             fin_alpha: tank
                 .rate(&s, set, &stick)
                 .map_or([f64::NAN; 2], |(_, f)| [f.alpha, f.alpha_e]),
             markers,
-            dolly_y: Tank::dolly(&s),
             stick: [stick.freq_hz, stick.amp_rad, stick.bias_rad],
             state: s,
         });
