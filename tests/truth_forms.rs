@@ -151,7 +151,8 @@ fn the_tanks_passive_peduncle_sheds_little_lateral_momentum() {
 /// against the catalog's form on the same frames. (Measured when written, gap bench draws 5-7:
 /// the plate end's lateral velocity at −0.67 to −0.79 correlation with ḣ, the tank's peduncle
 /// side force at −0.85 to −0.99 with the catalog's, a least-squares C_d of −0.27 for the tank's
-/// 1.9; on this swim −0.84, −0.99 and −0.29. So a fitted C_d of 0, at its bound, is the form's miss, not the fit's.)
+/// 1.9; on this swim −0.84, −0.99 and −0.29. So a fitted C_d of 0, at its bound, is the
+/// form's miss, not the fit's.)
 #[test]
 fn the_tanks_tail_plate_swings_against_the_fins_heave() {
     let h = 0.02;
