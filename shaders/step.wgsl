@@ -289,8 +289,9 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         }
         if (((*e).flags & EFFECT_REACTIVE) != 0u) {
             let ma = (*e).reactive_ma;
-            let w = h_dot + u * m.h / lt;
-            out[0] += ma * (w * h_dot - 0.5 * w * w);
+            let lateral = v + xt * r + h_dot;
+            let w = lateral + u * m.h / lt;
+            out[0] += ma * (w * lateral - 0.5 * w * w);
             let y = -u * ma * w;
             out[1] += y;
             out[5] += xt * y;
@@ -333,9 +334,8 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         for (var i = 0u; i < PEDUNCLE_STATIONS; i++) {
             let x = (*e).ped_x0 - f32(i) * (*e).ped_dx;
             let s = (f32(i) + 0.5) / f32(PEDUNCLE_STATIONS);
-            let w0 = v + x * r;
-            let w = w0 + s * h_dot;
-            let f = -(*e).ped_k * (abs(w) * w - abs(w0) * w0);
+            let w = v + x * r + s * h_dot;
+            let f = -(*e).ped_k * abs(w) * w;
             out[1] += f;
             out[5] += x * f;
         }

@@ -78,23 +78,24 @@ fn sideslip_lift_resists_sway() {
     assert!(v1 < v0 && v2 < v1, "{v0} {v1} {v2}");
 }
 
-/// The moving peduncle's drag resists the tail's sweep: it does nothing while the tail is
-/// still (a coasting body's motion is bit for bit the same), and with the tail beating it
-/// pushes the body the other way, so the recoil (the yaw oscillation) grows.
+/// The peduncle's cross-flow drag resists its sections' motion through the water: with the
+/// tail still, a coasting body loses its kinetic energy sooner (every section's force opposes
+/// its own velocity); with the tail beating, it also resists the tail's sweep, which pushes the
+/// body the other way, so the recoil (the yaw oscillation) grows.
 #[test]
-fn peduncle_drag_acts_only_on_the_moving_tail() {
+fn peduncle_drag_damps_the_body_and_resists_the_sweep() {
     let mut still = base();
     still.tail.amp_deg = 0.0;
     let mut init = rest_state();
     init[idx::U] = 0.2;
-    init[idx::V] = 0.01;
-    init[idx::R] = 0.1;
+    init[idx::V] = 0.03;
+    init[idx::R] = 0.5;
     let coast = |d: &Design| {
         let sw = d.swimmer();
-        simulate(
+        let states = simulate(
             &sw,
             &SimConfig {
-                duration_s: 5.0,
+                duration_s: 2.0,
                 dt_s: 0.002,
                 frame_rate_hz: 30.0,
                 mode: Mode::Planar,
@@ -102,14 +103,22 @@ fn peduncle_drag_acts_only_on_the_moving_tail() {
                 initial: init,
             },
         )
-        .states
+        .states;
+        (
+            sw.kinetic_energy(states.last().unwrap()),
+            states.last().unwrap()[idx::R],
+        )
     };
-    let a = coast(&still);
+    let (e0, r0) = coast(&still);
     still.effects.peduncle_drag = Some(PeduncleSpec {
         cd: 1.2,
         height_m: 0.02,
     });
-    assert_eq!(a, coast(&still), "a still tail: no peduncle drag");
+    let (e1, r1) = coast(&still);
+    eprintln!(
+        "peduncle drag, a still tail coasting 2 s: kinetic energy {e0:.4e} -> {e1:.4e} J, r {r0:.4} -> {r1:.4} rad/s"
+    );
+    assert!(e1 < e0, "it dissipates: {e0} {e1}");
     let (_, _, r0, _) = run(&base(), 30.0);
     let mut d = base();
     d.effects.peduncle_drag = Some(PeduncleSpec {
@@ -117,8 +126,8 @@ fn peduncle_drag_acts_only_on_the_moving_tail() {
         height_m: 0.02,
     });
     let (_, _, r1, _) = run(&d, 30.0);
-    eprintln!("peduncle drag: RMS yaw rate {r0:.4} -> {r1:.4} rad/s");
-    assert!(r1 > r0, "{r0} {r1}");
+    eprintln!("peduncle drag, beating: RMS yaw rate {r0:.4} -> {r1:.4} rad/s");
+    assert!(r1 > r0, "the recoil grows: {r0} {r1}");
 }
 
 /// Stall caps the fin's lift: with the stall angle below the run's peak angle of attack the

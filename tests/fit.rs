@@ -670,7 +670,13 @@ fn shooting_fit_recovers_known_coefficients() {
 /// driven by recorded fin angles. Identifying it needs the commands as the drive.
 ///
 /// `body_reactive_thrust` read 0.60 against 1.0 here while its lateral term had the wrong
-/// sign (`model::effects::tail`); with the sign fixed it reads 0.94 at a 10 mm peduncle.
+/// sign (`model::effects::tail`); with the sign fixed it read 0.94 at a 10 mm peduncle, on
+/// the first two runs. Since its slip counts the body's recoil at the trailing edge, which
+/// runs against the tail's heave, the slip is the small difference of the replayed recoil
+/// and the recorded heave rate, and the heave rate's noise and smoothing weigh on it: on the
+/// first two runs it read 0.56 at 10 mm and 0.88 at 20 mm (0.90 with the fin's noise off).
+/// So every case is fitted on all three runs, the fast beat's included, and this one at
+/// 20 mm: 0.948 (measured when written; the other eight within 5 %).
 #[test]
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
@@ -769,7 +775,7 @@ fn effect_coefficients_are_recovered() {
             "effects.body_reactive_thrust.scale",
             |d, v| {
                 d.effects.body_reactive_thrust = Some(caudal::design::ReactiveSpec {
-                    height_m: 0.01,
+                    height_m: 0.02,
                     scale: v,
                 })
             },
@@ -784,7 +790,7 @@ fn effect_coefficients_are_recovered() {
         let mut from = Design::mcmastercarp();
         setup(&mut from, start);
         let free = vec![name.to_string()];
-        let pb = Problem::new(&from, &free, &recs[..2]).unwrap();
+        let pb = Problem::new(&from, &free, &recs).unwrap();
         let (theta, _, _) =
             fit::output_error(&pb, &[start], &[true], 40, &caudal::engine::Backend::Cpu).unwrap();
         eprintln!(

@@ -407,6 +407,42 @@ fn every_device_function_matches_its_rust_twin() {
             );
             ((a[1] - b[1]).abs(), (a[5] - b[5]).abs())
         };
+        // The accelerations carry the effects' allowed error (1e-4 of each load and its
+        // fin-rate floor, as their own check below allows) through the apparent mass's
+        // inverse: with a strong tether or current the effects' loads are large, and the
+        // accelerations a small balance of them.
+        let (ef_acc, ef_ang) = {
+            let allowed = [
+                1e-4 * c[61].abs() + ef_force,
+                1e-4 * c[62].abs() + ef_force,
+                1e-4 * c[63].abs() + ef_force,
+                0.0,
+                1e-4 * c[64].abs() + ef_moment,
+                1e-4 * c[65].abs() + ef_moment,
+            ];
+            let m = j.swimmer.apparent_mass();
+            let rows: &[usize] = if planar_state {
+                &[0, 1, 5]
+            } else {
+                &[0, 1, 2, 3, 4, 5]
+            };
+            let inv =
+                nalgebra::DMatrix::from_fn(rows.len(), rows.len(), |a, b| m[rows[a]][rows[b]])
+                    .try_inverse()
+                    .expect("an apparent mass is invertible");
+            let mut out = [0.0f64; 6];
+            for (a, &ra) in rows.iter().enumerate() {
+                out[ra] = rows
+                    .iter()
+                    .enumerate()
+                    .map(|(b, &rb)| inv[(a, b)].abs() * allowed[rb])
+                    .sum();
+            }
+            (
+                out[0].max(out[1]).max(out[2]),
+                out[3].max(out[4]).max(out[5]),
+            )
+        };
         for (fi, (name, slots, rel, floor)) in functions.iter().enumerate() {
             // A load that is linear in an angle of attack carries that angle's f32 error.
             let floor = floor
@@ -422,6 +458,8 @@ fn every_device_function_matches_its_rust_twin() {
                     "effects_load: force [N]" => ef_force,
                     "effects_load: moment [N m]" => ef_moment,
                     "derivative 6-DOF: lag rate" | "derivative planar: lag rate" => lag_rate,
+                    "derivative 6-DOF: acceleration" | "derivative planar: acceleration" => ef_acc,
+                    "derivative 6-DOF: angular acc." | "derivative planar: angular acc." => ef_ang,
                     _ => 0.0,
                 };
             // The planar derivative is defined on planar states only.

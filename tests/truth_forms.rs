@@ -100,16 +100,18 @@ fn the_catalogs_lag_follows_the_tanks_wagner_states() {
     assert!((3.0..=8.0).contains(&best_k), "{best_k}");
 }
 
-/// The tank's peduncle is a passive link that the water and its springs align with its own
-/// path, so its trailing edge barely slips sideways and Lighthill's reaction there
-/// (`Loads::trailing_edge_reaction`) is small beside the catalog's `body_reactive_thrust`
-/// evaluated on the tracked fin heave, whose straight tail from the pivot slips by about ḣ:
-/// under a fifth of its mean thrust at scale 1, and the slip under a third of ḣ (measured when
-/// written: 0.012 of the thrust and a slip of 0.059 of ḣ here; 0.049 of the thrust on the gap
-/// bench's runs, slip 6-17 mm/s RMS against 89-96).
-/// So a reading of its scale from the tank measures the forms' difference, not the fit.
+/// Lighthill's reaction at the peduncle's trailing edge depends on how fast that edge slips
+/// sideways through the water, w. The tank's peduncle is a passive link that the water and its
+/// springs align with its own path, and the body's recoil there runs against the tail's heave,
+/// so its edge barely slips. The catalog's `body_reactive_thrust` counts the body's sway and
+/// yaw at the edge in w (Lighthill's h is the displacement from the mean path); without them,
+/// as its first forms had it, its w is about the fin's heave rate, and its thrust is many times
+/// the tank's. (Measured when written, on this swim: the catalog's w 0.013 m/s RMS against the
+/// tank's 0.0062, the tank's mean thrust 0.40 of the catalog's at scale 1; without the recoil
+/// 0.106 m/s and 0.012. The remaining gap is the edge's place and slope: the tank's is the
+/// peduncle link's own end, the catalog's the straight tail's at the fin.)
 #[test]
-fn the_tanks_passive_peduncle_sheds_little_lateral_momentum() {
+fn the_trailing_edge_slips_little_once_the_recoil_counts() {
     let h = 0.02;
     let c = straight(&format!("[effects.body_reactive_thrust]\nheight_m = {h}"));
     let t = tank(&c.design, &c.effects);
@@ -120,7 +122,9 @@ fn the_tanks_passive_peduncle_sheds_little_lateral_momentum() {
         scale: 1.0,
     });
     let cat = d.swimmer().effects().body_reactive_thrust.unwrap();
-    let (mut x_tank, mut x_cat, mut slip2, mut hd2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let lt = cat.tail_length_m;
+    let (mut x_tank, mut x_cat, mut x_bare) = (0.0, 0.0, 0.0);
+    let (mut w_tank2, mut w_cat2, mut w_bare2) = (0.0, 0.0, 0.0);
     // The swim only (10 s), from 2 s on.
     for i in 60..300 {
         let s = &f[i].state;
@@ -130,31 +134,47 @@ fn the_tanks_passive_peduncle_sheds_little_lateral_momentum() {
         x_tank += cs * force[0] + sn * force[1];
         let w = pose.to_link(2, pose.velocity(&pose.jacobian(2, p)))[1];
         let u = cs * s[NQ] + sn * s[NQ + 1];
-        let hd = (f[i + 1].tail[3] - f[i - 1].tail[3]) * 15.0;
-        x_cat += cat.load(u, f[i].tail[3], hd)[0];
-        slip2 += w * w;
-        hd2 += hd * hd;
-        n += 1.0;
+        let v = -sn * s[NQ] + cs * s[NQ + 1];
+        let (hh, hd) = (f[i].tail[3], (f[i + 1].tail[3] - f[i - 1].tail[3]) * 15.0);
+        x_cat += cat.load(u, v, s[NQ + 2], hh, hd)[0];
+        x_bare += cat.load(u, 0.0, 0.0, hh, hd)[0];
+        let w_cat = v + cat.fin_x_m * s[NQ + 2] + hd + u * hh / lt;
+        let w_bare = hd + u * hh / lt;
+        w_tank2 += w * w;
+        w_cat2 += w_cat * w_cat;
+        w_bare2 += w_bare * w_bare;
     }
-    let (ratio, slip) = (x_tank / x_cat, (slip2 / hd2).sqrt());
+    let rms = |x: f64| (x / 240.0).sqrt();
+    let (ratio, bare) = (x_tank / x_cat, x_tank / x_bare);
     eprintln!(
-        "the tank's reaction: {ratio:.3} of the catalog's mean thrust; slip {slip:.3} of ḣ ({n} frames)"
+        "slip RMS: tank {:.4}, catalog {:.4}, without the recoil {:.4} m/s; the tank's mean \
+         thrust {ratio:.3} of the catalog's, {bare:.3} of the one without the recoil",
+        rms(w_tank2),
+        rms(w_cat2),
+        rms(w_bare2)
     );
-    assert!(x_cat > 0.0 && ratio.abs() < 0.2, "{ratio}");
-    assert!(slip < 1.0 / 3.0, "{slip}");
+    assert!(x_cat > 0.0 && (0.25..=1.0).contains(&ratio), "{ratio}");
+    assert!(rms(w_cat2) < 3.0 * rms(w_tank2), "{w_cat2} {w_tank2}");
+    assert!(
+        bare.abs() < 0.05 && rms(w_bare2) > 5.0 * rms(w_tank2),
+        "{bare}"
+    );
 }
 
 /// The catalog's tail terms (`tail_inertia`, `peduncle_drag`, `body_reactive_thrust`) take
-/// the tail's lateral motion as growing linearly from the pivot to the fin's heave. The tank's
-/// compliant tail does not move so: its servo-driven plate's end swings against the fin's
-/// heave rate, and the tank's own peduncle drag, whose force is mostly on the plate, comes out
-/// against the catalog's form on the same frames. (Measured when written, gap bench draws 5-7:
-/// the plate end's lateral velocity at −0.67 to −0.79 correlation with ḣ, the tank's peduncle
-/// side force at −0.85 to −0.99 with the catalog's, a least-squares C_d of −0.27 for the tank's
-/// 1.9; on this swim −0.84, −0.99 and −0.29. So a fitted C_d of 0, at its bound, is the
-/// form's miss, not the fit's.)
+/// the tail's lateral motion as growing linearly from the pivot to the fin's heave. Relative to
+/// the body's own rigid motion (v + x·r at each station), the tank's compliant tail moves so
+/// too: at each of the catalog's peduncle stations its lateral velocity follows s_i·ḣ of the
+/// tracked fin. And set beside the tank's own peduncle drag on the same frames, the catalog's
+/// full cross-flow form −Σk|w|w (w = v + x r + s ḣ) follows the tank's side force and yaw
+/// moment, where its first form, the increment over the rigid hull −Σk(|w|w − |w⁰|w⁰), ran
+/// against them. (Measured when written: the stations' correlation 0.95-1.00; the full form
+/// at 0.97 in Y and 0.95 in N, least-squares C_d 1.60 and 1.44 for the tank's 1.9; the
+/// increment at −0.99 and −0.99, C_d −0.29 and −0.20. An earlier version of this check read
+/// the plate end's velocity less O_b's translation but not the yaw's r·x, and took the body's
+/// recoil for the plate swinging against the fin.)
 #[test]
-fn the_tanks_tail_plate_swings_against_the_fins_heave() {
+fn the_catalogs_peduncle_drag_follows_the_tanks() {
     let h = 0.02;
     let c = straight(&format!("[effects.peduncle_drag]\nheight_m = {h}"));
     let (t_on, t_off) = (
@@ -168,39 +188,83 @@ fn the_tanks_tail_plate_swings_against_the_fins_heave() {
         height_m: h,
     });
     let cat = d.swimmer().effects().peduncle_drag.unwrap();
-    let (mut plate, mut hd2, mut pv2) = (0.0, 0.0, 0.0);
-    let (mut yc, mut yc2, mut yt2) = (0.0, 0.0, 0.0);
-    for i in 60..300 {
+    let frames = 60..300;
+    let lateral = |s: &[f64], v: [f64; 2]| -s[2].sin() * v[0] + s[2].cos() * v[1];
+    let hd = |i: usize| (f[i + 1].tail[3] - f[i - 1].tail[3]) * 15.0;
+    // Each station's lateral velocity relative to the rigid body's, on the tank's chain.
+    let xp = c.design.tail.plate_x_m;
+    for (j, &x) in cat.x.iter().enumerate() {
+        let (mut link, mut arc) = (1, xp - x);
+        while link < 3 && arc > -t_on.chain.links[link].next_joint_xi {
+            arc += t_on.chain.links[link].next_joint_xi;
+            link += 1;
+        }
+        let (mut tc, mut t2, mut c2) = (0.0, 0.0, 0.0);
+        for i in frames.clone() {
+            let s = &f[i].state;
+            let pose = t_on.pose(s);
+            let p = pose.point(link, -arc);
+            let tail = lateral(s, pose.velocity(&pose.jacobian(link, p)))
+                - lateral(s, [s[NQ], s[NQ + 1]])
+                - s[NQ + 2] * x;
+            let model = cat.s[j] * hd(i);
+            tc += tail * model;
+            t2 += tail * tail;
+            c2 += model * model;
+        }
+        let r = tc / (t2 * c2).sqrt();
+        eprintln!("station {j} at x = {x:.4} m (tank link {link}): correlation {r:.3}");
+        assert!(r > 0.9, "station {j}: {r}");
+    }
+    // The forces: the tank's (with the drag less without, on the same state) against the
+    // catalog's full form and its first, incremental one, at C_d = 1.
+    let mut sums = [[0.0; 3]; 4];
+    for i in frames {
         let s = &f[i].state;
-        let (cs, sn) = (s[2].cos(), s[2].sin());
-        let lateral = |v: [f64; 2]| -sn * v[0] + cs * v[1];
-        let pose = t_on.pose(s);
-        let end = pose.point(1, t_on.chain.links[1].next_joint_xi);
-        // The plate end's lateral velocity relative to the body's own at O_b.
-        let pv = lateral(pose.velocity(&pose.jacobian(1, end))) - lateral([s[NQ], s[NQ + 1]]);
-        let hd = (f[i + 1].tail[3] - f[i - 1].tail[3]) * 15.0;
-        plate += pv * hd;
-        hd2 += hd * hd;
-        pv2 += pv * pv;
         let aux = t_on.aux(s);
         let (q1, q0) = (
-            t_on.loads.generalised(&t_on.chain, &pose, &aux).0,
+            t_on.loads.generalised(&t_on.chain, &t_on.pose(s), &aux).0,
             t_off
                 .loads
                 .generalised(&t_off.chain, &t_off.pose(s), &aux)
                 .0,
         );
-        let y_tank = lateral([q1[0] - q0[0], q1[1] - q0[1]]);
-        let y_cat = cat.load(lateral([s[NQ], s[NQ + 1]]), s[NQ + 2], hd)[0];
-        yc += y_tank * y_cat;
-        yt2 += y_tank * y_tank;
-        yc2 += y_cat * y_cat;
+        let tank = [lateral(s, [q1[0] - q0[0], q1[1] - q0[1]]), q1[2] - q0[2]];
+        let (v, r) = (lateral(s, [s[NQ], s[NQ + 1]]), s[NQ + 2]);
+        let full = cat.load(v, r, hd(i));
+        let still = cat.load(v, r, 0.0);
+        let increment = [full[0] - still[0], full[1] - still[1]];
+        for (k, (t, m)) in [
+            (tank[0], full[0]),
+            (tank[1], full[1]),
+            (tank[0], increment[0]),
+            (tank[1], increment[1]),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            sums[k][0] += t * m;
+            sums[k][1] += t * t;
+            sums[k][2] += m * m;
+        }
     }
-    let (r_plate, r_force) = (plate / (hd2 * pv2).sqrt(), yc / (yt2 * yc2).sqrt());
-    eprintln!(
-        "plate end against ḣ: {r_plate:.3}; the tank's peduncle force against the catalog's: {r_force:.3}, C_d {:.3}",
-        yc / yc2
-    );
-    assert!(r_plate < -0.5, "{r_plate}");
-    assert!(r_force < -0.5 && yc / yc2 < 0.0, "{r_force}");
+    let stat = |k: usize| {
+        let [tm, tt, mm] = sums[k];
+        (tm / (tt * mm).sqrt(), tm / mm)
+    };
+    let names = ["full Y", "full N", "increment Y", "increment N"];
+    for (k, name) in names.iter().enumerate() {
+        let (r, cd) = stat(k);
+        eprintln!("{name}: correlation {r:.3}, least-squares C_d {cd:.3} (the tank's 1.9)");
+    }
+    for k in 0..2 {
+        let (r, cd) = stat(k);
+        assert!(
+            r > 0.9 && (1.0..=2.2).contains(&cd),
+            "{}: {r} {cd}",
+            names[k]
+        );
+        let (r, cd) = stat(k + 2);
+        assert!(r < -0.5 && cd < 0.0, "{}: {r} {cd}", names[k + 2]);
+    }
 }

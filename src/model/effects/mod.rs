@@ -122,7 +122,7 @@ impl<T: Real> Effects<T> {
             out[5] += n;
         }
         if let Some(r) = &self.body_reactive_thrust {
-            let [x, y, n] = r.load(v[0], m.h, m.h_dot);
+            let [x, y, n] = r.load(v[0], v[1], w[2], m.h, m.h_dot);
             out[0] += x;
             out[1] += y;
             out[5] += n;

@@ -1,20 +1,29 @@
-//! `peduncle_drag`: the resistive cross-flow drag of the peduncle's own lateral motion. The
-//! body drag (eq. 3.40) treats the hull as rigid; behind the tail plate the peduncle sweeps
-//! sideways with the tail, its lateral displacement growing from 0 at the plate's pivot to the
-//! fin's heave at its hydrodynamic centre. At stations x_i with fraction s_i of that
-//! displacement, the local cross-flow is w_i = v + x_i·r + s_i·ḣ, and the term is what the
-//! tail's motion adds to the rigid hull's cross-flow drag there (Taylor's resistive theory of
-//! a swimming slender body: Taylor 1952, Proc. R. Soc. A 214; Lighthill 1960's "resistive"
-//! complement):
+//! `peduncle_drag`: the resistive cross-flow drag of the moving peduncle. The body drag
+//! (eq. 3.40) treats the hull as rigid; behind the tail plate the peduncle sweeps sideways with
+//! the tail, its lateral displacement growing from 0 at the plate's pivot to the fin's heave at
+//! its hydrodynamic centre. At stations x_i with fraction s_i of that displacement, the local
+//! cross-flow is w_i = v + x_i·r + s_i·ḣ, and each section meets it with its own cross-flow
+//! drag (Taylor's resistive theory of a swimming slender body: Taylor 1952, Proc. R. Soc. A
+//! 214; Lighthill 1960's "resistive" complement):
 //!
 //! ```text
-//! Y = −Σ ½ρ·C_d·h_p·Δx·(|w_i|·w_i − |w⁰_i|·w⁰_i),   w⁰_i = v + x_i·r,   N = Σ x_i·Y_i
+//! Y = −Σ ½ρ·C_d·h_p·Δx·|w_i|·w_i,   N = Σ x_i·Y_i
 //! ```
 //!
 //! with h_p the peduncle's height, C_d its cross-flow drag coefficient (about 1.2 for a flat,
 //! rounded section: Hoerner 1965, ch. 3), and the stations the midpoints of
-//! [`PEDUNCLE_STATIONS`] equal segments from the pivot to the fin. It is zero when the tail
-//! is still.
+//! [`PEDUNCLE_STATIONS`] equal segments from the pivot to the fin. It adds to the hull's rigid
+//! cross-flow drag aft of the tail plate, which `drag.aft_scale` scales: a design whose
+//! peduncle is the hull's tail sets that scale to 0 and leaves the whole aft cross-flow to this
+//! term; one with a keel or a deeper peduncle than the hull's keeps both.
+//!
+//! (The first form was the increment over the rigid hull, −Σ½ρC_d h_pΔx(|w_i|w_i − |w⁰_i|w⁰_i)
+//! with w⁰_i = v + x_i·r, so that a still tail added nothing. That is the peduncle's drag only
+//! where the hull's own drag there has the peduncle's coefficient, and with the aft hull left to
+//! the tail it dropped the peduncle's resistance to the body's own sway and yaw. Set beside
+//! the drag of `caudal truth`'s moving tail links on the tank's own frames, that increment ran
+//! against it (correlation −0.99, a least-squares C_d of −0.29 for the tank's 1.9); this form
+//! follows it (0.97 and 1.6, `tests/truth_forms.rs`).)
 
 use crate::model::num::Real;
 
@@ -54,9 +63,8 @@ impl<T: Real> PeduncleDrag<T> {
     pub fn load(&self, v: T, r: T, h_dot: T) -> [T; 2] {
         let (mut y, mut n) = (T::zero(), T::zero());
         for i in 0..PEDUNCLE_STATIONS {
-            let w0 = v + self.x[i] * r;
-            let w = w0 + self.s[i] * h_dot;
-            let f = -self.k * (w.abs() * w - w0.abs() * w0);
+            let w = v + self.x[i] * r + self.s[i] * h_dot;
+            let f = -self.k * w.abs() * w;
             y += f;
             n += self.x[i] * f;
         }
@@ -83,7 +91,36 @@ mod tests {
             assert_relative_eq!(y, want, max_relative = 5e-3);
             assert_relative_eq!(n / y, xp - 0.75 * l, max_relative = 5e-3);
         }
-        // No tail motion, no term.
-        assert_eq!(p.load(0.03, 0.4, 0.0), [0.0, 0.0]);
+    }
+
+    /// A rigid body swaying at v with the tail still: every section sees v, so
+    /// Y = −½ρ C_d h_p L |v|v at the peduncle's midpoint; yawing at r > 0 about O_b, each
+    /// section (x < 0) sees w = x·r and pushes with ½ρ C_d h_p x² r², so that over [x_f, x_p]
+    /// Y = ½ρ C_d h_p r² (x_p³ − x_f³)/3 and N = ½ρ C_d h_p r² (x_p⁴ − x_f⁴)/4 < 0, which the
+    /// midpoints give to 1 %.
+    #[test]
+    fn a_still_tail_resists_sway_and_yaw() {
+        let (rho, cd, h, xp, xf) = (1000.0, 1.2, 0.02, -0.06, -0.15);
+        let p = PeduncleDrag::new(rho, cd, h, xp, xf);
+        let l: f64 = xp - xf;
+        let k = 0.5 * rho * cd * h;
+        let v = 0.03;
+        let [y, n] = p.load(v, 0.0, 0.0);
+        assert_relative_eq!(y, -k * l * v * v, max_relative = 1e-12);
+        assert_relative_eq!(n / y, xp - 0.5 * l, max_relative = 1e-12);
+        let r = 0.4;
+        let [y, n] = p.load(0.0, r, 0.0);
+        // w = x r < 0 behind O_b, so the force is +y there: Y = k r² ∫ x² dx.
+        assert_relative_eq!(
+            y,
+            k * r * r * (xp.powi(3) - xf.powi(3)) / 3.0,
+            max_relative = 1e-2
+        );
+        assert_relative_eq!(
+            n,
+            k * r * r * (xp.powi(4) - xf.powi(4)) / 4.0,
+            max_relative = 1e-2
+        );
+        assert!(n < 0.0, "it damps the yaw rate");
     }
 }

@@ -13,23 +13,31 @@
 //! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
 //! section moves sideways relative to the water by w = ∂h/∂t + U·∂h/∂x with Lighthill's x
-//! running aft, that is w = ḣ − u·∂h/∂x_b on the body's forward x_b, and the straight tail's
-//! slope there is ∂h/∂x_b = −h/L_t, so w = ḣ + u·h/L_t. Its
+//! running aft, that is w = ∂h/∂t − u·∂h/∂x_b on the body's forward x_b, and the straight
+//! tail's slope there is ∂h/∂x_b = −h/L_t. Lighthill's h is the displacement from the mean
+//! path, so ∂h/∂t is the section's whole lateral velocity through the water, the body's
+//! sway and yaw there with the tail's heave: ∂h/∂t = v + x_T·r + ḣ, and
+//! w = v + x_T·r + ḣ + u·h/L_t. Its
 //! virtual mass per length is m_a = scale·πρ(h_p/2)² (the 2-D added mass of a plate of height
 //! h_p). The reactive loads are the momentum the trailing edge sheds into the wake, its thrust
 //! and its lateral force (the rate of change of the lateral momentum still carried along the
 //! tail belongs to the tail's added mass, in `tail_inertia`):
 //!
 //! ```text
-//! X = m_a·(w·ḣ − w²/2),   Y = −u·m_a·w,   N = x_T·Y
+//! X = m_a·(w·∂h/∂t − w²/2),   Y = −u·m_a·w,   N = x_T·Y
 //! ```
 //!
-//! whose cycle mean is Lighthill's ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). (A first version had
+//! whose cycle mean on a body that does not recoil is Lighthill's
+//! ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). (A first version had
 //! Y = −m_a·(ḧ − u·ḣ/L_t), a force per unit length taken as a force: wrong in its units and
 //! hundreds of times too large; found when its whole-run GPU agreement failed. A second had
 //! w = ḣ − u·h/L_t, Lighthill's x taken as the body's: the cycle-mean thrust cannot tell, but
 //! the lateral force pushed a tail held at an angle further out instead of back, found when
-//! its reaction was set beside the reaction `caudal truth`'s tank computes at its peduncle.)
+//! its reaction was set beside the reaction `caudal truth`'s tank computes at its peduncle.
+//! Both took ∂h/∂t as the tail's heave relative to the body alone. The body's recoil at the
+//! trailing edge runs against the heave, so on the tank's own frames that w was 17 times the
+//! tank's RMS slip and its mean thrust 80 times the tank's; with the recoil it is 2 and 2.5
+//! times, `tests/truth_forms.rs`.)
 
 use crate::model::num::Real;
 
@@ -78,11 +86,13 @@ crate::model::num::gather_fields!(ReactiveThrust {
 });
 
 impl<T: Real> ReactiveThrust<T> {
-    /// X, Y, N at surge speed relative to the water `u`, the fin's heave `h` and rate `h_dot`.
+    /// X, Y, N at surge and sway speeds relative to the water `u`, `v`, yaw rate `r`, the
+    /// fin's heave `h` and rate `h_dot`.
     #[inline(always)]
-    pub fn load(&self, u: T, h: T, h_dot: T) -> [T; 3] {
-        let w = h_dot + u * h / self.tail_length_m;
-        let x = self.m_a * (w * h_dot - T::c(0.5) * w * w);
+    pub fn load(&self, u: T, v: T, r: T, h: T, h_dot: T) -> [T; 3] {
+        let lateral = v + self.fin_x_m * r + h_dot;
+        let w = lateral + u * h / self.tail_length_m;
+        let x = self.m_a * (w * lateral - T::c(0.5) * w * w);
         let y = -u * self.m_a * w;
         [x, y, self.fin_x_m * y]
     }
@@ -131,7 +141,7 @@ mod tests {
             .map(|i| {
                 let t = i as f64 / n as f64;
                 let (s, c) = (om * t).sin_cos();
-                r.load(u, hh * s, hh * om * c)[0]
+                r.load(u, 0.0, 0.0, hh * s, hh * om * c)[0]
             })
             .sum::<f64>()
             / n as f64;
@@ -139,7 +149,7 @@ mod tests {
         assert_relative_eq!(mean, want, max_relative = 1e-9);
         assert!(mean > 0.0, "a fast enough beat thrusts");
         // The lateral force is the shed lateral momentum, −u·m_a·w, in newtons.
-        let l = r.load(0.1, 0.01, 0.2);
+        let l = r.load(0.1, 0.0, 0.0, 0.01, 0.2);
         let w = 0.2 + 0.1 * 0.01 / 0.09;
         assert_relative_eq!(l[1], -0.1 * 0.3 * w, max_relative = 1e-12);
         assert_relative_eq!(l[2], -0.15 * l[1], max_relative = 1e-12);
@@ -163,13 +173,36 @@ mod tests {
         let len = dx.hypot(dy);
         let normal = [dy / len, -dx / len];
         let w_geometric = u * normal[0];
-        let l = r.load(u, h, 0.0);
+        let l = r.load(u, 0.0, 0.0, h, 0.0);
         // Small-slope form: w = u·h/L_t against the exact cross speed u·sin(slope).
         assert_relative_eq!(-l[1] / (u * r.m_a), w_geometric, max_relative = 0.01);
         assert!(
             l[1] < 0.0,
             "the fin is out to +y, its reaction must pull it back"
         );
-        assert!(r.load(u, -h, 0.0)[1] > 0.0);
+        assert!(r.load(u, 0.0, 0.0, -h, 0.0)[1] > 0.0);
+    }
+
+    /// Lighthill's h is the displacement from the mean path, so the body's own sway and yaw
+    /// at the trailing edge count as the tail's heave does: a rigid straight body swaying at v
+    /// and yawing at r, its tail still, sheds the same momentum as a tail heaving at
+    /// v + x_T·r on a body that does neither; and a tail that heaves exactly against the
+    /// body's recoil there sheds none.
+    #[test]
+    fn the_body_recoil_counts_as_heave() {
+        let r: ReactiveThrust = ReactiveThrust {
+            m_a: 0.3,
+            fin_x_m: -0.15,
+            tail_length_m: 0.09,
+        };
+        let (u, h, v, yaw) = (0.1, 0.004, 0.02, 0.3);
+        let lateral = v + r.fin_x_m * yaw;
+        let body = r.load(u, v, yaw, h, 0.0);
+        let tail = r.load(u, 0.0, 0.0, h, lateral);
+        for k in 0..3 {
+            assert_relative_eq!(body[k], tail[k], max_relative = 1e-12);
+        }
+        let cancelled = r.load(u, v, yaw, 0.0, -lateral);
+        assert_eq!(cancelled, [0.0, 0.0, 0.0]);
     }
 }
