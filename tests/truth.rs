@@ -170,7 +170,16 @@ fn each_effect_moves_the_swimmer_the_way_its_physics_says() {
         assert!(u < 0.97 * u0, "{name}: {u} m/s against {u0} m/s without it");
     };
     slower("skin_friction", "[effects.skin_friction]\nscale = 2.0");
-    slower("wave_drag", "[effects.wave_drag]\ncw = 2.0\ndepth_m = 0.02");
+    // Wave drag only where the waves reach the body: they die out with depth over u²/g, at
+    // this swim's 2.5 cm/s 0.06 mm, so the body's axis must sit within a fraction of a
+    // millimetre of the surface (0.2 mm: 5 % slower; at 2 mm no change).
+    let (u, _, _) = with("[effects.wave_drag]\ncw = 10.0\ndepth_m = 0.0002");
+    let (deep, _, _) = with("[effects.wave_drag]\ncw = 10.0\ndepth_m = 0.002");
+    eprintln!("wave drag: {u0:.5} m/s, {u:.5} at 0.2 mm, {deep:.5} at 2 mm");
+    assert!(
+        u < 0.99 * u0 && deep > u && (deep - u0).abs() < 1e-4 * u0,
+        "{u} {deep} {u0}"
+    );
     slower("lift_stall", "[effects.lift_stall]\nstall_deg = 6.0");
     // The circulation lags the angle of attack: the effective angle swings less than the
     // quasi-steady one, and behind it (Wagner; at the tail beat's reduced frequency
@@ -549,4 +558,45 @@ fn the_coast_case_files_are_twins_but_for_the_friction() {
     for r in &nominal.runs {
         assert!(r.coast_s >= 10.0 && r.swim_s == 8.0, "{}", r.name);
     }
+}
+
+/// The tank's wave drag factor against its definition, Havelock's integral over the Kelvin
+/// pattern's directions ∫₀^{π/2} e^{−2ε sec²θ} sec³θ dθ over its large-ε limit √(π/8ε) (here by
+/// the midpoint rule in θ itself, 20 000 pieces), and the closed forms at its ends: deep down
+/// e^{−2ε}(1 + 1/8ε − …), the transverse waves alone plus the divergent ones' first share,
+/// and near the surface 1/√(2πε), from ∫₀^∞ e^{−2εt²}·t dt = 1/4ε.
+#[test]
+fn the_tanks_wave_drag_sums_the_kelvin_pattern() {
+    use caudal::truth::loads::kelvin_wave_factor as w;
+    for eps in [0.05f64, 0.3, 1.0, 3.0, 10.0] {
+        let n = 20_000;
+        let h = std::f64::consts::FRAC_PI_2 / n as f64;
+        let integral: f64 = (0..n)
+            .map(|i| {
+                let sec = 1.0 / ((i as f64 + 0.5) * h).cos();
+                (-2.0 * eps * sec * sec).exp() * sec.powi(3) * h
+            })
+            .sum();
+        let want = integral / (std::f64::consts::PI / (8.0 * eps)).sqrt();
+        assert!(
+            (w(eps) / want - 1.0).abs() < 1e-4,
+            "ε {eps}: {} against {want}",
+            w(eps)
+        );
+    }
+    for eps in [20.0f64, 50.0] {
+        let deep = (-2.0 * eps).exp() * (1.0 + 1.0 / (8.0 * eps));
+        assert!((w(eps) / deep - 1.0).abs() < 1.0 / (eps * eps), "ε {eps}");
+    }
+    let near = 1e-4;
+    let want = 1.0 / (2.0 * std::f64::consts::PI * near).sqrt();
+    assert!(
+        (w(near) / want - 1.0).abs() < 0.02,
+        "{} against {want}",
+        w(near)
+    );
+    // Always more than the transverse waves alone, less so the deeper.
+    let excess = |e: f64| w(e) / (-2.0 * e).exp();
+    assert!(excess(0.5) > excess(2.0) && excess(2.0) > excess(8.0) && excess(8.0) > 1.0);
+    assert_eq!(w(0.0), 0.0);
 }

@@ -258,7 +258,7 @@ fn effects(r: &Reader) -> Result<TankEffects, CaseError> {
                 t.only(&["cw", "depth_m"])?;
                 e.wave_drag = Some((
                     t.num("cw", None, 0.0, 10.0)?,
-                    t.num("depth_m", Some(0.02), 0.001, 10.0)?,
+                    t.num("depth_m", Some(0.02), 0.0002, 10.0)?,
                 ));
             }
             "body_reactive_thrust" => {

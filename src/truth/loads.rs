@@ -10,7 +10,7 @@
 //! | `body_sideslip_lift` | one force at a centre of pressure | distributed over the strips aft of the widest section (Allen & Perkins 1951 cross-flow) |
 //! | `tether` | a spring-damper | a cable that is slack until taut, to a point moving with the dolly |
 //! | `ambient_current` | uniform | uniform in the Kirchhoff terms, sheared across the tank in the strip drag |
-//! | `wave_drag` | Havelock's exp(−2gh/u²) decay | a rise with the depth Froude number, Fr_h²/(Fr_h² + 0.04), Fr_h = u/√(g h) |
+//! | `wave_drag` | the transverse waves' exp(−2gh/u²) decay | Havelock's sum over the Kelvin pattern's directions, the divergent waves with the transverse ones ([`kelvin_wave_factor`]) |
 //! | `body_reactive_thrust` | Lighthill's lateral force −u·m·w at the peduncle | a deeper peduncle: more added mass on the tail links, and Lighthill's large-amplitude trailing-edge reaction (½mw², −umw) in the peduncle's own frame |
 //! | `tail_inertia` | a lumped recoil | a ballast mass on the fin core, in the chain's mass matrix |
 //! | `peduncle_drag` | one cross-flow term | cross-flow drag on every strip of the tail plate and peduncle |
@@ -69,7 +69,7 @@ pub struct TankEffects {
     pub tether: Option<[f64; 5]>,
     /// Current: speed (m/s), direction from i x (rad), shear across the tank (fraction per 0.3 m).
     pub ambient_current: Option<[f64; 3]>,
-    /// Wave drag coefficient on the frontal area and the depth of the body's top (m).
+    /// Wave drag coefficient on the frontal area and the depth of the body's axis (m).
     pub wave_drag: Option<(f64, f64)>,
     /// Added peduncle fairing height (m), in added mass only.
     pub body_reactive_thrust: Option<f64>,
@@ -155,6 +155,29 @@ pub fn local_friction(re_x: f64, transition: f64) -> f64 {
     } else {
         0.0592 / re.powf(0.2)
     }
+}
+
+/// The tank's wave drag factor at ε = g·h/u² (h the depth of the body's axis): Havelock's wave
+/// resistance of a submerged source summed over the directions θ of the Kelvin pattern, each
+/// wave of wavenumber (g/u²)·sec²θ decaying as exp(−ε sec²θ) with depth,
+/// ∫₀^{π/2} e^{−2ε sec²θ} sec³θ dθ (Havelock 1932, Proc. R. Soc. A 138; Newman 1977, §6.19),
+/// scaled by its large-ε limit √(π/8ε)·e^{−2ε} to the transverse waves' exp(−2ε), which is all
+/// the catalog keeps (`model::effects::wave_drag`). With t = tan θ and t = s/√(2ε):
+/// W(ε) = e^{−2ε}·(2/√π)∫₀^∞ e^{−s²}·√(1 + s²/2ε) ds, which tends to e^{−2ε}(1 + 1/8ε) deep
+/// down and grows as the body nears the surface, where the divergent waves add (Simpson's
+/// rule on s in [0, 6], 48 intervals; e^{−36} is nothing).
+pub fn kelvin_wave_factor(eps: f64) -> f64 {
+    if eps.is_nan() || eps <= 0.0 || eps > 200.0 {
+        return 0.0;
+    }
+    const N: usize = 48;
+    let (top, h) = (6.0, 6.0 / N as f64);
+    let f = |s: f64| (-s * s).exp() * (1.0 + s * s / (2.0 * eps)).sqrt();
+    let mut sum = f(0.0) + f(top);
+    for i in 1..N {
+        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+    }
+    (-2.0 * eps).exp() * 2.0 / std::f64::consts::PI.sqrt() * sum * h / 3.0
 }
 
 /// Cross-flow drag coefficient of an elliptic section of half-width `ry` and half-height `rz`
@@ -283,8 +306,7 @@ impl Loads {
         let [u, _] = pose.to_link(0, [v[0] - c[0], v[1] - c[1]]);
         let mut cx = self.cd_axial;
         if let Some((cw, depth)) = e.wave_drag {
-            let fr2 = u * u / (9.81 * depth);
-            cx += cw * fr2 / (fr2 + 0.04);
+            cx += cw * kelvin_wave_factor(9.81 * depth / (u * u).max(1e-12));
         }
         add_point_force(
             &mut q,
