@@ -303,6 +303,19 @@ fn paired_fit(data: &Path) {
     assert_eq!(j["channels"], serde_json::json!(["u"]));
     let v = j["free"]["drag.axial_scale"]["value"].as_f64().unwrap();
     assert!((v - 1.0).abs() < 1e-6, "from 2 s on u: axial {v}");
+    // Driven by the logged commands, the twins' residuals are the commanded replays', so the
+    // start comes back just the same; fit.json says which drive.
+    let out = fit_with(data, "d.toml", &["--drive", "commands"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("d.fit.json")).unwrap()).unwrap();
+    assert_eq!(j["drive"], serde_json::json!("commands"));
+    let v = j["free"]["drag.lateral_scale"]["value"].as_f64().unwrap();
+    assert!((v - 1.0).abs() < 1e-6, "commands drive: lateral {v}");
     let out = fit_with(data, "e.toml", &["--from-s", "1000"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);

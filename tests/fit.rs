@@ -663,11 +663,13 @@ fn shooting_fit_recovers_known_coefficients() {
 /// known value (the model's own runs with the examples' noise, `synthetic` above; recovery from
 /// a richer truth model is the truth generator's job), starting 40-60 % away: within 10 %.
 ///
-/// Not `lift_stall`: measured on these runs (truth 12°), the output error falls monotonically
-/// from 18° to its 5° bound (cost 1.98 to 1.85, and 8.4 without stall), because the replay
-/// drives the fin by its recorded, noisy angle, and near the stall angle that noise
-/// (1° before smoothing) changes the lift most; its angle is not identifiable from replays
-/// driven by recorded fin angles. Identifying it needs the commands as the drive.
+/// `lift_stall` at 20°, from 30°: 19.91 (measured when written). Not at 12°: these runs' fin
+/// meets the flow past 16° through most of its beat, so every stall angle below that gives
+/// nearly the same motion, and the output error falls monotonically from the truth to the 5°
+/// bound (2.916 at 12°, 2.815 at 5°; 9.39 at 30°, where the fin barely stalls). The same
+/// holds with the commands as the drive, which leave out the tracked fin's noise (2.3909 at
+/// 12°, 2.3906 at 5°, on the runs cut before the ramp-down): the angle is not identifiable
+/// there, whichever drive.
 ///
 /// `body_reactive_thrust` read 0.60 against 1.0 here while its lateral term had the wrong
 /// sign (`model::effects::tail`); with the sign fixed it read 0.94 at a 10 mm peduncle, on
@@ -681,7 +683,18 @@ fn shooting_fit_recovers_known_coefficients() {
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 9] = [
+    let cases: [(&str, Setup, f64, f64); 10] = [
+        (
+            "effects.lift_stall.stall_deg",
+            |d, v| {
+                d.effects.lift_stall = Some(caudal::design::StallSpec {
+                    stall_deg: v,
+                    cd90: 1.2,
+                })
+            },
+            20.0,
+            30.0,
+        ),
         (
             "effects.unsteady_lift.lag_semichords",
             |d, v| {
@@ -814,4 +827,72 @@ fn effect_coefficients_are_recovered() {
     .unwrap()
     .to_string();
     assert!(e.contains("[effects.peduncle_drag]"), "{e}");
+}
+
+/// The commands as the fit's drive (`Problem::drive`, `replay::prepare_held`): the logged
+/// commands through the design's transmission, sampled at every replay step as a recorded fin,
+/// replay the runs as the engine's own per-frame commands do (the linear transmission stepped
+/// with each frame's command, `replay::prepare`), to rounding; and the fit on that drive reads
+/// the stall angle back (truth 20°, from 30°) within 10 %, as the tracked fin's drive does
+/// (`effect_coefficients_are_recovered`).
+///
+/// The runs are cut at the pilot's ramp-down. There the commands change every frame, and the
+/// sampled fin's heave rate, the derivative of its path, counts the change, as a servo
+/// following them would. The model's linear transmission, which made these runs, holds each
+/// frame's command and leaves it out.
+#[test]
+fn the_commands_drive_replays_the_commanded_fin() {
+    use caudal::ident::replay::{self, Drive};
+    let with = |deg: f64| {
+        let mut d = Design::mcmastercarp();
+        d.effects.lift_stall = Some(caudal::design::StallSpec {
+            stall_deg: deg,
+            cd90: 1.2,
+        });
+        d
+    };
+    let truth = with(20.0);
+    let recs: Vec<Recording> = runs(&truth)
+        .into_iter()
+        .zip([15.0, 15.0, 12.0])
+        .map(|(r, swim_s)| r.truncated((swim_s / r.period_s) as usize))
+        .collect();
+    let sw = truth.swimmer();
+    for rec in &recs {
+        let spf = replay::steps_per_frame(rec);
+        let [a, b] = [replay::prepare, replay::prepare_held].map(|prep| {
+            let (s, inputs) = prep(&sw, rec, Drive::Commands, truth.caudal_fin.hc_x_m).unwrap();
+            replay::replay(&s, &inputs, rec, Mode::Planar, spf).states
+        });
+        let worst = a
+            .iter()
+            .zip(&b)
+            .skip(rec.start)
+            .flat_map(|(x, y)| [idx::U, idx::V, idx::R].map(|i| (x[i] - y[i]).abs()))
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{}: held against per-frame commands, worst |Δ| {worst:.2e}",
+            rec.name
+        );
+        assert!(worst < 1e-7, "{}: {worst}", rec.name);
+    }
+    let from = with(30.0);
+    let free = vec!["effects.lift_stall.stall_deg".to_string()];
+    let mut pb = Problem::new(&from, &free, &recs).unwrap();
+    pb.drive = Drive::Commands;
+    let (theta, cost, _) =
+        fit::output_error(&pb, &[30.0], &[true], 40, &caudal::engine::Backend::Cpu).unwrap();
+    eprintln!(
+        "stall angle, commands drive: {:.3}° (cost {cost:.3}), truth 20°",
+        theta[0]
+    );
+    assert!((theta[0] - 20.0).abs() < 2.0, "{} against 20", theta[0]);
+    // A run without the command columns cannot be driven by them: an error naming the run.
+    let mut bare = recs[0].clone();
+    bare.commands = None;
+    let e = replay::prepare_held(&sw, &bare, Drive::Commands, truth.caudal_fin.hc_x_m)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("straight") && e.contains("cmd_freq_hz"), "{e}");
 }

@@ -352,6 +352,73 @@ pub fn prepare(
     })
 }
 
+/// As [`prepare`], for a batch job, whose inputs are held for the whole run: the commands'
+/// drive becomes the fin motion they command through the design's transmission, sampled at
+/// every replay step ([`steps_per_frame`] a frame) as a recorded fin. Each frame's command is
+/// held over that frame and the tail phase advances at its frequency from 0 at the first
+/// frame (as a pilot's logged commands are applied). The fin then moves as the model's
+/// servo and tail would move it, free of the tracked fin's noise; the fin and tail-plate
+/// drives are [`prepare`]'s.
+pub fn prepare_held(
+    sw: &Swimmer,
+    rec: &Recording,
+    drive: Drive,
+    hc_x_m: f64,
+) -> Result<(Swimmer, Vec<Inputs>), ReplayError> {
+    if drive != Drive::Commands {
+        return prepare(sw, rec, drive, hc_x_m);
+    }
+    let (_, held) = prepare(sw, rec, drive, hc_x_m)?;
+    if let Some(k) = held.iter().position(|i| {
+        !(i.tail.freq_hz.is_finite() && i.tail.amp_rad.is_finite() && i.tail.bias_rad.is_finite())
+    }) {
+        return Err(ReplayError::Run {
+            run: rec.name.clone(),
+            message: format!("--drive commands: the commands at frame {k} are not finite numbers"),
+        });
+    }
+    let spf = steps_per_frame(rec);
+    let dt = rec.period_s / spf as f64;
+    let n = held.len() * spf + 1;
+    let (mut theta_tp, mut theta, mut h) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    let mut phase = 0.0;
+    let mut push = |cmd: &TailCommand, phase: f64| {
+        let m = sw.transmission.motion(cmd, phase);
+        theta_tp.push(m.theta_tp);
+        theta.push(m.theta);
+        h.push(m.h);
+    };
+    for i in &held {
+        for _ in 0..spf {
+            push(&i.tail, phase);
+            phase += std::f64::consts::TAU * i.tail.freq_hz * dt;
+        }
+    }
+    if let Some(last) = held.last() {
+        push(&last.tail, phase);
+    }
+    let mut s = sw.clone();
+    s.transmission = Transmission::Recorded(Box::new(RecordedFin {
+        period_s: dt,
+        theta_tp,
+        theta,
+        h,
+    }));
+    let inp = Inputs {
+        tail: TailCommand {
+            freq_hz: 1.0 / std::f64::consts::TAU,
+            amp_rad: 0.0,
+            bias_rad: 0.0,
+        },
+        ..Inputs::default()
+    };
+    Ok((s, vec![inp; held.len()]))
+}
+
 /// The state a replay starts from: the recorded pose and velocities at frame `rec.start`
 /// (where the differentiating filter is centred, so the velocities are not the noisy
 /// end-of-record estimates), the tail phase integrated over the frames before it.

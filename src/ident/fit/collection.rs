@@ -31,6 +31,8 @@ pub struct FitRequest<'a> {
     pub from_s: Option<f64>,
     /// The channels u, v, r the fit compares ([`Problem::channels`]).
     pub channels: [bool; 3],
+    /// What drives the replayed fin ([`Problem::drive`]).
+    pub drive: Drive,
 }
 
 /// Each run from `t0` on ([`Recording::from_time`]); a run with fewer than 10 frames left is
@@ -196,8 +198,8 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             reference = cut_from(reference, t0, "reference")?;
         }
         let w = req.shooting.then(|| window_frames(&fit_recs));
-        fit_recs = subtract_reference(req.design, &reference, &fit_recs, w)?;
-        held = subtract_reference(req.design, &reference, &held, w)?;
+        fit_recs = subtract_reference_driven(req.design, &reference, &fit_recs, w, req.drive)?;
+        held = subtract_reference_driven(req.design, &reference, &held, w, req.drive)?;
     }
     let free: Vec<String> = if req.free.is_empty() {
         DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
@@ -207,6 +209,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let d = req.design;
     let mut pb = Problem::new(d, &free, &fit_recs)?;
     pb.channels = req.channels;
+    pb.drive = req.drive;
     if req.shooting {
         pb.shooting_frames = Some(window_frames(&fit_recs));
     }
@@ -247,11 +250,14 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let mut held_r = BTreeMap::new();
     let mut held_w = BTreeMap::new();
     for (name, dd) in &designs {
-        train_r.insert(name.to_string(), report(dd, &fit_recs));
-        held_r.insert(name.to_string(), report(dd, &held));
+        train_r.insert(
+            name.to_string(),
+            report_driven(dd, &fit_recs, None, req.drive),
+        );
+        held_r.insert(name.to_string(), report_driven(dd, &held, None, req.drive));
         held_w.insert(
             name.to_string(),
-            report_windowed(dd, &held, Some(req.window_s)),
+            report_driven(dd, &held, Some(req.window_s), req.drive),
         );
     }
     let mut free_json = serde_json::Map::new();
@@ -269,7 +275,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             .filter(|(n, _)| *n != "qp")
             .filter_map(|(n, dd)| {
                 let (s, inp) =
-                    replay::prepare(&dd.swimmer(), h, Drive::Fin, dd.caudal_fin.hc_x_m).ok()?;
+                    replay::prepare_held(&dd.swimmer(), h, req.drive, dd.caudal_fin.hc_x_m).ok()?;
                 Some((
                     n.to_string(),
                     replay::replay(&s, &inp, h, Mode::Planar, steps_per_frame(h)),
@@ -298,6 +304,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "window_s": req.window_s, "shooting": req.shooting,
         "from_s": req.from_s,
         "channels": fitted_channels,
+        "drive": req.drive.name(),
         "reference": req.reference.map(|p| p.display().to_string()),
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,

@@ -29,13 +29,13 @@ use std::collections::BTreeMap;
     clippy::needless_range_loop,
     reason = "k indexes several per-frame series at once"
 )]
-fn equation_errors(design: &Design, recs: &[Recording]) -> Vec<[f64; 3]> {
+fn equation_errors(design: &Design, recs: &[Recording], drive: Drive) -> Vec<[f64; 3]> {
     let sw = design.swimmer();
     let m = sw.apparent_mass();
     let rows = [0usize, 1, 5];
     let mut out = Vec::new();
     for rec in recs {
-        let Ok((swr, inputs)) = replay::prepare(&sw, rec, Drive::Fin, design.caudal_fin.hc_x_m)
+        let Ok((swr, inputs)) = replay::prepare_held(&sw, rec, drive, design.caudal_fin.hc_x_m)
         else {
             continue;
         };
@@ -181,7 +181,7 @@ pub fn bounded_qp(
 pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
     let p = pb.free.len();
     let mut theta = pb.start();
-    let e0 = equation_errors(&pb.design_with(&theta), pb.train);
+    let e0 = equation_errors(&pb.design_with(&theta), pb.train, pb.drive);
     let n = e0.len();
     if n < 10 * p {
         return Err(FitError::Settings(format!(
@@ -210,14 +210,14 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
     let mut jw = nalgebra::DMatrix::zeros(3 * n, p);
     for _ in 0..3 {
         let base = pb.design_with(&theta);
-        let ew = weighted(&equation_errors(&base, pb.train));
+        let ew = weighted(&equation_errors(&base, pb.train, pb.drive));
         for j in 0..p {
             let c = pb.free[j];
             let h = 1e-3 * (c.upper - c.lower).clamp(1e-6, 1.0);
             let mut t2 = theta.clone();
             let dir = if t2[j] + h <= c.upper { 1.0 } else { -1.0 };
             t2[j] += dir * h;
-            let e2 = weighted(&equation_errors(&pb.design_with(&t2), pb.train));
+            let e2 = weighted(&equation_errors(&pb.design_with(&t2), pb.train, pb.drive));
             for i in 0..3 * n {
                 jw[(i, j)] = (e2[i] - ew[i]) / (dir * h);
             }
@@ -232,7 +232,11 @@ pub fn equation_error(pb: &Problem) -> Result<QpResult, FitError> {
             .map(|(v, c)| v.clamp(c.lower, c.upper))
             .collect();
     }
-    let final_e = weighted(&equation_errors(&pb.design_with(&theta), pb.train));
+    let final_e = weighted(&equation_errors(
+        &pb.design_with(&theta),
+        pb.train,
+        pb.drive,
+    ));
     let r_after = rms(&final_e);
     // Uncertainty and identifiability.
     let jtj = jw.transpose() * &jw;

@@ -56,7 +56,7 @@ pub use output_error::{
     Jacobian, bulk_cost, bulk_residuals, cost, jacobian, output_error, output_error_from,
     steps_per_frame,
 };
-pub use paired::subtract_reference;
+pub use paired::{subtract_reference, subtract_reference_driven};
 pub use profile::{CHI2_1_95, Profile, least_certain, profiles};
 pub use uncertainty::{
     Direction, Uncertainty, directions, sensitivity, uncertainty, uncertainty_of,
@@ -280,6 +280,10 @@ pub struct Problem<'a> {
     /// The channels u, v, r the output error compares (all three unless told): a coast, whose
     /// sway and yaw barely vary, is fitted on u alone.
     pub channels: [bool; 3],
+    /// What drives the replayed fin in both stages ([`replay::prepare_held`]): the tracked fin
+    /// (the default), the tracked tail plate through the design's identified transmission, or
+    /// the logged commands through the design's transmission.
+    pub drive: Drive,
 }
 
 impl<'a> Problem<'a> {
@@ -338,6 +342,7 @@ impl<'a> Problem<'a> {
             train,
             shooting_frames: None,
             channels: [true; 3],
+            drive: Drive::Fin,
         })
     }
 
@@ -371,10 +376,20 @@ pub fn report_windowed(
     recs: &[Recording],
     window_s: Option<f64>,
 ) -> BTreeMap<String, BTreeMap<String, f64>> {
+    report_driven(d, recs, window_s, Drive::Fin)
+}
+
+/// As [`report_windowed`], the fin driven by `drive` ([`replay::prepare_held`]).
+pub fn report_driven(
+    d: &Design,
+    recs: &[Recording],
+    window_s: Option<f64>,
+    drive: Drive,
+) -> BTreeMap<String, BTreeMap<String, f64>> {
     let sw: Swimmer = d.swimmer();
     recs.iter()
         .map(|rec| {
-            let e = match replay::prepare(&sw, rec, Drive::Fin, d.caudal_fin.hc_x_m) {
+            let e = match replay::prepare_held(&sw, rec, drive, d.caudal_fin.hc_x_m) {
                 Ok((s, inputs)) => match window_s {
                     None => replay::replay(&s, &inputs, rec, Mode::Planar, steps_per_frame(rec))
                         .nrmse(rec),

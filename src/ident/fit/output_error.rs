@@ -5,7 +5,7 @@ use super::equation_error::solve_bounded_ls;
 use super::{Coefficient, FitError, Problem};
 use crate::design::Design;
 use crate::engine::{Backend, BatchConfig, Job, Reference};
-use crate::ident::replay::{self, Drive, Recording};
+use crate::ident::replay::{self, Recording};
 use crate::model::swimmer::Mode;
 
 /// Σ over recordings and channels u, v, r of NRMSE² of a replay with coefficients θ. (The
@@ -118,7 +118,7 @@ fn evaluate(
                 continue;
             };
             let Ok((sw, inputs)) =
-                replay::prepare(&d.swimmer(), rec, Drive::Fin, d.caudal_fin.hc_x_m)
+                replay::prepare_held(&d.swimmer(), rec, pb.drive, d.caudal_fin.hc_x_m)
             else {
                 out[i].cost = f64::INFINITY;
                 continue;

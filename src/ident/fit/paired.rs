@@ -36,6 +36,17 @@ pub fn subtract_reference(
     recs: &[Recording],
     window_frames: Option<usize>,
 ) -> Result<Vec<Recording>, FitError> {
+    subtract_reference_driven(design, reference, recs, window_frames, Drive::Fin)
+}
+
+/// As [`subtract_reference`], the twins' fins driven by `drive` ([`replay::prepare_held`]).
+pub fn subtract_reference_driven(
+    design: &Design,
+    reference: &[Recording],
+    recs: &[Recording],
+    window_frames: Option<usize>,
+    drive: Drive,
+) -> Result<Vec<Recording>, FitError> {
     let bad = |m: String| FitError::Settings(m);
     let sw = design.swimmer();
     recs.iter()
@@ -57,7 +68,7 @@ pub fn subtract_reference(
             // the run's do.
             let mut r = r.truncated(out.len());
             r.start = out.start;
-            let (s, inputs) = replay::prepare(&sw, &r, Drive::Fin, design.caudal_fin.hc_x_m)?;
+            let (s, inputs) = replay::prepare_held(&sw, &r, drive, design.caudal_fin.hc_x_m)?;
             let spf = replay::steps_per_frame(&r);
             let rep = match window_frames {
                 Some(w) => replay::replay_windowed(&s, &inputs, &r, Mode::Planar, spf, w),

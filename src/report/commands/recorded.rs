@@ -407,6 +407,13 @@ pub struct FitArgs {
     /// yaw barely vary, so their normalised errors are mostly noise: fit a coast on u.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Channel::U, Channel::V, Channel::R])]
     channels: Vec<Channel>,
+    /// What drives the replayed fin, in both stages and the reports: its tracked pitch and
+    /// heave (fin), the tracked tail plate through the design's identified transmission
+    /// (tail-plate), or the logged commands through the design's transmission (commands: the
+    /// fin the model's servo and tail would make, free of the tracking noise, for runs whose
+    /// fin markers were not tracked or a design whose transmission is itself being judged).
+    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    drive: Drive,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
     max_iter: usize,
@@ -439,6 +446,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         reference,
         from_s,
         channels,
+        drive,
         max_iter,
         backend,
         out: out_path,
@@ -485,6 +493,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         reference: reference.as_deref(),
         from_s,
         channels: [Channel::U, Channel::V, Channel::R].map(|c| channels.contains(&c)),
+        drive,
     })?;
     let mut files = vec![
         (
