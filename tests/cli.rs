@@ -316,6 +316,13 @@ fn paired_fit(data: &Path) {
     assert_eq!(j["drive"], serde_json::json!("commands"));
     let v = j["free"]["drag.lateral_scale"]["value"].as_f64().unwrap();
     assert!((v - 1.0).abs() < 1e-6, "commands drive: lateral {v}");
+    // The tail-plate drive needs an identified transmission: refused, naming the run, before
+    // any stage runs, and nothing written.
+    let out = fit_with(data, "e.toml", &["--drive", "tail-plate"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run-0") && err.contains("volterra"), "{err}");
+    assert!(!dir.path().join("e.toml").exists());
     let out = fit_with(data, "e.toml", &["--from-s", "1000"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);

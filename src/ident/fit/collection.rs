@@ -190,6 +190,12 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         fit_recs = cut_from(fit_recs, t0, "training")?;
         held = cut_from(held, t0, "held-out")?;
     }
+    // Every run must take the drive (its command columns, the design's identified
+    // transmission): the stages skip a run they cannot replay, so say which one here.
+    let sw = req.design.swimmer();
+    for r in fit_recs.iter().chain(&held) {
+        replay::prepare_held(&sw, r, req.drive, req.design.caudal_fin.hc_x_m)?;
+    }
     let window_frames =
         |recs: &[Recording]| ((req.window_s / recs[0].period_s).round() as usize).max(2);
     if let Some(dir) = req.reference {
