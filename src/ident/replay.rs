@@ -291,22 +291,16 @@ pub fn prepare(
             .zip(&h7)
             .map(|(th, h)| h + d7 * th.sin())
             .collect();
-        let mut s = sw.clone();
-        s.transmission = Transmission::Recorded(Box::new(RecordedFin {
-            period_s: rec.period_s,
-            theta_tp: rec.tail[0].clone(),
-            theta,
-            h,
-        }));
-        let inp = Inputs {
-            tail: TailCommand {
-                freq_hz: 1.0 / std::f64::consts::TAU,
-                amp_rad: 0.0,
-                bias_rad: 0.0,
+        driven_by(
+            sw,
+            RecordedFin {
+                period_s: rec.period_s,
+                theta_tp: rec.tail[0].clone(),
+                theta,
+                h,
             },
-            ..Inputs::default()
-        };
-        (s, vec![inp; n])
+            n,
+        )
     };
     Ok(match drive {
         Drive::Fin => recorded(rec.tail[2].clone(), rec.tail[3].clone()),
@@ -331,25 +325,45 @@ pub fn prepare(
             let h7 = (0..n).map(|k| lagged(k, &v.heave)).collect();
             recorded(theta, h7)
         }
-        Drive::Commands => {
-            let Some(c) = &rec.commands else {
-                return Err(err(
-                    "--drive commands needs the cmd_freq_hz, cmd_amp_rad and cmd_bias_rad columns",
-                ));
-            };
-            let inputs = (0..n)
-                .map(|k| Inputs {
-                    tail: TailCommand {
-                        freq_hz: c[0][k],
-                        amp_rad: c[1][k],
-                        bias_rad: c[2][k],
-                    },
-                    ..Inputs::default()
-                })
-                .collect();
-            (sw.clone(), inputs)
-        }
+        Drive::Commands => (sw.clone(), commanded(rec)?),
     })
+}
+
+/// `sw` with `fin` as its transmission, and `frames` inputs that run its tail phase as the
+/// time since the fin's first sample (φ̇ = 1, [`Transmission::Recorded`]).
+fn driven_by(sw: &Swimmer, fin: RecordedFin, frames: usize) -> (Swimmer, Vec<Inputs>) {
+    let mut s = sw.clone();
+    s.transmission = Transmission::Recorded(Box::new(fin));
+    let inp = Inputs {
+        tail: TailCommand {
+            freq_hz: 1.0 / std::f64::consts::TAU,
+            amp_rad: 0.0,
+            bias_rad: 0.0,
+        },
+        ..Inputs::default()
+    };
+    (s, vec![inp; frames])
+}
+
+/// The recorded commands, one input a frame.
+fn commanded(rec: &Recording) -> Result<Vec<Inputs>, ReplayError> {
+    let Some(c) = &rec.commands else {
+        return Err(ReplayError::Run {
+            run: rec.name.clone(),
+            message: "--drive commands needs the cmd_freq_hz, cmd_amp_rad and cmd_bias_rad columns"
+                .into(),
+        });
+    };
+    Ok((0..rec.len())
+        .map(|k| Inputs {
+            tail: TailCommand {
+                freq_hz: c[0][k],
+                amp_rad: c[1][k],
+                bias_rad: c[2][k],
+            },
+            ..Inputs::default()
+        })
+        .collect())
 }
 
 /// As [`prepare`], for a batch job, whose inputs are held for the whole run: the commands'
@@ -368,7 +382,7 @@ pub fn prepare_held(
     if drive != Drive::Commands {
         return prepare(sw, rec, drive, hc_x_m);
     }
-    let (_, held) = prepare(sw, rec, drive, hc_x_m)?;
+    let held = commanded(rec)?;
     if let Some(k) = held.iter().position(|i| {
         !(i.tail.freq_hz.is_finite() && i.tail.amp_rad.is_finite() && i.tail.bias_rad.is_finite())
     }) {
@@ -401,22 +415,13 @@ pub fn prepare_held(
     if let Some(last) = held.last() {
         push(&last.tail, phase);
     }
-    let mut s = sw.clone();
-    s.transmission = Transmission::Recorded(Box::new(RecordedFin {
+    let fin = RecordedFin {
         period_s: dt,
         theta_tp,
         theta,
         h,
-    }));
-    let inp = Inputs {
-        tail: TailCommand {
-            freq_hz: 1.0 / std::f64::consts::TAU,
-            amp_rad: 0.0,
-            bias_rad: 0.0,
-        },
-        ..Inputs::default()
     };
-    Ok((s, vec![inp; held.len()]))
+    Ok(driven_by(sw, fin, held.len()))
 }
 
 /// The state a replay starts from: the recorded pose and velocities at frame `rec.start`
