@@ -663,10 +663,11 @@ fn shooting_fit_recovers_known_coefficients() {
 /// known value (the model's own runs with the examples' noise, `synthetic` above; recovery from
 /// a richer truth model is the truth generator's job), starting 40-60 % away: within 10 %.
 ///
-/// `lift_stall` at 20°, from 30°: 19.91 (measured when written). Not at 12°: these runs' fin
-/// meets the flow past 16° through most of its beat, so every stall angle below that gives
-/// nearly the same motion, and the output error falls monotonically from the truth to the 5°
-/// bound (2.916 at 12°, 2.815 at 5°; 9.39 at 30°, where the fin barely stalls). The same
+/// `lift_stall` at 20°, from 30°: 19.91 (measured when written). Not at 12°: the output error
+/// changes little for any stall angle below about 16° and steeply above it, and from the
+/// truth it falls monotonically to the 5° bound (2.916 at 12°, 2.815 at 5°; 9.39 at 30°),
+/// which says these runs' fin meets the flow past about 16° through most of its beat (its
+/// angle was not logged). The same
 /// holds with the commands as the drive, which leave out the tracked fin's noise (2.3909 at
 /// 12°, 2.3906 at 5°, on the runs cut before the ramp-down): the angle is not identifiable
 /// there, whichever drive.
