@@ -600,3 +600,33 @@ fn the_tanks_wave_drag_sums_the_kelvin_pattern() {
     assert!(excess(0.5) > excess(2.0) && excess(2.0) > excess(8.0) && excess(8.0) > 1.0);
     assert_eq!(w(0.0), 0.0);
 }
+
+/// The flume protocol's case file (`designs/truth-flume.toml`) holds the swimmer where the
+/// camera sees it and its fin below the free swims' angles: on every run, after the first
+/// second, O_b stays within 10 cm of its start and the fin's angle of attack below 50° (free,
+/// it is past 50° on most frames: `tests/truth_forms.rs`).
+#[test]
+fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let case = Case::load(&root.join("truth-flume.toml")).unwrap();
+    assert_eq!(case.effects.ambient_current, Some([0.12, 0.0, 0.0]));
+    let t = caudal::truth::tank(&case.design, &case.effects);
+    for (k, run) in case.runs.iter().enumerate() {
+        let f = caudal::truth::simulate(
+            &t,
+            &case.design,
+            run,
+            &case.pilot,
+            30.0,
+            case.seed + k as u64,
+        )
+        .unwrap();
+        let (mut far, mut peak) = (0.0f64, 0.0f64);
+        for fr in f.iter().skip(30) {
+            far = far.max((fr.state[0] - run.start[0]).hypot(fr.state[1] - run.start[1]));
+            peak = peak.max(fr.fin_alpha[0].abs().to_degrees());
+        }
+        eprintln!("{}: O_b within {far:.3} m, peak |α| {peak:.1}°", run.name);
+        assert!(far < 0.1 && peak < 50.0, "{}: {far} m, {peak}°", run.name);
+    }
+}

@@ -268,3 +268,122 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
         assert!(r < -0.5 && cd < 0.0, "{}: {r} {cd}", names[k + 2]);
     }
 }
+
+/// A flume: the swimmer held on a cable at O_b across a uniform current of `speed` (m/s) along
+/// the tank's x, heading into it, with `effects` appended (`designs/truth-flume.toml`).
+fn flume(speed: f64, effects: &str) -> Case {
+    Case::parse(
+        &format!(
+            "format = \"caudal-truth/1\"\n[pilot]\nirregularity = 0.0\nheading_hold = false\n\
+             [effects.ambient_current]\nspeed_m_s = {speed}\ndirection_deg = 0.0\nshear = 0.0\n\
+             [effects.tether]\nstiffness_n_m = 0.3\ndamping_n_s_m = 0.05\nslack_m = 0.0\n\
+             anchor_x_m = 0.3\nattach_x_m = 0.0\n{effects}\n[[run]]\nname = \"f\"\n\
+             swim_s = 10.0\ncoast_s = 0.0\nstart = [0.3, 1.3, 180.0]\n"
+        ),
+        Path::new("case.toml"),
+    )
+    .unwrap()
+}
+
+/// What the tank's stall (Beddoes' separation point, lagging 3 semichords) changes in its
+/// fin's lift and drag along the path on each frame of `case`'s run from 1 s on, with the
+/// frame's |α|: (|α|, ½ρU²S, ΔL, ΔD).
+fn tank_stall_changes(case: &Case) -> Vec<(f64, f64, f64, f64)> {
+    let t = tank(&case.design, &case.effects);
+    let f = simulate(&t, &case.design, &case.runs[0], &case.pilot, 30.0, 7).unwrap();
+    let fin = t.loads.fin;
+    let ki = 1.0 / (std::f64::consts::PI * fin.oswald * fin.aspect);
+    f.iter()
+        .skip(30)
+        .map(|fr| {
+            let aux = t.aux(&fr.state);
+            let fs = t.loads.generalised(&t.chain, &t.pose(&fr.state), &aux).1;
+            // The tank's Kirchhoff factor on its potential lift (`truth::loads`).
+            let kirchhoff = ((1.0 + aux.separation.clamp(0.0, 1.0).sqrt()) / 2.0).powi(2);
+            let cl = fin.lift_slope * fs.alpha.sin() * fs.alpha.cos();
+            let q = 0.5 * t.loads.rho * fs.speed * fs.speed * fin.area;
+            (
+                fs.alpha,
+                q,
+                q * cl * (kirchhoff - 1.0),
+                q * ki * cl * cl * (kirchhoff * kirchhoff - 1.0),
+            )
+        })
+        .collect()
+}
+
+/// The catalog's stall (`Stall::blend` at C_D,90 1.2, from the large-angle law at K_v 1.2 and
+/// the tank's own lift slope and profile drag) at angle `deg` against the tank's changes: the
+/// squared misfit over the tank's squared change.
+fn stall_misfit(rows: &[(f64, f64, f64, f64)], deg: f64, case: &Case) -> f64 {
+    let fin = tank(&case.design, &case.effects).loads.fin;
+    let ki = 1.0 / (std::f64::consts::PI * fin.oswald * fin.aspect);
+    let st = caudal::model::caudal_fin::Stall {
+        alpha_s: deg.to_radians(),
+        cd90: 1.2,
+    };
+    let la = caudal::model::caudal_fin::LargeAngle { k_v: 1.2 };
+    let (mut e, mut e0) = (0.0, 0.0);
+    for &(a, q, dl, dd) in rows {
+        let (cl, cd) = la.coefficients(a, None, fin.lift_slope, fin.cd0, ki);
+        let (bl, bd) = st.blend(a, cl, cd);
+        e += (q * (bl - cl) - dl).powi(2) + (q * (bd - cd) - dd).powi(2);
+        e0 += dl * dl + dd * dd;
+    }
+    e / e0
+}
+
+/// Why the tank's stall angle is not read from its free swims, and where it shows. Swimming
+/// free, this slow swimmer's fin moves across its path as a paddle: its angle of attack is past
+/// 50° on most frames, and nearly all that the tank's stall changes in its loads comes from
+/// there, where any stall angle up to 45° has stalled the catalog's fin too. So the catalog's
+/// best fit to the tank's stalled loads is the same at every stall angle: the runs do not carry
+/// it (the paired fits read the 45° bound, README "Not recovered yet"). Held in a flume's
+/// current the fin meets the flow below 50°, and the misfit depends on the angle.
+///
+/// Measured when written, with the tank stalled at 20°: free (10 s and a 3 s coast), 69 % of
+/// the frames past 50° and 97 % of the stall's squared change there, misfit 0.344-0.346 at
+/// every angle 10-45°; in the
+/// flume at 0.12 m/s, |α| at most 35°, misfit 1.81 at 10°, 1.51 at 20°, 0.59 at 30° (its
+/// least, 0.51 at 30° with C_D,90 1.8), 1.00 at 45°. That least is high: the tank's separation point lags 3
+/// semichords (about 0.3 s, a third of a beat), so its stall cuts the lift by about the beat's
+/// mean, where the catalog's blend follows α at once. With the blend weight lagged as much (a
+/// form the catalog does not have; computed on these frames) the misfit falls to 0.066, but
+/// the best angle is then 25-31° for tank angles of 10-25°: the lag mixes the angle with the
+/// lift's level, and the flume's runs do not separate them either.
+#[test]
+fn the_stall_angle_shows_in_a_flume_and_not_in_free_swims() {
+    let stall = "[effects.lift_stall]\nstall_deg = 20.0";
+    let angles = [10.0, 20.0, 30.0, 45.0];
+    let free = straight(stall);
+    let rows = tank_stall_changes(&free);
+    let past = rows.iter().filter(|r| r.0.abs() > 50f64.to_radians());
+    let share_frames = past.clone().count() as f64 / rows.len() as f64;
+    let total: f64 = rows.iter().map(|r| r.2 * r.2 + r.3 * r.3).sum();
+    let share_change = past.map(|r| r.2 * r.2 + r.3 * r.3).sum::<f64>() / total;
+    let misfit = angles.map(|a| stall_misfit(&rows, a, &free));
+    eprintln!(
+        "free swim: {share_frames:.3} of the frames past 50°, {share_change:.3} of the stall's \
+         change; misfit at {angles:?}: {misfit:.4?}"
+    );
+    assert!(
+        share_frames > 0.6 && share_change > 0.9,
+        "{share_frames} {share_change}"
+    );
+    let spread = |m: &[f64; 4]| {
+        m.iter().cloned().fold(f64::MIN, f64::max) - m.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    assert!(spread(&misfit) < 0.01, "{misfit:?}");
+
+    let held = flume(0.12, stall);
+    let rows = tank_stall_changes(&held);
+    let peak = rows
+        .iter()
+        .map(|r| r.0.abs())
+        .fold(0.0, f64::max)
+        .to_degrees();
+    let misfit = angles.map(|a| stall_misfit(&rows, a, &held));
+    eprintln!("flume: peak |α| {peak:.1}°; misfit at {angles:?}: {misfit:.4?}");
+    assert!(peak < 50.0, "{peak}");
+    assert!(spread(&misfit) > 0.3, "{misfit:?}");
+}
