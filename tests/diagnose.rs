@@ -160,6 +160,7 @@ fn diagnose(dir: &std::path::Path, design: &Design) -> caudal::ident::diagnose::
         &[],
         &caudal::engine::Backend::Cpu,
         (30, 15),
+        caudal::ident::replay::Drive::Fin,
         true,
         None,
     )
@@ -222,4 +223,71 @@ fn each_candidate_knows_whether_a_design_enables_it() {
             c.name
         );
     }
+}
+
+/// `--drive` reaches the diagnosis' fits: its parametric fit driven by the logged commands is
+/// `caudal fit --drive commands`'s estimate on the same split (the same stages from the same
+/// start), and not the tracked fin's; a drive a run cannot take is refused before any fit,
+/// naming the run.
+#[test]
+fn the_diagnosis_fits_with_the_drive_it_is_given() {
+    use caudal::ident::replay::Drive;
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::collection(dir.path());
+    let start = Design::mcmastercarp();
+    let of = |drive: Drive| {
+        caudal::report::commands::diagnosis_of(
+            &data,
+            &start,
+            &[],
+            &[],
+            &caudal::engine::Backend::Cpu,
+            (6, 1),
+            drive,
+            true,
+            None,
+        )
+    };
+    let fitted = |drive: Drive| {
+        caudal::ident::fit::fit_collection(&caudal::ident::fit::FitRequest {
+            collection: &data,
+            design: &start,
+            train: &[],
+            test: &[],
+            free: &[],
+            max_iter: 6,
+            backend: &caudal::engine::Backend::Cpu,
+            window_s: 3.0,
+            shooting: false,
+            reference: None,
+            from_s: None,
+            channels: [true; 3],
+            drive,
+        })
+        .unwrap()
+        .theta
+    };
+    let d = of(Drive::Commands).unwrap().0;
+    assert_eq!(d.drive, Drive::Commands);
+    let diagnosed: Vec<f64> = d.base.coefficients.iter().map(|c| c.1).collect();
+    let (commands, fin) = (fitted(Drive::Commands), fitted(Drive::Fin));
+    eprintln!("diagnosis {diagnosed:.5?}\nfit, commands {commands:.5?}\nfit, fin {fin:.5?}");
+    for (a, b) in diagnosed.iter().zip(&commands) {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+            "{diagnosed:?} {commands:?}"
+        );
+    }
+    assert!(
+        diagnosed
+            .iter()
+            .zip(&fin)
+            .any(|(a, b)| (a - b).abs() > 1e-4),
+        "{diagnosed:?} {fin:?}"
+    );
+    let err = match of(Drive::TailPlate) {
+        Ok(_) => panic!("the tail-plate drive was taken without a transmission"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(err.contains("run-0") && err.contains("volterra"), "{err}");
 }

@@ -290,6 +290,7 @@ pub fn json(d: &Diagnosis, runs: (&[String], &[String]), wall_s: f64) -> serde_j
         "train_runs": runs.0,
         "heldout_runs": runs.1,
         "calibrated_design": d.calibrated.name,
+        "drive": d.drive,
         "wall_s": wall_s,
     })
 }

@@ -209,6 +209,8 @@ pub struct Request<'a> {
     /// prototype (diagnosed from the same design): a candidate must explain these runs by more
     /// than it "explains" the reference, where nothing changed, to be credited.
     pub reference: Option<&'a std::collections::BTreeMap<String, f64>>,
+    /// What drives the replayed fin in every fit and replay ([`Problem::drive`]).
+    pub drive: Drive,
 }
 
 /// The verdict.
@@ -253,6 +255,8 @@ pub struct Diagnosis {
     pub criteria: std::collections::BTreeMap<String, f64>,
     /// The calibrated design: the chosen model, or the parametric fit.
     pub calibrated: Design,
+    /// What drove the replayed fin.
+    pub drive: Drive,
 }
 
 /// The free coefficients of a design: the default set and those of the effects it enables.
@@ -272,12 +276,14 @@ fn evaluate(
     theta: &[f64],
     req: &Request,
 ) -> Result<Fitted, FitError> {
-    let pb = Problem::new(design, free, req.train)?;
+    let mut pb = Problem::new(design, free, req.train)?;
+    pb.drive = req.drive;
     let fitted = pb.design_with(theta);
     let (train_cost, train_residuals) = bulk_residuals(&pb, &[theta.to_vec()], req.backend)?
         .pop()
         .expect("one candidate");
-    let ph = Problem::new(design, free, req.heldout)?;
+    let mut ph = Problem::new(design, free, req.heldout)?;
+    ph.drive = req.drive;
     let (heldout_cost, heldout_residuals) = bulk_residuals(&ph, &[theta.to_vec()], req.backend)?
         .pop()
         .expect("one candidate");
@@ -286,7 +292,7 @@ fn evaluate(
     let mut parts = Vec::new();
     let mut replays = Vec::new();
     for rec in req.heldout {
-        let (s, inputs) = replay::prepare(&sw, rec, Drive::Fin, fitted.caudal_fin.hc_x_m)?;
+        let (s, inputs) = replay::prepare_held(&sw, rec, req.drive, fitted.caudal_fin.hc_x_m)?;
         let rep = replay::replay(&s, &inputs, rec, Mode::Planar, replay::steps_per_frame(rec));
         for (n, v) in nrmse.iter_mut().zip(rep.nrmse(rec)) {
             *n += v / req.heldout.len() as f64;
@@ -332,7 +338,8 @@ fn fit_with(
         (c.enable)(&mut d, mean_x);
         free.extend(c.keys.iter().map(|k| k.to_string()));
     }
-    let pb = Problem::new(&d, &free, req.train)?;
+    let mut pb = Problem::new(&d, &free, req.train)?;
+    pb.drive = req.drive;
     let mut start = pb.start();
     for (k, name) in free.iter().enumerate() {
         if let Some((_, v)) = starts.iter().find(|(n, _)| n == name) {
@@ -376,7 +383,14 @@ fn over_noise(e: &Energies, floor: &Energies) -> f64 {
 /// Runs a diagnosis.
 pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
     let free = base_free(req.design);
-    let pb = Problem::new(req.design, &free, req.train)?;
+    // Every run must take the drive (its command columns, the design's identified
+    // transmission), checked before any fit, as `caudal fit` does.
+    let sw = req.design.swimmer();
+    for r in req.train.iter().chain(req.heldout) {
+        replay::prepare_held(&sw, r, req.drive, req.design.caudal_fin.hc_x_m)?;
+    }
+    let mut pb = Problem::new(req.design, &free, req.train)?;
+    pb.drive = req.drive;
     (req.progress)(&format!(
         "parametric fit of {} ({} coefficients) on {} training runs",
         req.design.name,
@@ -567,6 +581,7 @@ pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
         verdict,
         criteria,
         calibrated,
+        drive: req.drive,
     })
 }
 

@@ -3,7 +3,7 @@
 use super::*;
 use crate::engine::BackendChoice;
 use crate::ident::diagnose::{Diagnosis, Request, diagnose as run_diagnose, gap};
-use crate::ident::replay::Recording;
+use crate::ident::replay::{Drive, Recording};
 
 /// Diagnose the sim-to-real gap of recorded runs: where it lies (gap map), which catalog
 /// effect causes it (each refitted alone, then a joint sparse selection), how far it shrinks
@@ -46,6 +46,11 @@ pub struct FitSettings {
     /// Output-error iterations of each candidate's refit.
     #[arg(long, default_value_t = 25)]
     candidate_iter: usize,
+    /// What drives the replayed fin in every fit: the tracked fin, the tracked tail plate
+    /// through the design's identified transmission, or the pilot's recorded commands through
+    /// the design's transmission (as `caudal fit --drive`).
+    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    drive: Drive,
 }
 
 /// The recordings of a collection split into training and held-out runs as `caudal fit`
@@ -94,6 +99,7 @@ pub fn diagnosis_of(
     test: &[String],
     backend: &crate::engine::Backend,
     iters: (usize, usize),
+    drive: Drive,
     quiet: bool,
     reference: Option<&BTreeMap<String, f64>>,
 ) -> Result<(Diagnosis, Vec<Recording>, Vec<Recording>)> {
@@ -114,6 +120,7 @@ pub fn diagnosis_of(
         backend,
         progress: &progress,
         reference,
+        drive,
     })?;
     Ok((d, tr, ho))
 }
@@ -131,7 +138,17 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     let reference = match &args.reference {
         Some(r) => {
             eprintln!("reference: diagnosing {} from the same design", r.display());
-            let (d, _, _) = diagnosis_of(r, &design, &[], &[], &backend, iters, false, None)?;
+            let (d, _, _) = diagnosis_of(
+                r,
+                &design,
+                &[],
+                &[],
+                &backend,
+                iters,
+                args.fits.drive,
+                false,
+                None,
+            )?;
             Some(d.criteria)
         }
         None => None,
@@ -143,6 +160,7 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
         &args.test,
         &backend,
         iters,
+        args.fits.drive,
         false,
         reference.as_ref(),
     )?;
@@ -346,7 +364,17 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         "[{:6.1} s] calibrating on the nominal collection",
         t0.elapsed().as_secs_f64()
     );
-    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &backend, iters, true, None)?;
+    let (cal, _, _) = diagnosis_of(
+        &nominal_dir,
+        &design,
+        &[],
+        &[],
+        &backend,
+        iters,
+        args.fits.drive,
+        true,
+        None,
+    )?;
     let calibrated = cal.calibrated.clone();
     let mut rows = Vec::new();
     let mut results = Vec::new();
@@ -360,7 +388,17 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         let dir = work.path.join(format!("case-{:03}", i + 1));
         let case = draw(&mut rng, &effects, &dir)?;
         let snr = gb::signal_over_noise(&case);
-        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &backend, iters, true, None)?;
+        let (d, _, _) = diagnosis_of(
+            &dir,
+            &calibrated,
+            &[],
+            &[],
+            &backend,
+            iters,
+            args.fits.drive,
+            true,
+            None,
+        )?;
         let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
         let pred = d.verdict.effects.clone();
         let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {
