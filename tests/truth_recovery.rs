@@ -7,7 +7,7 @@
 
 use caudal::design::{
     CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SkinFrictionSpec, TailInertiaSpec,
-    TetherSpec,
+    TetherSpec, WaveDragSpec,
 };
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
@@ -470,6 +470,91 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
     assert!(
         (fitted - head).abs() < 0.1 * head.abs(),
         "head current {fitted} against {head}"
+    );
+}
+
+/// The catalog's wave drag coefficient that matches the tank's C_w = 1 at `depth` over the
+/// recorded surge speeds of `recs` (least squares on the force): the tank sums Havelock's
+/// integral over the Kelvin pattern (`truth::loads::kelvin_wave_factor`), the catalog keeps its
+/// transverse waves' exp(−2gh/u²), both on ½ρA·u².
+fn wave_drag_equivalent(depth: f64, recs: &[Recording]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for r in recs {
+        for &u in r.vel[0][r.start..].iter().filter(|u| **u > 1e-3) {
+            let eps = 9.81 * depth / (u * u);
+            let catalog = (-2.0 * eps).exp() * u * u;
+            num += caudal::truth::loads::kelvin_wave_factor(eps) * u * u * catalog;
+            den += catalog * catalog;
+        }
+    }
+    num / den
+}
+
+/// Wave drag read from coasts skimming the surface (the tank's C_w = 1 with the body's axis
+/// 0.2 mm under it, the depth known to the design), paired on u as the skin friction above,
+/// from 1 s after the pilot stops: for about that long the tank's tail rings down, still
+/// making thrust (the surge often rises after the stop) and making the surge oscillate, and
+/// the wave drag, growing as u^3.6 there, reads high on that oscillation. Six draws are pooled
+/// (18 coasts): the wave drag is a small part of the drag at these speeds, and the waves die out
+/// as the coast slows, so three draws scatter too much.
+///
+/// Measured when written: the fin's heave rang down to a fifth of its swimming amplitude
+/// 0.73-1.13 s after the stop (draws 5-7). Pooled over draws 5-10, 11-16 and 17-22, cut 0.75,
+/// 1, 1.25 and 1.5 s after the stop: +3.1, −1.0, +2.6, −5.3 %; +1.6, +0.8, 0.0, −0.1 %;
+/// −11.8, −0.5, +2.3, −8.8 % against the equivalents (1.15-1.19). Three draws pooled, cut at
+/// 1 s: +1.4, −3.8, −6.0, +7.0, +8.4 % on draws 5-7 to 17-19, but at 1.25 s set 17-19 reads
+/// +16 % and at 1.5 s set 11-13 −15 %. From the stop (three draws): 4-17 % high.
+#[test]
+fn coasts_recover_the_wave_drag_once_the_tail_has_rung_down() {
+    let dir = tempfile::tempdir().unwrap();
+    let draws = [5, 6, 7, 8, 9, 10];
+    let depth = 0.0002;
+    let nominal = coasts(&TankEffects::default(), &draws, &dir.path().join("nominal"));
+    let base = calibrated_base(&nominal);
+    let from_s = COAST_FROM_S + 1.0;
+    // At the cut every fin has rung down to under a third of its swimming amplitude.
+    for r in &nominal {
+        let k = |t: f64| r.t.iter().position(|&x| x >= t).unwrap();
+        let peak = |a: usize, b: usize| r.tail[3][a..b].iter().fold(0.0f64, |m, h| m.max(h.abs()));
+        let (swim, after) = (
+            peak(k(COAST_FROM_S - 2.0), k(COAST_FROM_S)),
+            peak(k(from_s), k(from_s + 0.3)),
+        );
+        assert!(after < swim / 3.0, "{}: {after} against {swim}", r.name);
+    }
+    let cut = |r: Vec<Recording>| fit::cut_from(r, from_s, "coast").unwrap();
+    let nominal_coasts = cut(nominal);
+    let on_u = |d: &Design, key: &str, recs: &[Recording]| {
+        let free = vec![key.to_string()];
+        let mut pb = Problem::new(d, &free, recs).unwrap();
+        pb.channels = [true, false, false];
+        let qp = fit::equation_error(&pb).unwrap();
+        let (theta, _, _) =
+            fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
+        theta[0]
+    };
+    let mut from = base.clone();
+    from.drag.axial_scale = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    from.effects.wave_drag = Some(WaveDragSpec {
+        cw: 0.0,
+        depth_m: depth,
+    });
+    let effects = TankEffects {
+        wave_drag: Some((1.0, depth)),
+        ..Default::default()
+    };
+    let wave_coasts = cut(coasts(&effects, &draws, &dir.path().join("wave")));
+    let twins = fit::subtract_reference(&from, &nominal_coasts, &wave_coasts, None).unwrap();
+    let fitted = on_u(&from, "effects.wave_drag.cw", &twins);
+    let target = wave_drag_equivalent(depth, &wave_coasts);
+    eprintln!(
+        "coasts' axial drag {:.3}; wave drag {fitted:.3} against the equivalent {target:.3}",
+        from.drag.axial_scale
+    );
+    assert!((1.05..1.3).contains(&target), "{target}");
+    assert!(
+        (fitted / target - 1.0).abs() < 0.1,
+        "wave drag {fitted} against {target}"
     );
 }
 
