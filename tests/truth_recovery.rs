@@ -6,8 +6,8 @@
 //! `../shared`.
 
 use caudal::design::{
-    CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SkinFrictionSpec, TailInertiaSpec,
-    TetherSpec, WaveDragSpec,
+    CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SideslipSpec, SkinFrictionSpec,
+    TailInertiaSpec, TetherSpec, WaveDragSpec,
 };
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
 use caudal::ident::replay::Recording;
@@ -555,6 +555,87 @@ fn coasts_recover_the_wave_drag_once_the_tail_has_rung_down() {
     assert!(
         (fitted / target - 1.0).abs() < 0.1,
         "wave drag {fitted} against {target}"
+    );
+}
+
+/// `design` in a flume case's current and on its cable, as the lab that set them up knows them.
+fn in_the_flume(design: &Design, case: &Case) -> Design {
+    let mut d = design.clone();
+    let [speed, dir, shear] = case.effects.ambient_current.unwrap();
+    assert_eq!(shear, 0.0);
+    d.effects.ambient_current = Some(CurrentSpec {
+        x_m_s: speed * dir.cos(),
+        y_m_s: speed * dir.sin(),
+    });
+    let [k, c, slack, anchor_x, attach_x] = case.effects.tether.unwrap();
+    assert_eq!(slack, 0.0);
+    d.effects.tether = Some(TetherSpec {
+        stiffness_n_m: k,
+        damping_n_s_m: c,
+        anchor_x_m: anchor_x,
+        attach_x_m: attach_x,
+        dolly_lag_s: caudal::truth::DOLLY_LAG_S,
+    });
+    d
+}
+
+/// The body's cross-flow lift read in a flume (`designs/truth-flume-yawed.toml`): held on a
+/// cable in a current of 0.12 m/s, the tail biased by ±6° and ±10°, the body turns slowly
+/// across the current and swims in a sustained sideslip, which free swims only pass through in
+/// their turns. Calibrated as the other protocols (nominal free swims, draws 5-7), the current
+/// and cable then added to the design, C_Yβ is fitted paired at the equivalent x_cp from 0.5
+/// against the tank's strip coefficient 3, whose equivalent is 0.98
+/// (`Loads::sideslip_equivalent`), from 0, so that the twins' residual is the calibrated
+/// model's (README: start the change's coefficients at 0).
+///
+/// Measured when written, on the case's four runs at seeds 11-16: paired 1.013, 1.010, 1.034,
+/// 1.004, 0.988, 0.995 (unpaired 0.06-0.17: the base's own flume error swamps it); with the
+/// large-angle law in the calibration, 0.996, 0.983, 1.041, 1.023, 0.992, 0.981. From free
+/// swims it read 0.48-0.77 of the equivalent (0.76-1.01 with the large-angle law). At biases of
+/// ±15° and ±25° the swimmer swings round across the tank instead (paired 0.83 and 0.91 on
+/// seeds 11 and 12). The start matters through the twins' residual: from 0.5, with the
+/// residual of the design at 0.5, seed 11 reads 1.294; from 0.5 with the residual of the
+/// design without the effect, 1.013.
+#[test]
+fn a_flume_recovers_the_sideslip_lift() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let nominal_case = Case::load(&root.join("truth-flume-yawed.toml")).unwrap();
+    let cy = 3.0;
+    let mut yawed_case = nominal_case.clone();
+    yawed_case.effects.body_sideslip_lift = Some(cy);
+    let free_swims = pooled(
+        &TankEffects::default(),
+        &[5, 6, 7],
+        &dir.path().join("free"),
+    );
+    let base = in_the_flume(&calibrated_base(&free_swims), &nominal_case);
+    let nominal = recordings(&nominal_case, &dir.path().join("nominal"));
+    let yawed = recordings(&yawed_case, &dir.path().join("yawed"));
+    let t = caudal::truth::tank(&nominal_case.design, &yawed_case.effects);
+    let (target, x_cp) = t.loads.sideslip_equivalent(
+        &t.chain,
+        cy,
+        Design::mcmastercarp().hull().lateral_area_m2(),
+    );
+    let mut from = base.clone();
+    from.effects.body_sideslip_lift = Some(SideslipSpec {
+        cy_beta: 0.0,
+        x_cp_m: x_cp,
+    });
+    // As `caudal fit --reference` does: the starting design's residual on the twins, the
+    // effect on at 0, so that it is the calibrated model's.
+    let twins = fit::subtract_reference(&from, &nominal, &yawed, Some(WINDOW)).unwrap();
+    let free = vec!["effects.body_sideslip_lift.cy_beta".to_string()];
+    let (paired, _) = fit(&from, &free, &twins, Some(WINDOW));
+    eprintln!(
+        "sideslip in the flume: C_Yβ {:.3} against the equivalent {target:.3} at x_cp {x_cp:.4} m",
+        paired[0]
+    );
+    assert!(
+        (paired[0] / target - 1.0).abs() < 0.1,
+        "{} against {target}",
+        paired[0]
     );
 }
 
