@@ -316,6 +316,32 @@ fn paired_fit(data: &Path) {
     assert_eq!(j["drive"], serde_json::json!("commands"));
     let v = j["free"]["drag.lateral_scale"]["value"].as_f64().unwrap();
     assert!((v - 1.0).abs() < 1e-6, "commands drive: lateral {v}");
+    // With the twins' residual from another design (--reference-design), the runs become
+    // that design's replays, so the fit returns its coefficients, whatever it starts from.
+    let mut other = caudal::design::Design::mcmastercarp();
+    other.drag.lateral_scale = 1.3;
+    let other_path = dir.path().join("other.toml");
+    std::fs::write(&other_path, other.to_toml()).unwrap();
+    let out = fit_with(
+        data,
+        "r.toml",
+        &["--reference-design", other_path.to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("r.fit.json")).unwrap()).unwrap();
+    let at = |k: &str| j["free"][k]["value"].as_f64().unwrap();
+    assert!(
+        (at("drag.lateral_scale") - 1.3).abs() < 1e-3
+            && (at("drag.axial_scale") - 1.0).abs() < 1e-3,
+        "{}",
+        j["free"]
+    );
+    assert_eq!(j["reference_design"], serde_json::json!(other.name));
     // The tail-plate drive needs an identified transmission: refused, naming the run, before
     // any stage runs, and nothing written.
     let out = fit_with(data, "e.toml", &["--drive", "tail-plate"]);

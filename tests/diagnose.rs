@@ -260,6 +260,7 @@ fn the_diagnosis_fits_with_the_drive_it_is_given() {
             window_s: 3.0,
             shooting: false,
             reference: None,
+            reference_design: None,
             from_s: None,
             channels: [true; 3],
             drive,

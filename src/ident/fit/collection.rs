@@ -26,6 +26,10 @@ pub struct FitRequest<'a> {
     /// Paired runs: a collection of the same runs without the change under study; the
     /// starting design's residual on each is subtracted from its twin ([`subtract_reference`]).
     pub reference: Option<&'a std::path::Path>,
+    /// The design whose residual on the twins is subtracted; default: the starting design.
+    /// It must be the model of the unchanged swimmer: where the change's coefficient cannot
+    /// start at "off" (a stall angle, a lag), the calibrated design without the effect.
+    pub reference_design: Option<&'a Design>,
     /// Fit (and hold out) each run only from this time on (s from its first frame), its twin
     /// in `reference` cut alike: a coast without the swim before it.
     pub from_s: Option<f64>,
@@ -204,8 +208,9 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             reference = cut_from(reference, t0, "reference")?;
         }
         let w = req.shooting.then(|| window_frames(&fit_recs));
-        fit_recs = subtract_reference_driven(req.design, &reference, &fit_recs, w, req.drive)?;
-        held = subtract_reference_driven(req.design, &reference, &held, w, req.drive)?;
+        let rd = req.reference_design.unwrap_or(req.design);
+        fit_recs = subtract_reference_driven(rd, &reference, &fit_recs, w, req.drive)?;
+        held = subtract_reference_driven(rd, &reference, &held, w, req.drive)?;
     }
     let free: Vec<String> = if req.free.is_empty() {
         DEFAULT_FREE.iter().map(|s| s.to_string()).collect()
@@ -312,6 +317,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         "channels": fitted_channels,
         "drive": req.drive.name(),
         "reference": req.reference.map(|p| p.display().to_string()),
+        "reference_design": req.reference.map(|_| req.reference_design.unwrap_or(req.design).name.clone()),
         "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
         "directions": directions,
         "uncertainty": unc,

@@ -398,6 +398,11 @@ pub struct FitArgs {
     /// --shooting (the residuals then compare like states).
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// The design replayed on the --reference twins (default: --design). It must model the
+    /// unchanged swimmer: when the change's coefficient cannot start at "off" (a stall angle,
+    /// a lag), give the calibrated design without the effect here.
+    #[arg(long, requires = "reference")]
+    reference_design: Option<PathBuf>,
     /// Fit and hold out each run (and its twin in --reference) only from this time on (s
     /// from its first frame): the coast of a swim-then-coast run, whose deceleration reads
     /// the body's drag without the fin's thrust.
@@ -444,6 +449,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         window_s,
         shooting,
         reference,
+        reference_design,
         from_s,
         channels,
         drive,
@@ -478,6 +484,10 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         check_file(&dir.join(n))?;
     }
     let d = load_design(&design)?;
+    let reference_design = match &reference_design {
+        Some(_) => Some(load_design(&reference_design)?),
+        None => None,
+    };
     let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
     eprintln!("output-error stage: {line}");
     let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
@@ -491,6 +501,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         window_s,
         shooting,
         reference: reference.as_deref(),
+        reference_design: reference_design.as_ref(),
         from_s,
         channels: [Channel::U, Channel::V, Channel::R].map(|c| channels.contains(&c)),
         drive,
