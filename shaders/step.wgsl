@@ -331,13 +331,23 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
     }
     // effects/peduncle.rs PeduncleDrag::load
     if (((*e).flags & EFFECT_PEDUNCLE) != 0u) {
+        // The straight tail's inclination φ = −atan(h/L_t), L_t = the stations' span.
+        let lt = f32(PEDUNCLE_STATIONS) * (*e).ped_dx;
+        let inv = 1.0 / sqrt(lt * lt + m.h * m.h);
+        let sp = -m.h * inv;
+        let cp = lt * inv;
         for (var i = 0u; i < PEDUNCLE_STATIONS; i++) {
             let x = (*e).ped_x0 - f32(i) * (*e).ped_dx;
             let s = (f32(i) + 0.5) / f32(PEDUNCLE_STATIONS);
+            let y = s * m.h;
             let w = v + x * r + s * h_dot;
-            let f = -(*e).ped_k * abs(w) * w;
-            out[1] += f;
-            out[5] += x * f;
+            let wn = w * cp - (u - r * y) * sp;
+            let f = (*e).ped_k * abs(wn) * wn;
+            let fx = f * sp;
+            let fy = -(f * cp);
+            out[0] += fx;
+            out[1] += fy;
+            out[5] += x * fy - y * fx;
         }
     }
     return out;

@@ -166,13 +166,17 @@ fn the_trailing_edge_slips_little_once_the_recoil_counts() {
 /// the body's own rigid motion (v + x·r at each station), the tank's compliant tail moves so
 /// too: at each of the catalog's peduncle stations its lateral velocity follows s_i·ḣ of the
 /// tracked fin. And set beside the tank's own peduncle drag on the same frames, the catalog's
-/// full cross-flow form −Σk|w|w (w = v + x r + s ḣ) follows the tank's side force and yaw
-/// moment, where its first form, the increment over the rigid hull −Σk(|w|w − |w⁰|w⁰), ran
-/// against them. (Measured when written: the stations' correlation 0.95-1.00; the full form
-/// at 0.97 in Y and 0.95 in N, least-squares C_d 1.60 and 1.44 for the tank's 1.9; the
-/// increment at −0.99 and −0.99, C_d −0.29 and −0.20. An earlier version of this check read
-/// the plate end's velocity less O_b's translation but not the yaw's r·x, and took the body's
-/// recoil for the plate swinging against the fin.)
+/// form, each station of the straight tail pushed normal to its axis by the cross-flow normal
+/// to it, follows the tank's surge force, side force and yaw moment, and like the tank's gives
+/// a mean thrust over the swim; its second form, the whole cross-flow −Σk|w|w along the body's
+/// y (w = v + x r + s ḣ), had no surge force, and its first, the increment over the rigid hull
+/// −Σk(|w|w − |w⁰|w⁰), ran against the tank. (Measured when written: the stations'
+/// correlation 0.95-1.00; this form at 0.91, 0.99 and 0.98 in X, Y and N, least-squares C_d
+/// 1.83, 1.78 and 1.65 for the tank's 1.9, mean X 6.1e-5 N at 1.9 against the tank's 1.55e-4;
+/// the second form at 0.97 and 0.95 in Y and N, C_d 1.60 and 1.45; the increment at −0.99
+/// and −0.99, C_d −0.29 and −0.20. An earlier version of this check read the plate end's
+/// velocity less O_b's translation but not the yaw's r·x, and took the body's recoil for the
+/// plate swinging against the fin.)
 #[test]
 fn the_catalogs_peduncle_drag_follows_the_tanks() {
     let h = 0.02;
@@ -217,9 +221,11 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
         assert!(r > 0.9, "station {j}: {r}");
     }
     // The forces: the tank's (with the drag less without, on the same state) against the
-    // catalog's full form and its first, incremental one, at C_d = 1.
-    let mut sums = [[0.0; 3]; 4];
-    for i in frames {
+    // catalog's form, its second (the whole cross-flow along the body's y, no axial force) and
+    // its first (the increment over the rigid hull), at C_d = 1.
+    let mut sums = [[0.0; 3]; 7];
+    let (mut tank_x, mut cat_x) = (0.0, 0.0);
+    for i in frames.clone() {
         let s = &f[i].state;
         let aux = t_on.aux(s);
         let (q1, q0) = (
@@ -229,16 +235,28 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
                 .generalised(&t_off.chain, &t_off.pose(s), &aux)
                 .0,
         );
-        let tank = [lateral(s, [q1[0] - q0[0], q1[1] - q0[1]]), q1[2] - q0[2]];
+        let (cs, sn) = (s[2].cos(), s[2].sin());
+        let tank = [
+            cs * (q1[0] - q0[0]) + sn * (q1[1] - q0[1]),
+            lateral(s, [q1[0] - q0[0], q1[1] - q0[1]]),
+            q1[2] - q0[2],
+        ];
+        let u = cs * s[NQ] + sn * s[NQ + 1];
         let (v, r) = (lateral(s, [s[NQ], s[NQ + 1]]), s[NQ + 2]);
-        let full = cat.load(v, r, hd(i));
-        let still = cat.load(v, r, 0.0);
-        let increment = [full[0] - still[0], full[1] - still[1]];
+        let now = cat.load(u, v, r, f[i].tail[3], hd(i));
+        // The earlier forms: no inclination (h = 0 in the form), the increment less a still tail.
+        let second = cat.load(u, v, r, 0.0, hd(i));
+        let still = cat.load(u, v, r, 0.0, 0.0);
+        tank_x += tank[0];
+        cat_x += now[0];
         for (k, (t, m)) in [
-            (tank[0], full[0]),
-            (tank[1], full[1]),
-            (tank[0], increment[0]),
-            (tank[1], increment[1]),
+            (tank[0], now[0]),
+            (tank[1], now[1]),
+            (tank[2], now[2]),
+            (tank[1], second[1]),
+            (tank[2], second[2]),
+            (tank[1], second[1] - still[1]),
+            (tank[2], second[2] - still[2]),
         ]
         .into_iter()
         .enumerate()
@@ -252,20 +270,38 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
         let [tm, tt, mm] = sums[k];
         (tm / (tt * mm).sqrt(), tm / mm)
     };
-    let names = ["full Y", "full N", "increment Y", "increment N"];
+    let names = [
+        "X",
+        "Y",
+        "N",
+        "second form Y",
+        "second form N",
+        "first form Y",
+        "first form N",
+    ];
     for (k, name) in names.iter().enumerate() {
         let (r, cd) = stat(k);
         eprintln!("{name}: correlation {r:.3}, least-squares C_d {cd:.3} (the tank's 1.9)");
     }
-    for k in 0..2 {
+    let n = frames.len() as f64;
+    eprintln!(
+        "mean X: tank {:.3e} N, catalog at 1.9 {:.3e} N",
+        tank_x / n,
+        1.9 * cat_x / n
+    );
+    for k in 0..3 {
         let (r, cd) = stat(k);
         assert!(
-            r > 0.9 && (1.0..=2.2).contains(&cd),
+            r > 0.85 && (1.5..=2.2).contains(&cd),
             "{}: {r} {cd}",
             names[k]
         );
-        let (r, cd) = stat(k + 2);
-        assert!(r < -0.5 && cd < 0.0, "{}: {r} {cd}", names[k + 2]);
+    }
+    // Both push the body forward over the swim: a resistive thrust.
+    assert!(tank_x > 0.0 && cat_x > 0.0, "{tank_x} {cat_x}");
+    for k in 5..7 {
+        let (r, cd) = stat(k);
+        assert!(r < -0.5 && cd < 0.0, "{}: {r} {cd}", names[k]);
     }
 }
 

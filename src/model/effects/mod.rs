@@ -139,7 +139,8 @@ impl<T: Real> Effects<T> {
             out[5] += n;
         }
         if let Some(p) = &self.peduncle_drag {
-            let [y, n] = p.load(v[1], w[2], m.h_dot);
+            let [x, y, n] = p.load(v[0], v[1], w[2], m.h, m.h_dot);
+            out[0] += x;
             out[1] += y;
             out[5] += n;
         }
