@@ -289,19 +289,15 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
         tank_x / n,
         1.9 * cat_x / n
     );
-    for k in 0..3 {
+    for (k, name) in names.iter().enumerate().take(3) {
         let (r, cd) = stat(k);
-        assert!(
-            r > 0.85 && (1.5..=2.2).contains(&cd),
-            "{}: {r} {cd}",
-            names[k]
-        );
+        assert!(r > 0.85 && (1.5..=2.2).contains(&cd), "{name}: {r} {cd}");
     }
     // Both push the body forward over the swim: a resistive thrust.
     assert!(tank_x > 0.0 && cat_x > 0.0, "{tank_x} {cat_x}");
-    for k in 5..7 {
+    for (k, name) in names.iter().enumerate().skip(5) {
         let (r, cd) = stat(k);
-        assert!(r < -0.5 && cd < 0.0, "{}: {r} {cd}", names[k]);
+        assert!(r < -0.5 && cd < 0.0, "{name}: {r} {cd}");
     }
 }
 
