@@ -449,7 +449,12 @@ pub(super) fn levenberg_marquardt(
                         upper: pb.free[j].upper - s.theta[j],
                     })
                     .collect();
-                let (delta, _) = solve_bounded_ls(&a, &b, &bounds)?;
+                // A damping whose step QP Clarabel cannot solve (it stalls, "insufficient
+                // progress", on a nearly singular system) is left out of the trials; a start
+                // none of whose trials solve stops where it is (step 3).
+                let Ok((delta, _)) = solve_bounded_ls(&a, &b, &bounds) else {
+                    continue;
+                };
                 let dv = nalgebra::DVector::from_vec(delta.clone());
                 let mut t = s.theta.clone();
                 for (c, &j) in free.iter().enumerate() {
