@@ -342,6 +342,43 @@ fn paired_fit(data: &Path) {
         j["free"]
     );
     assert_eq!(j["reference_design"], serde_json::json!(other.name));
+    // An effect the starting design already carries, fitted against --reference without
+    // --reference-design: a note that the twins' residual carries it too.
+    let mut tethered = caudal::design::Design::mcmastercarp();
+    tethered.effects.tether = Some(caudal::design::TetherSpec {
+        stiffness_n_m: 0.02,
+        damping_n_s_m: 0.0,
+        anchor_x_m: 0.3,
+        attach_x_m: 0.0,
+        dolly_lag_s: 0.0,
+    });
+    let tethered_path = dir.path().join("tethered.toml");
+    std::fs::write(&tethered_path, tethered.to_toml()).unwrap();
+    let note = |extra: &[&str]| {
+        let out = caudal()
+            .arg("fit")
+            .arg(data)
+            .args(["--design", tethered_path.to_str().unwrap()])
+            .args(["--free", "effects.tether.stiffness_n_m", "--max-iter", "0"])
+            .args(["--backend", "cpu", "--reference"])
+            .arg(data)
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path().join("t.toml"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::remove_file(dir.path().join("t.toml")).unwrap();
+        std::fs::remove_file(dir.path().join("t.fit.json")).unwrap();
+        let _ = std::fs::remove_file(dir.path().join("t.heldout.png"));
+        String::from_utf8_lossy(&out.stderr).contains("note: --reference")
+    };
+    assert!(note(&[]));
+    assert!(!note(&["--reference-design", other_path.to_str().unwrap()]));
     // The tail-plate drive needs an identified transmission: refused, naming the run, before
     // any stage runs, and nothing written.
     let out = fit_with(data, "e.toml", &["--drive", "tail-plate"]);

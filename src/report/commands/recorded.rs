@@ -488,6 +488,20 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         Some(_) => Some(load_design(&reference_design)?),
         None => None,
     };
+    if reference.is_some() && reference_design.is_none() {
+        // The twins' residual is the starting design's: an effect it already carries is then
+        // taken to be in the nominal runs too (measured on the tank's flume: a sideslip fitted
+        // from 0.5 with the residual at 0.5 read 1.29 of its equivalent, from 0 1.01).
+        for name in free.iter().filter(|n| n.starts_with("effects.")) {
+            let start = crate::design::keys::key(name).ok().and_then(|k| k.get(&d));
+            if let Some(v) = start.filter(|v| *v != 0.0) {
+                eprintln!(
+                    "note: --reference: the twins' residual is taken from --design, where {name} = {v}; \
+                     if that is the change under study, start it at 0 or give the design without it as --reference-design"
+                );
+            }
+        }
+    }
     let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
     eprintln!("output-error stage: {line}");
     let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
