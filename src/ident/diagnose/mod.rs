@@ -26,7 +26,7 @@ use crate::design::{
 };
 use crate::engine::Backend;
 use crate::ident::fit::{
-    DEFAULT_FREE, FitError, Problem, bulk_residuals, equation_error, output_error,
+    DEFAULT_FREE, FitError, Problem, bulk_residuals, check_drive, equation_error, output_error,
     output_error_from,
 };
 use crate::ident::replay::{self, Drive, Recording, Replayed};
@@ -383,12 +383,7 @@ fn over_noise(e: &Energies, floor: &Energies) -> f64 {
 /// Runs a diagnosis.
 pub fn diagnose(req: &Request) -> Result<Diagnosis, FitError> {
     let free = base_free(req.design);
-    // Every run must take the drive (its command columns, the design's identified
-    // transmission), checked before any fit, as `caudal fit` does.
-    let sw = req.design.swimmer();
-    for r in req.train.iter().chain(req.heldout) {
-        replay::prepare_held(&sw, r, req.drive, req.design.caudal_fin.hc_x_m)?;
-    }
+    check_drive(req.design, req.train.iter().chain(req.heldout), req.drive)?;
     let mut pb = Problem::new(req.design, &free, req.train)?;
     pb.drive = req.drive;
     (req.progress)(&format!(

@@ -39,6 +39,21 @@ pub struct FitRequest<'a> {
     pub drive: Drive,
 }
 
+/// Every run must take the drive (its command columns, the design's identified transmission):
+/// the stages skip a run they cannot replay, so this names the first that cannot, before any
+/// stage runs.
+pub fn check_drive<'r>(
+    design: &Design,
+    recs: impl IntoIterator<Item = &'r Recording>,
+    drive: Drive,
+) -> Result<(), FitError> {
+    let sw = design.swimmer();
+    for r in recs {
+        replay::prepare_held(&sw, r, drive, design.caudal_fin.hc_x_m)?;
+    }
+    Ok(())
+}
+
 /// Each run from `t0` on ([`Recording::from_time`]); a run with fewer than 10 frames left is
 /// an error that names it.
 pub fn cut_from(recs: Vec<Recording>, t0: f64, what: &str) -> Result<Vec<Recording>, FitError> {
@@ -194,12 +209,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         fit_recs = cut_from(fit_recs, t0, "training")?;
         held = cut_from(held, t0, "held-out")?;
     }
-    // Every run must take the drive (its command columns, the design's identified
-    // transmission): the stages skip a run they cannot replay, so say which one here.
-    let sw = req.design.swimmer();
-    for r in fit_recs.iter().chain(&held) {
-        replay::prepare_held(&sw, r, req.drive, req.design.caudal_fin.hc_x_m)?;
-    }
+    check_drive(req.design, fit_recs.iter().chain(&held), req.drive)?;
     let window_frames =
         |recs: &[Recording]| ((req.window_s / recs[0].period_s).round() as usize).max(2);
     if let Some(dir) = req.reference {

@@ -48,7 +48,7 @@ mod profile;
 mod uncertainty;
 
 pub use collection::{
-    FitOutcome, FitRequest, PROFILE_ITERATIONS, cut_from, fit_collection, recordings,
+    FitOutcome, FitRequest, PROFILE_ITERATIONS, check_drive, cut_from, fit_collection, recordings,
     split_collection,
 };
 pub use equation_error::{Estimate, QpResult, bounded_qp, equation_error};
