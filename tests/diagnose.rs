@@ -158,9 +158,11 @@ fn diagnose(dir: &std::path::Path, design: &Design) -> caudal::ident::diagnose::
         design,
         &[],
         &[],
-        &caudal::engine::Backend::Cpu,
-        (30, 15),
-        caudal::ident::replay::Drive::Fin,
+        &caudal::report::commands::Fits {
+            backend: &caudal::engine::Backend::Cpu,
+            iters: (30, 15),
+            drive: caudal::ident::replay::Drive::Fin,
+        },
         true,
         None,
     )
@@ -241,9 +243,11 @@ fn the_diagnosis_fits_with_the_drive_it_is_given() {
             &start,
             &[],
             &[],
-            &caudal::engine::Backend::Cpu,
-            (6, 1),
-            drive,
+            &caudal::report::commands::Fits {
+                backend: &caudal::engine::Backend::Cpu,
+                iters: (6, 1),
+                drive,
+            },
             true,
             None,
         )

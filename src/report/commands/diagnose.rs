@@ -86,20 +86,25 @@ pub fn load_split(
     ))
 }
 
+/// [`FitSettings`] resolved: where the replays run, the output-error iterations of the
+/// parametric fit and of each candidate's refit, and what drives the replayed fin.
+pub struct Fits<'a> {
+    /// Where the batches run.
+    pub backend: &'a crate::engine::Backend,
+    /// Output-error iterations of the parametric fit and of each candidate.
+    pub iters: (usize, usize),
+    /// What drives the replayed fin.
+    pub drive: Drive,
+}
+
 /// A diagnosis of `collection` from `design`, with progress on stderr, judged against the
 /// candidates' criteria on a `reference` collection if given.
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the command's settings, passed through"
-)]
 pub fn diagnosis_of(
     collection: &Path,
     design: &Design,
     train: &[String],
     test: &[String],
-    backend: &crate::engine::Backend,
-    iters: (usize, usize),
-    drive: Drive,
+    fits: &Fits,
     quiet: bool,
     reference: Option<&BTreeMap<String, f64>>,
 ) -> Result<(Diagnosis, Vec<Recording>, Vec<Recording>)> {
@@ -115,12 +120,12 @@ pub fn diagnosis_of(
         heldout: &ho,
         noise: &noise,
         design,
-        base_iter: iters.0,
-        candidate_iter: iters.1,
-        backend,
+        base_iter: fits.iters.0,
+        candidate_iter: fits.iters.1,
+        backend: fits.backend,
         progress: &progress,
         reference,
-        drive,
+        drive: fits.drive,
     })?;
     Ok((d, tr, ho))
 }
@@ -134,21 +139,15 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
         crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
     eprintln!("fits: {line}");
     let t0 = std::time::Instant::now();
-    let iters = (args.fits.max_iter, args.fits.candidate_iter);
+    let fits = Fits {
+        backend: &backend,
+        iters: (args.fits.max_iter, args.fits.candidate_iter),
+        drive: args.fits.drive,
+    };
     let reference = match &args.reference {
         Some(r) => {
             eprintln!("reference: diagnosing {} from the same design", r.display());
-            let (d, _, _) = diagnosis_of(
-                r,
-                &design,
-                &[],
-                &[],
-                &backend,
-                iters,
-                args.fits.drive,
-                false,
-                None,
-            )?;
+            let (d, _, _) = diagnosis_of(r, &design, &[], &[], &fits, false, None)?;
             Some(d.criteria)
         }
         None => None,
@@ -158,9 +157,7 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
         &design,
         &args.train,
         &args.test,
-        &backend,
-        iters,
-        args.fits.drive,
+        &fits,
         false,
         reference.as_ref(),
     )?;
@@ -338,7 +335,11 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     let t0 = std::time::Instant::now();
     let work = tempfile_dir()?;
     let mut rng = Rng::new(args.seed);
-    let iters = (args.fits.max_iter, args.fits.candidate_iter);
+    let fits = Fits {
+        backend: &backend,
+        iters: (args.fits.max_iter, args.fits.candidate_iter),
+        drive: args.fits.drive,
+    };
     // A case whose swimmer would leave the tank is drawn again (new pilot and starts).
     let draw = |rng: &mut Rng,
                 effects: &crate::truth::loads::TankEffects,
@@ -364,17 +365,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         "[{:6.1} s] calibrating on the nominal collection",
         t0.elapsed().as_secs_f64()
     );
-    let (cal, _, _) = diagnosis_of(
-        &nominal_dir,
-        &design,
-        &[],
-        &[],
-        &backend,
-        iters,
-        args.fits.drive,
-        true,
-        None,
-    )?;
+    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &fits, true, None)?;
     let calibrated = cal.calibrated.clone();
     let mut rows = Vec::new();
     let mut results = Vec::new();
@@ -388,17 +379,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         let dir = work.path.join(format!("case-{:03}", i + 1));
         let case = draw(&mut rng, &effects, &dir)?;
         let snr = gb::signal_over_noise(&case);
-        let (d, _, _) = diagnosis_of(
-            &dir,
-            &calibrated,
-            &[],
-            &[],
-            &backend,
-            iters,
-            args.fits.drive,
-            true,
-            None,
-        )?;
+        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &fits, true, None)?;
         let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
         let pred = d.verdict.effects.clone();
         let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {

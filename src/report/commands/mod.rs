@@ -12,7 +12,7 @@ mod truth;
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
 pub use diagnose::{
-    BelowAccuracy, DiagnoseArgs, GapBenchArgs, diagnose, diagnosis_of, gap_bench, load_split,
+    BelowAccuracy, DiagnoseArgs, Fits, GapBenchArgs, diagnose, diagnosis_of, gap_bench, load_split,
     outputs as diagnosis_outputs,
 };
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
