@@ -291,28 +291,21 @@ fn paired_fit(data: &Path) {
             .unwrap()
     };
     let fit = |reference: &Path, out: &str| fit_with(reference, out, &[]);
-    let out = fit_with(data, "c.toml", &["--from-s", "2", "--channels", "u"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("c.fit.json")).unwrap()).unwrap();
+    // A fit against `data` itself that must succeed: its fit.json.
+    let fitted = |out: &str, extra: &[&str]| -> serde_json::Value {
+        let o = fit_with(data, &format!("{out}.toml"), extra);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&std::fs::read(dir.path().join(format!("{out}.fit.json"))).unwrap())
+            .unwrap()
+    };
+    let j = fitted("c", &["--from-s", "2", "--channels", "u"]);
     assert_eq!(j["from_s"], serde_json::json!(2.0));
     assert_eq!(j["channels"], serde_json::json!(["u"]));
     let v = j["free"]["drag.axial_scale"]["value"].as_f64().unwrap();
     assert!((v - 1.0).abs() < 1e-6, "from 2 s on u: axial {v}");
     // Driven by the logged commands, the twins' residuals are the commanded replays', so the
     // start comes back just the same; fit.json says which drive.
-    let out = fit_with(data, "d.toml", &["--drive", "commands"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("d.fit.json")).unwrap()).unwrap();
+    let j = fitted("d", &["--drive", "commands"]);
     assert_eq!(j["drive"], serde_json::json!("commands"));
     let v = j["free"]["drag.lateral_scale"]["value"].as_f64().unwrap();
     assert!((v - 1.0).abs() < 1e-6, "commands drive: lateral {v}");
@@ -322,18 +315,7 @@ fn paired_fit(data: &Path) {
     other.drag.lateral_scale = 1.3;
     let other_path = dir.path().join("other.toml");
     std::fs::write(&other_path, other.to_toml()).unwrap();
-    let out = fit_with(
-        data,
-        "r.toml",
-        &["--reference-design", other_path.to_str().unwrap()],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("r.fit.json")).unwrap()).unwrap();
+    let j = fitted("r", &["--reference-design", other_path.to_str().unwrap()]);
     let at = |k: &str| j["free"][k]["value"].as_f64().unwrap();
     assert!(
         (at("drag.lateral_scale") - 1.3).abs() < 1e-3

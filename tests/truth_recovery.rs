@@ -355,6 +355,18 @@ fn coasts(effects: &TankEffects, draws: &[u64], dir: &Path) -> Vec<Recording> {
     out
 }
 
+/// One coefficient fitted on u alone (`caudal fit --channels u`): equation error, then output
+/// error from its estimate.
+fn fit_on_u(d: &Design, key: &str, recs: &[Recording]) -> f64 {
+    let free = vec![key.to_string()];
+    let mut pb = Problem::new(d, &free, recs).unwrap();
+    pb.channels = [true, false, false];
+    let qp = fit::equation_error(&pb).unwrap();
+    let (theta, _, _) =
+        fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
+    theta[0]
+}
+
 /// When the coast experiment's pilot stops the tail (s).
 const COAST_FROM_S: f64 = 8.0;
 
@@ -437,23 +449,13 @@ fn coasts_recover_the_skin_friction_and_a_head_current_from_the_tank() {
     let base = calibrated_base(&nominal);
     let cut = |r: Vec<Recording>| fit::cut_from(r, COAST_FROM_S, "coast").unwrap();
     let nominal_coasts = cut(nominal);
-    // One coefficient fitted on u alone.
-    let on_u = |d: &Design, key: &str, recs: &[Recording]| {
-        let free = vec![key.to_string()];
-        let mut pb = Problem::new(d, &free, recs).unwrap();
-        pb.channels = [true, false, false];
-        let qp = fit::equation_error(&pb).unwrap();
-        let (theta, _, _) =
-            fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
-        theta[0]
-    };
     let mut calibrated = base.clone();
-    calibrated.drag.axial_scale = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    calibrated.drag.axial_scale = fit_on_u(&base, "drag.axial_scale", &nominal_coasts);
     // As `caudal fit --reference` does: the starting design's residual on the twins, the
     // effect on at 0, so that it is the calibrated model's.
     let paired = |from: &Design, key: &str, effect_coasts: &[Recording]| {
         let twins = fit::subtract_reference(from, &nominal_coasts, effect_coasts, None).unwrap();
-        on_u(from, key, &twins)
+        fit_on_u(from, key, &twins)
     };
     let truth = 3.0;
     let effects = TankEffects {
@@ -552,17 +554,8 @@ fn coasts_recover_the_wave_drag_once_the_tail_has_rung_down() {
     }
     let cut = |r: Vec<Recording>| fit::cut_from(r, from_s, "coast").unwrap();
     let nominal_coasts = cut(nominal);
-    let on_u = |d: &Design, key: &str, recs: &[Recording]| {
-        let free = vec![key.to_string()];
-        let mut pb = Problem::new(d, &free, recs).unwrap();
-        pb.channels = [true, false, false];
-        let qp = fit::equation_error(&pb).unwrap();
-        let (theta, _, _) =
-            fit::output_error(&pb, &qp.theta, &[true], 30, &caudal::engine::Backend::Cpu).unwrap();
-        theta[0]
-    };
     let mut from = base.clone();
-    from.drag.axial_scale = on_u(&base, "drag.axial_scale", &nominal_coasts);
+    from.drag.axial_scale = fit_on_u(&base, "drag.axial_scale", &nominal_coasts);
     from.effects.wave_drag = Some(WaveDragSpec {
         cw: 0.0,
         depth_m: depth,
@@ -573,7 +566,7 @@ fn coasts_recover_the_wave_drag_once_the_tail_has_rung_down() {
     };
     let wave_coasts = cut(coasts(&effects, &draws, &dir.path().join("wave")));
     let twins = fit::subtract_reference(&from, &nominal_coasts, &wave_coasts, None).unwrap();
-    let fitted = on_u(&from, "effects.wave_drag.cw", &twins);
+    let fitted = fit_on_u(&from, "effects.wave_drag.cw", &twins);
     let target = wave_drag_equivalent(depth, &wave_coasts);
     eprintln!(
         "coasts' axial drag {:.3}; wave drag {fitted:.3} against the equivalent {target:.3}",
