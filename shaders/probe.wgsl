@@ -12,11 +12,11 @@
 //   [17, 19) drag_vertical (heave, pitch rows)          drag.rs BodyDrag::load rows 2, 4
 //   [19, 25) coriolis                                   rigid_body.rs MassProperties::coriolis
 //   [25, 31) kirchhoff                                  added_mass.rs AddedMass::kirchhoff
-//   [31, 45) derivative, 6-DOF; [45] its gimbal flag   swimmer.rs Swimmer::derivative
-//   [46, 60) derivative, planar; [60] its flag
-//   [61, 66) effects_load: X, Y, Z, M, N               effects/mod.rs Effects::load rows 0, 1, 2, 4, 5
-//   [66]     heave_acceleration                          caudal_fin.rs Transmission::heave_acceleration
-//   (caudal_load takes the state's lagging half x_α: CaudalFin::load_at)
+//   [31, 46) derivative, 6-DOF; [46] its gimbal flag   swimmer.rs Swimmer::derivative
+//   [47, 62) derivative, planar; [62] its flag
+//   [63, 68) effects_load: X, Y, Z, M, N               effects/mod.rs Effects::load rows 0, 1, 2, 4, 5
+//   [68]     heave_acceleration                          caudal_fin.rs Transmission::heave_acceleration
+//   (caudal_load takes the state's lagging half x_α and separated share σ_d: CaudalFin::load_at)
 
 const PROBE_OUT: u32 = 72u;
 
@@ -42,7 +42,7 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     probe_out[o + 1u] = m.h;
     probe_out[o + 2u] = m.h_dot;
     probe_out[o + 3u] = m.theta;
-    let f = caudal_load(v.x, v.y, w.z, m, s[13]);
+    let f = caudal_load(v.x, v.y, w.z, m, s[13], s[14]);
     probe_out[o + 4u] = f.fx;
     probe_out[o + 5u] = f.fy;
     probe_out[o + 6u] = f.n;
@@ -70,15 +70,15 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dpl = derivative(s, true);
     for (var k = 0u; k < STATE_LEN; k++) {
         probe_out[o + 31u + k] = d6.d[k];
-        probe_out[o + 46u + k] = dpl.d[k];
+        probe_out[o + 47u + k] = dpl.d[k];
     }
-    probe_out[o + 45u] = f32(d6.ok);
-    probe_out[o + 60u] = f32(dpl.ok);
+    probe_out[o + 46u] = f32(d6.ok);
+    probe_out[o + 62u] = f32(dpl.ok);
     let el = effects_load(s, relative_velocity(s), m);
-    probe_out[o + 61u] = el[0];
-    probe_out[o + 62u] = el[1];
-    probe_out[o + 63u] = el[2];
-    probe_out[o + 64u] = el[4];
-    probe_out[o + 65u] = el[5];
-    probe_out[o + 66u] = heave_acceleration(s[12]);
+    probe_out[o + 63u] = el[0];
+    probe_out[o + 64u] = el[1];
+    probe_out[o + 65u] = el[2];
+    probe_out[o + 66u] = el[4];
+    probe_out[o + 67u] = el[5];
+    probe_out[o + 68u] = heave_acceleration(s[12]);
 }

@@ -156,8 +156,9 @@ fn fin_motion(phase: f32) -> Motion {
 
 // caudal_fin.rs CaudalFin::load
 // with the lift at the effective angle WAGNER_INSTANT·alpha + lagged under unsteady_lift
-// (CaudalFin::load_at, Unsteady::effective)
-fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
+// (CaudalFin::load_at, Unsteady::effective), and the potential lift's slope scaled by
+// lift_stall's factor 1 − (1 − r)·separated (effects/fin.rs Stall::factor)
+fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32, separated: f32) -> FinLoad {
     let p = &params[I];
     let x_m = (*p).caudal.x_m;
     var out: FinLoad;
@@ -182,6 +183,10 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
         al = WAGNER_INSTANT * alpha + lagged;
     }
     let pi_ar_e = PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald;
+    var a = (*p).caudal.lift_slope;
+    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
+        a *= 1.0 - (*p).effects.stall_loss * separated;
+    }
     var cl: f32;
     var cd: f32;
     if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
@@ -195,22 +200,13 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32) -> FinLoad {
             sp = sin(al);
             cp = cos(al);
         }
-        let cl_p = (*p).caudal.lift_slope * sp * cp;
+        let cl_p = a * sp * cp;
         let cn_v = (*p).effects.large_angle_k_v * sa * abs(sa);
         cl = cl_p + cn_v * ca;
         cd = (*p).caudal.cd0 + cl_p * cl_p / pi_ar_e + cn_v * sa;
     } else {
-        cl = (*p).caudal.lift_slope * al;
+        cl = a * al;
         cd = (*p).caudal.cd0 + cl * cl / pi_ar_e;
-    }
-    // caudal_fin.rs Stall::blend (lift_stall)
-    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
-        let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_alpha)));
-        let sa = sin(al);
-        let ca = cos(al);
-        let cd90 = (*p).effects.stall_cd90;
-        cl = (1.0 - sigma) * cl + sigma * cd90 * sa * ca;
-        cd = (1.0 - sigma) * cd + sigma * cd90 * sa * sa;
     }
     let q = (*p).caudal.half_rho_s * v2;
     out.fx = q * (-cl * ey - cd * ex);
@@ -480,11 +476,18 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
     // The fluid's loads see the velocity relative to the water (effects/current.rs)
     let vr = relative_velocity(s);
     let motion = fin_motion(s[12]);
-    let fin = caudal_load(vr.x, vr.y, w.z, motion, s[13]);
+    let fin = caudal_load(vr.x, vr.y, w.z, motion, s[13], s[14]);
     out.fin = fin;
     // caudal_fin.rs Unsteady::rate
+    var al = fin.alpha;
     if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
         out.d[13] = ((1.0 - WAGNER_INSTANT) * fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
+        al = WAGNER_INSTANT * fin.alpha + s[13];
+    }
+    // effects/fin.rs Stall::rate, at the angle the potential lift sees (swimmer.rs)
+    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
+        let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_centre)));
+        out.d[14] = (sigma - s[14]) * fin.speed * (*p).effects.stall_two_over_tc;
     }
     out.h_dot = motion.h_dot;
     out.d[12] = TWO_PI * (*p).inputs.freq_hz;

@@ -351,7 +351,7 @@ fn with_every_effect() -> String {
         + "\n[effects.skin_friction]\nscale = 1.2\ntransition_re = 4e5\n\
            \n[effects.body_sideslip_lift]\ncy_beta = 0.4\nx_cp_m = 0.03\n\
            \n[effects.peduncle_drag]\ncd = 1.1\nheight_m = 0.02\n\
-           \n[effects.lift_stall]\nstall_deg = 18.0\ncd90 = 1.3\n\
+           \n[effects.lift_stall]\nstall_deg = 18.0\nfloor = 0.3\n\
            \n[effects.tether]\nstiffness_n_m = 0.5\ndamping_n_s_m = 0.1\nanchor_x_m = 0.3\nattach_x_m = 0.02\n\
            \n[effects.wave_drag]\ncw = 0.2\ndepth_m = 0.05\n\
            \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n\
@@ -366,8 +366,8 @@ fn with_every_effect() -> String {
 #[test]
 fn effect_errors_name_the_key() {
     expect(
-        &with_every_effect().replace("cd90 = 1.3", "cd90 = 4.0"),
-        &["effects.lift_stall.cd90"],
+        &with_every_effect().replace("floor = 0.3", "floor = 0.95"),
+        &["effects.lift_stall.floor"],
     );
     expect(
         &with_every_effect().replace("k_v = 1.4", "k_v = -0.5"),

@@ -131,23 +131,34 @@ fn peduncle_drag_damps_the_body_and_resists_the_sweep() {
 }
 
 /// Stall caps the fin's lift: with the stall angle below the run's peak angle of attack the
-/// swimmer is slower; with it well above, nothing changes (the blend is 1e-7 away).
+/// swimmer is slower, and slower again with a lower angle or less lift kept once separated;
+/// with the angle well above the peak, nothing changes (the separated share is 1e-7 away).
 #[test]
 fn stall_below_the_peak_angle_of_attack_costs_thrust() {
     let (u0, .., s0) = run(&base(), 40.0);
     let peak = s0.max_angle_of_attack_deg;
-    let mut d = base();
-    d.effects.lift_stall = Some(StallSpec {
-        stall_deg: 0.6 * peak,
-        cd90: 1.2,
-    });
-    let (u1, ..) = run(&d, 40.0);
-    d.effects.lift_stall.as_mut().unwrap().stall_deg = peak + 15.0;
-    let (u2, ..) = run(&d, 40.0);
+    let with = |deg: f64, floor: f64| {
+        let mut d = base();
+        d.effects.lift_stall = Some(StallSpec {
+            stall_deg: deg,
+            floor,
+            ..Default::default()
+        });
+        run(&d, 40.0).0
+    };
+    let u1 = with(0.6 * peak, 0.25);
+    let u_lower = with(0.4 * peak, 0.25);
+    let u_none_kept = with(0.6 * peak, 0.0);
+    let u2 = with(peak + 15.0, 0.25);
     eprintln!(
-        "stall: peak α {peak:.1}°, speed {u0:.4} -> {u1:.4} (stall at 60 %) / {u2:.4} (above)"
+        "stall: peak α {peak:.1}°, speed {u0:.4} -> {u1:.4} (stall at 60 %), {u_lower:.4} \
+         (at 40 %), {u_none_kept:.4} (at 60 %, nothing kept) / {u2:.4} (above)"
     );
-    assert!(u1 < 0.98 * u0, "{u0} {u1}");
+    assert!(u1 < 0.995 * u0, "{u0} {u1}");
+    assert!(
+        u_lower < u1 && u_none_kept < u1,
+        "{u1} {u_lower} {u_none_kept}"
+    );
     assert!((u2 - u0).abs() < 1e-4 * u0, "{u0} {u2}");
 }
 

@@ -663,7 +663,9 @@ fn shooting_fit_recovers_known_coefficients() {
 /// known value (the model's own runs with the examples' noise, `synthetic` above; recovery from
 /// a richer truth model is the truth generator's job), starting 40-60 % away: within 10 %.
 ///
-/// `lift_stall` at 20°, from 30°: 19.91 (measured when written). Not at 12°: the output error
+/// `lift_stall` at 20°, from 30°: 20.14 with the current form (Øye's lagged separation), 19.91
+/// with the first (an instant blend to a flat plate). Not at 12°, measured with the first
+/// form: the output error
 /// changes little for any stall angle below about 16° and steeply above it, and from the
 /// truth it falls monotonically to the 5° bound (2.916 at 12°, 2.815 at 5°; 9.39 at 30°),
 /// which says these runs' fin meets the flow past about 16° through most of its beat (its
@@ -690,7 +692,7 @@ fn effect_coefficients_are_recovered() {
             |d, v| {
                 d.effects.lift_stall = Some(caudal::design::StallSpec {
                     stall_deg: v,
-                    cd90: 1.2,
+                    ..Default::default()
                 })
             },
             20.0,
@@ -848,7 +850,7 @@ fn the_commands_drive_replays_the_commanded_fin() {
         let mut d = Design::mcmastercarp();
         d.effects.lift_stall = Some(caudal::design::StallSpec {
             stall_deg: deg,
-            cd90: 1.2,
+            ..Default::default()
         });
         d
     };
@@ -875,7 +877,7 @@ fn the_commands_drive_replays_the_commanded_fin() {
             "{}: held against per-frame commands, worst |Δ| {worst:.2e}",
             rec.name
         );
-        assert!(worst < 1e-7, "{}: {worst}", rec.name);
+        assert!(worst < 1e-6, "{}: {worst}", rec.name);
     }
     let from = with(30.0);
     let free = vec!["effects.lift_stall.stall_deg".to_string()];

@@ -112,6 +112,10 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
                 // The lag state, from its own stream.
                 s[idx::LAG] = Rng(0xa1fa + i as u64).range(-0.4, 0.4);
             }
+            if sw.caudal_fin.stall.is_some() {
+                // The separated share, from its own stream.
+                s[idx::SEP] = Rng(0x5e9a + i as u64).range(0.0, 1.0);
+            }
             if i % 2 == 1 {
                 // A planar state: heave, roll and pitch held at zero, as planar runs keep them
                 // (the planar equations drop the products of held velocities).
@@ -169,6 +173,7 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
         w[2],
         &m,
         sw.caudal_fin.unsteady.map(|_| s[idx::LAG]),
+        sw.caudal_fin.stall.map(|_| s[idx::SEP]),
     );
     o[4..8].copy_from_slice(&[f.fx, f.fy, f.n, f.alpha]);
     let pl = sw
@@ -181,18 +186,18 @@ fn cpu_probe(j: &Job) -> [f64; PROBE_OUT] {
     o[17..19].copy_from_slice(&[full[2], full[4]]);
     o[19..25].copy_from_slice(&sw.mass.coriolis(v, w));
     o[25..31].copy_from_slice(&sw.added_mass.kirchhoff(v, w));
-    o[31..45].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::SixDof).unwrap());
-    o[45] = 0.0;
-    o[46..60].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
-    o[60] = 0.0;
+    o[31..46].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::SixDof).unwrap());
+    o[46] = 0.0;
+    o[47..62].copy_from_slice(&sw.derivative(s, &j.inputs, Mode::Planar).unwrap());
+    o[62] = 0.0;
     let rot = caudal::model::frames::body_from_inertial(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
     let vr = relative(sw, v, &rot);
     let hdd = sw
         .transmission
         .heave_acceleration(&j.inputs.tail, s[idx::PHASE]);
     let e = sw.effects().load(s[idx::X], vr, v, w, &rot, &m, hdd);
-    o[61..66].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
-    o[66] = hdd;
+    o[63..68].copy_from_slice(&[e[0], e[1], e[2], e[4], e[5]]);
+    o[68] = hdd;
     o
 }
 
@@ -244,7 +249,7 @@ fn heave_acceleration_amplitude(j: &Job) -> f64 {
 /// difference of two angles of order 0.3 rad (the fin's pitch and the flow's direction), each
 /// good to a few ulp of f32's sin, cos and atan2, so where α itself is small its relative error
 /// and so the lift's is large although the absolute error is not.
-fn angle_floors(j: &Job) -> (f64, f64, f64) {
+fn angle_floors(j: &Job) -> (f64, f64, f64, f64) {
     const DALPHA: f64 = 2e-6;
     let sw = &j.swimmer;
     let s = &j.initial;
@@ -265,12 +270,18 @@ fn angle_floors(j: &Job) -> (f64, f64, f64) {
     let lag = cf.unsteady.map_or(0.0, |u| {
         u.two_over_kc * (speed * (DALPHA + 1e-4 * amp[3]) + 1e-4 * amp[2])
     });
+    // The separation rate (σ(α) − σ_d)·U·2/(τ c̄) carries the same error of α through σ's slope,
+    // at most M/4 (the logistic's steepest).
+    let sep = cf.stall.map_or(0.0, |st| {
+        let ds = caudal::model::caudal_fin::STALL_SHARPNESS / 4.0;
+        st.two_over_tc * ds * (speed * (DALPHA + 1e-4 * amp[3]) + 1e-4 * amp[2])
+    });
     let pectoral = sw.pectoral_fins.as_ref().map_or(0.0, |p| {
         let uk = s[idx::U].abs() + s[idx::R].abs() * p.y_m;
         let wk = s[idx::W].abs() + s[idx::P].abs() * p.y_m + s[idx::Q].abs() * p.x_m.abs();
         2.0 * p.half_rho_s_each * (uk * uk + wk * wk) * p.lift_slope_per_rad * DALPHA
     });
-    (caudal, pectoral, lag)
+    (caudal, pectoral, lag, sep)
 }
 
 #[test]
@@ -282,7 +293,7 @@ fn every_device_function_matches_its_rust_twin() {
     // Each function's outputs in groups of one unit: (name, slots, relative allowance on the
     // group's largest |value|, absolute floor in the group's unit).
     let d6 = |k: usize| 31 + k;
-    let dp = |k: usize| 46 + k;
+    let dp = |k: usize| 47 + k;
     let functions: Vec<(&str, Vec<usize>, f64, f64)> = vec![
         ("fin_motion: pitch angles [rad]", vec![0, 3], 1e-4, 1e-6),
         ("fin_motion: heave [m]", vec![1], 1e-4, 1e-9),
@@ -326,7 +337,13 @@ fn every_device_function_matches_its_rust_twin() {
         ),
         ("derivative 6-DOF: phase rate", vec![d6(12)], 1e-6, 0.0),
         ("derivative 6-DOF: lag rate", vec![d6(13)], 1e-3, 1e-6),
-        ("derivative 6-DOF: gimbal flag", vec![45], 0.0, 0.0),
+        (
+            "derivative 6-DOF: separation rate",
+            vec![d6(14)],
+            1e-3,
+            1e-6,
+        ),
+        ("derivative 6-DOF: gimbal flag", vec![46], 0.0, 0.0),
         (
             "derivative planar: position rate",
             vec![dp(0), dp(1), dp(2)],
@@ -353,14 +370,20 @@ fn every_device_function_matches_its_rust_twin() {
         ),
         ("derivative planar: phase rate", vec![dp(12)], 1e-6, 0.0),
         ("derivative planar: lag rate", vec![dp(13)], 1e-3, 1e-6),
-        ("derivative planar: gimbal flag", vec![60], 0.0, 0.0),
-        ("effects_load: force [N]", vec![61, 62, 63], 1e-4, 1e-9),
-        ("effects_load: moment [N m]", vec![64, 65], 1e-4, 1e-10),
-        ("heave_acceleration [m/s2]", vec![66], 1e-4, 1e-7),
+        (
+            "derivative planar: separation rate",
+            vec![dp(14)],
+            1e-3,
+            1e-6,
+        ),
+        ("derivative planar: gimbal flag", vec![62], 0.0, 0.0),
+        ("effects_load: force [N]", vec![63, 64, 65], 1e-4, 1e-9),
+        ("effects_load: moment [N m]", vec![66, 67], 1e-4, 1e-10),
+        ("heave_acceleration [m/s2]", vec![68], 1e-4, 1e-7),
     ];
     assert_eq!(
         functions.iter().map(|f| f.1.len()).sum::<usize>(),
-        67,
+        69,
         "every probe slot is compared"
     );
     let mut worst = vec![0.0f64; functions.len()];
@@ -370,7 +393,7 @@ fn every_device_function_matches_its_rust_twin() {
         let is_recorded = matches!(j.swimmer.transmission, Transmission::Recorded(_));
         recorded += usize::from(is_recorded);
         let planar_state = i % 2 == 1;
-        let (cf_force, pf_force, lag_rate) = angle_floors(j);
+        let (cf_force, pf_force, lag_rate, sep_rate) = angle_floors(j);
         let amp = motion_amplitudes(j);
         // The effects' loads take the fin's heave rate from fin_motion, which is allowed an
         // error of 1e-4 of its amplitude (above): what that moves them by is their floor.
@@ -413,12 +436,12 @@ fn every_device_function_matches_its_rust_twin() {
         // accelerations a small balance of them.
         let (ef_acc, ef_ang) = {
             let allowed = [
-                1e-4 * c[61].abs() + ef_force,
-                1e-4 * c[62].abs() + ef_force,
                 1e-4 * c[63].abs() + ef_force,
+                1e-4 * c[64].abs() + ef_force,
+                1e-4 * c[65].abs() + ef_force,
                 0.0,
-                1e-4 * c[64].abs() + ef_moment,
-                1e-4 * c[65].abs() + ef_moment,
+                1e-4 * c[66].abs() + ef_moment,
+                1e-4 * c[67].abs() + ef_moment,
             ];
             let m = j.swimmer.apparent_mass();
             let rows: &[usize] = if planar_state {
@@ -458,6 +481,9 @@ fn every_device_function_matches_its_rust_twin() {
                     "effects_load: force [N]" => ef_force,
                     "effects_load: moment [N m]" => ef_moment,
                     "derivative 6-DOF: lag rate" | "derivative planar: lag rate" => lag_rate,
+                    "derivative 6-DOF: separation rate" | "derivative planar: separation rate" => {
+                        sep_rate
+                    }
                     "derivative 6-DOF: acceleration" | "derivative planar: acceleration" => ef_acc,
                     "derivative 6-DOF: angular acc." | "derivative planar: angular acc." => ef_ang,
                     _ => 0.0,

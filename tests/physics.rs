@@ -151,6 +151,7 @@ fn mirrored(s: &State, mode: Mode) -> State {
     }
     // The lagging half of the fin's effective angle (a state under unsteady_lift) mirrors too.
     m[idx::LAG] = -m[idx::LAG];
+    // The separated share (under lift_stall) follows |α|: it does not change sign.
     m
 }
 

@@ -302,98 +302,142 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
 }
 
 /// A flume: the swimmer held on a cable at O_b across a uniform current of `speed` (m/s) along
-/// the tank's x, heading into it, with `effects` appended (`designs/truth-flume.toml`).
-fn flume(speed: f64, effects: &str) -> Case {
+/// the tank's x, heading into it, with `effects` appended (`designs/truth-flume.toml`), one
+/// 12 s swim at `freq` Hz and `amp`°.
+fn flume(speed: f64, freq: f64, amp: f64, effects: &str) -> Case {
     Case::parse(
         &format!(
             "format = \"caudal-truth/1\"\n[pilot]\nirregularity = 0.0\nheading_hold = false\n\
              [effects.ambient_current]\nspeed_m_s = {speed}\ndirection_deg = 0.0\nshear = 0.0\n\
              [effects.tether]\nstiffness_n_m = 0.3\ndamping_n_s_m = 0.05\nslack_m = 0.0\n\
              anchor_x_m = 0.3\nattach_x_m = 0.0\n{effects}\n[[run]]\nname = \"f\"\n\
-             swim_s = 10.0\ncoast_s = 0.0\nstart = [0.3, 1.3, 180.0]\n"
+             swim_s = 12.0\ncoast_s = 0.0\nfreq_hz = {freq}\namp_deg = {amp}\n\
+             start = [0.3, 1.3, 180.0]\n"
         ),
         Path::new("case.toml"),
     )
     .unwrap()
 }
 
-/// What the tank's stall (Beddoes' separation point, lagging 3 semichords) changes in its
-/// fin's lift and drag along the path on each frame of `case`'s run from 1 s on, with the
-/// frame's |α|: (|α|, ½ρU²S, ΔL, ΔD).
-fn tank_stall_changes(case: &Case) -> Vec<(f64, f64, f64, f64)> {
+/// One frame of the tank's fin from 2 s on: its |α|, its potential lift q·C_L,p and that
+/// lift's induced drag q·k_i·C_L,p² unstalled, what the tank's stall (Beddoes' separation
+/// point through Kirchhoff's factor, lagging 3 semichords) changes in them, and its rate of
+/// semichords travelled 2U/c̄.
+struct StallFrame {
+    alpha: f64,
+    lift: f64,
+    induced: f64,
+    d_lift: f64,
+    d_drag: f64,
+    semichord_rate: f64,
+}
+
+fn tank_stall_frames(case: &Case) -> Vec<StallFrame> {
     let t = tank(&case.design, &case.effects);
     let f = simulate(&t, &case.design, &case.runs[0], &case.pilot, 30.0, 7).unwrap();
     let fin = t.loads.fin;
     let ki = 1.0 / (std::f64::consts::PI * fin.oswald * fin.aspect);
     f.iter()
-        .skip(30)
+        .skip(60)
         .map(|fr| {
             let aux = t.aux(&fr.state);
             let fs = t.loads.generalised(&t.chain, &t.pose(&fr.state), &aux).1;
-            // The tank's Kirchhoff factor on its potential lift (`truth::loads`).
             let kirchhoff = ((1.0 + aux.separation.clamp(0.0, 1.0).sqrt()) / 2.0).powi(2);
-            let cl = fin.lift_slope * fs.alpha.sin() * fs.alpha.cos();
             let q = 0.5 * t.loads.rho * fs.speed * fs.speed * fin.area;
-            (
-                fs.alpha,
-                q,
-                q * cl * (kirchhoff - 1.0),
-                q * ki * cl * cl * (kirchhoff * kirchhoff - 1.0),
-            )
+            let lift = q * fin.lift_slope * fs.alpha.sin() * fs.alpha.cos();
+            let induced = ki * lift * lift / q.max(1e-12);
+            StallFrame {
+                alpha: fs.alpha.abs(),
+                lift,
+                induced,
+                d_lift: lift * (kirchhoff - 1.0),
+                d_drag: induced * (kirchhoff * kirchhoff - 1.0),
+                semichord_rate: 2.0 * fs.speed / fin.mac,
+            }
         })
         .collect()
 }
 
-/// The catalog's stall (`Stall::blend` at C_D,90 1.2, from the large-angle law at K_v 1.2 and
-/// the tank's own lift slope and profile drag) at angle `deg` against the tank's changes: the
-/// squared misfit over the tank's squared change.
-fn stall_misfit(rows: &[(f64, f64, f64, f64)], deg: f64, case: &Case) -> f64 {
-    let fin = tank(&case.design, &case.effects).loads.fin;
-    let ki = 1.0 / (std::f64::consts::PI * fin.oswald * fin.aspect);
-    let st = caudal::model::caudal_fin::Stall {
-        alpha_s: deg.to_radians(),
-        cd90: 1.2,
-    };
-    let la = caudal::model::caudal_fin::LargeAngle { k_v: 1.2 };
+/// The catalog's stall (`Stall`, stall angle `deg`, floor r, lag `tau` semichords), its
+/// separated share driven by the tank's own α and speed frame by frame (midpoint steps, eight
+/// a frame, α and the speed interpolated), against the tank's changes: the squared misfit over
+/// the tank's squared change. The share starts at its steady value.
+fn stall_misfit(frames: &[StallFrame], deg: f64, floor: f64, tau: f64) -> f64 {
+    // The rate is per semichord travelled: a unit chord makes 2/(τ·c̄)·U the rate's gain.
+    let st = caudal::model::caudal_fin::Stall::new(deg.to_radians(), floor, tau, 1.0);
+    let h = 1.0 / 30.0 / 8.0;
+    let mut x = st.steady(frames[0].alpha);
     let (mut e, mut e0) = (0.0, 0.0);
-    for &(a, q, dl, dd) in rows {
-        let (cl, cd) = la.coefficients(a, None, fin.lift_slope, fin.cd0, ki);
-        let (bl, bd) = st.blend(a, cl, cd);
-        e += (q * (bl - cl) - dl).powi(2) + (q * (bd - cd) - dd).powi(2);
-        e0 += dl * dl + dd * dd;
+    for (k, f) in frames.iter().enumerate() {
+        let g = st.factor(x);
+        e += (f.lift * (g - 1.0) - f.d_lift).powi(2)
+            + (f.induced * (g * g - 1.0) - f.d_drag).powi(2);
+        e0 += f.d_lift.powi(2) + f.d_drag.powi(2);
+        let Some(n) = frames.get(k + 1) else { break };
+        // speed = semichord rate / 2 on the unit chord.
+        let at = |w: f64| {
+            (
+                f.alpha + (n.alpha - f.alpha) * w,
+                (f.semichord_rate + (n.semichord_rate - f.semichord_rate) * w) / 2.0,
+            )
+        };
+        for j in 0..8 {
+            let (a0, u0) = at(j as f64 / 8.0);
+            let (am, um) = at((j as f64 + 0.5) / 8.0);
+            let mid = x + 0.5 * h * st.rate(a0, x, u0);
+            x += h * st.rate(am, mid, um);
+        }
     }
     e / e0
 }
 
-/// Why the tank's stall angle is not read from its free swims, and where it shows. Swimming
-/// free, this slow swimmer's fin moves across its path as a paddle: its angle of attack is past
-/// 50° on most frames, and nearly all that the tank's stall changes in its loads comes from
-/// there, where any stall angle up to 45° has stalled the catalog's fin too. So the catalog's
-/// best fit to the tank's stalled loads is the same at every stall angle: the runs do not carry
-/// it (the paired fits read the 45° bound, README "Not recovered yet"). Held in a flume's
-/// current the fin meets the flow below 50°, and the misfit depends on the angle.
+/// The catalog's best stall angle (0.5° steps over 5-40°, floor 0.2-0.55) at lag `tau`, with
+/// its misfit.
+fn best_stall(frames: &[StallFrame], tau: f64) -> (f64, f64, f64) {
+    let mut best = (0.0, 0.0, f64::MAX);
+    for floor in [0.2, 0.25, 0.3, 0.36, 0.45, 0.55] {
+        for k in 10..=80 {
+            let deg = k as f64 * 0.5;
+            let m = stall_misfit(frames, deg, floor, tau);
+            if m < best.2 {
+                best = (deg, floor, m);
+            }
+        }
+    }
+    best
+}
+
+/// The catalog's stall set beside the tank's on the tank's own frames. Swimming free, this
+/// slow swimmer's fin moves across its path as a paddle: its angle of attack is past 50° on
+/// most frames, and nearly all that the tank's stall changes in its loads comes from there,
+/// where any stall angle up to 40° has stalled the catalog's fin too, so the free swims do not
+/// carry the angle (the paired fits read the bound, README "Not recovered yet"). Held in a
+/// flume's current at slow beats the fin meets the flow below 50° and passes through the
+/// stall, and the catalog's form follows the tank's: its separated share, lagging the default
+/// 3 semichords as Beddoes' separation point does in the tank, leaves a misfit of under 1 %
+/// of the stall's change, at a stall angle within 2.5° of the tank's.
 ///
-/// Measured when written, with the tank stalled at 20°: free (10 s and a 3 s coast), 69 % of
-/// the frames past 50° and 97 % of the stall's squared change there, misfit 0.344-0.346 at
-/// every angle 10-45°; in the
-/// flume at 0.12 m/s, |α| at most 35°, misfit 1.81 at 10°, 1.51 at 20°, 0.59 at 30° (its
-/// least, 0.51 at 30° with C_D,90 1.8), 1.00 at 45°. That least is high: the tank's separation point lags 3
-/// semichords (about 0.3 s, a third of a beat), so its stall cuts the lift by about the beat's
-/// mean, where the catalog's blend follows α at once. With the blend weight lagged as much (a
-/// form the catalog does not have; computed on these frames) the misfit falls to 0.066, but
-/// the best angle is then 25-31° for tank angles of 10-25°: the lag mixes the angle with the
-/// lift's level, and the flume's runs do not separate them either.
+/// Measured when written (tank stalled at 20°, free swim of 10 s and a 3 s coast): 67 % of
+/// the frames past 50°, 97 % of the stall's squared change there, misfit 0.0001-0.0011 at
+/// every angle from 10° to 40°. In the flume at 0.12 m/s and 0.3 Hz, 25°, best angle (floor)
+/// and misfit for tank angles 10°, 15°, 20°: 12.0° (0.36) 0.0009, 16.0° (0.36) 0.0026, 19.0°
+/// (0.45) 0.0035; lagged only 0.5 semichords, 0.008-0.026 at 13-20°.
+/// The catalog's first form (a blend of the whole coefficient to a flat plate at once) left
+/// 0.2-0.6 and read 4-12° high.
 #[test]
-fn the_stall_angle_shows_in_a_flume_and_not_in_free_swims() {
-    let stall = "[effects.lift_stall]\nstall_deg = 20.0";
-    let angles = [10.0, 20.0, 30.0, 45.0];
-    let free = straight(stall);
-    let rows = tank_stall_changes(&free);
-    let past = rows.iter().filter(|r| r.0.abs() > 50f64.to_radians());
-    let share_frames = past.clone().count() as f64 / rows.len() as f64;
-    let total: f64 = rows.iter().map(|r| r.2 * r.2 + r.3 * r.3).sum();
-    let share_change = past.map(|r| r.2 * r.2 + r.3 * r.3).sum::<f64>() / total;
-    let misfit = angles.map(|a| stall_misfit(&rows, a, &free));
+fn the_catalogs_stall_follows_the_tanks_in_a_flume_and_free_swims_do_not_carry_it() {
+    let stall = |deg: f64| format!("[effects.lift_stall]\nstall_deg = {deg}");
+    let free = tank_stall_frames(&straight(&stall(20.0)));
+    let past: Vec<&StallFrame> = free
+        .iter()
+        .filter(|f| f.alpha > 50f64.to_radians())
+        .collect();
+    let share_frames = past.len() as f64 / free.len() as f64;
+    let change = |f: &StallFrame| f.d_lift.powi(2) + f.d_drag.powi(2);
+    let share_change =
+        past.iter().map(|f| change(f)).sum::<f64>() / free.iter().map(change).sum::<f64>();
+    let angles = [10.0, 20.0, 30.0, 40.0];
+    let misfit = angles.map(|a| stall_misfit(&free, a, 0.36, 3.0));
     eprintln!(
         "free swim: {share_frames:.3} of the frames past 50°, {share_change:.3} of the stall's \
          change; misfit at {angles:?}: {misfit:.4?}"
@@ -402,20 +446,23 @@ fn the_stall_angle_shows_in_a_flume_and_not_in_free_swims() {
         share_frames > 0.6 && share_change > 0.9,
         "{share_frames} {share_change}"
     );
-    let spread = |m: &[f64; 4]| {
-        m.iter().cloned().fold(f64::MIN, f64::max) - m.iter().cloned().fold(f64::MAX, f64::min)
-    };
-    assert!(spread(&misfit) < 0.01, "{misfit:?}");
-
-    let held = flume(0.12, stall);
-    let rows = tank_stall_changes(&held);
-    let peak = rows
-        .iter()
-        .map(|r| r.0.abs())
-        .fold(0.0, f64::max)
-        .to_degrees();
-    let misfit = angles.map(|a| stall_misfit(&rows, a, &held));
-    eprintln!("flume: peak |α| {peak:.1}°; misfit at {angles:?}: {misfit:.4?}");
-    assert!(peak < 50.0, "{peak}");
-    assert!(spread(&misfit) > 0.3, "{misfit:?}");
+    // Every angle fits the free swim as well as any other: it does not carry the angle.
+    assert!(misfit.iter().all(|&m| m < 0.005), "{misfit:?}");
+    for deg in [10.0, 15.0, 20.0] {
+        let held = tank_stall_frames(&flume(0.12, 0.3, 25.0, &stall(deg)));
+        let peak = held
+            .iter()
+            .map(|f| f.alpha)
+            .fold(0.0, f64::max)
+            .to_degrees();
+        let (best, floor, m) = best_stall(&held, 3.0);
+        let (best0, _, m0) = best_stall(&held, 0.5);
+        eprintln!(
+            "flume, tank at {deg}°: peak |α| {peak:.1}°; lagged 3: {best}° (floor {floor}) \
+             misfit {m:.4}; lagged 0.5: {best0}° misfit {m0:.4}"
+        );
+        assert!(m < 0.01, "{deg}: {m}");
+        assert!((best - deg).abs() <= 2.5, "{deg}: {best}");
+        assert!(m0 > 2.0 * m, "{deg}: the lag matters ({m0} {m})");
+    }
 }

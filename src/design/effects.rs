@@ -52,19 +52,35 @@ fn default_peduncle_cd() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StallSpec {
-    /// Stall angle (deg, default 15), [5, 45].
+    /// Stall angle, the steady curve's maximum lift (deg, default 15), [5, 45].
     #[serde(default = "default_stall_deg")]
     pub stall_deg: f64,
-    /// Flat-plate normal force coefficient C_D,90 (default 1.2), (0, 3].
-    #[serde(default = "default_cd90")]
-    pub cd90: f64,
+    /// The potential lift's fully separated share r (default 1/4, Kirchhoff's), [0, 0.9].
+    #[serde(default = "default_stall_floor")]
+    pub floor: f64,
+    /// The separation's lag τ (semichords, default 3, Leishman & Beddoes' T_f), [0.5, 20].
+    #[serde(default = "default_stall_lag")]
+    pub lag_semichords: f64,
 }
 
 fn default_stall_deg() -> f64 {
     15.0
 }
-fn default_cd90() -> f64 {
-    1.2
+fn default_stall_floor() -> f64 {
+    crate::model::caudal_fin::DEFAULT_STALL_FLOOR
+}
+fn default_stall_lag() -> f64 {
+    crate::model::caudal_fin::DEFAULT_STALL_LAG_SEMICHORDS
+}
+
+impl Default for StallSpec {
+    fn default() -> Self {
+        Self {
+            stall_deg: default_stall_deg(),
+            floor: default_stall_floor(),
+            lag_semichords: default_stall_lag(),
+        }
+    }
 }
 
 /// `[effects.tether]` (see `model::effects::tether`).

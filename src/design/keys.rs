@@ -267,7 +267,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.body_sideslip_lift.x_cp_m", "m", "body-frame x of the side force's centre of pressure, on the body", [-20.0, 20.0], dependent; opt |d| d.effects.body_sideslip_lift => |e| e.x_cp_m),
         k!("effects.peduncle_drag.cd", "1", "cross-flow drag coefficient of the moving peduncle", [0.0, 5.0]; opt |d| d.effects.peduncle_drag => |e| e.cd),
         k!("effects.peduncle_drag.height_m", "m", "the peduncle's height, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.peduncle_drag => |e| e.height_m),
-        k!("effects.lift_stall.stall_deg", "deg", "caudal fin stall angle", [5.0, 45.0]; opt |d| d.effects.lift_stall => |e| e.stall_deg),
+        k!("effects.lift_stall.stall_deg", "deg", "caudal fin stall angle, at the steady curve's maximum lift", [5.0, 45.0]; opt |d| d.effects.lift_stall => |e| e.stall_deg),
         k!("effects.tether.stiffness_n_m", "N/m", "tether stiffness", [0.0, 100.0]; opt |d| d.effects.tether => |e| e.stiffness_n_m),
         k!("effects.tether.damping_n_s_m", "N·s/m", "tether damping", [0.0, 100.0]; opt |d| d.effects.tether => |e| e.damping_n_s_m),
         k!("effects.tether.anchor_x_m", "m", "the dolly's line in the tank's x", [-100.0, 100.0]; opt |d| d.effects.tether => |e| e.anchor_x_m),
@@ -281,6 +281,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.body_reactive_thrust.height_m", "m", "the peduncle's height at its trailing edge, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.body_reactive_thrust => |e| e.height_m),
         k!("effects.body_reactive_thrust.scale", "1", "scale on the trailing edge's 2-D added mass", [0.0, 5.0]; opt |d| d.effects.body_reactive_thrust => |e| e.scale),
         k!("effects.unsteady_lift.lag_semichords", "1", "the fin's circulation lag in semichords travelled", [0.1, 20.0]; opt |d| d.effects.unsteady_lift => |e| e.lag_semichords),
-        k!("effects.lift_stall.cd90", "1", "flat-plate normal force coefficient past stall", [0.0, 3.0], open_low; opt |d| d.effects.lift_stall => |e| e.cd90),
+        k!("effects.lift_stall.floor", "1", "the fin's potential lift kept once fully separated", [0.0, 0.9]; opt |d| d.effects.lift_stall => |e| e.floor),
+        k!("effects.lift_stall.lag_semichords", "1", "the fin's separation lag in semichords travelled", [0.5, 20.0]; opt |d| d.effects.lift_stall => |e| e.lag_semichords),
     ]
 }

@@ -134,14 +134,14 @@ impl Design {
             oswald: cf.oswald,
             cd0: cf.cd0,
             pivot_x_m: self.tail.plate_x_m,
-            stall: self
-                .effects
-                .lift_stall
-                .as_ref()
-                .map(|s| crate::model::caudal_fin::Stall {
-                    alpha_s: s.stall_deg.to_radians(),
-                    cd90: s.cd90,
-                }),
+            stall: self.effects.lift_stall.as_ref().map(|s| {
+                crate::model::caudal_fin::Stall::new(
+                    s.stall_deg.to_radians(),
+                    s.floor,
+                    s.lag_semichords,
+                    cp.mac_m(),
+                )
+            }),
             unsteady: self.effects.unsteady_lift.as_ref().map(|u| {
                 crate::model::caudal_fin::Unsteady {
                     two_over_kc: 2.0 / (u.lag_semichords * cp.mac_m()),

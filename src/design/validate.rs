@@ -277,7 +277,13 @@ impl Design {
         }
         if let Some(s) = &e.lift_stall {
             c.range("effects.lift_stall.stall_deg", s.stall_deg, 5.0, 45.0)?;
-            c.open_low("effects.lift_stall.cd90", s.cd90, 0.0, 3.0)?;
+            c.range("effects.lift_stall.floor", s.floor, 0.0, 0.9)?;
+            c.range(
+                "effects.lift_stall.lag_semichords",
+                s.lag_semichords,
+                0.5,
+                20.0,
+            )?;
         }
         if let Some(t) = &e.tether {
             c.range("effects.tether.stiffness_n_m", t.stiffness_n_m, 0.0, 100.0)?;

@@ -449,6 +449,25 @@ pub fn initial_state_at(rec: &Recording, inputs: &[Inputs], k: usize) -> State {
     s
 }
 
+/// [`initial_state_at`] for the prepared swimmer `sw`: under `lift_stall` the fin's separated
+/// share, which no camera measures, starts at its steady value at the frame's angle of attack
+/// (as the derivative drives it: at α_e under `unsteady_lift`, whose lag starts at 0), so a
+/// window that opens with the fin past its stall does not start attached and overshoot.
+pub fn start_state(sw: &Swimmer, rec: &Recording, inputs: &[Inputs], k: usize) -> State {
+    let mut s = initial_state_at(rec, inputs, k);
+    if let Some(st) = &sw.caudal_fin.stall {
+        let k0 = k.min(inputs.len().saturating_sub(1));
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let fin = sw.loads(&s, &inputs[k0], Mode::Planar, &id).fin;
+        let al = match sw.caudal_fin.unsteady {
+            Some(_) => crate::model::caudal_fin::Unsteady::effective(fin.alpha, s[idx::LAG]),
+            None => fin.alpha,
+        };
+        s[idx::SEP] = st.steady(al);
+    }
+    s
+}
+
 /// Replays `rec` with the prepared swimmer and inputs through the engine's stepping loop, from
 /// the recorded pose and velocities at frame `rec.start` (earlier frames are NaN), with
 /// `steps_per_frame` RK4 steps a frame.
@@ -464,7 +483,7 @@ pub fn replay(
     let spf = steps_per_frame.max(1) as u64;
     let dt = rec.period_s / spf as f64;
     let frames = rec.len() - 1 - k0;
-    let mut obs = Frames::new(initial_state(rec, inputs), spf, frames);
+    let mut obs = Frames::new(start_state(sw, rec, inputs, rec.start), spf, frames);
     let r = advance(
         sw,
         &PerFrame {
@@ -529,7 +548,7 @@ pub fn replay_windowed(
     let mut start = k0;
     while start < rec.len() {
         let frames = w.min(rec.len() - start);
-        let s0 = initial_state_at(rec, inputs, start);
+        let s0 = start_state(sw, rec, inputs, start);
         let mut obs = Frames::new(s0, spf, frames);
         let r = advance(
             sw,

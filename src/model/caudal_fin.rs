@@ -40,7 +40,8 @@ pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTrans
 use super::lifting_surface::induced_drag_coefficient;
 use super::num::{Gather, Real};
 pub use crate::model::effects::fin::{
-    LargeAngle, STALL_SHARPNESS, Stall, Unsteady, WAGNER_INSTANT,
+    DEFAULT_STALL_FLOOR, DEFAULT_STALL_LAG_SEMICHORDS, LargeAngle, STALL_SHARPNESS, Stall,
+    Unsteady, WAGNER_INSTANT,
 };
 
 /// The pilot's tail command.
@@ -385,13 +386,22 @@ impl<T: Real> CaudalFin<T> {
     /// Loads for body velocities u, v, yaw rate r and the fin motion `m` (quasi-steady).
     #[inline(always)]
     pub fn load(&self, u: T, v: T, r: T, m: &FinMotion<T>) -> FinLoad<T> {
-        self.load_at(u, v, r, m, None)
+        self.load_at(u, v, r, m, None, None)
     }
 
-    /// [`CaudalFin::load`] with the lift at the effective angle α_e = α/2 + `lagged` where
-    /// `unsteady_lift` gives its lagging half (`Unsteady::effective`).
+    /// [`CaudalFin::load`] (quasi-steady: `lift_stall` at its steady share) with the lift at the effective angle α_e = α/2 + `lagged` where
+    /// `unsteady_lift` gives its lagging half (`Unsteady::effective`), and the potential lift
+    /// scaled by `lift_stall`'s factor at the separated share `separated` (`Stall::factor`).
     #[inline(always)]
-    pub fn load_at(&self, u: T, v: T, r: T, m: &FinMotion<T>, lagged: Option<T>) -> FinLoad<T> {
+    pub fn load_at(
+        &self,
+        u: T,
+        v: T,
+        r: T,
+        m: &FinMotion<T>,
+        lagged: Option<T>,
+        separated: Option<T>,
+    ) -> FinLoad<T> {
         use std::f64::consts::PI;
         let vx = u - r * m.h;
         let vy = v + r * self.x_m + m.h_dot;
@@ -409,9 +419,17 @@ impl<T: Real> CaudalFin<T> {
         );
         let effective = lagged.map(|x| Unsteady::effective(alpha, x));
         let al = effective.unwrap_or(alpha);
+        // lift_stall: the potential lift's slope carries the separation's factor, at its
+        // steady share where no state is given (the quasi-steady load).
+        let a = match &self.stall {
+            Some(st) => {
+                self.lift_slope_per_rad * st.factor(separated.unwrap_or_else(|| st.steady(al)))
+            }
+            None => self.lift_slope_per_rad,
+        };
         let (cl, cd) = match &self.large_angle {
             None => {
-                let cl = self.lift_slope_per_rad * al;
+                let cl = a * al;
                 (
                     cl,
                     self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald),
@@ -420,14 +438,10 @@ impl<T: Real> CaudalFin<T> {
             Some(la) => la.coefficients(
                 alpha,
                 effective,
-                self.lift_slope_per_rad,
+                a,
                 self.cd0,
                 induced_drag_coefficient(T::c(1.0), self.aspect_ratio, self.oswald),
             ),
-        };
-        let (cl, cd) = match &self.stall {
-            None => (cl, cd),
-            Some(st) => st.blend(al, cl, cd),
         };
         // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e,
         // on q = ½ρS|V|², with e = V/|V|: q·e = ½ρS|V|·V, no division.

@@ -34,12 +34,15 @@ pub mod idx {
     /// The lagging half x of the caudal fin's effective angle of attack α_e = α/2 + x (rad),
     /// under `unsteady_lift` (`Unsteady`).
     pub const LAG: usize = 13;
+    /// The caudal fin's separated share σ_d under `lift_stall` (`Stall`), 0 attached to 1
+    /// fully separated.
+    pub const SEP: usize = 14;
 }
 
 /// Length of the state vector.
-pub const STATE_LEN: usize = 14;
+pub const STATE_LEN: usize = 15;
 
-/// The state `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]`.
+/// The state `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α, σ_d]`.
 pub type State = [f64; STATE_LEN];
 
 /// Which degrees of freedom are free; written `6dof` or `planar` in files.

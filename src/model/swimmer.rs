@@ -24,7 +24,7 @@
 //! Wahab (2008), sections 3.2-3.8.
 
 use super::added_mass::AddedMass;
-use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission};
+use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission, Unsteady};
 use super::drag::BodyDrag;
 use super::frames;
 use super::hydrostatics::Hydrostatics;
@@ -351,7 +351,10 @@ impl<T: Real> Swimmer<T> {
             None => vg,
         };
         let lagged = self.caudal_fin.unsteady.map(|_| s[idx::LAG]);
-        let fin = self.caudal_fin.load_at(v[0], v[1], w[2], &motion, lagged);
+        let separated = self.caudal_fin.stall.map(|_| s[idx::SEP]);
+        let fin = self
+            .caudal_fin
+            .load_at(v[0], v[1], w[2], &motion, lagged, separated);
         let mut total = match mode {
             Mode::Planar => {
                 let [x, y, n] = self.body_drag.load_planar(v[0], v[1], w[2]);
@@ -441,10 +444,20 @@ impl<T: Real> Swimmer<T> {
     ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
         let mut d = [T::zero(); STATE_LEN];
         d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
-        let lag = |loads: &Loads<T>| {
-            self.caudal_fin.unsteady.map_or(T::zero(), |u| {
-                u.rate(loads.fin.alpha, s[idx::LAG], loads.fin.speed)
-            })
+        // The fin's added states: Wagner's lagging half and the separated share, the latter
+        // driven by the angle the potential lift sees (α_e under unsteady_lift).
+        let lag = |loads: &Loads<T>, d: &mut [T; STATE_LEN]| {
+            let f = &loads.fin;
+            if let Some(u) = &self.caudal_fin.unsteady {
+                d[idx::LAG] = u.rate(f.alpha, s[idx::LAG], f.speed);
+            }
+            if let Some(st) = &self.caudal_fin.stall {
+                let al = match &self.caudal_fin.unsteady {
+                    Some(_) => Unsteady::effective(f.alpha, s[idx::LAG]),
+                    None => f.alpha,
+                };
+                d[idx::SEP] = st.rate(al, s[idx::SEP], f.speed);
+            }
         };
         match mode {
             Mode::Planar => {
@@ -460,7 +473,7 @@ impl<T: Real> Swimmer<T> {
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
-                d[idx::LAG] = lag(&loads);
+                lag(&loads, &mut d);
                 (d, loads, T::Mask::splat(false))
             }
             Mode::SixDof => {
@@ -484,7 +497,7 @@ impl<T: Real> Swimmer<T> {
                     [s[idx::P], s[idx::Q], s[idx::R]],
                 );
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
-                d[idx::LAG] = lag(&loads);
+                lag(&loads, &mut d);
                 (d, loads, locked)
             }
         }

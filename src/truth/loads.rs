@@ -5,7 +5,7 @@
 //! | effect | catalog form | tank form |
 //! |---|---|---|
 //! | `skin_friction` | one flat-plate law on the whole wetted area | local Blasius 0.664/√Re_x per strip, turbulent 0.0592 Re_x^−1/5 past a transition Re_x, Hoerner's form factor |
-//! | `lift_stall` | a smooth saturation at a stall angle | Kirchhoff separation point with Beddoes' f(α) and a separation lag (Leishman & Beddoes 1989) |
+//! | `lift_stall` | a logistic separated share, lagged, blending the potential lift linearly to a floor (Øye 1991) | Kirchhoff's factor ((1 + √f)/2)² on the separation point f, Beddoes' two-exponential f(α), lagged 3 semichords (Leishman & Beddoes 1989) |
 //! | `unsteady_lift` | a first-order lag | Wagner's indicial response, R.T. Jones' two-exponential fit (Jones 1940), two states |
 //! | `body_sideslip_lift` | one force at a centre of pressure | distributed over the strips aft of the widest section (Allen & Perkins 1951 cross-flow) |
 //! | `tether` | a spring-damper | a cable that is slack until taut, to a point moving with the dolly |

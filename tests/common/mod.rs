@@ -432,7 +432,8 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
     });
     d.effects.lift_stall = Some(StallSpec {
         stall_deg: r.range(6.0, 25.0),
-        cd90: r.range(0.8, 2.0),
+        floor: r.range(0.1, 0.6),
+        lag_semichords: r.range(1.0, 6.0),
     });
     d.effects.tether = Some(TetherSpec {
         stiffness_n_m: pick(r, (0.0, 2.0), (0.0, 0.0)),

@@ -208,10 +208,12 @@ gpu_struct! {
         pub ped_x0: f32,
         /// Peduncle station spacing Δx (m; stations at x0 − iΔx).
         pub ped_dx: f32,
-        /// Stall angle (rad).
-        pub stall_alpha: f32,
-        /// Stall C_D,90.
-        pub stall_cd90: f32,
+        /// Stall: the separation weight's logistic centre α_c (rad).
+        pub stall_centre: f32,
+        /// Stall: the potential lift's share lost once fully separated, 1 − r.
+        pub stall_loss: f32,
+        /// Stall: the separation lag's 2/(τ·c̄) (1/m).
+        pub stall_two_over_tc: f32,
         /// Tether stiffness (N/m).
         pub tether_k: f32,
         /// Tether damping (N·s/m).
@@ -330,17 +332,15 @@ gpu_struct! {
         pub ref_len: u32,
         /// Tracking reference: steps per frame.
         pub ref_steps_per_frame: u32,
-        /// The effect catalog's terms.
+        /// The effect catalog's terms (they end the struct at 848 bytes, a multiple of 16).
         pub effects: EffectsGpu,
-        /// Explicit padding to a multiple of 16 bytes (848).
-        pub _padding: [u32; 1],
     }
 }
 
 gpu_struct! {
-    /// An instance's state: the 14 state values padded to 16.
+    /// An instance's state: the 15 state values padded to 16.
     pub struct GpuState {
-        /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α]`, then 2 unused.
+        /// `[x, y, z, φ, θ, ψ, u, v, w, p, q, r, phase, x_α, σ_d]`, then 1 unused.
         pub s: [f32; 16],
     }
 }
@@ -515,7 +515,6 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 1],
         }
     }
 }
@@ -574,8 +573,9 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
     }
     if let Some(s) = &sw.caudal_fin.stall {
         g.flags |= EFFECT_STALL;
-        g.stall_alpha = s.alpha_s as f32;
-        g.stall_cd90 = s.cd90 as f32;
+        g.stall_centre = s.centre as f32;
+        g.stall_loss = s.loss as f32;
+        g.stall_two_over_tc = s.two_over_tc as f32;
     }
     if let Some(l) = &sw.caudal_fin.large_angle {
         g.flags |= EFFECT_LARGE_ANGLE;

@@ -70,7 +70,7 @@ pub const CANDIDATES: [Candidate; 10] = [
         enable: |d, _| {
             d.effects.lift_stall = Some(StallSpec {
                 stall_deg: 25.0,
-                cd90: 1.2,
+                ..StallSpec::default()
             })
         },
     },

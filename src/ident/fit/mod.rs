@@ -84,7 +84,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 27] = [
+pub const KNOWN: [Coefficient; 28] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -162,9 +162,14 @@ pub const KNOWN: [Coefficient; 27] = [
         upper: 45.0,
     },
     Coefficient {
-        name: "effects.lift_stall.cd90",
-        lower: 0.01,
-        upper: 3.0,
+        name: "effects.lift_stall.floor",
+        lower: 0.0,
+        upper: 0.9,
+    },
+    Coefficient {
+        name: "effects.lift_stall.lag_semichords",
+        lower: 0.5,
+        upper: 20.0,
     },
     Coefficient {
         name: "effects.tether.stiffness_n_m",

@@ -127,7 +127,7 @@ fn evaluate(
                 let mut job = Job::new(
                     sw.clone(),
                     inputs[0],
-                    replay::initial_state_at(rec, &inputs, a),
+                    replay::start_state(&sw, rec, &inputs, a),
                 );
                 job.reference = Some(r.clone());
                 jobs.push(job);

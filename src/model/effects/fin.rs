@@ -4,45 +4,110 @@
 
 use crate::model::num::Real;
 
-/// `lift_stall`: past a stall angle α_s the fin's lift no longer grows as a·α (eq. 3.51) but
-/// turns towards the normal force of a flat plate, C_N = C_D,90·sin α, with lift and drag
-/// components C_N·cos α and C_N·sin α; the two are blended by a logistic weight
-/// σ = 1/(1 + exp(−M(|α| − α_s))) of sharpness M = [`STALL_SHARPNESS`] (σ from 0.12 to 0.88
-/// over α_s ± 4°: low-aspect-ratio swept fins stall softly):
+/// `lift_stall`: dynamic stall in Øye's form (Øye 1991, *Dynamic stall simulated as time lag
+/// of separation*, IEA 4th symposium on aerodynamics of wind turbines; Hansen, Gaunaa & Madsen
+/// 2004, Risø-R-1354(EN), §2.3). Past the stall angle the flow separates from the fin's
+/// suction side and its potential (circulatory) lift falls from the attached value towards
+/// the fully separated one, r·C_L,p: Kirchhoff's flat plate with separation point f keeps
+/// ((1 + √f)/2)² of its potential normal force, 1/4 once the flow is fully separated (f = 0;
+/// Thwaites 1960, *Incompressible Aerodynamics*, §5.27; Leishman 2006, *Principles of
+/// Helicopter Aerodynamics*, §10.7.1), so r's default is 1/4. The blend's weight σ_d, the
+/// separated share, lags its steady value σ(α) by τ semichords of travel, as the separation
+/// point moves along the chord at a finite rate (Leishman & Beddoes 1989's T_f = 3, the default):
 ///
 /// ```text
-/// C_L = (1 − σ)·a·α + σ·C_D,90·sin α·cos α
-/// C_D = (1 − σ)·(C_D0 + C_L,lin²/(π e AR)) + σ·C_D,90·sin² α
+/// C_L,p → C_L,p·(1 − (1 − r)·σ_d)          (and its induced drag with it)
+/// dσ_d/dt = (σ(α) − σ_d)·2U/(τ·c̄),   σ(α) = 1/(1 + exp(−M(|α| − α_c)))
 /// ```
 ///
-/// Hoerner & Borst (1985), *Fluid-Dynamic Lift*, ch. 4 (post-stall flat-plate normal force);
-/// the blend as in Spoelstra's and Mahmood's flapping-wing models (e.g. Dickinson, Lehmann &
-/// Sane 1999, Science 284, whose C_L and C_D reach 1.8 and 3.4 near 45° and 90° on a revolving
-/// plate, larger than the steady C_D,90 of about 1.2-2 used here).
+/// with α the angle the potential lift sees (α_e under `unsteady_lift`), U the fin's speed
+/// through the water, c̄ its mean chord and M = [`STALL_SHARPNESS`] (σ from 0.12 to 0.88 over
+/// α_c ± 4°: low-aspect-ratio swept fins stall softly). σ_d is an added state
+/// (`state::idx::SEP`). The separated flow's own normal force, the large-angle law's K_v term
+/// ([`LargeAngle`]), does not depend on where the flow separates and is left as it is; under
+/// the linear law there is none.
+///
+/// The design's stall angle α_s is the angle of the steady curve's maximum lift, the stall
+/// angle's textbook meaning, not the logistic's centre α_c: for the linear law's
+/// a·α·(1 − (1 − r)σ(α)), the maximum is where 1 − bσ = b·m·σ(1 − σ) with b = 1 − r and
+/// m = M·α_s, so σ* = (b(m + 1) − √(b²(m + 1)² − 4bm))/(2bm) and α_c = α_s + ln((1 − σ*)/σ*)/M
+/// ([`Stall::centre_for`]). Where the floor is too high for the lift ever to fall
+/// (b(m + 1)² < 4m), the discriminant is taken at 0, which keeps α_c continuous; the steady
+/// curve's slope is then least near α_s (at 6.2° for α_s = 5°, r = 1/2). Under the large-angle
+/// law's (a/2)·sin 2α the maximum falls 0.1° below α_s at 10°, 0.4° at 20°, 1° at 30° and
+/// 3.4° at 45°, where sin 2α itself peaks.
+///
+/// (The catalog's first form blended the whole coefficient at once, without a lag, towards a
+/// flat plate's C_D,90·sin α normal to the chord, with α_s the blend's midpoint. Set beside the
+/// tank's separated lift on the tank's own flume runs, its best angle read 4-12° away from the
+/// tank's stall angle and its misfit stayed at 0.2-0.6 of the stall's change (`tests/truth_forms.rs`).)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stall<T = f64> {
-    /// Stall angle α_s (rad).
-    pub alpha_s: T,
-    /// Flat-plate normal force coefficient C_D,90.
-    pub cd90: T,
+    /// The logistic's centre α_c (rad), from the stall angle ([`Stall::centre_for`]).
+    pub centre: T,
+    /// 1 − r: the share of the potential lift that full separation takes away.
+    pub loss: T,
+    /// 2/(τ·c̄) (1/m).
+    pub two_over_tc: T,
 }
 
-crate::model::num::gather_fields!(Stall { alpha_s, cd90 });
+crate::model::num::gather_fields!(Stall {
+    centre,
+    loss,
+    two_over_tc
+});
 
-/// The logistic blend's sharpness M (per rad).
+/// The logistic weight's sharpness M (per rad).
 pub const STALL_SHARPNESS: f64 = 30.0;
 
+/// The default fully separated share of the potential lift r: Kirchhoff's ((1 + √f)/2)² at
+/// f = 0.
+pub const DEFAULT_STALL_FLOOR: f64 = 0.25;
+
+/// The default separation lag τ (semichords): Leishman & Beddoes' T_f (1989, J. Am. Helicopter
+/// Soc. 34(3), table 1).
+pub const DEFAULT_STALL_LAG_SEMICHORDS: f64 = 3.0;
+
+impl Stall {
+    /// The logistic's centre α_c (rad) that puts the linear law's maximum lift at the stall
+    /// angle `alpha_s` (rad) with the separated share `floor` r (above).
+    pub fn centre_for(alpha_s: f64, floor: f64) -> f64 {
+        let b = (1.0 - floor).max(1e-6);
+        let m = STALL_SHARPNESS * alpha_s;
+        let disc = (b * b * (m + 1.0).powi(2) - 4.0 * b * m).max(0.0);
+        let s = (b * (m + 1.0) - disc.sqrt()) / (2.0 * b * m);
+        alpha_s + ((1.0 - s) / s).ln() / STALL_SHARPNESS
+    }
+
+    /// The effect for stall angle `alpha_s` (rad), floor r and lag `tau` semichords on a fin
+    /// of mean chord `mac_m`.
+    pub fn new(alpha_s: f64, floor: f64, tau: f64, mac_m: f64) -> Self {
+        Self {
+            centre: Self::centre_for(alpha_s, floor),
+            loss: 1.0 - floor,
+            two_over_tc: 2.0 / (tau * mac_m),
+        }
+    }
+}
+
 impl<T: Real> Stall<T> {
-    /// C_L and C_D at angle of attack `alpha` from the attached-flow `cl_lin`, `cd_lin`.
+    /// The steady separated share σ(α).
     #[inline(always)]
-    pub fn blend(&self, alpha: T, cl_lin: T, cd_lin: T) -> (T, T) {
+    pub fn steady(&self, alpha: T) -> T {
         let one = T::c(1.0);
-        let sigma = one / (one + ((alpha.abs() - self.alpha_s) * -STALL_SHARPNESS).exp());
-        let (s, c) = alpha.sin_cos();
-        (
-            (one - sigma) * cl_lin + sigma * self.cd90 * s * c,
-            (one - sigma) * cd_lin + sigma * self.cd90 * s * s,
-        )
+        one / (one + ((alpha.abs() - self.centre) * -STALL_SHARPNESS).exp())
+    }
+
+    /// dσ_d/dt of the lagging share `sep` at angle `alpha` and fin speed `speed`.
+    #[inline(always)]
+    pub fn rate(&self, alpha: T, sep: T, speed: T) -> T {
+        (self.steady(alpha) - sep) * speed * self.two_over_tc
+    }
+
+    /// The factor on the potential lift at separated share `sep`.
+    #[inline(always)]
+    pub fn factor(&self, sep: T) -> T {
+        T::c(1.0) - self.loss * sep
     }
 }
 
@@ -66,8 +131,8 @@ impl<T: Real> Stall<T> {
 ///
 /// At 90° the fin is a plate broadside to the flow, C_L = 0 and C_D = C_D0 + K_v, so K_v is
 /// also its broadside normal force coefficient (Hoerner 1965, *Fluid-Dynamic Drag*, ch. 3: 1.2
-/// for a finite plate to 2 in 2-D). With `lift_stall` on, the stall blends from this law's C_L
-/// and C_D instead of the linear ones.
+/// for a finite plate to 2 in 2-D). With `lift_stall` on, the stall scales this law's potential
+/// lift (the slope `a` passed in carries its factor) and leaves K_v's normal force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LargeAngle<T = f64> {
     /// Polhamus' vortex-lift (cross-flow normal force) coefficient K_v (≥ 0).
@@ -159,35 +224,101 @@ mod tests {
     use approx::assert_relative_eq;
     use std::f64::consts::PI;
 
-    /// `lift_stall`: attached flow well below α_s, the flat plate's C_L = C_D,90/2 at 45° and
-    /// C_L = 0, C_D = C_D,90 at 90°; lift peaks near α_s.
+    /// `lift_stall`, steady: the linear law's lift a·α·(1 − (1 − r)σ(α)) peaks at the stall
+    /// angle (the closed form of `Stall::centre_for`, found here by a search), keeps r of the
+    /// potential lift far past it and nearly all of it well below; with the floor too high for
+    /// the lift to fall, its slope is least near α_s. Under the large-angle law the maximum
+    /// sits 0-1° below α_s up to 30° and 3.4° below at 45° (its sin 2α bends over there).
     #[test]
-    fn stall_blends_to_the_flat_plate() {
-        let st = Stall {
-            alpha_s: 15f64.to_radians(),
-            cd90: 1.2,
+    fn stall_peaks_at_its_stall_angle() {
+        let a = 3.0;
+        let lift = |st: &Stall, al: f64| a * st.factor(st.steady(al)) * al;
+        // The local maximum near the stall (the linear law's floor r·a·α grows again far
+        // past it).
+        let argmax = |f: &dyn Fn(f64) -> f64, around: f64| {
+            let n = ((0.5 * around + 10f64.to_radians()) / 1e-5) as usize;
+            (0..n)
+                .map(|k| 0.5 * around + k as f64 * 1e-5)
+                .max_by(|x, y| f(*x).total_cmp(&f(*y)))
+                .unwrap()
         };
-        let a = 4.0;
-        let lin = |al: f64| (a * al, 0.01 + (a * al).powi(2) / (PI * 7.0 * 0.8));
-        let at = |al: f64| {
-            let (cl, cd) = lin(al);
-            st.blend(al, cl, cd)
-        };
-        // σ(0.05) = 1/(1 + e^{30·(0.262 − 0.05)}) = 1.7e-3.
-        let (cl, cd) = at(0.05);
-        assert_relative_eq!(cl, lin(0.05).0, max_relative = 2e-3);
-        assert_relative_eq!(cd, lin(0.05).1, max_relative = 2e-3);
-        assert_relative_eq!(at(PI / 4.0).0, 0.6, max_relative = 1e-6);
-        let (cl90, cd90) = at(PI / 2.0);
-        assert!(cl90.abs() < 1e-12);
-        assert_relative_eq!(cd90, 1.2, max_relative = 1e-9);
-        // Odd in α, and the peak lift is near the stall angle.
-        assert_relative_eq!(at(-0.5).0, -at(0.5).0, max_relative = 1e-12);
-        let peak = (0..900)
-            .map(|k| k as f64 * 0.001)
-            .max_by(|x, y| at(*x).0.total_cmp(&at(*y).0))
+        for deg in [5.0, 10.0, 20.0, 30.0, 45.0] {
+            for floor in [0.0, 0.25, 0.5] {
+                let al_s = f64::to_radians(deg);
+                let st = Stall::new(al_s, floor, 3.0, 0.05);
+                let b = 1.0 - floor;
+                let m = STALL_SHARPNESS * al_s;
+                if b * (m + 1.0).powi(2) < 4.0 * m {
+                    continue;
+                }
+                let peak = argmax(&|x| lift(&st, x), al_s);
+                assert!(
+                    (peak - al_s).abs() < 2e-4,
+                    "{deg}° r {floor}: peak at {}°",
+                    peak.to_degrees()
+                );
+                let la = |x: f64| a * st.factor(st.steady(x)) * x.sin() * x.cos();
+                let d = (argmax(&la, al_s) - al_s).to_degrees();
+                let lo = if deg > 30.0 { -3.5 } else { -1.0 };
+                assert!(
+                    (lo..=0.0).contains(&d),
+                    "{deg}° r {floor}: large-angle {d}°"
+                );
+                assert_relative_eq!(lift(&st, 1.4) / (a * 1.4), floor, epsilon = 1e-4);
+                // 10° below the stall the flow is within 1 % of attached.
+                if deg >= 20.0 {
+                    let x = al_s - 10f64.to_radians();
+                    assert!(lift(&st, x) / (a * x) > 0.99, "{deg}° r {floor}");
+                }
+                // Even in α: the share follows |α|.
+                assert_eq!(st.steady(-0.3), st.steady(0.3));
+            }
+        }
+        // 5° with r = 0.5 has no maximum near the stall: α_s is where the slope is least.
+        let (al_s, floor) = (5f64.to_radians(), 0.5);
+        let st = Stall::new(al_s, floor, 3.0, 0.05);
+        let slope = |x: f64| (lift(&st, x + 1e-6) - lift(&st, x - 1e-6)) / 2e-6;
+        let least = (1..20_000)
+            .map(|k| k as f64 * 1e-5)
+            .min_by(|x, y| slope(*x).total_cmp(&slope(*y)))
             .unwrap();
-        assert!((peak - st.alpha_s).abs() < 0.05, "peak at {peak}");
+        assert!(
+            (least - al_s).abs() < 1.5f64.to_radians(),
+            "least slope at {least}"
+        );
+        assert!(slope(least) > 0.0);
+        // The centre is continuous where the maximum disappears (b(m + 1)² = 4m).
+        let m = STALL_SHARPNESS * al_s;
+        let edge = 1.0 - 4.0 * m / (m + 1.0).powi(2);
+        let (c0, c1) = (
+            Stall::centre_for(al_s, edge - 1e-7),
+            Stall::centre_for(al_s, edge + 1e-7),
+        );
+        assert!((c0 - c1).abs() < 1e-3, "{c0} {c1}");
+    }
+
+    /// `lift_stall`'s lag: with α held past the stall from an attached start, the separated
+    /// share follows σ(α)(1 − e^{−s/τ}) over s semichords travelled (a first-order lag in
+    /// the distance, whatever the speed).
+    #[test]
+    fn separation_lags_by_tau_semichords() {
+        let (tau, mac) = (3.0, 0.04);
+        let st = Stall::new(12f64.to_radians(), 0.25, tau, mac);
+        let (alpha, speed) = (0.5, 0.2);
+        let target = st.steady(alpha);
+        assert!(target > 0.99);
+        let dt = 1e-4;
+        let mut x = 0.0;
+        for k in 1..=2000 {
+            // RK2 is plenty at this step.
+            let mid = x + 0.5 * dt * st.rate(alpha, x, speed);
+            x += dt * st.rate(alpha, mid, speed);
+            let s = k as f64 * dt * speed / (mac / 2.0);
+            assert!(
+                (x - target * (1.0 - (-s / tau).exp())).abs() < 1e-6,
+                "at {s}"
+            );
+        }
     }
 
     /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift

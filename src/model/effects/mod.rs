@@ -7,7 +7,7 @@
 //! | `skin_friction` | [`skin_friction`] | flat-plate friction on the wetted area, laminar and turbulent, with a form factor |
 //! | `body_sideslip_lift` | [`sideslip`] | the body's side force in sideslip, at a centre of pressure (thesis 3.5.2) |
 //! | `peduncle_drag` | [`peduncle`] | resistive cross-flow drag of the peduncle's own lateral motion |
-//! | `lift_stall` | [`fin`] ([`fin::Stall`]) | caudal fin lift saturating past a stall angle towards flat-plate normal force |
+//! | `lift_stall` | [`fin`] ([`fin::Stall`]) | the caudal fin's potential lift falling past a stall angle to a separated floor, its separation lagging (Øye's dynamic stall; an added state) |
 //! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
 //! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
 //! | `ambient_current` | [`current`] | a uniform current in the tank: the fluid's loads at the velocity relative to the water |

@@ -317,7 +317,7 @@ fn every_effect(d: &mut Design) {
     });
     e.lift_stall = Some(StallSpec {
         stall_deg: 15.0,
-        cd90: 1.2,
+        ..StallSpec::default()
     });
     e.tether = Some(TetherSpec {
         stiffness_n_m: 0.0,
