@@ -366,6 +366,9 @@ pub struct FinLoad<T = f64> {
     pub alpha: T,
     /// The fin's speed through the water U (m/s).
     pub speed: T,
+    /// `lift_stall`: the rate of the separated share dσ_d/dt (1/s; 0 without the stall, and
+    /// 0 at the steady share of the quasi-steady load).
+    pub separation_rate: T,
 }
 
 impl<T: Real> FinLoad<T> {
@@ -378,6 +381,7 @@ impl<T: Real> FinLoad<T> {
             n: self.n.lane(i),
             alpha: self.alpha.lane(i),
             speed: self.speed.lane(i),
+            separation_rate: self.separation_rate.lane(i),
         }
     }
 }
@@ -420,12 +424,19 @@ impl<T: Real> CaudalFin<T> {
         let effective = lagged.map(|x| Unsteady::effective(alpha, x));
         let al = effective.unwrap_or(alpha);
         // lift_stall: the potential lift's slope carries the separation's factor, at its
-        // steady share where no state is given (the quasi-steady load).
-        let a = match &self.stall {
+        // steady share where no state is given (the quasi-steady load), and the share's rate,
+        // driven by the angle the potential lift sees (α_e under unsteady_lift). (Computed
+        // here, beside the load, rather than in the derivative: there the stall's code, though
+        // not run, cost 10 % more instructions a SIMD step with every effect off.)
+        let (a, separation_rate) = match &self.stall {
             Some(st) => {
-                self.lift_slope_per_rad * st.factor(separated.unwrap_or_else(|| st.steady(al)))
+                let x = separated.unwrap_or_else(|| st.steady(al));
+                (
+                    self.lift_slope_per_rad * st.factor(x),
+                    st.rate(al, x, speed),
+                )
             }
-            None => self.lift_slope_per_rad,
+            None => (self.lift_slope_per_rad, T::zero()),
         };
         let (cl, cd) = match &self.large_angle {
             None => {
@@ -455,6 +466,7 @@ impl<T: Real> CaudalFin<T> {
             n: T::select(still, z, self.x_m * fy - m.h * fx),
             alpha: T::select(still, z, alpha),
             speed: T::select(still, z, speed),
+            separation_rate: T::select(still, z, separation_rate),
         }
     }
 }

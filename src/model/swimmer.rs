@@ -24,7 +24,7 @@
 //! Wahab (2008), sections 3.2-3.8.
 
 use super::added_mass::AddedMass;
-use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission, Unsteady};
+use super::caudal_fin::{CaudalFin, FinLoad, FinMotion, TailCommand, Transmission};
 use super::drag::BodyDrag;
 use super::frames;
 use super::hydrostatics::Hydrostatics;
@@ -444,20 +444,15 @@ impl<T: Real> Swimmer<T> {
     ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
         let mut d = [T::zero(); STATE_LEN];
         d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
-        // The fin's added states: Wagner's lagging half and the separated share, the latter
-        // driven by the angle the potential lift sees (α_e under unsteady_lift).
-        let lag = |loads: &Loads<T>, d: &mut [T; STATE_LEN]| {
+        // The fin's added states: Wagner's lagging half, and lift_stall's separated share,
+        // whose rate comes with the fin's load (`CaudalFin::load_at`).
+        let lag = |loads: &Loads<T>| {
             let f = &loads.fin;
-            if let Some(u) = &self.caudal_fin.unsteady {
-                d[idx::LAG] = u.rate(f.alpha, s[idx::LAG], f.speed);
-            }
-            if let Some(st) = &self.caudal_fin.stall {
-                let al = match &self.caudal_fin.unsteady {
-                    Some(_) => Unsteady::effective(f.alpha, s[idx::LAG]),
-                    None => f.alpha,
-                };
-                d[idx::SEP] = st.rate(al, s[idx::SEP], f.speed);
-            }
+            let lag = self
+                .caudal_fin
+                .unsteady
+                .map_or(T::zero(), |u| u.rate(f.alpha, s[idx::LAG], f.speed));
+            (lag, f.separation_rate)
         };
         match mode {
             Mode::Planar => {
@@ -473,7 +468,7 @@ impl<T: Real> Swimmer<T> {
                 d[idx::X] = u * cp - v * sp;
                 d[idx::Y] = u * sp + v * cp;
                 d[idx::PSI] = s[idx::R];
-                lag(&loads, &mut d);
+                (d[idx::LAG], d[idx::SEP]) = lag(&loads);
                 (d, loads, T::Mask::splat(false))
             }
             Mode::SixDof => {
@@ -497,7 +492,7 @@ impl<T: Real> Swimmer<T> {
                     [s[idx::P], s[idx::Q], s[idx::R]],
                 );
                 d[idx::PHI..idx::PHI + 3].copy_from_slice(&e);
-                lag(&loads, &mut d);
+                (d[idx::LAG], d[idx::SEP]) = lag(&loads);
                 (d, loads, locked)
             }
         }
