@@ -3,6 +3,9 @@
 //! say whether the form or the fit is what misses. The fixtures are simulated here.
 
 use caudal::truth::body::NQ;
+use caudal::truth::equivalent::{
+    STALL_FLOORS, StallFrame, stall_equivalent, stall_equivalent_lagged, stall_frames, stall_misfit,
+};
 use caudal::truth::{Case, simulate, tank};
 use std::path::Path;
 
@@ -319,94 +322,6 @@ fn flume(speed: f64, freq: f64, amp: f64, effects: &str) -> Case {
     .unwrap()
 }
 
-/// One frame of the tank's fin from 2 s on: its |α|, its potential lift q·C_L,p and that
-/// lift's induced drag q·k_i·C_L,p² unstalled, what the tank's stall (Beddoes' separation
-/// point through Kirchhoff's factor, lagging 3 semichords) changes in them, and its rate of
-/// semichords travelled 2U/c̄.
-struct StallFrame {
-    alpha: f64,
-    lift: f64,
-    induced: f64,
-    d_lift: f64,
-    d_drag: f64,
-    semichord_rate: f64,
-}
-
-fn tank_stall_frames(case: &Case) -> Vec<StallFrame> {
-    let t = tank(&case.design, &case.effects);
-    let f = simulate(&t, &case.design, &case.runs[0], &case.pilot, 30.0, 7).unwrap();
-    let fin = t.loads.fin;
-    let ki = 1.0 / (std::f64::consts::PI * fin.oswald * fin.aspect);
-    f.iter()
-        .skip(60)
-        .map(|fr| {
-            let aux = t.aux(&fr.state);
-            let fs = t.loads.generalised(&t.chain, &t.pose(&fr.state), &aux).1;
-            let kirchhoff = ((1.0 + aux.separation.clamp(0.0, 1.0).sqrt()) / 2.0).powi(2);
-            let q = 0.5 * t.loads.rho * fs.speed * fs.speed * fin.area;
-            let lift = q * fin.lift_slope * fs.alpha.sin() * fs.alpha.cos();
-            let induced = ki * lift * lift / q.max(1e-12);
-            StallFrame {
-                alpha: fs.alpha.abs(),
-                lift,
-                induced,
-                d_lift: lift * (kirchhoff - 1.0),
-                d_drag: induced * (kirchhoff * kirchhoff - 1.0),
-                semichord_rate: 2.0 * fs.speed / fin.mac,
-            }
-        })
-        .collect()
-}
-
-/// The catalog's stall (`Stall`, stall angle `deg`, floor r, lag `tau` semichords), its
-/// separated share driven by the tank's own α and speed frame by frame (midpoint steps, eight
-/// a frame, α and the speed interpolated), against the tank's changes: the squared misfit over
-/// the tank's squared change. The share starts at its steady value.
-fn stall_misfit(frames: &[StallFrame], deg: f64, floor: f64, tau: f64) -> f64 {
-    // The rate is per semichord travelled: a unit chord makes 2/(τ·c̄)·U the rate's gain.
-    let st = caudal::model::caudal_fin::Stall::new(deg.to_radians(), floor, tau, 1.0);
-    let h = 1.0 / 30.0 / 8.0;
-    let mut x = st.steady(frames[0].alpha);
-    let (mut e, mut e0) = (0.0, 0.0);
-    for (k, f) in frames.iter().enumerate() {
-        let g = st.factor(x);
-        e += (f.lift * (g - 1.0) - f.d_lift).powi(2)
-            + (f.induced * (g * g - 1.0) - f.d_drag).powi(2);
-        e0 += f.d_lift.powi(2) + f.d_drag.powi(2);
-        let Some(n) = frames.get(k + 1) else { break };
-        // speed = semichord rate / 2 on the unit chord.
-        let at = |w: f64| {
-            (
-                f.alpha + (n.alpha - f.alpha) * w,
-                (f.semichord_rate + (n.semichord_rate - f.semichord_rate) * w) / 2.0,
-            )
-        };
-        for j in 0..8 {
-            let (a0, u0) = at(j as f64 / 8.0);
-            let (am, um) = at((j as f64 + 0.5) / 8.0);
-            let mid = x + 0.5 * h * st.rate(a0, x, u0);
-            x += h * st.rate(am, mid, um);
-        }
-    }
-    e / e0
-}
-
-/// The catalog's best stall angle (0.5° steps over 5-40°, floor 0.2-0.55) at lag `tau`, with
-/// its misfit.
-fn best_stall(frames: &[StallFrame], tau: f64) -> (f64, f64, f64) {
-    let mut best = (0.0, 0.0, f64::MAX);
-    for floor in [0.2, 0.25, 0.3, 0.36, 0.45, 0.55] {
-        for k in 10..=80 {
-            let deg = k as f64 * 0.5;
-            let m = stall_misfit(frames, deg, floor, tau);
-            if m < best.2 {
-                best = (deg, floor, m);
-            }
-        }
-    }
-    best
-}
-
 /// The catalog's stall set beside the tank's on the tank's own frames. Swimming free, this
 /// slow swimmer's fin moves across its path as a paddle: its angle of attack is past 50° on
 /// most frames, and nearly all that the tank's stall changes in its loads comes from there,
@@ -427,7 +342,9 @@ fn best_stall(frames: &[StallFrame], tau: f64) -> (f64, f64, f64) {
 #[test]
 fn the_catalogs_stall_follows_the_tanks_in_a_flume_and_free_swims_do_not_carry_it() {
     let stall = |deg: f64| format!("[effects.lift_stall]\nstall_deg = {deg}");
-    let free = tank_stall_frames(&straight(&stall(20.0)));
+    let free = stall_frames(&straight(&stall(20.0)), 2.0)
+        .unwrap()
+        .remove(0);
     let past: Vec<&StallFrame> = free
         .iter()
         .filter(|f| f.alpha > 50f64.to_radians())
@@ -437,6 +354,7 @@ fn the_catalogs_stall_follows_the_tanks_in_a_flume_and_free_swims_do_not_carry_i
     let share_change =
         past.iter().map(|f| change(f)).sum::<f64>() / free.iter().map(change).sum::<f64>();
     let angles = [10.0, 20.0, 30.0, 40.0];
+    let free = [free];
     let misfit = angles.map(|a| stall_misfit(&free, a, 0.36, 3.0));
     eprintln!(
         "free swim: {share_frames:.3} of the frames past 50°, {share_change:.3} of the stall's \
@@ -449,14 +367,14 @@ fn the_catalogs_stall_follows_the_tanks_in_a_flume_and_free_swims_do_not_carry_i
     // Every angle fits the free swim as well as any other: it does not carry the angle.
     assert!(misfit.iter().all(|&m| m < 0.005), "{misfit:?}");
     for deg in [10.0, 15.0, 20.0] {
-        let held = tank_stall_frames(&flume(0.12, 0.3, 25.0, &stall(deg)));
-        let peak = held
+        let held = stall_frames(&flume(0.12, 0.3, 25.0, &stall(deg)), 2.0).unwrap();
+        let peak = held[0]
             .iter()
             .map(|f| f.alpha)
             .fold(0.0, f64::max)
             .to_degrees();
-        let (best, floor, m) = best_stall(&held, 3.0);
-        let (best0, _, m0) = best_stall(&held, 0.5);
+        let (best, floor, m) = stall_equivalent(&held, None);
+        let (best0, _, m0) = stall_equivalent_lagged(&held, &STALL_FLOORS, 0.5);
         eprintln!(
             "flume, tank at {deg}°: peak |α| {peak:.1}°; lagged 3: {best}° (floor {floor}) \
              misfit {m:.4}; lagged 0.5: {best0}° misfit {m0:.4}"

@@ -6,7 +6,7 @@
 //! `../shared`.
 
 use caudal::design::{
-    CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SideslipSpec, SkinFrictionSpec,
+    CurrentSpec, Design, LargeAngleSpec, PointMassSpec, SideslipSpec, SkinFrictionSpec, StallSpec,
     TailInertiaSpec, TetherSpec, WaveDragSpec,
 };
 use caudal::ident::fit::{self, DEFAULT_FREE, Problem};
@@ -658,6 +658,72 @@ fn a_flume_recovers_the_sideslip_lift() {
         "{} against {target}",
         paired[0]
     );
+}
+
+/// The stall angle read in a slow flume (`designs/truth-flume-stall.toml`: a current of
+/// 0.2 m/s, a cable of 1 N/m at O_b, beats of 0.3-0.5 Hz at 26-32°, so that the fin's angle of
+/// attack passes slowly through 10-40°). Calibrated on the nominal free swims with the
+/// large-angle law (draws 5-7), the current and cable then added to the design, the stall
+/// angle is fitted paired from 25° (floor and lag at their defaults) against the catalog's
+/// equivalent on the tank's own frames at the fit's floor (`truth::equivalent`), for tank
+/// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but not within
+/// 10 % of it over the range, so the stall is not yet recovered (README "Not recovered yet").
+///
+/// Measured when written: 13.55°, 15.63°, 17.83° against equivalents of 13.5°, 18.0°, 21.5°
+/// at the fit's floor 0.25 (12°, 16°, 20° at the best floor, 0.36). The replayed fin meets the
+/// flow at angles up to a fifth larger than the tank's own (in a flume the fin's flow is the
+/// current's, so the replay's heading error of a few degrees turns it), which compresses the
+/// readings. In the earlier flume (0.12 m/s, 0.8-1.2 Hz) they were compressed further, 18.5°,
+/// 20.2°, 22.0°; with the catalog's first stall form both flumes read 43-45°.
+#[test]
+fn a_slow_flume_reads_the_stall_angle_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
+    let nominal_case = Case::load(&root.join("truth-flume-stall.toml")).unwrap();
+    let free_swims = pooled(
+        &TankEffects::default(),
+        &[5, 6, 7],
+        &dir.path().join("free"),
+    );
+    let (mut d, free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
+    let (theta, _) = fit(&d, &free, &free_swims, Some(WINDOW));
+    let calibrated = Problem::new(&d, &free, &free_swims)
+        .unwrap()
+        .design_with(&theta);
+    let base = in_the_flume(&calibrated, &nominal_case);
+    let nominal = recordings(&nominal_case, &dir.path().join("nominal"));
+    let mut from = base.clone();
+    from.effects.lift_stall = Some(StallSpec {
+        stall_deg: 25.0,
+        ..Default::default()
+    });
+    let key = vec!["effects.lift_stall.stall_deg".to_string()];
+    let mut read = Vec::new();
+    for deg in [10.0f64, 15.0, 20.0] {
+        let mut case = nominal_case.clone();
+        case.effects.lift_stall = Some(deg.to_radians());
+        let stalled = recordings(&case, &dir.path().join(format!("stall-{deg}")));
+        let twins = fit::subtract_reference(&base, &nominal, &stalled, Some(WINDOW)).unwrap();
+        let (paired, _) = fit(&from, &key, &twins, Some(WINDOW));
+        let frames = caudal::truth::equivalent::stall_frames(&case, 2.0).unwrap();
+        let (target, ..) = caudal::truth::equivalent::stall_equivalent(
+            &frames,
+            Some(caudal::model::caudal_fin::DEFAULT_STALL_FLOOR),
+        );
+        eprintln!(
+            "stall in the slow flume, tank at {deg}°: {:.2}° against the equivalent {target}°",
+            paired[0]
+        );
+        assert!(
+            (paired[0] - target).abs() < 4.0,
+            "{} against {target}",
+            paired[0]
+        );
+        read.push(paired[0]);
+    }
+    assert!(read.windows(2).all(|w| w[1] > w[0] + 1.0), "{read:?}");
 }
 
 /// A ballast taped to the fin, which the lab weighs and places: the design carries it as a

@@ -14,6 +14,7 @@
 
 pub mod body;
 pub mod case;
+pub mod equivalent;
 pub mod loads;
 pub mod measure;
 pub mod pilot;
@@ -383,6 +384,12 @@ fn meta(design: &Design, name: &str, notes: String) -> RunMeta {
 /// Frame rate of the rig (Hz).
 pub const FPS: f64 = 30.0;
 
+/// The seed of run `k` of a collection generated with `seed`: each run draws its pilot's
+/// irregularity and its measurement noise from its own.
+pub fn run_seed(seed: u64, k: usize) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9).wrapping_add(k as u64 + 1)
+}
+
 /// The collection's files (paths relative to its directory), for `case` with `seed`.
 pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u8>>> {
     let cam = Camera::parse(
@@ -397,7 +404,7 @@ pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u
             .par_iter()
             .enumerate()
             .map(|(k, r)| {
-                let run_seed = seed.wrapping_mul(0x9E37_79B9).wrapping_add(k as u64 + 1);
+                let run_seed = run_seed(seed, k);
                 simulate(&tank, &case.design, r, &case.pilot, FPS, run_seed)
                     .and_then(|f| cut_at_wall(&r.name, f).map(|(f, cut)| (k, f, run_seed, cut)))
             })
