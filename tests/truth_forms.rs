@@ -2,10 +2,11 @@
 //! where a catalog coefficient fitted from the tank cannot match the tank's magnitude, these
 //! say whether the form or the fit is what misses. The fixtures are simulated here.
 
-use caudal::truth::body::NQ;
-use caudal::truth::equivalent::{
-    STALL_FLOORS, StallFrame, stall_equivalent, stall_equivalent_lagged, stall_frames, stall_misfit,
+use caudal::report::equivalent::{
+    STALL_FLOORS, stall_equivalent, stall_equivalent_lagged, stall_misfit,
 };
+use caudal::truth::body::NQ;
+use caudal::truth::equivalent::{StallFrame, stall_frames};
 use caudal::truth::{Case, simulate, tank};
 use std::path::Path;
 

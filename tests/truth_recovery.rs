@@ -665,7 +665,7 @@ fn a_flume_recovers_the_sideslip_lift() {
 /// attack passes slowly through 10-40°). Calibrated on the nominal free swims with the
 /// large-angle law (draws 5-7), the current and cable then added to the design, the stall
 /// angle is fitted paired from 25° (floor and lag at their defaults) against the catalog's
-/// equivalent on the tank's own frames at the fit's floor (`truth::equivalent`), for tank
+/// equivalent on the tank's own frames at the fit's floor (`report::equivalent`), for tank
 /// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but not within
 /// 10 % of it over the range, so the stall is not yet recovered (README "Not recovered yet").
 ///
@@ -708,7 +708,7 @@ fn a_slow_flume_reads_the_stall_angle_in_order() {
         let twins = fit::subtract_reference(&base, &nominal, &stalled, Some(WINDOW)).unwrap();
         let (paired, _) = fit(&from, &key, &twins, Some(WINDOW));
         let frames = caudal::truth::equivalent::stall_frames(&case, 2.0).unwrap();
-        let (target, ..) = caudal::truth::equivalent::stall_equivalent(
+        let (target, ..) = caudal::report::equivalent::stall_equivalent(
             &frames,
             Some(caudal::model::caudal_fin::DEFAULT_STALL_FLOOR),
         );

@@ -3,6 +3,7 @@
 
 pub mod commands;
 pub mod diagnose;
+pub mod equivalent;
 pub mod exit;
 pub mod figures;
 pub mod gapbench;
