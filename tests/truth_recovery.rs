@@ -666,15 +666,20 @@ fn a_flume_recovers_the_sideslip_lift() {
 /// large-angle law (draws 5-7), the current and cable then added to the design, the stall
 /// angle is fitted paired from 25° (floor and lag at their defaults) against the catalog's
 /// equivalent on the tank's own frames at the fit's floor (`report::equivalent`), for tank
-/// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but not within
-/// 10 % of it over the range, so the stall is not yet recovered (README "Not recovered yet").
+/// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but compressed,
+/// not within 10 % over the range, so the stall is not yet recovered (README "Not recovered
+/// yet").
 ///
-/// Measured when written: 13.55°, 15.63°, 17.83° against equivalents of 13.5°, 18.0°, 21.5°
-/// at the fit's floor 0.25 (12°, 16°, 20° at the best floor, 0.36). The replayed fin meets the
-/// flow at angles up to a fifth larger than the tank's own (in a flume the fin's flow is the
-/// current's, so the replay's heading error of a few degrees turns it), which compresses the
-/// readings. In the earlier flume (0.12 m/s, 0.8-1.2 Hz) they were compressed further, 18.5°,
-/// 20.2°, 22.0°; with the catalog's first stall form both flumes read 43-45°.
+/// Measured when written, at the case's seed 11 and at 12 and 13: 13.55°, 15.63°, 17.83°;
+/// 13.72°, 15.66°, 17.78°; 12.93°, 15.19°, 18.08°, against equivalents at the floor 0.25 of
+/// 13.5°, 18.0°, 21.5°; 12.5°, 17.0°, 20.5°; 14.0°, 17.0°, 22.0° (at the best floor, 0.36:
+/// 11.5-12°, 15.5-16°, 20-20.5°). With the floor free too the pairs scatter from seed to seed
+/// (12.6°, 15.7°, 17.8° at seed 11; 22.1° for the tank's 10° at seed 12, 27.5° for its 20° at
+/// seed 13), the floor reading 0.17-0.28 against 0.36. The replayed fin meets the flow at
+/// larger angles than the tank's own (in a flume the fin's flow is the current's, so the
+/// replay's heading error of a few degrees turns it). In the earlier flume (0.12 m/s,
+/// 0.8-1.2 Hz) the angles read 18.5°, 20.2°, 22.0°; with the catalog's first stall form both
+/// flumes read 43-45°.
 #[test]
 fn a_slow_flume_reads_the_stall_angle_in_order() {
     let dir = tempfile::tempdir().unwrap();
