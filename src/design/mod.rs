@@ -376,7 +376,7 @@ pub struct CaudalFinSpec {
 #[serde(deny_unknown_fields)]
 pub struct LargeAngleSpec {
     /// The cross-flow normal force coefficient K_v (Polhamus' vortex lift), the broadside
-    /// plate's (default 1.2, Hoerner's finite plate, as `lift_stall`'s C_D,90), [0, 3].
+    /// plate's (default 1.2, Hoerner's finite plate), [0, 3].
     #[serde(default = "default_k_v")]
     pub k_v: f64,
 }
