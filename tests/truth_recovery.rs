@@ -675,11 +675,11 @@ fn a_flume_recovers_the_sideslip_lift() {
 /// 13.5°, 18.0°, 21.5°; 12.5°, 17.0°, 20.5°; 14.0°, 17.0°, 22.0° (at the best floor, 0.36:
 /// 11.5-12°, 15.5-16°, 20-20.5°). With the floor free too the pairs scatter from seed to seed
 /// (12.6°, 15.7°, 17.8° at seed 11; 22.1° for the tank's 10° at seed 12, 27.5° for its 20° at
-/// seed 13), the floor reading 0.17-0.28 against 0.36. The replayed fin meets the flow at
-/// larger angles than the tank's own (in a flume the fin's flow is the current's, so the
-/// replay's heading error of a few degrees turns it). In the earlier flume (0.12 m/s,
-/// 0.8-1.2 Hz) the angles read 18.5°, 20.2°, 22.0°; with the catalog's first stall form both
-/// flumes read 43-45°.
+/// seed 13), the floor reading 0.17-0.28 against 0.36. Why they are compressed is not found: a
+/// replay reset to the recorded heading every frame (tried offline) compresses them too, and
+/// the reading moves with the weight on yaw against sway (README). In the earlier flume
+/// (0.12 m/s, 0.8-1.2 Hz) the angles read 18.5°, 20.2°, 22.0°; with the catalog's first stall
+/// form both flumes read 43-45°.
 #[test]
 fn a_slow_flume_reads_the_stall_angle_in_order() {
     let dir = tempfile::tempdir().unwrap();
