@@ -381,6 +381,11 @@ fn effect_errors_name_the_key() {
         &(MCMASTERCARP_TOML.to_string() + "\n[effects.wave_drgg]\nx = 1.0\n"),
         &["wave_drgg"],
     );
+    // A key the stall's first form had is refused with what took its place.
+    expect(
+        &with_every_effect().replace("floor = 0.3", "cd90 = 1.2"),
+        &["cd90", "was removed", "floor", "lag_semichords", "k_v"],
+    );
     // Written back, the effects survive.
     let d = Design::parse(&with_every_effect(), Path::new("t.toml")).unwrap();
     let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();

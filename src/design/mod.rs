@@ -96,6 +96,15 @@ const FIN_TABLES: &[(&str, &[&str])] = &[
     ),
 ];
 
+/// Keys a design once had, with what took their place: an old design file gets told, not
+/// just refused.
+const REMOVED_KEYS: [(&str, &str); 1] = [(
+    "cd90",
+    "`effects.lift_stall.cd90` was removed when the stall became Øye's dynamic stall: the lift \
+     kept once separated is `floor`, the separation's lag `lag_semichords`, and the separated \
+     flow's normal force is `[caudal_fin.large_angle] k_v`",
+)];
+
 /// " (did you mean `x`?)" for the nearest of `known`, if one is near.
 fn did_you_mean(given: &str, known: &[&str]) -> String {
     known
@@ -521,7 +530,10 @@ impl Design {
                 && let Some((field, tail)) = rest.split_once('`')
             {
                 let known: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
-                m.push_str(&did_you_mean(field, &known));
+                match REMOVED_KEYS.iter().find(|(k, _)| *k == field) {
+                    Some((_, why)) => m.push_str(&format!(" ({why})")),
+                    None => m.push_str(&did_you_mean(field, &known)),
+                }
             }
             syntax(m)
         })?;
