@@ -484,7 +484,8 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
         out.d[13] = ((1.0 - WAGNER_INSTANT) * fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
         al = WAGNER_INSTANT * fin.alpha + s[13];
     }
-    // effects/fin.rs Stall::rate, at the angle the potential lift sees (swimmer.rs)
+    // effects/fin.rs Stall::rate, at the angle the potential lift sees (caudal_fin.rs
+    // CaudalFin::load_at, which returns it as FinLoad::separation_rate)
     if (((*p).effects.flags & EFFECT_STALL) != 0u) {
         let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_centre)));
         out.d[14] = (sigma - s[14]) * fin.speed * (*p).effects.stall_two_over_tc;

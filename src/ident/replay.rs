@@ -424,15 +424,10 @@ pub fn prepare_held(
     Ok(driven_by(sw, fin, held.len()))
 }
 
-/// The state a replay starts from: the recorded pose and velocities at frame `rec.start`
-/// (where the differentiating filter is centred, so the velocities are not the noisy
-/// end-of-record estimates), the tail phase integrated over the frames before it.
-pub fn initial_state(rec: &Recording, inputs: &[Inputs]) -> State {
-    initial_state_at(rec, inputs, rec.start)
-}
-
 /// The recorded pose and velocities at frame `k`, the tail phase integrated over the frames
-/// before it: where a replay (or one of its windows) starts.
+/// before it: where a replay (or one of its windows) starts. A whole replay starts at
+/// `rec.start`, where the differentiating filter is centred, so the velocities are not the
+/// noisy end-of-record estimates.
 pub fn initial_state_at(rec: &Recording, inputs: &[Inputs], k: usize) -> State {
     let k0 = k.min(rec.len().saturating_sub(1));
     let mut s = [0.0; STATE_LEN];

@@ -393,9 +393,10 @@ impl<T: Real> CaudalFin<T> {
         self.load_at(u, v, r, m, None, None)
     }
 
-    /// [`CaudalFin::load`] (quasi-steady: `lift_stall` at its steady share) with the lift at the effective angle α_e = α/2 + `lagged` where
+    /// [`CaudalFin::load`] with the lift at the effective angle α_e = α/2 + `lagged` where
     /// `unsteady_lift` gives its lagging half (`Unsteady::effective`), and the potential lift
-    /// scaled by `lift_stall`'s factor at the separated share `separated` (`Stall::factor`).
+    /// scaled by `lift_stall`'s factor at the separated share `separated` (`Stall::factor`;
+    /// at its steady share where `separated` is None, the quasi-steady load).
     #[inline(always)]
     pub fn load_at(
         &self,
