@@ -630,3 +630,69 @@ fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
         assert!(far < 0.1 && peak < 50.0, "{}: {far} m, {peak}°", run.name);
     }
 }
+
+/// The tank's steady sideslip derivatives against their closed form, the tail held straight:
+/// held at rest in a current U (heading into it), the body's side force per sway speed is its
+/// fin's, −½ρUS(a + c_d0) (a strip's cross-flow drag ∝ |w|w has no slope at w = 0), and its
+/// yaw moment per sway speed is that force at the fin's lever arm plus each link's Kirchhoff
+/// couple −U(m22 − m11) (the Munk moment; Newman 1977, §4.13). The fin core's couple, nearly
+/// all of it the fin plate's added mass, is what sets the tank's N_v apart from the model's:
+/// a double count (README, "The tank's fin carries a Munk couple on top of its lift").
+#[test]
+fn the_tanks_sideslip_derivatives_are_its_fins_lift_and_its_links_munk_couples() {
+    use caudal::truth::loads::{Aux, TankEffects};
+    let u = 0.2;
+    let effects = TankEffects {
+        ambient_current: Some([u, std::f64::consts::PI, 0.0]),
+        ..Default::default()
+    };
+    let t = tank(&caudal::design::Design::mcmastercarp(), &effects);
+    let q = [0.3, 1.3, 0.0, 0.0, 0.0, 0.0];
+    // The mass matrix, column by column from unit forces at rest in still water.
+    let rest = Pose::new(&t.chain, &q, &[0.0; NQ]);
+    let mut inv = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
+    for c in 0..NQ {
+        let mut e = [0.0; NQ];
+        e[c] = 1.0;
+        let a = t.chain.accelerations(&rest, &e, [0.0, 0.0]).unwrap();
+        inv.set_column(c, &nalgebra::SVector::<f64, NQ>::from_row_slice(&a));
+    }
+    let m = inv.try_inverse().unwrap();
+    // The generalised force on x, y, ψ (about O_b) at sway speed v: M·q̈.
+    let force = |v: f64| {
+        let pose = Pose::new(&t.chain, &q, &[0.0, v, 0.0, 0.0, 0.0, 0.0]);
+        let aux = Aux {
+            separation: 1.0,
+            ..Default::default()
+        };
+        let (ext, _) = t.loads.generalised(&t.chain, &pose, &aux);
+        let qdd = t
+            .chain
+            .accelerations(&pose, &ext, t.loads.mean_current())
+            .unwrap();
+        let g = m * nalgebra::SVector::<f64, NQ>::from_row_slice(&qdd);
+        [g[1], g[2]]
+    };
+    let dv = 1e-5;
+    let (p, n) = (force(dv), force(-dv));
+    let (y_v, n_v) = ((p[0] - n[0]) / (2.0 * dv), (p[1] - n[1]) / (2.0 * dv));
+    let fin = &t.loads.fin;
+    let y_fin = -0.5 * t.loads.rho * u * fin.area * (fin.lift_slope + fin.cd0);
+    let arm = rest.point(3, fin.xi_hc)[0] - q[0];
+    let couples: Vec<f64> = t
+        .chain
+        .links
+        .iter()
+        .map(|l| -u * (l.added[1] - l.added[0]))
+        .collect();
+    let n_closed = arm * y_fin + couples.iter().sum::<f64>();
+    eprintln!(
+        "sideslip at {u} m/s: Y_v {y_v:.4} (fin {y_fin:.4}), N_v {n_v:.5} (closed form \
+         {n_closed:.5}: fin lift {:.5}, Munk couples {couples:.5?})",
+        arm * y_fin
+    );
+    assert!((y_v / y_fin - 1.0).abs() < 1e-3, "{y_v} {y_fin}");
+    assert!((n_v / n_closed - 1.0).abs() < 1e-3, "{n_v} {n_closed}");
+    // The fin core's couple is a large share of the whole: the double count the README names.
+    assert!(couples[3] / n_v > 0.5, "{couples:?} {n_v}");
+}
