@@ -41,11 +41,14 @@ fn the_same_case_and_seed_give_the_same_bytes() {
 /// Energy and linear impulse of the links and their water, with every dissipation and drive
 /// removed: only the chain's inertia, its added mass (Kirchhoff's terms) and the joints'
 /// equilibrium springs. Both are conserved by the exact equations; RK4 at 0.25 ms drifts
-/// by its truncation error only.
+/// by its truncation error only. The fin plate's added mass has its Kirchhoff terms here
+/// (`Link::plate` zero, as it is unless `[tank] kutta_fin`): without them the added mass
+/// does not conserve the water's energy.
 #[test]
 fn the_free_chain_conserves_energy_and_impulse() {
     let c = straight("");
-    let t = tank(&c.design, &c.effects);
+    let mut t = tank(&c.design, &c.effects);
+    t.chain.links[3].plate = [0.0; 4];
     let springs = [t.joints[0].k_inf, t.joints[1].k_inf];
     let rate = |x: &[f64; 2 * NQ]| -> [f64; 2 * NQ] {
         let (q, qd): ([f64; NQ], [f64; NQ]) = (
@@ -399,6 +402,17 @@ fn bad_cases_are_refused_with_the_key() {
         &format!("{HEAD}[[run]]\nswim_s = 1\nbias_deg = 3\n"),
         "run[0].bias_deg",
     );
+    bad(&format!("{HEAD}[tank]\nkutta = true\n{run}"), "tank.kutta");
+    bad(
+        &format!("{HEAD}[tank]\nkutta_fin = 1\n{run}"),
+        "tank.kutta_fin",
+    );
+    assert!(
+        case(&format!("{HEAD}[tank]\nkutta_fin = true\n{run}"))
+            .effects
+            .kutta_fin
+    );
+    assert!(!case(&format!("{HEAD}{run}")).effects.kutta_fin);
     bad(HEAD, "run");
     bad(
         &format!("{HEAD}[[run]]\nname = \"a\"\n[[run]]\nname = \"a\"\n"),
@@ -635,64 +649,76 @@ fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
 /// held at rest in a current U (heading into it), the body's side force per sway speed is its
 /// fin's, −½ρUS(a + c_d0) (a strip's cross-flow drag ∝ |w|w has no slope at w = 0), and its
 /// yaw moment per sway speed is that force at the fin's lever arm plus each link's Kirchhoff
-/// couple −U(m22 − m11) (the Munk moment; Newman 1977, §4.13). The fin core's couple, nearly
-/// all of it the fin plate's added mass, is what sets the tank's N_v apart from the model's:
-/// a double count (README, "The tank's fin carries a Munk couple on top of its lift").
+/// couple −U(m22 − m11) (the Munk moment; Newman 1977, §4.13). By default that includes the
+/// fin plate's added mass, whose couple counts the fin lift's moment twice; under
+/// `[tank] kutta_fin` it does not (`Link::plate`). The plate's couple is most of the
+/// default's N_v, which is ten times the model's (README, "The tank's fin carries a Munk
+/// couple on top of its lift").
 #[test]
 fn the_tanks_sideslip_derivatives_are_its_fins_lift_and_its_links_munk_couples() {
     use caudal::truth::loads::{Aux, TankEffects};
     let u = 0.2;
-    let effects = TankEffects {
-        ambient_current: Some([u, std::f64::consts::PI, 0.0]),
-        ..Default::default()
-    };
-    let t = tank(&caudal::design::Design::mcmastercarp(), &effects);
-    let q = [0.3, 1.3, 0.0, 0.0, 0.0, 0.0];
-    // The mass matrix, column by column from unit forces at rest in still water.
-    let rest = Pose::new(&t.chain, &q, &[0.0; NQ]);
-    let mut inv = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-    for c in 0..NQ {
-        let mut e = [0.0; NQ];
-        e[c] = 1.0;
-        let a = t.chain.accelerations(&rest, &e, [0.0, 0.0]).unwrap();
-        inv.set_column(c, &nalgebra::SVector::<f64, NQ>::from_row_slice(&a));
-    }
-    let m = inv.try_inverse().unwrap();
-    // The generalised force on x, y, ψ (about O_b) at sway speed v: M·q̈.
-    let force = |v: f64| {
-        let pose = Pose::new(&t.chain, &q, &[0.0, v, 0.0, 0.0, 0.0, 0.0]);
-        let aux = Aux {
-            separation: 1.0,
+    let derivatives = |kutta_fin: bool| {
+        let effects = TankEffects {
+            ambient_current: Some([u, std::f64::consts::PI, 0.0]),
+            kutta_fin,
             ..Default::default()
         };
-        let (ext, _) = t.loads.generalised(&t.chain, &pose, &aux);
-        let qdd = t
+        let t = tank(&caudal::design::Design::mcmastercarp(), &effects);
+        let q = [0.3, 1.3, 0.0, 0.0, 0.0, 0.0];
+        // The mass matrix, column by column from unit forces at rest in still water.
+        let rest = Pose::new(&t.chain, &q, &[0.0; NQ]);
+        let mut inv = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
+        for c in 0..NQ {
+            let mut e = [0.0; NQ];
+            e[c] = 1.0;
+            let a = t.chain.accelerations(&rest, &e, [0.0, 0.0]).unwrap();
+            inv.set_column(c, &nalgebra::SVector::<f64, NQ>::from_row_slice(&a));
+        }
+        let m = inv.try_inverse().unwrap();
+        // The generalised force on y and ψ (about O_b) at sway speed v: M·q̈.
+        let force = |v: f64| {
+            let pose = Pose::new(&t.chain, &q, &[0.0, v, 0.0, 0.0, 0.0, 0.0]);
+            let aux = Aux {
+                separation: 1.0,
+                ..Default::default()
+            };
+            let (ext, _) = t.loads.generalised(&t.chain, &pose, &aux);
+            let qdd = t
+                .chain
+                .accelerations(&pose, &ext, t.loads.mean_current())
+                .unwrap();
+            let g = m * nalgebra::SVector::<f64, NQ>::from_row_slice(&qdd);
+            [g[1], g[2]]
+        };
+        let dv = 1e-5;
+        let (p, n) = (force(dv), force(-dv));
+        let (y_v, n_v) = ((p[0] - n[0]) / (2.0 * dv), (p[1] - n[1]) / (2.0 * dv));
+        let fin = &t.loads.fin;
+        let y_fin = -0.5 * t.loads.rho * u * fin.area * (fin.lift_slope + fin.cd0);
+        let arm = rest.point(3, fin.xi_hc)[0] - q[0];
+        let couples: Vec<f64> = t
             .chain
-            .accelerations(&pose, &ext, t.loads.mean_current())
-            .unwrap();
-        let g = m * nalgebra::SVector::<f64, NQ>::from_row_slice(&qdd);
-        [g[1], g[2]]
+            .links
+            .iter()
+            .map(|l| -u * (l.added[1] - l.plate[1] - l.added[0]))
+            .collect();
+        let n_closed = arm * y_fin + couples.iter().sum::<f64>();
+        eprintln!(
+            "sideslip at {u} m/s, kutta_fin {kutta_fin}: Y_v {y_v:.4} (fin {y_fin:.4}), N_v \
+             {n_v:.5} (closed form {n_closed:.5}: fin lift {:.5}, Munk couples {couples:.5?})",
+            arm * y_fin
+        );
+        assert!((y_v / y_fin - 1.0).abs() < 1e-3, "{y_v} {y_fin}");
+        assert!((n_v / n_closed - 1.0).abs() < 1e-3, "{n_v} {n_closed}");
+        (n_v, couples[3])
     };
-    let dv = 1e-5;
-    let (p, n) = (force(dv), force(-dv));
-    let (y_v, n_v) = ((p[0] - n[0]) / (2.0 * dv), (p[1] - n[1]) / (2.0 * dv));
-    let fin = &t.loads.fin;
-    let y_fin = -0.5 * t.loads.rho * u * fin.area * (fin.lift_slope + fin.cd0);
-    let arm = rest.point(3, fin.xi_hc)[0] - q[0];
-    let couples: Vec<f64> = t
-        .chain
-        .links
-        .iter()
-        .map(|l| -u * (l.added[1] - l.added[0]))
-        .collect();
-    let n_closed = arm * y_fin + couples.iter().sum::<f64>();
-    eprintln!(
-        "sideslip at {u} m/s: Y_v {y_v:.4} (fin {y_fin:.4}), N_v {n_v:.5} (closed form \
-         {n_closed:.5}: fin lift {:.5}, Munk couples {couples:.5?})",
-        arm * y_fin
+    let (with, fin_core) = derivatives(false);
+    let (without, _) = derivatives(true);
+    // The plate's couple is most of the default's N_v, and all the difference.
+    assert!(fin_core / with > 0.5, "{fin_core} {with}");
+    assert!(
+        ((with - without) / fin_core - 1.0).abs() < 0.05,
+        "{with} {without} {fin_core}"
     );
-    assert!((y_v / y_fin - 1.0).abs() < 1e-3, "{y_v} {y_fin}");
-    assert!((n_v / n_closed - 1.0).abs() < 1e-3, "{n_v} {n_closed}");
-    // The fin core's couple is a large share of the whole: the double count the README names.
-    assert!(couples[3] / n_v > 0.5, "{couples:?} {n_v}");
 }

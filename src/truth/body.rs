@@ -7,7 +7,9 @@
 //! This is deliberately **not** caudal's model (`crate::model`): there the whole body is one
 //! rigid body with lumped coefficients and the fin's motion is prescribed by a transmission;
 //! here the tail's motion comes out of the chain's dynamics, the recoil of every link acts on
-//! the body, the added mass is per link with its Kirchhoff (Munk) terms, and the cross-flow drag
+//! the body, the added mass is per link with its Kirchhoff (Munk) terms (under
+//! `kutta_fin` the fin plate's on its accelerations only, [`Link::plate`]), and the cross-flow
+//! drag
 //! is integrated strip by strip with each strip's own velocity. From `crate::model` it takes
 //! only geometry (the hull's sections, the fin's planform), as a real prototype would be built
 //! from the same drawings.
@@ -23,7 +25,8 @@
 //! the velocity relative to a uniform current V_c, M_RB = diag(m, m, I) and the link's added
 //! mass M_A: the force the link needs is M_RB ν̇ + C(M_RB ν, ν) + M_A ν̇_r + C(M_A ν_r, ν_r),
 //! with C(p, ν) = (−ω p_y, ω p_x, u p_y − v p_x) (Kirchhoff's equations in the plane; Fossen
-//! 2011, eq. 6.43 and 6.117; Newman 1977, section 4.13). Summed through each link's Jacobian
+//! 2011, eq. 6.43 and 6.117; Newman 1977, section 4.13); in C(M_A ν_r, ν_r) the link's
+//! `plate` share of M_A is left out (the fin plate's under `kutta_fin`). Summed through each link's Jacobian
 //! Aₖ (ν = Aₖ q̇) this gives M(q) q̈ = Σ Aₖᵀ(fₖ − hₖ) + Q: the mass matrix Σ AₖᵀMₖAₖ plus the
 //! servo's rotor inertia, solved by Cholesky each evaluation.
 
@@ -71,6 +74,15 @@ pub struct Link {
     pub inertia: f64,
     /// Added mass about the centre of mass in the link frame: m11, m22, m26, m66.
     pub added: [f64; 4],
+    /// The share of `added` (m11 = 0, m22, m26, m66 about ξ_g) that acts on the link's
+    /// accelerations only, left out of Kirchhoff's velocity-product terms: on the fin's core
+    /// the fin plate's as [`chain`] builds it, which `truth::tank` zeros unless
+    /// `TankEffects::kutta_fin`; zero on the other links. The fin's steady
+    /// loads are its circulatory lift at the hydrodynamic centre (`Loads::generalised`), and
+    /// with the Kutta condition a plate in steady translation has no non-circulatory couple
+    /// besides it (Theodorsen 1935, NACA 496; Bisplinghoff, Ashley & Halfman 1955, §5-6), so
+    /// its Munk couple −(m22 − m11)·u·v counts the lift's moment twice.
+    pub plate: [f64; 4],
     /// Strips for the distributed loads.
     pub strips: Vec<Strip>,
     /// What the strips are (fore-body or tail).
@@ -211,6 +223,16 @@ impl Link {
         let [m11, m22, m26, m66] = self.added;
         [[m11, 0.0, 0.0], [0.0, m22, m26], [0.0, m26, m66]]
     }
+    /// The added mass in Kirchhoff's velocity-product terms: all of it but the fin plate's.
+    fn kirchhoff_matrix(&self) -> [[f64; 3]; 3] {
+        let mut m = self.added_matrix();
+        let [_, p22, p26, p66] = self.plate;
+        m[1][1] -= p22;
+        m[1][2] -= p26;
+        m[2][1] -= p26;
+        m[2][2] -= p66;
+        m
+    }
 }
 
 impl Chain {
@@ -255,7 +277,7 @@ impl Chain {
             let mb = mul3(&mt, b);
             let crb = kirchhoff(mul3(&mrb, nu), nu);
             let dc = mul3(&ma, [-w * c_link[1], w * c_link[0], 0.0]);
-            let ca = kirchhoff(mul3(&ma, nu_r), nu_r);
+            let ca = kirchhoff(mul3(&link.kirchhoff_matrix(), nu_r), nu_r);
             let h = [0, 1, 2].map(|i| mb[i] + crb[i] + dc[i] + ca[i]);
             for r in 0..NQ {
                 let ar = [a[0][r], a[1][r], a[2][r]];
@@ -370,7 +392,10 @@ pub fn chain(
         for s in &strips {
             lateral(rho * std::f64::consts::PI * s.rz * s.rz * s.ds, s.xi);
         }
+        let mut plate = [0.0; 4];
         if k == 3 {
+            let d = fin_x - origin - xi_g;
+            plate = [0.0, fin_added, fin_added * d, fin_added * d * d];
             lateral(fin_added, fin_x - origin);
         }
         // Axial added mass of the fore-body: Lamb's k1 for a spheroid of its fineness.
@@ -389,6 +414,7 @@ pub fn chain(
             xi_g,
             inertia,
             added: [m11, m22, m26, m66],
+            plate,
             strips,
             kind: if k == 0 {
                 StripKind::ForeBody

@@ -20,6 +20,9 @@
 //! irregularity = 0.03
 //! heading_hold = true
 //!
+//! [tank]                       # the tank's own baseline
+//! kutta_fin = false            # true: no Munk couple on the fin plate (below)
+//!
 //! [effects.tether]             # any of the catalog's ten names
 //! stiffness_n_m = 0.3
 //!
@@ -33,6 +36,13 @@
 //! start = [0.30, 0.25, 90.0]   # i x, i y (m) and heading (deg)
 //! # turn: bias_deg = 25.0 (positive to port), turn_at_s = 3.0, turn_deg = 180.0
 //! ```
+//!
+//! `kutta_fin` (`TankEffects::kutta_fin`): by default the fin plate's added mass carries its
+//! Kirchhoff terms like every other link's, so the plate's Munk couple acts on top of the fin's
+//! lift at its hydrodynamic centre, which counts the lift's moment twice (README, "The tank's
+//! fin carries a Munk couple on top of its lift"). `true` leaves that added mass to the
+//! accelerations, as the Kutta condition does (Theodorsen 1935). The default stays until the
+//! recoveries, measured on the default, are measured again.
 
 use super::loads::TankEffects;
 use super::pilot::{PilotSpec, Plan};
@@ -382,6 +392,7 @@ impl Case {
             "frames",
             "measurement",
             "pilot",
+            "tank",
             "effects",
             "run",
         ])?;
@@ -428,10 +439,14 @@ impl Case {
                 heading_hold: p.boolean("heading_hold", pilot.heading_hold)?,
             };
         }
-        let effects = match r.sub("effects")? {
+        let mut effects = match r.sub("effects")? {
             Some(e) => effects(&e)?,
             None => TankEffects::default(),
         };
+        if let Some(t) = r.sub("tank")? {
+            t.only(&["kutta_fin"])?;
+            effects.kutta_fin = t.boolean("kutta_fin", false)?;
+        }
         let runs = match table.get("run") {
             Some(toml::Value::Array(a)) if !a.is_empty() => a
                 .iter()

@@ -77,6 +77,10 @@ pub struct TankEffects {
     pub tail_inertia: Option<f64>,
     /// Peduncle cross-flow drag: coefficient and height (m).
     pub peduncle_drag: Option<(f64, f64)>,
+    /// The tank's own baseline, not an effect: the fin plate's added mass on the fin core's
+    /// accelerations only, without its Munk couple (`body::Link::plate`; the case's
+    /// `[tank] kutta_fin`). Off by default, the tank its recoveries were measured on.
+    pub kutta_fin: bool,
 }
 
 /// The baseline's and the effects' load coefficients.

@@ -70,9 +70,12 @@ impl body::Link {
         let g = (self.mass * self.xi_g + m * xi) / total;
         self.inertia += self.mass * (self.xi_g - g).powi(2) + m * (xi - g).powi(2);
         // The added mass is about the centre of mass: move it to the new one.
-        let [m11, m22, m26, m66] = self.added;
         let d = self.xi_g - g;
-        self.added = [m11, m22, m26 + m22 * d, m66 + 2.0 * m26 * d + m22 * d * d];
+        let moved = |[m11, m22, m26, m66]: [f64; 4]| {
+            [m11, m22, m26 + m22 * d, m66 + 2.0 * m26 * d + m22 * d * d]
+        };
+        self.added = moved(self.added);
+        self.plate = moved(self.plate);
         self.mass = total;
         self.xi_g = g;
     }
@@ -121,6 +124,10 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
         pivot - TAIL_SPLIT[0] * tail_len,
         pivot - (TAIL_SPLIT[0] + TAIL_SPLIT[1]) * tail_len,
     ];
+    if !effects.kutta_fin {
+        // The plate's Munk couple on top of the fin's lift (`Link::plate`).
+        chain.links[3].plate = [0.0; 4];
+    }
     if let Some(m) = effects.tail_inertia {
         chain.links[3].add_point_mass(m, fin_x - joint_x[2]);
     }
