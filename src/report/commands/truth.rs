@@ -79,6 +79,8 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
         "seed": seed,
         "design": case.design.name,
         "effects": on,
+        // The tank's own baseline, not an effect (`[tank]` in the case).
+        "tank": {"kutta_fin": e.kutta_fin},
         "runs": case.runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
     })
 }
@@ -104,4 +106,24 @@ pub fn truth(args: TruthArgs, out: &mut dyn Write) -> Result<()> {
         t0.elapsed().as_secs_f64()
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_labels_say_whether_the_fin_plate_keeps_its_munk_couple() {
+        let head = "format = \"caudal-truth/1\"\n";
+        let run = "[[run]]\nname = \"a\"\nswim_s = 2.0\n";
+        let at = |text: &str| {
+            let c = Case::parse(text, std::path::Path::new("case.toml")).unwrap();
+            labels(&c, 1)["tank"]["kutta_fin"].clone()
+        };
+        assert_eq!(at(&format!("{head}{run}")), serde_json::json!(false));
+        assert_eq!(
+            at(&format!("{head}[tank]\nkutta_fin = true\n{run}")),
+            serde_json::json!(true)
+        );
+    }
 }
