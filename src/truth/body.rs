@@ -7,12 +7,11 @@
 //! This is deliberately **not** caudal's model (`crate::model`): there the whole body is one
 //! rigid body with lumped coefficients and the fin's motion is prescribed by a transmission;
 //! here the tail's motion comes out of the chain's dynamics, the recoil of every link acts on
-//! the body, the added mass is per link with its Kirchhoff (Munk) terms (under
-//! `kutta_fin` the fin plate's on its accelerations only, [`Link::plate`]), and the cross-flow
-//! drag
-//! is integrated strip by strip with each strip's own velocity. From `crate::model` it takes
-//! only geometry (the hull's sections, the fin's planform), as a real prototype would be built
-//! from the same drawings.
+//! the body, the added mass is per link with its Kirchhoff (Munk) terms (under `kutta_fin`
+//! the fin plate's on its accelerations only, [`Link::plate`]), and the cross-flow drag is
+//! integrated strip by strip with each strip's own velocity. From `crate::model` it takes only
+//! geometry (the hull's sections, the fin's planform), as a real prototype would be built from
+//! the same drawings.
 //!
 //! ## Equations
 //!
@@ -26,9 +25,9 @@
 //! mass M_A: the force the link needs is M_RB ν̇ + C(M_RB ν, ν) + M_A ν̇_r + C(M_A ν_r, ν_r),
 //! with C(p, ν) = (−ω p_y, ω p_x, u p_y − v p_x) (Kirchhoff's equations in the plane; Fossen
 //! 2011, eq. 6.43 and 6.117; Newman 1977, section 4.13); in C(M_A ν_r, ν_r) the link's
-//! `plate` share of M_A is left out (the fin plate's under `kutta_fin`). Summed through each link's Jacobian
-//! Aₖ (ν = Aₖ q̇) this gives M(q) q̈ = Σ Aₖᵀ(fₖ − hₖ) + Q: the mass matrix Σ AₖᵀMₖAₖ plus the
-//! servo's rotor inertia, solved by Cholesky each evaluation.
+//! `plate` share of M_A is left out (the fin plate's under `kutta_fin`). Summed through each
+//! link's Jacobian Aₖ (ν = Aₖ q̇) this gives M(q) q̈ = Σ Aₖᵀ(fₖ − hₖ) + Q: the mass matrix
+//! Σ AₖᵀMₖAₖ plus the servo's rotor inertia, solved by Cholesky each evaluation.
 
 use super::loads::StripKind;
 use crate::model::hull::Hull;
@@ -77,8 +76,8 @@ pub struct Link {
     /// The share of `added` (m11 = 0, m22, m26, m66 about ξ_g) that acts on the link's
     /// accelerations only, left out of Kirchhoff's velocity-product terms: on the fin's core
     /// the fin plate's as [`chain`] builds it, which `truth::tank` zeros unless
-    /// `TankEffects::kutta_fin`; zero on the other links. The fin's steady
-    /// loads are its circulatory lift at the hydrodynamic centre (`Loads::generalised`), and
+    /// `TankEffects::kutta_fin`; zero on the other links. The fin's steady loads are its
+    /// circulatory lift at the hydrodynamic centre (`Loads::generalised`), and
     /// with the Kutta condition a plate in steady translation has no non-circulatory couple
     /// besides it (Theodorsen 1935, NACA 496; Bisplinghoff, Ashley & Halfman 1955, §5-6), so
     /// its Munk couple −(m22 − m11)·u·v counts the lift's moment twice.
