@@ -371,6 +371,50 @@ fn the_pilot_is_late_quantised_and_lets_go_on_time() {
     assert_eq!(*after.last().unwrap(), 0.0);
 }
 
+/// `[tank] tail_stiffness_scale` scales the silicone joints: the servo drives the tail plate as
+/// before, and once the joints are stiff enough that their own dynamics and the fin's changed
+/// pitch no longer matter, their deflections follow the spring law, M/k, so ten times the
+/// stiffness gives a tenth of the deflection. (Measured when written, straight swim, RMS after
+/// 2 s: the tail plate 0.208 rad at every scale; the peduncle joint 0.263, 0.0153 and 0.00150
+/// rad and the fin root 0.0303, 0.00170 and 0.00017 rad at scales 1, 10 and 100. At 0.3-3
+/// the default's joints are near their resonance and the ratios are not the spring law's.)
+#[test]
+fn a_stiffer_tail_bends_as_the_spring_law_says() {
+    let rms = |scale: f64| {
+        let c = case(&format!(
+            "{HEAD}[pilot]\nirregularity = 0.0\nheading_hold = false\n\
+             [tank]\ntail_stiffness_scale = {scale}\n\
+             [[run]]\nname = \"s\"\nswim_s = 8.0\ncoast_s = 0.0\nstart = [0.3, 0.4, 90.0]\n"
+        ));
+        let t = tank(&c.design, &c.effects);
+        let f = simulate(&t, &c.design, &c.runs[0], &c.pilot, 30.0, 7).unwrap();
+        let after = &f[60..];
+        let joint = |i: usize| {
+            (after.iter().map(|x| x.joints()[i].powi(2)).sum::<f64>() / after.len() as f64).sqrt()
+        };
+        [joint(0), joint(1), joint(2)]
+    };
+    let (soft, stiff) = (rms(10.0), rms(100.0));
+    let assumed = rms(1.0);
+    assert!(
+        (stiff[0] / assumed[0] - 1.0).abs() < 0.02,
+        "the servo drives the plate: {assumed:?} against {stiff:?}"
+    );
+    for i in 1..3 {
+        let ratio = soft[i] / stiff[i];
+        assert!(
+            (ratio / 10.0 - 1.0).abs() < 0.1,
+            "joint {i}: {:.5} at 10, {:.5} at 100, ratio {ratio:.2}",
+            soft[i],
+            stiff[i]
+        );
+        assert!(
+            assumed[i] > 5.0 * soft[i],
+            "joint {i}: {assumed:?} against {soft:?}"
+        );
+    }
+}
+
 #[test]
 fn bad_cases_are_refused_with_the_key() {
     let bad = |text: &str, key: &str| {
@@ -413,6 +457,24 @@ fn bad_cases_are_refused_with_the_key() {
             .kutta_fin
     );
     assert!(!case(&format!("{HEAD}{run}")).effects.kutta_fin);
+    bad(
+        &format!("{HEAD}[tank]\ntail_stiffness_scale = 0\n{run}"),
+        "tank.tail_stiffness_scale",
+    );
+    bad(
+        &format!("{HEAD}[tank]\ntail_stiffness_scale = \"stiff\"\n{run}"),
+        "tank.tail_stiffness_scale",
+    );
+    assert_eq!(
+        case(&format!("{HEAD}[tank]\ntail_stiffness_scale = 30\n{run}"))
+            .effects
+            .tail_stiffness_scale,
+        Some(30.0)
+    );
+    assert_eq!(
+        case(&format!("{HEAD}{run}")).effects.tail_stiffness_scale,
+        None
+    );
     bad(HEAD, "run");
     bad(
         &format!("{HEAD}[[run]]\nname = \"a\"\n[[run]]\nname = \"a\"\n"),

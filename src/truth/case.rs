@@ -22,6 +22,7 @@
 //!
 //! [tank]                       # the tank's own baseline
 //! kutta_fin = false            # true: no Munk couple on the fin plate (below)
+//! tail_stiffness_scale = 1.0   # the silicone joints' stiffness times this, [0.01, 100]
 //!
 //! [effects.tether]             # any of the catalog's ten names
 //! stiffness_n_m = 0.3
@@ -43,6 +44,12 @@
 //! fin carries a Munk couple on top of its lift"). `true` leaves that added mass to the
 //! accelerations, as the Kutta condition does (Theodorsen 1935). The default stays until the
 //! recoveries, measured on the default, are measured again.
+//!
+//! `tail_stiffness_scale` (`TankEffects::tail_stiffness_scale`): the peduncle's and the fin
+//! root's silicone joints (`PEDUNCLE_STIFFNESS`, `FIN_STIFFNESS`, both assumptions) with their
+//! Maxwell arms scaled by it, their damping kept at the same fraction of critical. At 30 the
+//! fin pitches with the tail plate, as a robot whose silicone joints are swapped for rigid
+//! ones would, so a lab can ask what of a recovery the compliance is responsible for.
 
 use super::loads::TankEffects;
 use super::pilot::{PilotSpec, Plan};
@@ -444,8 +451,13 @@ impl Case {
             None => TankEffects::default(),
         };
         if let Some(t) = r.sub("tank")? {
-            t.only(&["kutta_fin"])?;
+            t.only(&["kutta_fin", "tail_stiffness_scale"])?;
             effects.kutta_fin = t.boolean("kutta_fin", false)?;
+            effects.tail_stiffness_scale = t
+                .table
+                .contains_key("tail_stiffness_scale")
+                .then(|| t.num("tail_stiffness_scale", None, 0.01, 100.0))
+                .transpose()?;
         }
         let runs = match table.get("run") {
             Some(toml::Value::Array(a)) if !a.is_empty() => a

@@ -81,6 +81,10 @@ pub struct TankEffects {
     /// accelerations only, without its Munk couple (`body::Link::plate`; the case's
     /// `[tank] kutta_fin`). Off by default, the tank its recoveries were measured on.
     pub kutta_fin: bool,
+    /// The tank's own baseline, not an effect: both silicone joints' stiffness (and their
+    /// Maxwell arms and damping with it) times this (the case's `[tank]
+    /// tail_stiffness_scale`); `None` is 1, the assumed joints.
+    pub tail_stiffness_scale: Option<f64>,
 }
 
 /// The baseline's and the effects' load coefficients.

@@ -170,6 +170,7 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
     let j2 = second_moment(&chain.links[2], 0.0)
         + second_moment(&chain.links[3], joint_x[1] - joint_x[2]);
     let j3 = second_moment(&chain.links[3], 0.0);
+    let stiffness = effects.tail_stiffness_scale.unwrap_or(1.0);
     let joint = |j: f64, k: f64| Joint {
         k_inf: k,
         k1: 0.5 * k,
@@ -212,7 +213,10 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
         chain,
         loads,
         servo,
-        joints: [joint(j2, PEDUNCLE_STIFFNESS), joint(j3, FIN_STIFFNESS)],
+        joints: [
+            joint(j2, stiffness * PEDUNCLE_STIFFNESS),
+            joint(j3, stiffness * FIN_STIFFNESS),
+        ],
         dolly_lag_s: DOLLY_LAG_S,
     }
 }

@@ -80,7 +80,10 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
         "design": case.design.name,
         "effects": on,
         // The tank's own baseline, not an effect (`[tank]` in the case).
-        "tank": {"kutta_fin": e.kutta_fin},
+        "tank": {
+            "kutta_fin": e.kutta_fin,
+            "tail_stiffness_scale": e.tail_stiffness_scale.unwrap_or(1.0),
+        },
         "runs": case.runs.iter().map(|r| r.name.clone()).collect::<Vec<_>>(),
     })
 }
@@ -124,6 +127,15 @@ mod tests {
         assert_eq!(
             at(&format!("{head}[tank]\nkutta_fin = true\n{run}")),
             serde_json::json!(true)
+        );
+        let stiffness = |text: &str| {
+            let c = Case::parse(text, std::path::Path::new("case.toml")).unwrap();
+            labels(&c, 1)["tank"]["tail_stiffness_scale"].clone()
+        };
+        assert_eq!(stiffness(&format!("{head}{run}")), serde_json::json!(1.0));
+        assert_eq!(
+            stiffness(&format!("{head}[tank]\ntail_stiffness_scale = 30\n{run}")),
+            serde_json::json!(30.0)
         );
     }
 }
