@@ -408,6 +408,28 @@ fn effect_errors_name_the_key() {
     );
 }
 
+/// `[caudal_fin] arc` takes a boolean, names itself when it is not one, and survives being
+/// written back; left out, the fin heaves on the thesis' line.
+#[test]
+fn the_fins_arc_is_a_boolean() {
+    let on = MCMASTERCARP_TOML.replace("hc_x_m = -0.14575", "arc = true\nhc_x_m = -0.14575");
+    let d = Design::parse(&on, Path::new("t.toml")).unwrap();
+    assert!(d.caudal_fin.arc);
+    let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();
+    assert!(again.caudal_fin.arc);
+    assert_eq!(
+        d.swimmer().caudal_fin.arc.map(|a| a.radius_m),
+        Some(d.tail.plate_x_m - d.caudal_fin.hc_x_m)
+    );
+    let off = Design::parse(MCMASTERCARP_TOML, Path::new("t.toml")).unwrap();
+    assert!(!off.caudal_fin.arc && off.swimmer().caudal_fin.arc.is_none());
+    assert!(!off.to_toml().contains("arc"));
+    expect(
+        &MCMASTERCARP_TOML.replace("hc_x_m = -0.14575", "arc = 1\nhc_x_m = -0.14575"),
+        &["arc"],
+    );
+}
+
 /// Every key of the design-key registry reads and writes the value the design file gives, and
 /// a value just past its upper bound is refused by validation, naming the key (an array element
 /// by its place in the file, `added_mass.scale[1]`).

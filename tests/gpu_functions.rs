@@ -255,7 +255,7 @@ fn angle_floors(j: &Job) -> (f64, f64, f64, f64) {
     let s = &j.initial;
     let m = sw.transmission.motion(&j.inputs.tail, s[idx::PHASE]);
     let cf = &sw.caudal_fin;
-    let vx = s[idx::U] - s[idx::R] * m.h;
+    let vx = s[idx::U] - s[idx::R] * m.h + cf.arc.map_or(0.0, |a| a.x_dot(m.h, m.h_dot));
     let vy = s[idx::V] + s[idx::R] * cf.x_m + m.h_dot;
     // The large-angle law's normal force adds at most 2·K_v to the load's slope in α (its
     // lift K_v·sin α·|sin α|·cos α and drag K_v·|sin α|³ each change by under 1.2·K_v per rad).

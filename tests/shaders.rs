@@ -147,7 +147,7 @@ fn shared_structs_match_their_rust_twins() {
         RunUniform::MEMBERS,
     );
     assert_eq!(size_of::<Params>() % 16, 0);
-    assert_eq!(size_of::<Params>(), 848);
+    assert_eq!(size_of::<Params>(), 864);
     assert_eq!(size_of::<GpuAcc>() % 8, 0);
 }
 

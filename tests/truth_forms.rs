@@ -385,3 +385,81 @@ fn the_catalogs_stall_follows_the_tanks_in_a_flume_and_free_swims_do_not_carry_i
         assert!(m0 > 2.0 * m, "{deg}: the lag matters ({m0} {m})");
     }
 }
+
+/// The model's angle of attack, read from a recording's tracked fin and body, against the
+/// tank's at its fin's hydrodynamic centre on the same straight swim. The tank's fin core
+/// swings on its links, so its centre moves along the body as well as across it. The
+/// thesis' line (eq. 3.46, a fixed x_T) leaves that surge out, and its α follows the tank's
+/// less closely than with `caudal_fin.arc`, which adds it. (Measured when written, frame by
+/// frame, the two angles' signs opposite by convention: correlation 0.905 on the line and 0.986
+/// on the arc on the `kutta_fin` tank, 0.721 and 0.989 on the default; the model's RMS 0.87 and
+/// 0.95 of the tank's 0.374 rad on `kutta_fin`.)
+#[test]
+fn on_its_arc_the_models_fin_meets_the_flow_as_the_tanks_does() {
+    use caudal::design::Design;
+    use caudal::ident::replay::{self, Drive};
+    use caudal::model::swimmer::Mode;
+    for kutta in [true, false] {
+        let case = Case::parse(
+            &format!(
+                "format = \"caudal-truth/1\"\nseed = 3\n[pilot]\nirregularity = 0.0\n\
+                 heading_hold = false\n[tank]\nkutta_fin = {kutta}\n[[run]]\nname = \"s\"\n\
+                 swim_s = 12.0\ncoast_s = 0.0\nstart = [0.3, 0.4, 90.0]\n"
+            ),
+            Path::new("case.toml"),
+        )
+        .unwrap();
+        let t = tank(&case.design, &case.effects);
+        let frames = simulate(
+            &t,
+            &case.design,
+            &case.runs[0],
+            &case.pilot,
+            30.0,
+            case.seed,
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        for (p, bytes) in caudal::truth::generate(&case, case.seed).unwrap() {
+            let p = dir.path().join(p);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        }
+        let rec = caudal::ident::fit::recordings(dir.path())
+            .unwrap()
+            .remove(0)
+            .0;
+        assert_eq!(rec.len(), frames.len());
+        let first = 60.max(rec.start);
+        let ks: Vec<usize> = (first..rec.len() - 10).collect();
+        let tank_alpha: Vec<f64> = ks.iter().map(|&k| frames[k].fin_alpha[0]).collect();
+        let read = |arc: bool| {
+            let mut d = Design::mcmastercarp();
+            d.caudal_fin.arc = arc;
+            let (sw, inputs) =
+                replay::prepare_held(&d.swimmer(), &rec, Drive::Fin, d.caudal_fin.hc_x_m).unwrap();
+            let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            let model: Vec<f64> = ks
+                .iter()
+                .map(|&k| {
+                    let s = replay::initial_state_at(&rec, &inputs, k);
+                    sw.loads(&s, &inputs[k], Mode::Planar, &id).fin.alpha
+                })
+                .collect();
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let corr = -dot(&model, &tank_alpha)
+                / (dot(&model, &model) * dot(&tank_alpha, &tank_alpha)).sqrt();
+            let rms_ratio = (dot(&model, &model) / dot(&tank_alpha, &tank_alpha)).sqrt();
+            (corr, rms_ratio)
+        };
+        let (line, arc) = (read(false), read(true));
+        eprintln!(
+            "kutta_fin {kutta}: (correlation, RMS ratio) on the line {line:?}, on the arc {arc:?}"
+        );
+        assert!(arc.0 > 0.97, "{arc:?}");
+        assert!(line.0 < arc.0 - 0.05, "{line:?} against {arc:?}");
+        if kutta {
+            assert!((arc.1 - 1.0).abs() < 0.1, "{arc:?}");
+        }
+    }
+}

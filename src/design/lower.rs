@@ -151,6 +151,12 @@ impl Design {
                 .caudal_fin
                 .large_angle
                 .map(|l| crate::model::caudal_fin::LargeAngle { k_v: l.k_v }),
+            arc: self
+                .caudal_fin
+                .arc
+                .then(|| crate::model::caudal_fin::FinArc {
+                    radius_m: self.tail_length_m(),
+                }),
         };
         let transmission = match &self.volterra {
             Some(v) if self.tail.transmission == super::TransmissionKind::Volterra => {

@@ -89,7 +89,7 @@ const FIN_KEYS: [&str; 10] = [
 
 /// The fin tables and their own keys beside the planform's.
 const FIN_TABLES: &[(&str, &[&str])] = &[
-    ("caudal_fin", &["hc_x_m", "large_angle"]),
+    ("caudal_fin", &["hc_x_m", "large_angle", "arc"]),
     (
         "pectoral_fins",
         &["hc_m", "plate_cd", "collective_deg", "differential_deg"],
@@ -378,6 +378,11 @@ pub struct CaudalFinSpec {
     /// linear one (see `model::caudal_fin::LargeAngle`); absent, the thesis' law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub large_angle: Option<LargeAngleSpec>,
+    /// The fin's hydrodynamic centre carried on an arc of the tail's length about the tail
+    /// plate's pivot, so that it also moves along x as it heaves (see
+    /// `model::caudal_fin::FinArc`); false, the thesis' straight heave at a fixed x.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub arc: bool,
 }
 
 /// `[caudal_fin.large_angle]`.

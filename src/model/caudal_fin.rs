@@ -328,6 +328,8 @@ pub struct CaudalFin<T = f64> {
     pub unsteady: Option<Unsteady<T>>,
     /// The large-angle law (`[caudal_fin.large_angle]`), if the design chooses it.
     pub large_angle: Option<LargeAngle<T>>,
+    /// The centre's arc (`caudal_fin.arc`), if the design chooses it.
+    pub arc: Option<FinArc<T>>,
 }
 
 crate::model::num::gather_fields!(CaudalFin {
@@ -341,7 +343,43 @@ crate::model::num::gather_fields!(CaudalFin {
     stall,
     unsteady,
     large_angle,
+    arc,
 });
+
+/// The fin's hydrodynamic centre on an arc (`caudal_fin.arc = true`). Eq. 3.44-3.46 heave the
+/// centre along b y at a fixed x_T, which holds for small tail angles only. A tail of length
+/// L_t swung about the tail plate's pivot carries it on the circle (x_p − x)² + h² = L_t², so
+/// relative to the body it also moves forward as it heaves, at
+///
+/// ```text
+/// ẋ = h·ḣ / √(L_t² − h²)
+/// ```
+///
+/// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
+/// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s, as large as the forward
+/// speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
+/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
+/// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
+/// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without
+/// (README, "The model's fin moves on a line; the tank's on an arc").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinArc<T = f64> {
+    /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).
+    pub radius_m: T,
+}
+
+crate::model::num::gather_fields!(FinArc { radius_m });
+
+impl<T: Real> FinArc<T> {
+    /// ẋ of the centre at heave `h` and rate `h_dot` (the root clamped at 10⁻³ L_t, past
+    /// which a heave as large as the tail is not a swing).
+    #[inline(always)]
+    pub fn x_dot(&self, h: T, h_dot: T) -> T {
+        let r2 = self.radius_m * self.radius_m;
+        let c = (r2 - h * h).max(r2 * 1e-6).sqrt();
+        h * h_dot / c
+    }
+}
 
 impl<T: Real> FinLoad<T> {
     /// The moment of the fin's load about the tail plate's pivot at (`pivot_x_m`, 0): what the
@@ -408,7 +446,10 @@ impl<T: Real> CaudalFin<T> {
         separated: Option<T>,
     ) -> FinLoad<T> {
         use std::f64::consts::PI;
-        let vx = u - r * m.h;
+        let vx = match &self.arc {
+            Some(a) => u - r * m.h + a.x_dot(m.h, m.h_dot),
+            None => u - r * m.h,
+        };
         let vy = v + r * self.x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
         // A fin at rest in the water has no load (a lane select: the other lanes go on).
@@ -496,12 +537,51 @@ mod tests {
         assert_relative_eq!(l.hinge_moment(f.pivot_x_m), want, max_relative = 1e-12);
     }
 
+    /// A rigid tail of length L swung to angle φ at rate φ̇, the body at rest in still water:
+    /// its centre at h = L sin φ moves along the circle's tangent, L·φ̇·(sin φ, cos φ), so the
+    /// flow meets it from β = π/2 − φ (from π/2, straight across, on the thesis' line), at
+    /// the speed L·φ̇ (L·φ̇·cos φ on the line).
+    #[test]
+    fn on_its_arc_the_centre_moves_along_the_circles_tangent() {
+        let (l, phi, phi_dot, theta) = (0.0856, 0.3, 2.0, -0.2);
+        let m = FinMotion {
+            theta_tp: 0.0,
+            h: l * phi.sin(),
+            h_dot: l * phi.cos() * phi_dot,
+            theta,
+        };
+        let line = fin();
+        let arc = CaudalFin {
+            arc: Some(FinArc { radius_m: l }),
+            ..fin()
+        };
+        let on_arc = arc.load_at(0.0, 0.0, 0.0, &m, None, None);
+        assert_relative_eq!(
+            on_arc.alpha,
+            theta - (std::f64::consts::FRAC_PI_2 - phi),
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(on_arc.speed, l * phi_dot, max_relative = 1e-12);
+        let on_line = line.load_at(0.0, 0.0, 0.0, &m, None, None);
+        assert_relative_eq!(
+            on_line.alpha,
+            theta - std::f64::consts::FRAC_PI_2,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(on_line.speed, l * phi_dot * phi.cos(), max_relative = 1e-12);
+        // Forward at u, the arc adds its ẋ to the centre's surge.
+        let ahead = arc.load_at(0.1, 0.0, 0.0, &m, None, None);
+        let vx = 0.1 + l * phi_dot * phi.sin();
+        assert_relative_eq!(ahead.speed, vx.hypot(m.h_dot), max_relative = 1e-12);
+    }
+
     fn fin() -> CaudalFin {
         CaudalFin {
             pivot_x_m: -0.05,
             stall: None,
             unsteady: None,
             large_angle: None,
+            arc: None,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,
             lift_slope_per_rad: 4.35,

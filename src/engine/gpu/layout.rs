@@ -188,7 +188,7 @@ gpu_struct! {
         /// [`EFFECT_SKIN_FRICTION`] | [`EFFECT_SIDESLIP`] | [`EFFECT_PEDUNCLE`] |
         /// [`EFFECT_STALL`] | [`EFFECT_TETHER`] | [`EFFECT_WAVE`] | [`EFFECT_CURRENT`] |
         /// [`EFFECT_TAIL_INERTIA`] | [`EFFECT_REACTIVE`] | [`EFFECT_UNSTEADY`] |
-        /// [`EFFECT_LARGE_ANGLE`].
+        /// [`EFFECT_LARGE_ANGLE`] | [`EFFECT_FIN_ARC`].
         pub flags: u32,
         /// Skin friction ½ρS_wet(1 + k)·scale (kg/m).
         pub skin_k: f32,
@@ -240,6 +240,8 @@ gpu_struct! {
         pub unsteady_two_over_kc: f32,
         /// The caudal fin's large-angle law, its cross-flow normal force K_v.
         pub large_angle_k_v: f32,
+        /// The caudal fin's arc (`caudal_fin.arc`), its radius L_t (m).
+        pub fin_arc_radius: f32,
     }
 }
 
@@ -265,6 +267,8 @@ pub const EFFECT_REACTIVE: u32 = 256;
 pub const EFFECT_UNSTEADY: u32 = 512;
 /// Of the caudal fin's large-angle law (`[caudal_fin.large_angle]`, not a catalog effect).
 pub const EFFECT_LARGE_ANGLE: u32 = 1024;
+/// Of the caudal fin's arc (`caudal_fin.arc`, not a catalog effect).
+pub const EFFECT_FIN_ARC: u32 = 2048;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -332,8 +336,10 @@ gpu_struct! {
         pub ref_len: u32,
         /// Tracking reference: steps per frame.
         pub ref_steps_per_frame: u32,
-        /// The effect catalog's terms (they end the struct at 848 bytes, a multiple of 16).
+        /// The effect catalog's terms.
         pub effects: EffectsGpu,
+        /// Explicit padding, to end the struct at 864 bytes, a multiple of 16.
+        pub _padding: [u32; 3],
     }
 }
 
@@ -515,6 +521,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
+            _padding: [0; 3],
         }
     }
 }
@@ -580,6 +587,10 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
     if let Some(l) = &sw.caudal_fin.large_angle {
         g.flags |= EFFECT_LARGE_ANGLE;
         g.large_angle_k_v = l.k_v as f32;
+    }
+    if let Some(a) = &sw.caudal_fin.arc {
+        g.flags |= EFFECT_FIN_ARC;
+        g.fin_arc_radius = a.radius_m as f32;
     }
     g
 }

@@ -298,8 +298,8 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     r
 }
 
-/// Every catalog effect on, at moderate coefficients, and the fin's large-angle law, for
-/// `caudal bench --effects`.
+/// Every catalog effect on, at moderate coefficients, and the fin's large-angle law and arc,
+/// for `caudal bench --effects`.
 fn every_effect(d: &mut Design) {
     use crate::design::*;
     let e = &mut d.effects;
@@ -343,6 +343,7 @@ fn every_effect(d: &mut Design) {
         lag_semichords: 2.0,
     });
     d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
+    d.caudal_fin.arc = true;
 }
 
 #[allow(
