@@ -40,7 +40,7 @@ pub use super::fin_tables::{MAX_LAGS, RecordedFin, VolterraKernel, VolterraTrans
 use super::lifting_surface::induced_drag_coefficient;
 use super::num::{Gather, Real};
 pub use crate::model::effects::fin::{
-    DEFAULT_STALL_FLOOR, DEFAULT_STALL_LAG_SEMICHORDS, LargeAngle, STALL_SHARPNESS, Stall,
+    DEFAULT_STALL_FLOOR, DEFAULT_STALL_LAG_SEMICHORDS, FinArc, LargeAngle, STALL_SHARPNESS, Stall,
     Unsteady, WAGNER_INSTANT,
 };
 
@@ -345,41 +345,6 @@ crate::model::num::gather_fields!(CaudalFin {
     large_angle,
     arc,
 });
-
-/// The fin's hydrodynamic centre on an arc (`caudal_fin.arc = true`). Eq. 3.44-3.46 heave the
-/// centre along b y at a fixed x_T, which holds for small tail angles only. A tail of length
-/// L_t swung about the tail plate's pivot carries it on the circle (x_p − x)² + h² = L_t², so
-/// relative to the body it also moves forward as it heaves, at
-///
-/// ```text
-/// ẋ = h·ḣ / √(L_t² − h²)
-/// ```
-///
-/// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
-/// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s, as large as the forward
-/// speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
-/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
-/// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
-/// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without
-/// (README, "The model's fin moves on a line; the tank's on an arc").
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FinArc<T = f64> {
-    /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).
-    pub radius_m: T,
-}
-
-crate::model::num::gather_fields!(FinArc { radius_m });
-
-impl<T: Real> FinArc<T> {
-    /// ẋ of the centre at heave `h` and rate `h_dot` (the root clamped at 10⁻³ L_t, past
-    /// which a heave as large as the tail is not a swing).
-    #[inline(always)]
-    pub fn x_dot(&self, h: T, h_dot: T) -> T {
-        let r2 = self.radius_m * self.radius_m;
-        let c = (r2 - h * h).max(r2 * 1e-6).sqrt();
-        h * h_dot / c
-    }
-}
 
 impl<T: Real> FinLoad<T> {
     /// The moment of the fin's load about the tail plate's pivot at (`pivot_x_m`, 0): what the
