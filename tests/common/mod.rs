@@ -463,5 +463,5 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
     d.caudal_fin.large_angle = Some(LargeAngleSpec {
         k_v: r.range(0.0, 3.0),
     });
-    d.caudal_fin.arc = r.uniform() < 0.5;
+    d.caudal_fin.arc = true;
 }
