@@ -164,7 +164,7 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32, separated: f32) -
     var out: FinLoad;
     var vx = u - r * m.h;
     if (((*p).effects.flags & EFFECT_FIN_ARC) != 0u) {
-        // caudal_fin.rs FinArc::x_dot: the centre's surge along its arc
+        // effects/fin.rs FinArc::x_dot: the centre's surge along its arc
         let r2 = (*p).effects.fin_arc_radius * (*p).effects.fin_arc_radius;
         vx += m.h * m.h_dot / sqrt(max(r2 - m.h * m.h, r2 * 1e-6));
     }
