@@ -411,10 +411,10 @@ impl<T: Real> CaudalFin<T> {
         separated: Option<T>,
     ) -> FinLoad<T> {
         use std::f64::consts::PI;
-        let vx = match &self.arc {
-            Some(a) => u - r * m.h + a.x_dot(m.h, m.h_dot),
-            None => u - r * m.h,
-        };
+        let mut vx = u - r * m.h;
+        if let Some(a) = &self.arc {
+            vx += a.x_dot(m.h, m.h_dot);
+        }
         let vy = v + r * self.x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
         // A fin at rest in the water has no load (a lane select: the other lanes go on).

@@ -151,8 +151,8 @@ crate::model::num::gather_fields!(LargeAngle { k_v });
 /// ```
 ///
 /// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
-/// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s, as large as the forward
-/// speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
+/// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s (estimated from the recorded
+/// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
 /// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
 /// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
 /// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without

@@ -119,23 +119,19 @@ mod tests {
     fn the_labels_say_whether_the_fin_plate_keeps_its_munk_couple() {
         let head = "format = \"caudal-truth/1\"\n";
         let run = "[[run]]\nname = \"a\"\nswim_s = 2.0\n";
-        let at = |text: &str| {
+        let tank = |text: &str| {
             let c = Case::parse(text, std::path::Path::new("case.toml")).unwrap();
-            labels(&c, 1)["tank"]["kutta_fin"].clone()
+            labels(&c, 1)["tank"].clone()
         };
-        assert_eq!(at(&format!("{head}{run}")), serde_json::json!(false));
         assert_eq!(
-            at(&format!("{head}[tank]\nkutta_fin = true\n{run}")),
+            tank(&format!("{head}{run}")),
+            serde_json::json!({"kutta_fin": false, "tail_stiffness_scale": 1.0})
+        );
+        assert_eq!(
+            tank(&format!("{head}[tank]\nkutta_fin = true\n{run}"))["kutta_fin"],
             serde_json::json!(true)
         );
-        let stiffness = |text: &str| {
-            let c = Case::parse(text, std::path::Path::new("case.toml")).unwrap();
-            labels(&c, 1)["tank"]["tail_stiffness_scale"].clone()
-        };
-        assert_eq!(stiffness(&format!("{head}{run}")), serde_json::json!(1.0));
-        assert_eq!(
-            stiffness(&format!("{head}[tank]\ntail_stiffness_scale = 30\n{run}")),
-            serde_json::json!(30.0)
-        );
+        let stiff = tank(&format!("{head}[tank]\ntail_stiffness_scale = 30\n{run}"));
+        assert_eq!(stiff["tail_stiffness_scale"], serde_json::json!(30.0));
     }
 }
