@@ -285,8 +285,13 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         let lt = xp - xt;
         if (((*e).flags & EFFECT_TAIL_INERTIA) != 0u) {
             let mt = (*e).tail_mass;
-            out[1] -= 0.5 * mt * hdd;
-            out[5] -= mt * hdd * (0.5 * xp - lt / 3.0);
+            // The fin's plate recoils normal to its chord, at its centre (x_T, h).
+            let f = (*e).tail_fin_mass * hdd * cos(m.theta);
+            let fx = f * sin(m.theta);
+            let fy = -f * cos(m.theta);
+            out[0] += fx;
+            out[1] += fy - 0.5 * mt * hdd;
+            out[5] += xt * fy - m.h * fx - mt * hdd * (0.5 * xp - lt / 3.0);
         }
         if (((*e).flags & EFFECT_REACTIVE) != 0u) {
             let ma = (*e).reactive_ma;

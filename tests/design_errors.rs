@@ -355,7 +355,7 @@ fn with_every_effect() -> String {
            \n[effects.tether]\nstiffness_n_m = 0.5\ndamping_n_s_m = 0.1\nanchor_x_m = 0.3\nattach_x_m = 0.02\n\
            \n[effects.wave_drag]\ncw = 0.2\ndepth_m = 0.05\n\
            \n[effects.ambient_current]\nx_m_s = 0.02\ny_m_s = -0.01\n\
-           \n[effects.tail_inertia]\nmass_kg = 0.02\n\
+           \n[effects.tail_inertia]\nmass_kg = 0.02\nfin_mass_kg = 0.04\n\
            \n[effects.body_reactive_thrust]\nheight_m = 0.015\nscale = 1.1\n\
            \n[effects.unsteady_lift]\nlag_semichords = 2.5\n\
            \n[caudal_fin.large_angle]\nk_v = 1.4\n"
@@ -373,6 +373,18 @@ fn effect_errors_name_the_key() {
         &with_every_effect().replace("k_v = 1.4", "k_v = -0.5"),
         &["caudal_fin.large_angle.k_v"],
     );
+    // The fin's recoil mass may be 0 (the rod alone), not negative nor above the body's.
+    expect(
+        &with_every_effect().replace("fin_mass_kg = 0.04", "fin_mass_kg = -0.01"),
+        &["effects.tail_inertia.fin_mass_kg"],
+    );
+    expect(
+        &with_every_effect().replace("fin_mass_kg = 0.04", "fin_mass_kg = 50.0"),
+        &["effects.tail_inertia.fin_mass_kg"],
+    );
+    let rod = with_every_effect().replace("fin_mass_kg = 0.04\n", "");
+    let d = Design::parse(&rod, Path::new("t.toml")).unwrap();
+    assert_eq!(d.effects.tail_inertia.unwrap().fin_mass_kg, 0.0);
     expect(
         &with_every_effect().replace("k_v = 1.4", "kv = 1.4"),
         &["kv", "k_v"],

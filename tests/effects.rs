@@ -292,10 +292,34 @@ fn a_current_carries_the_still_water_motion_along() {
 fn tail_inertia_adds_recoil() {
     let (_, _, r0, _) = run(&base(), 30.0);
     let mut d = base();
-    d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec { mass_kg: 0.05 });
+    d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
+        mass_kg: 0.05,
+        fin_mass_kg: 0.0,
+    });
     let (_, _, r1, _) = run(&d, 30.0);
     eprintln!("tail inertia: RMS yaw rate {r0:.4} -> {r1:.4} rad/s");
     assert!(r1 > r0, "{r0} {r1}");
+}
+
+/// The fin's own recoil (its plate's added mass, normal to its chord) shakes the body more:
+/// on top of the tail's, the sway and yaw oscillations grow with the fin's mass.
+#[test]
+fn the_fins_plate_recoils_too() {
+    let at = |fin: f64| {
+        let mut d = base();
+        d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
+            mass_kg: 0.02,
+            fin_mass_kg: fin,
+        });
+        let (_, v, r, _) = run(&d, 30.0);
+        (v, r)
+    };
+    let ((v0, r0), (v1, r1), (v2, r2)) = (at(0.0), at(0.03), at(0.06));
+    eprintln!(
+        "fin recoil: RMS sway {v0:.4} -> {v1:.4} -> {v2:.4} m/s, yaw rate {r0:.4} -> {r1:.4} -> {r2:.4} rad/s"
+    );
+    assert!(v2 > v1 && v1 > v0, "{v0} {v1} {v2}");
+    assert!(r2 > r1 && r1 > r0, "{r0} {r1} {r2}");
 }
 
 /// Lighthill's reactive thrust of a beating peduncle is positive here (its tip's lateral

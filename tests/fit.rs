@@ -681,12 +681,13 @@ fn shooting_fit_recovers_known_coefficients() {
 /// and the recorded heave rate, and the heave rate's noise and smoothing weigh on it: on the
 /// first two runs it read 0.56 at 10 mm and 0.88 at 20 mm (0.90 with the fin's noise off).
 /// So every case is fitted on all three runs, the fast beat's included, and this one at
-/// 20 mm: 0.948 (measured when written; the other eight within 5 %).
+/// 20 mm: 0.948 (measured when written; the other nine within 5 %, the fin's recoil mass
+/// `tail_inertia.fin_mass_kg` 0.0381 against 0.04).
 #[test]
 fn effect_coefficients_are_recovered() {
     use caudal::design::{PeduncleSpec, SideslipSpec, SkinFrictionSpec};
     type Setup = fn(&mut Design, f64);
-    let cases: [(&str, Setup, f64, f64); 10] = [
+    let cases: [(&str, Setup, f64, f64); 11] = [
         (
             "effects.lift_stall.stall_deg",
             |d, v| {
@@ -708,9 +709,25 @@ fn effect_coefficients_are_recovered() {
         ),
         (
             "effects.tail_inertia.mass_kg",
-            |d, v| d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec { mass_kg: v }),
+            |d, v| {
+                d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
+                    mass_kg: v,
+                    fin_mass_kg: 0.0,
+                })
+            },
             0.03,
             0.015,
+        ),
+        (
+            "effects.tail_inertia.fin_mass_kg",
+            |d, v| {
+                d.effects.tail_inertia = Some(caudal::design::TailInertiaSpec {
+                    mass_kg: 0.02,
+                    fin_mass_kg: v,
+                })
+            },
+            0.04,
+            0.02,
         ),
         (
             "effects.ambient_current.y_m_s",

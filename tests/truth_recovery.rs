@@ -76,7 +76,10 @@ fn calibration_set(with_tail: bool) -> (Design, Vec<String>) {
     let mut d = Design::mcmastercarp();
     let mut free: Vec<String> = DEFAULT_FREE.iter().map(|s| s.to_string()).collect();
     if with_tail {
-        d.effects.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.02 });
+        d.effects.tail_inertia = Some(TailInertiaSpec {
+            mass_kg: 0.02,
+            fin_mass_kg: 0.0,
+        });
         free.push("effects.tail_inertia.mass_kg".into());
     }
     (d, free)
@@ -137,7 +140,10 @@ fn the_tails_physical_mass_fits_the_tank_worse_and_a_stalled_step_does_not_end_t
     d.drag.aft_scale = 0.0;
     let (_, free_cost) = fit(&d, &free, &nominal, Some(WINDOW));
     free.pop();
-    d.effects.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.22 });
+    d.effects.tail_inertia = Some(TailInertiaSpec {
+        mass_kg: 0.22,
+        fin_mass_kg: 0.0,
+    });
     let (theta, held_cost) = fit(&d, &free, &nominal, Some(WINDOW));
     eprintln!(
         "tail mass free: cost {free_cost:.3}; held at 0.22 kg: {theta:.3?}, cost {held_cost:.3}"

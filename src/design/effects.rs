@@ -131,6 +131,10 @@ pub struct CurrentSpec {
 pub struct TailInertiaSpec {
     /// The tail's mass with its lateral added mass (kg), (0, mass.mass_kg].
     pub mass_kg: f64,
+    /// The caudal fin's mass with its plate's added mass normal to its chord (kg, default 0:
+    /// the rod alone), [0, mass.mass_kg]. A plate of span b and area S has ρπ/4·b·S.
+    #[serde(default)]
+    pub fin_mass_kg: f64,
 }
 
 /// `[effects.body_reactive_thrust]` (see `model::effects::tail`).

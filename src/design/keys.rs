@@ -278,6 +278,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.ambient_current.x_m_s", "m/s", "uniform current along the tank's x", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.x_m_s),
         k!("effects.ambient_current.y_m_s", "m/s", "uniform current along the tank's y", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.y_m_s),
         k!("effects.tail_inertia.mass_kg", "kg", "the tail's mass with its lateral added mass, at most the body's", [0.0, 1e4], open_low, dependent; opt |d| d.effects.tail_inertia => |e| e.mass_kg),
+        k!("effects.tail_inertia.fin_mass_kg", "kg", "the caudal fin's mass with its plate's added mass normal to its chord, at most the body's", [0.0, 1e4], dependent; opt |d| d.effects.tail_inertia => |e| e.fin_mass_kg),
         k!("effects.body_reactive_thrust.height_m", "m", "the peduncle's height at its trailing edge, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.body_reactive_thrust => |e| e.height_m),
         k!("effects.body_reactive_thrust.scale", "1", "scale on the trailing edge's 2-D added mass", [0.0, 5.0]; opt |d| d.effects.body_reactive_thrust => |e| e.scale),
         k!("effects.unsteady_lift.lag_semichords", "1", "the fin's circulation lag in semichords travelled", [0.1, 20.0]; opt |d| d.effects.unsteady_lift => |e| e.lag_semichords),

@@ -242,6 +242,8 @@ impl Design {
                     mass_kg: t.mass_kg,
                     pivot_x_m: self.tail.plate_x_m,
                     tail_length_m: self.tail_length_m(),
+                    fin_mass_kg: t.fin_mass_kg,
+                    fin_x_m: self.caudal_fin.hc_x_m,
                 }),
             body_reactive_thrust: e.body_reactive_thrust.as_ref().map(|r| {
                 crate::model::effects::ReactiveThrust {

@@ -308,6 +308,12 @@ impl Design {
                 0.0,
                 self.mass.mass_kg,
             )?;
+            c.range(
+                "effects.tail_inertia.fin_mass_kg",
+                t.fin_mass_kg,
+                0.0,
+                self.mass.mass_kg,
+            )?;
         }
         if let Some(r) = &e.body_reactive_thrust {
             c.open_low(

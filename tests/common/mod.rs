@@ -452,6 +452,7 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
     });
     d.effects.tail_inertia = Some(TailInertiaSpec {
         mass_kg: pick(r, (0.005, 0.05), (0.002, 0.02)),
+        fin_mass_kg: 0.0,
     });
     d.effects.body_reactive_thrust = Some(ReactiveSpec {
         height_m: pick(r, (0.005, 0.03), (0.005, 0.015)),
@@ -464,4 +465,9 @@ pub fn set_every_effect(d: &mut caudal::design::Design, r: &mut Rng, whole_runs:
         k_v: r.range(0.0, 3.0),
     });
     d.caudal_fin.arc = true;
+    // Drawn last, so that the other coefficients are the ones drawn before the fin's mass
+    // was a coefficient.
+    if let Some(t) = d.effects.tail_inertia.as_mut() {
+        t.fin_mass_kg = pick(r, (0.0, 0.1), (0.0, 0.015));
+    }
 }

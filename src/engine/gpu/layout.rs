@@ -234,6 +234,8 @@ gpu_struct! {
         pub current_y: f32,
         /// Tail inertia m_t (kg).
         pub tail_mass: f32,
+        /// Tail inertia: the fin's mass with its plate's added mass m_f (kg).
+        pub tail_fin_mass: f32,
         /// Reactive thrust m_a (kg/m).
         pub reactive_ma: f32,
         /// Unsteady lift 2/(k·c̄) (1/m).
@@ -339,7 +341,7 @@ gpu_struct! {
         /// The effect catalog's terms.
         pub effects: EffectsGpu,
         /// Explicit padding, to end the struct at 864 bytes, a multiple of 16.
-        pub _padding: [u32; 3],
+        pub _padding: [u32; 2],
     }
 }
 
@@ -521,7 +523,7 @@ impl Params {
             ref_len: 0,
             ref_steps_per_frame: 1,
             effects: effects_gpu(sw),
-            _padding: [0; 3],
+            _padding: [0; 2],
         }
     }
 }
@@ -569,6 +571,7 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
     if let Some(t) = &e.tail_inertia {
         g.flags |= EFFECT_TAIL_INERTIA;
         g.tail_mass = t.mass_kg as f32;
+        g.tail_fin_mass = t.fin_mass_kg as f32;
     }
     if let Some(r) = &e.body_reactive_thrust {
         g.flags |= EFFECT_REACTIVE;

@@ -146,7 +146,12 @@ pub const CANDIDATES: [Candidate; 10] = [
     Candidate {
         name: "tail_inertia",
         keys: &["effects.tail_inertia.mass_kg"],
-        enable: |d, _| d.effects.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.005 }),
+        enable: |d, _| {
+            d.effects.tail_inertia = Some(TailInertiaSpec {
+                mass_kg: 0.005,
+                fin_mass_kg: 0.0,
+            })
+        },
     },
     Candidate {
         name: "peduncle_drag",

@@ -84,7 +84,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 28] = [
+pub const KNOWN: [Coefficient; 29] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -208,6 +208,11 @@ pub const KNOWN: [Coefficient; 28] = [
     },
     Coefficient {
         name: "effects.tail_inertia.mass_kg",
+        lower: 0.0,
+        upper: 10.0,
+    },
+    Coefficient {
+        name: "effects.tail_inertia.fin_mass_kg",
         lower: 0.0,
         upper: 10.0,
     },

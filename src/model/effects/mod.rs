@@ -11,7 +11,7 @@
 //! | `tether` | [`tether`] | a cable to the camera dolly, a spring-damper in the tank's x |
 //! | `wave_drag` | [`wave_drag`] | the free surface's wave resistance at shallow depth |
 //! | `ambient_current` | [`current`] | a uniform current in the tank: the fluid's loads at the velocity relative to the water |
-//! | `tail_inertia` | [`tail`] | the recoil of the tail segments' lateral accelerations |
+//! | `tail_inertia` | [`tail`] | the recoil of the tail segments' lateral accelerations, and of the fin's normal to its chord (its plate's added mass) |
 //! | `body_reactive_thrust` | [`tail`] | Lighthill's reactive (added-mass) loads at the peduncle's trailing edge |
 //!
 //! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
@@ -117,7 +117,8 @@ impl<T: Real> Effects<T> {
             out[0] += s.load(v[0]);
         }
         if let Some(t) = &self.tail_inertia {
-            let [y, n] = t.load(h_ddot);
+            let [x, y, n] = t.load(h_ddot, m.h, m.theta);
+            out[0] += x;
             out[1] += y;
             out[5] += n;
         }

@@ -10,6 +10,25 @@
 //! Y = −∫ μ·s·ḧ ds = −m_t·ḧ/2,   N = −∫ μ·s·ḧ·x(s) ds = −m_t·ḧ·(x_p/2 − L_t/3)
 //! ```
 //!
+//! and, its second coefficient, the caudal fin's own reaction (`fin_mass_kg`, m_f): the fin
+//! is a plate, whose added mass acts normal to its chord (a plate of span b and area S has
+//! m_f = ρπ/4·b·S, the strip theory of a 2-D plate ρπ(b/2)² per unit chord; Newman 1977, §4.13),
+//! carried with its own mass on the fin's centre at (x_T, h), pitched θ. Its heave accelerates
+//! it along b y, so along the chord's normal n = (−sin θ, cos θ) by a_n = ḧ·cos θ, and the
+//! body feels
+//!
+//! ```text
+//! F = −m_f·a_n·n:   X = m_f·ḧ·cos θ·sin θ,   Y = −m_f·ḧ·cos²θ,   N = x_T·Y − h·X
+//! ```
+//!
+//! A fin moving edgewise (θ = ±90°) feels none of it. Left out, as second order at this
+//! robot's beats: the pitch's own acceleration θ̈ at the plate's centroid behind the centre,
+//! the arc's surge acceleration, and the body's own acceleration (whose share belongs in the
+//! added-mass matrix). The thesis' fin (eq. 3.47-3.52) is quasi-steady and has no added mass;
+//! the tank of `caudal truth` carries the fin plate's added mass in its chain's mass matrix,
+//! and against its runs the tail's recoil alone leaves the fin's lift doing the work of this
+//! reaction (README "The tank's body barely answers its fin's lift").
+//!
 //! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
 //! section moves sideways relative to the water by w = ∂h/∂t + U·∂h/∂x with Lighthill's x
@@ -50,21 +69,33 @@ pub struct TailInertia<T = f64> {
     pub pivot_x_m: T,
     /// The tail's length L_t (m).
     pub tail_length_m: T,
+    /// The fin's mass with its plate's added mass normal to its chord m_f (kg).
+    pub fin_mass_kg: T,
+    /// The fin centre's x, x_T (m).
+    pub fin_x_m: T,
 }
 
 crate::model::num::gather_fields!(TailInertia {
     mass_kg,
     pivot_x_m,
-    tail_length_m
+    tail_length_m,
+    fin_mass_kg,
+    fin_x_m
 });
 
 impl<T: Real> TailInertia<T> {
-    /// Side force and yaw moment at heave acceleration `h_ddot`.
+    /// Surge force, side force and yaw moment at heave acceleration `h_ddot`, the fin's
+    /// centre at heave `h` and pitch `theta`.
     #[inline(always)]
-    pub fn load(&self, h_ddot: T) -> [T; 2] {
-        let y = T::c(-0.5) * self.mass_kg * h_ddot;
-        let n = -self.mass_kg * h_ddot * (T::c(0.5) * self.pivot_x_m - self.tail_length_m / 3.0);
-        [y, n]
+    pub fn load(&self, h_ddot: T, h: T, theta: T) -> [T; 3] {
+        let (sn, cs) = theta.sin_cos();
+        let f = self.fin_mass_kg * h_ddot * cs;
+        let (fx, fy) = (f * sn, -(f * cs));
+        let y = T::c(-0.5) * self.mass_kg * h_ddot + fy;
+        let n = -self.mass_kg * h_ddot * (T::c(0.5) * self.pivot_x_m - self.tail_length_m / 3.0)
+            + self.fin_x_m * fy
+            - h * fx;
+        [fx, y, n]
     }
 }
 
@@ -111,8 +142,13 @@ mod tests {
             mass_kg: 0.04,
             pivot_x_m: -0.06,
             tail_length_m: 0.09,
+            fin_mass_kg: 0.0,
+            fin_x_m: -0.15,
         };
-        let [y, n] = t.load(2.0);
+        // The rod alone: the fin's pitch and heave change nothing.
+        assert_eq!(t.load(2.0, 0.0, 0.0), t.load(2.0, 0.03, 0.7));
+        let [x, y, n] = t.load(2.0, 0.0, 0.0);
+        assert_eq!(x, 0.0);
         assert_relative_eq!(y, -0.04, max_relative = 1e-12);
         // Midpoint sum of the rod in 10⁵ pieces.
         let k = 100_000;
@@ -125,6 +161,37 @@ mod tests {
         }
         assert_relative_eq!(y, fy, max_relative = 1e-9);
         assert_relative_eq!(n, mz, max_relative = 1e-8);
+    }
+
+    /// A flat plate's added-mass reaction acts normal to the plate: its resultant is the
+    /// normal acceleration's, m_f·a_n, whatever the plate's pitch, it points along the chord's
+    /// normal, and a plate moving edgewise feels none. Its moment about O_b is that of the
+    /// force at the fin's centre (x_T, h).
+    #[test]
+    fn a_pitched_plate_recoils_normal_to_its_chord() {
+        let t = TailInertia {
+            mass_kg: 0.0,
+            pivot_x_m: -0.06,
+            tail_length_m: 0.09,
+            fin_mass_kg: 0.05,
+            fin_x_m: -0.15,
+        };
+        let (h_ddot, h) = (3.0, 0.02);
+        for deg in [0.0f64, 20.0, -35.0, 60.0, 90.0, 135.0] {
+            let th = deg.to_radians();
+            let [x, y, n] = t.load(h_ddot, h, th);
+            // |F| = m_f·ḧ·|cos θ|, and F · chord = 0.
+            assert_relative_eq!(x.hypot(y), 0.05 * h_ddot * th.cos().abs(), epsilon = 1e-12);
+            assert!((x * th.cos() + y * th.sin()).abs() < 1e-12, "{deg}°");
+            // r × F with r = (x_T, h).
+            assert_relative_eq!(n, -0.15 * y - h * x, epsilon = 1e-12);
+        }
+        // Broadside (θ = 0), the whole m_f·ḧ opposes the heave; edgewise, nothing.
+        let [x, y, _] = t.load(h_ddot, h, 0.0);
+        assert_eq!(x, 0.0);
+        assert_relative_eq!(y, -0.15, max_relative = 1e-12);
+        let [x, y, _] = t.load(h_ddot, h, std::f64::consts::FRAC_PI_2);
+        assert!(x.abs() < 1e-15 && y.abs() < 1e-15);
     }
 
     /// Lighthill's mean thrust for h = H sin ωt at speed U: ½m_a·(H²ω²/2 − U²H²/(2L²)).

@@ -334,7 +334,10 @@ fn every_effect(d: &mut Design) {
         x_m_s: 0.005,
         y_m_s: -0.005,
     });
-    e.tail_inertia = Some(TailInertiaSpec { mass_kg: 0.01 });
+    e.tail_inertia = Some(TailInertiaSpec {
+        mass_kg: 0.01,
+        fin_mass_kg: 0.02,
+    });
     e.body_reactive_thrust = Some(ReactiveSpec {
         height_m: 0.01,
         scale: 1.0,
