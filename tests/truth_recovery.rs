@@ -255,6 +255,55 @@ fn the_fins_large_angle_law_calibrates_the_tank_closer() {
     );
 }
 
+/// The tank's fin plate carries its added mass (0.091 kg, ρπ/4·b·S) in the chain's mass matrix,
+/// and its recoil normal to the chord moves the body about five times as hard as the fin's
+/// lift does (README "The tank's body barely answers its fin's lift"). The model's fin has no
+/// added mass unless `tail_inertia.fin_mass_kg` gives it one. On the tank without the plate's
+/// Munk couple (`[tank] kutta_fin`), with the model's fin on its arc and the large-angle law,
+/// the calibration (the default free set, the tail's mass, the aft hull left to the tail,
+/// draws 5-7) with the fin's recoil mass free as well fits the tank far closer, and every
+/// default coefficient stays within 20 % of its built-in value, the tail's own recoil mass
+/// giving way to the fin's.
+///
+/// Measured when written: cost 2.80 without the fin's mass (tail mass 0.050 kg, sway added
+/// mass 0.83), 0.73 with it, from 0.02 kg and from the plate's 0.091 kg alike (fin 0.037 kg,
+/// tail 0.017 kg; axial 1.06, lateral 1.18, lift slope 1.00, sway 0.94, yaw 1.06). The fin's
+/// mass reads 0.40 of the plate's: the model's reaction acts at the fin's centre on its heave
+/// alone (`model::effects::tail`). The lateral drag reads 1.26 of the tank's equivalent 0.93;
+/// on draw 5 alone with the linear law, 1.17 at a cost of 0.36, and with the hull rigid aft of
+/// the plate 0.73 at 0.29: with the fin's recoil in, the rigid aft hull no longer over-damps
+/// the yaw, and the tank's lateral drag lies between the two (compare
+/// `leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_drag`).
+/// On the default tank, whose fin plate also carries its Munk couple, the same term makes the
+/// calibration worse (3.90 to 5.99 at a fixed 0.045 kg).
+#[test]
+fn on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer() {
+    let dir = tempfile::tempdir().unwrap();
+    let kutta = TankEffects {
+        kutta_fin: true,
+        ..Default::default()
+    };
+    let nominal = pooled(&kutta, &[5, 6, 7], dir.path());
+    let (mut d, mut free) = calibration_set(true);
+    d.drag.aft_scale = 0.0;
+    d.caudal_fin.arc = true;
+    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
+    let (rod, rod_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    d.effects.tail_inertia.as_mut().unwrap().fin_mass_kg = 0.02;
+    free.push("effects.tail_inertia.fin_mass_kg".into());
+    let (fin, fin_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    eprintln!("the tail's recoil alone: {rod:.3?}, cost {rod_cost:.3}");
+    eprintln!("with the fin's: {fin:.3?}, cost {fin_cost:.3}");
+    assert!(fin_cost < 0.5 * rod_cost, "{fin_cost} against {rod_cost}");
+    for (name, v) in free.iter().zip(&fin).take(DEFAULT_FREE.len()) {
+        assert!((0.8..=1.2).contains(v), "{name} = {v}");
+    }
+    let (tail, fin_mass) = (fin[DEFAULT_FREE.len()], fin[DEFAULT_FREE.len() + 1]);
+    // Positive, and not above the plate's whole added mass (with the fin's own ~0.005 kg).
+    assert!((0.005..0.1).contains(&fin_mass), "fin {fin_mass} kg");
+    assert!(tail < rod[DEFAULT_FREE.len()], "tail {tail} kg");
+}
+
 /// The lab's protocol for an effect: calibrate the base (the default free set, the tail's mass,
 /// the hull aft of the tail plate left to the tail) on nominal runs, then fit the effect's
 /// coefficient from its runs paired with the nominal ones, on 3 s windows. Three draws of the
