@@ -184,10 +184,11 @@ fn the_derivative_in_lanes_is_each_lanes_derivative() {
 /// The counting type counts what the step's structure says: per derivative evaluation of
 /// the prototype (with pectoral fins), planar: the tail phase and the heading (2 sin_cos), the
 /// caudal fin's flow angle (1 atan2; the pectoral fins meet the flow level, their atan2 is
-/// skipped), the three fins' speeds (3 sqrt), the pectoral fins' sin α (2 sin_cos); 6-DOF:
-/// the tail phase and the attitude's three angles, shared by the rotation and the Euler rates
-/// (4 sin_cos), the pectoral fins' flow angles too (3 atan2). Four evaluations a step, the
-/// two midpoint stages sharing the tail phase's sin_cos (one fewer a step).
+/// skipped), the three fins' speeds (3 sqrt); 6-DOF: the tail phase and the attitude's three
+/// angles, shared by the rotation and the Euler rates (4 sin_cos), the pectoral fins' flow
+/// angles too (3 atan2). Four evaluations a step, the two midpoint stages sharing the tail
+/// phase's sin_cos (one fewer a step), and once a step the pectoral fins' pitch (2 sin_cos:
+/// their sin α comes from the angle-sum identity, not a sine per evaluation).
 #[test]
 fn the_counting_type_counts_the_steps_structure() {
     let d = Design::mcmastercarp();
@@ -195,9 +196,9 @@ fn the_counting_type_counts_the_steps_structure() {
     let sw = d.swimmer();
     let inp = d.default_inputs();
     let p = caudal::engine::roofline::step_counts(&sw, &inp, Mode::Planar, 0.002);
-    assert_eq!((p.sin_cos, p.atan2, p.sqrt, p.exp, p.ln), (15, 4, 12, 0, 0));
+    assert_eq!((p.sin_cos, p.atan2, p.sqrt, p.exp, p.ln), (9, 4, 12, 0, 0));
     let s = caudal::engine::roofline::step_counts(&sw, &inp, Mode::SixDof, 0.002);
-    assert_eq!((s.sin_cos, s.atan2, s.sqrt), (23, 12, 12));
+    assert_eq!((s.sin_cos, s.atan2, s.sqrt), (17, 12, 12));
     assert!(s.arithmetic() > p.arithmetic());
     // Deterministic: the same step counts the same.
     assert_eq!(

@@ -29,7 +29,7 @@ use super::drag::BodyDrag;
 use super::frames;
 use super::hydrostatics::Hydrostatics;
 use super::num::{Gather, Mask, Real};
-use super::pectoral_fin::{PectoralCommand, PectoralFins};
+use super::pectoral_fin::{PectoralCommand, PectoralFins, PectoralPitch};
 use super::rigid_body::MassProperties;
 use crate::model::effects::Effects;
 
@@ -311,12 +311,22 @@ impl<T: Real> Swimmer<T> {
             Mode::Planar if self.effects_on => s[idx::PSI].sin_cos(),
             _ => (T::zero(), T::c(1.0)),
         };
-        self.loads_at(s, inp, mode, rot, motion, heading)
+        let pitch = self.pectoral_pitch(inp);
+        self.loads_at(s, inp, mode, rot, motion, heading, pitch.as_ref())
     }
 
-    /// [`Swimmer::loads`] with the fin's motion at the state's tail phase given, and in planar
-    /// mode (sin ψ, cos ψ), which the effects' rotation takes (read only when one is on).
+    /// The pectoral fins' pitch and its sines, where the swimmer has them: the command is
+    /// held over a step, so [`Swimmer::rk4`] takes them once for its four evaluations.
     #[inline(always)]
+    fn pectoral_pitch(&self, inp: &Inputs<T>) -> Option<PectoralPitch<T>> {
+        self.pectoral_fins.as_ref().map(|_| inp.pectoral.pitch())
+    }
+
+    /// [`Swimmer::loads`] with the fin's motion at the state's tail phase given, in planar
+    /// mode (sin ψ, cos ψ), which the effects' rotation takes (read only when one is on), and
+    /// the pectoral fins' pitch ([`Swimmer::pectoral_pitch`]).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn loads_at(
         &self,
         s: &[T; STATE_LEN],
@@ -325,6 +335,7 @@ impl<T: Real> Swimmer<T> {
         rot: &frames::Mat3<T>,
         motion: FinMotion<T>,
         (sp, cp): (T, T),
+        pitch: Option<&PectoralPitch<T>>,
     ) -> Loads<T> {
         let (zero, one) = (T::zero(), T::c(1.0));
         let vg = [s[idx::U], s[idx::V], s[idx::W]];
@@ -369,8 +380,8 @@ impl<T: Real> Swimmer<T> {
         total[0] += fin.fx;
         total[1] += fin.fy;
         total[5] += fin.n;
-        if let Some(p) = &self.pectoral_fins {
-            let l = p.load(v, w, &inp.pectoral);
+        if let (Some(p), Some(pitch)) = (&self.pectoral_fins, pitch) {
+            let l = p.load_pitched(v, w, pitch);
             for k in 0..6 {
                 total[k] += l[k];
             }
@@ -430,10 +441,12 @@ impl<T: Real> Swimmer<T> {
         mode: Mode,
     ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
         let motion = self.transmission.motion(&inp.tail, s[idx::PHASE]);
-        self.derivative_at(s, inp, mode, motion)
+        let pitch = self.pectoral_pitch(inp);
+        self.derivative_at(s, inp, mode, motion, pitch.as_ref())
     }
 
-    /// [`Swimmer::derivative_lanes`] with the fin's motion at the state's tail phase given.
+    /// [`Swimmer::derivative_lanes`] with the fin's motion at the state's tail phase and the
+    /// pectoral fins' pitch given.
     #[inline(always)]
     fn derivative_at(
         &self,
@@ -441,6 +454,7 @@ impl<T: Real> Swimmer<T> {
         inp: &Inputs<T>,
         mode: Mode,
         motion: FinMotion<T>,
+        pitch: Option<&PectoralPitch<T>>,
     ) -> ([T; STATE_LEN], Loads<T>, T::Mask) {
         let mut d = [T::zero(); STATE_LEN];
         d[idx::PHASE] = inp.tail.freq_hz * (2.0 * std::f64::consts::PI);
@@ -458,7 +472,7 @@ impl<T: Real> Swimmer<T> {
             Mode::Planar => {
                 // The heading's sines, for the kinematics and the effects' rotation alike.
                 let (sp, cp) = s[idx::PSI].sin_cos();
-                let loads = self.loads_at(s, inp, mode, &identity(), motion, (sp, cp));
+                let loads = self.loads_at(s, inp, mode, &identity(), motion, (sp, cp), pitch);
                 let f = [loads.total[0], loads.total[1], loads.total[5]];
                 for (i, &row) in PLANAR.iter().enumerate() {
                     let m = &self.m_inv_planar[i];
@@ -474,7 +488,7 @@ impl<T: Real> Swimmer<T> {
             Mode::SixDof => {
                 let att = frames::Attitude::of(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
                 let rot = frames::body_from_inertial_sc(&att);
-                let loads = self.loads_at(s, inp, mode, &rot, motion, att.psi);
+                let loads = self.loads_at(s, inp, mode, &rot, motion, att.psi, pitch);
                 for i in 0..6 {
                     let m = &self.m_inv[i];
                     let mut acc = m[0] * loads.total[0];
@@ -502,15 +516,21 @@ impl<T: Real> Swimmer<T> {
     /// lane.
     #[inline(always)]
     pub fn rk4(&self, s: &[T; STATE_LEN], inp: &Inputs<T>, mode: Mode, dt: f64) -> Stepped<T> {
-        let (k1, loads, g1) = self.derivative_lanes(s, inp, mode);
+        // The inputs are held over the step: the pectoral fins' pitch sines are taken once.
+        let pitch = self.pectoral_pitch(inp);
+        let pitch = pitch.as_ref();
+        let start = self.transmission.motion(&inp.tail, s[idx::PHASE]);
+        let (k1, loads, g1) = self.derivative_at(s, inp, mode, start, pitch);
         let s2 = axpy(s, 0.5 * dt, &k1);
         // The tail phase advances at the commanded rate whatever the state, so the two
         // midpoint stages share it exactly (the same sum of the same numbers) and the fin's
         // motion there.
         let mid = self.transmission.motion(&inp.tail, s2[idx::PHASE]);
-        let (k2, _, g2) = self.derivative_at(&s2, inp, mode, mid);
-        let (k3, _, g3) = self.derivative_at(&axpy(s, 0.5 * dt, &k2), inp, mode, mid);
-        let (k4, _, g4) = self.derivative_lanes(&axpy(s, dt, &k3), inp, mode);
+        let (k2, _, g2) = self.derivative_at(&s2, inp, mode, mid, pitch);
+        let (k3, _, g3) = self.derivative_at(&axpy(s, 0.5 * dt, &k2), inp, mode, mid, pitch);
+        let s4 = axpy(s, dt, &k3);
+        let end = self.transmission.motion(&inp.tail, s4[idx::PHASE]);
+        let (k4, _, g4) = self.derivative_at(&s4, inp, mode, end, pitch);
         let h6 = dt / 6.0;
         let mut next = *s;
         let mut bad = T::Mask::splat(false);
