@@ -80,14 +80,42 @@ fn fma_chains<const N: usize>(iters: u64) -> f64 {
     acc.iter().flatten().sum()
 }
 
+// The x86 chains are written with the registers' own FMA instructions. Left to LLVM, the
+// array of chains above was vectorised for AVX-512 but not for AVX2: there it compiled to 48
+// scalar `vfmadd213sd` with accumulators spilled to the stack, and "measured" a peak of 5.1e9
+// FLOP/s on a core whose SIMD step then ran at 155 % of it (2026-12-22, this VM's AVX2 core).
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
 fn fma_avx512(iters: u64) -> f64 {
-    fma_chains::<8>(iters)
+    use std::arch::x86_64::*;
+    let x = _mm512_set1_pd(std::hint::black_box(0.999_999_9));
+    let y = _mm512_set1_pd(std::hint::black_box(1e-7));
+    let mut acc = [_mm512_set1_pd(1.0); CHAINS];
+    for _ in 0..iters {
+        for a in acc.iter_mut() {
+            *a = _mm512_fmadd_pd(*a, x, y);
+        }
+    }
+    acc.iter().map(|&a| _mm512_reduce_add_pd(a)).sum()
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn fma_avx2(iters: u64) -> f64 {
-    fma_chains::<4>(iters)
+    use std::arch::x86_64::*;
+    let x = _mm256_set1_pd(std::hint::black_box(0.999_999_9));
+    let y = _mm256_set1_pd(std::hint::black_box(1e-7));
+    let mut acc = [_mm256_set1_pd(1.0); CHAINS];
+    for _ in 0..iters {
+        for a in acc.iter_mut() {
+            *a = _mm256_fmadd_pd(*a, x, y);
+        }
+    }
+    acc.iter()
+        .map(|&a| {
+            let pair = _mm_add_pd(_mm256_castpd256_pd128(a), _mm256_extractf128_pd::<1>(a));
+            _mm_cvtsd_f64(_mm_add_sd(pair, _mm_unpackhi_pd(pair, pair)))
+        })
+        .sum()
 }
