@@ -383,6 +383,8 @@ fn pectoral_load(v: vec3<f32>, w: vec3<f32>) -> array<f32, 6> {
         let af = atan2(wk, uk);
         let alpha = delta + af;
         let cl = (*p).pectoral.lift_slope * alpha;
+        // The CPU step takes |sin α| from the angle-sum identity with sin δ, cos δ once a step
+        // (PectoralFins::load_pitched); the same value, here from the GPU's own sin.
         let cd = (*p).pectoral.cd0 + (*p).pectoral.plate_cd * abs(sin(alpha))
             + cl * cl / (PI * (*p).pectoral.aspect_ratio * (*p).pectoral.oswald);
         let q = (*p).pectoral.half_rho_s_each * v2;
