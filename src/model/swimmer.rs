@@ -380,8 +380,11 @@ impl<T: Real> Swimmer<T> {
         total[0] += fin.fx;
         total[1] += fin.fy;
         total[5] += fin.n;
-        if let (Some(p), Some(pitch)) = (&self.pectoral_fins, pitch) {
-            let l = p.load_pitched(v, w, pitch);
+        if let Some(p) = &self.pectoral_fins {
+            let l = match pitch {
+                Some(pitch) => p.load_pitched(v, w, pitch),
+                None => p.load(v, w, &inp.pectoral),
+            };
             for k in 0..6 {
                 total[k] += l[k];
             }

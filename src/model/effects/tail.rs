@@ -58,7 +58,7 @@
 //! tank's RMS slip and its mean thrust 80 times the tank's; with the recoil it is 2 and 2.5
 //! times, `tests/truth_forms.rs`.)
 
-use crate::model::num::Real;
+use crate::model::num::{Mask, Real};
 
 /// `tail_inertia`, lowered.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,9 +88,15 @@ impl<T: Real> TailInertia<T> {
     /// centre at heave `h` and pitch `theta`.
     #[inline(always)]
     pub fn load(&self, h_ddot: T, h: T, theta: T) -> [T; 3] {
-        let (sn, cs) = theta.sin_cos();
-        let f = self.fin_mass_kg * h_ddot * cs;
-        let (fx, fy) = (f * sn, -(f * cs));
+        // The fin's plate, where any lane carries one: a design with the tail's mass alone
+        // (the usual) takes no sine of the fin's pitch for it.
+        let (fx, fy) = if self.fin_mass_kg.gt(T::zero()).any() {
+            let (sn, cs) = theta.sin_cos();
+            let f = self.fin_mass_kg * h_ddot * cs;
+            (f * sn, -(f * cs))
+        } else {
+            (T::zero(), T::zero())
+        };
         let y = T::c(-0.5) * self.mass_kg * h_ddot + fy;
         let n = -self.mass_kg * h_ddot * (T::c(0.5) * self.pivot_x_m - self.tail_length_m / 3.0)
             + self.fin_x_m * fy
