@@ -714,8 +714,8 @@ fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
 /// couple −U(m22 − m11) (the Munk moment; Newman 1977, §4.13). By default that includes the
 /// fin plate's added mass, whose couple counts the fin lift's moment twice; under
 /// `[tank] kutta_fin` it does not (`Link::plate`). The plate's couple is most of the
-/// default's N_v, which is ten times the model's (README, "The tank's fin carries a Munk
-/// couple on top of its lift").
+/// default's N_v, which is ten times the model's (`docs/tank-recoveries.md`, "The tank's fin
+/// carries a Munk couple on top of its lift").
 #[test]
 fn the_tanks_sideslip_derivatives_are_its_fins_lift_and_its_links_munk_couples() {
     use caudal::truth::loads::{Aux, TankEffects};

@@ -156,7 +156,7 @@ crate::model::num::gather_fields!(LargeAngle { k_v });
 /// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
 /// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
 /// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without
-/// (README, "The model's fin moves on a line; the tank's on an arc").
+/// (`docs/tank-recoveries.md`, "The model's fin moves on a line; the tank's on an arc").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinArc<T = f64> {
     /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).
