@@ -50,6 +50,9 @@ pub fn peak_flops(isa: Isa) -> f64 {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Isa::detect` found AVX2 and FMA on this CPU.
         Isa::Avx2 => unsafe { fma_avx2(iters) },
+        #[cfg(target_arch = "x86_64")]
+        _ => mul_add_sse2(iters),
+        #[cfg(not(target_arch = "x86_64"))]
         _ => fma_chains::<2>(iters),
     };
     let wall = started.elapsed().as_secs_f64();
@@ -65,6 +68,10 @@ pub fn peak_flops(isa: Isa) -> f64 {
 /// Independent accumulators: enough to cover an FMA's latency (4 cycles) on two ports.
 const CHAINS: usize = 12;
 
+/// The portable chains, for an architecture other than x86-64. `f64::mul_add` is one
+/// instruction where the target has a hardware FMA (aarch64's `fmadd` always), and a libm call
+/// where it has none, so there this reads far below the core's peak.
+#[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn fma_chains<const N: usize>(iters: u64) -> f64 {
     let x = std::hint::black_box(0.999_999_9);
@@ -118,4 +125,26 @@ fn fma_avx2(iters: u64) -> f64 {
             _mm_cvtsd_f64(_mm_add_sd(pair, _mm_unpackhi_pd(pair, pair)))
         })
         .sum()
+}
+
+/// An x86-64 core without AVX2 and FMA (the baseline, SSE2): a multiply and an add per lane,
+/// two lanes, no fused instruction to time. `f64::mul_add` there is libm's software `fma`, a
+/// call per operation, which read a small fraction of the core's peak.
+#[cfg(target_arch = "x86_64")]
+fn mul_add_sse2(iters: u64) -> f64 {
+    use std::arch::x86_64::*;
+    // SAFETY (of every intrinsic below): SSE2 is part of x86-64 itself.
+    unsafe {
+        let x = _mm_set1_pd(std::hint::black_box(0.999_999_9));
+        let y = _mm_set1_pd(std::hint::black_box(1e-7));
+        let mut acc = [_mm_set1_pd(1.0); CHAINS];
+        for _ in 0..iters {
+            for a in acc.iter_mut() {
+                *a = _mm_add_pd(_mm_mul_pd(*a, x), y);
+            }
+        }
+        acc.iter()
+            .map(|&a| _mm_cvtsd_f64(_mm_add_sd(a, _mm_unpackhi_pd(a, a))))
+            .sum()
+    }
 }
