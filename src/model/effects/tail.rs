@@ -22,10 +22,17 @@
 //! ```
 //!
 //! A fin moving edgewise (θ = ±90°) feels none of it. Left out, as second order at this
-//! robot's beats: the pitch's own acceleration θ̈ at the plate's centroid behind the centre,
-//! the arc's surge acceleration, and the body's own acceleration (whose share belongs in the
-//! added-mass matrix). The thesis' fin (eq. 3.47-3.52) is quasi-steady and has no added mass;
-//! the tank of `caudal truth` carries the fin plate's added mass in its chain's mass matrix,
+//! robot's beats: the pitch's own acceleration θ̈ at the plate's centroid behind the centre and
+//! the arc's surge acceleration. Left out as well: the body's own acceleration at the fin,
+//! whose share is inertia rather than a load (m_f·n nᵀ in the apparent mass matrix,
+//! n = e_v + x_T·e_r at θ = 0, in the accelerations only, since a plate's Munk couple would
+//! count its lift's moment twice). Tried on 2026-12-22 and not kept: on the `kutta_fin` tank
+//! the calibration of `tests/truth_recovery.rs`
+//! `on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer` then costs 0.977 against 0.728
+//! without it, the fin's mass reads 0.032 kg (0.037 without), and the lateral drag (1.24) and
+//! yaw added mass (0.82) leave the test's 20 %. (The tank's fin hangs on its compliant
+//! peduncle and root; whether that is why was not measured.) The thesis' fin (eq. 3.47-3.52)
+//! is quasi-steady and has no added mass; the tank of `caudal truth` carries the fin plate's added mass in its chain's mass matrix,
 //! and against its runs the tail's recoil alone leaves the fin's lift doing the work of this
 //! reaction (`docs/tank-recoveries.md`, "The tank's body barely answers its fin's lift").
 //!
