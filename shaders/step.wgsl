@@ -18,7 +18,12 @@
 
 // The prelude (engine::gpu::wgsl::prelude) declares N_STATIONS, STATE_LEN, PITCH_LIMIT,
 // WORKGROUP_SIZE, the kind codes and every struct shared with Rust (Params, GpuState, GpuAcc,
-// RunUniform and their members), generated from the Rust declarations.
+// RunUniform and their members), generated from the Rust declarations. It also picks the
+// kernel (wgsl::Kernel): EFFECTS_MASK masks every instance's effect flags, 0 in the lean
+// kernel, so the driver compiles the catalog's branches out, and STATE_ACTIVE is how many
+// state entries RK4 integrates (the base state's 13 there; the effects' added states, the lag
+// and the separated share, keep their start values, as their rates are 0 with the effects
+// off).
 const PI: f32 = 3.14159265358979;
 const TWO_PI: f32 = 6.28318530717959;
 
@@ -35,6 +40,11 @@ const TWO_PI: f32 = 6.28318530717959;
 @group(0) @binding(7) var<storage, read_write> residuals: array<f32>;
 
 var<private> I: u32;
+
+// This instance's effect flags, as this kernel sees them (EFFECTS_MASK above).
+fn effect_flags() -> u32 {
+    return params[I].effects.flags & EFFECTS_MASK;
+}
 
 struct Motion {
     theta_tp: f32,
@@ -163,7 +173,7 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32, separated: f32) -
     let x_m = (*p).caudal.x_m;
     var out: FinLoad;
     var vx = u - r * m.h;
-    if (((*p).effects.flags & EFFECT_FIN_ARC) != 0u) {
+    if ((effect_flags() & EFFECT_FIN_ARC) != 0u) {
         // effects/fin.rs FinArc::x_dot: the centre's surge along its arc
         let r2 = (*p).effects.fin_arc_radius * (*p).effects.fin_arc_radius;
         vx += m.h * m.h_dot / sqrt(max(r2 - m.h * m.h, r2 * 1e-6));
@@ -184,24 +194,24 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32, separated: f32) -
         alpha += TWO_PI;
     }
     var al = alpha;
-    if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+    if ((effect_flags() & EFFECT_UNSTEADY) != 0u) {
         al = WAGNER_INSTANT * alpha + lagged;
     }
     let pi_ar_e = PI * (*p).caudal.aspect_ratio * (*p).caudal.oswald;
     var a = (*p).caudal.lift_slope;
-    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
+    if ((effect_flags() & EFFECT_STALL) != 0u) {
         a *= 1.0 - (*p).effects.stall_loss * separated;
     }
     var cl: f32;
     var cd: f32;
-    if (((*p).effects.flags & EFFECT_LARGE_ANGLE) != 0u) {
+    if ((effect_flags() & EFFECT_LARGE_ANGLE) != 0u) {
         // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle]): the potential
         // lift at the effective angle, the vortex term at the instantaneous one
         let sa = sin(alpha);
         let ca = cos(alpha);
         var sp = sa;
         var cp = ca;
-        if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+        if ((effect_flags() & EFFECT_UNSTEADY) != 0u) {
             sp = sin(al);
             cp = cos(al);
         }
@@ -242,7 +252,7 @@ fn inertial_axes_in_body(s: array<f32, STATE_LEN>) -> array<vec3<f32>, 2> {
 fn relative_velocity(s: array<f32, STATE_LEN>) -> vec3<f32> {
     let e = &params[I].effects;
     let v = vec3<f32>(s[6], s[7], s[8]);
-    if (((*e).flags & EFFECT_CURRENT) == 0u) {
+    if ((effect_flags() & EFFECT_CURRENT) == 0u) {
         return v;
     }
     let a = inertial_axes_in_body(s);
@@ -259,7 +269,7 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
     let r = s[11];
     var out: array<f32, 6>;
     // effects/skin_friction.rs SkinFriction::load
-    if (((*e).flags & EFFECT_SKIN_FRICTION) != 0u) {
+    if ((effect_flags() & EFFECT_SKIN_FRICTION) != 0u) {
         let au = abs(u);
         let re = au * (*e).skin_l_over_nu;
         var f = 0.0;
@@ -271,19 +281,19 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         out[0] -= (*e).skin_k * f;
     }
     // effects/wave_drag.rs WaveDrag::load
-    if (((*e).flags & EFFECT_WAVE) != 0u) {
+    if ((effect_flags() & EFFECT_WAVE) != 0u) {
         let u2 = u * u;
         if (u2 >= 1e-12) {
             out[0] -= (*e).wave_k * u * abs(u) * exp(-(*e).wave_two_g_h / u2);
         }
     }
     // effects/tail.rs TailInertia::load and ReactiveThrust::load
-    if (((*e).flags & (EFFECT_TAIL_INERTIA | EFFECT_REACTIVE)) != 0u) {
+    if ((effect_flags() & (EFFECT_TAIL_INERTIA | EFFECT_REACTIVE)) != 0u) {
         let hdd = heave_acceleration(s[12]);
         let xp = params[I].caudal.pivot_x_m;
         let xt = params[I].caudal.x_m;
         let lt = xp - xt;
-        if (((*e).flags & EFFECT_TAIL_INERTIA) != 0u) {
+        if ((effect_flags() & EFFECT_TAIL_INERTIA) != 0u) {
             let mt = (*e).tail_mass;
             // The fin's plate recoils normal to its chord, at its centre (x_T, h).
             let f = (*e).tail_fin_mass * hdd * cos(m.theta);
@@ -293,7 +303,7 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
             out[1] += fy - 0.5 * mt * hdd;
             out[5] += xt * fy - m.h * fx - mt * hdd * (0.5 * xp - lt / 3.0);
         }
-        if (((*e).flags & EFFECT_REACTIVE) != 0u) {
+        if ((effect_flags() & EFFECT_REACTIVE) != 0u) {
             let ma = (*e).reactive_ma;
             let lateral = v + xt * r + h_dot;
             let w = lateral + u * m.h / lt;
@@ -305,7 +315,7 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
     }
     // effects/tether.rs Tether::load, with the first two columns of ᵇR_i (eq. 3.6): the
     // cable from the attachment to the dolly at (anchor, y_att − τ_d·ẏ_att), its damper along it
-    if (((*e).flags & EFFECT_TETHER) != 0u) {
+    if ((effect_flags() & EFFECT_TETHER) != 0u) {
         let ax = inertial_axes_in_body(s);
         let ix = ax[0];
         let iy = ax[1];
@@ -330,13 +340,13 @@ fn effects_load(s: array<f32, STATE_LEN>, vr: vec3<f32>, m: Motion) -> array<f32
         out[5] += xa * fb.y;
     }
     // effects/sideslip.rs SideslipLift::load
-    if (((*e).flags & EFFECT_SIDESLIP) != 0u) {
+    if ((effect_flags() & EFFECT_SIDESLIP) != 0u) {
         let y = -(*e).side_k * sqrt(u * u + v * v) * v;
         out[1] += y;
         out[5] += (*e).side_x_cp * y;
     }
     // effects/peduncle.rs PeduncleDrag::load
-    if (((*e).flags & EFFECT_PEDUNCLE) != 0u) {
+    if ((effect_flags() & EFFECT_PEDUNCLE) != 0u) {
         // The straight tail's inclination φ = −atan(h/L_t), L_t = the stations' span.
         let lt = f32(PEDUNCLE_STATIONS) * (*e).ped_dx;
         let inv = 1.0 / sqrt(lt * lt + m.h * m.h);
@@ -492,13 +502,13 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
     out.fin = fin;
     // caudal_fin.rs Unsteady::rate
     var al = fin.alpha;
-    if (((*p).effects.flags & EFFECT_UNSTEADY) != 0u) {
+    if ((effect_flags() & EFFECT_UNSTEADY) != 0u) {
         out.d[13] = ((1.0 - WAGNER_INSTANT) * fin.alpha - s[13]) * fin.speed * (*p).effects.unsteady_two_over_kc;
         al = WAGNER_INSTANT * fin.alpha + s[13];
     }
     // effects/fin.rs Stall::rate, at the angle the potential lift sees (caudal_fin.rs
     // CaudalFin::load_at, which returns it as FinLoad::separation_rate)
-    if (((*p).effects.flags & EFFECT_STALL) != 0u) {
+    if ((effect_flags() & EFFECT_STALL) != 0u) {
         let sigma = 1.0 / (1.0 + exp(-STALL_SHARPNESS * (abs(al) - (*p).effects.stall_centre)));
         out.d[14] = (sigma - s[14]) * fin.speed * (*p).effects.stall_two_over_tc;
     }
@@ -535,13 +545,13 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
             total[k] += l[k];
         }
     }
-    if ((*p).effects.flags & ~(EFFECT_STALL | EFFECT_CURRENT)) != 0u {
+    if (effect_flags() & ~(EFFECT_STALL | EFFECT_CURRENT)) != 0u {
         let el = effects_load(s, vr, motion);
         for (var k = 0u; k < 6u; k++) {
             total[k] += el[k];
         }
     }
-    if (((*p).effects.flags & EFFECT_CURRENT) != 0u) {
+    if ((effect_flags() & EFFECT_CURRENT) != 0u) {
         // −M_A·(ω × ᵇR_i·V, 0)
         let t = cross3(w, v - vr);
         for (var j = 0u; j < 6u; j++) {
@@ -592,8 +602,8 @@ fn derivative(s: array<f32, STATE_LEN>, planar: bool) -> Deriv {
 }
 
 fn axpy(s: array<f32, STATE_LEN>, h: f32, k: array<f32, STATE_LEN>) -> array<f32, STATE_LEN> {
-    var o: array<f32, STATE_LEN>;
-    for (var i = 0u; i < STATE_LEN; i++) {
+    var o = s;
+    for (var i = 0u; i < STATE_ACTIVE; i++) {
         o[i] = s[i] + h * k[i];
     }
     return o;
@@ -652,9 +662,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             acc.diverged_kind = DIVERGED_GIMBAL_LOCK;
             break;
         }
-        var next: array<f32, STATE_LEN>;
+        var next = s;
         var ok = true;
-        for (var j = 0u; j < STATE_LEN; j++) {
+        for (var j = 0u; j < STATE_ACTIVE; j++) {
             next[j] = s[j] + h6 * (k1.d[j] + 2.0 * (k2.d[j] + k3.d[j]) + k4.d[j]);
             ok = ok && finite(next[j]);
         }

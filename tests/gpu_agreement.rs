@@ -73,6 +73,48 @@ fn gpu_agrees_with_cpu_six_dof() {
     agree(Mode::SixDof, 0x5eed_0002, false);
 }
 
+/// A batch with every effect off runs the lean kernel (the catalog's branches compiled out,
+/// the base state alone integrated); one with any effect on runs the full one. On instances
+/// whose effects are off the two give the same results: 200 effects-off designs alone, then
+/// beside one design with every effect on, planar and 6-DOF.
+#[test]
+fn the_lean_kernel_gives_the_full_kernels_results() {
+    use caudal::engine::gpu::wgsl::Kernel;
+    let Some(gpu) = runner() else { return };
+    let plain = random_jobs(200, 0x1ea1, false);
+    let mut mixed = plain.clone();
+    mixed.extend(random_jobs(1, 0x1ea2, true));
+    let lower = |jobs: &[caudal::engine::Job]| -> Vec<caudal::engine::gpu::layout::Params> {
+        jobs.iter()
+            .map(|j| {
+                let w = caudal::engine::metrics::Windows::new(1000, 0.004, j.inputs.tail.freq_hz);
+                caudal::engine::gpu::layout::Params::lower(&j.swimmer, &j.inputs, &w, 0.0, 0.004)
+            })
+            .collect()
+    };
+    assert_eq!(GpuRunner::kernel_for(&lower(&plain)), Kernel::Lean);
+    assert_eq!(GpuRunner::kernel_for(&lower(&mixed)), Kernel::Full);
+    for mode in [Mode::Planar, Mode::SixDof] {
+        let cfg = BatchConfig {
+            mode,
+            dt_s: 0.004,
+            duration_s: 10.0,
+        };
+        let lean = gpu.run(&plain, &cfg).unwrap();
+        let full = gpu.run(&mixed, &cfg).unwrap();
+        let mut worst = 0.0f64;
+        for (k, (a, b)) in lean.iter().zip(&full).enumerate() {
+            assert_eq!(a.acc.diverged, b.acc.diverged, "{mode:?} instance {k}");
+            for (x, y) in a.final_state.iter().zip(&b.final_state) {
+                let d = (x - y).abs() / (1e-3 + x.abs());
+                worst = worst.max(d);
+                assert!(d < 1e-5, "{mode:?} instance {k}: {x} against {y}");
+            }
+        }
+        eprintln!("{mode:?}: lean against full kernel, worst relative difference {worst:.1e}");
+    }
+}
+
 /// On the GPU too, an absurd instance is flagged and its neighbours' results are exactly
 /// those they get alone.
 #[test]

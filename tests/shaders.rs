@@ -26,6 +26,10 @@ fn module(name: &str, src: &str) -> naga::Module {
 fn the_assembled_kernel_validates() {
     module("prelude + shaders/step.wgsl", &wgsl::source());
     module(
+        "the lean kernel's prelude + shaders/step.wgsl",
+        &wgsl::source_for(wgsl::Kernel::Lean),
+    );
+    module(
         "prelude + shaders/step.wgsl + shaders/probe.wgsl",
         &wgsl::probe_source(),
     );

@@ -43,13 +43,34 @@ pub enum GpuError {
     Readback(String),
 }
 
-/// A device with the step pipeline.
+/// A device with the step pipelines: the lean kernel (every effect off) built at once, the
+/// full one when a batch first needs it.
 pub struct GpuRunner {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    lean: wgpu::ComputePipeline,
+    full: std::sync::OnceLock<wgpu::ComputePipeline>,
     info: wgpu::AdapterInfo,
     limits: wgpu::Limits,
+}
+
+/// The step pipeline of `kernel` on `device`.
+fn step_pipeline(device: &wgpu::Device, kernel: wgsl::Kernel) -> wgpu::ComputePipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("step.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(wgsl::source_for(kernel).into()),
+    });
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(match kernel {
+            wgsl::Kernel::Lean => "step (lean)",
+            wgsl::Kernel::Full => "step",
+        }),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    })
 }
 
 impl GpuRunner {
@@ -82,25 +103,35 @@ impl GpuRunner {
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("step.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(wgsl::source().into()),
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("step"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let lean = step_pipeline(&device, wgsl::Kernel::Lean);
         Ok(Self {
             device,
             queue,
-            pipeline,
+            lean,
+            full: std::sync::OnceLock::new(),
             info: adapter.get_info(),
             limits,
         })
+    }
+
+    /// The pipeline of `kernel`.
+    fn pipeline(&self, kernel: wgsl::Kernel) -> &wgpu::ComputePipeline {
+        match kernel {
+            wgsl::Kernel::Lean => &self.lean,
+            wgsl::Kernel::Full => self
+                .full
+                .get_or_init(|| step_pipeline(&self.device, wgsl::Kernel::Full)),
+        }
+    }
+
+    /// The kernel a batch of lowered instances runs: the lean one unless some instance's
+    /// effect flags are set.
+    pub fn kernel_for(params: &[Params]) -> wgsl::Kernel {
+        if params.iter().any(|p| p.effects.flags != 0) {
+            wgsl::Kernel::Full
+        } else {
+            wgsl::Kernel::Lean
+        }
     }
 
     /// Whether the adapter is a software renderer on the CPU (lavapipe, llvmpipe, WARP):
@@ -224,7 +255,8 @@ impl GpuRunner {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let layout = self.pipeline.get_bind_group_layout(0);
+        let pipeline = self.pipeline(Self::kernel_for(&params));
+        let layout = pipeline.get_bind_group_layout(0);
         let bind = d.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("step"),
             layout: &layout,
@@ -285,7 +317,7 @@ impl GpuRunner {
                     label: Some("step"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups(n.div_ceil(layout::WORKGROUP_SIZE as usize) as u32, 1, 1);
             }

@@ -12,14 +12,38 @@ use crate::model::caudal_fin::{STALL_SHARPNESS, WAGNER_INSTANT};
 use crate::model::drag::DRAG_STATIONS;
 use crate::model::effects::peduncle::PEDUNCLE_STATIONS;
 use crate::model::frames::PITCH_LIMIT_RAD;
-use crate::model::swimmer::STATE_LEN;
+use crate::model::swimmer::{STATE_LEN, idx};
 
-/// The constants and structs the kernel shares with Rust, as WGSL.
+/// Which kernel a batch runs: every instance's effects off, or some instance's on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// The thesis model alone: the catalog's branches compiled out (`EFFECTS_MASK` 0) and only
+    /// the base state's first [`idx::LAG`] entries integrated, as the CPU step skips the
+    /// catalog behind its one cached flag. For a batch in which no instance's flag word is
+    /// set.
+    Lean,
+    /// Every term, the catalog's behind each instance's flags.
+    Full,
+}
+
+/// The constants and structs the kernel shares with Rust, as WGSL, for the full kernel.
 pub fn prelude() -> String {
+    prelude_for(Kernel::Full)
+}
+
+/// The prelude of `kernel`: the lean one masks every effect flag to 0 (so the driver folds the
+/// catalog's branches away) and integrates only the base state.
+pub fn prelude_for(kernel: Kernel) -> String {
+    let (mask, active) = match kernel {
+        Kernel::Lean => (0u32, idx::LAG),
+        Kernel::Full => (u32::MAX, STATE_LEN),
+    };
     format!(
         "// Generated from Rust by engine::gpu::wgsl::prelude; do not edit.\n\
          const N_STATIONS: u32 = {DRAG_STATIONS}u;\n\
          const STATE_LEN: u32 = {STATE_LEN}u;\n\
+         const STATE_ACTIVE: u32 = {active}u;\n\
+         const EFFECTS_MASK: u32 = {mask}u;\n\
          const PITCH_LIMIT: f32 = {PITCH_LIMIT_RAD:?};\n\
          const WORKGROUP_SIZE: u32 = {WORKGROUP_SIZE}u;\n\
          const TRANSMISSION_LINEAR: u32 = {TRANSMISSION_LINEAR}u;\n\
@@ -45,9 +69,14 @@ pub fn prelude() -> String {
     )
 }
 
-/// The whole kernel: the prelude, then `shaders/step.wgsl`.
+/// The whole kernel: the prelude, then `shaders/step.wgsl` (the full kernel).
 pub fn source() -> String {
-    format!("{}\n{}", prelude(), super::STEP_WGSL)
+    source_for(Kernel::Full)
+}
+
+/// The whole of `kernel`.
+pub fn source_for(kernel: Kernel) -> String {
+    format!("{}\n{}", prelude_for(kernel), super::STEP_WGSL)
 }
 
 /// The kernel with the function probe (`shaders/probe.wgsl`) after it, for the
