@@ -39,8 +39,34 @@ pub fn step_counts(sw: &Swimmer, inp: &Inputs, mode: Mode, dt: f64) -> OpCounts 
     OpCounts::of(|| c.rk4(&s, &ci, mode, dt)).0
 }
 
-/// FLOP/s of one core in fused multiply-adds (two FLOPs each) at the width of `isa`.
-pub fn peak_flops(isa: Isa) -> f64 {
+/// A core's measured peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// FLOP/s, two FLOPs a multiply-add.
+    pub flops: f64,
+    /// f64 lanes per instruction in the chains timed.
+    pub lanes: u64,
+    /// Whether the chains were fused multiply-adds (one instruction each) rather than a
+    /// multiply and an add.
+    pub fused: bool,
+}
+
+impl Peak {
+    /// The ceiling of code whose multiplies and adds are separate instructions, as the step's
+    /// are (Rust never contracts a·b + c): half a fused peak, the whole of an unfused one.
+    pub fn unfused(&self) -> f64 {
+        if self.fused {
+            self.flops / 2.0
+        } else {
+            self.flops
+        }
+    }
+}
+
+/// The peak of one core at the width of `isa`: fused multiply-adds where the instruction set
+/// has them (AVX-512, AVX2 with FMA; aarch64's `fmadd`), else a multiply and an add (an x86-64
+/// core with SSE2 alone).
+pub fn peak_flops(isa: Isa) -> Peak {
     let iters = 20_000_000u64;
     let started = std::time::Instant::now();
     let sink = match isa {
@@ -62,7 +88,11 @@ pub fn peak_flops(isa: Isa) -> f64 {
         Isa::Avx2 => 4,
         Isa::Baseline => 2,
     };
-    (iters * CHAINS as u64 * lanes * 2) as f64 / wall
+    Peak {
+        flops: (iters * CHAINS as u64 * lanes * 2) as f64 / wall,
+        lanes,
+        fused: !(cfg!(target_arch = "x86_64") && isa == Isa::Baseline),
+    }
 }
 
 /// Independent accumulators: enough to cover an FMA's latency (4 cycles) on two ports.

@@ -439,11 +439,16 @@ fn bench_on(
         let peak = crate::engine::roofline::peak_flops(isa);
         writeln!(
             out,
-            "roofline (one core; peak {:.2e} FLOP/s measured with {} FMA lanes of {}, {:.2e} without FMA):",
-            peak,
-            isa.lanes(),
+            "roofline (one core; peak {:.2e} FLOP/s measured with {} {} lanes of {}, {:.2e} without FMA):",
+            peak.flops,
+            peak.lanes,
+            if peak.fused {
+                "FMA"
+            } else {
+                "multiply-and-add"
+            },
             isa.name(),
-            peak / 2.0
+            peak.unfused()
         )?;
         for &(mode, name) in modes {
             let c = crate::engine::roofline::step_counts(sw, &jobs[0].inputs, mode, BENCH_DT_S);
@@ -462,8 +467,8 @@ fn bench_on(
                     out,
                     "         {bn:<10} {:.2e} arithmetic FLOP/s per core = {:.1} % of peak ({:.1} % of the no-FMA peak the step can reach)",
                     flops,
-                    100.0 * flops / peak,
-                    200.0 * flops / peak
+                    100.0 * flops / peak.flops,
+                    100.0 * flops / peak.unfused()
                 )?;
             }
         }
