@@ -32,9 +32,9 @@
 //! without it, the fin's mass reads 0.032 kg (0.037 without), and the lateral drag (1.24) and
 //! yaw added mass (0.82) leave the test's 20 %. (The tank's fin hangs on its compliant
 //! peduncle and root; whether that is why was not measured.) The thesis' fin (eq. 3.47-3.52)
-//! is quasi-steady and has no added mass; the tank of `caudal truth` carries the fin plate's added mass in its chain's mass matrix,
-//! and against its runs the tail's recoil alone leaves the fin's lift doing the work of this
-//! reaction (`docs/tank-recoveries.md`, "The tank's body barely answers its fin's lift").
+//! is quasi-steady and has no added mass; the tank of `caudal truth` carries the fin plate's
+//! added mass in its chain's mass matrix, and against its runs the tail's recoil alone leaves
+//! the fin's lift doing the work of this reaction (`docs/tank-recoveries.md`, "The tank's body barely answers its fin's lift").
 //!
 //! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
