@@ -5,3 +5,4 @@ pub mod diagnose;
 pub mod fit;
 pub mod replay;
 pub mod volterra;
+pub mod weak;
