@@ -19,6 +19,27 @@ pub fn load(path: &Path) -> Result<Design, DesignError> {
 pub fn load_text(text: &str, origin: &Path) -> Result<Design, DesignError> {
     let mut d = Design::parse_unresolved(text, origin)?;
     d.load_volterra(origin)?;
+    if let Some(c) = &mut d.calibration {
+        let p = Path::new(&c.discrepancy);
+        let path = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            origin.parent().unwrap_or(Path::new(".")).join(p)
+        };
+        if !path.is_file() {
+            return Err(DesignError::Io {
+                path: path.clone(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "calibration.discrepancy: no such file (the discrepancy.json `caudal diagnose` wrote beside the calibrated design)",
+                ),
+            });
+        }
+        c.discrepancy = std::fs::canonicalize(&path)
+            .unwrap_or(path)
+            .display()
+            .to_string();
+    }
     d.validate(origin)?;
     Ok(d)
 }

@@ -427,6 +427,16 @@ pub struct Markers {
     pub body_x_m: Vec<f64>,
 }
 
+/// `[calibration]`: the frozen discrepancy a calibrating `caudal diagnose` wrote beside the
+/// design (a `caudal-discrepancy/1` file), which later diagnoses from this design use.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// The discrepancy file, relative to the design file's folder or absolute (read as
+    /// absolute once loaded).
+    pub discrepancy: String,
+}
+
 /// The tail servo: the torque and rate it can give the tail plate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -476,6 +486,9 @@ pub struct Design {
     /// The effect catalog's terms it enables (none by default).
     #[serde(default, skip_serializing_if = "EffectsSpec::is_empty")]
     pub effects: EffectsSpec,
+    /// What `caudal diagnose` calibrated it with (optional): its frozen discrepancy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<Calibration>,
     /// The identified transmission, loaded from the `[tail]` volterra files by `parse`.
     #[serde(skip)]
     pub volterra: Option<Box<crate::model::caudal_fin::VolterraTransmission>>,

@@ -85,6 +85,14 @@ pub struct TankEffects {
     /// Maxwell arms and damping with it) times this (the case's `[tank]
     /// tail_stiffness_scale`); `None` is 1, the assumed joints.
     pub tail_stiffness_scale: Option<f64>,
+    /// The tank's own baseline, not an effect: its axial pressure drag, its fin's lift slope
+    /// and its links' lateral added mass times these (a prototype whose coefficients differ
+    /// from the calibrated one's); `None` is 1, 1, 1.
+    pub baseline_scale: Option<[f64; 3]>,
+    /// Outside the catalog: a bent fore-body, a side force at a fixed incidence on the strips
+    /// aft of the widest section, −½ρ·c·2r_z·ds·u|u| (c this coefficient; the sign sets the
+    /// side). No catalog term has this form: a diagnosis should call it unexplained.
+    pub keel_asymmetry: Option<f64>,
 }
 
 /// The baseline's and the effects' load coefficients.
@@ -295,6 +303,9 @@ impl Loads {
                             (e.body_sideslip_lift, s.xi < self.sideslip_from_xi)
                         {
                             f[1] -= half_rho * cy * 2.0 * s.rz * s.ds * u.abs() * w;
+                        }
+                        if let (Some(c), true) = (e.keel_asymmetry, s.xi < self.sideslip_from_xi) {
+                            f[1] -= half_rho * c * 2.0 * s.rz * s.ds * u.abs() * u;
                         }
                     }
                     StripKind::Tail => {

@@ -128,6 +128,13 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
         // The plate's Munk couple on top of the fin's lift (`Link::plate`).
         chain.links[3].plate = [0.0; 4];
     }
+    if let Some([_, _, added]) = effects.baseline_scale {
+        for l in chain.links.iter_mut() {
+            l.added[1] *= added;
+            l.added[2] *= added;
+            l.added[3] *= added;
+        }
+    }
     if let Some(m) = effects.tail_inertia {
         chain.links[3].add_point_mass(m, fin_x - joint_x[2]);
     }
@@ -187,7 +194,7 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
     let loads = Loads {
         rho,
         nu: design.fluid.kinematic_viscosity_m2_s,
-        cd_axial: 0.35,
+        cd_axial: 0.35 * effects.baseline_scale.map_or(1.0, |b| b[0]),
         frontal_area: hull.frontal_area_m2(),
         length: hull.length_m,
         form_factor: 1.0
@@ -202,7 +209,7 @@ pub fn tank(design: &Design, effects: &TankEffects) -> Tank {
                 f.fin.section_lift_slope_per_rad,
                 plan.aspect_ratio,
                 plan.sweep_half_chord_rad(),
-            ),
+            ) * effects.baseline_scale.map_or(1.0, |b| b[1]),
             cd0: 0.02,
             xi_hc: f.hc_x_m - joint_x[2],
             mac,

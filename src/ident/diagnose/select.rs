@@ -1,185 +1,304 @@
-//! The joint selection over every candidate effect at once: a sparse, bounded fit.
-//!
-//! Each candidate e, refitted on its own, changes the training residual vector by
-//! d_e = r_0 − r_e (r_0 the parametric fit's residuals, r_e the candidate's). A combination
-//! that takes a fraction s_e of each candidate's departure from "off" predicts the residual
-//! r_0 − D·s. The selection is the lasso of that linear model,
-//!
-//! ```text
-//! minimise ‖r_0 − D·s‖² + λ·Σ s_e   subject to  0 ≤ s_e ≤ 1.5
-//! ```
-//!
-//! (s_e ≥ 0, so the L1 norm of the departure from off is the linear term), a Clarabel QP, for a
-//! path of λ from λ_max (nothing selected) down by quarter decades. Each distinct support S
-//! is then judged on the **held-out** runs: its debiased fractions (the bounded least squares
-//! restricted to S, on the training runs) predict the held-out residual, and the information
-//! criterion n_eff·ln(SS_∅/SS_S) − k_S·ln(n_eff) (k_S the coefficients S adds, n_eff the
-//! held-out residual's effective number of independent samples) picks the support. The
-//! support chosen is refitted jointly by the caller.
+//! The selection's machinery: runs prepared for the weak form (layout, noise floors, library
+//! terms), every candidate column flattened against the noise-scaled residual, the
+//! parametric prior as a penalty, grouped forward selection, and the isolability table.
 
-use crate::ident::fit::{FitError, bounded_qp};
-use nalgebra::{DMatrix, DVector};
+use super::force::{BLOCK_S, FOLD_BLOCK_S, FOLDS, MAX_GROUPS, MIN_SHARE};
+use super::groups::Group;
+use super::library::{self, Kin};
+use super::stats::Gram;
+use crate::design::Design;
+use crate::ident::replay::Recording;
+use crate::ident::weak::{self, Layout};
+use crate::io::run::Run;
 
-/// The columns of one candidate: its training and held-out residual changes and its number of
-/// coefficients.
-pub struct Column {
-    /// d_e on the training runs.
-    pub train: Vec<f64>,
-    /// d_e on the held-out runs.
-    pub heldout: Vec<f64>,
-    /// Coefficients the candidate adds.
-    pub k: usize,
+/// Runs laid out for the weak form, with their noise floors and library terms.
+pub struct Prepared {
+    /// The recordings.
+    pub recs: Vec<Recording>,
+    /// The windows.
+    pub layout: Layout,
+    /// Each row's noise floor.
+    pub sigma: Vec<f64>,
+    /// Library terms in the weak form: `feats[c][term][window]`.
+    pub feats: [Vec<Vec<f64>>; 3],
+    /// Each recording's collection (0 for all when there is one).
+    pub collection: Vec<usize>,
+    /// The library's quantities per recording.
+    pub(super) kin: Vec<Kin>,
 }
 
-/// One point of the λ path.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct PathPoint {
-    /// The penalty.
-    pub lambda: f64,
-    /// The fractions s_e (in the candidates' order).
-    pub s: Vec<f64>,
-    /// The support (candidate indices with s_e > 0.02).
-    pub support: Vec<usize>,
-    /// Held-out information criterion of the debiased support (0 for the empty one).
-    pub criterion: f64,
-}
-
-fn lasso(
-    d: &DMatrix<f64>,
-    r: &DVector<f64>,
-    lambda: f64,
-    cols: &[usize],
-) -> Result<Vec<f64>, FitError> {
-    let sub = DMatrix::from_fn(d.nrows(), cols.len(), |i, j| d[(i, cols[j])]);
-    let (s, _) = bounded_qp(
-        &sub,
-        r,
-        &vec![lambda; cols.len()],
-        &vec![0.0; cols.len()],
-        &vec![1.5; cols.len()],
-    )?;
-    Ok(s)
-}
-
-/// Effective number of independent samples of a residual vector with lag-one autocorrelation
-/// ρ: n(1 − ρ)/(1 + ρ), at least 2.
-pub fn effective_samples(r: &[f64]) -> f64 {
-    let n = r.len() as f64;
-    let m = r.iter().sum::<f64>() / n;
-    let var: f64 = r.iter().map(|v| (v - m).powi(2)).sum();
-    let cov: f64 = r.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum();
-    let rho = if var > 0.0 {
-        (cov / var).clamp(0.0, 0.999)
-    } else {
-        0.0
-    };
-    (n * (1.0 - rho) / (1.0 + rho)).max(2.0)
-}
-
-/// The information criterion of a held-out sum of squares `ss` against the parametric fit's
-/// `ss0`, with `k` added coefficients and `n_eff` effective samples.
-pub fn criterion(ss0: f64, ss: f64, k: usize, n_eff: f64) -> f64 {
-    if !(ss > 0.0 && ss0 > 0.0) {
-        return f64::NEG_INFINITY;
-    }
-    n_eff * (ss0 / ss).ln() - k as f64 * n_eff.ln()
-}
-
-/// The λ path and the chosen support (candidate indices; empty when no support beats the
-/// parametric fit on the held-out runs).
-pub fn select(
-    r0: &[f64],
-    r0_heldout: &[f64],
-    columns: &[Column],
-    n_eff: f64,
-) -> Result<(Vec<PathPoint>, Vec<usize>), FitError> {
-    let m = columns.len();
-    if m == 0 || r0.is_empty() {
-        return Ok((Vec::new(), Vec::new()));
-    }
-    let d = DMatrix::from_fn(r0.len(), m, |i, j| columns[j].train[i]);
-    let dh = DMatrix::from_fn(r0_heldout.len(), m, |i, j| columns[j].heldout[i]);
-    let r = DVector::from_column_slice(r0);
-    let rh = DVector::from_column_slice(r0_heldout);
-    let ss0 = rh.norm_squared();
-    let lambda_max = (2.0 * d.transpose() * &r).amax().max(1e-12);
-    let all: Vec<usize> = (0..m).collect();
-    let mut path = Vec::new();
-    let mut best = (0.0, Vec::new());
-    let mut seen: Vec<Vec<usize>> = Vec::new();
-    for j in 0..=16 {
-        let lambda = lambda_max * 10f64.powf(-j as f64 / 4.0);
-        let s = lasso(&d, &r, lambda, &all)?;
-        let support: Vec<usize> = (0..m).filter(|&e| s[e] > 0.02).collect();
-        let crit = if support.is_empty() {
-            0.0
-        } else {
-            let sd = lasso(&d, &r, 0.0, &support)?;
-            let pred = DMatrix::from_fn(dh.nrows(), support.len(), |i, k| dh[(i, support[k])])
-                * DVector::from_column_slice(&sd);
-            let ss = (&rh - pred).norm_squared();
-            let k: usize = support.iter().map(|&e| columns[e].k).sum();
-            criterion(ss0, ss, k, n_eff)
-        };
-        if !support.is_empty() && !seen.contains(&support) && crit > best.0 {
-            best = (crit, support.clone());
-        }
-        if !seen.contains(&support) {
-            seen.push(support.clone());
-        }
-        path.push(PathPoint {
-            lambda,
-            s,
-            support,
-            criterion: crit,
+impl Prepared {
+    /// Lays out `runs`, propagates their noise (seeded) and evaluates the library.
+    pub fn new(design: &Design, runs: &[(Recording, Run)], seed: u64) -> Self {
+        let recs: Vec<Recording> = runs.iter().map(|(r, _)| r.clone()).collect();
+        let layout = Layout::new(&recs);
+        let sigma = weak::noise_floor(design, runs, &layout, seed);
+        let kin: Vec<Kin> = recs.iter().map(Kin::of).collect();
+        let feats = std::array::from_fn(|c| {
+            library::terms(c)
+                .iter()
+                .map(|t| {
+                    let series: Vec<Vec<f64>> = kin
+                        .iter()
+                        .map(|k| (0..k.u.len()).map(|i| (t.f)(k, i)).collect())
+                        .collect();
+                    weak::weak_feature(&series, &recs, &layout, t.rate)
+                })
+                .collect()
         });
+        Self {
+            collection: vec![0; recs.len()],
+            recs,
+            layout,
+            sigma,
+            feats,
+            kin,
+        }
     }
-    Ok((path, best.1))
+
+    pub(super) fn rows_of_runs(&self, runs: &[usize]) -> Vec<bool> {
+        (0..self.layout.rows())
+            .map(|i| runs.contains(&self.layout.windows[i / 3].run))
+            .collect()
+    }
+
+    /// Each row's moving-block label.
+    pub(super) fn blocks(&self) -> Vec<usize> {
+        (0..self.layout.rows())
+            .map(|i| {
+                let w = &self.layout.windows[i / 3];
+                w.run * 100_000 + (w.centre_s / BLOCK_S) as usize
+            })
+            .collect()
+    }
+
+    /// Each window's cross-validation fold: its run's collection where the runs come from
+    /// more than one (each collection's pilot and draws unseen by the others), else contiguous
+    /// blocks of [`FOLD_BLOCK_S`] of every run dealt to [`FOLDS`] folds in turn, so each fold
+    /// holds a part of every run.
+    pub(super) fn fold(&self, w: usize) -> usize {
+        let win = &self.layout.windows[w];
+        if self.folds() > FOLDS || self.collection.iter().any(|&c| c > 0) {
+            return self.collection[win.run];
+        }
+        (win.run * 3 + (win.centre_s / FOLD_BLOCK_S) as usize) % FOLDS
+    }
+
+    /// The number of cross-validation folds.
+    pub(super) fn folds(&self) -> usize {
+        let n = self.collection.iter().copied().max().unwrap_or(0) + 1;
+        if n > 1 { n } else { FOLDS }
+    }
+
+    pub(super) fn mean_x(&self) -> f64 {
+        let xs: Vec<f64> = self
+            .recs
+            .iter()
+            .flat_map(|r| r.pose[0].iter().copied())
+            .collect();
+        xs.iter().sum::<f64>() / xs.len().max(1) as f64
+    }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// Every group's columns, flattened: the noise-scaled target and columns over all rows, and
+/// where each group's shapes sit.
+pub(super) struct Columns {
+    pub(super) groups: Vec<Group>,
+    /// `at[g][s]`: the column indices of group g's shape s.
+    pub(super) at: Vec<Vec<Vec<usize>>>,
+    pub(super) cols: Vec<Vec<f64>>,
+    pub(super) lower: Vec<f64>,
+    pub(super) upper: Vec<f64>,
+    /// Rows where every column and the target are finite.
+    pub(super) ok: Vec<bool>,
+}
 
-    /// A residual made of two of four candidate directions plus noise: the path picks those
-    /// two, and nothing when the residual is noise alone.
-    #[test]
-    fn the_lasso_path_finds_the_true_support_and_not_noise() {
-        let n = 400;
-        let mut seed = 7u64;
-        let mut noise = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let dirs: Vec<Vec<f64>> = (0..4)
-            .map(|e| {
-                (0..n)
-                    .map(|i| ((i * (e + 1)) as f64 * 0.05).sin())
+impl Columns {
+    pub(super) fn new(groups: Vec<Group>, p: &Prepared, target: &[f64]) -> Self {
+        let mut at = Vec::new();
+        let (mut cols, mut lower, mut upper) = (Vec::new(), Vec::new(), Vec::new());
+        for g in &groups {
+            let mut shapes = Vec::new();
+            for s in &g.shapes {
+                let mut idx = Vec::new();
+                for (j, c) in s.cols.iter().enumerate() {
+                    idx.push(cols.len());
+                    cols.push(
+                        c.iter()
+                            .zip(&p.sigma)
+                            .map(|(v, s)| v / s)
+                            .collect::<Vec<f64>>(),
+                    );
+                    lower.push(g.lower[j]);
+                    upper.push(g.upper[j]);
+                }
+                shapes.push(idx);
+            }
+            at.push(shapes);
+        }
+        let ok = (0..target.len())
+            .map(|i| {
+                target[i].is_finite() && p.sigma[i] > 0.0 && cols.iter().all(|c| c[i].is_finite())
+            })
+            .collect();
+        Self {
+            groups,
+            at,
+            cols,
+            lower,
+            upper,
+            ok,
+        }
+    }
+
+    pub(super) fn gram(&self, z: &[f64], w: &[f64]) -> Gram {
+        let w: Vec<f64> = w
+            .iter()
+            .zip(&self.ok)
+            .map(|(w, ok)| if *ok { *w } else { 0.0 })
+            .collect();
+        let z: Vec<f64> = z
+            .iter()
+            .map(|v| if v.is_finite() { *v } else { 0.0 })
+            .collect();
+        let cols: Vec<Vec<f64>> = self
+            .cols
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .map(|v| if v.is_finite() { *v } else { 0.0 })
                     .collect()
             })
             .collect();
-        let make = |coef: [f64; 4], noise: &mut dyn FnMut() -> f64| -> Vec<f64> {
-            (0..n)
-                .map(|i| (0..4).map(|e| coef[e] * dirs[e][i]).sum::<f64>() + 0.05 * noise())
-                .collect()
-        };
-        let cols: Vec<Column> = dirs
-            .iter()
-            .map(|d| Column {
-                train: d.clone(),
-                heldout: d.clone(),
-                k: 1,
-            })
-            .collect();
-        let r = make([0.8, 0.0, 0.5, 0.0], &mut noise);
-        let rh = make([0.8, 0.0, 0.5, 0.0], &mut noise);
-        let (_, chosen) = select(&r, &rh, &cols, 100.0).unwrap();
-        assert_eq!(chosen, vec![0, 2]);
-        let r = make([0.0; 4], &mut noise);
-        let rh = make([0.0; 4], &mut noise);
-        let (_, chosen) = select(&r, &rh, &cols, 100.0).unwrap();
-        assert!(chosen.is_empty(), "noise explained by {chosen:?}");
+        Gram::new(&z, &cols, &w)
     }
+}
+
+/// The penalty vector: the parametric group's prior (index 0's columns), none elsewhere.
+pub(super) fn penalties(c: &Columns, prior_std: &[f64], weight: f64) -> Vec<f64> {
+    let mut pen = vec![0.0; c.cols.len()];
+    for (j, &i) in c.at[0][0].iter().enumerate() {
+        let s = prior_std.get(j).copied().unwrap_or(1.0).max(1e-6);
+        pen[i] = weight / (s * s);
+    }
+    pen
+}
+
+/// A step of forward selection: the best shape of each remaining group and its statistic.
+pub(super) fn best_shape(
+    gm: &Gram,
+    c: &Columns,
+    pen: &[f64],
+    base: &[usize],
+    ss_base: f64,
+    g: usize,
+) -> (usize, f64) {
+    let mut best = (0, f64::NEG_INFINITY);
+    for (s, idx) in c.at[g].iter().enumerate() {
+        let mut all = base.to_vec();
+        all.extend(idx);
+        let (_, ss) = gm.fit(&all, pen, &c.lower, &c.upper);
+        let stat = (ss_base - ss) / gm.n.max(1.0);
+        if stat > best.1 {
+            best = (s, stat);
+        }
+    }
+    best
+}
+
+/// Grouped forward selection with the parametric group always in; a step is taken while the
+/// best group's statistic beats its threshold (the best by statistic over threshold): its
+/// null's 99th percentile, and [`MIN_SHARE`] of the residual energy left at that step.
+pub(super) fn forward(
+    gm: &Gram,
+    c: &Columns,
+    pen: &[f64],
+    thresholds: &[f64],
+) -> Vec<(usize, usize, f64)> {
+    let mut base = c.at[0][0].clone();
+    let (_, mut ss) = gm.fit(&base, pen, &c.lower, &c.upper);
+    let mut chosen: Vec<(usize, usize, f64)> = Vec::new();
+    while chosen.len() < MAX_GROUPS {
+        let mut best: Option<(usize, usize, f64, f64)> = None;
+        for (g, &threshold) in thresholds.iter().enumerate().skip(1) {
+            if chosen.iter().any(|x| x.0 == g) || !threshold.is_finite() {
+                continue;
+            }
+            let (s, stat) = best_shape(gm, c, pen, &base, ss, g);
+            let t = threshold.max(MIN_SHARE * ss / gm.n.max(1.0));
+            let ratio = stat / t.max(1e-12);
+            if best.is_none_or(|b| ratio > b.3) {
+                best = Some((g, s, stat, ratio));
+            }
+        }
+        match best {
+            Some((g, s, stat, ratio)) if ratio > 1.0 => {
+                base.extend(&c.at[g][s]);
+                ss -= stat * gm.n.max(1.0);
+                chosen.push((g, s, stat));
+            }
+            _ => break,
+        }
+    }
+    chosen
+}
+
+/// The cosine of the smallest principal angle between every pair of `groups`' column spaces
+/// (each at its best shape `first[g].0`), the parametric group projected out, under the Gram
+/// matrix's inner product.
+pub(super) fn isolability(
+    gm: &Gram,
+    c: &Columns,
+    groups: &[usize],
+    first: &[(usize, f64)],
+) -> Vec<Vec<f64>> {
+    use nalgebra::DMatrix;
+    let base = &c.at[0][0];
+    let sub =
+        |a: &[usize], b: &[usize]| DMatrix::from_fn(a.len(), b.len(), |i, j| gm.g[(a[i], b[j])]);
+    let gpp = sub(base, base);
+    let gpp_inv = (gpp.clone()
+        + DMatrix::identity(base.len(), base.len()) * 1e-12 * gpp.trace().max(1e-300))
+    .try_inverse()
+    .unwrap_or_else(|| DMatrix::zeros(base.len(), base.len()));
+    // The projected Gram of columns a and b: G_ab − G_aP G_PP⁻¹ G_Pb.
+    let proj = |a: &[usize], b: &[usize]| sub(a, b) - sub(a, base) * &gpp_inv * sub(base, b);
+    let whiten = |a: &[usize]| -> Option<DMatrix<f64>> {
+        let g = proj(a, a);
+        let e = g.symmetric_eigen();
+        let max = e.eigenvalues.iter().copied().fold(0.0, f64::max);
+        if max <= 0.0 {
+            return None;
+        }
+        // G^(−½), dropping directions below 1e-9 of the largest.
+        let mut d = DMatrix::zeros(a.len(), a.len());
+        for i in 0..a.len() {
+            let l = e.eigenvalues[i];
+            if l > 1e-9 * max {
+                d[(i, i)] = 1.0 / l.sqrt();
+            }
+        }
+        Some(&e.eigenvectors * d * e.eigenvectors.transpose())
+    };
+    let idx = |g: usize| c.at[g][first[g].0].clone();
+    let wh: Vec<Option<DMatrix<f64>>> = groups.iter().map(|&g| whiten(&idx(g))).collect();
+    let n = groups.len();
+    let mut out = vec![vec![0.0; n]; n];
+    for a in 0..n {
+        for b in 0..n {
+            out[a][b] = match (&wh[a], &wh[b]) {
+                (Some(wa), Some(wb)) if a != b => {
+                    let m = wa * proj(&idx(groups[a]), &idx(groups[b])) * wb;
+                    m.singular_values()
+                        .iter()
+                        .copied()
+                        .fold(0.0, f64::max)
+                        .min(1.0)
+                }
+                (Some(_), Some(_)) => 1.0,
+                _ => f64::NAN,
+            };
+        }
+    }
+    out
 }
