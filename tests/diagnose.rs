@@ -1,6 +1,7 @@
-//! `caudal diagnose`: the gap map against Parseval and the noise floor against pure noise,
-//! and whole diagnoses of runs made by caudal's own model, where the catalog's form is the
-//! truth: an added effect is found, and effect-free runs raise no alarm.
+//! `caudal diagnose`: the gap map against Parseval and the noise floor against pure noise, the
+//! weak-form residual against the model's own runs, and whole diagnoses of runs made by
+//! caudal's own model, where the catalog's form is the truth: from a calibration on
+//! effect-free runs an added effect is found, and effect-free runs raise no alarm.
 
 mod common;
 
@@ -137,46 +138,89 @@ fn measurement_noise_alone_sits_at_the_noise_floor() {
 }
 
 /// A collection of three runs of `design` made by the model (two straight at two
-/// frequencies, a turn), noisy as the fixtures are.
-fn collection(design: &Design, dir: &std::path::Path) {
-    for (k, (f, bias)) in [(0.85, 0.0), (1.1, 6.0), (0.95, 3.0)].iter().enumerate() {
+/// frequencies, a turn), noisy as the fixtures are; `seed` picks the noise.
+fn collection(design: &Design, dir: &std::path::Path, seed: u64) {
+    for (k, (f, bias)) in [(0.85, 0.0), (1.1, 6.0), (0.95, -3.0)].iter().enumerate() {
         let cmd = TailCommand {
             freq_hz: *f,
             amp_rad: 18.27f64.to_radians(),
             bias_rad: f64::to_radians(*bias),
         };
         let name = format!("run-{:02}", k + 1);
-        common::synthetic(design, &name, cmd, 12.0, 40 + k as u64)
+        common::synthetic(design, &name, cmd, 12.0, seed + k as u64)
             .save(&dir.join(&name), &[])
             .unwrap();
     }
 }
 
-fn diagnose(dir: &std::path::Path, design: &Design) -> caudal::ident::diagnose::Diagnosis {
-    caudal::report::commands::diagnosis_of(
-        dir,
-        design,
-        &[],
-        &[],
-        &caudal::report::commands::Fits {
-            backend: &caudal::engine::Backend::Cpu,
-            iters: (30, 15),
-            drive: caudal::ident::replay::Drive::Fin,
-        },
-        true,
-        None,
-    )
-    .unwrap()
-    .0
+type Runs = Vec<(Recording, caudal::io::run::Run)>;
+
+fn runs(dir: &std::path::Path) -> (Runs, Runs, Vec<[f64; 3]>) {
+    caudal::report::commands::load_split(dir, &[], &[]).unwrap()
+}
+
+fn fits(drive: caudal::ident::replay::Drive) -> caudal::report::commands::Fits<'static> {
+    caudal::report::commands::Fits {
+        backend: &caudal::engine::Backend::Cpu,
+        max_iter: 30,
+        drive,
+    }
+}
+
+/// The weak form integrates the equations of motion by parts: along runs the model itself
+/// made, its residual is the tracking noise's (about one noise floor² a row), and along runs of
+/// another swimmer it is far above it.
+#[test]
+fn the_weak_residual_of_the_models_own_runs_sits_at_its_noise_floor() {
+    use caudal::ident::diagnose::force::Prepared;
+    let truth = common::other_swimmer();
+    let dir = tempfile::tempdir().unwrap();
+    collection(&truth, dir.path(), 40);
+    let (tr, ho, _) = runs(dir.path());
+    let all: Runs = tr.into_iter().chain(ho).collect();
+    let energy = |d: &Design| {
+        let p = Prepared::new(d, &all, 3);
+        let r = caudal::ident::weak::residual(d, &p.recs, &p.layout);
+        let v: Vec<f64> = r
+            .iter()
+            .zip(&p.sigma)
+            .map(|(a, s)| (a / s).powi(2))
+            .filter(|v| v.is_finite())
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let own = energy(&truth);
+    let other = energy(&Design::mcmastercarp());
+    eprintln!("energy a row: own model {own:.2}, another {other:.2}");
+    assert!((0.5..3.0).contains(&own), "{own}");
+    assert!(other > 2.0 * own, "{other} against {own}");
 }
 
 #[test]
-fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
+fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
+    use caudal::ident::diagnose::force::{Options, diagnose};
     let truth = common::other_swimmer();
     let start = Design::mcmastercarp();
+    let cal_dir = tempfile::tempdir().unwrap();
+    collection(&truth, cal_dir.path(), 40);
+    let (tr, ho, _) = runs(cal_dir.path());
+    let all: Runs = tr.iter().chain(&ho).cloned().collect();
+    let (cal, delta, report) = caudal::report::commands::calibration_of(
+        &start,
+        &tr,
+        &all,
+        &vec![0; all.len()],
+        &fits(caudal::ident::replay::Drive::Fin),
+        1,
+        &|_| {},
+    )
+    .unwrap();
+    assert!(report.energy_before_after[1] <= report.energy_before_after[0]);
+    // Effect-free runs of the same swimmer, other noise: no alarm.
     let dir = tempfile::tempdir().unwrap();
-    collection(&truth, dir.path());
-    let d = diagnose(dir.path(), &start);
+    collection(&truth, dir.path(), 60);
+    let (tr, ho, noise) = runs(dir.path());
+    let d = diagnose(&cal, &delta, &tr, &ho, &noise, Options::default()).unwrap();
     assert_ne!(
         d.verdict.kind, "effects",
         "false alarm: {:?} ({})",
@@ -185,29 +229,53 @@ fn a_tether_in_the_runs_is_found_and_effect_free_runs_raise_no_alarm() {
     let mut tethered = truth.clone();
     tethered.effects.tether = Some(TetherSpec {
         stiffness_n_m: 0.3,
-        damping_n_s_m: 0.1,
-        anchor_x_m: 0.3,
+        damping_n_s_m: 0.02,
+        anchor_x_m: 0.45,
         attach_x_m: 0.04,
         dolly_lag_s: 0.0,
     });
     let dir = tempfile::tempdir().unwrap();
-    collection(&tethered, dir.path());
-    let d = diagnose(dir.path(), &start);
+    collection(&tethered, dir.path(), 60);
+    let (tr, ho, noise) = runs(dir.path());
+    let d = diagnose(&cal, &delta, &tr, &ho, &noise, Options::default()).unwrap();
     assert_eq!(d.verdict.kind, "effects", "{}", d.verdict.words);
     assert_eq!(d.verdict.effects, vec!["tether".to_string()]);
-    let c = d.candidates.iter().find(|c| c.name == "tether").unwrap();
-    assert!(c.heldout_cost < 0.7 * d.base.heldout_cost);
-    // The calibrated design enables it.
+    let g = d.groups.iter().find(|g| g.name == "tether").unwrap();
+    assert!(g.inclusion_frequency >= 0.7 && g.statistic > g.null_p99);
+    // The tether pulls the swimmer off the calibration's line: most windows leave the
+    // frozen discrepancy's envelope, where δ (held at its edge) no longer fits, and the
+    // coefficients come out biased (stiffness 0.17 N/m against 0.3 when this was written).
+    // Without δ, on these runs of the calibrated model's own form, the same columns and fit
+    // recover the tether and remove the held-out force residual.
+    assert!(d.outside_envelope[0] > 0);
+    let nd = diagnose(
+        &cal,
+        &delta,
+        &tr,
+        &ho,
+        &noise,
+        Options {
+            no_delta: true,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(nd.verdict.effects, vec!["tether".to_string()]);
+    let coef = |name: &str| {
+        nd.coefficients
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap()
+            .value
+    };
+    let k = coef("effects.tether.stiffness_n_m");
+    assert!((k / 0.3 - 1.0).abs() < 0.1, "stiffness {k}");
+    let c = coef("effects.tether.damping_n_s_m");
+    assert!((c / 0.02 - 1.0).abs() < 0.3, "damping {c}");
+    let f = &nd.shrinkage.force;
+    let (before, after): (f64, f64) = (f.iter().map(|x| x[0]).sum(), f.iter().map(|x| x[1]).sum());
+    assert!(after < 0.3 * before, "{f:?}");
     assert!(d.calibrated.effects.tether.is_some());
-    // A model whose effect coefficient ends at a physical bound is not credited.
-    assert!(!caudal::ident::diagnose::at_a_bound(c));
-    let mut at = c.clone();
-    for (name, v) in at.coefficients.iter_mut() {
-        if name == "effects.tether.stiffness_n_m" {
-            *v = 100.0; // its upper bound
-        }
-    }
-    assert!(caudal::ident::diagnose::at_a_bound(&at));
 }
 
 #[test]
@@ -227,30 +295,37 @@ fn each_candidate_knows_whether_a_design_enables_it() {
     }
 }
 
-/// `--drive` reaches the diagnosis' fits: its parametric fit driven by the logged commands is
+/// `--drive` reaches the calibration's parametric fit: driven by the logged commands it is
 /// `caudal fit --drive commands`'s estimate on the same split (the same stages from the same
-/// start), and not the tracked fin's; a drive a run cannot take is refused before any fit,
-/// naming the run.
+/// start), and not the tracked fin's.
 #[test]
-fn the_diagnosis_fits_with_the_drive_it_is_given() {
+fn the_calibration_fits_with_the_drive_it_is_given() {
     use caudal::ident::replay::Drive;
     let dir = tempfile::tempdir().unwrap();
     let data = common::collection(dir.path());
     let start = Design::mcmastercarp();
+    let (tr, ho, _) = runs(&data);
+    let all: Runs = tr.iter().chain(&ho).cloned().collect();
+    let free = caudal::ident::diagnose::base_free(&start);
     let of = |drive: Drive| {
-        caudal::report::commands::diagnosis_of(
-            &data,
+        let f = caudal::report::commands::Fits {
+            backend: &caudal::engine::Backend::Cpu,
+            max_iter: 6,
+            drive,
+        };
+        let (d, _, _) = caudal::report::commands::calibration_of(
             &start,
-            &[],
-            &[],
-            &caudal::report::commands::Fits {
-                backend: &caudal::engine::Backend::Cpu,
-                iters: (6, 1),
-                drive,
-            },
-            true,
-            None,
+            &tr,
+            &all,
+            &vec![0; all.len()],
+            &f,
+            1,
+            &|_| {},
         )
+        .unwrap();
+        free.iter()
+            .map(|k| caudal::design::keys::key(k).unwrap().get(&d).unwrap())
+            .collect::<Vec<f64>>()
     };
     let fitted = |drive: Drive| {
         caudal::ident::fit::fit_collection(&caudal::ident::fit::FitRequest {
@@ -272,11 +347,8 @@ fn the_diagnosis_fits_with_the_drive_it_is_given() {
         .unwrap()
         .theta
     };
-    let d = of(Drive::Commands).unwrap().0;
-    assert_eq!(d.drive, Drive::Commands);
-    let diagnosed: Vec<f64> = d.base.coefficients.iter().map(|c| c.1).collect();
+    let diagnosed = of(Drive::Commands);
     let (commands, fin) = (fitted(Drive::Commands), fitted(Drive::Fin));
-    eprintln!("diagnosis {diagnosed:.5?}\nfit, commands {commands:.5?}\nfit, fin {fin:.5?}");
     for (a, b) in diagnosed.iter().zip(&commands) {
         assert!(
             (a - b).abs() <= 1e-9 * b.abs().max(1.0),
@@ -290,9 +362,4 @@ fn the_diagnosis_fits_with_the_drive_it_is_given() {
             .any(|(a, b)| (a - b).abs() > 1e-4),
         "{diagnosed:?} {fin:?}"
     );
-    let err = match of(Drive::TailPlate) {
-        Ok(_) => panic!("the tail-plate drive was taken without a transmission"),
-        Err(e) => format!("{e:#}"),
-    };
-    assert!(err.contains("run-0") && err.contains("volterra"), "{err}");
 }

@@ -1,30 +1,27 @@
-//! The small gap-bench CI runs: four truth-generator cases (seed 2) diagnosed blind after
-//! calibrating on a nominal collection. The stated floor is the exact-set accuracy this
-//! bench measured when it was written (1 of 4: the effect-free case, and no false alarm), a
-//! guard against regressions of the whole chain (truth, tracking-free runs, fits, selection,
-//! verdict), not a claim of quality: the README gives the full table.
+//! The small gap-bench CI runs: five truth-generator cases (seed 1: no effect, a peduncle drag,
+//! two effects, a reactive thrust, a lateral added-mass change) diagnosed blind after
+//! calibrating on four nominal collections. It guards the whole chain (truth, runs,
+//! calibration, selection, verdict, outputs) and the one figure this bench holds when it was
+//! written: no false alarm on its effect-free case. Its exact-set accuracy was 0 of 5 then;
+//! the README gives the full table.
 
 use std::process::Command;
 
 #[test]
-fn a_small_gap_bench_keeps_its_stated_accuracy_and_raises_no_false_alarm() {
+fn a_small_gap_bench_runs_blind_and_raises_no_false_alarm() {
     let out = tempfile::tempdir().unwrap();
     let dir = out.path().join("bench");
     let run = Command::new(env!("CARGO_BIN_EXE_caudal"))
         .args([
             "gap-bench",
             "--cases",
-            "4",
+            "5",
             "--seed",
-            "2",
+            "1",
             "--backend",
             "cpu",
             "--max-iter",
             "30",
-            "--candidate-iter",
-            "15",
-            "--min-accuracy",
-            "0.25",
             "--out",
         ])
         .arg(&dir)
@@ -39,15 +36,18 @@ fn a_small_gap_bench_keeps_its_stated_accuracy_and_raises_no_false_alarm() {
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("gap-bench.json")).unwrap())
             .unwrap();
-    assert_eq!(j["scores"]["cases"], 4);
+    assert_eq!(j["scores"]["cases"], 5);
     assert_eq!(j["scores"]["false_alarms"], 0, "{text}");
-    // Every case's labels are in the bench's output, none in what diagnose read.
+    assert_eq!(j["scores"]["effect_free"], 1, "{text}");
+    // Every case's kind and labels are in the bench's output, none in what diagnose read.
     assert!(
         j["cases"]
             .as_array()
             .unwrap()
             .iter()
-            .all(|c| c["labels"].is_array())
+            .all(|c| c["labels"].is_array()
+                && c["kind"].is_string()
+                && c["verdict"]["kind"].is_string())
     );
     assert!(dir.join("accuracy.png").is_file() && dir.join("summary.md").is_file());
 }

@@ -1,13 +1,13 @@
-//! What `caudal diagnose` writes: `diagnosis.json`, `calibrated.toml`, the gap map as a
-//! figure, the overlay of recorded, fitted and fitted-with-effect runs, and `report.html`, one
-//! self-contained page (figures embedded) with the verdict on top.
+//! What `caudal diagnose` writes: `diagnosis.json`, `calibrated.toml`, the force-domain gap
+//! map and the motion-domain one as figures, the overlay of recorded, calibrated and
+//! calibrated-with-effect runs, and `report.html`, one self-contained page (figures embedded)
+//! that fits the page width, with the verdict on top.
 
+use crate::ident::diagnose::force::{CalibrationReport, Diagnosis, ForceCell};
 use crate::ident::diagnose::gap::{BANDS, Energies, PHASES};
-use crate::ident::diagnose::{Diagnosis, Fitted};
 use crate::ident::replay::{CHANNELS, Recording};
 use crate::report::plot::{PlotError, encode_png, register_font};
 use plotters::prelude::*;
-use std::collections::BTreeMap;
 
 fn pe<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError(e.to_string())
@@ -228,69 +228,136 @@ pub fn base64(bytes: &[u8]) -> String {
     out
 }
 
-fn channel_map(v: &[f64; 6]) -> BTreeMap<String, f64> {
-    CHANNELS
-        .iter()
-        .map(|c| c.to_string())
-        .zip(v.iter().copied())
-        .collect()
-}
-
-/// Shrinkage per channel of `f` against the parametric fit: 1 − NRMSE_f / NRMSE_base.
-pub fn shrinkage(f: &Fitted, base: &Fitted) -> [f64; 6] {
-    std::array::from_fn(|c| 1.0 - f.heldout_nrmse[c] / base.heldout_nrmse[c])
-}
-
-fn fitted_json(f: &Fitted, base: &Fitted) -> serde_json::Value {
-    let removed: Vec<f64> = base
-        .energies
-        .0
-        .iter()
-        .zip(&f.energies.0)
-        .map(|(b, e)| if *b > 0.0 { 1.0 - e / b } else { 0.0 })
-        .collect();
-    serde_json::json!({
-        "name": f.name,
-        "effects": f.effects,
-        "coefficients": f.coefficients.iter().cloned().collect::<BTreeMap<String, f64>>(),
-        "train_cost": f.train_cost,
-        "heldout_cost": f.heldout_cost,
-        "heldout_nrmse": channel_map(&f.heldout_nrmse),
-        "shrinkage": channel_map(&shrinkage(f, base)),
-        "cell_removed": removed,
-    })
+/// The force-domain gap map as a heatmap: a row per force row (X, Y, N), a column per support
+/// and phase; each cell's colour its share of the row's held-out residual energy before the
+/// chosen effects, its text the energy a row (noise floors²) and the share the effects remove.
+pub fn force_map_png(cells: &[ForceCell], title: &str) -> Result<Vec<u8>, PlotError> {
+    register_font();
+    let supports = crate::ident::weak::SUPPORTS_S;
+    let channels = crate::ident::weak::FORCE_CHANNELS;
+    let (w, h) = (1400u32, 420u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let (left, top) = (150i32, 90i32);
+        let cw = (w as i32 - left - 20) / (PHASES.len() * supports.len()) as i32;
+        let ch = (h as i32 - top - 20) / channels.len() as i32;
+        root.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 20)))
+            .map_err(pe)?;
+        for (p, pname) in PHASES.iter().enumerate() {
+            let x = left + (p * supports.len()) as i32 * cw;
+            root.draw(&Text::new(
+                pname.replace('_', " "),
+                (x + 4, top - 50),
+                ("sans-serif", 16),
+            ))
+            .map_err(pe)?;
+            for (s, sup) in supports.iter().enumerate() {
+                root.draw(&Text::new(
+                    format!("{sup} s"),
+                    (x + s as i32 * cw + 6, top - 24),
+                    ("sans-serif", 13),
+                ))
+                .map_err(pe)?;
+            }
+        }
+        for (c, name) in channels.iter().enumerate() {
+            let total: f64 = cells
+                .iter()
+                .filter(|x| x.channel == *name)
+                .map(|x| x.before * x.rows as f64)
+                .sum();
+            let label = ["X (surge)", "Y (sway)", "N (yaw)"][c];
+            root.draw(&Text::new(
+                label,
+                (10, top + c as i32 * ch + ch / 2 - 8),
+                ("sans-serif", 15),
+            ))
+            .map_err(pe)?;
+            for (p, pname) in PHASES.iter().enumerate() {
+                for (s, sup) in supports.iter().enumerate() {
+                    let Some(cell) = cells.iter().find(|x| {
+                        x.channel == *name && x.phase == *pname && (x.support_s - sup).abs() < 1e-9
+                    }) else {
+                        continue;
+                    };
+                    let share = if total > 0.0 {
+                        cell.before * cell.rows as f64 / total
+                    } else {
+                        0.0
+                    };
+                    let x0 = left + (p * supports.len() + s) as i32 * cw;
+                    let y0 = top + c as i32 * ch;
+                    let q = share.clamp(0.0, 1.0).sqrt();
+                    root.draw(&Rectangle::new(
+                        [(x0, y0), (x0 + cw - 2, y0 + ch - 2)],
+                        RGBColor(
+                            255,
+                            (255.0 * (1.0 - 0.85 * q)) as u8,
+                            (255.0 * (1.0 - q)) as u8,
+                        )
+                        .filled(),
+                    ))
+                    .map_err(pe)?;
+                    root.draw(&Text::new(
+                        format!("{:.0}% · {:.1}", 100.0 * share, cell.before),
+                        (x0 + 4, y0 + 6),
+                        ("sans-serif", 13),
+                    ))
+                    .map_err(pe)?;
+                    if cell.before > 0.0 {
+                        root.draw(&Text::new(
+                            format!("−{:.0}%", 100.0 * (1.0 - cell.after / cell.before)),
+                            (x0 + 4, y0 + ch / 2),
+                            ("sans-serif", 12),
+                        ))
+                        .map_err(pe)?;
+                    }
+                }
+            }
+        }
+        root.present().map_err(pe)?;
+    }
+    encode_png(&buf, w, h)
 }
 
 /// diagnosis.json.
-pub fn json(d: &Diagnosis, runs: (&[String], &[String]), wall_s: f64) -> serde_json::Value {
-    let cells = cells(&d.base.energies, &d.noise_floor);
-    let noise: BTreeMap<String, f64> = CHANNELS
-        .iter()
-        .map(|n| {
-            let t: f64 = cells
-                .iter()
-                .filter(|x| x.channel == *n)
-                .map(|x| x.noise_floor)
-                .sum();
-            (n.to_string(), t)
-        })
-        .collect();
+pub fn json(
+    d: &Diagnosis,
+    calibration: Option<&CalibrationReport>,
+    runs: (&[String], &[String]),
+    wall_s: f64,
+) -> serde_json::Value {
+    let cells = cells(&d.motion.0, &d.motion.1);
+    let per = |v: &[[f64; 2]]| -> serde_json::Value {
+        serde_json::Value::Array(
+            v.iter()
+                .map(|[b, a]| serde_json::json!({"before": b, "after": a}))
+                .collect(),
+        )
+    };
     serde_json::json!({
-        "format": "caudal-diagnosis/1",
-        "verdict": d.verdict,
-        "gap_map_in_words": in_words(&cells),
-        "parametric": fitted_json(&d.base, &d.base),
-        "candidates": d.candidates.iter().map(|c| fitted_json(c, &d.base)).collect::<Vec<_>>(),
-        "skipped": d.skipped.iter().map(|(n, why)| serde_json::json!({"name": n, "why": why})).collect::<Vec<_>>(),
-        "joint": d.joint.as_ref().map(|j| fitted_json(j, &d.base)),
-        "selection": {"path": d.path, "n_eff": d.n_eff},
-        "gap_map": cells,
-        "noise_floor": noise,
-        "cell_order": "channel x phase x band, as gap_map",
-        "train_runs": runs.0,
+        "format": "caudal-diagnosis/2",
+        "method": "weak-form force residual against a frozen calibration",
+        "training_runs": runs.0,
         "heldout_runs": runs.1,
-        "calibrated_design": d.calibrated.name,
-        "drive": d.drive,
+        "verdict": d.verdict,
+        "groups": d.groups,
+        "parametric": {"statistic": d.parametric[0], "null_p99": d.parametric[1], "mahalanobis2": d.parametric[2], "chi2_p99": d.parametric[3]},
+        "energy_after_parametric": {"value": d.energy[0], "null_p99": d.energy[1]},
+        "isolability": {"groups": d.isolability_names, "cosine": d.isolability},
+        "coefficients": d.coefficients,
+        "shrinkage": {
+            "force": {"channels": crate::ident::weak::FORCE_CHANNELS, "energy_per_row": per(&d.shrinkage.force)},
+            "free_run_nrmse": {"channels": CHANNELS, "values": per(&d.shrinkage.free_run)},
+            "windowed_nrmse": {"channels": CHANNELS, "window_s": 2.0, "values": per(&d.shrinkage.windowed)},
+        },
+        "force_gap_map": d.gap_map,
+        "motion_gap_map": cells,
+        "outside_envelope": {"training_windows": d.outside_envelope[0], "heldout_windows": d.outside_envelope[1]},
+        "rows": {"training": d.rows[0], "heldout": d.rows[1]},
+        "calibration": calibration,
         "wall_s": wall_s,
     })
 }
@@ -301,85 +368,122 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// report.html: the verdict, the gap map, the overlay and the candidates' table.
-pub fn html(d: &Diagnosis, gap_png: &[u8], overlay_png: Option<&[u8]>, title: &str) -> String {
-    let cells = cells(&d.base.energies, &d.noise_floor);
+/// report.html: the verdict, the force and motion gap maps, the overlay, the groups, the
+/// isolability table, the coefficients and the shrinkage.
+pub fn html(
+    d: &Diagnosis,
+    force_png: &[u8],
+    motion_png: &[u8],
+    overlay_png: Option<&[u8]>,
+    title: &str,
+) -> String {
     let mut h = String::new();
     h.push_str(&format!(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{t}</title><style>body{{font-family:sans-serif;max-width:1450px;margin:2em auto;color:#222}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}th{{background:#eee}}.v{{font-size:1.3em;padding:1em;background:#f4f4ff;border-left:6px solid #446}}</style></head><body><h1>{t}</h1>",
+        "<!doctype html><html><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width\"><title>{t}</title><style>body{{font-family:sans-serif;max-width:1450px;margin:1em auto;padding:0 1em;color:#222}}img{{max-width:100%;height:auto}}.t{{overflow-x:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}th{{background:#eee}}td.l{{text-align:left}}.v{{font-size:1.2em;padding:1em;background:#f4f4ff;border-left:6px solid #446}}</style></head><body><h1>{t}</h1>",
         t = esc(title)
     ));
     let v = &d.verdict;
     h.push_str(&format!(
-        "<div class=\"v\"><b>Verdict: {}</b>{}<br>{}<br>confidence {:.2}; residual after it {:.1}x the noise floor</div>",
+        "<div class=\"v\"><b>Verdict: {}</b>{}<br>{}</div>",
         v.kind.replace('_', " "),
-        if v.effects.is_empty() { String::new() } else { format!(": {}", esc(&v.effects.join(", "))) },
+        if v.effects.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", esc(&v.effects.join(", ")))
+        },
         esc(&v.words),
-        v.confidence,
-        v.remaining_over_noise
     ));
-    h.push_str("<h2>Where the gap lies (parametric fit, held-out runs)</h2><ul>");
-    for w in in_words(&cells) {
+    h.push_str(&format!(
+        "<p>{} training rows, {} held-out rows; windows outside the calibration's envelope: {} training, {} held out.</p>",
+        d.rows[0], d.rows[1], d.outside_envelope[0], d.outside_envelope[1]
+    ));
+    h.push_str("<h2>Where the gap lies: force residual on the held-out runs</h2><p>Share of each row's residual energy (after the frozen discrepancy and the parametric shift), energy a row in noise floors², and the share the chosen effects remove.</p>");
+    h.push_str(&format!(
+        "<img alt=\"force gap map\" src=\"data:image/png;base64,{}\">",
+        base64(force_png)
+    ));
+    h.push_str("<h2>In motion: the calibrated model's free runs on the held-out runs</h2><ul>");
+    for w in in_words(&cells(&d.motion.0, &d.motion.1)) {
         h.push_str(&format!("<li>{}</li>", esc(&w)));
     }
     h.push_str("</ul>");
     h.push_str(&format!(
-        "<img alt=\"gap map\" src=\"data:image/png;base64,{}\" width=\"1400\">",
-        base64(gap_png)
+        "<img alt=\"motion gap map\" src=\"data:image/png;base64,{}\">",
+        base64(motion_png)
     ));
     if let Some(p) = overlay_png {
         h.push_str(&format!(
-            "<h2>Held-out run: recorded, fitted, fitted with the verdict's effects</h2><img alt=\"overlay\" src=\"data:image/png;base64,{}\" width=\"1400\">",
+            "<h2>Held-out run: recorded, calibrated, calibrated with the verdict's effects</h2><img alt=\"overlay\" src=\"data:image/png;base64,{}\">",
             base64(p)
         ));
     }
-    h.push_str("<h2>Candidates (each added alone and refitted)</h2><table><tr><th>model</th><th>held-out cost</th>");
-    for c in CHANNELS {
-        h.push_str(&format!("<th>NRMSE {c}</th><th>shrinkage {c}</th>"));
-    }
-    h.push_str("<th>coefficients</th></tr>");
-    let mut rows: Vec<&Fitted> = vec![&d.base];
-    rows.extend(d.candidates.iter());
-    if let Some(j) = &d.joint {
-        rows.push(j);
-    }
-    for f in rows {
-        let s = shrinkage(f, &d.base);
+    h.push_str("<h2>Candidate groups</h2><div class=\"t\"><table><tr><th>group</th><th>statistic</th><th>null 99 %</th><th>null percentile</th><th>inclusion frequency</th><th>bootstrap z</th><th>best shape</th><th>chosen</th></tr>");
+    for g in &d.groups {
         h.push_str(&format!(
-            "<tr><td style=\"text-align:left\">{}</td><td>{:.4}</td>",
-            esc(&f.name),
-            f.heldout_cost
+            "<tr><td class=\"l\">{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.2}</td><td>{:.1}</td><td class=\"l\">{}</td><td>{}</td></tr>",
+            esc(&g.name), g.statistic, g.null_p99, g.null_percentile, g.inclusion_frequency, g.bootstrap_z, esc(&g.shape), if g.chosen { "yes" } else { "" }
         ));
-        for (n, sh) in f.heldout_nrmse.iter().zip(s) {
-            h.push_str(&format!("<td>{n:.3}</td><td>{:+.0} %</td>", 100.0 * sh));
+    }
+    h.push_str(&format!(
+        "<tr><td class=\"l\">parametric</td><td>{:.3}</td><td>{:.3}</td><td colspan=\"6\" class=\"l\">shift {:.1} prior std² (χ² 99 %: {:.1})</td></tr></table></div>",
+        d.parametric[0], d.parametric[1], d.parametric[2], d.parametric[3]
+    ));
+    h.push_str("<h2>Isolability</h2><p>Cosine of the smallest angle between two groups' columns on the training runs, the parametric group projected out: at 0.95 or more the two are one equivalence class here.</p><div class=\"t\"><table><tr><th></th>");
+    for n in &d.isolability_names {
+        h.push_str(&format!("<th>{}</th>", esc(n)));
+    }
+    h.push_str("</tr>");
+    for (n, row) in d.isolability_names.iter().zip(&d.isolability) {
+        h.push_str(&format!("<tr><th>{}</th>", esc(n)));
+        for c in row {
+            let bg = if *c >= crate::ident::diagnose::force::EQUIVALENT_COS {
+                " style=\"background:#fcc\""
+            } else {
+                ""
+            };
+            h.push_str(&format!("<td{bg}>{c:.2}</td>"));
         }
-        let coefs: Vec<String> = f
-            .coefficients
-            .iter()
-            .filter(|(n, _)| f.name == "parametric" || n.starts_with("effects."))
-            .map(|(n, v)| format!("{n} = {v:.4}"))
-            .collect();
+        h.push_str("</tr>");
+    }
+    h.push_str("</table></div><h2>Fitted coefficients</h2><div class=\"t\"><table><tr><th>group</th><th>coefficient</th><th>value</th><th>5-95 %</th></tr>");
+    for c in &d.coefficients {
         h.push_str(&format!(
-            "<td style=\"text-align:left\">{}</td></tr>",
-            esc(&coefs.join(", "))
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>[{:.4}, {:.4}]</td></tr>",
+            esc(&c.group), esc(&c.name), c.value, c.interval[0], c.interval[1]
         ));
     }
-    h.push_str("</table>");
-    for (n, why) in &d.skipped {
-        h.push_str(&format!("<p>{}: not fitted ({})</p>", esc(n), esc(why)));
+    h.push_str("</table></div><h2>How far it shrinks (held-out runs)</h2><div class=\"t\"><table><tr><th>channel</th><th>before</th><th>after</th></tr>");
+    for (c, [b, a]) in crate::ident::weak::FORCE_CHANNELS
+        .iter()
+        .zip(&d.shrinkage.force)
+    {
+        h.push_str(&format!(
+            "<tr><td class=\"l\">force {c} (energy a row)</td><td>{b:.3}</td><td>{a:.3}</td></tr>"
+        ));
     }
-    h.push_str("</body></html>\n");
+    for (c, [b, a]) in CHANNELS.iter().zip(&d.shrinkage.windowed) {
+        h.push_str(&format!(
+            "<tr><td class=\"l\">{c}: windowed NRMSE (2 s)</td><td>{b:.3}</td><td>{a:.3}</td></tr>"
+        ));
+    }
+    for (c, [b, a]) in CHANNELS.iter().zip(&d.shrinkage.free_run) {
+        h.push_str(&format!(
+            "<tr><td class=\"l\">{c}: free-run NRMSE</td><td>{b:.3}</td><td>{a:.3}</td></tr>"
+        ));
+    }
+    h.push_str("</table></div></body></html>\n");
     h
 }
 
-/// The overlay of the first held-out run: recorded, parametric and the verdict's model.
+/// The overlay of the first held-out run: recorded, calibrated and with the verdict's effects.
 pub fn overlay_png(d: &Diagnosis, rec: &Recording) -> Option<Vec<u8>> {
     let mut sims: Vec<(&str, &crate::ident::replay::Replayed)> =
-        vec![("fitted", d.base.replays.first()?)];
-    let chosen = d.joint.as_ref().filter(|_| d.verdict.kind == "effects");
-    let label = chosen.map(|j| format!("fitted + {}", j.effects.join(" + ")));
-    if let (Some(j), Some(l)) = (chosen, label.as_deref()) {
-        sims.push((l, j.replays.first()?));
+        vec![("calibrated", d.overlay.first()?)];
+    let label = format!("calibrated + {}", d.verdict.effects.join(" + "));
+    if d.verdict.kind == "effects"
+        && let Some(a) = d.overlay.get(1)
+    {
+        sims.push((&label, a));
     }
     crate::report::figures::overlay_png(&format!("{}: held out", rec.name), rec, &sims).ok()
 }

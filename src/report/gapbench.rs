@@ -1,8 +1,11 @@
 //! `caudal gap-bench`: the diagnosis checked on data whose effect is withheld. Cases come from
-//! the truth generator (`crate::truth`) with random effects (none, one or two at once, at
-//! random magnitudes in stated ranges) and random pilots; a lab's protocol is run on them
-//! (calibrate on a nominal collection, then diagnose each case from the calibrated design)
-//! without the labels; the predictions are scored.
+//! the truth generator (`crate::truth`) in the kinds a lab meets ([`KINDS`], in the order of
+//! [`PATTERN`]): no effect, one catalog effect, two at once (random magnitudes in stated
+//! ranges), the tank's own coefficients changed with no effect (parameters only), and an error
+//! outside the catalog (a camera scale fault, or a load no catalog term has); each with a
+//! random pilot. A lab's protocol is run on them without the labels (calibrate on nominal
+//! collections, then diagnose each case from the calibrated design, training on runs 1-4 and
+//! holding out 5-6); the verdicts are scored.
 
 use crate::io::rng::Rng;
 use crate::truth::Case;
@@ -67,9 +70,92 @@ pub fn apply(e: &mut TankEffects, label: &Label, rng: &mut Rng) {
 /// find it.
 pub const NOT_DRAWN: [&str; 1] = ["wave_drag"];
 
-/// Draws a case's labels: none, one or two effects, each a third of the time.
-pub fn draw_labels(rng: &mut Rng) -> Vec<Label> {
-    let n = rng.below(3);
+/// The case kinds, with the verdict each should get.
+pub const KINDS: [(&str, &str); 5] = [
+    ("none", "none"),
+    ("one", "effects"),
+    ("two", "effects"),
+    ("parameters", "parametric_only"),
+    ("outside", "unexplained"),
+];
+
+/// The kinds in the order cases are drawn (repeated): per 20 cases 4 none, 8 one, 4 two, 2
+/// parameters only, 2 outside the catalog.
+pub const PATTERN: [&str; 10] = [
+    "none",
+    "one",
+    "two",
+    "one",
+    "parameters",
+    "one",
+    "outside",
+    "one",
+    "two",
+    "none",
+];
+
+/// A fault of the rig's measurement (outside the catalog): lengths in kinematics.csv scaled.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct CameraScale(pub f64);
+
+/// What a case of `kind` withholds: the catalog labels, the tank's effects and baseline, a
+/// measurement fault, and its description.
+pub fn draw_kind(
+    kind: &str,
+    rng: &mut Rng,
+) -> (Vec<Label>, TankEffects, Option<CameraScale>, String) {
+    let mut e = TankEffects::default();
+    let side = |rng: &mut Rng| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    match kind {
+        "one" | "two" => {
+            let n = if kind == "one" { 1 } else { 2 };
+            let labels = draw_n(n, rng);
+            for l in &labels {
+                apply(&mut e, l, rng);
+            }
+            let words = labels
+                .iter()
+                .map(|l| format!("{} {:.3}", l.name, l.value))
+                .collect::<Vec<_>>()
+                .join(" + ");
+            (labels, e, None, words)
+        }
+        "parameters" => {
+            let which = rng.below(3);
+            let (lo, hi) = [(0.3, 0.6), (0.12, 0.25), (0.2, 0.35)][which];
+            let f = 1.0 + side(rng) * (lo + (hi - lo) * rng.uniform());
+            let mut b = [1.0; 3];
+            b[which] = f;
+            e.baseline_scale = Some(b);
+            let name = ["axial drag", "fin lift slope", "lateral added mass"][which];
+            (Vec::new(), e, None, format!("the tank's {name} x{f:.2}"))
+        }
+        "outside" => {
+            if rng.uniform() < 0.5 {
+                let f = 1.0 + side(rng) * (0.05 + 0.05 * rng.uniform());
+                (
+                    Vec::new(),
+                    e,
+                    Some(CameraScale(f)),
+                    format!("camera scale fault x{f:.3}"),
+                )
+            } else {
+                let c = side(rng) * (0.02 + 0.04 * rng.uniform());
+                e.keel_asymmetry = Some(c);
+                (
+                    Vec::new(),
+                    e,
+                    None,
+                    format!("bent fore-body (keel asymmetry {c:.3})"),
+                )
+            }
+        }
+        _ => (Vec::new(), e, None, "no effect".into()),
+    }
+}
+
+/// `n` distinct drawable labels, at random magnitudes.
+fn draw_n(n: usize, rng: &mut Rng) -> Vec<Label> {
     let mut picked: Vec<usize> = Vec::new();
     while picked.len() < n {
         let k = rng.below(RANGES.len());
@@ -92,9 +178,71 @@ pub fn draw_labels(rng: &mut Rng) -> Vec<Label> {
         .collect()
 }
 
-/// The bench's collection of three runs (a straight swim, a turn of random direction, a
-/// frequency sweep) with a random pilot, from `rng`.
+/// The lengths of a kinematics table scaled by a camera fault (positions and tail heaves).
+pub fn scale_lengths(k: &mut crate::io::run::Kinematics, f: f64) {
+    for (name, col) in k.columns.iter_mut() {
+        if matches!(name.as_str(), "x_m" | "y_m" | "h_tp_m" | "h_cf_m") {
+            col.iter_mut().for_each(|v| *v *= f);
+        }
+    }
+}
+
+/// A collection of three runs (a straight swim, a turn of random direction, a frequency sweep)
+/// with a random pilot, from `rng`.
 pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut Rng) -> Case {
+    let (case, _) = three_runs(design, effects, rng);
+    case
+}
+
+/// The bench's collection of six runs with a random pilot, from `rng`: [`case_of`]'s three,
+/// then a straight swim, a turn the other way and a frequency sweep at another frequency and
+/// amplitude (the last two held out).
+pub fn six_run_case(design: &crate::design::Design, effects: TankEffects, rng: &mut Rng) -> Case {
+    let (mut case, (port, y0)) = three_runs(design, effects, rng);
+    let freq2 = 0.75 + 0.2 * rng.uniform();
+    let amp2 = (15.0 + 5.0 * rng.uniform()).to_radians();
+    case.runs.push(crate::truth::case::RunSpec {
+        name: "run-04".into(),
+        plan: Plan::Straight {
+            freq_hz: freq2,
+            amp_rad: amp2,
+        },
+        swim_s: 12.0,
+        coast_s: 4.0,
+        start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
+    });
+    case.runs.push(crate::truth::case::RunSpec {
+        name: "run-05".into(),
+        plan: Plan::Turn {
+            freq_hz: freq2,
+            amp_rad: amp2,
+            bias_rad: if port { -45f64 } else { 45.0 }.to_radians(),
+            at_s: 3.0,
+            angle_rad: std::f64::consts::PI,
+        },
+        swim_s: 20.0,
+        coast_s: 4.0,
+        start: [if port { 0.48 } else { 0.12 }, y0 + 0.5, 90f64.to_radians()],
+    });
+    case.runs.push(crate::truth::case::RunSpec {
+        name: "run-06".into(),
+        plan: Plan::Sweep {
+            freq_hz: [0.6, 1.1],
+            amp_rad: amp2,
+        },
+        swim_s: 14.0,
+        coast_s: 4.0,
+        start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
+    });
+    case
+}
+
+/// The three runs of [`case_of`], with the turn's side and the swims' start y.
+fn three_runs(
+    design: &crate::design::Design,
+    effects: TankEffects,
+    rng: &mut Rng,
+) -> (Case, (bool, f64)) {
     let port = rng.uniform() < 0.5;
     let freq = 0.75 + 0.2 * rng.uniform();
     let amp = (15.0 + 5.0 * rng.uniform()).to_radians();
@@ -134,7 +282,7 @@ pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut R
             start: [0.28 + 0.04 * rng.uniform(), y0, 90f64.to_radians()],
         },
     ];
-    Case {
+    let case = Case {
         design: design.clone(),
         seed: rng.next_u64() >> 11,
         frames: false,
@@ -146,7 +294,8 @@ pub fn case_of(design: &crate::design::Design, effects: TankEffects, rng: &mut R
         },
         effects,
         runs,
-    }
+    };
+    (case, (port, y0))
 }
 
 /// The effect's signal in units of the measurement noise: the RMS difference of O_b's path
@@ -191,10 +340,34 @@ pub struct Scores {
     pub per_effect: std::collections::BTreeMap<String, (usize, usize)>,
     /// Confusion counts: (true, predicted) over the effects and "none".
     pub confusion: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
+    /// Per case kind: verdict kind -> cases.
+    pub verdicts: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
 }
 
-/// Scores predictions against labels.
-pub fn score(results: &[(Vec<String>, Vec<String>)]) -> Scores {
+/// One scored case: its kind, true effects, the verdict's kind and effects.
+pub struct Outcome {
+    /// The case kind ([`KINDS`]).
+    pub kind: String,
+    /// The true catalog effects.
+    pub truth: Vec<String>,
+    /// The verdict's kind.
+    pub verdict: String,
+    /// The verdict's effects.
+    pub predicted: Vec<String>,
+}
+
+/// Whether an outcome is exact: the verdict's kind is the one its case kind expects, and its
+/// effects are the true set.
+pub fn exact(o: &Outcome) -> bool {
+    let (mut t, mut p) = (o.truth.clone(), o.predicted.clone());
+    t.sort();
+    p.sort();
+    let expected = KINDS.iter().find(|k| k.0 == o.kind).map_or("", |k| k.1);
+    t == p && o.verdict == expected
+}
+
+/// Scores outcomes.
+pub fn score(results: &[Outcome]) -> Scores {
     use std::collections::BTreeMap;
     let mut s = Scores {
         cases: results.len(),
@@ -203,15 +376,21 @@ pub fn score(results: &[(Vec<String>, Vec<String>)]) -> Scores {
         false_alarms: 0,
         per_effect: BTreeMap::new(),
         confusion: BTreeMap::new(),
+        verdicts: BTreeMap::new(),
     };
-    for (truth, pred) in results {
-        let (mut t, mut p) = (truth.clone(), pred.clone());
+    for o in results {
+        let (mut t, mut p) = (o.truth.clone(), o.predicted.clone());
         t.sort();
         p.sort();
-        if t == p {
+        if exact(o) {
             s.exact += 1;
         }
-        if t.is_empty() {
+        *s.verdicts
+            .entry(o.kind.clone())
+            .or_default()
+            .entry(o.verdict.clone())
+            .or_default() += 1;
+        if o.kind == "none" {
             s.effect_free += 1;
             if !p.is_empty() {
                 s.false_alarms += 1;
@@ -247,17 +426,30 @@ mod tests {
     #[test]
     fn scores_count_exact_sets_and_false_alarms() {
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let o = |kind: &str, t: &[&str], verdict: &str, p: &[&str]| Outcome {
+            kind: kind.into(),
+            truth: s(t),
+            verdict: verdict.into(),
+            predicted: s(p),
+        };
         let r = vec![
-            (s(&[]), s(&[])),
-            (s(&[]), s(&["tether"])),
-            (s(&["tether"]), s(&["tether"])),
-            (s(&["tether", "skin_friction"]), s(&["skin_friction"])),
+            o("none", &[], "none", &[]),
+            o("none", &[], "effects", &["tether"]),
+            o("one", &["tether"], "effects", &["tether"]),
+            o(
+                "two",
+                &["tether", "skin_friction"],
+                "effects",
+                &["skin_friction"],
+            ),
+            o("parameters", &[], "none", &[]),
         ];
         let sc = score(&r);
         assert_eq!(
             (sc.cases, sc.exact, sc.effect_free, sc.false_alarms),
-            (4, 2, 2, 1)
+            (5, 2, 2, 1)
         );
+        assert_eq!(sc.verdicts["parameters"]["none"], 1);
         assert_eq!(sc.per_effect["tether"], (2, 1));
         assert_eq!(sc.confusion["none"]["tether"], 1);
         assert_eq!(sc.confusion["tether"]["skin_friction"], 1);

@@ -1,19 +1,26 @@
-//! `caudal diagnose`: the sim-to-real gap of a collection, measured.
+//! `caudal diagnose` and `caudal gap-bench`: the sim-to-real gap of a collection, measured in
+//! the force domain against a frozen calibration (`ident::diagnose::force`).
 
 use super::*;
 use crate::engine::BackendChoice;
-use crate::ident::diagnose::{Diagnosis, Request, diagnose as run_diagnose, gap};
+use crate::ident::diagnose::force::{self, CalibrationReport, Diagnosis, Discrepancy, Options};
+use crate::ident::diagnose::{base_free, gap};
+use crate::ident::fit::{Problem, equation_error, output_error};
 use crate::ident::replay::{Drive, Recording};
+use crate::io::run::Run;
 
-/// Diagnose the sim-to-real gap of recorded runs: where it lies (gap map), which catalog
-/// effect causes it (each refitted alone, then a joint sparse selection), how far it shrinks
-/// on held-out runs, and the calibrated design.
+/// Diagnose the sim-to-real gap of recorded runs in the force domain. From a design without a
+/// `[calibration]` (or with `--calibrate`) the collection is taken as effect-free and
+/// calibrates: the parametric fit, then the frozen discrepancy and the null distributions,
+/// written beside `calibrated.toml`. From a calibrated design it diagnoses: which catalog
+/// effect the runs need (or only a parametric shift, nothing, or something no catalog effect
+/// explains), where the gap lies, and how far it shrinks on the held-out runs.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DiagnoseArgs {
     /// A collection of runs.
     collection: PathBuf,
-    /// The starting design (for example a calibrated.toml of an earlier diagnosis). Default:
-    /// the built-in McMasterCarp.
+    /// The starting design: a calibrated.toml of an earlier calibration to diagnose from.
+    /// Default: the built-in McMasterCarp (which calibrates).
     #[arg(long)]
     design: Option<PathBuf>,
     /// Runs to fit on (names); default: all but the test runs.
@@ -22,112 +29,127 @@ pub struct DiagnoseArgs {
     /// Runs to hold out (names); default: the last run.
     #[arg(long, num_args = 1..)]
     test: Vec<String>,
+    /// Calibrate on this collection even though the design carries a calibration.
+    #[arg(long)]
+    calibrate: bool,
     #[command(flatten)]
     fits: FitSettings,
-    /// A collection of the unchanged prototype (for example the one the design was calibrated
-    /// on): each candidate is diagnosed there too, and credited here only with what it explains
-    /// beyond what it explains in the reference, where nothing changed.
-    #[arg(long)]
-    reference: Option<PathBuf>,
-    /// Output directory (diagnosis.json, calibrated.toml, report.html, gap_map.png, overlay.png).
+    /// Seed of the noise propagation and the bootstrap resamples.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory (diagnosis.json, calibrated.toml, discrepancy.json when calibrating,
+    /// report.html, gap_map.png, motion_gap_map.png, overlay.png).
     #[arg(long)]
     out: PathBuf,
 }
 
-/// How a diagnosis fits: where the replays run and the output-error iterations.
+/// How a calibration's parametric fit runs: where its replays run, its output-error
+/// iterations, and what drives the replayed fin.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FitSettings {
-    /// Where the fits' replays run: auto, gpu or cpu.
+    /// Where the parametric fit's replays run: auto, gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    backend: BackendChoice,
-    /// Output-error iterations of each parametric fit.
+    pub(super) backend: BackendChoice,
+    /// Output-error iterations of the calibration's parametric fit.
     #[arg(long, default_value_t = 60)]
-    max_iter: usize,
-    /// Output-error iterations of each candidate's refit.
-    #[arg(long, default_value_t = 25)]
-    candidate_iter: usize,
-    /// What drives the replayed fin in every fit: the tracked fin, the tracked tail plate
-    /// through the design's identified transmission, or the pilot's recorded commands through
-    /// the design's transmission (as `caudal fit --drive`).
+    pub(super) max_iter: usize,
+    /// What drives the replayed fin in the parametric fit (as `caudal fit --drive`); the force
+    /// residual always takes the tracked fin.
     #[arg(long, value_enum, default_value_t = Drive::Fin)]
-    drive: Drive,
+    pub(super) drive: Drive,
 }
 
-/// The recordings of a collection split into training and held-out runs as `caudal fit`
-/// splits them (`ident::fit::split_collection`), with the raw noise of each held-out run's
-/// x, y and ψ.
+/// [`FitSettings`] resolved.
+pub struct Fits<'a> {
+    /// Where the batches run.
+    pub backend: &'a crate::engine::Backend,
+    /// Output-error iterations of the parametric fit.
+    pub max_iter: usize,
+    /// What drives the replayed fin.
+    pub drive: Drive,
+}
+
+/// The runs of a collection split into training and held-out runs as `caudal fit` splits them,
+/// with the raw noise of each held-out run's x, y and ψ.
 #[allow(clippy::type_complexity, reason = "a private tuple of the split")]
 pub fn load_split(
     collection: &Path,
     train: &[String],
     test: &[String],
-) -> Result<(Vec<Recording>, Vec<Recording>, Vec<[f64; 3]>)> {
+) -> Result<(Vec<(Recording, Run)>, Vec<(Recording, Run)>, Vec<[f64; 3]>)> {
     let (tr, ho) = crate::ident::fit::split_collection(collection, train, test, "a diagnosis")?;
-    let noise = ho
-        .iter()
-        .map(|(rec, run)| {
-            let col = |c: &str| {
-                run.kinematics
-                    .column(c)
-                    .map(|v| v.to_vec())
-                    .unwrap_or_default()
-            };
-            [
-                gap::raw_noise(&col("x_m"), rec.period_s),
-                gap::raw_noise(&col("y_m"), rec.period_s),
-                gap::raw_noise(&col("psi_rad"), rec.period_s),
-            ]
-        })
-        .collect();
-    Ok((
-        tr.into_iter().map(|(r, _)| r).collect(),
-        ho.into_iter().map(|(r, _)| r).collect(),
-        noise,
-    ))
+    let noise = ho.iter().map(|(rec, run)| raw_noise(rec, run)).collect();
+    Ok((tr, ho, noise))
 }
 
-/// [`FitSettings`] resolved: where the replays run, the output-error iterations of the
-/// parametric fit and of each candidate's refit, and what drives the replayed fin.
-pub struct Fits<'a> {
-    /// Where the batches run.
-    pub backend: &'a crate::engine::Backend,
-    /// Output-error iterations of the parametric fit and of each candidate.
-    pub iters: (usize, usize),
-    /// What drives the replayed fin.
-    pub drive: Drive,
-}
-
-/// A diagnosis of `collection` from `design`, with progress on stderr, judged against the
-/// candidates' criteria on a `reference` collection if given.
-pub fn diagnosis_of(
-    collection: &Path,
-    design: &Design,
-    train: &[String],
-    test: &[String],
-    fits: &Fits,
-    quiet: bool,
-    reference: Option<&BTreeMap<String, f64>>,
-) -> Result<(Diagnosis, Vec<Recording>, Vec<Recording>)> {
-    let (tr, ho, noise) = load_split(collection, train, test)?;
-    let t0 = std::time::Instant::now();
-    let progress = move |s: &str| {
-        if !quiet {
-            eprintln!("[{:6.1} s] {s}", t0.elapsed().as_secs_f64());
-        }
+fn raw_noise(rec: &Recording, run: &Run) -> [f64; 3] {
+    let col = |c: &str| {
+        run.kinematics
+            .column(c)
+            .map(|v| v.to_vec())
+            .unwrap_or_default()
     };
-    let d = run_diagnose(&Request {
-        train: &tr,
-        heldout: &ho,
-        noise: &noise,
-        design,
-        base_iter: fits.iters.0,
-        candidate_iter: fits.iters.1,
-        backend: fits.backend,
-        progress: &progress,
-        reference,
-        drive: fits.drive,
-    })?;
-    Ok((d, tr, ho))
+    [
+        gap::raw_noise(&col("x_m"), rec.period_s),
+        gap::raw_noise(&col("y_m"), rec.period_s),
+        gap::raw_noise(&col("psi_rad"), rec.period_s),
+    ]
+}
+
+/// A calibration: the parametric fit of `design` on `fit_runs` (equation error, then output
+/// error, as `caudal fit`), then the frozen discrepancy and nulls on `all_runs`, each with its
+/// collection in `collection` (all 0 for one). The calibrated design (its `[calibration]`
+/// naming `discrepancy.json`), the discrepancy and its report.
+pub fn calibration_of(
+    design: &Design,
+    fit_runs: &[(Recording, Run)],
+    all_runs: &[(Recording, Run)],
+    collection: &[usize],
+    fits: &Fits,
+    seed: u64,
+    progress: &dyn Fn(&str),
+) -> Result<(Design, Discrepancy, CalibrationReport)> {
+    let mut base = design.clone();
+    base.calibration = None;
+    let free = base_free(&base);
+    let recs: Vec<Recording> = fit_runs.iter().map(|(r, _)| r.clone()).collect();
+    let mut pb = Problem::new(&base, &free, &recs)?;
+    pb.drive = fits.drive;
+    progress(&format!(
+        "parametric fit of {} ({} coefficients) on {} runs",
+        base.name,
+        free.len(),
+        recs.len()
+    ));
+    let qp = equation_error(&pb)?;
+    let (theta, _, _) = output_error(
+        &pb,
+        &qp.theta,
+        &vec![true; free.len()],
+        fits.max_iter,
+        fits.backend,
+    )?;
+    let mut fitted = pb.design_with(&theta);
+    progress(&format!(
+        "frozen discrepancy and null distributions on {} runs",
+        all_runs.len()
+    ));
+    let (delta, report) = force::calibrate(&fitted, &free, all_runs, collection, seed)
+        .map_err(|e| anyhow::anyhow!(e))?;
+    fitted.calibration = Some(crate::design::Calibration {
+        discrepancy: "discrepancy.json".into(),
+    });
+    Ok((fitted, delta, report))
+}
+
+/// The discrepancy a calibrated design names.
+pub fn discrepancy_of(design: &Design) -> Result<Discrepancy> {
+    let Some(c) = &design.calibration else {
+        bail!(
+            "the design carries no [calibration]: calibrate first (caudal diagnose NOMINAL --out CAL)"
+        );
+    };
+    Discrepancy::load(Path::new(&c.discrepancy)).map_err(|e| anyhow::anyhow!(e))
 }
 
 /// `caudal diagnose`.
@@ -135,476 +157,171 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     crate::io::run::collection(&args.collection)?;
     check_dir(&args.out)?;
     let design = load_design(&args.design)?;
-    let (backend, line) =
-        crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
-    eprintln!("fits: {line}");
     let t0 = std::time::Instant::now();
-    let fits = Fits {
-        backend: &backend,
-        iters: (args.fits.max_iter, args.fits.candidate_iter),
-        drive: args.fits.drive,
+    let progress = |s: &str| eprintln!("[{:6.1} s] {s}", t0.elapsed().as_secs_f64());
+    let (tr, ho, noise) = load_split(&args.collection, &args.train, &args.test)?;
+    let calibrating = args.calibrate || design.calibration.is_none();
+    let what = args.collection.display().to_string();
+    let (cal, delta, report, in_sample) = if calibrating {
+        let (backend, line) =
+            crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
+        eprintln!("parametric fit: {line}");
+        let fits = Fits {
+            backend: &backend,
+            max_iter: args.fits.max_iter,
+            drive: args.fits.drive,
+        };
+        let all: Vec<(Recording, Run)> = tr.iter().chain(&ho).cloned().collect();
+        let (d, delta, report) = calibration_of(
+            &design,
+            &tr,
+            &all,
+            &vec![0; all.len()],
+            &fits,
+            args.seed,
+            &progress,
+        )?;
+        (d, delta, Some(report), true)
+    } else {
+        let delta = discrepancy_of(&design)?;
+        (design.clone(), delta, None, false)
     };
-    let reference = match &args.reference {
-        Some(r) => {
-            eprintln!("reference: diagnosing {} from the same design", r.display());
-            let (d, _, _) = diagnosis_of(r, &design, &[], &[], &fits, false, None)?;
-            Some(d.criteria)
-        }
-        None => None,
+    progress("force-domain diagnosis");
+    let opts = Options {
+        seed: args.seed,
+        ..Options::default()
     };
-    let (d, tr, ho) = diagnosis_of(
-        &args.collection,
-        &design,
-        &args.train,
-        &args.test,
-        &fits,
-        false,
-        reference.as_ref(),
-    )?;
+    let mut d =
+        force::diagnose(&cal, &delta, &tr, &ho, &noise, opts).map_err(|e| anyhow::anyhow!(e))?;
+    if in_sample {
+        d.verdict.words = format!(
+            "calibrated on these runs (the diagnosis below is in-sample): {}",
+            d.verdict.words
+        );
+    }
     let wall = t0.elapsed().as_secs_f64();
-    let names = |r: &[Recording]| r.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
+    let names = |r: &[(Recording, Run)]| r.iter().map(|r| r.0.name.clone()).collect::<Vec<_>>();
     let (trn, hon) = (names(&tr), names(&ho));
-    let files = outputs(
-        &d,
-        &ho,
-        (&trn, &hon),
-        wall,
-        &args.collection.display().to_string(),
-    )?;
+    let hrec: Vec<Recording> = ho.iter().map(|(r, _)| r.clone()).collect();
+    let mut files = outputs(&d, report.as_ref(), &hrec, (&trn, &hon), wall, &what)?;
+    let mut cal_design = d.calibrated.clone();
+    cal_design.name = format!("{}-calibrated", design.name.trim_end_matches("-calibrated"));
+    if calibrating {
+        cal_design = cal.clone();
+        cal_design.name = format!("{}-calibrated", design.name.trim_end_matches("-calibrated"));
+        files.insert(
+            "discrepancy.json".into(),
+            (serde_json::to_string_pretty(&delta)? + "\n").into_bytes(),
+        );
+    }
+    files.insert(
+        "calibrated.toml".to_string(),
+        format!(
+            "# {} by caudal diagnose on {what}: verdict {} {:?} (see diagnosis.json)\n{}",
+            if calibrating {
+                "Calibrated"
+            } else {
+                "Diagnosed"
+            },
+            d.verdict.kind,
+            d.verdict.effects,
+            cal_design.to_toml()
+        )
+        .into_bytes(),
+    );
     let refs: BTreeMap<&str, Vec<u8>> =
         files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     write_dir_atomically(&args.out, &refs)?;
     print_summary(&d, out)?;
     writeln!(
         out,
-        "  wrote {}/{{diagnosis.json, calibrated.toml, report.html, gap_map.png, overlay.png}} in {wall:.1} s",
-        args.out.display()
+        "  wrote {}/{{{}}} in {wall:.1} s",
+        args.out.display(),
+        files.keys().cloned().collect::<Vec<_>>().join(", ")
     )?;
     Ok(())
 }
 
-/// The files of a diagnosis' output directory.
+/// The files of a diagnosis' output directory, less calibrated.toml and discrepancy.json.
 pub fn outputs(
     d: &Diagnosis,
+    calibration: Option<&CalibrationReport>,
     heldout: &[Recording],
     runs: (&[String], &[String]),
     wall_s: f64,
     what: &str,
 ) -> Result<BTreeMap<String, Vec<u8>>> {
     use crate::report::diagnose as rd;
-    let cells = rd::cells(&d.base.energies, &d.noise_floor);
-    let gap_png = rd::gap_map_png(
-        &cells,
+    let force_png = rd::force_map_png(
+        &d.gap_map,
         &format!(
-            "Gap map of {what}: share of each channel's held-out residual energy (and x noise floor)"
+            "Force gap map of {what} (held out): share of each row's residual energy · energy a row"
+        ),
+    )?;
+    let motion_png = rd::gap_map_png(
+        &rd::cells(&d.motion.0, &d.motion.1),
+        &format!(
+            "Motion gap map of {what}: the calibrated model's free runs (share and x noise floor)"
         ),
     )?;
     let overlay = heldout.first().and_then(|h| rd::overlay_png(d, h));
     let mut files = BTreeMap::new();
     files.insert(
         "diagnosis.json".to_string(),
-        (serde_json::to_string_pretty(&rd::json(d, runs, wall_s))? + "\n").into_bytes(),
-    );
-    let mut cal = d.calibrated.clone();
-    cal.name = format!(
-        "{}-calibrated",
-        d.base.design.name.trim_end_matches("-calibrated")
-    );
-    files.insert(
-        "calibrated.toml".to_string(),
-        format!(
-            "# Calibrated by caudal diagnose on {what}: verdict {} {:?} (see diagnosis.json)\n{}",
-            d.verdict.kind,
-            d.verdict.effects,
-            cal.to_toml()
-        )
-        .into_bytes(),
+        (serde_json::to_string_pretty(&rd::json(d, calibration, runs, wall_s))? + "\n")
+            .into_bytes(),
     );
     files.insert(
         "report.html".to_string(),
         rd::html(
             d,
-            &gap_png,
+            &force_png,
+            &motion_png,
             overlay.as_deref(),
             &format!("caudal diagnose: {what}"),
         )
         .into_bytes(),
     );
-    files.insert("gap_map.png".to_string(), gap_png);
+    files.insert("gap_map.png".to_string(), force_png);
+    files.insert("motion_gap_map.png".to_string(), motion_png);
     if let Some(o) = overlay {
         files.insert("overlay.png".to_string(), o);
     }
     Ok(files)
 }
 
-/// The verdict and the candidates' table, for the terminal.
+/// The verdict and the groups' table, for the terminal.
 pub fn print_summary(d: &Diagnosis, out: &mut dyn Write) -> Result<()> {
-    use crate::report::diagnose as rd;
     let v = &d.verdict;
-    writeln!(
-        out,
-        "verdict: {} {:?} (confidence {:.2})",
-        v.kind, v.effects, v.confidence
-    )?;
+    writeln!(out, "verdict: {} {:?}", v.kind, v.effects)?;
     writeln!(out, "  {}", v.words)?;
-    for w in rd::in_words(&rd::cells(&d.base.energies, &d.noise_floor)) {
-        writeln!(out, "  gap: {w}")?;
-    }
     writeln!(
         out,
-        "  model                      held-out cost   shrinkage u      v      r"
+        "  group                  statistic   null 99%   frequency   shape"
     )?;
-    let mut rows = vec![&d.base];
-    rows.extend(d.candidates.iter());
-    if let Some(j) = &d.joint {
-        rows.push(j);
-    }
-    for f in rows {
-        let s = rd::shrinkage(f, &d.base);
+    for g in &d.groups {
         writeln!(
             out,
-            "  {:<26} {:>10.4}      {:>+6.1}% {:>+6.1}% {:>+6.1}%",
-            f.name,
-            f.heldout_cost,
-            100.0 * s[0],
-            100.0 * s[1],
-            100.0 * s[2]
+            "  {:<22} {:>9.3} {:>10.3} {:>11.2}   {}",
+            g.name, g.statistic, g.null_p99, g.inclusion_frequency, g.shape
         )?;
     }
+    writeln!(
+        out,
+        "  parametric             {:>9.3} {:>10.3}   shift {:.1} prior std² (χ² 99 %: {:.1})",
+        d.parametric[0], d.parametric[1], d.parametric[2], d.parametric[3]
+    )?;
+    let f = &d.shrinkage.force;
+    writeln!(
+        out,
+        "  held-out force energy a row, before -> after: X {:.2} -> {:.2}, Y {:.2} -> {:.2}, N {:.2} -> {:.2}",
+        f[0][0], f[0][1], f[1][0], f[1][1], f[2][0], f[2][1]
+    )?;
+    let w = &d.shrinkage.windowed;
+    writeln!(
+        out,
+        "  held-out windowed NRMSE u, v, r: {:.3} {:.3} {:.3} -> {:.3} {:.3} {:.3}",
+        w[0][0], w[1][0], w[2][0], w[0][1], w[1][1], w[2][1]
+    )?;
     Ok(())
-}
-
-/// Check the diagnosis on data whose effect is withheld: generate cases with the truth
-/// generator (random effects: none, one or two, random magnitudes and pilots), calibrate on a
-/// nominal collection, diagnose each case from the calibrated design without its labels, and
-/// score (confusion matrix, exact-set accuracy, false alarms, shrinkage, accuracy against the
-/// effect's size in noise units).
-#[derive(Debug, Clone, clap::Args)]
-pub struct GapBenchArgs {
-    /// Cases to generate and diagnose.
-    #[arg(long, default_value_t = 12)]
-    cases: usize,
-    /// Seed of the cases' effects, magnitudes, pilots and noise.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    #[command(flatten)]
-    fits: FitSettings,
-    /// Fail (exit 4) when the exact-set accuracy is below this fraction.
-    #[arg(long)]
-    min_accuracy: Option<f64>,
-    /// Also keep each case's diagnosis (`cases/case-NNN/diagnosis.json`, its `report.html`)
-    /// and `labels.json`, to see why a case was missed.
-    #[arg(long)]
-    keep_diagnoses: bool,
-    /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png).
-    #[arg(long)]
-    out: PathBuf,
-}
-
-/// The bench failed its stated accuracy.
-#[derive(Debug, thiserror::Error)]
-#[error("gap-bench: exact-set accuracy {accuracy:.2} is below the stated {min:.2}")]
-pub struct BelowAccuracy {
-    /// Measured.
-    pub accuracy: f64,
-    /// Stated.
-    pub min: f64,
-}
-
-fn write_case(case: &crate::truth::Case, dir: &Path) -> Result<()> {
-    let files = crate::truth::generate(case, case.seed)?;
-    for (name, bytes) in files {
-        let p = dir.join(name);
-        if let Some(parent) = p.parent() {
-            std::fs::create_dir_all(parent)?;
-        }
-        std::fs::write(&p, bytes)?;
-    }
-    Ok(())
-}
-
-/// `caudal gap-bench`.
-pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
-    use crate::io::rng::Rng;
-    use crate::report::gapbench as gb;
-    check_dir(&args.out)?;
-    let design = Design::mcmastercarp();
-    let (backend, line) =
-        crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
-    eprintln!("fits: {line}");
-    let t0 = std::time::Instant::now();
-    let work = tempfile_dir()?;
-    let mut rng = Rng::new(args.seed);
-    let fits = Fits {
-        backend: &backend,
-        iters: (args.fits.max_iter, args.fits.candidate_iter),
-        drive: args.fits.drive,
-    };
-    // A case whose swimmer would leave the tank is drawn again (new pilot and starts).
-    let draw = |rng: &mut Rng,
-                effects: &crate::truth::loads::TankEffects,
-                dir: &Path|
-     -> Result<crate::truth::Case> {
-        let mut last = String::new();
-        for _ in 0..12 {
-            let c = gb::case_of(&design, effects.clone(), rng);
-            match write_case(&c, dir) {
-                Ok(()) => return Ok(c),
-                Err(e) if e.to_string().contains("left the") => {
-                    last = e.to_string();
-                    let _ = std::fs::remove_dir_all(dir);
-                }
-                Err(e) => return Err(e),
-            }
-        }
-        bail!("gap-bench: no draw of the case kept the swimmer in the tank (the last: {last})")
-    };
-    let nominal_dir = work.path.join("nominal");
-    draw(&mut rng, &Default::default(), &nominal_dir)?;
-    eprintln!(
-        "[{:6.1} s] calibrating on the nominal collection",
-        t0.elapsed().as_secs_f64()
-    );
-    let (cal, _, _) = diagnosis_of(&nominal_dir, &design, &[], &[], &fits, true, None)?;
-    let calibrated = cal.calibrated.clone();
-    let mut rows = Vec::new();
-    let mut results = Vec::new();
-    let mut kept: BTreeMap<String, Vec<u8>> = BTreeMap::new();
-    for i in 0..args.cases {
-        let labels = gb::draw_labels(&mut rng);
-        let mut effects = crate::truth::loads::TankEffects::default();
-        for l in &labels {
-            gb::apply(&mut effects, l, &mut rng);
-        }
-        let dir = work.path.join(format!("case-{:03}", i + 1));
-        let case = draw(&mut rng, &effects, &dir)?;
-        let snr = gb::signal_over_noise(&case);
-        let (d, _, _) = diagnosis_of(&dir, &calibrated, &[], &[], &fits, true, None)?;
-        let truth: Vec<String> = labels.iter().map(|l| l.name.to_string()).collect();
-        let pred = d.verdict.effects.clone();
-        let shrink = |f: Option<&crate::ident::diagnose::Fitted>| {
-            f.map(|f| {
-                let s = crate::report::diagnose::shrinkage(f, &d.base);
-                (s[0] + s[1] + s[2]) / 3.0
-            })
-        };
-        let true_model = (truth.len() == 1)
-            .then(|| d.candidates.iter().find(|c| c.name == truth[0]))
-            .flatten();
-        let pred_model = d.joint.as_ref().filter(|_| d.verdict.kind == "effects");
-        eprintln!(
-            "[{:6.1} s] case {}/{}: truth {:?} (signal {:.0}x noise), verdict {} {:?}",
-            t0.elapsed().as_secs_f64(),
-            i + 1,
-            args.cases,
-            truth,
-            snr,
-            d.verdict.kind,
-            pred
-        );
-        rows.push(serde_json::json!({
-            "case": i + 1, "labels": labels, "signal_over_noise": snr,
-            "verdict": d.verdict, "predicted": pred,
-            "true_effect_shrinkage": shrink(true_model), "predicted_shrinkage": shrink(pred_model),
-            "pilot": {"reaction_s": case.pilot.reaction_s, "irregularity": case.pilot.irregularity},
-        }));
-        if args.keep_diagnoses {
-            let names = |r: &[Recording]| r.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
-            let (tr, ho) = load_split(&dir, &[], &[]).map(|(a, b, _)| (names(&a), b))?;
-            let files = outputs(&d, &ho, (&tr, &names(&ho)), 0.0, &format!("case {}", i + 1))?;
-            for name in ["diagnosis.json", "report.html"] {
-                kept.insert(
-                    format!("cases/case-{:03}/{name}", i + 1),
-                    files[name].clone(),
-                );
-            }
-            kept.insert(
-                format!("cases/case-{:03}/labels.json", i + 1),
-                serde_json::to_vec_pretty(&labels)?,
-            );
-        }
-        results.push((truth, pred));
-    }
-    let scores = gb::score(&results);
-    let accuracy = scores.exact as f64 / scores.cases.max(1) as f64;
-    let wall = t0.elapsed().as_secs_f64();
-    let summary = bench_summary(&scores, &rows, wall);
-    let json = serde_json::json!({
-        "format": "caudal-gap-bench/1", "seed": args.seed, "cases": rows, "scores": scores,
-        "exact_set_accuracy": accuracy, "calibration": {"verdict": cal.verdict},
-        "ranges": gb::RANGES.iter().map(|(n, k, lo, hi)| serde_json::json!({"effect": n, "key": k, "from": lo, "to": hi})).collect::<Vec<_>>(),
-        "wall_s": wall,
-    });
-    let png = accuracy_png(&rows)?;
-    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    files.insert(
-        "gap-bench.json",
-        (serde_json::to_string_pretty(&json)? + "\n").into_bytes(),
-    );
-    files.insert("summary.md", summary.clone().into_bytes());
-    let mut csv =
-        String::from("case,true_effects,magnitudes,signal_over_noise,verdict,predicted,exact\n");
-    for (r, (t, p)) in rows.iter().zip(&results) {
-        let mags: Vec<String> = r["labels"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .map(|l| format!("{:.3}", l["magnitude"].as_f64().unwrap_or(f64::NAN)))
-                    .collect()
-            })
-            .unwrap_or_default();
-        let (mut ts, mut ps) = (t.clone(), p.clone());
-        ts.sort();
-        ps.sort();
-        csv.push_str(&format!(
-            "{},{},{},{:.1},{},{},{}\n",
-            r["case"],
-            t.join("+"),
-            mags.join("+"),
-            r["signal_over_noise"].as_f64().unwrap_or(f64::NAN),
-            r["verdict"]["kind"].as_str().unwrap_or(""),
-            p.join("+"),
-            ts == ps
-        ));
-    }
-    files.insert("results.csv", csv.into_bytes());
-    files.insert("accuracy.png", png);
-    for (k, v) in &kept {
-        files.insert(k.as_str(), v.clone());
-    }
-    write_dir_atomically(&args.out, &files)?;
-    drop(work);
-    write!(out, "{summary}")?;
-    if let Some(min) = args.min_accuracy
-        && accuracy < min
-    {
-        return Err(BelowAccuracy { accuracy, min }.into());
-    }
-    Ok(())
-}
-
-/// A temporary directory caudal made (and removes, with everything in it, when dropped).
-struct TempDir {
-    path: PathBuf,
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.path);
-    }
-}
-
-fn tempfile_dir() -> Result<TempDir> {
-    let path = std::env::temp_dir().join(format!("caudal-gap-bench-{}", std::process::id()));
-    if path.exists() {
-        bail!(
-            "{} exists: another gap-bench of this process id is running, or left it",
-            path.display()
-        );
-    }
-    std::fs::create_dir_all(&path)?;
-    Ok(TempDir { path })
-}
-
-fn bench_summary(
-    s: &crate::report::gapbench::Scores,
-    rows: &[serde_json::Value],
-    wall: f64,
-) -> String {
-    let mut t = format!(
-        "# caudal gap-bench\n\n{} cases in {:.0} s: exact-set accuracy {}/{} = {:.2}; false alarms {}/{} effect-free cases\n\n| effect | cases with it | detected |\n|---|---|---|\n",
-        s.cases,
-        wall,
-        s.exact,
-        s.cases,
-        s.exact as f64 / s.cases.max(1) as f64,
-        s.false_alarms,
-        s.effect_free
-    );
-    for (e, (n, k)) in &s.per_effect {
-        t.push_str(&format!("| {e} | {n} | {k} |\n"));
-    }
-    t.push_str("\nConfusion (rows: true effects, columns: predicted; \"none\" for no effect):\n\n");
-    let cols: std::collections::BTreeSet<&String> =
-        s.confusion.values().flat_map(|m| m.keys()).collect();
-    t.push_str("| true \\ predicted |");
-    for c in &cols {
-        t.push_str(&format!(" {c} |"));
-    }
-    t.push_str("\n|---|");
-    for _ in &cols {
-        t.push_str("---|");
-    }
-    t.push('\n');
-    for (r, m) in &s.confusion {
-        t.push_str(&format!("| {r} |"));
-        for c in &cols {
-            t.push_str(&format!(" {} |", m.get(*c).copied().unwrap_or(0)));
-        }
-        t.push('\n');
-    }
-    let pairs: Vec<(f64, f64)> = rows
-        .iter()
-        .filter_map(|r| {
-            Some((
-                r["true_effect_shrinkage"].as_f64()?,
-                r["predicted_shrinkage"].as_f64()?,
-            ))
-        })
-        .collect();
-    if !pairs.is_empty() {
-        let mae = pairs.iter().map(|(a, b)| (a - b).abs()).sum::<f64>() / pairs.len() as f64;
-        t.push_str(&format!(
-            "\nPredicted against true-effect shrinkage (mean of u, v, r; single-effect cases with a verdict): mean |difference| {mae:.3} over {} cases\n",
-            pairs.len()
-        ));
-    }
-    t
-}
-
-fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>> {
-    // Per effect case: (log10 signal over noise, 1 if its set was found exactly).
-    let mut pts: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r["labels"].as_array().is_some_and(|a| !a.is_empty()))
-        .filter_map(|r| {
-            let snr = r["signal_over_noise"].as_f64()?;
-            let mut t: Vec<String> = r["labels"]
-                .as_array()?
-                .iter()
-                .filter_map(|l| l["name"].as_str().map(String::from))
-                .collect();
-            let mut p: Vec<String> = r["predicted"]
-                .as_array()?
-                .iter()
-                .filter_map(|x| x.as_str().map(String::from))
-                .collect();
-            t.sort();
-            p.sort();
-            Some((snr.max(1e-3).log10(), if t == p { 1.0 } else { 0.0 }))
-        })
-        .collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // Accuracy in bins of about four cases along the signal.
-    let binned: Vec<(f64, f64)> = pts
-        .chunks(4)
-        .map(|c| {
-            let n = c.len() as f64;
-            (
-                c.iter().map(|p| p.0).sum::<f64>() / n,
-                c.iter().map(|p| p.1).sum::<f64>() / n,
-            )
-        })
-        .collect();
-    let groups = vec![
-        ("each case (1 found, 0 not)".to_string(), None, 4, pts),
-        ("accuracy in bins of 4".to_string(), Some(0), 6, binned),
-    ];
-    Ok(crate::report::plot::scatter_png(
-        "gap-bench: exact-set accuracy against the effect's size",
-        "log10 (effect's path difference / position noise)",
-        "found",
-        &groups,
-        true,
-    )?)
 }

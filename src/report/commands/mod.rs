@@ -5,6 +5,7 @@
 mod batch;
 mod design;
 mod diagnose;
+mod gap_bench;
 mod optimize;
 mod recorded;
 mod truth;
@@ -12,9 +13,10 @@ mod truth;
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
 pub use diagnose::{
-    BelowAccuracy, DiagnoseArgs, Fits, GapBenchArgs, diagnose, diagnosis_of, gap_bench, load_split,
+    DiagnoseArgs, Fits, calibration_of, diagnose, discrepancy_of, load_split,
     outputs as diagnosis_outputs,
 };
+pub use gap_bench::{BelowAccuracy, GapBenchArgs, gap_bench};
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
 pub use recorded::{
     FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,
