@@ -2,8 +2,6 @@
 //! their definitions, each effect against the direction of its physics, and its recordings
 //! against what caudal's own tracker recovers from them.
 
-mod common;
-
 use caudal::truth::body::{NQ, Pose};
 use caudal::truth::{Case, generate, simulate, tank};
 use std::path::Path;
@@ -614,9 +612,9 @@ fn the_tanks_skin_friction_is_the_catalogs_on_the_straight_body() {
 /// swims, then coasts), the second with the tank's skin friction added and nothing else.
 #[test]
 fn the_coast_case_files_are_twins_but_for_the_friction() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
-    let nominal = Case::load(&root.join("truth-coasts.toml")).unwrap();
-    let friction = Case::load(&root.join("truth-coasts-friction.toml")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth");
+    let nominal = Case::load(&root.join("coasts.toml")).unwrap();
+    let friction = Case::load(&root.join("coasts-friction.toml")).unwrap();
     assert_eq!(nominal.runs, friction.runs);
     assert_eq!(
         (nominal.seed, nominal.pilot),
@@ -677,14 +675,14 @@ fn the_tanks_wave_drag_sums_the_kelvin_pattern() {
     assert_eq!(w(0.0), 0.0);
 }
 
-/// The flume protocol's case file (`designs/truth-flume.toml`) holds the swimmer where the
+/// The flume protocol's case file (`designs/truth/flume.toml`) holds the swimmer where the
 /// camera sees it and its fin below the free swims' angles: on every run, after the first
 /// second, O_b stays within 10 cm of its start and the fin's angle of attack below 50° (free,
-/// it is past 50° on most frames: `tests/truth_forms.rs`).
+/// it is past 50° on most frames: `tests/all/truth_forms.rs`).
 #[test]
 fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
-    let case = Case::load(&root.join("truth-flume.toml")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth");
+    let case = Case::load(&root.join("flume.toml")).unwrap();
     assert_eq!(case.effects.ambient_current, Some([0.12, 0.0, 0.0]));
     let t = caudal::truth::tank(&case.design, &case.effects);
     for (k, run) in case.runs.iter().enumerate() {
@@ -714,8 +712,7 @@ fn the_flume_holds_the_swimmer_and_its_fin_below_fifty_degrees() {
 /// couple −U(m22 − m11) (the Munk moment; Newman 1977, §4.13). By default that includes the
 /// fin plate's added mass, whose couple counts the fin lift's moment twice; under
 /// `[tank] kutta_fin` it does not (`Link::plate`). The plate's couple is most of the
-/// default's N_v, which is ten times the model's (`docs/tank-recoveries.md`, "The tank's fin
-/// carries a Munk couple on top of its lift").
+/// default's N_v, which is ten times the model's.
 #[test]
 fn the_tanks_sideslip_derivatives_are_its_fins_lift_and_its_links_munk_couples() {
     use caudal::truth::loads::{Aux, TankEffects};

@@ -224,8 +224,8 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
 /// coefficient, 3.66 at 2.5, the sway added mass then 0.80 and 0.85). Fitted with the others,
 /// K_v stays at its start (1.21, 2.005, 2.80 from 1.2, 2.0, 2.8), likely held by the output
 /// error's weak prior, which is scaled to the most sensitive combination. Fitted alone
-/// from the calibrated design it goes to 2.70. What the calibration does to the paired
-/// recoveries is in `docs/tank-recoveries.md`: the current stays, the tether does not.
+/// from the calibrated design it goes to 2.70. From the calibrated design the current is
+/// still recovered from paired runs, the tether is not.
 #[test]
 fn the_fins_large_angle_law_calibrates_the_tank_closer() {
     let dir = tempfile::tempdir().unwrap();
@@ -257,7 +257,7 @@ fn the_fins_large_angle_law_calibrates_the_tank_closer() {
 
 /// The tank's fin plate carries its added mass (0.091 kg, ρπ/4·b·S) in the chain's mass matrix,
 /// and its recoil normal to the chord moves the body about five times as hard as the fin's
-/// lift does (`docs/tank-recoveries.md`, "The tank's body barely answers its fin's lift"). The model's fin has no
+/// lift does. The model's fin has no
 /// added mass unless `tail_inertia.fin_mass_kg` gives it one. On the tank without the plate's
 /// Munk couple (`[tank] kutta_fin`), with the model's fin on its arc and the large-angle law,
 /// the calibration (the default free set, the tail's mass, the aft hull left to the tail,
@@ -488,8 +488,8 @@ fn skin_friction_equivalent(scale: f64, speeds: &[f64]) -> f64 {
 /// Then a head current of 10 mm/s from the same coasts, paired, on u: −10.7, −9.4, −11.2,
 /// −9.5, −8.5, −10.3, −10.9, −9.2 mm/s on the eight sets (six within 10 %, all within 15 %);
 /// unpaired within 0.8 mm/s of the paired. Without the coasts' own axial drag, paired −11.9,
-/// −10.6, −10.2 on sets 5-7, 8-10, 17-19. From the bench's swims it read the wrong sign (the
-/// lab notebook, `docs/tank-recoveries.md`, says why): its quasi-steady fin starts faster in the inflow, which the model's does
+/// −10.6, −10.2 on sets 5-7, 8-10, 17-19. From the bench's swims it reads the wrong sign: the
+/// tank's quasi-steady fin starts faster in the inflow, which the model's does
 /// not, and in a coast there is no fin to start.
 ///
 /// The eight sets were measured from a start of 1 and −5 mm/s, the twins' residual from the
@@ -655,7 +655,7 @@ fn in_the_flume(design: &Design, case: &Case) -> Design {
     d
 }
 
-/// The body's cross-flow lift read in a flume (`designs/truth-flume-yawed.toml`): held on a
+/// The body's cross-flow lift read in a flume (`designs/truth/flume-yawed.toml`): held on a
 /// cable in a current of 0.12 m/s, the tail biased by ±6° and ±10°, the body turns slowly
 /// across the current and swims in a sustained sideslip, which free swims only pass through in
 /// their turns. Calibrated as the other protocols (nominal free swims, draws 5-7), the current
@@ -675,8 +675,8 @@ fn in_the_flume(design: &Design, case: &Case) -> Design {
 #[test]
 fn a_flume_recovers_the_sideslip_lift() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
-    let nominal_case = Case::load(&root.join("truth-flume-yawed.toml")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth");
+    let nominal_case = Case::load(&root.join("flume-yawed.toml")).unwrap();
     let cy = 3.0;
     let mut yawed_case = nominal_case.clone();
     yawed_case.effects.body_sideslip_lift = Some(cy);
@@ -715,31 +715,29 @@ fn a_flume_recovers_the_sideslip_lift() {
     );
 }
 
-/// The stall angle read in a slow flume (`designs/truth-flume-stall.toml`: a current of
+/// The stall angle read in a slow flume (`designs/truth/flume-stall.toml`: a current of
 /// 0.2 m/s, a cable of 1 N/m at O_b, beats of 0.3-0.5 Hz at 26-32°, so that the fin's angle of
 /// attack passes slowly through 10-40°). Calibrated on the nominal free swims with the
 /// large-angle law (draws 5-7), the current and cable then added to the design, the stall
 /// angle is fitted paired from 25° (floor and lag at their defaults) against the catalog's
 /// equivalent on the tank's own frames at the fit's floor (`report::equivalent`), for tank
 /// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but compressed,
-/// not within 10 % over the range, so the stall is not yet recovered
-/// (`docs/tank-recoveries.md`).
+/// not within 10 % over the range, so the stall is not yet recovered.
 ///
-/// Measured when written, at the case's seed 11 and at 12 and 13: 13.55°, 15.63°, 17.83°;
+/// Measured at the case's seed 11 and at 12 and 13: 13.55°, 15.63°, 17.83°;
 /// 13.72°, 15.66°, 17.78°; 12.93°, 15.19°, 18.08°, against equivalents at the floor 0.25 of
 /// 13.5°, 18.0°, 21.5°; 12.5°, 17.0°, 20.5°; 14.0°, 17.0°, 22.0° (at the best floor, 0.36:
 /// 11.5-12°, 15.5-16°, 20-20.5°). With the floor free too the pairs scatter from seed to seed
 /// (12.6°, 15.7°, 17.8° at seed 11; 22.1° for the tank's 10° at seed 12, 27.5° for its 20° at
 /// seed 13), the floor reading 0.17-0.28 against 0.36. Why they are compressed is not found: a
-/// replay reset to the recorded heading every frame (tried offline) compresses them too, and
-/// the reading moves with the weight on yaw against sway (`docs/tank-recoveries.md`). In the earlier flume
-/// (0.12 m/s, 0.8-1.2 Hz) the angles read 18.5°, 20.2°, 22.0°; with the catalog's first stall
-/// form both flumes read 43-45°.
+/// replay reset to the recorded heading every frame compresses them too, and the reading
+/// moves with the weight on yaw against sway. In a faster flume
+/// (0.12 m/s, 0.8-1.2 Hz) the angles read 18.5°, 20.2°, 22.0°.
 #[test]
 fn a_slow_flume_reads_the_stall_angle_in_order() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs");
-    let nominal_case = Case::load(&root.join("truth-flume-stall.toml")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth");
+    let nominal_case = Case::load(&root.join("flume-stall.toml")).unwrap();
     let free_swims = pooled(
         &TankEffects::default(),
         &[5, 6, 7],

@@ -10,7 +10,7 @@ use caudal::model::caudal_fin::TailCommand;
 use caudal::model::swimmer::{Inputs, Mode, idx};
 use caudal::track::savgol::SavGol;
 
-mod common;
+use crate::common;
 use common::Rng;
 
 /// A planar run of `design`: tail command `cmd` for `swim_s`, ramped down over 1 s and

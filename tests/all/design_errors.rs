@@ -33,7 +33,11 @@ fn expect(text: &str, parts: &[&str]) {
 
 #[test]
 fn the_embedded_design_is_valid() {
-    let d = Design::parse(MCMASTERCARP_TOML, Path::new("designs/mcmastercarp.toml")).unwrap();
+    let d = Design::parse(
+        MCMASTERCARP_TOML,
+        Path::new("designs/swimmer/mcmastercarp.toml"),
+    )
+    .unwrap();
     // Table 4.1 derived values (REFERENCES.md): AR 7.2 at span 0.353 BL, root chord ≈ 0.08 BL.
     let i = d.inspect();
     assert!((i.caudal_fin.root_chord_m / 0.265 - 0.0791).abs() < 5e-4);
@@ -347,7 +351,7 @@ fn marker_errors() {
 
 /// The prototype's file with every effect of the catalog enabled, and the fin's large-angle law.
 fn with_every_effect() -> String {
-    include_str!("../designs/mcmastercarp.toml").to_string()
+    include_str!("../../designs/swimmer/mcmastercarp.toml").to_string()
         + "\n[effects.skin_friction]\nscale = 1.2\ntransition_re = 4e5\n\
            \n[effects.body_sideslip_lift]\ncy_beta = 0.4\nx_cp_m = 0.03\n\
            \n[effects.peduncle_drag]\ncd = 1.1\nheight_m = 0.02\n\

@@ -60,11 +60,15 @@ fn a_killed_sweep_resumes_to_the_uninterrupted_results() {
     let o = sweep(&file, &whole, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
-    // The same sweep into an output that already holds results: killed after a few chunks.
+    // --resume with nothing to resume starts the run (a requeued cluster task passes it on
+    // every start): the same results as without it.
     let out = t.path().join("out");
-    let o = sweep(&file, &out, &[]);
-    assert!(o.status.success());
+    let o = sweep(&file, &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let before = std::fs::read(out.join("results.csv")).unwrap();
+    assert_eq!(before, std::fs::read(whole.join("results.csv")).unwrap());
+
+    // The same sweep into an output that already holds results: killed after a few chunks.
     let mut child = caudal()
         .arg("sweep")
         .arg(&file)

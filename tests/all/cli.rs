@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::process::Command;
 
-mod common;
+use crate::common;
 
 fn caudal() -> Command {
     Command::new(env!("CARGO_BIN_EXE_caudal"))
@@ -12,7 +12,7 @@ fn caudal() -> Command {
 #[test]
 fn inspect_json_has_the_documented_fields() {
     let out = caudal()
-        .args(["inspect", "designs/mcmastercarp.toml", "--json"])
+        .args(["inspect", "designs/swimmer/mcmastercarp.toml", "--json"])
         .output()
         .unwrap();
     assert!(
@@ -174,7 +174,7 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     let out = caudal().args(["inspect", "no/such.toml"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.toml"));
-    assert!(Path::new("designs/mcmastercarp.toml").exists());
+    assert!(Path::new("designs/swimmer/mcmastercarp.toml").exists());
 }
 
 #[test]
@@ -493,4 +493,55 @@ fn replay_and_fit(data: &Path) {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("at least two runs"));
+}
+
+/// `caudal keys --json` lists every registry key once, with the built-in design's value where
+/// it has one and, for a catalog effect, the default its section's documentation gives (read
+/// here from the design file's doc comments, not from the code that computes them).
+#[test]
+fn keys_lists_every_key_with_its_default() {
+    let out = caudal().args(["keys", "--json"]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["key"].as_str().unwrap()).collect();
+    let registry: Vec<&str> = caudal::design::keys::KEYS.iter().map(|k| k.name).collect();
+    assert_eq!(names, registry);
+    let row = |name: &str| rows.iter().find(|r| r["key"] == name).unwrap();
+    let base = caudal::design::Design::mcmastercarp();
+    assert_eq!(row("body.length_m")["default"], base.body.length_m);
+    assert_eq!(row("caudal_fin.aspect_ratio")["default"], 7.2);
+    // Documented defaults (design/effects.rs doc comments, the thesis' and Leishman's values).
+    assert_eq!(row("effects.skin_friction.transition_re")["default"], 5e5);
+    assert_eq!(row("effects.skin_friction.scale")["default"], 1.0);
+    assert_eq!(row("effects.lift_stall.stall_deg")["default"], 15.0);
+    assert_eq!(row("effects.peduncle_drag.cd")["default"], 1.2);
+    assert_eq!(row("effects.tether.damping_n_s_m")["default"], 0.0);
+    for required in ["effects.tether.stiffness_n_m", "effects.wave_drag.depth_m"] {
+        assert!(row(required)["default"].is_null(), "{required}");
+        assert_eq!(row(required)["default_source"], "required in its section");
+    }
+    for r in rows {
+        let lo = r["lower"].as_f64().unwrap();
+        let hi = r["upper"].as_f64().unwrap();
+        assert!(lo < hi, "{}", r["key"]);
+        if let Some(d) = r["default"].as_f64() {
+            assert!(
+                (lo..=hi).contains(&d),
+                "{} default {d} outside [{lo}, {hi}]",
+                r["key"]
+            );
+        }
+        assert!(!r["meaning"].as_str().unwrap().is_empty());
+    }
+    // The text form has a line a key.
+    let text = caudal().arg("keys").output().unwrap();
+    let text = String::from_utf8(text.stdout).unwrap();
+    for name in registry {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{name}");
+    }
 }

@@ -1,5 +1,5 @@
 //! What the GPU and SIMD agreement tests share: randomised designs and the comparison of two
-//! runners' outcomes against the tolerances derived in `tests/gpu_agreement.rs`.
+//! runners' outcomes against the tolerances derived in `tests/all/gpu_agreement.rs`.
 
 use super::Rng;
 use caudal::design::Design;

@@ -1,7 +1,7 @@
 //! The tracking chain on the open example with frames: blobs from frames against the run's
 //! own markers.csv, and (below) markers to kinematics against its true kinematics.
 
-mod common;
+use crate::common;
 
 use caudal::io::markers;
 use caudal::track::vision::{Frame, blobs};

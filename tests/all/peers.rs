@@ -7,7 +7,7 @@ use caudal::track::spline::{End, Spline};
 use caudal::track::vision::{Frame, otsu_threshold};
 use serde_json::Value;
 
-mod common;
+use crate::common;
 
 fn golden() -> Value {
     serde_json::from_str(&std::fs::read_to_string("tests/golden/peers.json").unwrap()).unwrap()

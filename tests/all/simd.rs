@@ -1,5 +1,5 @@
 //! The SIMD CPU batch (the generic step in vector lanes) against the scalar reference (the
-//! same generic step in f64): the tolerances of the GPU agreement (`tests/gpu_agreement.rs`)
+//! same generic step in f64): the tolerances of the GPU agreement (`tests/all/gpu_agreement.rs`)
 //! on 1,000 random designs, planar and 6-DOF, with and without every effect; every
 //! instruction set this CPU has; divergence flagged at the same step with the neighbours
 //! untouched; packs that cannot form falling back to the scalar path; and the counting type's
@@ -12,7 +12,7 @@ use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::model::num::{Gather, Lanes, Real};
 use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, Swimmer};
 
-mod common;
+use crate::common;
 
 use common::agreement::{assert_agree, random_jobs};
 

@@ -3,7 +3,7 @@
 //! caudal's own model, where the catalog's form is the truth: from a calibration on
 //! effect-free runs an added effect is found, and effect-free runs raise no alarm.
 
-mod common;
+use crate::common;
 
 use caudal::design::{Design, TetherSpec};
 use caudal::ident::diagnose::gap::{self, BANDS, Energies, PHASES};

@@ -306,7 +306,7 @@ fn the_catalogs_peduncle_drag_follows_the_tanks() {
 }
 
 /// A flume: the swimmer held on a cable at O_b across a uniform current of `speed` (m/s) along
-/// the tank's x, heading into it, with `effects` appended (`designs/truth-flume.toml`), one
+/// the tank's x, heading into it, with `effects` appended (`designs/truth/flume.toml`), one
 /// 12 s swim at `freq` Hz and `amp`°.
 fn flume(speed: f64, freq: f64, amp: f64, effects: &str) -> Case {
     Case::parse(
@@ -327,7 +327,7 @@ fn flume(speed: f64, freq: f64, amp: f64, effects: &str) -> Case {
 /// slow swimmer's fin moves across its path as a paddle: its angle of attack is past 50° on
 /// most frames, and nearly all that the tank's stall changes in its loads comes from there,
 /// where any stall angle up to 40° has stalled the catalog's fin too, so the free swims do not
-/// carry the angle (the paired fits read the bound, `docs/tank-recoveries.md`). Held in a
+/// carry the angle (the paired fits read the bound). Held in a
 /// flume's current at slow beats the fin meets the flow below 50° and passes through the
 /// stall, and the catalog's form follows the tank's: its separated share, lagging the default
 /// 3 semichords as Beddoes' separation point does in the tank, leaves a misfit of under 1 %

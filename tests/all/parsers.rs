@@ -11,11 +11,11 @@ use proptest::prelude::*;
 use std::path::Path;
 
 const DESIGN: &str = caudal::design::MCMASTERCARP_TOML;
-const SWEEP: &str = include_str!("../designs/sweep-ar-sweep.toml");
+const SWEEP: &str = include_str!("../../designs/sweep/ar-sweep.toml");
 const RUN_TOML: &str = "format = \"swimmer-run/1\"\nname = \"r\"\ndesign = \"mcmastercarp\"\nframe_rate_hz = 30.0\n\n[fluid]\ndensity_kg_m3 = 998.2\nkinematic_viscosity_m2_s = 1.004e-06\n\n[markers]\nbody_x_m = [0.095, 0.040, 0.000, -0.030, -0.060, -0.090, -0.125, -0.150]\n";
 const KINEMATICS: &str = "t_s,x_m,y_m,psi_rad,theta_tp_rad,h_tp_m,theta_cf_rad,h_cf_m\n0,0.1,0.2,1.5,0.01,0,0.02,0.001\n0.0333,0.1,0.2,1.5,NaN,0,0.02,\n0.0667,0.11,0.2,1.5,0.02,0,0.03,0.002\n";
 const MARKERS: &str = "frame,t_s,px,py,area_px\n0,0.000000,618.819,44.709,25\n0,0.000000,309.037,84.722,19\n1,0.033333,310.5,85.1,20\n";
-const CAMERA: &str = include_str!("fixtures/camera.toml");
+const CAMERA: &str = include_str!("../fixtures/camera.toml");
 
 /// A mutation of `text` from random choices.
 fn mutate(text: &str, kind: u8, a: usize, b: usize, c: char) -> String {

@@ -5,7 +5,10 @@
 //! PNG frames), and collections of them. Where `../shared/data` exists, tests use its example
 //! runs as well, never instead.
 
-#![allow(dead_code, reason = "each test binary uses some of these")]
+#![allow(
+    dead_code,
+    reason = "helpers for the test modules; not every helper is used by every build"
+)]
 
 pub mod agreement;
 

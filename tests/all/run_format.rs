@@ -7,7 +7,7 @@ use caudal::io::run::{Kinematics, Run, RunMeta};
 use caudal::model::swimmer::Mode;
 use std::path::Path;
 
-mod common;
+use crate::common;
 
 #[test]
 fn simulated_run_round_trips_exactly() {
@@ -205,7 +205,7 @@ fn missing_run_files_are_named() {
 /// error names the file and the key.
 #[test]
 fn absurd_magnitudes_are_refused_with_the_key() {
-    let cam = include_str!("fixtures/camera.toml");
+    let cam = include_str!("../fixtures/camera.toml");
     for (from, to, key) in [
         (
             "focal_px = [865.005, 857.146]",

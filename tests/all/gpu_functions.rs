@@ -49,7 +49,7 @@ use caudal::engine::gpu::{GpuRunner, PROBE_OUT};
 use caudal::model::caudal_fin::{RecordedFin, Transmission};
 use caudal::model::swimmer::{Mode, STATE_LEN, idx};
 
-mod common;
+use crate::common;
 
 use common::Rng;
 

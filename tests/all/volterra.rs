@@ -8,7 +8,7 @@ use caudal::io::run::{Run, collection};
 use caudal::model::swimmer::Mode;
 use std::path::Path;
 
-mod common;
+use crate::common;
 
 /// The tests' own collection of simulated runs (straight, and turning both ways).
 fn runs() -> Vec<Run> {

@@ -34,7 +34,7 @@ fn run(
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
-    /// Bias +B from tail phase 0 mirrors bias −B from tail phase π (see tests/physics.rs).
+    /// Bias +B from tail phase 0 mirrors bias −B from tail phase π (see tests/all/physics.rs).
     #[test]
     fn mirror_symmetry(freq in 0.3f64..2.0, amp in 0.0f64..30.0, bias in 0.0f64..20.0, six in any::<bool>()) {
         let d = Design::mcmastercarp();

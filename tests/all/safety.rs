@@ -110,7 +110,7 @@ fn every_writing_command_refuses_what_caudal_did_not_write() {
     refused(
         &caudal(&[
             "optimize",
-            "designs/optimize-fin.toml",
+            "designs/optimize/fin.toml",
             "--backend",
             "cpu",
             "--out",
@@ -125,7 +125,7 @@ fn every_writing_command_refuses_what_caudal_did_not_write() {
 
     let d = users_dir(root, "truth");
     refused(
-        &caudal(&["truth", "designs/truth-nominal.toml", "--out", &s(&d)]),
+        &caudal(&["truth", "designs/truth/nominal.toml", "--out", &s(&d)]),
         &d,
     );
 

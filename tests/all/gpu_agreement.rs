@@ -26,7 +26,7 @@ use caudal::engine::gpu::GpuRunner;
 use caudal::engine::{BatchConfig, cpu};
 use caudal::model::swimmer::Mode;
 
-mod common;
+use crate::common;
 
 use common::agreement::{assert_agree, random_jobs};
 

@@ -8,7 +8,7 @@ use caudal::optimize::run::{Outcome, Work, optimize};
 use caudal::sweep::{Sweep, col};
 use std::path::Path;
 
-mod common;
+use crate::common;
 
 const GRID: &str = r#"
 format = "caudal-optimize/1"
