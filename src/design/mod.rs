@@ -5,7 +5,7 @@
 //! A value that can be derived from others is given once: a fin is given by its aspect ratio
 //! and either its span or its area (all three is an error); the centre of mass follows from the
 //! lumped masses, the centre of buoyancy and volume from the body profile, the root chord and
-//! mean hydrodynamic chord from the planform. See `designs/mcmastercarp.toml` for every key
+//! mean hydrodynamic chord from the planform. See `designs/swimmer/mcmastercarp.toml` for every key
 //! with its meaning.
 
 mod effects;
@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The design of the thesis prototype (Table 4.1), built into the binary.
-pub const MCMASTERCARP_TOML: &str = include_str!("../../designs/mcmastercarp.toml");
+pub const MCMASTERCARP_TOML: &str = include_str!("../../designs/swimmer/mcmastercarp.toml");
 
 /// The design format this version reads.
 pub const FORMAT: &str = "caudal-design/1";
@@ -499,7 +499,7 @@ impl Design {
     pub fn mcmastercarp() -> Self {
         Self::parse(
             MCMASTERCARP_TOML,
-            Path::new("<embedded designs/mcmastercarp.toml>"),
+            Path::new("<embedded designs/swimmer/mcmastercarp.toml>"),
         )
         .expect("the embedded design is valid (checked by tests)")
     }

@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The default sweep, built into the binary.
-pub const DEFAULT_SWEEP_TOML: &str = include_str!("../../designs/sweep-ar-sweep.toml");
+pub const DEFAULT_SWEEP_TOML: &str = include_str!("../../designs/sweep/ar-sweep.toml");
 
 /// What went wrong with a sweep.
 #[derive(Debug, thiserror::Error)]
@@ -196,7 +196,7 @@ impl Sweep {
             }
             None => Self::parse(
                 DEFAULT_SWEEP_TOML,
-                Path::new("<embedded designs/sweep-ar-sweep.toml>"),
+                Path::new("<embedded designs/sweep/ar-sweep.toml>"),
             ),
         }
     }
@@ -359,7 +359,12 @@ impl Sweep {
         // is not before anything runs. Every other instance is validated as its chunk is built
         // (a sweep of millions of instances would otherwise spend minutes here first).
         for i in sweep.corners() {
-            sweep.design_of(i)?;
+            sweep.design_of(i).map_err(|e| {
+                spec_err(
+                    origin,
+                    format!("the axes' extremes make an invalid design: {e}"),
+                )
+            })?;
         }
         Ok(sweep)
     }

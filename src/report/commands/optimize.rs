@@ -17,7 +17,7 @@ use crate::optimize::run::{Outcome, Study, Work, optimize};
 /// design or the Pareto set, convergence.png, pareto.png and variables.png.
 #[derive(Debug, Clone, clap::Args)]
 pub struct OptimizeArgs {
-    /// Optimisation file (TOML, format caudal-optimize/1; see designs/optimize-fin.toml).
+    /// Optimisation file (TOML, format caudal-optimize/1; see designs/optimize/fin.toml).
     file: PathBuf,
     /// auto (a real GPU if one opens, else the CPU, saying why), gpu (any adapter, a software
     /// Vulkan driver included) or cpu.
