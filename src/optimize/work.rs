@@ -57,7 +57,8 @@ fn row_from(point: Vec<f64>, v: &serde_json::Value) -> Option<Row> {
 
 impl Work {
     /// Opens the work directory: new, or with `resume` the one an interrupted run of the same
-    /// optimisation left (refused without `resume`, so it is never thrown away unasked).
+    /// optimisation left (refused without `resume`, so it is never thrown away unasked);
+    /// `resume` without one starts afresh.
     pub fn open(out: &Path, identity: &str, resume: bool) -> Result<Self, OptimizeError> {
         let dir = work_dir(out);
         let id_path = dir.join("identity.toml");
@@ -118,12 +119,8 @@ impl Work {
                 resumed: 0,
             });
         }
-        if resume {
-            return Err(OptimizeError::Resume(format!(
-                "--resume: no interrupted run to resume ({} does not exist)",
-                dir.display()
-            )));
-        }
+        // `resume` with nothing to resume starts the run: a requeued cluster task passes
+        // --resume on every start, its first included.
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         std::fs::write(&id_path, identity).map_err(io(&id_path))?;
         std::fs::write(&b_path, "").map_err(io(&b_path))?;

@@ -81,7 +81,7 @@ fn identity(sweep: &Sweep) -> String {
 impl Work {
     /// Opens the work directory for writing `out`: a new one, or with `resume` the one an
     /// interrupted run of the same sweep, shard and chunk size left. An existing one without
-    /// `resume` is refused (so it is never thrown away unasked), and so is `resume` without one.
+    /// `resume` is refused (so it is never thrown away unasked); `resume` without one starts afresh.
     pub fn open(
         out: &Path,
         sweep: &Sweep,
@@ -140,12 +140,8 @@ impl Work {
             w.rewrite_rows(sweep)?;
             return Ok(w);
         }
-        if resume {
-            return Err(SweepError::Resume(format!(
-                "--resume: no interrupted run to resume ({} does not exist)",
-                dir.display()
-            )));
-        }
+        // `resume` with nothing to resume starts the run: a requeued cluster task passes
+        // --resume on every start, its first included.
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let w = Self {
             dir,

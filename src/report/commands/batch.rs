@@ -7,7 +7,7 @@ use crate::engine::BackendChoice;
 /// combination simulated as one batch; writes results.csv, summary.json and heatmaps.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SweepArgs {
-    /// Sweep file (TOML). Default: the built-in designs/sweep-ar-sweep.toml.
+    /// Sweep file (TOML). Default: the built-in designs/sweep/ar-sweep.toml.
     sweep: Option<PathBuf>,
     /// auto (a real GPU if one opens, else the CPU, saying why), gpu (any adapter, a software
     /// Vulkan driver included) or cpu.
@@ -24,7 +24,8 @@ pub struct SweepArgs {
     #[arg(long, value_delimiter = ',')]
     trajectories: Vec<usize>,
     /// Finish an interrupted run of the same sweep (and shard): the chunks it finished are
-    /// kept in .NAME.sweep-work/ beside the output and not recomputed.
+    /// kept in .NAME.sweep-work/ beside the output and not recomputed. With nothing to
+    /// resume, the sweep starts.
     #[arg(long)]
     resume: bool,
     /// Instances per chunk (default: as many as fit half the available memory, at most 16384).
