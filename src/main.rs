@@ -24,6 +24,9 @@ enum Command {
     /// Print a design's derived quantities: volume, mass, centres of mass and buoyancy, inertia,
     /// the 6x6 added-mass matrix and each fin's planform and lift slope.
     Inspect(cmd::InspectArgs),
+    /// List every numeric design key (the names sweeps, fits and optimisers use): unit,
+    /// bounds, default and meaning.
+    Keys(cmd::KeysArgs),
     /// Simulate one swimmer from rest and write a swimmer-run/1 run, summary.json and a plot.
     Simulate(cmd::SimulateArgs),
     /// Sweep caudal fin aspect ratio against sweep angle (and any other design axis): every
@@ -46,12 +49,14 @@ enum Command {
     /// (Clarabel QP), then output error over whole training runs; reports NRMSE per channel on
     /// training and held-out runs and writes the fitted design and fit.json.
     Fit(cmd::FitArgs),
-    /// Diagnose the sim-to-real gap of recorded runs: a gap map (channel x band x phase against
-    /// the noise floor), each catalog effect refitted alone, a joint sparse selection (Clarabel
-    /// lasso), the verdict with held-out shrinkage, calibrated.toml and an HTML report.
+    /// Diagnose the sim-to-real gap of recorded runs in the force domain: from a design without
+    /// [calibration], calibrate (parametric fit, frozen discrepancy, null distributions); from a
+    /// calibrated one, select catalog effects against the null with stability selection and
+    /// report the verdict, gap maps, isolability table and held-out shrinkage.
     Diagnose(cmd::DiagnoseArgs),
-    /// Check the diagnosis on data whose effect is withheld: truth-generator cases (none, one
-    /// or two random effects), calibrated on a nominal collection, diagnosed blind, scored.
+    /// Check the diagnosis on data whose effect is withheld: truth-generator cases (none, one or
+    /// two effects, parameters only, outside the catalog), calibrated on nominal draws,
+    /// diagnosed blind, scored.
     GapBench(cmd::GapBenchArgs),
     /// Identify the tail's kinematic response from recorded runs.
     #[command(subcommand)]
@@ -78,6 +83,7 @@ fn run() -> anyhow::Result<()> {
     let mut out = stdout.lock();
     match cli.command {
         Command::Inspect(a) => cmd::inspect(a, &mut out),
+        Command::Keys(a) => cmd::keys(a, &mut out),
         Command::Simulate(a) => cmd::simulate(a, &mut out),
         Command::Sweep(a) => cmd::sweep(a, &mut out),
         Command::Optimize(a) => cmd::optimize(a, &mut out),

@@ -286,3 +286,55 @@ fn pectoral() -> Vec<Key> {
         k!("effects.lift_stall.lag_semichords", "1", "the fin's separation lag in semichords travelled", [0.5, 20.0]; opt |d| d.effects.lift_stall => |e| e.lag_semichords),
     ]
 }
+
+/// What a key takes where a design file does not give it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum KeyDefault {
+    /// The built-in design's value (`builtin:mcmastercarp`).
+    Builtin(f64),
+    /// The effect's documented default, taken when its `[effects.NAME]` section omits the key.
+    Effect(f64),
+    /// Required in its `[effects.NAME]` section.
+    Required,
+    /// The built-in design has no such table (no value to show).
+    Absent,
+}
+
+/// The default of `k`: read from the built-in design, or, for a catalog effect's key, from the
+/// effect section's own defaults (the section parsed with every other key of it given).
+pub fn default_of(k: &Key) -> KeyDefault {
+    let base = Design::mcmastercarp();
+    if let Some(v) = k.get(&base) {
+        return KeyDefault::Builtin(v);
+    }
+    let Some((section, field)) = k
+        .name
+        .strip_prefix("effects.")
+        .and_then(|r| r.split_once('.'))
+    else {
+        return KeyDefault::Absent;
+    };
+    let mut table = toml::Table::new();
+    for o in KEYS.iter() {
+        if let Some((s, f)) = o
+            .name
+            .strip_prefix("effects.")
+            .and_then(|r| r.split_once('.'))
+            && s == section
+            && f != field
+        {
+            let [lo, hi] = o.bounds;
+            table.insert(f.to_string(), toml::Value::Float(0.5 * (lo + hi)));
+        }
+    }
+    let mut outer = toml::Table::new();
+    outer.insert(section.to_string(), toml::Value::Table(table));
+    match toml::Value::Table(outer).try_into::<super::effects::EffectsSpec>() {
+        Ok(effects) => {
+            let mut d = base;
+            d.effects = effects;
+            k.get(&d).map_or(KeyDefault::Required, KeyDefault::Effect)
+        }
+        Err(_) => KeyDefault::Required,
+    }
+}

@@ -11,7 +11,7 @@ mod recorded;
 mod truth;
 
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
-pub use design::{InspectArgs, SimulateArgs, inspect, simulate};
+pub use design::{InspectArgs, KeysArgs, SimulateArgs, inspect, keys, simulate};
 pub use diagnose::{
     DiagnoseArgs, Fits, calibration_of, diagnose, discrepancy_of, load_split,
     outputs as diagnosis_outputs,
