@@ -6,7 +6,7 @@
 //! (one instance, or a batch on the CPU or GPU), and its runs are read and written in the
 //! swimmer-run/1 format of [`io::run`].
 //!
-//! Layers, each importing only from those above it in this list (checked by `tests/layers.rs`):
+//! Layers, each importing only from those above it in this list (checked by `tests/all/layers.rs`):
 //!
 //! | layer | job |
 //! |---|---|

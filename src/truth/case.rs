@@ -40,8 +40,7 @@
 //!
 //! `kutta_fin` (`TankEffects::kutta_fin`): by default the fin plate's added mass carries its
 //! Kirchhoff terms like every other link's, so the plate's Munk couple acts on top of the fin's
-//! lift at its hydrodynamic centre, which counts the lift's moment twice (`docs/tank-recoveries.md`, "The tank's
-//! fin carries a Munk couple on top of its lift"). `true` leaves that added mass to the
+//! lift at its hydrodynamic centre, which counts the lift's moment twice. `true` leaves that added mass to the
 //! accelerations, as the Kutta condition does (Theodorsen 1935). The default stays until the
 //! recoveries, measured on the default, are measured again.
 //!

@@ -6,7 +6,7 @@
 //! also emits its WGSL declaration (member names, types and order taken from the Rust
 //! declaration); the kernel's constants and kind codes come from Rust constants too
 //! ([`super::wgsl::prelude`]). The shader file has no struct or constant of its own, and
-//! `tests/shaders.rs` checks every member's offset, nested ones included, against naga's
+//! `tests/all/shaders.rs` checks every member's offset, nested ones included, against naga's
 //! layout of the assembled module.
 
 use crate::engine::metrics::Windows;

@@ -4,7 +4,7 @@
 //! ## What it is good for, measured
 //!
 //! It is the output error's starting point, not an estimate to report. On the synthetic runs of
-//! `tests/fit.rs` at the recorded noise level (truth axial drag 1.4, lateral drag 1.6, sway
+//! `tests/all/fit.rs` at the recorded noise level (truth axial drag 1.4, lateral drag 1.6, sway
 //! added mass 0.8, lift slope 0.8) it gives 1.32, 0.45, 0.0 and 0.73: within 15 % for the axial
 //! drag and the lift slope, not for the two sway coefficients. Removing the noise channel by
 //! channel puts the bias on the 0.36 mm position noise (without it: 1.34, 1.54, 0.78, 0.78),

@@ -40,7 +40,7 @@ use crate::model::num::Real;
 /// (The catalog's first form blended the whole coefficient at once, without a lag, towards a
 /// flat plate's C_D,90·sin α normal to the chord, with α_s the blend's midpoint. Set beside the
 /// tank's separated lift on the tank's own flume runs, its best angle read 4-12° away from the
-/// tank's stall angle and its misfit stayed at 0.2-0.6 of the stall's change (`tests/truth_forms.rs`).)
+/// tank's stall angle and its misfit stayed at 0.2-0.6 of the stall's change (`tests/all/truth_forms.rs`).)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stall<T = f64> {
     /// The logistic's centre α_c (rad), from the stall angle ([`Stall::centre_for`]).
@@ -155,8 +155,7 @@ crate::model::num::gather_fields!(LargeAngle { k_v });
 /// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
 /// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
 /// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
-/// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without
-/// (`docs/tank-recoveries.md`, "The model's fin moves on a line; the tank's on an arc").
+/// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinArc<T = f64> {
     /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).

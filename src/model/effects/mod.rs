@@ -15,7 +15,7 @@
 //! | `body_reactive_thrust` | [`tail`] | Lighthill's reactive (added-mass) loads at the peduncle's trailing edge |
 //!
 //! Each term has a unit test against a closed form, cited in its file, and a WGSL twin in
-//! `shaders/step.wgsl` tested against it (`tests/gpu_functions.rs`).
+//! `shaders/step.wgsl` tested against it (`tests/all/gpu_functions.rs`).
 
 pub mod current;
 pub mod fin;

@@ -34,7 +34,7 @@
 //! no axial force: the tank's tail links, each pushed normal to its own axis, give a mean
 //! thrust of 1.6e-4 N on a straight swim, and its swimmer swims 2-4 mm/s faster with the drag,
 //! where the second form slowed the model. This form follows the tank's X, Y and N at 0.91,
-//! 0.99 and 0.98, C_d 1.83, 1.78 and 1.65: `tests/truth_forms.rs`.)
+//! 0.99 and 0.98, C_d 1.83, 1.78 and 1.65: `tests/all/truth_forms.rs`.)
 
 use crate::model::num::Real;
 

@@ -27,14 +27,14 @@
 //! whose share is inertia rather than a load (m_f·n nᵀ in the apparent mass matrix,
 //! n = e_v + x_T·e_r at θ = 0, in the accelerations only, since a plate's Munk couple would
 //! count its lift's moment twice). Tried on 2026-12-22 and not kept: on the `kutta_fin` tank
-//! the calibration of `tests/truth_recovery.rs`
+//! the calibration of `tests/all/truth_recovery.rs`
 //! `on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer` then costs 0.977 against 0.728
 //! without it, the fin's mass reads 0.032 kg (0.037 without), and the lateral drag (1.24) and
 //! yaw added mass (0.82) leave the test's 20 %. (The tank's fin hangs on its compliant
 //! peduncle and root; whether that is why was not measured.) The thesis' fin (eq. 3.47-3.52)
 //! is quasi-steady and has no added mass; the tank of `caudal truth` carries the fin plate's
 //! added mass in its chain's mass matrix, and against its runs the tail's recoil alone leaves
-//! the fin's lift doing the work of this reaction (`docs/tank-recoveries.md`, "The tank's body barely answers its fin's lift").
+//! the fin's lift doing the work of this reaction.
 //!
 //! `body_reactive_thrust`: Lighthill's elongated-body theory (1960, J. Fluid Mech. 9; 1970,
 //! J. Fluid Mech. 44, eqs. 11-12) at the peduncle's trailing edge, where it meets the fin: the
@@ -63,7 +63,7 @@
 //! Both took ∂h/∂t as the tail's heave relative to the body alone. The body's recoil at the
 //! trailing edge runs against the heave, so on the tank's own frames that w was 17 times the
 //! tank's RMS slip and its mean thrust 80 times the tank's; with the recoil it is 2 and 2.5
-//! times, `tests/truth_forms.rs`.)
+//! times, `tests/all/truth_forms.rs`.)
 
 use crate::model::num::{Mask, Real};
 
