@@ -73,15 +73,15 @@ for _ in $(seq 60); do
 done
 sinfo -h -o %T | grep -qE '^(idle|mixed|allocated)' || fail "the node never came up"
 
-# A sweep big enough that a shard takes several chunks of a few seconds each.
-mkdir -p "$work/run/logs" "$work/bin"
+# A sweep big enough that a shard takes a few seconds, in chunks of a fraction of a second.
+mkdir -p "$work/run/logs" "$work/run/results" "$work/bin"
 ln -s "$bin" "$work/bin/caudal"
 cat > "$work/run/slurm.toml" <<'EOF'
 format = "caudal-sweep/1"
 name = "slurm"
 design = "builtin:mcmastercarp"
 mode = "planar"
-duration_s = 20.0
+duration_s = 400.0
 dt_s = 0.002
 hold = "span"
 
@@ -108,11 +108,11 @@ job=$(sbatch --parsable --array=0-2 --cpus-per-task=1 slurm-sweep.sh slurm.toml 
 echo "slurm-test: array job $job submitted"
 
 # Requeue task 1 once it has finished a chunk and before it finishes.
-work1=".slurm-shard-1-of-3.sweep-work"
+work1="results/.slurm-shard-1-of-3.sweep-work"
 for _ in $(seq 600); do
     done1=$(sed -n 's/.*"done": *\([0-9]*\).*/\1/p' "$work1/checkpoint.json" 2>/dev/null || true)
     [ "${done1:-0}" -ge 1 ] && break
-    [ -d slurm-shard-1-of-3 ] && fail "task 1 finished before it could be requeued"
+    [ -d results/slurm-shard-1-of-3 ] && fail "task 1 finished before it could be requeued"
     sleep 0.1
 done
 [ "${done1:-0}" -ge 1 ] || fail "task 1 never finished a chunk"
@@ -131,11 +131,11 @@ for _ in $(seq 600); do
 done
 [ -z "$(squeue -h -j "$job")" ] || fail "the array did not finish in 10 minutes"
 for i in 0 1 2; do
-    [ -f "slurm-shard-$i-of-3/results.csv" ] || fail "shard $i wrote no results"
+    [ -f "results/slurm-shard-$i-of-3/results.csv" ] || fail "shard $i wrote no results"
 done
 grep -q "resuming after" logs/caudal-"${job}"_1.out || fail "the requeued task did not resume"
 
-caudal merge slurm-shard-*-of-3 --out merged 2>/dev/null
+caudal merge results/slurm-shard-*-of-3 --out merged 2>/dev/null
 cmp merged/results.csv whole/results.csv || fail "the merge differs from the unsharded run"
 for f in heatmap_speed.png heatmap_efficiency.png; do
     cmp "merged/$f" "whole/$f" || fail "$f differs from the unsharded run's"

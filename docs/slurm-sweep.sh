@@ -3,7 +3,7 @@
 # task runs one shard (instances whose number is I modulo N), and a dependent job merges them
 # into exactly what one unsharded run would have written.
 #
-#   sbatch --array=0-31 docs/slurm-sweep.sh big-sweep.toml 32
+#   mkdir -p logs results && sbatch --array=0-31 docs/slurm-sweep.sh big-sweep.toml 32
 #   sbatch --dependency=afterok:<array job id> --wrap \
 #       "caudal merge results/big-*-shard-*-of-32 --out results/big"
 #
