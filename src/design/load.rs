@@ -17,7 +17,20 @@ pub fn load(path: &Path) -> Result<Design, DesignError> {
 /// Parses design text, reads the files it names (relative to `origin`'s folder) and validates
 /// it; `origin` names it in errors.
 pub fn load_text(text: &str, origin: &Path) -> Result<Design, DesignError> {
-    let mut d = Design::parse_unresolved(text, origin)?;
+    let merged = with_base(text, origin, 0)?;
+    let mut d = match &merged {
+        Some(full) => Design::parse_unresolved(full, origin).map_err(|e| match e {
+            DesignError::Syntax { path, message } => DesignError::Syntax {
+                path,
+                message: format!(
+                    "{} (in the design with its `base` merged in)",
+                    without_place(&message)
+                ),
+            },
+            e => e,
+        })?,
+        None => Design::parse_unresolved(text, origin)?,
+    };
     d.load_volterra(origin)?;
     if let Some(c) = &mut d.calibration {
         let p = Path::new(&c.discrepancy);
@@ -42,6 +55,108 @@ pub fn load_text(text: &str, origin: &Path) -> Result<Design, DesignError> {
     }
     d.validate(origin)?;
     Ok(d)
+}
+
+/// How deep `base` files may nest (a deeper chain is taken for a cycle).
+const MAX_BASE_DEPTH: usize = 8;
+
+/// A design file that states only what differs from another: `base = "builtin:mcmastercarp"`
+/// or `base = "PATH"` (relative to the file's folder). The file's tables are merged into the
+/// base's key by key (a table into a table, anything else, arrays included, replacing the
+/// base's value), and the result is the design. `None` when the text names no base (or does
+/// not parse: [`Design::parse_unresolved`] reports that with its line).
+fn with_base(text: &str, origin: &Path, depth: usize) -> Result<Option<String>, DesignError> {
+    let syntax = |message: String| DesignError::Syntax {
+        path: origin.to_path_buf(),
+        message,
+    };
+    let Ok(mut table) = text.parse::<toml::Table>() else {
+        return Ok(None);
+    };
+    let Some(base) = table.remove("base") else {
+        return Ok(None);
+    };
+    let Some(base) = base.as_str() else {
+        return Err(syntax(
+            "key `base`: expected a string, \"builtin:mcmastercarp\" or a design file's path"
+                .into(),
+        ));
+    };
+    if depth >= MAX_BASE_DEPTH {
+        return Err(syntax(format!(
+            "key `base` = \"{base}\": bases nest more than {MAX_BASE_DEPTH} deep (does one name itself?)"
+        )));
+    }
+    let (base_text, base_origin) = match base.strip_prefix("builtin:") {
+        Some("mcmastercarp") => (
+            super::MCMASTERCARP_TOML.to_string(),
+            PathBuf::from("<embedded designs/swimmer/mcmastercarp.toml>"),
+        ),
+        Some(other) => {
+            return Err(syntax(format!(
+                "key `base` = \"{base}\": no built-in design `{other}` (the built-in is builtin:mcmastercarp)"
+            )));
+        }
+        None => {
+            let p = Path::new(base);
+            let path = if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                origin.parent().unwrap_or(Path::new(".")).join(p)
+            };
+            let t = std::fs::read_to_string(&path).map_err(|source| DesignError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            (t, path)
+        }
+    };
+    let base_text = with_base(&base_text, &base_origin, depth + 1)?.unwrap_or(base_text);
+    let mut merged: toml::Table =
+        base_text
+            .parse()
+            .map_err(|e: toml::de::Error| DesignError::Syntax {
+                path: base_origin.clone(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
+    overlay(&mut merged, table);
+    Ok(Some(
+        toml::to_string(&merged).expect("a TOML table serialises"),
+    ))
+}
+
+/// A parser's message without the line number and column it gives (they point into the
+/// merged text, which no file holds), keeping the excerpt's text, which names the key.
+fn without_place(message: &str) -> String {
+    let last = message
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or(message);
+    let last = match last.strip_prefix("line ").and_then(|r| r.split_once(": ")) {
+        Some((n, rest)) if n.bytes().all(|b| b.is_ascii_digit()) => rest,
+        _ => last,
+    };
+    let excerpt = message.lines().find_map(|l| {
+        let (n, code) = l.split_once(" | ")?;
+        (!n.trim().is_empty() && n.trim().bytes().all(|b| b.is_ascii_digit())).then(|| code.trim())
+    });
+    match excerpt {
+        Some(code) if !code.is_empty() => format!("{last}, at `{code}`"),
+        _ => last.to_string(),
+    }
+}
+
+/// `over`'s keys into `base`: tables merged key by key, any other value replacing the base's.
+fn overlay(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => overlay(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
 }
 
 impl Design {

@@ -517,3 +517,85 @@ fn a_typo_key_is_named_with_a_suggestion() {
         &["unknown field `slicess`", "did you mean `slices`?"],
     );
 }
+
+/// A design file with `base` states only what differs: it loads as the base with its own
+/// values set (the same design as the full file edited in place), through a chain of bases,
+/// and a bad base is named.
+#[test]
+fn a_design_with_a_base_states_only_what_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    // The same change made to the whole file, by text: the reference.
+    let full = replaced("aspect_ratio = 7.2", "aspect_ratio = 9.0");
+    let full = full.replacen("freq_hz = 0.85", "freq_hz = 1.2", 1);
+    assert_ne!(full, MCMASTERCARP_TOML, "the fixture's text changed");
+    let want = caudal::design::load(&write("full.toml", &full)).unwrap();
+
+    let partial = write(
+        "fin.toml",
+        "base = \"builtin:mcmastercarp\"\n[caudal_fin]\naspect_ratio = 9.0\n[tail]\nfreq_hz = 1.2\n",
+    );
+    assert_eq!(caudal::design::load(&partial).unwrap(), want);
+    // A base by path, relative to the file, itself based on the built-in.
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    let on_path = write(
+        "sub/faster.toml",
+        "base = \"../fin.toml\"\n[tail]\nfreq_hz = 1.2\n",
+    );
+    assert_eq!(caudal::design::load(&on_path).unwrap(), want);
+    // An empty effect section turns the effect on with its defaults.
+    let friction = write(
+        "friction.toml",
+        "base = \"builtin:mcmastercarp\"\n[effects.skin_friction]\n",
+    );
+    let d = caudal::design::load(&friction).unwrap();
+    let sf = d
+        .effects
+        .skin_friction
+        .expect("the section enables the effect");
+    assert_eq!((sf.scale, sf.transition_re), (1.0, 5e5));
+
+    for (text, parts) in [
+        ("base = \"builtin:tuna\"\n", &["`base`", "builtin:tuna"][..]),
+        ("base = 3\n", &["`base`", "expected a string"][..]),
+        ("base = \"loop.toml\"\n", &["`base`", "nest more than"][..]),
+        (
+            "base = \"builtin:mcmastercarp\"\n[caudal_fin]\ntaper = 2.0\n",
+            &["caudal_fin.taper", "[0, 1]"][..],
+        ),
+        (
+            "base = \"builtin:mcmastercarp\"\n[caudal_fin]\ntapper = 0.3\n",
+            &["tapper", "did you mean", "merged in"][..],
+        ),
+    ] {
+        let p = write("loop.toml", text);
+        let e = caudal::design::load(&p).expect_err(text).to_string();
+        assert!(e.contains("loop.toml"), "{e}");
+        for part in parts {
+            assert!(e.contains(part), "`{e}` lacks `{part}`");
+        }
+    }
+    // A place in the merged text is no place in any file: none is given.
+    let p = write(
+        "typo.toml",
+        "base = \"builtin:mcmastercarp\"\n[caudal_fin]\ntapper = 0.3\n",
+    );
+    let e = caudal::design::load(&p).unwrap_err().to_string();
+    assert!(!e.contains("line "), "{e}");
+    let p = write(
+        "typed.toml",
+        "base = \"builtin:mcmastercarp\"\n[tail]\nfreq_hz = \"fast\"\n",
+    );
+    let e = caudal::design::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("typed.toml") && e.contains("freq_hz") && !e.contains(" | "),
+        "{e}"
+    );
+    let missing = write("orphan.toml", "base = \"nowhere.toml\"\n");
+    let e = caudal::design::load(&missing).unwrap_err().to_string();
+    assert!(e.contains("nowhere.toml"), "{e}");
+}
