@@ -6,6 +6,13 @@
 //! (one instance, or a batch on the CPU or GPU), and its runs are read and written in the
 //! swimmer-run/1 format of [`io::run`].
 //!
+//! From Rust, a design is loaded ([`design::load`], or [`design::Design::mcmastercarp`] for the
+//! built-in prototype), edited by key ([`design::keys`]), lowered to a
+//! [`model::swimmer::Swimmer`] and simulated ([`engine::simulate::simulate`]) or run as a batch
+//! ([`engine::Backend::run`] on [`engine::Job`]s); recorded collections are fitted by
+//! [`ident::fit::fit_collection`]. `examples/simulate.rs`, `examples/batch.rs` and
+//! `examples/fit.rs` do each (`cargo run --release --example simulate`).
+//!
 //! Layers, each importing only from those above it in this list (checked by `tests/all/layers.rs`):
 //!
 //! | layer | job |
