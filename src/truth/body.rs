@@ -29,7 +29,6 @@
 //! link's Jacobian Aₖ (ν = Aₖ q̇) this gives M(q) q̈ = Σ Aₖᵀ(fₖ − hₖ) + Q: the mass matrix
 //! Σ AₖᵀMₖAₖ plus the servo's rotor inertia, solved by Cholesky each evaluation.
 
-use super::loads::StripKind;
 use crate::model::hull::Hull;
 use nalgebra::{SMatrix, SVector};
 
@@ -57,6 +56,15 @@ impl Strip {
         let (a, b) = (self.ry, self.rz);
         std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt())
     }
+}
+
+/// Whether a link's strips are the fore-body's or the tail's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StripKind {
+    /// The rigid fore-body.
+    ForeBody,
+    /// A tail link.
+    Tail,
 }
 
 /// One rigid link of the chain.

@@ -15,16 +15,7 @@
 //! | `tail_inertia` | a lumped recoil | a ballast mass on the fin core, in the chain's mass matrix |
 //! | `peduncle_drag` | one cross-flow term | cross-flow drag on every strip of the tail plate and peduncle |
 
-use super::body::{Chain, NQ, Pose, add_point_force};
-
-/// Whether a link's strips are the fore-body's or the tail's.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StripKind {
-    /// The rigid fore-body.
-    ForeBody,
-    /// A tail link.
-    Tail,
-}
+use super::body::{Chain, NQ, Pose, StripKind, add_point_force};
 
 /// The caudal fin on the last link.
 #[derive(Debug, Clone, Copy, PartialEq)]
