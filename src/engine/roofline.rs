@@ -120,7 +120,7 @@ fn fma_chains<const N: usize>(iters: u64) -> f64 {
 // The x86 chains are written with the registers' own FMA instructions. Left to LLVM, the
 // array of chains above was vectorised for AVX-512 but not for AVX2: there it compiled to 48
 // scalar `vfmadd213sd` with accumulators spilled to the stack, and "measured" a peak of 5.1e9
-// FLOP/s on a core whose SIMD step then ran at 155 % of it (2026-12-22, this VM's AVX2 core).
+// FLOP/s on an AMD EPYC AVX2 core whose SIMD step ran at 155 % of it.
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]

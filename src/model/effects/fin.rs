@@ -213,10 +213,10 @@ impl<T: Real> LargeAngle<T> {
 /// instantaneous. A replay starts x at 0 (α_e at α/2); its transient lasts a few semichords
 /// (a few hundredths of a second).
 ///
-/// (A first version lagged the whole angle, dα_e/dt = (α − α_e)·2U/(k·c̄): φ(0) = 0, so at the
-/// swimmer's κ ≈ 0.5 it lagged the lift by 56° where Wagner's lags it by 15°, and at κ = 1 it
-/// kept 0.32 of the lift where Wagner's keeps 0.54. Found setting its α_e beside the tank's
-/// Jones states on the tank's own runs, where no k brought it closer than 0.28 rad RMS.)
+/// (A lag of the whole angle, dα_e/dt = (α − α_e)·2U/(k·c̄), has φ(0) = 0: at the swimmer's
+/// κ ≈ 0.5 it lags the lift by 56° where Wagner's lags it by 15°, and at κ = 1 it keeps 0.32 of
+/// the lift where Wagner's keeps 0.54; beside the tank's Jones states on the tank's own runs no
+/// k brings its α_e closer than 0.28 rad RMS.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Unsteady<T = f64> {
     /// 2/(k·c̄) (1/m).

@@ -26,9 +26,9 @@
 //! the arc's surge acceleration. Left out as well: the body's own acceleration at the fin,
 //! whose share is inertia rather than a load (m_f·n nᵀ in the apparent mass matrix,
 //! n = e_v + x_T·e_r at θ = 0, in the accelerations only, since a plate's Munk couple would
-//! count its lift's moment twice). Tried on 2026-12-22 and not kept: on the `kutta_fin` tank
-//! the calibration of `tests/all/truth_recovery.rs`
-//! `on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer` then costs 0.977 against 0.728
+//! count its lift's moment twice): with it, on the `kutta_fin` tank the calibration of
+//! `tests/all/truth_recovery.rs`
+//! `on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer` costs 0.977 against 0.728
 //! without it, the fin's mass reads 0.032 kg (0.037 without), and the lateral drag (1.24) and
 //! yaw added mass (0.82) leave the test's 20 %. (The tank's fin hangs on its compliant
 //! peduncle and root; whether that is why was not measured.) The thesis' fin (eq. 3.47-3.52)
