@@ -3,14 +3,12 @@
 //!
 //!     cargo run --release --example batch
 
-use caudal::design::{Design, keys};
-use caudal::engine::simulate::{rest_state, summary_of};
-use caudal::engine::{Backend, BatchConfig, Job};
-use caudal::model::swimmer::Mode;
+use caudal::engine::simulate::summary_of;
+use caudal::{Backend, BatchConfig, Design, Job, Mode, key, rest_state};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let ar = keys::key("caudal_fin.aspect_ratio")?;
-    let freq = keys::key("tail.freq_hz")?;
+    let ar = key("caudal_fin.aspect_ratio")?;
+    let freq = key("tail.freq_hz")?;
     let mut designs = Vec::new();
     for i in 0..8 {
         for j in 0..8 {

@@ -6,10 +6,8 @@
 //!
 //! With a COLLECTION (a folder of swimmer-run/1 runs) it fits that instead.
 
-use caudal::design::Design;
-use caudal::engine::Backend;
-use caudal::ident::fit::{FitRequest, fit_collection};
 use caudal::ident::replay::Drive;
+use caudal::{Backend, Design, FitRequest, fit_collection};
 use std::path::{Path, PathBuf};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -3,14 +3,12 @@
 //!
 //!     cargo run --release --example simulate [ASPECT_RATIO]
 
-use caudal::design::{Design, keys};
-use caudal::engine::simulate::{SimConfig, rest_state, simulate, summarize};
-use caudal::model::swimmer::Mode;
+use caudal::{Design, Mode, SimConfig, key, rest_state, simulate, summarize};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ar: f64 = std::env::args().nth(1).map_or(Ok(9.0), |a| a.parse())?;
     let mut design = Design::mcmastercarp();
-    keys::key("caudal_fin.aspect_ratio")?.set(&mut design, ar)?;
+    key("caudal_fin.aspect_ratio")?.set(&mut design, ar)?;
     design.validate(std::path::Path::new("<example>"))?;
 
     let swimmer = design.swimmer();

@@ -26,7 +26,47 @@
 //! | [`ident`] | replay, Volterra identification, the coefficient fit |
 //! | [`sweep`] | sweep files, running them, results and merging |
 //! | [`optimize`] | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
-//! | [`report`] | plots, text and the output directories of each command |
+//! | [`report`] | plots, heatmaps, overlays and the HTML and text a person reads |
+//!
+//! The command line (`caudal`, its argument parsing, progress and exit codes) is the binary's
+//! own (`src/cli/`): the library parses no arguments, prints nothing, and returns typed errors.
+
+//! The names most programs need are re-exported here:
+//!
+//! ```
+//! use caudal::{Design, Mode, SimConfig, rest_state, simulate, summarize};
+//!
+//! // The built-in prototype with a larger fin, set through the design-key registry.
+//! let mut design = Design::mcmastercarp();
+//! caudal::key("caudal_fin.aspect_ratio")?.set(&mut design, 9.0)?;
+//! design.validate(std::path::Path::new("<doctest>"))?;
+//! let swimmer = design.swimmer();
+//! let cfg = SimConfig {
+//!     duration_s: 4.0,
+//!     dt_s: 0.002,
+//!     frame_rate_hz: 30.0,
+//!     mode: Mode::Planar,
+//!     inputs: design.default_inputs(),
+//!     initial: rest_state(),
+//! };
+//! let trajectory = simulate(&swimmer, &cfg);
+//! assert!(trajectory.failure.is_none());
+//! // From rest, the tail's thrust sets the swimmer moving forward.
+//! let s = summarize(&design, &swimmer, &cfg, &trajectory);
+//! assert!(s.failure.is_none() && s.mean_speed_m_s > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![warn(missing_docs)]
+
+pub use design::keys::key;
+pub use design::{Design, DesignError, load as load_design};
+pub use engine::simulate::{SimConfig, Summary, Trajectory, rest_state, simulate, summarize};
+pub use engine::{Backend, BackendChoice, BatchConfig, Job};
+pub use ident::diagnose::pipeline::{DiagnoseError, Fits, calibration_of, load_split};
+pub use ident::fit::{FitError, FitRequest, fit_collection};
+pub use io::run::Run;
+pub use model::swimmer::{Inputs, Mode, State, Swimmer};
 
 pub mod design;
 pub mod engine;

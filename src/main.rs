@@ -1,8 +1,10 @@
 //! The caudal command line: parse the arguments, call the library's function for the command,
 //! and turn its error into a message and an exit code.
 
-use caudal::report::commands as cmd;
+mod cli;
+
 use clap::{Parser, Subcommand};
+use cli as cmd;
 use std::io::Write;
 
 /// Design, simulate and identify compliant thunniform swimmers (Wahab 2008).
@@ -129,6 +131,6 @@ fn main() {
                 shown.push_str(&c);
             }
         }
-        std::process::exit(caudal::report::exit::code(&e));
+        std::process::exit(cli::exit::code(&e));
     }
 }

@@ -7,6 +7,12 @@ fn default_one() -> f64 {
     1.0
 }
 
+/// A coefficient whose default follows from the rest of the design (the hull, the tail): not
+/// a number until [`Design::fill_derived_defaults`] sets it, right after parsing.
+fn derived() -> f64 {
+    f64::NAN
+}
+
 /// `[effects.skin_friction]` (see `model::effects::skin_friction`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -27,9 +33,13 @@ fn default_transition_re() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SideslipSpec {
-    /// Side-force slope C_Yβ on (π/4)·l·h (per rad), [0, 10].
+    /// Side-force slope C_Yβ on (π/4)·l·h (per rad, default 0.5: the middle of Hoerner &
+    /// Borst's 0.1-1 for streamlined bodies), [0, 10].
+    #[serde(default = "default_cy_beta")]
     pub cy_beta: f64,
-    /// Centre of pressure x_cp (m), on the body.
+    /// Centre of pressure x_cp (m, default a quarter of the body's length behind the nose),
+    /// on the body.
+    #[serde(default = "derived")]
     pub x_cp_m: f64,
 }
 
@@ -40,8 +50,14 @@ pub struct PeduncleSpec {
     /// Cross-flow drag coefficient (default 1.2), [0, 5].
     #[serde(default = "default_peduncle_cd")]
     pub cd: f64,
-    /// The peduncle's height (m), (0, body.max_height_m].
+    /// The peduncle's height (m, default the hull's mean height between the tail plate and the
+    /// fin's hydrodynamic centre), (0, body.max_height_m].
+    #[serde(default = "derived")]
     pub height_m: f64,
+}
+
+fn default_cy_beta() -> f64 {
+    0.5
 }
 
 fn default_peduncle_cd() -> f64 {
@@ -87,12 +103,15 @@ impl Default for StallSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TetherSpec {
-    /// Stiffness k (N/m), [0, 100].
+    /// Stiffness k (N/m, default 0: a slack cable, a value to set or to fit with `--free`),
+    /// [0, 100].
+    #[serde(default)]
     pub stiffness_n_m: f64,
     /// Damping c (N·s/m, default 0), [0, 100].
     #[serde(default)]
     pub damping_n_s_m: f64,
-    /// The dolly's line in the tank's x (m), [−100, 100].
+    /// The dolly's line in the tank's x (m, default 0), [−100, 100].
+    #[serde(default)]
     pub anchor_x_m: f64,
     /// The attachment's body-frame x (m, default 0), on the body.
     #[serde(default)]
@@ -107,10 +126,18 @@ pub struct TetherSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaveDragSpec {
-    /// Wave drag coefficient at the surface on the frontal area, [0, 2].
+    /// Wave drag coefficient at the surface on the frontal area (default 0.3: the middle of
+    /// Hoerner's 0.1-0.5), [0, 2].
+    #[serde(default = "default_cw")]
     pub cw: f64,
-    /// Depth of the body's axis below the surface (m), (0, 100].
+    /// Depth of the body's axis below the surface (m, default the body's maximum height: its
+    /// back half a height under the surface), (0, 100].
+    #[serde(default = "derived")]
     pub depth_m: f64,
+}
+
+fn default_cw() -> f64 {
+    0.3
 }
 
 /// `[effects.ambient_current]` (see `model::effects::current`).
@@ -129,7 +156,11 @@ pub struct CurrentSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TailInertiaSpec {
-    /// The tail's mass with its lateral added mass (kg), (0, mass.mass_kg].
+    /// The tail's mass with its lateral added mass (kg, default the hull's slices between the
+    /// tail plate and the fin's hydrodynamic centre: their share of the body's mass by volume
+    /// and their strip-theory lateral added mass ρπr_z², eq. 3.36), (0, mass.mass_kg + the
+    /// whole body's lateral added mass].
+    #[serde(default = "derived")]
     pub mass_kg: f64,
     /// The caudal fin's mass with its plate's added mass normal to its chord (kg, default 0:
     /// the rod alone), [0, mass.mass_kg]. A plate of span b and area S has ρπ/4·b·S.
@@ -141,7 +172,9 @@ pub struct TailInertiaSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReactiveSpec {
-    /// The peduncle's height at its trailing edge (m), (0, body.max_height_m].
+    /// The peduncle's height at its trailing edge (m, default the hull's height at the fin's
+    /// hydrodynamic centre), (0, body.max_height_m].
+    #[serde(default = "derived")]
     pub height_m: f64,
     /// Scale on its 2-D added mass πρ(h/2)² (default 1), [0, 5].
     #[serde(default = "default_one")]
@@ -238,5 +271,100 @@ impl EffectsSpec {
             v.push("unsteady_lift");
         }
         v
+    }
+}
+
+/// The coefficients whose default follows from the rest of the design, and the rule.
+pub const DERIVED_DEFAULTS: [(&str, &str); 5] = [
+    (
+        "effects.body_sideslip_lift.x_cp_m",
+        "body.nose_x_m − body.length_m/4",
+    ),
+    (
+        "effects.peduncle_drag.height_m",
+        "the hull's mean height from tail.plate_x_m to caudal_fin.hc_x_m",
+    ),
+    ("effects.wave_drag.depth_m", "body.max_height_m"),
+    (
+        "effects.tail_inertia.mass_kg",
+        "the hull's slices from tail.plate_x_m to caudal_fin.hc_x_m: mass by volume + ρπr_z²",
+    ),
+    (
+        "effects.body_reactive_thrust.height_m",
+        "the hull's height at caudal_fin.hc_x_m",
+    ),
+];
+
+impl super::Design {
+    /// Sets every derived default ([`DERIVED_DEFAULTS`]) an effect section left out. A body that cannot
+    /// be sliced is left to validation, which names what is wrong with it.
+    pub(super) fn fill_derived_defaults(&mut self) {
+        let e = &self.effects;
+        if e.body_sideslip_lift.is_none()
+            && e.peduncle_drag.is_none()
+            && e.wave_drag.is_none()
+            && e.tail_inertia.is_none()
+            && e.body_reactive_thrust.is_none()
+        {
+            return;
+        }
+        let b = &self.body;
+        let stations_ok = match b.profile {
+            super::ProfileKind::Ellipsoid => true,
+            super::ProfileKind::Stations => match (&b.station_x_frac, &b.station_radius_frac) {
+                (Some(x), Some(f)) => x.len() >= 2 && x.len() == f.len(),
+                _ => false,
+            },
+        };
+        if !stations_ok || b.slices == 0 || b.length_m.is_nan() || b.length_m <= 0.0 {
+            return;
+        }
+        let hull = self.hull();
+        let (aft, fore) = (self.caudal_fin.hc_x_m, self.tail.plate_x_m);
+        let tail: Vec<_> = hull
+            .sections
+            .iter()
+            .filter(|s| s.x >= aft && s.x <= fore)
+            .collect();
+        let rho = self.fluid.density_kg_m3;
+        let body_density = self.mass.mass_kg / hull.volume_m3();
+        let mean_height = if tail.is_empty() {
+            0.0
+        } else {
+            tail.iter().map(|s| 2.0 * s.rz).sum::<f64>() / tail.len() as f64
+        };
+        let tail_mass: f64 = tail
+            .iter()
+            .map(|s| {
+                body_density * s.area_m2() * s.dx + crate::model::added_mass::sway_strip(s, rho)
+            })
+            .sum();
+        let height_at_fin = hull
+            .sections
+            .iter()
+            .min_by(|a, b| (a.x - aft).abs().total_cmp(&(b.x - aft).abs()))
+            .map_or(0.0, |s| 2.0 * s.rz);
+        let (nose, length, max_height) = (b.nose_x_m, b.length_m, b.max_height_m);
+        let fill = |v: &mut f64, d: f64| {
+            if v.is_nan() {
+                *v = d;
+            }
+        };
+        let e = &mut self.effects;
+        if let Some(s) = &mut e.body_sideslip_lift {
+            fill(&mut s.x_cp_m, nose - 0.25 * length);
+        }
+        if let Some(p) = &mut e.peduncle_drag {
+            fill(&mut p.height_m, mean_height);
+        }
+        if let Some(w) = &mut e.wave_drag {
+            fill(&mut w.depth_m, max_height);
+        }
+        if let Some(t) = &mut e.tail_inertia {
+            fill(&mut t.mass_kg, tail_mass);
+        }
+        if let Some(r) = &mut e.body_reactive_thrust {
+            fill(&mut r.height_m, height_at_fin);
+        }
     }
 }

@@ -277,7 +277,7 @@ fn pectoral() -> Vec<Key> {
         k!("effects.wave_drag.depth_m", "m", "depth of the body's axis below the surface", [0.0, 100.0], open_low; opt |d| d.effects.wave_drag => |e| e.depth_m),
         k!("effects.ambient_current.x_m_s", "m/s", "uniform current along the tank's x", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.x_m_s),
         k!("effects.ambient_current.y_m_s", "m/s", "uniform current along the tank's y", [-2.0, 2.0]; opt |d| d.effects.ambient_current => |e| e.y_m_s),
-        k!("effects.tail_inertia.mass_kg", "kg", "the tail's mass with its lateral added mass, at most the body's", [0.0, 1e4], open_low, dependent; opt |d| d.effects.tail_inertia => |e| e.mass_kg),
+        k!("effects.tail_inertia.mass_kg", "kg", "the tail's mass with its lateral added mass, at most the body's mass with its own", [0.0, 1e4], open_low, dependent; opt |d| d.effects.tail_inertia => |e| e.mass_kg),
         k!("effects.tail_inertia.fin_mass_kg", "kg", "the caudal fin's mass with its plate's added mass normal to its chord, at most the body's", [0.0, 1e4], dependent; opt |d| d.effects.tail_inertia => |e| e.fin_mass_kg),
         k!("effects.body_reactive_thrust.height_m", "m", "the peduncle's height at its trailing edge, at most the body's", [0.0, 20.0], open_low, dependent; opt |d| d.effects.body_reactive_thrust => |e| e.height_m),
         k!("effects.body_reactive_thrust.scale", "1", "scale on the trailing edge's 2-D added mass", [0.0, 5.0]; opt |d| d.effects.body_reactive_thrust => |e| e.scale),
@@ -294,47 +294,47 @@ pub enum KeyDefault {
     Builtin(f64),
     /// The effect's documented default, taken when its `[effects.NAME]` section omits the key.
     Effect(f64),
-    /// Required in its `[effects.NAME]` section.
-    Required,
+    /// An effect's default that follows from the rest of the design by `rule`; `value` is the
+    /// built-in design's.
+    Derived {
+        /// On the built-in design.
+        value: f64,
+        /// How it follows.
+        rule: &'static str,
+    },
     /// The built-in design has no such table (no value to show).
     Absent,
 }
 
-/// The default of `k`: read from the built-in design, or, for a catalog effect's key, from the
-/// effect section's own defaults (the section parsed with every other key of it given).
+/// The default of `k`: read from the built-in design, or, for a catalog effect's key, from an
+/// empty `[effects.NAME]` section added to the built-in design.
 pub fn default_of(k: &Key) -> KeyDefault {
     let base = Design::mcmastercarp();
     if let Some(v) = k.get(&base) {
         return KeyDefault::Builtin(v);
     }
-    let Some((section, field)) = k
+    let Some((section, _)) = k
         .name
         .strip_prefix("effects.")
         .and_then(|r| r.split_once('.'))
     else {
         return KeyDefault::Absent;
     };
-    let mut table = toml::Table::new();
-    for o in KEYS.iter() {
-        if let Some((s, f)) = o
-            .name
-            .strip_prefix("effects.")
-            .and_then(|r| r.split_once('.'))
-            && s == section
-            && f != field
-        {
-            let [lo, hi] = o.bounds;
-            table.insert(f.to_string(), toml::Value::Float(0.5 * (lo + hi)));
-        }
-    }
-    let mut outer = toml::Table::new();
-    outer.insert(section.to_string(), toml::Value::Table(table));
-    match toml::Value::Table(outer).try_into::<super::effects::EffectsSpec>() {
-        Ok(effects) => {
-            let mut d = base;
-            d.effects = effects;
-            k.get(&d).map_or(KeyDefault::Required, KeyDefault::Effect)
-        }
-        Err(_) => KeyDefault::Required,
+    let text = format!(
+        "{}\n[effects.{section}]\n",
+        super::MCMASTERCARP_TOML.trim_end()
+    );
+    let Ok(d) = Design::parse_unresolved(&text, std::path::Path::new("<keys>")) else {
+        return KeyDefault::Absent;
+    };
+    match (
+        k.get(&d),
+        super::effects::DERIVED_DEFAULTS
+            .iter()
+            .find(|(n, _)| *n == k.name),
+    ) {
+        (Some(value), Some((_, rule))) => KeyDefault::Derived { value, rule },
+        (Some(v), None) => KeyDefault::Effect(v),
+        (None, _) => KeyDefault::Absent,
     }
 }

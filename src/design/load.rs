@@ -119,10 +119,33 @@ fn with_base(text: &str, origin: &Path, depth: usize) -> Result<Option<String>, 
                 path: base_origin.clone(),
                 message: e.to_string().trim_end().to_string(),
             })?;
+    if base.strip_prefix("builtin:").is_none() {
+        rebase_paths(&mut merged, base_origin.parent().unwrap_or(Path::new(".")));
+    }
     overlay(&mut merged, table);
     Ok(Some(
         toml::to_string(&merged).expect("a TOML table serialises"),
     ))
+}
+
+/// The keys that name files, each relative to the folder of the file that gives it.
+const PATH_KEYS: [(&str, &str); 3] = [
+    ("tail", "volterra_pitch"),
+    ("tail", "volterra_heave"),
+    ("calibration", "discrepancy"),
+];
+
+/// A base file's relative file names made relative to nothing: joined to its `folder`, so
+/// that they name the same files from the design that builds on it.
+fn rebase_paths(table: &mut toml::Table, folder: &Path) {
+    for (section, key) in PATH_KEYS {
+        if let Some(toml::Value::Table(t)) = table.get_mut(section)
+            && let Some(toml::Value::String(p)) = t.get_mut(key)
+            && Path::new(p.as_str()).is_relative()
+        {
+            *p = folder.join(p.as_str()).display().to_string();
+        }
+    }
 }
 
 /// A parser's message without the line number and column it gives (they point into the

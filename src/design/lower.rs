@@ -33,6 +33,7 @@ impl Design {
         )
     }
 
+    /// A fin's planform from its span or its area, aspect ratio, taper and sweep.
     pub fn planform(f: &FinSpec) -> Planform {
         let sweep = f.sweep_le_deg.to_radians();
         match (f.span_m, f.area_m2) {

@@ -16,8 +16,8 @@ mod lower;
 mod validate;
 
 pub use effects::{
-    CurrentSpec, EffectsSpec, PeduncleSpec, ReactiveSpec, SideslipSpec, SkinFrictionSpec,
-    StallSpec, TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
+    CurrentSpec, DERIVED_DEFAULTS, EffectsSpec, PeduncleSpec, ReactiveSpec, SideslipSpec,
+    SkinFrictionSpec, StallSpec, TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
 };
 pub use inspect::{FinReport, Inspection};
 pub use load::{load, load_text};
@@ -540,8 +540,29 @@ impl Design {
                     }
                 }
             }
+            // A derived default stands in for a left-out key, so `nan` may not stand for one.
+            for (key, _) in DERIVED_DEFAULTS {
+                let mut parts = key.split('.').skip(1);
+                let (Some(section), Some(field)) = (parts.next(), parts.next()) else {
+                    continue;
+                };
+                let v = table
+                    .get("effects")
+                    .and_then(|e| e.get(section))
+                    .and_then(|t| t.get(field));
+                if let Some(toml::Value::Float(x)) = v
+                    && x.is_nan()
+                {
+                    return Err(DesignError::Invalid {
+                        path: origin.to_path_buf(),
+                        key: key.to_string(),
+                        value: "nan".into(),
+                        expected: "a number (or leave the key out for its default)".into(),
+                    });
+                }
+            }
         }
-        let d: Design = toml::from_str(text).map_err(|e| {
+        let mut d: Design = toml::from_str(text).map_err(|e| {
             let mut m = e.to_string().trim_end().to_string();
             // serde's "unknown field `x`, expected one of `a`, `b`": add the nearest.
             if let Some(rest) = m.split("unknown field `").nth(1)
@@ -555,6 +576,7 @@ impl Design {
             }
             syntax(m)
         })?;
+        d.fill_derived_defaults();
         Ok(d)
     }
 

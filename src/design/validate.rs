@@ -302,11 +302,16 @@ impl Design {
             c.open_low("effects.wave_drag.depth_m", w.depth_m, 0.0, 100.0)?;
         }
         if let Some(t) = &e.tail_inertia {
+            // At most the whole body's mass with its strip-theory lateral added mass (eq. 3.36).
+            let rho = self.fluid.density_kg_m3;
+            let lateral =
+                crate::model::added_mass::AddedMass::from_strip_theory(&self.hull(), rho, false).m
+                    [1][1];
             c.open_low(
                 "effects.tail_inertia.mass_kg",
                 t.mass_kg,
                 0.0,
-                self.mass.mass_kg,
+                self.mass.mass_kg + lateral,
             )?;
             c.range(
                 "effects.tail_inertia.fin_mass_kg",

@@ -135,8 +135,8 @@ pub enum Backend {
 }
 
 /// Where the user asks a batch to run (`--backend`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BackendChoice {
     /// A GPU adapter if one opens that is a real device, else the CPU (a software renderer
     /// such as lavapipe is slower than the CPU runner: `gpu` still uses one).
@@ -151,7 +151,10 @@ pub enum BackendChoice {
 }
 
 impl BackendChoice {
-    /// `auto`, `gpu` or `cpu`.
+    /// Every choice, in the order `--help` lists them.
+    pub const ALL: [Self; 4] = [Self::Auto, Self::Gpu, Self::Cpu, Self::CpuScalar];
+
+    /// `auto`, `gpu`, `cpu` or `cpu-scalar`.
     pub fn name(self) -> &'static str {
         match self {
             BackendChoice::Auto => "auto",
@@ -159,6 +162,27 @@ impl BackendChoice {
             BackendChoice::Cpu => "cpu",
             BackendChoice::CpuScalar => "cpu-scalar",
         }
+    }
+}
+
+impl std::fmt::Display for BackendChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+
+    /// From its [`name`](Self::name).
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|c| c.name()).collect();
+                format!("`{s}`: expected one of {}", names.join(", "))
+            })
     }
 }
 

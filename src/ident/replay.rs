@@ -12,7 +12,7 @@ use crate::track::savgol::SavGol;
 use crate::track::spline::fill_gaps;
 
 /// What drives the replayed swimmer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Drive {
     /// The recorded caudal fin pitch and heave.
@@ -24,6 +24,9 @@ pub enum Drive {
 }
 
 impl Drive {
+    /// Every drive, in the order `--help` lists them.
+    pub const ALL: [Self; 3] = [Self::Fin, Self::TailPlate, Self::Commands];
+
     /// `fin`, `tail-plate` or `commands`.
     pub fn name(self) -> &'static str {
         match self {
@@ -31,6 +34,27 @@ impl Drive {
             Drive::TailPlate => "tail-plate",
             Drive::Commands => "commands",
         }
+    }
+}
+
+impl std::fmt::Display for Drive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Drive {
+    type Err = String;
+
+    /// From its [`name`](Self::name).
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|d| d.name()).collect();
+                format!("`{s}`: expected one of {}", names.join(", "))
+            })
     }
 }
 

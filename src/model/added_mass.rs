@@ -42,7 +42,7 @@
 //!
 //! Wahab (2008), section 3.5.1; Lamb, *Hydrodynamics* (1932), §373; Newman (1977), §4.13.
 
-use super::hull::Hull;
+use super::hull::{Hull, Section};
 use super::num::Real;
 use std::f64::consts::PI;
 
@@ -112,7 +112,7 @@ impl AddedMass {
     pub fn from_strip_theory(hull: &Hull, rho: f64, end_correction: bool) -> Self {
         let mut m = [[0.0; 6]; 6];
         for s in &hull.sections {
-            let m22 = PI * rho * s.rz * s.rz * s.dx;
+            let m22 = sway_strip(s, rho);
             let m33 = PI * rho * s.ry * s.ry * s.dx;
             let d = s.ry * s.ry - s.rz * s.rz;
             m[1][1] += m22;
@@ -224,6 +224,12 @@ fn kirchhoff_of<T: Real>(v: [T; 3], w: [T; 3], p1: [T; 3], p2: [T; 3]) -> [T; 6]
         -m1[1] - m2[1],
         -m1[2] - m2[2],
     ]
+}
+
+/// One slice's sway added mass, strip theory (eq. 3.36): the 2-D added mass ρπr_z² of an
+/// elliptic section moving along b y, over the slice's thickness (kg).
+pub fn sway_strip(s: &Section, rho: f64) -> f64 {
+    PI * rho * s.rz * s.rz * s.dx
 }
 
 /// Semi-axes (a, b) of the prolate spheroid with the hull's length and volume.

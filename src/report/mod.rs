@@ -1,10 +1,7 @@
-//! What a person reads: plots, heatmaps, overlays, text summaries, and the writers that
-//! assemble each command's output directory.
+//! What a person reads: plots, heatmaps, overlays, HTML reports and text summaries.
 
-pub mod commands;
 pub mod diagnose;
 pub mod equivalent;
-pub mod exit;
 pub mod figures;
 pub mod gapbench;
 pub mod optimize;

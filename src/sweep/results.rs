@@ -149,6 +149,9 @@ pub struct SweepSummary {
     pub instance_steps_per_s: f64,
 }
 
+/// The row of `rows` with the largest (`maximise`) or smallest value in metric `column`, among
+/// those that did not diverge and have one (a cost of transport only where positive), with its
+/// point on `sweep`'s axes; the first such row on a tie.
 pub fn best_by(sweep: &Sweep, rows: &[Row], column: usize, maximise: bool) -> Option<Best> {
     rows.iter()
         .filter(|r| r.failure.is_none())

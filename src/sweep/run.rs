@@ -57,6 +57,7 @@ pub struct Row {
 }
 
 impl Row {
+    /// Instance `index` at `point` on the axes, from its summary `s`.
     pub fn new(index: usize, point: Vec<f64>, s: &Summary) -> Self {
         let f = |x: f64| x.is_finite().then_some(x);
         Self {

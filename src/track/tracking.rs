@@ -526,7 +526,7 @@ pub struct TrackOutput {
 }
 
 /// Tracks a run directory: blobs from `frames/` when `from_frames` (else from markers.csv),
-/// then [`track`] and [`derive`].
+/// then [`track`] and [`derive()`].
 pub fn track_run(
     dir: &std::path::Path,
     from_frames: bool,

@@ -66,6 +66,34 @@ pub struct CaseError {
     pub expected: String,
 }
 
+/// A case file could not be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CaseFileError {
+    /// The file is unreadable.
+    #[error("reading {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The text is not TOML.
+    #[error("{}: not valid TOML: {message}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key is missing, unknown or out of range.
+    #[error(transparent)]
+    Key(#[from] CaseError),
+    /// The design it names.
+    #[error(transparent)]
+    Design(#[from] crate::design::DesignError),
+}
+
 /// How the rig measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
@@ -375,17 +403,22 @@ fn run(r: &Reader, k: usize) -> Result<RunSpec, CaseError> {
 
 impl Case {
     /// Reads a case file.
-    pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, CaseFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     /// Parses a case file's text; `path` names it in errors and anchors a relative design.
-    pub fn parse(text: &str, path: &Path) -> anyhow::Result<Self> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e| anyhow::anyhow!("{}: not valid TOML: {e}", path.display()))?;
+    pub fn parse(text: &str, path: &Path) -> Result<Self, CaseFileError> {
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| CaseFileError::Syntax {
+                    path: path.to_path_buf(),
+                    message: e.to_string().trim_end().to_string(),
+                })?;
         let r = Reader {
             path,
             prefix: String::new(),

@@ -121,45 +121,69 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
         // The operator's hand on the dolly: a slow sway and a faster tremor.
         let cam_y =
             f.dolly_y() + 0.004 * (0.7 * f.t + ph1).sin() + 0.0015 * (2.3 * f.t + ph2).sin();
-        let spacing = cam.tank_marker_spacing_m;
-        let first = ((cam_y - 0.45) / spacing).floor() as i64;
-        let leds = (first..first + (0.9 / spacing) as i64 + 2)
-            .map(|j| [cam.tank_marker_x_m, j as f64 * spacing]);
-        let n_body = f.markers.len();
-        for (i, p) in f.markers.iter().copied().chain(leds).enumerate() {
-            let (xn, yn) = (
-                (p[0] - CAMERA_X_M) / cam.marker_plane_depth_m,
-                (p[1] - cam_y) / cam.marker_plane_depth_m,
-            );
-            let (px, py) = cam.distort(xn, yn);
-            let [w, h] = cam.image_size_px.map(f64::from);
-            // In the field of view: a ray well outside it would be folded back into the image
-            // by the distortion polynomial, which holds only inside. A margin of a quarter of
-            // the pinhole image's size keeps every ray the lens can bend in.
-            let pin = (
-                cam.focal_px[0] * xn + cam.principal_point_px[0],
-                cam.focal_px[1] * yn + cam.principal_point_px[1],
-            );
-            let in_view =
-                (-0.25 * w..1.25 * w).contains(&pin.0) && (-0.25 * h..1.25 * h).contains(&pin.1);
-            let in_image = in_view && (3.0..w - 3.0).contains(&px) && (3.0..h - 3.0).contains(&py);
-            let in_margin = (cam.tank_margin_px[0]..=cam.tank_margin_px[1]).contains(&px);
-            // A body marker in the LED margin is not reported (DATA_FORMAT.md).
-            if in_image && (i >= n_body || !in_margin) {
-                blobs.push(Blob {
-                    frame: k,
-                    t_s: f.t,
-                    px: px + m.pixel_noise_px * rng.normal(),
-                    py: py + m.pixel_noise_px * rng.normal(),
-                    area_px: 2.0 * std::f64::consts::PI * BLOB_SIGMA_PX * BLOB_SIGMA_PX,
-                });
-            }
-        }
+        photograph(
+            &f.markers,
+            cam,
+            cam_y,
+            (k, f.t),
+            m.pixel_noise_px,
+            rng,
+            &mut blobs,
+        );
     }
     Measured {
         columns: columns().map(str::to_string).zip(cols).collect(),
         blobs,
         dropped,
+    }
+}
+
+/// One frame through the rig's camera, at the tank's (`CAMERA_X_M`, `cam_y`) looking down: the
+/// body markers `body` (tank frame, m) and the tank LEDs in view, each projected through the
+/// camera's lens model (`Camera::distort`) with `pixel_noise_px` of noise, appended to `blobs`
+/// as frame `at.0` at time `at.1`. A marker outside the image is not seen, and a body marker in
+/// the LED margin is not reported (DATA_FORMAT.md).
+pub fn photograph(
+    body: &[[f64; 2]],
+    cam: &Camera,
+    cam_y: f64,
+    at: (usize, f64),
+    pixel_noise_px: f64,
+    rng: &mut Rng,
+    blobs: &mut Vec<Blob>,
+) {
+    let spacing = cam.tank_marker_spacing_m;
+    let first = ((cam_y - 0.45) / spacing).floor() as i64;
+    let leds = (first..first + (0.9 / spacing) as i64 + 2)
+        .map(|j| [cam.tank_marker_x_m, j as f64 * spacing]);
+    let n_body = body.len();
+    for (i, p) in body.iter().copied().chain(leds).enumerate() {
+        let (xn, yn) = (
+            (p[0] - CAMERA_X_M) / cam.marker_plane_depth_m,
+            (p[1] - cam_y) / cam.marker_plane_depth_m,
+        );
+        let (px, py) = cam.distort(xn, yn);
+        let [w, h] = cam.image_size_px.map(f64::from);
+        // In the field of view: a ray well outside it would be folded back into the image by
+        // the distortion polynomial, which holds only inside. A margin of a quarter of the
+        // pinhole image's size keeps every ray the lens can bend in.
+        let pin = (
+            cam.focal_px[0] * xn + cam.principal_point_px[0],
+            cam.focal_px[1] * yn + cam.principal_point_px[1],
+        );
+        let in_view =
+            (-0.25 * w..1.25 * w).contains(&pin.0) && (-0.25 * h..1.25 * h).contains(&pin.1);
+        let in_image = in_view && (3.0..w - 3.0).contains(&px) && (3.0..h - 3.0).contains(&py);
+        let in_margin = (cam.tank_margin_px[0]..=cam.tank_margin_px[1]).contains(&px);
+        if in_image && (i >= n_body || !in_margin) {
+            blobs.push(Blob {
+                frame: at.0,
+                t_s: at.1,
+                px: px + pixel_noise_px * rng.normal(),
+                py: py + pixel_noise_px * rng.normal(),
+                area_px: 2.0 * std::f64::consts::PI * BLOB_SIGMA_PX * BLOB_SIGMA_PX,
+            });
+        }
     }
 }
 

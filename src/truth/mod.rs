@@ -408,8 +408,20 @@ pub fn run_seed(seed: u64, k: usize) -> u64 {
     seed.wrapping_mul(0x9E37_79B9).wrapping_add(k as u64 + 1)
 }
 
+/// A collection could not be generated.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GenerateError {
+    /// The rig's camera file.
+    #[error(transparent)]
+    Camera(#[from] crate::io::run::RunError),
+    /// A run stopped (the swimmer left the tank, or the simulation diverged).
+    #[error(transparent)]
+    Run(#[from] TruthError),
+}
+
 /// The collection's files (paths relative to its directory), for `case` with `seed`.
-pub fn generate(case: &Case, seed: u64) -> anyhow::Result<BTreeMap<String, Vec<u8>>> {
+pub fn generate(case: &Case, seed: u64) -> Result<BTreeMap<String, Vec<u8>>, GenerateError> {
     let cam = Camera::parse(
         measure::THESIS_CAMERA,
         std::path::Path::new("<thesis camera>"),

@@ -144,6 +144,19 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         "{err}"
     );
     assert!(!run.exists());
+    // A gap-bench calibrates on at least two nominal draws (its null is taken across them).
+    let out = caudal()
+        .args(["gap-bench", "--nominal-draws", "1", "--out"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--nominal-draws 1") && err.contains("2 to 32"),
+        "{err}"
+    );
+    assert!(!run.exists());
 
     let bad = dir.path().join("bad.toml");
     std::fs::write(
@@ -521,9 +534,17 @@ fn keys_lists_every_key_with_its_default() {
     assert_eq!(row("effects.lift_stall.stall_deg")["default"], 15.0);
     assert_eq!(row("effects.peduncle_drag.cd")["default"], 1.2);
     assert_eq!(row("effects.tether.damping_n_s_m")["default"], 0.0);
-    for required in ["effects.tether.stiffness_n_m", "effects.wave_drag.depth_m"] {
-        assert!(row(required)["default"].is_null(), "{required}");
-        assert_eq!(row(required)["default_source"], "required in its section");
+    assert_eq!(row("effects.tether.stiffness_n_m")["default"], 0.0);
+    // A default that follows from the body: the built-in's value, and the rule.
+    let depth = row("effects.wave_drag.depth_m");
+    assert_eq!(depth["default"], base.body.max_height_m);
+    assert_eq!(depth["default_source"], "derived: body.max_height_m");
+    // Every effect's key has a default (its own, or one derived from the design).
+    for r in rows
+        .iter()
+        .filter(|r| r["key"].as_str().unwrap().starts_with("effects."))
+    {
+        assert!(r["default"].is_number(), "{}", r["key"]);
     }
     for r in rows {
         let lo = r["lower"].as_f64().unwrap();

@@ -518,6 +518,112 @@ fn a_typo_key_is_named_with_a_suggestion() {
     );
 }
 
+/// Every effect turned on by an empty section takes its documented defaults; those that follow
+/// from the body match their closed forms on an ellipsoidal hull (f(ξ) = √(1 − (2ξ − 1)²)).
+#[test]
+fn empty_effect_sections_take_their_defaults() {
+    let sections = [
+        "skin_friction",
+        "body_sideslip_lift",
+        "peduncle_drag",
+        "lift_stall",
+        "tether",
+        "wave_drag",
+        "ambient_current",
+        "tail_inertia",
+        "body_reactive_thrust",
+        "unsteady_lift",
+    ];
+    let mut text = MCMASTERCARP_TOML.replace("profile = \"stations\"", "profile = \"ellipsoid\"");
+    for line in ["station_x_frac", "station_radius_frac"] {
+        let start = text.find(line).unwrap();
+        let end = start + text[start..].find('\n').unwrap() + 1;
+        text.replace_range(start..end, "");
+    }
+    for s in sections {
+        text.push_str(&format!("\n[effects.{s}]\n"));
+    }
+    let d = Design::parse(&text, Path::new("every.toml")).unwrap();
+    assert_eq!(d.effects.enabled(), sections);
+    let e = &d.effects;
+    let (l, nose, w, h) = (
+        d.body.length_m,
+        d.body.nose_x_m,
+        d.body.max_width_m,
+        d.body.max_height_m,
+    );
+    let t = e.tether.as_ref().unwrap();
+    assert_eq!(
+        (t.stiffness_n_m, t.damping_n_s_m, t.anchor_x_m),
+        (0.0, 0.0, 0.0)
+    );
+    let side = e.body_sideslip_lift.as_ref().unwrap();
+    assert_eq!(side.cy_beta, 0.5);
+    assert!((side.x_cp_m - (nose - l / 4.0)).abs() < 1e-12);
+    let wave = e.wave_drag.as_ref().unwrap();
+    assert_eq!((wave.cw, wave.depth_m), (0.3, h));
+    // ξ of a body-frame x, and the closed-form integrals of f and f² in ξ.
+    let xi = |x: f64| (nose - x) / l;
+    let int_f = |a: f64, b: f64| {
+        let g = |xi: f64| {
+            let s = 2.0 * xi - 1.0;
+            0.25 * (s * (1.0 - s * s).sqrt() + s.asin())
+        };
+        g(b) - g(a)
+    };
+    let int_f2 = |a: f64, b: f64| {
+        let g = |xi: f64| {
+            let s = 2.0 * xi - 1.0;
+            0.5 * (s - s * s * s / 3.0)
+        };
+        g(b) - g(a)
+    };
+    let (a, b) = (xi(d.tail.plate_x_m), xi(d.caudal_fin.hc_x_m));
+    let ped = e.peduncle_drag.as_ref().unwrap();
+    let want = h * int_f(a, b) / (b - a);
+    assert!(
+        (ped.height_m / want - 1.0).abs() < 0.01,
+        "{} {want}",
+        ped.height_m
+    );
+    let react = e.body_reactive_thrust.as_ref().unwrap();
+    let s = 2.0 * b - 1.0;
+    let want = h * (1.0 - s * s).sqrt();
+    assert!(
+        (react.height_m / want - 1.0).abs() < 0.02,
+        "{} {want}",
+        react.height_m
+    );
+    let pi = std::f64::consts::PI;
+    let volume = pi * l * w * h / 6.0;
+    let rho = d.fluid.density_kg_m3;
+    let want =
+        (d.mass.mass_kg / volume * pi * w * h / 4.0 + rho * pi * h * h / 4.0) * l * int_f2(a, b);
+    let tail = e.tail_inertia.as_ref().unwrap();
+    assert!(
+        (tail.mass_kg / want - 1.0).abs() < 0.01,
+        "{} {want}",
+        tail.mass_kg
+    );
+    // `nan` is refused, not taken for a left-out key.
+    let nan = text.replace(
+        "[effects.wave_drag]\n",
+        "[effects.wave_drag]\ndepth_m = nan\n",
+    );
+    let e = Design::parse(&nan, Path::new("every.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("effects.wave_drag.depth_m") && e.contains("every.toml"),
+        "{e}"
+    );
+    // The defaults are written out, so the design reads back the same.
+    assert_eq!(
+        Design::parse(&d.to_toml(), Path::new("again.toml")).unwrap(),
+        d
+    );
+}
+
 /// A design file with `base` states only what differs: it loads as the base with its own
 /// values set (the same design as the full file edited in place), through a chain of bases,
 /// and a bad base is named.

@@ -156,11 +156,11 @@ fn collection(design: &Design, dir: &std::path::Path, seed: u64) {
 type Runs = Vec<(Recording, caudal::io::run::Run)>;
 
 fn runs(dir: &std::path::Path) -> (Runs, Runs, Vec<[f64; 3]>) {
-    caudal::report::commands::load_split(dir, &[], &[]).unwrap()
+    caudal::ident::diagnose::pipeline::load_split(dir, &[], &[]).unwrap()
 }
 
-fn fits(drive: caudal::ident::replay::Drive) -> caudal::report::commands::Fits<'static> {
-    caudal::report::commands::Fits {
+fn fits(drive: caudal::ident::replay::Drive) -> caudal::ident::diagnose::pipeline::Fits<'static> {
+    caudal::ident::diagnose::pipeline::Fits {
         backend: &caudal::engine::Backend::Cpu,
         max_iter: 30,
         drive,
@@ -205,7 +205,7 @@ fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
     collection(&truth, cal_dir.path(), 40);
     let (tr, ho, _) = runs(cal_dir.path());
     let all: Runs = tr.iter().chain(&ho).cloned().collect();
-    let (cal, delta, report) = caudal::report::commands::calibration_of(
+    let (cal, delta, report) = caudal::ident::diagnose::pipeline::calibration_of(
         &start,
         &tr,
         &all,
@@ -308,12 +308,12 @@ fn the_calibration_fits_with_the_drive_it_is_given() {
     let all: Runs = tr.iter().chain(&ho).cloned().collect();
     let free = caudal::ident::diagnose::base_free(&start);
     let of = |drive: Drive| {
-        let f = caudal::report::commands::Fits {
+        let f = caudal::ident::diagnose::pipeline::Fits {
             backend: &caudal::engine::Backend::Cpu,
             max_iter: 6,
             drive,
         };
-        let (d, _, _) = caudal::report::commands::calibration_of(
+        let (d, _, _) = caudal::ident::diagnose::pipeline::calibration_of(
             &start,
             &tr,
             &all,

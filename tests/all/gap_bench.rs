@@ -1,6 +1,7 @@
 //! The small gap-bench CI runs: five truth-generator cases (seed 1: no effect, a peduncle drag,
 //! two effects, a reactive thrust, a lateral added-mass change) diagnosed blind after
-//! calibrating on four nominal collections. It guards the whole chain (truth, runs,
+//! calibrating on four nominal collections (`--nominal-draws 4`; the default, 8, triples the
+//! calibration's time). It guards the whole chain (truth, runs,
 //! calibration, selection, verdict, outputs) and the one figure this bench holds when it was
 //! written: no false alarm on its effect-free case. Its exact-set accuracy was 0 of 5 then;
 //! the README gives the full table.
@@ -22,6 +23,8 @@ fn a_small_gap_bench_runs_blind_and_raises_no_false_alarm() {
             "cpu",
             "--max-iter",
             "30",
+            "--nominal-draws",
+            "4",
             "--out",
         ])
         .arg(&dir)

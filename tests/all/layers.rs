@@ -137,3 +137,47 @@ fn the_truth_takes_only_geometry_from_the_model() {
         bad.join("\n")
     );
 }
+
+/// The command line lives in the binary (`src/cli/`, `src/main.rs`): the library parses no
+/// arguments, prints nothing, and returns typed errors, so none of its files names clap,
+/// anyhow or indicatif, or prints.
+#[test]
+fn the_library_holds_no_command_line() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut fs = Vec::new();
+    files(&root, &mut fs);
+    let mut bad = Vec::new();
+    let mut seen = 0;
+    for f in fs {
+        let rel = f.strip_prefix(&root).unwrap();
+        if rel.starts_with("cli") || rel == Path::new("main.rs") {
+            continue;
+        }
+        seen += 1;
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for word in [
+                "clap::",
+                "anyhow",
+                "indicatif",
+                "println!",
+                "eprintln!",
+                "eprint!(",
+            ] {
+                if code.contains(word) {
+                    bad.push(format!("{}:{}: {}", rel.display(), n + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        seen > 50,
+        "only {seen} library files seen: is the scan broken?"
+    );
+    assert!(
+        bad.is_empty(),
+        "the library names the command line:\n{}",
+        bad.join("\n")
+    );
+}

@@ -275,16 +275,8 @@ fn exit_codes() {
         text(&o)
     );
     assert!(!t.path().join("tr").exists());
-    // 4: a gap-bench below its stated accuracy (the mapping; a bench run is slow).
-    let e = anyhow::Error::new(caudal::report::commands::BelowAccuracy {
-        accuracy: 0.1,
-        min: 0.5,
-    });
-    assert_eq!(caudal::report::exit::code(&e), 4);
-    // 4: a solver failure maps to 4 (the mapping: Clarabel failing outright is not provoked
-    // from the command line).
-    let e = anyhow::Error::new(caudal::ident::fit::FitError::Solver("status x".into()));
-    assert_eq!(caudal::report::exit::code(&e), 4);
+    // 4: a gap-bench below its stated accuracy and a solver failure are the mapping's
+    // (src/cli/exit.rs tests it: neither is provoked cheaply from the command line).
     // 5: checked above, and here through the mapping too.
     let o = caudal(&["simulate", "--out", "/proc/caudal-cannot-write-here"]);
     assert_eq!(o.status.code(), Some(5), "{}", text(&o));

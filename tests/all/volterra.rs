@@ -124,6 +124,14 @@ fn identified_transmission_swims_stably() {
             s.steady_surge_speed_m_s
         );
     }
+    // A design in another folder that builds on it finds the series beside the base file,
+    // where the base names them, not beside itself.
+    std::fs::create_dir(dir.path().join("other")).unwrap();
+    let child = dir.path().join("other/child.toml");
+    std::fs::write(&child, "base = \"../fitted.toml\"\n[tail]\nfreq_hz = 1.0\n").unwrap();
+    let c = caudal::design::load(&child).unwrap();
+    assert_eq!(c.volterra, d.volterra);
+    assert_eq!(c.tail.freq_hz, 1.0);
     // The design, written out, reads back from anywhere (paths are made absolute).
     let again =
         caudal::design::load_text(&d.to_toml(), Path::new("/elsewhere/again.toml")).unwrap();

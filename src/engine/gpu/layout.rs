@@ -2,7 +2,7 @@
 //! needs, computed once from the f64 [`Swimmer`] and rounded to f32, and the state and metric
 //! accumulators the kernel keeps.
 //!
-//! **One source of truth.** Each struct is declared once, here, through [`gpu_struct!`], which
+//! **One source of truth.** Each struct is declared once, here, through `gpu_struct!`, which
 //! also emits its WGSL declaration (member names, types and order taken from the Rust
 //! declaration); the kernel's constants and kind codes come from Rust constants too
 //! ([`super::wgsl::prelude`]). The shader file has no struct or constant of its own, and

@@ -10,6 +10,7 @@ pub mod force;
 pub mod gap;
 pub mod groups;
 pub mod library;
+pub mod pipeline;
 pub mod select;
 pub mod stats;
 

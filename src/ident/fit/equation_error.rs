@@ -9,13 +9,13 @@
 //! drag and the lift slope, not for the two sway coefficients. Removing the noise channel by
 //! channel puts the bias on the 0.36 mm position noise (without it: 1.34, 1.54, 0.78, 0.78),
 //! which the Savitzky-Golay derivatives turn into sway-acceleration noise of about the
-//! signal's size. Instrumental variables were tried (2026-12-15: the same regressors on windowed
-//! replays of the training runs, two iterations of Young's bootstrap IV, solved as the same
-//! bounded QP): they do not remove it, even with instruments replayed from the true
-//! coefficients (lateral drag 0.6-1.3, sway added mass −0.08), so the bias is not only the
-//! regressors' noise (the cross-flow drag w·|w| of small local cross-flows w is nonlinear in
-//! that noise, and an error in a window's recorded initial sway persists through the window);
-//! IV was not kept. The output error from this start recovers all four within 7 %.
+//! signal's size. Instrumental variables (the same regressors on windowed replays of the
+//! training runs, two iterations of Young's bootstrap IV, solved as the same bounded QP) do not
+//! remove it, even with instruments replayed from the true coefficients (lateral drag 0.6-1.3,
+//! sway added mass −0.08): the bias is not only the regressors' noise (the cross-flow drag
+//! w·|w| of small local cross-flows w is nonlinear in that noise, and an error in a window's
+//! recorded initial sway persists through the window), so this stage uses none. The output
+//! error from this start recovers all four within 7 %.
 
 use super::{Coefficient, FitError, Problem};
 use crate::design::Design;

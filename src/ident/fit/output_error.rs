@@ -350,9 +350,9 @@ pub(super) fn levenberg_marquardt(
     // the largest squared singular value of the scaled sensitivity. A combination the data
     // determine is theirs; one they do not (a sensitivity under 1/100 of the best) is
     // regularised toward θ₀ rather than left free to wander, but what it ends at is not a
-    // measurement: `sensitivity` names it as not determined. (A prior of fixed weight was
-    // tried: 0.01-1 per scale unit squared pulled the determined coefficients too, and raised
-    // the held-out NRMSE on open-nominal from 0.20/0.54/0.24 to 0.17-0.58/0.71-0.97/0.31-0.66.)
+    // measurement: `sensitivity` names it as not determined. (A prior of fixed weight, 0.01-1
+    // per scale unit squared, pulls the determined coefficients too: it raises the held-out
+    // NRMSE on open-nominal from 0.20/0.54/0.24 to 0.17-0.58/0.71-0.97/0.31-0.66.)
     let theta0 = pb.start();
     let prior = |theta: &[f64], lambda: f64| -> f64 {
         lambda

@@ -203,7 +203,7 @@ pub struct Uncertainty {
 /// residuals' Jacobian at `theta` (forward differences, one batch), σ² the residual variance
 /// ‖r‖²/(N − p), c = (1 + ρ)/(1 − ρ) the variance inflation of residuals with lag-1
 /// autocorrelation ρ (an AR(1) approximation of the correlation between neighbouring frames),
-/// and λ·S⁻² the weak prior of [`output_error`], which keeps the combinations the data do not
+/// and λ·S⁻² the weak prior of [`output_error`](super::output_error::output_error), which keeps the combinations the data do not
 /// determine from an infinite variance (their standard deviations are then the prior's, not a
 /// measurement: [`sensitivity`] names them).
 pub fn uncertainty(

@@ -153,7 +153,7 @@ crate::model::num::gather_fields!(LargeAngle { k_v });
 /// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
 /// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s (estimated from the recorded
 /// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
-/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Tried against
+/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Against
 /// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
 /// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -476,7 +476,7 @@ mod tests {
     /// φ = 1 − 0.165e^{−0.0455s} − 0.335e^{−0.3s}), whose lift at reduced frequency κ is
     /// C_J = 1 − Σ a·iκ/(iκ + b): within 0.08 in C at κ = 0.1, 0.05 at 0.25 and 0.01 at 1
     /// (one exponential cannot follow the slow pole's long tail), and tending to
-    /// Theodorsen's ½ at high κ; the first version's whole-angle lag at k = 3 was 0.41 off at
+    /// Theodorsen's ½ at high κ; a lag of the whole angle at k = 3 would be 0.41 off at
     /// κ = 0.5.
     #[test]
     fn the_default_lag_fits_wagners_function() {

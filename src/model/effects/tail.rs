@@ -54,16 +54,13 @@
 //! ```
 //!
 //! whose cycle mean on a body that does not recoil is Lighthill's
-//! ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). (A first version had
-//! Y = −m_a·(ḧ − u·ḣ/L_t), a force per unit length taken as a force: wrong in its units and
-//! hundreds of times too large; found when its whole-run GPU agreement failed. A second had
-//! w = ḣ − u·h/L_t, Lighthill's x taken as the body's: the cycle-mean thrust cannot tell, but
-//! the lateral force pushed a tail held at an angle further out instead of back, found when
-//! its reaction was set beside the reaction `caudal truth`'s tank computes at its peduncle.
-//! Both took ∂h/∂t as the tail's heave relative to the body alone. The body's recoil at the
-//! trailing edge runs against the heave, so on the tank's own frames that w was 17 times the
-//! tank's RMS slip and its mean thrust 80 times the tank's; with the recoil it is 2 and 2.5
-//! times, `tests/all/truth_forms.rs`.)
+//! ⟨X⟩ = ½m_a(⟨ḣ²⟩ − u²⟨(h/L_t)²⟩). Two details decide the form. The sign of u·h/L_t follows
+//! from Lighthill's x running aft: with the body's forward x instead, the cycle-mean thrust is
+//! the same but the lateral force pushes a tail held at an angle further out instead of back.
+//! And ∂h/∂t is the section's whole lateral velocity, the body's recoil included: the recoil
+//! at the trailing edge runs against the heave, and on the tank's own frames a w of the heave
+//! alone is 17 times the tank's RMS slip, its mean thrust 80 times the tank's, against 2 and
+//! 2.5 times with the recoil (`tests/all/truth_forms.rs`).
 
 use crate::model::num::{Mask, Real};
 

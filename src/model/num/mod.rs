@@ -10,7 +10,7 @@
 //!   values are lane selects ([`Real::select`]); branches on the design's structure (is the
 //!   fin's stall on, has it pectoral fins) stay branches, because a pack only holds instances
 //!   of one structure ([`Gather`]).
-//! - [`Counted`](count::Counted): an f64 that counts what it does, for the roofline of one
+//! - [`Counted`]: an f64 that counts what it does, for the roofline of one
 //!   step (`caudal bench --roofline`).
 //!
 //! Constants enter as `x * 2.0` or `T::c(2.0)`: the trait has the mixed operators with an f64

@@ -248,9 +248,10 @@ pub fn collection(dir: &Path) -> PathBuf {
 
 /// Markers in distorted pixels of the swim, as the thesis' rig records them: the body markers
 /// at their stations (1-5 on the rigid fore-body and the tail plate's pivot, 6 behind the tail
-/// plate along its angle, 7 and 8 on the fin's rigid core), the tank LEDs every 0.1 m along i y
-/// at i x = 0.58 m, a camera following the swimmer, the thesis' camera model, `px_noise` px of
-/// noise on every blob and 1 % of frames dropped. The blobs and the number of frames.
+/// plate along its angle, 7 and 8 on the fin's rigid core), photographed by the rig's camera
+/// (`truth::measure::photograph`: the tank LEDs, the thesis' lens model) following the
+/// swimmer, `px_noise` px of noise on every blob and 1 % of frames dropped. The blobs and the
+/// number of frames.
 pub fn pixels(
     design: &Design,
     cmd: TailCommand,
@@ -263,6 +264,7 @@ pub fn pixels(
     let bx = design.markers.as_ref().unwrap().body_x_m.clone();
     let d7 = bx[6] - design.caudal_fin.hc_x_m;
     let mut rng = Rng(seed);
+    let mut pixel_rng = caudal::io::rng::Rng::new(seed);
     let mut blobs = Vec::new();
     for k in 0..t.len() {
         let (s, m) = (&states[k], &motions[k]);
@@ -280,34 +282,23 @@ pub fn pixels(
             p7,
             (p7.0 - (bx[6] - bx[7]) * ct, p7.1 - (bx[6] - bx[7]) * st),
         ];
-        let cam_x = 0.37;
+        // The operator's hand on the dolly: a slow sway behind the swimmer.
         let cam_y = s[idx::Y] - 0.04 + 0.003 * (0.7 * t[k]).sin();
         let (sp, cp) = s[idx::PSI].sin_cos();
-        let mut pts: Vec<(f64, f64)> = body
+        let pts: Vec<[f64; 2]> = body
             .iter()
-            .map(|(x, y)| (s[idx::X] + cp * x - sp * y, s[idx::Y] + sp * x + cp * y))
+            .map(|(x, y)| [s[idx::X] + cp * x - sp * y, s[idx::Y] + sp * x + cp * y])
             .collect();
-        let first = ((cam_y - 0.3) / 0.1).floor() as i64;
-        pts.extend((first..first + 8).map(|j| (0.58, j as f64 * 0.1)));
         if !(rng.uniform() < 0.01 && k > 5) {
-            for (i, (x, y)) in pts.iter().enumerate() {
-                let (px, py) = cam.distort(
-                    (x - cam_x) / cam.marker_plane_depth_m,
-                    (y - cam_y) / cam.marker_plane_depth_m,
-                );
-                let in_image = (3.0..637.0).contains(&px) && (3.0..477.0).contains(&py);
-                let in_margin = (600.0..=640.0).contains(&px);
-                // Body markers in the LED margin are not reported (DATA_FORMAT.md).
-                if in_image && (i >= 8 || !in_margin) {
-                    blobs.push(Blob {
-                        frame: k,
-                        t_s: t[k],
-                        px: px + px_noise * rng.normal(),
-                        py: py + px_noise * rng.normal(),
-                        area_px: 21.0,
-                    });
-                }
-            }
+            caudal::truth::measure::photograph(
+                &pts,
+                &cam,
+                cam_y,
+                (k, t[k]),
+                px_noise,
+                &mut pixel_rng,
+                &mut blobs,
+            );
         }
     }
     (blobs, t.len(), cam)
@@ -315,7 +306,8 @@ pub fn pixels(
 
 /// A recorded run as the rig writes it, in `dir`: `run.toml` (with the marker stations),
 /// `camera.toml`, `markers.csv` (0.3 px of blob noise), `kinematics.csv` (the truth) and, with
-/// `frames`, `frames/NNNNNN.png` with each blob drawn as an anti-aliased disc of its area.
+/// `frames`, `frames/NNNNNN.png` with each blob drawn as the rig's camera sees it
+/// (`truth::measure::frame_png`).
 pub fn rig_run(dir: &Path, name: &str, cmd: TailCommand, swim_s: f64, seed: u64, frames: bool) {
     let d = Design::mcmastercarp();
     std::fs::create_dir_all(dir).unwrap();
@@ -337,44 +329,14 @@ pub fn rig_run(dir: &Path, name: &str, cmd: TailCommand, swim_s: f64, seed: u64,
     if frames {
         std::fs::create_dir_all(dir.join("frames")).unwrap();
         let recorded: std::collections::BTreeSet<usize> = blobs.iter().map(|b| b.frame).collect();
+        let mut frame_rng = caudal::io::rng::Rng::new(seed ^ 0xf4a3);
         for k in 0..n {
             if !recorded.contains(&k) {
                 continue; // a dropped frame has no PNG
             }
-            let mut img = image::GrayImage::new(640, 480);
-            for b in blobs.iter().filter(|b| b.frame == k) {
-                let r = (b.area_px / std::f64::consts::PI).sqrt();
-                let (x0, x1) = (
-                    (b.px - r - 1.0).floor() as i64,
-                    (b.px + r + 1.0).ceil() as i64,
-                );
-                let (y0, y1) = (
-                    (b.py - r - 1.0).floor() as i64,
-                    (b.py + r + 1.0).ceil() as i64,
-                );
-                for y in y0.max(0)..=y1.min(479) {
-                    for x in x0.max(0)..=x1.min(639) {
-                        // Coverage of the pixel by the disc, by 4x4 supersampling.
-                        let mut cover = 0;
-                        for sy in 0..4 {
-                            for sx in 0..4 {
-                                // Pixel x is centred on coordinate x (vision.rs).
-                                let (qx, qy) = (
-                                    x as f64 - 0.5 + (sx as f64 + 0.5) / 4.0,
-                                    y as f64 - 0.5 + (sy as f64 + 0.5) / 4.0,
-                                );
-                                if (qx - b.px).hypot(qy - b.py) <= r {
-                                    cover += 1;
-                                }
-                            }
-                        }
-                        let p = img.get_pixel_mut(x as u32, y as u32);
-                        p.0[0] = p.0[0].max((cover * 255 / 16) as u8);
-                    }
-                }
-            }
-            img.save(dir.join("frames").join(format!("{k:06}.png")))
-                .unwrap();
+            let here: Vec<Blob> = blobs.iter().filter(|b| b.frame == k).copied().collect();
+            let png = caudal::truth::measure::frame_png(&here, cam.image_size_px, &mut frame_rng);
+            std::fs::write(dir.join("frames").join(format!("{k:06}.png")), png).unwrap();
         }
     }
 }

@@ -1,7 +1,7 @@
 //! `caudal sweep`, `caudal merge` and `caudal bench`: the batch runner's commands.
 
 use super::*;
-use crate::engine::BackendChoice;
+use caudal::engine::BackendChoice;
 
 /// Sweep caudal fin aspect ratio against sweep angle (and any other design axis): every
 /// combination simulated as one batch; writes results.csv, summary.json and heatmaps.
@@ -11,7 +11,7 @@ pub struct SweepArgs {
     sweep: Option<PathBuf>,
     /// auto (a real GPU if one opens, else the CPU, saying why), gpu (any adapter, a software
     /// Vulkan driver included) or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
     /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
     #[arg(long)]
@@ -45,7 +45,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         resume,
         chunk,
     } = args;
-    let sw = crate::sweep::Sweep::load(sweep.as_deref())?;
+    let sw = caudal::sweep::Sweep::load(sweep.as_deref())?;
     let shard = shard.as_deref().map(parse_shard).transpose()?;
     if let Some(&i) = trajectories.iter().find(|&&i| i >= sw.len()) {
         bail!(
@@ -78,10 +78,10 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&dir)?;
     let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
     eprintln!("{line}");
-    let plan = crate::sweep::plan(&sw, which.len(), chunk)?;
+    let plan = caudal::sweep::plan(&sw, which.len(), chunk)?;
     let mut work =
-        crate::sweep::checkpoint::Work::open(&dir, &sw, shard, plan.chunk, plan.chunks, resume)?;
-    let steps = crate::engine::BatchConfig {
+        caudal::sweep::checkpoint::Work::open(&dir, &sw, shard, plan.chunk, plan.chunks, resume)?;
+    let steps = caudal::engine::BatchConfig {
         mode: sw.mode,
         dt_s: sw.spec.dt_s,
         duration_s: sw.spec.duration_s,
@@ -109,12 +109,12 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     // steps on the CPU (the GPU's rate is known after its first chunk).
     if backend.name() == "cpu" && work.checkpoint.done < plan.chunks {
         let d = sw.design_of(which[0])?;
-        let job = crate::engine::Job::new(d.swimmer(), d.default_inputs(), rest_state());
+        let job = caudal::engine::Job::new(d.swimmer(), d.default_inputs(), rest_state());
         let cal = steps.min(2000);
         let t0 = std::time::Instant::now();
-        crate::engine::run_one(
+        caudal::engine::run_one(
             &job,
-            &crate::engine::BatchConfig {
+            &caudal::engine::BatchConfig {
                 mode: sw.mode,
                 dt_s: sw.spec.dt_s,
                 duration_s: cal as f64 * sw.spec.dt_s,
@@ -158,7 +158,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     for (c, ids) in which.chunks(plan.chunk).enumerate().skip(first) {
         bar.set_prefix(format!("{}/{}", c + 1, plan.chunks));
         let t0 = std::time::Instant::now();
-        let rows = crate::sweep::run(&sw, ids, &backend, &progress)?;
+        let rows = caudal::sweep::run(&sw, ids, &backend, &progress)?;
         let dt = t0.elapsed().as_secs_f64();
         work.finish_chunk(&sw, rows, dt)?;
         let done = c + 1 - first;
@@ -182,8 +182,8 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     bar.finish_and_clear();
     let wall = work.checkpoint.wall_s;
     let rows = std::mem::take(&mut work.rows);
-    let runs = crate::report::sweep::trajectory_files(&sw, &trajectories)?;
-    let sum = crate::report::sweep::write_results_with_runs(
+    let runs = caudal::report::sweep::trajectory_files(&sw, &trajectories)?;
+    let sum = caudal::report::sweep::write_results_with_runs(
         &dir,
         &sw,
         &rows,
@@ -213,7 +213,7 @@ pub struct MergeArgs {
 pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
     let MergeArgs { dirs, out: out_dir } = args;
     check_dir(&out_dir)?;
-    let sum = crate::report::sweep::merge(&dirs, &out_dir)?;
+    let sum = caudal::report::sweep::merge(&dirs, &out_dir)?;
     writeln!(out, "merged {} shards", dirs.len())?;
     print_sweep(&sum, &out_dir, false, out)?;
     Ok(())
@@ -224,7 +224,7 @@ pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
 pub struct BenchArgs {
     /// auto (the CPU at SIMD width and scalar side by side, and the GPU when a hardware
     /// adapter opens), gpu, cpu (SIMD and scalar side by side) or cpu-scalar.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
     /// Threads for the CPU runners (default: one per core).
     #[arg(long)]
@@ -269,8 +269,8 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     }
     // Every instance is held at once: refuse what cannot fit rather than abort on it.
     let need =
-        (instances as u64).saturating_mul(crate::sweep::bytes_per_instance(steps, BENCH_DT_S));
-    let budget = crate::sweep::available_memory() / 2;
+        (instances as u64).saturating_mul(caudal::sweep::bytes_per_instance(steps, BENCH_DT_S));
+    let budget = caudal::sweep::available_memory() / 2;
     if need > budget {
         bail!(
             "--instances {instances} x --steps {steps}: the batch needs {:.1} GiB at once and this machine has {:.1} GiB to spare",
@@ -280,7 +280,7 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
-        .stack_size(crate::engine::WORKER_STACK_BYTES)
+        .stack_size(caudal::engine::WORKER_STACK_BYTES)
         .build()?;
     // The report is buffered: the pool's threads cannot share the caller's writer.
     let mut report = Vec::new();
@@ -302,7 +302,7 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
 /// Every catalog effect on, at moderate coefficients, and the fin's large-angle law and arc,
 /// for `caudal bench --effects`.
 fn every_effect(d: &mut Design) {
-    use crate::design::*;
+    use caudal::design::*;
     let e = &mut d.effects;
     e.skin_friction = Some(SkinFrictionSpec {
         scale: 1.0,
@@ -387,13 +387,13 @@ fn bench_on(
         every_effect(&mut d);
         d.validate(std::path::Path::new("caudal bench --effects"))?;
     }
-    let ar = crate::design::keys::key("caudal_fin.aspect_ratio")?;
-    let jobs: Vec<crate::engine::Job> = (0..instances)
+    let ar = caudal::design::keys::key("caudal_fin.aspect_ratio")?;
+    let jobs: Vec<caudal::engine::Job> = (0..instances)
         .map(|k| {
             let mut dk = d.clone();
             ar.set(&mut dk, 3.0 + 9.0 * k as f64 / instances as f64)
                 .expect("the prototype has a caudal fin");
-            crate::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
+            caudal::engine::Job::new(dk.swimmer(), dk.default_inputs(), rest_state())
         })
         .collect();
     let modes: &[(Mode, &str)] = if six_dof {
@@ -402,7 +402,7 @@ fn bench_on(
         &[(Mode::Planar, "planar")]
     };
     let threads = rayon::current_num_threads();
-    let isa = crate::engine::simd::Isa::detect();
+    let isa = caudal::engine::simd::Isa::detect();
     let mut rates = Vec::new();
     for b in &backends {
         let label = match b {
@@ -416,7 +416,7 @@ fn bench_on(
         };
         for &(mode, name) in modes {
             let dt = BENCH_DT_S;
-            let cfg = crate::engine::BatchConfig {
+            let cfg = caudal::engine::BatchConfig {
                 mode,
                 dt_s: dt,
                 duration_s: steps as f64 * dt,
@@ -437,7 +437,7 @@ fn bench_on(
     }
     if roofline {
         let sw = &jobs[0].swimmer;
-        let peak = crate::engine::roofline::peak_flops(isa);
+        let peak = caudal::engine::roofline::peak_flops(isa);
         writeln!(
             out,
             "roofline (one core; peak {:.2e} FLOP/s measured with {} {} lanes of {}, {:.2e} without FMA):",
@@ -452,7 +452,7 @@ fn bench_on(
             peak.unfused()
         )?;
         for &(mode, name) in modes {
-            let c = crate::engine::roofline::step_counts(sw, &jobs[0].inputs, mode, BENCH_DT_S);
+            let c = caudal::engine::roofline::step_counts(sw, &jobs[0].inputs, mode, BENCH_DT_S);
             writeln!(
                 out,
                 "  {name:<6} one RK4 step: {} add, {} mul, {} div, {} sqrt, {} sin_cos, {} atan2, {} exp, {} ln, {} compare/select/abs",

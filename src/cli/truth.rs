@@ -1,8 +1,8 @@
 //! `caudal truth`: the tank's recordings of a case.
 
-use crate::io::output::{check_dir, write_dir_atomically};
-use crate::truth::Case;
 use anyhow::Result;
+use caudal::io::output::{check_dir, write_dir_atomically};
+use caudal::truth::Case;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
@@ -50,7 +50,7 @@ pub fn labels(case: &Case, seed: u64) -> serde_json::Value {
             "tether",
             serde_json::json!({"stiffness_n_m": k, "damping_n_s_m": c, "slack_m": slack,
                 "anchor_x_m": ax, "attach_x_m": at,
-                "dolly_lag_s": crate::truth::DOLLY_LAG_S}),
+                "dolly_lag_s": caudal::truth::DOLLY_LAG_S}),
         );
     }
     if let Some([s, d, sh]) = e.ambient_current {
@@ -94,7 +94,7 @@ pub fn truth(args: TruthArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&args.out)?;
     let seed = args.seed.unwrap_or(case.seed);
     let t0 = std::time::Instant::now();
-    let files = crate::truth::generate(&case, seed)?;
+    let files = caudal::truth::generate(&case, seed)?;
     let mut all: BTreeMap<&str, Vec<u8>> =
         files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     let label = serde_json::to_vec_pretty(&labels(&case, seed))?;

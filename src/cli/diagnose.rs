@@ -2,12 +2,11 @@
 //! the force domain against a frozen calibration (`ident::diagnose::force`).
 
 use super::*;
-use crate::engine::BackendChoice;
-use crate::ident::diagnose::force::{self, CalibrationReport, Diagnosis, Discrepancy, Options};
-use crate::ident::diagnose::{base_free, gap};
-use crate::ident::fit::{Problem, equation_error, output_error};
-use crate::ident::replay::{Drive, Recording};
-use crate::io::run::Run;
+use caudal::engine::BackendChoice;
+use caudal::ident::diagnose::force::{self, CalibrationReport, Diagnosis, Options};
+use caudal::ident::diagnose::pipeline::{Fits, calibration_of, discrepancy_of, load_split};
+use caudal::ident::replay::{Drive, Recording};
+use caudal::io::run::Run;
 
 /// Diagnose the sim-to-real gap of recorded runs in the force domain. From a design without a
 /// `[calibration]` (or with `--calibrate`) the collection is taken as effect-free and
@@ -48,113 +47,20 @@ pub struct DiagnoseArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct FitSettings {
     /// Where the parametric fit's replays run: auto, gpu or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     pub(super) backend: BackendChoice,
     /// Output-error iterations of the calibration's parametric fit.
     #[arg(long, default_value_t = 60)]
     pub(super) max_iter: usize,
     /// What drives the replayed fin in the parametric fit (as `caudal fit --drive`); the force
     /// residual always takes the tracked fin.
-    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    #[arg(long, default_value_t = Drive::Fin, value_parser = super::drive_choices())]
     pub(super) drive: Drive,
-}
-
-/// [`FitSettings`] resolved.
-pub struct Fits<'a> {
-    /// Where the batches run.
-    pub backend: &'a crate::engine::Backend,
-    /// Output-error iterations of the parametric fit.
-    pub max_iter: usize,
-    /// What drives the replayed fin.
-    pub drive: Drive,
-}
-
-/// The runs of a collection split into training and held-out runs as `caudal fit` splits them,
-/// with the raw noise of each held-out run's x, y and ψ.
-#[allow(clippy::type_complexity, reason = "a private tuple of the split")]
-pub fn load_split(
-    collection: &Path,
-    train: &[String],
-    test: &[String],
-) -> Result<(Vec<(Recording, Run)>, Vec<(Recording, Run)>, Vec<[f64; 3]>)> {
-    let (tr, ho) = crate::ident::fit::split_collection(collection, train, test, "a diagnosis")?;
-    let noise = ho.iter().map(|(rec, run)| raw_noise(rec, run)).collect();
-    Ok((tr, ho, noise))
-}
-
-fn raw_noise(rec: &Recording, run: &Run) -> [f64; 3] {
-    let col = |c: &str| {
-        run.kinematics
-            .column(c)
-            .map(|v| v.to_vec())
-            .unwrap_or_default()
-    };
-    [
-        gap::raw_noise(&col("x_m"), rec.period_s),
-        gap::raw_noise(&col("y_m"), rec.period_s),
-        gap::raw_noise(&col("psi_rad"), rec.period_s),
-    ]
-}
-
-/// A calibration: the parametric fit of `design` on `fit_runs` (equation error, then output
-/// error, as `caudal fit`), then the frozen discrepancy and nulls on `all_runs`, each with its
-/// collection in `collection` (all 0 for one). The calibrated design (its `[calibration]`
-/// naming `discrepancy.json`), the discrepancy and its report.
-pub fn calibration_of(
-    design: &Design,
-    fit_runs: &[(Recording, Run)],
-    all_runs: &[(Recording, Run)],
-    collection: &[usize],
-    fits: &Fits,
-    seed: u64,
-    progress: &dyn Fn(&str),
-) -> Result<(Design, Discrepancy, CalibrationReport)> {
-    let mut base = design.clone();
-    base.calibration = None;
-    let free = base_free(&base);
-    let recs: Vec<Recording> = fit_runs.iter().map(|(r, _)| r.clone()).collect();
-    let mut pb = Problem::new(&base, &free, &recs)?;
-    pb.drive = fits.drive;
-    progress(&format!(
-        "parametric fit of {} ({} coefficients) on {} runs",
-        base.name,
-        free.len(),
-        recs.len()
-    ));
-    let qp = equation_error(&pb)?;
-    let (theta, _, _) = output_error(
-        &pb,
-        &qp.theta,
-        &vec![true; free.len()],
-        fits.max_iter,
-        fits.backend,
-    )?;
-    let mut fitted = pb.design_with(&theta);
-    progress(&format!(
-        "frozen discrepancy and null distributions on {} runs",
-        all_runs.len()
-    ));
-    let (delta, report) = force::calibrate(&fitted, &free, all_runs, collection, seed)
-        .map_err(|e| anyhow::anyhow!(e))?;
-    fitted.calibration = Some(crate::design::Calibration {
-        discrepancy: "discrepancy.json".into(),
-    });
-    Ok((fitted, delta, report))
-}
-
-/// The discrepancy a calibrated design names.
-pub fn discrepancy_of(design: &Design) -> Result<Discrepancy> {
-    let Some(c) = &design.calibration else {
-        bail!(
-            "the design carries no [calibration]: calibrate first (caudal diagnose NOMINAL --out CAL)"
-        );
-    };
-    Discrepancy::load(Path::new(&c.discrepancy)).map_err(|e| anyhow::anyhow!(e))
 }
 
 /// `caudal diagnose`.
 pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
-    crate::io::run::collection(&args.collection)?;
+    caudal::io::run::collection(&args.collection)?;
     check_dir(&args.out)?;
     let design = load_design(&args.design)?;
     let t0 = std::time::Instant::now();
@@ -164,7 +70,7 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     let what = args.collection.display().to_string();
     let (cal, delta, report, in_sample) = if calibrating {
         let (backend, line) =
-            crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
+            caudal::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
         eprintln!("parametric fit: {line}");
         let fits = Fits {
             backend: &backend,
@@ -251,7 +157,7 @@ pub fn outputs(
     wall_s: f64,
     what: &str,
 ) -> Result<BTreeMap<String, Vec<u8>>> {
-    use crate::report::diagnose as rd;
+    use caudal::report::diagnose as rd;
     let force_png = rd::force_map_png(
         &d.gap_map,
         &format!(

@@ -4,10 +4,10 @@ use anyhow::Result;
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::engine::{Backend, BackendChoice};
-use crate::io::output::check_dir;
-use crate::optimize::Problem;
-use crate::optimize::run::{Outcome, Study, Work, optimize};
+use caudal::engine::{Backend, BackendChoice};
+use caudal::io::output::check_dir;
+use caudal::optimize::Problem;
+use caudal::optimize::run::{Outcome, Study, Work, optimize};
 
 /// Optimise a design on the batch runner: any design or tail-gain keys as variables within
 /// bounds, one objective (CMA-ES with IPOP restarts) or several (NSGA-II, a Pareto front),
@@ -21,7 +21,7 @@ pub struct OptimizeArgs {
     file: PathBuf,
     /// auto (a real GPU if one opens, else the CPU, saying why), gpu (any adapter, a software
     /// Vulkan driver included) or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
     /// Output directory. Default: results/<name>/.
     #[arg(long)]
@@ -131,7 +131,7 @@ pub fn optimize_cmd(args: OptimizeArgs, out: &mut dyn Write) -> Result<()> {
     let o = optimize(&pb, &backend, &mut work, &|l| eprintln!("{l}"))?;
     let wall = started.elapsed().as_secs_f64();
     let sum = summary(&pb, &o, &backend, wall);
-    crate::report::optimize::write(&pb, &o, &dir, &sum)?;
+    caudal::report::optimize::write(&pb, &o, &dir, &sum)?;
     work.remove()?;
     writeln!(
         out,
@@ -176,9 +176,9 @@ pub fn optimize_cmd(args: OptimizeArgs, out: &mut dyn Write) -> Result<()> {
             out,
             "  robust against nominal ({name}; nominal coefficients | {} over the fit's samples):",
             pb.robust.as_ref().map_or("", |r| match r.statistic {
-                crate::optimize::Statistic::Mean => "mean",
-                crate::optimize::Statistic::Worst => "worst",
-                crate::optimize::Statistic::Quantile => "quantile",
+                caudal::optimize::Statistic::Mean => "mean",
+                caudal::optimize::Statistic::Worst => "worst",
+                caudal::optimize::Statistic::Quantile => "quantile",
             })
         )?;
         writeln!(out, "    nominal optimum  {:.5} | {:.5}", c[0][0], c[0][1])?;

@@ -2,8 +2,8 @@
 //! and `caudal fit`.
 
 use super::*;
-use crate::engine::BackendChoice;
-use crate::ident::replay::Drive;
+use caudal::engine::BackendChoice;
+use caudal::ident::replay::Drive;
 
 /// Turn a recorded run's marker blobs (or its frames) into kinematics, as thesis chapters
 /// 4-5 do: writes kinematics.csv, derived.csv (u, v, r and their rates), markers.csv,
@@ -35,13 +35,13 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
     if let Some(d) = &out_dir {
         check_dir(d)?;
     }
-    let settings = crate::track::TrackSettings {
+    let settings = caudal::track::TrackSettings {
         camera_y0_m,
         ..Default::default()
     };
-    let o = crate::track::track_run(&run, from_frames, &settings)?;
+    let o = caudal::track::track_run(&run, from_frames, &settings)?;
     let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/track-{}", o.meta.name)));
-    let png = crate::report::figures::tracking_png(&o)?;
+    let png = caudal::report::figures::tracking_png(&o)?;
     let report = serde_json::json!({
         "run": run.display().to_string(),
         "blobs_from": if o.from_frames { "frames" } else { "markers.csv" },
@@ -53,7 +53,7 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
     files.insert("camera.toml", o.camera.to_toml().into_bytes());
     files.insert(
         "markers.csv",
-        crate::io::markers::to_csv(&o.blobs).into_bytes(),
+        caudal::io::markers::to_csv(&o.blobs).into_bytes(),
     );
     files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
     files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
@@ -171,18 +171,18 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
     let dir =
         out_dir.unwrap_or_else(|| PathBuf::from(format!("results/volterra-{input}-{output}")));
     check_dir(&dir)?;
-    let id = crate::ident::volterra::identify_collection(
+    let id = caudal::ident::volterra::identify_collection(
         &collection,
         &input,
         &output,
-        crate::ident::volterra::SeriesSpec {
+        caudal::ident::volterra::SeriesSpec {
             lags,
             degree,
-            options: crate::ident::volterra::FitOptions {
+            options: caudal::ident::volterra::FitOptions {
                 symmetry: if odd {
-                    crate::ident::volterra::Symmetry::Odd
+                    caudal::ident::volterra::Symmetry::Odd
                 } else {
-                    crate::ident::volterra::Symmetry::Full
+                    caudal::ident::volterra::Symmetry::Full
                 },
                 mirror,
             },
@@ -195,7 +195,7 @@ pub fn identify_volterra(args: VolterraArgs, out: &mut dyn Write) -> Result<()> 
         "volterra.json",
         (serde_json::to_string_pretty(&id.json)? + "\n").into_bytes(),
     );
-    files.insert("volterra.png", crate::report::figures::volterra_png(&id)?);
+    files.insert("volterra.png", caudal::report::figures::volterra_png(&id)?);
     write_dir_atomically(&dir, &files)?;
     let m = &id.model;
     writeln!(
@@ -239,7 +239,7 @@ pub struct ReplayArgs {
     #[arg(long)]
     design: Option<PathBuf>,
     /// fin, tail-plate (through the design's identified transmission) or commands.
-    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    #[arg(long, default_value_t = Drive::Fin, value_parser = super::drive_choices())]
     drive: Drive,
     /// All six degrees of freedom (default: planar, as in the tank).
     #[arg(long)]
@@ -264,14 +264,14 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         window_s,
         out: out_dir,
     } = args;
-    use crate::ident::replay::{self, Recording};
+    use caudal::ident::replay::{self, Recording};
     if let Some(d) = &out_dir {
         check_dir(d)?;
     }
     let d = load_design(&design)?;
     let drive_k = drive;
     let drive = drive.name();
-    let r = crate::io::run::Run::load(&run)?;
+    let r = caudal::io::run::Run::load(&run)?;
     let rec = Recording::standard(&r)?;
     let sw = d.swimmer();
     let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
@@ -290,7 +290,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
     };
     let e = rp.nrmse(&rec);
     let dir = out_dir.unwrap_or_else(|| PathBuf::from(format!("results/replay-{}", r.meta.name)));
-    let png = crate::report::figures::overlay_png(
+    let png = caudal::report::figures::overlay_png(
         &format!(
             "{}: recorded and replayed ({} drive, design {})",
             r.meta.name, drive, d.name
@@ -344,7 +344,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         // The replayed frames before the failing step are written (replay.json says where it
         // stopped); nothing after it.
         writeln!(out, "  STOPPED EARLY {f}")?;
-        return Err(crate::report::exit::Diverged {
+        return Err(crate::cli::exit::Diverged {
             what: format!("the replay of {}", r.meta.name),
             why: f.clone(),
         }
@@ -378,7 +378,7 @@ pub struct FitArgs {
     #[arg(long, value_delimiter = ',')]
     free: Vec<String>,
     /// Where the output-error replays run: auto, gpu or cpu.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
     /// Validation windows (s): beside the free-running replay of each held-out run, its replay
     /// in windows of this length, each re-initialised from the recorded state (multiple
@@ -417,7 +417,7 @@ pub struct FitArgs {
     /// (tail-plate), or the logged commands through the design's transmission (commands: the
     /// fin the model's servo and tail would make, free of the tracking noise, for runs whose
     /// fin markers were not tracked or a design whose transmission is itself being judged).
-    #[arg(long, value_enum, default_value_t = Drive::Fin)]
+    #[arg(long, default_value_t = Drive::Fin, value_parser = super::drive_choices())]
     drive: Drive,
     /// Output-error iterations per start (0 skips the stage).
     #[arg(long, default_value_t = 60)]
@@ -458,9 +458,9 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         out: out_path,
     } = args;
     // Every input and output path is checked before any work (and before a GPU is opened).
-    crate::io::run::collection(&collection)?;
+    caudal::io::run::collection(&collection)?;
     if let Some(r) = &reference {
-        crate::io::run::collection(r)?;
+        caudal::io::run::collection(r)?;
     }
     let dir = out_path
         .parent()
@@ -493,7 +493,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         // taken to be in the nominal runs too (measured on the tank's flume: a sideslip fitted
         // from 0.5 with the residual at 0.5 read 1.29 of its equivalent, from 0 1.01).
         for name in free.iter().filter(|n| n.starts_with("effects.")) {
-            let start = crate::design::keys::key(name).ok().and_then(|k| k.get(&d));
+            let start = caudal::design::keys::key(name).ok().and_then(|k| k.get(&d));
             if let Some(v) = start.filter(|v| *v != 0.0) {
                 eprintln!(
                     "note: --reference: the twins' residual is taken from --design, where {name} = {v}; \
@@ -504,7 +504,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
     }
     let (fit_backend, line) = Backend::select_for(backend, &d.swimmer().transmission)?;
     eprintln!("output-error stage: {line}");
-    let o = crate::ident::fit::fit_collection(&crate::ident::fit::FitRequest {
+    let o = caudal::ident::fit::fit_collection(&caudal::ident::fit::FitRequest {
         collection: &collection,
         design: &d,
         train: &train,
@@ -536,9 +536,9 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         ),
     ];
     if let Some((h, sims)) = &o.overlay {
-        let refs: Vec<(&str, &crate::ident::replay::Replayed)> =
+        let refs: Vec<(&str, &caudal::ident::replay::Replayed)> =
             sims.iter().map(|(n, r)| (n.as_str(), r)).collect();
-        let png = crate::report::figures::overlay_png(
+        let png = caudal::report::figures::overlay_png(
             &format!(
                 "held-out {}: recorded, nominal and fitted (fig. 5-16)",
                 h.name
@@ -631,13 +631,13 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// One line per stage of NRMSE in the order of [`crate::ident::replay::CHANNELS`].
+/// One line per stage of NRMSE in the order of [`caudal::ident::replay::CHANNELS`].
 fn nrmse_rows(rows: &[(&'static str, BTreeMap<String, f64>)], out: &mut dyn Write) -> Result<()> {
     for (name, m) in rows {
         writeln!(
             out,
             "    {name:<14} {}",
-            crate::ident::replay::CHANNELS
+            caudal::ident::replay::CHANNELS
                 .iter()
                 .map(|c| format!("{:>6.3}", m[*c]))
                 .collect::<Vec<_>>()

@@ -35,19 +35,22 @@ pub struct KeysArgs {
 
 /// `caudal keys`.
 pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
-    use crate::design::keys::{KEYS, KeyDefault, default_of};
+    use caudal::design::keys::{KEYS, KeyDefault, default_of};
     let rows: Vec<_> = KEYS.iter().map(|k| (k, default_of(k))).collect();
     if args.json {
         let v: Vec<serde_json::Value> = rows
             .iter()
             .map(|(k, d)| {
                 let (default, source) = match d {
-                    KeyDefault::Builtin(v) => (serde_json::json!(v), "builtin:mcmastercarp"),
-                    KeyDefault::Effect(v) => (serde_json::json!(v), "effect default"),
-                    KeyDefault::Required => (serde_json::Value::Null, "required in its section"),
-                    KeyDefault::Absent => {
-                        (serde_json::Value::Null, "absent from the built-in design")
+                    KeyDefault::Builtin(v) => (serde_json::json!(v), "builtin:mcmastercarp".into()),
+                    KeyDefault::Effect(v) => (serde_json::json!(v), "effect default".into()),
+                    KeyDefault::Derived { value, rule } => {
+                        (serde_json::json!(value), format!("derived: {rule}"))
                     }
+                    KeyDefault::Absent => (
+                        serde_json::Value::Null,
+                        "absent from the built-in design".to_string(),
+                    ),
                 };
                 serde_json::json!({
                     "key": k.name, "unit": k.unit, "lower": k.bounds[0], "upper": k.bounds[1],
@@ -76,7 +79,7 @@ pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
         );
         let default = match d {
             KeyDefault::Builtin(v) | KeyDefault::Effect(v) => num(*v),
-            KeyDefault::Required => "required".into(),
+            KeyDefault::Derived { value, .. } => format!("{}†", num(*value)),
             KeyDefault::Absent => "-".into(),
         };
         writeln!(
@@ -88,9 +91,13 @@ pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
         "default: the built-in design's value, or for an effect's key the value its \
-         [effects.NAME] section takes when the key is left out (required: it must be given).\n\
-         *: other keys narrow the range; validation names them."
+         [effects.NAME] section takes when the key is left out.\n\
+         *: other keys narrow the range; validation names them.\n\
+         †: follows from the rest of the design (the built-in's value shown):"
     )?;
+    for (key, rule) in caudal::design::DERIVED_DEFAULTS {
+        writeln!(out, "  {key} = {rule}")?;
+    }
     Ok(())
 }
 
@@ -169,7 +176,7 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         .check(&inputs.tail, d.tail_length_m())
         .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
     let mut initial = rest_state();
-    initial[crate::model::swimmer::idx::PSI] = heading_deg.to_radians();
+    initial[caudal::model::swimmer::idx::PSI] = heading_deg.to_radians();
     let cfg = SimConfig {
         duration_s,
         dt_s,
@@ -205,7 +212,7 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
             summary.mode,
             out_dir.display()
         )?;
-        return Err(crate::report::exit::Diverged {
+        return Err(crate::cli::exit::Diverged {
             what: format!("the simulation of {}", summary.design),
             why: f.clone(),
         }
@@ -227,7 +234,7 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         cfg.inputs.tail.bias_rad.to_degrees(),
         summary.mode
     );
-    let png = crate::report::plot::trajectory_png(&tr, &title)?;
+    let png = caudal::report::plot::trajectory_png(&tr, &title)?;
     let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
     files.insert("run.toml", run.meta.to_toml().into_bytes());
     files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
@@ -242,7 +249,7 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 /// Where a result lies outside the conditions the quasi-steady model of chapter 3 is meant for.
-fn validity_warnings(s: &crate::engine::simulate::Summary, d: &Design) -> Vec<String> {
+fn validity_warnings(s: &caudal::engine::simulate::Summary, d: &Design) -> Vec<String> {
     let mut w = Vec::new();
     let u = s.steady_surge_speed_m_s;
     if !(u.is_finite() && u > 0.0) {

@@ -1,10 +1,11 @@
 //! `caudal gap-bench`: the force-domain diagnosis checked blind on truth-generator cases.
 
-use super::diagnose::{FitSettings, Fits, calibration_of, load_split, outputs};
+use super::diagnose::{FitSettings, outputs};
 use super::*;
-use crate::ident::diagnose::force::{self, Options};
-use crate::ident::replay::Recording;
-use crate::io::run::Run;
+use caudal::ident::diagnose::force::{self, Options};
+use caudal::ident::diagnose::pipeline::{Fits, calibration_of, load_split};
+use caudal::ident::replay::Recording;
+use caudal::io::run::Run;
 
 /// Check the diagnosis on data whose effect is withheld: generate cases with the truth
 /// generator in the kinds a lab meets (no effect, one, two, parameters only, an error outside
@@ -22,6 +23,11 @@ pub struct GapBenchArgs {
     seed: u64,
     #[command(flatten)]
     fits: FitSettings,
+    /// Nominal (effect-free) collections to calibrate on, each drawn with its own pilot and
+    /// noise: the calibration's null is taken across them, so more draws estimate its 99th
+    /// percentile better (2 to 32).
+    #[arg(long, default_value_t = NOMINAL_DRAWS)]
+    nominal_draws: usize,
     /// Fail (exit 4) when the exact-set accuracy is below this fraction.
     #[arg(long)]
     min_accuracy: Option<f64>,
@@ -49,11 +55,11 @@ pub struct BelowAccuracy {
 }
 
 fn write_case(
-    case: &crate::truth::Case,
+    case: &caudal::truth::Case,
     dir: &Path,
-    fault: Option<crate::report::gapbench::CameraScale>,
+    fault: Option<caudal::report::gapbench::CameraScale>,
 ) -> Result<()> {
-    let files = crate::truth::generate(case, case.seed)?;
+    let files = caudal::truth::generate(case, case.seed)?;
     for (name, bytes) in files {
         let p = dir.join(&name);
         if let Some(parent) = p.parent() {
@@ -62,23 +68,26 @@ fn write_case(
         std::fs::write(&p, bytes)?;
     }
     if let Some(f) = fault {
-        for run in crate::io::run::collection(dir)? {
+        for run in caudal::io::run::collection(dir)? {
             let mut r = Run::load(&run)?;
-            crate::report::gapbench::scale_lengths(&mut r.kinematics, f.0);
+            caudal::report::gapbench::scale_lengths(&mut r.kinematics, f.0);
             std::fs::write(run.join("kinematics.csv"), r.kinematics.to_csv())?;
         }
     }
     Ok(())
 }
 
-/// Nominal collections the bench calibrates on: each a fold of the calibration's null, so the
-/// null spans other pilots' and draws' effect-free runs, not only resamples of one.
-pub const NOMINAL_DRAWS: usize = 4;
+/// Nominal collections the bench calibrates on by default: each a fold of the calibration's
+/// null, so the null spans other pilots' and draws' effect-free runs, not only resamples of one.
+pub const NOMINAL_DRAWS: usize = 8;
 
 /// `caudal gap-bench`.
 pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
-    use crate::io::rng::Rng;
-    use crate::report::gapbench as gb;
+    use caudal::io::rng::Rng;
+    use caudal::report::gapbench as gb;
+    if !(2..=32).contains(&args.nominal_draws) {
+        bail!("--nominal-draws {}: expected 2 to 32", args.nominal_draws);
+    }
     check_dir(&args.out)?;
     let opts = match args.ablate.as_deref() {
         None => Options::default(),
@@ -100,7 +109,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     };
     let design = Design::mcmastercarp();
     let (backend, line) =
-        crate::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
+        caudal::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
     eprintln!("parametric fit: {line}");
     let t0 = std::time::Instant::now();
     let work = tempfile_dir()?;
@@ -113,16 +122,23 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     // A case whose swimmer would leave the tank is drawn again (new pilot and starts): the
     // truth generator's own error for it, matched by type.
     let draw = |rng: &mut Rng,
-                effects: &crate::truth::loads::TankEffects,
+                effects: &caudal::truth::loads::TankEffects,
                 fault: Option<gb::CameraScale>,
                 dir: &Path|
-     -> Result<crate::truth::Case> {
+     -> Result<caudal::truth::Case> {
         let mut last = String::new();
         for _ in 0..12 {
             let c = gb::six_run_case(&design, effects.clone(), rng);
             match write_case(&c, dir, fault) {
                 Ok(()) => return Ok(c),
-                Err(e) if e.chain().any(|c| c.is::<crate::truth::TruthError>()) => {
+                Err(e)
+                    if e.chain().any(|c| {
+                        matches!(
+                            c.downcast_ref::<caudal::truth::GenerateError>(),
+                            Some(caudal::truth::GenerateError::Run(_))
+                        )
+                    }) =>
+                {
                     last = e.to_string();
                     if dir.exists() {
                         std::fs::remove_dir_all(dir)?;
@@ -135,7 +151,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     };
     let mut nominal: Vec<(Recording, Run)> = Vec::new();
     let mut collection = Vec::new();
-    for k in 0..NOMINAL_DRAWS {
+    for k in 0..args.nominal_draws {
         let dir = work.path.join(format!("nominal-{}", k + 1));
         draw(&mut rng, &Default::default(), None, &dir)?;
         let (mut a, b, _) = load_split(&dir, &[], &[])?;
@@ -147,8 +163,9 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         nominal.extend(a);
     }
     eprintln!(
-        "[{:6.1} s] calibrating on {NOMINAL_DRAWS} nominal collections ({} runs)",
+        "[{:6.1} s] calibrating on {} nominal collections ({} runs)",
         t0.elapsed().as_secs_f64(),
+        args.nominal_draws,
         nominal.len()
     );
     let (calibrated, delta, cal_report) = calibration_of(
@@ -302,7 +319,7 @@ fn tempfile_dir() -> Result<TempDir> {
 }
 
 fn bench_summary(
-    s: &crate::report::gapbench::Scores,
+    s: &caudal::report::gapbench::Scores,
     rows: &[serde_json::Value],
     wall: f64,
     diag_s: &[f64],
@@ -322,7 +339,7 @@ fn bench_summary(
         s.effect_free
     );
     t.push_str("Verdicts by case kind (expected: none -> none, one and two -> effects, parameters -> parametric_only, outside -> unexplained):\n\n| kind | cases | none | effects | parametric_only | unexplained |\n|---|---|---|---|---|---|\n");
-    for (kind, _) in crate::report::gapbench::KINDS {
+    for (kind, _) in caudal::report::gapbench::KINDS {
         let Some(m) = s.verdicts.get(kind) else {
             continue;
         };
@@ -417,7 +434,7 @@ fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>> {
         ("each case (1 found, 0 not)".to_string(), None, 4, pts),
         ("accuracy in bins of 4".to_string(), Some(0), 6, binned),
     ];
-    Ok(crate::report::plot::scatter_png(
+    Ok(caudal::report::plot::scatter_png(
         "gap-bench: exact-set accuracy against the effect's size",
         "log10 (effect's path difference / position noise)",
         "found",

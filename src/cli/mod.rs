@@ -1,10 +1,11 @@
-//! One library function per command: it takes the command's arguments (clap `Args`, so
-//! `main.rs` only dispatches), runs the library, writes the output directory and prints the
-//! text summary a person reads.
+//! The command line: one function per command, which takes the command's arguments (clap
+//! `Args`, so `main.rs` only dispatches), runs the library, writes the output directory and
+//! prints the text summary a person reads.
 
 mod batch;
 mod design;
 mod diagnose;
+pub mod exit;
 mod gap_bench;
 mod optimize;
 mod recorded;
@@ -12,27 +13,54 @@ mod truth;
 
 pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
 pub use design::{InspectArgs, KeysArgs, SimulateArgs, inspect, keys, simulate};
-pub use diagnose::{
-    DiagnoseArgs, Fits, calibration_of, diagnose, discrepancy_of, load_split,
-    outputs as diagnosis_outputs,
-};
+pub use diagnose::{DiagnoseArgs, diagnose};
 pub use gap_bench::{BelowAccuracy, GapBenchArgs, gap_bench};
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
 pub use recorded::{
     FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,
 };
-pub use truth::{TruthArgs, labels as truth_labels, truth};
+pub use truth::{TruthArgs, truth};
 
-use crate::design::Design;
-use crate::engine::Backend;
-use crate::engine::record::to_run;
-use crate::engine::simulate::{SimConfig, rest_state, simulate as run_simulation, summarize};
-use crate::io::output::{check_dir, check_file, write_dir_atomically, write_files_atomically};
-use crate::model::swimmer::Mode;
 use anyhow::{Context, Result, bail};
+use caudal::design::Design;
+use caudal::engine::Backend;
+use caudal::engine::record::to_run;
+use caudal::engine::simulate::{SimConfig, rest_state, simulate as run_simulation, summarize};
+use caudal::io::output::{check_dir, check_file, write_dir_atomically, write_files_atomically};
+use caudal::model::swimmer::Mode;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// `--backend`'s values, each with its help line.
+fn backend_choices() -> impl clap::builder::TypedValueParser<Value = caudal::engine::BackendChoice>
+{
+    use caudal::engine::BackendChoice as B;
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(B::ALL.map(|b| {
+        PossibleValue::new(b.name()).help(match b {
+            B::Auto => "a GPU adapter that is a real device, else the CPU",
+            B::Gpu => "a GPU adapter, or an error",
+            B::Cpu => "the f64 rayon runner at SIMD width",
+            B::CpuScalar => "the scalar f64 rayon runner, the reference",
+        })
+    }))
+    .map(|s| s.parse::<B>().expect("a listed name parses"))
+}
+
+/// `--drive`'s values, each with its help line.
+fn drive_choices() -> impl clap::builder::TypedValueParser<Value = caudal::ident::replay::Drive> {
+    use caudal::ident::replay::Drive as D;
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(D::ALL.map(|d| {
+        PossibleValue::new(d.name()).help(match d {
+            D::Fin => "the recorded caudal fin pitch and heave",
+            D::TailPlate => "the recorded tail plate angle through the identified transmission",
+            D::Commands => "the recorded pilot commands through the design's transmission",
+        })
+    }))
+    .map(|s| s.parse::<D>().expect("a listed name parses"))
+}
 
 fn column_name(short: &str, allowed: &[&str]) -> Result<String> {
     let full = match short {
@@ -68,7 +96,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 
 fn load_design(path: &Option<PathBuf>) -> Result<Design> {
     Ok(match path {
-        Some(p) => crate::design::load(p)?,
+        Some(p) => caudal::design::load(p)?,
         None => Design::mcmastercarp(),
     })
 }
@@ -209,7 +237,7 @@ fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {
 }
 
 fn print_sweep(
-    s: &crate::sweep::SweepSummary,
+    s: &caudal::sweep::SweepSummary,
     dir: &Path,
     shard: bool,
     out: &mut dyn Write,
@@ -246,7 +274,7 @@ fn print_sweep(
 }
 
 fn print_summary(
-    s: &crate::engine::simulate::Summary,
+    s: &caudal::engine::simulate::Summary,
     dir: &Path,
     wall: f64,
     out: &mut dyn Write,
