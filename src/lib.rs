@@ -23,7 +23,8 @@
 //! | [`engine`] | jobs, backends, the stepping loop with observers, metrics, CPU and GPU runners |
 //! | [`track`] | vision, Savitzky-Golay, splines, marker tracking |
 //! | [`truth`] | the tank: a richer swimmer, pilot and rig that writes runs to test against (not the model) |
-//! | [`ident`] | replay, Volterra identification, the coefficient fit |
+//! | [`ident`] | replay, Volterra identification, the coefficient fit, the diagnosis |
+//! | [`study`] | the method against the tank: the gap-bench's cases and scoring, catalog equivalents |
 //! | [`sweep`] | sweep files, running them, results and merging |
 //! | [`optimize`] | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
 //! | [`report`] | plots, heatmaps, overlays and the HTML and text a person reads |
@@ -75,6 +76,7 @@ pub mod io;
 pub mod model;
 pub mod optimize;
 pub mod report;
+pub mod study;
 pub mod sweep;
 pub mod track;
 pub mod truth;

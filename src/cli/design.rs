@@ -235,9 +235,7 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
         summary.mode
     );
     let png = caudal::report::plot::trajectory_png(&tr, &title)?;
-    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    files.insert("run.toml", run.meta.to_toml().into_bytes());
-    files.insert("kinematics.csv", run.kinematics.to_csv().into_bytes());
+    let mut files: BTreeMap<&str, Vec<u8>> = run.files().into_iter().collect();
     files.insert(
         "summary.json",
         (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),

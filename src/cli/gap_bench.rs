@@ -57,7 +57,7 @@ pub struct BelowAccuracy {
 fn write_case(
     case: &caudal::truth::Case,
     dir: &Path,
-    fault: Option<caudal::report::gapbench::CameraScale>,
+    fault: Option<caudal::study::gap_bench::CameraScale>,
 ) -> Result<()> {
     let files = caudal::truth::generate(case, case.seed)?;
     for (name, bytes) in files {
@@ -70,7 +70,7 @@ fn write_case(
     if let Some(f) = fault {
         for run in caudal::io::run::collection(dir)? {
             let mut r = Run::load(&run)?;
-            caudal::report::gapbench::scale_lengths(&mut r.kinematics, f.0);
+            caudal::study::gap_bench::scale_lengths(&mut r.kinematics, f.0);
             std::fs::write(run.join("kinematics.csv"), r.kinematics.to_csv())?;
         }
     }
@@ -84,7 +84,7 @@ pub const NOMINAL_DRAWS: usize = 8;
 /// `caudal gap-bench`.
 pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     use caudal::io::rng::Rng;
-    use caudal::report::gapbench as gb;
+    use caudal::study::gap_bench as gb;
     if !(2..=32).contains(&args.nominal_draws) {
         bail!("--nominal-draws {}: expected 2 to 32", args.nominal_draws);
     }
@@ -319,7 +319,7 @@ fn tempfile_dir() -> Result<TempDir> {
 }
 
 fn bench_summary(
-    s: &caudal::report::gapbench::Scores,
+    s: &caudal::study::gap_bench::Scores,
     rows: &[serde_json::Value],
     wall: f64,
     diag_s: &[f64],
@@ -339,7 +339,7 @@ fn bench_summary(
         s.effect_free
     );
     t.push_str("Verdicts by case kind (expected: none -> none, one and two -> effects, parameters -> parametric_only, outside -> unexplained):\n\n| kind | cases | none | effects | parametric_only | unexplained |\n|---|---|---|---|---|---|\n");
-    for (kind, _) in caudal::report::gapbench::KINDS {
+    for (kind, _) in caudal::study::gap_bench::KINDS {
         let Some(m) = s.verdicts.get(kind) else {
             continue;
         };

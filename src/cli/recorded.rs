@@ -4,6 +4,7 @@
 use super::*;
 use caudal::engine::BackendChoice;
 use caudal::ident::replay::Drive;
+use caudal::io::run::run_files;
 
 /// Turn a recorded run's marker blobs (or its frames) into kinematics, as thesis chapters
 /// 4-5 do: writes kinematics.csv, derived.csv (u, v, r and their rates), markers.csv,
@@ -48,14 +49,9 @@ pub fn track(args: TrackArgs, out: &mut dyn Write) -> Result<()> {
         "report": o.tracked.report,
         "rms_against_recorded": o.against_recorded.as_ref().map(|v| v.iter().cloned().collect::<BTreeMap<String, f64>>()),
     });
-    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    files.insert("run.toml", o.meta.to_toml().into_bytes());
-    files.insert("camera.toml", o.camera.to_toml().into_bytes());
-    files.insert(
-        "markers.csv",
-        caudal::io::markers::to_csv(&o.blobs).into_bytes(),
-    );
-    files.insert("kinematics.csv", o.kinematics.to_csv().into_bytes());
+    let rig = Some((&o.camera, o.blobs.as_slice()));
+    let mut files: BTreeMap<&str, Vec<u8>> =
+        run_files(&o.meta, &o.kinematics, rig).into_iter().collect();
     files.insert("derived.csv", o.derived.kinematics.to_csv().into_bytes());
     files.insert("tracking.png", png);
     files.insert(
@@ -311,14 +307,9 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
         "nrmse": replay::CHANNELS.iter().zip(e).map(|(c, v)| (c.to_string(), v)).collect::<BTreeMap<String, f64>>(),
         "failure": rp.failure,
     });
-    let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-    files.insert("run.toml", meta.to_toml().into_bytes());
-    files.insert(
-        "kinematics.csv",
-        replay::kinematics(&rp, &rec, &sw, &inputs, mode)
-            .to_csv()
-            .into_bytes(),
-    );
+    let kinematics = replay::kinematics(&rp, &rec, &sw, &inputs, mode);
+    let mut files: BTreeMap<&str, Vec<u8>> =
+        run_files(&meta, &kinematics, None).into_iter().collect();
     files.insert("overlay.png", png);
     files.insert(
         "replay.json",
@@ -530,10 +521,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             )
             .into_bytes(),
         ),
-        (
-            names[1].clone(),
-            (serde_json::to_string_pretty(&o.json)? + "\n").into_bytes(),
-        ),
+        (names[1].clone(), o.report.to_json().into_bytes()),
     ];
     if let Some((h, sims)) = &o.overlay {
         let refs: Vec<(&str, &caudal::ident::replay::Replayed)> =
@@ -572,7 +560,9 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             c.name,
             v,
             o.uncertainty.std[j],
-            o.uncertainty.at_bound[j].map_or(String::new(), |b| format!(" at its {b} bound")),
+            o.uncertainty.at_bound[j]
+                .as_deref()
+                .map_or(String::new(), |b| format!(" at its {b} bound")),
             e.value,
             e.std,
             e.note

@@ -80,13 +80,6 @@ impl Windows {
         }
     }
 
-    /// Whether [`Accumulator::observe`] does anything at step `k` (a surge sample or a
-    /// window step).
-    #[inline(always)]
-    pub fn observes(&self, k: u64) -> bool {
-        k.is_multiple_of(self.sample_every) || k >= self.prev_start
-    }
-
     /// Length of the window (steps).
     pub fn window_steps(&self) -> u64 {
         self.steps - self.window_start

@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod markers;
+pub mod nullable;
 pub mod output;
 pub mod rng;
 pub mod run;

@@ -547,6 +547,11 @@ impl Run {
         Ok(Self { meta, kinematics })
     }
 
+    /// The run's files (run.toml, kinematics.csv), named relative to its directory.
+    pub fn files(&self) -> Vec<(&'static str, Vec<u8>)> {
+        run_files(&self.meta, &self.kinematics, None)
+    }
+
     /// Writes the run to `dir` atomically (a temporary sibling renamed into place), with any
     /// `extra_files` (name, bytes) beside it.
     pub fn save(
@@ -554,14 +559,35 @@ impl Run {
         dir: &Path,
         extra_files: &[(&str, Vec<u8>)],
     ) -> Result<(), crate::io::output::OutputError> {
-        let mut files: BTreeMap<&str, Vec<u8>> = BTreeMap::new();
-        files.insert("run.toml", self.meta.to_toml().into_bytes());
-        files.insert("kinematics.csv", self.kinematics.to_csv().into_bytes());
+        let mut files: BTreeMap<&str, Vec<u8>> = self.files().into_iter().collect();
         for (n, b) in extra_files {
             files.insert(n, b.clone());
         }
         crate::io::output::write_dir_atomically(dir, &files)
     }
+}
+
+/// The files of one swimmer-run/1 directory, named relative to it: run.toml and
+/// kinematics.csv, and with a rig's recording its camera.toml and markers.csv. Every writer of
+/// a run (simulate, replay, track, truth, a sweep's trajectories) writes a run through this;
+/// frames and reports are the caller's own extra files.
+pub fn run_files(
+    meta: &RunMeta,
+    kinematics: &Kinematics,
+    rig: Option<(&crate::io::camera::Camera, &[crate::io::markers::Blob])>,
+) -> Vec<(&'static str, Vec<u8>)> {
+    let mut files = vec![
+        ("run.toml", meta.to_toml().into_bytes()),
+        ("kinematics.csv", kinematics.to_csv().into_bytes()),
+    ];
+    if let Some((camera, blobs)) = rig {
+        files.push(("camera.toml", camera.to_toml().into_bytes()));
+        files.push((
+            "markers.csv",
+            crate::io::markers::to_csv(blobs).into_bytes(),
+        ));
+    }
+    files
 }
 
 /// The runs of a collection directory (its sub-directories with a run.toml, by name), or the

@@ -76,12 +76,6 @@ impl Planform {
         self.span_m / 6.0 * (1.0 + 2.0 * self.taper) / (1.0 + self.taper)
     }
 
-    /// Chordwise position of the quarter-chord point of the mean hydrodynamic chord behind the
-    /// root leading edge (m): where the quasi-steady lift acts.
-    pub fn mac_quarter_chord_behind_root_le_m(&self) -> f64 {
-        self.mac_span_station_m() * self.sweep_le_rad.tan() + 0.25 * self.mac_m()
-    }
-
     /// Sweep at chord fraction `n` (0 leading edge, 1 trailing edge) (rad).
     pub fn sweep_at_rad(&self, n: f64) -> f64 {
         let t = self.sweep_le_rad.tan()
@@ -108,12 +102,6 @@ pub fn kuchemann_lift_slope(a0_per_rad: f64, aspect_ratio: f64, sweep_half_rad: 
     let k = a0_per_rad * sweep_half_rad.cos();
     let x = k / (PI * aspect_ratio);
     k / ((1.0 + x * x).sqrt() + x)
-}
-
-/// Lift coefficient C_L = a·α (thesis eq. 3.52): linear, no stall (a later, optional term).
-#[inline]
-pub fn lift_coefficient(lift_slope_per_rad: f64, alpha_rad: f64) -> f64 {
-    lift_slope_per_rad * alpha_rad
 }
 
 /// Induced drag coefficient C_Di = C_L² / (π·AR·e) (thesis eq. 3.53), `oswald` e in (0, 1].

@@ -21,6 +21,7 @@ pub mod run;
 pub mod work;
 
 use crate::design::{Design, keys};
+use crate::ident::fit::FitReport;
 use crate::model::swimmer::Mode;
 use crate::sweep::{Hold, apply_hold, col};
 use serde::{Deserialize, Serialize};
@@ -540,54 +541,34 @@ fn samples(r: &RobustSpec, origin: &Path, seed: u64) -> Result<Samples, Optimize
     let path = origin.parent().unwrap_or(Path::new(".")).join(&r.fit);
     let text = std::fs::read_to_string(&path)
         .map_err(|e| bad(format!("robust.fit = \"{}\": {e}", r.fit)))?;
-    let j: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| bad(format!("robust.fit: {}: not JSON: {e}", path.display())))?;
     let fit_err = |what: &str| bad(format!("robust.fit: {}: {what}", path.display()));
-    let order: Vec<String> = j["free_order"]
-        .as_array()
-        .ok_or_else(|| fit_err("no `free_order` (written by caudal fit since 2026-12-15)"))?
-        .iter()
-        .filter_map(|v| v.as_str().map(str::to_string))
-        .collect();
-    let p = order.len();
+    let report = FitReport::parse(&text).map_err(|e| fit_err(&e))?;
+    let p = report.free_order.len();
     let mut ks = Vec::new();
     let mut est = Vec::new();
     let mut bounds = Vec::new();
-    for n in &order {
+    for n in &report.free_order {
         ks.push(keys::key(n).map_err(|e| fit_err(&e.to_string()))?);
-        let f = &j["free"][n];
-        let get = |k: &str| {
-            f[k].as_f64()
-                .ok_or_else(|| fit_err(&format!("free.{n}.{k} is not a number")))
-        };
-        est.push(get("value")?);
-        bounds.push([get("lower")?, get("upper")?]);
+        let f = &report.free[n];
+        est.push(f.value);
+        bounds.push([f.lower, f.upper]);
     }
-    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    let std: Vec<f64> = j["uncertainty"]["std"]
-        .as_array()
-        .map(|a| a.iter().map(num).collect())
-        .unwrap_or_default();
-    let corr: Vec<Vec<f64>> = j["uncertainty"]["correlation"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|r| {
-                    r.as_array()
-                        .map(|r| r.iter().map(num).collect())
-                        .unwrap_or_default()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    if std.len() != p || corr.len() != p || std.iter().any(|s| !s.is_finite()) {
+    if let Some(n) = report
+        .free_order
+        .iter()
+        .zip(&est)
+        .find_map(|(n, v)| (!v.is_finite()).then_some(n))
+    {
+        return Err(fit_err(&format!("free.{n}.value is not a number")));
+    }
+    let std = &report.uncertainty.std;
+    let corr = &report.uncertainty.correlation;
+    if std.iter().any(|s| !s.is_finite()) {
         return Err(fit_err(
-            "no finite uncertainty.std and uncertainty.correlation for its free coefficients",
+            "no finite uncertainty.std for its free coefficients (the fit's Jacobian failed)",
         ));
     }
-    let cov = nalgebra::DMatrix::from_fn(p, p, |a, b| {
-        corr[a].get(b).copied().unwrap_or(f64::NAN) * std[a] * std[b]
-    });
+    let cov = nalgebra::DMatrix::from_fn(p, p, |a, b| corr[a][b] * std[a] * std[b]);
     // A small ridge keeps a near-singular covariance factorisable.
     let ridge = 1e-12 * (0..p).map(|i| cov[(i, i)]).fold(0.0, f64::max).max(1e-300);
     let l = (cov + nalgebra::DMatrix::identity(p, p) * ridge)

@@ -1,9 +1,7 @@
 //! What a person reads: plots, heatmaps, overlays, HTML reports and text summaries.
 
 pub mod diagnose;
-pub mod equivalent;
 pub mod figures;
-pub mod gapbench;
 pub mod optimize;
 pub mod plot;
 pub mod sweep;

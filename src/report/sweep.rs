@@ -1,11 +1,10 @@
 //! A sweep's output directory: `results.csv`, `summary.json`, heatmaps of speed and
 //! efficiency over aspect ratio × sweep, `shard.json` for a shard, and chosen trajectories.
 
-use crate::engine::simulate::rest_state;
 use crate::io::output::write_dir_atomically;
 use crate::report::{ReportError, plot};
 use crate::sweep::{AR_KEY, Row, SWEEP_KEY, ShardInfo, Sweep, SweepError, SweepSummary, col};
-use crate::sweep::{best_by, results_csv, summary};
+use crate::sweep::{best_by, results_csv, summary, trajectories};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -110,44 +109,20 @@ pub fn write_results(
     write_results_with_runs(dir, sweep, rows, wall_s, backend, adapter, shard, &[])
 }
 
-/// The trajectories of chosen instances, as swimmer-run/1 runs under `runs/instance-N/`,
-/// simulated with the f64 CPU reference (the batch itself keeps only summaries).
+/// The trajectories of chosen instances ([`trajectories`]) as swimmer-run/1 runs under
+/// `runs/instance-N/`, each with its trajectory plot.
 pub fn trajectory_files(
     sweep: &Sweep,
     which: &[usize],
 ) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
     let mut out = Vec::new();
-    for &i in which {
-        if i >= sweep.len() {
-            return Err(SweepError::Design(format!(
-                "--trajectories {i}: the sweep has instances 0..{}",
-                sweep.len()
-            ))
-            .into());
+    for t in trajectories(sweep, which)? {
+        let title = format!("{} instance {}", sweep.spec.name, t.instance);
+        let png = plot::trajectory_png(&t.trajectory, &title)?;
+        let name = format!("instance-{}", t.instance);
+        for (file, bytes) in t.run.files() {
+            out.push((format!("runs/{name}/{file}"), bytes));
         }
-        let d = sweep.design_of(i)?;
-        let sw = d.swimmer();
-        let cfg = crate::engine::simulate::SimConfig {
-            duration_s: sweep.spec.duration_s,
-            dt_s: sweep.spec.dt_s,
-            frame_rate_hz: 30.0,
-            mode: sweep.mode,
-            inputs: d.default_inputs(),
-            initial: rest_state(),
-        };
-        let tr = crate::engine::simulate::simulate(&sw, &cfg);
-        let name = format!("instance-{i}");
-        let run = crate::engine::record::to_run(&d, &sw, &cfg, &tr, &name);
-        let title = format!("{} instance {i}", sweep.spec.name);
-        let png = plot::trajectory_png(&tr, &title)?;
-        out.push((
-            format!("runs/{name}/run.toml"),
-            run.meta.to_toml().into_bytes(),
-        ));
-        out.push((
-            format!("runs/{name}/kinematics.csv"),
-            run.kinematics.to_csv().into_bytes(),
-        ));
         out.push((format!("runs/{name}/trajectory.png"), png));
     }
     Ok(out)

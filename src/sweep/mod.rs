@@ -33,8 +33,8 @@ pub use results::{
     summary,
 };
 pub use run::{
-    METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan, run, run_cpu,
-    run_designs,
+    InstanceTrajectory, METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan,
+    run, run_cpu, run_designs, trajectories,
 };
 
 use crate::design::Design;

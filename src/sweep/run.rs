@@ -219,3 +219,46 @@ pub fn plan(sweep: &Sweep, instances: usize, chunk: Option<usize>) -> Result<Pla
         budget,
     })
 }
+
+/// One chosen instance simulated on its own, with its whole trajectory.
+pub struct InstanceTrajectory {
+    /// Its index in the sweep.
+    pub instance: usize,
+    /// As a swimmer-run/1 run named `instance-N`.
+    pub run: crate::io::run::Run,
+    /// The simulated trajectory.
+    pub trajectory: crate::engine::simulate::Trajectory,
+}
+
+/// The trajectories of chosen instances, simulated with the f64 CPU reference for the sweep's
+/// duration and step from rest (the batch itself keeps only summaries), sampled at 30 fps.
+pub fn trajectories(sweep: &Sweep, which: &[usize]) -> Result<Vec<InstanceTrajectory>, SweepError> {
+    let mut out = Vec::new();
+    for &i in which {
+        if i >= sweep.len() {
+            return Err(SweepError::Design(format!(
+                "--trajectories {i}: the sweep has instances 0..{}",
+                sweep.len()
+            )));
+        }
+        let d = sweep.design_of(i)?;
+        let sw = d.swimmer();
+        let cfg = crate::engine::simulate::SimConfig {
+            duration_s: sweep.spec.duration_s,
+            dt_s: sweep.spec.dt_s,
+            frame_rate_hz: 30.0,
+            mode: sweep.mode,
+            inputs: d.default_inputs(),
+            initial: rest_state(),
+        };
+        let trajectory = crate::engine::simulate::simulate(&sw, &cfg);
+        let run =
+            crate::engine::record::to_run(&d, &sw, &cfg, &trajectory, &format!("instance-{i}"));
+        out.push(InstanceTrajectory {
+            instance: i,
+            run,
+            trajectory,
+        });
+    }
+    Ok(out)
+}

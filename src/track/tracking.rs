@@ -216,16 +216,6 @@ pub fn tail_angles(body: &[(f64, f64)]) -> Option<(f64, f64, f64, f64)> {
     Some((theta_tp, body[4].1, theta_cf, p7.1))
 }
 
-/// The anterior spline through markers 1 and 2, natural at 1 and tangent to b x at 2.
-pub fn anterior_spline(body: &[(f64, f64)]) -> Option<Spline> {
-    Spline::new(
-        &[body[0].0, body[1].0],
-        &[body[0].1, body[1].1],
-        End::Natural,
-        End::Slope(0.0),
-    )
-}
-
 /// The tracked run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracked {

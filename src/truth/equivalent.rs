@@ -1,6 +1,6 @@
 //! What the tank's effects do to its own loads on its own motion, frame by frame, for setting
 //! the catalog's forms beside the tank's where no closed form maps one onto the other
-//! (`report::equivalent` finds the catalog's equivalent coefficients from them).
+//! (`study::equivalent` finds the catalog's equivalent coefficients from them).
 //!
 //! `lift_stall`: the tank separates its fin's flow by Beddoes' two-exponential separation
 //! point f(α), lagged 3 semichords, and scales the potential lift by Kirchhoff's

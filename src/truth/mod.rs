@@ -25,7 +25,7 @@ pub use case::{Case, CaseError, EFFECT_NAMES};
 use crate::design::Design;
 use crate::io::camera::Camera;
 use crate::io::rng::Rng;
-use crate::io::run::{Kinematics, RunFluid, RunMeta, Tank as TankSize};
+use crate::io::run::{Kinematics, RunFluid, RunMeta, Tank as TankSize, run_files};
 use body::{Chain, TAIL_SPLIT};
 use loads::{Fin, Loads, TankEffects, helmbold_lift_slope};
 use measure::TruthFrame;
@@ -461,19 +461,11 @@ pub fn generate(case: &Case, seed: u64) -> Result<BTreeMap<String, Vec<u8>>, Gen
             ));
         }
         let dir = &r.name;
-        files.insert(
-            format!("{dir}/run.toml"),
-            meta(&case.design, dir, notes).to_toml().into_bytes(),
-        );
-        files.insert(
-            format!("{dir}/kinematics.csv"),
-            Kinematics { columns: m.columns }.to_csv().into_bytes(),
-        );
-        files.insert(format!("{dir}/camera.toml"), cam.to_toml().into_bytes());
-        files.insert(
-            format!("{dir}/markers.csv"),
-            crate::io::markers::to_csv(&m.blobs).into_bytes(),
-        );
+        let kinematics = Kinematics { columns: m.columns };
+        let rig = Some((&cam, m.blobs.as_slice()));
+        for (file, bytes) in run_files(&meta(&case.design, dir, notes), &kinematics, rig) {
+            files.insert(format!("{dir}/{file}"), bytes);
+        }
         if case.frames {
             let mut by_frame: Vec<Vec<crate::io::markers::Blob>> = vec![Vec::new(); frames.len()];
             for b in &m.blobs {

@@ -471,9 +471,18 @@ fn replay_and_fit(data: &Path) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let j: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("fit/fitted.fit.json")).unwrap())
-            .unwrap();
+    let report_path = dir.path().join("fit/fitted.fit.json");
+    let text = std::fs::read_to_string(&report_path).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(
+        j["schema"],
+        serde_json::json!(caudal::ident::fit::FIT_SCHEMA)
+    );
+    // The typed report (what the optimiser's robust mode reads) loses nothing: read back and
+    // written again, it is the same bytes.
+    let report = caudal::ident::fit::FitReport::read(&report_path).unwrap();
+    assert_eq!(report.to_json(), text);
+    assert_eq!(report.free_order.len(), report.uncertainty.std.len());
     for k in ["value", "lower", "upper", "std"] {
         assert!(j["free"]["drag.lateral_scale"][k].is_number(), "free.*.{k}");
     }

@@ -273,7 +273,7 @@ fn active_bounds_and_unidentifiable_coefficients_are_reported() {
     let (theta, _, _) = fit::output_error(&pb, &qp.theta, &[true; 3], 60, &backend).unwrap();
     let unc = fit::uncertainty(&pb, &theta, &backend).unwrap();
     eprintln!("at the bound: theta {theta:?}, {:?}", unc.at_bound);
-    assert_eq!(unc.at_bound[1], Some("lower"), "{theta:?}");
+    assert_eq!(unc.at_bound[1].as_deref(), Some("lower"), "{theta:?}");
     let pec = &qp.free["pectoral_fins.cd0"];
     let ax = &qp.free["drag.axial_scale"];
     assert!(

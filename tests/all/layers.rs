@@ -6,7 +6,7 @@
 use std::path::Path;
 
 /// Layers, lowest first, with what each may import.
-const ALLOWED: [(&str, &[&str]); 10] = [
+const ALLOWED: [(&str, &[&str]); 11] = [
     ("model", &[]),
     ("io", &["model"]),
     ("design", &["model", "io"]),
@@ -14,12 +14,20 @@ const ALLOWED: [(&str, &[&str]); 10] = [
     ("track", &["model", "io"]),
     ("truth", &["model", "io", "design", "track"]),
     ("ident", &["model", "io", "design", "engine", "track"]),
+    (
+        "study",
+        &["model", "io", "design", "engine", "track", "truth", "ident"],
+    ),
     ("sweep", &["model", "io", "design", "engine"]),
-    ("optimize", &["model", "io", "design", "engine", "sweep"]),
+    (
+        "optimize",
+        &["model", "io", "design", "engine", "ident", "sweep"],
+    ),
     (
         "report",
         &[
-            "model", "io", "design", "truth", "engine", "track", "ident", "sweep", "optimize",
+            "model", "io", "design", "truth", "engine", "track", "ident", "study", "sweep",
+            "optimize",
         ],
     ),
 ];

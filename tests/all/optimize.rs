@@ -3,6 +3,7 @@
 //! non-dominated set, GPU against CPU, the robust mode, resume after a kill, and bad files.
 
 use caudal::engine::Backend;
+use caudal::ident::fit::{FitReport, FreeCoefficient, Uncertainty};
 use caudal::optimize::Problem;
 use caudal::optimize::run::{Outcome, Work, optimize};
 use caudal::sweep::{Sweep, col};
@@ -239,15 +240,34 @@ fn gpu_and_cpu_find_the_same_optimum() {
 #[test]
 fn robust_mode_draws_from_the_fit_and_compares_optima() {
     let dir = tempfile::tempdir().unwrap();
-    let fit = serde_json::json!({
-        "free_order": ["drag.axial_scale", "caudal_fin.lift_slope_scale"],
-        "free": {
-            "drag.axial_scale": {"value": 1.5, "lower": 0.0, "upper": 10.0},
-            "caudal_fin.lift_slope_scale": {"value": 0.9, "lower": 0.05, "upper": 1.44},
+    // A caudal-fit/1 report of two coefficients, their covariance given by std and correlation.
+    let coefficient = |value: f64, lower: f64, upper: f64| FreeCoefficient {
+        value,
+        lower,
+        upper,
+        ..FreeCoefficient::default()
+    };
+    let fit = FitReport {
+        free_order: vec![
+            "drag.axial_scale".into(),
+            "caudal_fin.lift_slope_scale".into(),
+        ],
+        free: [
+            ("drag.axial_scale".into(), coefficient(1.5, 0.0, 10.0)),
+            (
+                "caudal_fin.lift_slope_scale".into(),
+                coefficient(0.9, 0.05, 1.44),
+            ),
+        ]
+        .into(),
+        uncertainty: Uncertainty {
+            std: vec![0.3, 0.1],
+            correlation: vec![vec![1.0, 0.5], vec![0.5, 1.0]],
+            ..Uncertainty::default()
         },
-        "uncertainty": {"std": [0.3, 0.1], "correlation": [[1.0, 0.5], [0.5, 1.0]]},
-    });
-    std::fs::write(dir.path().join("fit.json"), fit.to_string()).unwrap();
+        ..FitReport::default()
+    };
+    std::fs::write(dir.path().join("fit.json"), fit.to_json()).unwrap();
     let mut out = Vec::new();
     for stat in ["mean", "worst"] {
         let text = GRID
@@ -285,6 +305,55 @@ fn robust_mode_draws_from_the_fit_and_compares_optima() {
         worst_of_mean_optimum <= mean_of_mean_optimum + 1e-12,
         "{out:?}"
     );
+}
+
+/// A robust mode whose fit is not a caudal-fit/1 report (an untagged one, another format, a
+/// covariance of the wrong size) is refused, naming the fit file and what it lacks.
+#[test]
+fn a_fit_that_is_not_a_caudal_fit_report_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = FitReport {
+        free_order: vec!["drag.axial_scale".into()],
+        free: [(
+            "drag.axial_scale".into(),
+            FreeCoefficient {
+                value: 1.5,
+                lower: 0.0,
+                upper: 10.0,
+                ..FreeCoefficient::default()
+            },
+        )]
+        .into(),
+        uncertainty: Uncertainty {
+            std: vec![0.3],
+            correlation: vec![vec![1.0]],
+            ..Uncertainty::default()
+        },
+        ..FitReport::default()
+    };
+    let mut untagged: serde_json::Value = serde_json::from_str(&good.to_json()).unwrap();
+    untagged.as_object_mut().unwrap().remove("schema");
+    let mut wrong_size = good.clone();
+    wrong_size.uncertainty.std.push(0.1);
+    let cases = [
+        (untagged.to_string(), "no `schema` key"),
+        (
+            good.to_json().replace("caudal-fit/1", "caudal-fit/9"),
+            "expected \"caudal-fit/1\"",
+        ),
+        (wrong_size.to_json(), "one per free coefficient"),
+        ("{ not json".to_string(), "not JSON"),
+    ];
+    let text = GRID.to_string() + "\n[robust]\nfit = \"fit.json\"\n";
+    for (body, want) in cases {
+        std::fs::write(dir.path().join("fit.json"), &body).unwrap();
+        let e = Problem::parse(&text, &dir.path().join("opt.toml"))
+            .expect_err("refused")
+            .to_string();
+        assert!(e.contains("fit.json") && e.contains(want), "{want}: {e}");
+    }
+    std::fs::write(dir.path().join("fit.json"), good.to_json()).unwrap();
+    assert!(Problem::parse(&text, &dir.path().join("opt.toml")).is_ok());
 }
 
 /// Bad files are clear errors naming the file and the key.

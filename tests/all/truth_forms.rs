@@ -2,7 +2,7 @@
 //! where a catalog coefficient fitted from the tank cannot match the tank's magnitude, these
 //! say whether the form or the fit is what misses. The fixtures are simulated here.
 
-use caudal::report::equivalent::{
+use caudal::study::equivalent::{
     STALL_FLOORS, stall_equivalent, stall_equivalent_lagged, stall_misfit,
 };
 use caudal::truth::body::NQ;

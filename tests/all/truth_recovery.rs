@@ -23,7 +23,7 @@ const WINDOW: usize = 90;
 /// always from the same draw, so that every collection here is a twin of the nominal one.
 fn case(effects: TankEffects) -> Case {
     let mut rng = Rng::new(5);
-    caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects, &mut rng)
+    caudal::study::gap_bench::case_of(&Design::mcmastercarp(), effects, &mut rng)
 }
 
 /// The runs of several draws with `effects`, each run named by its draw.
@@ -32,7 +32,7 @@ fn pooled(effects: &TankEffects, draws: &[u64], dir: &Path) -> Vec<Recording> {
     for &s in draws {
         let mut rng = Rng::new(s);
         let c =
-            caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
+            caudal::study::gap_bench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
         for mut r in recordings(&c, &dir.join(format!("draw-{s}"))) {
             r.name = format!("draw-{s}-{}", r.name);
             out.push(r);
@@ -389,7 +389,7 @@ fn coasts(effects: &TankEffects, draws: &[u64], dir: &Path) -> Vec<Recording> {
     for &s in draws {
         let mut rng = Rng::new(s);
         let mut c =
-            caudal::report::gapbench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
+            caudal::study::gap_bench::case_of(&Design::mcmastercarp(), effects.clone(), &mut rng);
         c.runs = (0..3)
             .map(|i| caudal::truth::case::RunSpec {
                 name: format!("coast-{i}"),
@@ -720,7 +720,7 @@ fn a_flume_recovers_the_sideslip_lift() {
 /// attack passes slowly through 10-40°). Calibrated on the nominal free swims with the
 /// large-angle law (draws 5-7), the current and cable then added to the design, the stall
 /// angle is fitted paired from 25° (floor and lag at their defaults) against the catalog's
-/// equivalent on the tank's own frames at the fit's floor (`report::equivalent`), for tank
+/// equivalent on the tank's own frames at the fit's floor (`study::equivalent`), for tank
 /// angles of 10°, 15° and 20°. The readings follow the tank's angle in order, but compressed,
 /// not within 10 % over the range, so the stall is not yet recovered.
 ///
@@ -766,7 +766,7 @@ fn a_slow_flume_reads_the_stall_angle_in_order() {
         let twins = fit::subtract_reference(&base, &nominal, &stalled, Some(WINDOW)).unwrap();
         let (paired, _) = fit(&from, &key, &twins, Some(WINDOW));
         let frames = caudal::truth::equivalent::stall_frames(&case, 2.0).unwrap();
-        let (target, ..) = caudal::report::equivalent::stall_equivalent(
+        let (target, ..) = caudal::study::equivalent::stall_equivalent(
             &frames,
             Some(caudal::model::caudal_fin::DEFAULT_STALL_FLOOR),
         );

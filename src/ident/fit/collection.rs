@@ -90,8 +90,8 @@ pub struct FitOutcome {
     pub heldout: Vec<(&'static str, BTreeMap<String, f64>)>,
     /// The same in windows of [`FitRequest::window_s`] re-initialised from the recording.
     pub heldout_windowed: Vec<(&'static str, BTreeMap<String, f64>)>,
-    /// `fit.json`.
-    pub json: serde_json::Value,
+    /// The `caudal-fit/1` report (`<stem>.fit.json`).
+    pub report: FitReport,
     /// The first held-out recording with its nominal and fitted replays, if a run was held
     /// out.
     pub overlay: Option<(Recording, Vec<(String, replay::Replayed)>)>,
@@ -281,14 +281,26 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             report_driven(dd, &held, Some(req.window_s), req.drive),
         );
     }
-    let mut free_json = serde_json::Map::new();
-    for (c, v) in pb.free.iter().zip(&theta) {
-        let e = &qp.free[c.name];
-        free_json.insert(
-            c.name.to_string(),
-            serde_json::json!({"value": v, "qp_value": e.value, "lower": c.lower, "upper": c.upper, "std": e.std, "identifiable": e.identifiable, "at_bound": e.at_bound, "vif": e.vif, "note": e.note}),
-        );
-    }
+    let free_report: BTreeMap<String, FreeCoefficient> = pb
+        .free
+        .iter()
+        .zip(&theta)
+        .map(|(c, v)| {
+            let e = &qp.free[c.name];
+            let entry = FreeCoefficient {
+                at_bound: e.at_bound,
+                identifiable: e.identifiable,
+                lower: c.lower,
+                note: e.note.clone(),
+                qp_value: e.value,
+                std: e.std,
+                upper: c.upper,
+                value: *v,
+                vif: e.vif,
+            };
+            (c.name.to_string(), entry)
+        })
+        .collect();
     // The held-out overlay's replays (recorded, nominal and fitted), for the report.
     let overlay = held.first().map(|h| {
         let sims: Vec<(String, replay::Replayed)> = designs
@@ -313,27 +325,50 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         .zip(req.channels)
         .filter_map(|(c, on)| on.then_some(c))
         .collect();
-    let json = serde_json::json!({
-        "design": d.name, "free": free_json,
-        "free_order": pb.free.iter().map(|c| c.name).collect::<Vec<_>>(), "solver_status": qp.status, "equations": qp.equations,
-        "equation_residual_rms": {"nominal": qp.residual_rms[0], "qp": qp.residual_rms[1]},
-        "output_error": {"cost": oe_cost, "iterations": iters, "backend": req.backend.name(), "adapter": req.backend.adapter()},
-        "train_runs": train_names, "heldout_runs": held_names,
-        "train": train_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
-        "heldout": held_r.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
-        "heldout_windowed": held_w.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect::<BTreeMap<_, _>>(),
-        "window_s": req.window_s, "shooting": req.shooting,
-        "from_s": req.from_s,
-        "channels": fitted_channels,
-        "drive": req.drive.name(),
-        "reference": req.reference.map(|p| p.display().to_string()),
-        "reference_design": req.reference.map(|_| req.reference_design.unwrap_or(req.design).name.clone()),
-        "per_run": {"train": train_r, "heldout": held_r, "heldout_windowed": held_w},
-        "directions": directions,
-        "uncertainty": unc,
-        "profiles": profiles,
-        "wall_s": wall_s,
-    });
+    let means = |m: &BTreeMap<String, BTreeMap<String, BTreeMap<String, f64>>>| -> StageNrmse {
+        m.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect()
+    };
+    let report = FitReport {
+        channels: fitted_channels.iter().map(|c| c.to_string()).collect(),
+        design: d.name.clone(),
+        directions: directions.clone(),
+        drive: req.drive.name().to_string(),
+        equation_residual_rms: EquationResidual {
+            nominal: qp.residual_rms[0],
+            qp: qp.residual_rms[1],
+        },
+        equations: qp.equations,
+        free: free_report,
+        free_order: pb.free.iter().map(|c| c.name.to_string()).collect(),
+        from_s: req.from_s,
+        heldout: means(&held_r),
+        heldout_runs: held_names.clone(),
+        heldout_windowed: means(&held_w),
+        output_error: OutputErrorStage {
+            adapter: req.backend.adapter(),
+            backend: req.backend.name().to_string(),
+            cost: oe_cost,
+            iterations: iters,
+        },
+        per_run: PerRun {
+            heldout: held_r.clone(),
+            heldout_windowed: held_w.clone(),
+            train: train_r.clone(),
+        },
+        profiles: profiles.clone(),
+        reference: req.reference.map(|p| p.display().to_string()),
+        reference_design: req
+            .reference
+            .map(|_| req.reference_design.unwrap_or(req.design).name.clone()),
+        shooting: req.shooting,
+        solver_status: qp.status.clone(),
+        train: means(&train_r),
+        train_runs: train_names.clone(),
+        uncertainty: unc.clone(),
+        wall_s,
+        window_s: req.window_s,
+        ..FitReport::default()
+    };
     let mut fitted = designs[2].1.clone();
     fitted.name = format!("{}-fitted", d.name);
     Ok(FitOutcome {
@@ -351,7 +386,7 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         output_error: (oe_cost, iters),
         fitted,
         runs: (train_names, held_names),
-        json,
+        report,
         overlay,
         wall_s,
         directions,

@@ -45,6 +45,7 @@ mod equation_error;
 mod output_error;
 mod paired;
 mod profile;
+mod report;
 mod uncertainty;
 
 pub use collection::{
@@ -58,6 +59,9 @@ pub use output_error::{
 };
 pub use paired::{subtract_reference, subtract_reference_driven};
 pub use profile::{CHI2_1_95, Profile, least_certain, profiles};
+pub use report::{
+    EquationResidual, FIT_SCHEMA, FitReport, FreeCoefficient, OutputErrorStage, PerRun, StageNrmse,
+};
 pub use uncertainty::{
     Direction, Uncertainty, directions, sensitivity, uncertainty, uncertainty_of,
 };

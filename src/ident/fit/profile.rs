@@ -16,27 +16,31 @@
 use super::output_error::levenberg_marquardt;
 use super::{FitError, Jacobian, Problem, Uncertainty};
 use crate::engine::Backend;
+use crate::io::nullable;
 use serde::Serialize;
 
 /// χ²(1) at 95 %.
 pub const CHI2_1_95: f64 = 3.841_458_820_694_124;
 
 /// The profile of one coefficient.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Profile {
     /// The coefficient's design key.
     pub coefficient: String,
     /// Its estimate.
+    #[serde(deserialize_with = "nullable::read")]
     pub estimate: f64,
     /// The linearised 95 % interval, θ̂ ± 1.96σ.
+    #[serde(deserialize_with = "nullable::read")]
     pub linearised: [f64; 2],
     /// The profile's 95 % interval; a side is `None` where the deviance stays under 3.84 as far
     /// as the profile went (see `beyond`).
     pub interval: [Option<f64>; 2],
     /// Per side: `bound` where the interval runs into the physical bound, `open` where it runs
     /// past the last trial value (the interval is at least that wide), `null` otherwise.
-    pub beyond: [Option<&'static str>; 2],
+    pub beyond: [Option<String>; 2],
     /// The trial values and their deviances D, in increasing order of value.
+    #[serde(deserialize_with = "nullable::read")]
     pub points: Vec<[f64; 2]>,
 }
 
@@ -44,7 +48,7 @@ impl Profile {
     /// "[1.21, 1.68] (linearised [1.25, 1.61])", with "≤" or "≥" for open sides.
     pub fn describe(&self) -> String {
         let side = |i: usize| -> String {
-            match (self.interval[i], self.beyond[i]) {
+            match (self.interval[i], self.beyond[i].as_deref()) {
                 (Some(v), Some("bound")) => format!("{v:.4} (its bound)"),
                 (Some(v), _) => format!("{v:.4}"),
                 (None, _) => {
@@ -140,7 +144,7 @@ pub fn profiles(
             let bound = if side < 0 { c.lower } else { c.upper };
             if (theta[j] - bound).abs() <= tol {
                 interval[si] = Some(bound);
-                beyond[si] = Some("bound");
+                beyond[si] = Some("bound".to_string());
                 continue;
             }
             // This side's trial points, nearest first, from the estimate.
@@ -157,12 +161,12 @@ pub fn profiles(
                     interval[si] = Some(prev.0 + f * (v - prev.0));
                 } else if interval[si].is_none() && *clamped {
                     interval[si] = Some(*v);
-                    beyond[si] = Some("bound");
+                    beyond[si] = Some("bound".to_string());
                 }
                 prev = (*v, d);
             }
             if interval[si].is_none() {
-                beyond[si] = Some("open");
+                beyond[si] = Some("open".to_string());
             }
         }
         points.sort_by(|a, b| a[0].total_cmp(&b[0]));

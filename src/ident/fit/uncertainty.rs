@@ -4,11 +4,13 @@
 
 use super::{FitError, Jacobian, Problem, jacobian};
 use crate::engine::Backend;
+use crate::io::nullable;
 
 /// One direction of the scaled sensitivity of the output error at an estimate.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Direction {
     /// Its singular value over the largest: how well the data determine it (1 best).
+    #[serde(deserialize_with = "nullable::read")]
     pub relative_sensitivity: f64,
     /// Whether the data determine it (relative sensitivity above 1e-2); otherwise the weak
     /// prior holds it near the nominal design.
@@ -21,11 +23,14 @@ pub struct Direction {
     /// The same combination in the coefficients' own units, normalised to its leading
     /// coefficient (weight 1) and keeping the weights of at least 0.1: "drag.axial_scale +
     /// 0.80 pectoral_fins.cd0".
+    #[serde(deserialize_with = "nullable::read")]
     pub natural: Vec<(String, f64)>,
     /// The natural combination's value at the estimate.
+    #[serde(deserialize_with = "nullable::read")]
     pub natural_value: f64,
     /// Its standard deviation from the estimate's covariance (for a direction the data do not
     /// determine, the weak prior's, not a measurement).
+    #[serde(deserialize_with = "nullable::read")]
     pub natural_std: f64,
     /// Whether the coefficients of this determined combination are, one by one, not
     /// determined (they also weigh in a direction the data do not determine).
@@ -184,19 +189,23 @@ pub fn directions(
 }
 
 /// The output-error estimate's uncertainty.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Uncertainty {
     /// Standard deviation per coefficient, in the problem's order.
+    #[serde(deserialize_with = "nullable::read")]
     pub std: Vec<f64>,
     /// Correlation matrix, in the problem's order.
+    #[serde(deserialize_with = "nullable::read")]
     pub correlation: Vec<Vec<f64>>,
     /// The factor (1 + ρ)/(1 − ρ) by which the residuals' lag-1 autocorrelation ρ inflates the
     /// variances (frames at 30 fps are not independent samples).
+    #[serde(deserialize_with = "nullable::read")]
     pub autocorrelation_inflation: f64,
     /// The residuals' lag-1 autocorrelation.
+    #[serde(deserialize_with = "nullable::read")]
     pub residual_lag1_autocorrelation: f64,
     /// Per coefficient: `lower` or `upper` where the estimate sits on a physical bound.
-    pub at_bound: Vec<Option<&'static str>>,
+    pub at_bound: Vec<Option<String>>,
 }
 
 /// The covariance of the output-error estimate `theta`: σ²·c·(JᵀJ + λ·S⁻²)⁻¹, with J the
@@ -221,16 +230,16 @@ pub fn uncertainty(
 /// [`uncertainty`] from a Jacobian already at hand (`None`: the estimate does not replay).
 pub fn uncertainty_of(pb: &Problem, theta: &[f64], jac: Option<&Jacobian>) -> Uncertainty {
     let p = pb.free.len();
-    let at_bound: Vec<Option<&'static str>> = pb
+    let at_bound: Vec<Option<String>> = pb
         .free
         .iter()
         .zip(theta)
         .map(|(c, v)| {
             let tol = 1e-6 * (c.upper - c.lower);
             if *v <= c.lower + tol {
-                Some("lower")
+                Some("lower".to_string())
             } else if *v >= c.upper - tol {
-                Some("upper")
+                Some("upper".to_string())
             } else {
                 None
             }

@@ -40,11 +40,6 @@ impl OpCounts {
         self.add + self.mul + self.div
     }
 
-    /// Transcendental and square-root calls.
-    pub fn calls(&self) -> u64 {
-        self.sqrt + self.sin_cos + self.atan2 + self.exp + self.ln
-    }
-
     /// The counts of `f`, run on this thread.
     pub fn of<R>(f: impl FnOnce() -> R) -> (Self, R) {
         COUNTS.with(|c| c.set(OpCounts::default()));
