@@ -16,10 +16,11 @@
 //! ≈ 2e-6 cycles, so the oscillating parts of u, v, r stay in phase. Allowing a factor of
 //! about 100 over these estimates for the worst of 1,000 random designs (and for the
 //! transcendental functions, whose f32 accuracy WGSL leaves to the implementation): mean
-//! speeds agree to 1e-3 relative, powers and efficiency to 2e-3, final velocities to 2e-3 of
-//! the steady speed (plus 1e-5), heading, roll and pitch to 2e-3 rad and positions to 2e-3 m
-//! plus 1e-3 relative. Measured on lavapipe: the worst instance uses at most a quarter of any
-//! of these (the test prints the ratios).
+//! speeds agree to 1e-3 relative, powers to 2e-3, efficiency to 2e-3 (plus 1e-5, for the
+//! designs whose fin power is near zero), final velocities to 2e-3 of the steady speed (plus
+//! 1e-5), heading, roll and pitch to 2e-3 rad and positions to 2e-3 m plus 1e-3 relative.
+//! Measured on lavapipe: the worst instance uses at most half of any of these (the test
+//! prints the ratios).
 
 use caudal::design::Design;
 use caudal::engine::gpu::GpuRunner;

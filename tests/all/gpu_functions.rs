@@ -60,7 +60,7 @@ fn runner() -> Option<GpuRunner> {
 /// Random designs (through the key registry), commands and states.
 fn jobs(n: usize, seed: u64) -> Vec<Job> {
     let base = Design::mcmastercarp();
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let ranges = [
         ("caudal_fin.aspect_ratio", 3.0, 10.0),
         ("caudal_fin.sweep_le_deg", 0.0, 50.0),
@@ -93,7 +93,7 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
                 // Every effect of the catalog, at random coefficients (a transition Reynolds
                 // number low enough that both friction laws are met).
                 // (their own stream, so the other draws are those of the instances without)
-                common::set_every_effect(&mut d, &mut Rng(0xeffec7 + i as u64), false);
+                common::set_every_effect(&mut d, &mut Rng::new(0xeffec7 + i as u64), false);
             }
             d.validate(std::path::Path::new("random")).unwrap();
             let mut sw = d.swimmer();
@@ -110,11 +110,11 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
             s[idx::PHASE] = rng.range(0.0, std::f64::consts::TAU);
             if sw.caudal_fin.unsteady.is_some() {
                 // The lag state, from its own stream.
-                s[idx::LAG] = Rng(0xa1fa + i as u64).range(-0.4, 0.4);
+                s[idx::LAG] = Rng::new(0xa1fa + i as u64).range(-0.4, 0.4);
             }
             if sw.caudal_fin.stall.is_some() {
                 // The separated share, from its own stream.
-                s[idx::SEP] = Rng(0x5e9a + i as u64).range(0.0, 1.0);
+                s[idx::SEP] = Rng::new(0x5e9a + i as u64).range(0.0, 1.0);
             }
             if i % 2 == 1 {
                 // A planar state: heave, roll and pitch held at zero, as planar runs keep them

@@ -145,7 +145,7 @@ fn the_derivative_in_lanes_is_each_lanes_derivative() {
         Swimmer::gather(&jobs.iter().map(|j| &j.swimmer).collect::<Vec<_>>()).unwrap();
     let inp: Inputs<Lanes<4>> =
         Inputs::gather(&jobs.iter().map(|j| &j.inputs).collect::<Vec<_>>()).unwrap();
-    let mut rng = common::Rng(5);
+    let mut rng = common::Rng::new(5);
     for _ in 0..200 {
         let states: Vec<[f64; STATE_LEN]> = (0..4)
             .map(|_| {

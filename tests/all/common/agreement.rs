@@ -12,7 +12,7 @@ use caudal::model::swimmer::{Mode, idx};
 pub fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
     let base = Design::mcmastercarp();
     let span = base.caudal_planform().span_m;
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     (0..n)
         .map(|i| {
             let mut d = base.clone();
@@ -31,7 +31,7 @@ pub fn random_jobs(n: usize, seed: u64, effects: bool) -> Vec<Job> {
             }
             if effects {
                 // Every effect of the catalog at random coefficients (their own stream).
-                let mut r = Rng(seed ^ (0xeffec7 + i as u64));
+                let mut r = Rng::new(seed ^ (0xeffec7 + i as u64));
                 super::set_every_effect(&mut d, &mut r, true);
             }
             d.validate(std::path::Path::new("random")).unwrap();
@@ -94,9 +94,14 @@ pub fn worst_disagreement(
                 2e-3,
                 "peak servo torque",
             ),
+            // 2e-3 relative, with a floor of 1e-5: a design whose fin hardly does work has an
+            // efficiency that is the ratio of two powers near zero (measured: 0.0026 from a fin
+            // power of -7e-5 W), where f32 rounding of either moves the ratio by far more than
+            // 2e-3 of itself; 1e-5 is a thousandth of any efficiency a swimming design reaches.
             (
-                rel(sb.propulsive_efficiency, sa.propulsive_efficiency),
-                2e-3,
+                (sb.propulsive_efficiency - sa.propulsive_efficiency).abs()
+                    / (2e-3 * sa.propulsive_efficiency.abs() + 1e-5),
+                1.0,
                 "efficiency",
             ),
             (

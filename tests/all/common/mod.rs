@@ -21,27 +21,9 @@ use caudal::model::caudal_fin::{FinMotion, TailCommand};
 use caudal::model::swimmer::{Inputs, Mode, STATE_LEN, State, idx};
 use std::path::{Path, PathBuf};
 
-/// xorshift64 with a Box-Muller normal.
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// Standard normal.
-    pub fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
+/// The library's generator (xoshiro256** seeded by SplitMix64): the tests draw from the same
+/// stream type the truth generator and the optimiser do.
+pub use caudal::io::rng::Rng;
 
 /// The example runs' directory `../shared/data/<rel>`, if this checkout has it beside it.
 pub fn shared(rel: &str) -> Option<PathBuf> {
@@ -174,7 +156,7 @@ pub fn kinematics(
 ) -> Kinematics {
     let (t, states, motions, inputs) = swim(design, cmd, swim_s);
     let d7 = design.markers.as_ref().unwrap().body_x_m[6] - design.caudal_fin.hc_x_m;
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); COLUMNS.len()];
     for k in 0..t.len() {
         let (s, m, i) = (&states[k], &motions[k], &inputs[k]);
@@ -263,8 +245,8 @@ pub fn pixels(
     let (t, states, motions, _) = swim(design, cmd, swim_s);
     let bx = design.markers.as_ref().unwrap().body_x_m.clone();
     let d7 = bx[6] - design.caudal_fin.hc_x_m;
-    let mut rng = Rng(seed);
-    let mut pixel_rng = caudal::io::rng::Rng::new(seed);
+    let mut rng = Rng::new(seed);
+    let mut pixel_rng = Rng::new(seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut blobs = Vec::new();
     for k in 0..t.len() {
         let (s, m) = (&states[k], &motions[k]);
