@@ -2,121 +2,15 @@
 //! noise: recovery, an active bound, an unidentifiable coefficient, and bad runs.
 
 use caudal::design::Design;
-use caudal::engine::simulate::rest_state;
 use caudal::ident::fit::{self, Problem};
 use caudal::ident::replay::Recording;
-use caudal::io::run::{Kinematics, Run, RunFluid, RunMeta};
+use caudal::io::run::Run;
 use caudal::model::caudal_fin::TailCommand;
-use caudal::model::swimmer::{Inputs, Mode, idx};
+use caudal::model::swimmer::{Mode, idx};
 use caudal::track::savgol::SavGol;
 
 use crate::common;
-use common::Rng;
-
-/// A planar run of `design`: tail command `cmd` for `swim_s`, ramped down over 1 s and
-/// coasting to 5 s, sampled
-/// at 30 fps, with Gaussian noise at the levels `caudal track` reaches on the example frames
-/// (0.36 mm on x, y, h; 8 mrad on ψ; 17 mrad on θ_CF; 37 mrad on θ_TP) and 1 % of frames
-/// dropped.
-fn synthetic(design: &Design, name: &str, cmd: TailCommand, swim_s: f64, seed: u64) -> Run {
-    synthetic_with(design, name, cmd, swim_s, seed, 1.0)
-}
-
-/// [`synthetic`] with every noise level times `noise` (0: exact samples, none dropped).
-fn synthetic_with(
-    design: &Design,
-    name: &str,
-    cmd: TailCommand,
-    swim_s: f64,
-    seed: u64,
-    noise: f64,
-) -> Run {
-    let sw = design.swimmer();
-    let fps = 30.0;
-    let per = 20;
-    let dt = 1.0 / fps / per as f64;
-    let frames = ((swim_s + 5.0) * fps) as usize;
-    let mut s = rest_state();
-    s[idx::Y] = 0.3;
-    s[idx::X] = 0.3;
-    s[idx::PSI] = std::f64::consts::FRAC_PI_2;
-    let x7 = design.markers.as_ref().unwrap().body_x_m[6];
-    let d7 = x7 - design.caudal_fin.hc_x_m;
-    let mut rng = Rng::new(seed);
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 11];
-    for k in 0..frames {
-        let t = k as f64 / fps;
-        // The pilot ramps the tail down over a second (a servo cannot snap it to the centre).
-        let ramp = (1.0 - (t - swim_s).max(0.0)).max(0.0);
-        let inputs = Inputs {
-            tail: TailCommand {
-                amp_rad: cmd.amp_rad * ramp,
-                bias_rad: cmd.bias_rad * ramp,
-                ..cmd
-            },
-            ..Inputs::default()
-        };
-        let m = sw.transmission.motion(&inputs.tail, s[idx::PHASE]);
-        let drop = rng.uniform() < 0.01 && k > 5 && noise > 0.0;
-        let noisy = |v: f64, sd: f64, rng: &mut Rng| {
-            if drop {
-                f64::NAN
-            } else {
-                v + noise * sd * rng.normal()
-            }
-        };
-        let row = [
-            t,
-            noisy(s[idx::X], 3.6e-4, &mut rng),
-            noisy(s[idx::Y], 3.6e-4, &mut rng),
-            noisy(s[idx::PSI], 8e-3, &mut rng),
-            noisy(m.theta_tp, 3.7e-2, &mut rng),
-            noisy(0.0, 3.6e-4, &mut rng),
-            noisy(m.theta, 1.7e-2, &mut rng),
-            noisy(m.h + d7 * m.theta.sin(), 3.6e-4, &mut rng),
-            inputs.tail.freq_hz,
-            inputs.tail.amp_rad,
-            inputs.tail.bias_rad,
-        ];
-        for (c, v) in cols.iter_mut().zip(row) {
-            c.push(v);
-        }
-        for _ in 0..per {
-            s = sw.step_rk4(&s, &inputs, Mode::Planar, dt).unwrap();
-        }
-    }
-    let names = [
-        "t_s",
-        "x_m",
-        "y_m",
-        "psi_rad",
-        "theta_tp_rad",
-        "h_tp_m",
-        "theta_cf_rad",
-        "h_cf_m",
-        "cmd_freq_hz",
-        "cmd_amp_rad",
-        "cmd_bias_rad",
-    ];
-    Run {
-        meta: RunMeta {
-            name: name.into(),
-            design: Some(design.name.clone()),
-            frame_rate_hz: fps,
-            fluid: RunFluid {
-                density_kg_m3: 998.2,
-                kinematic_viscosity_m2_s: 1.004e-6,
-            },
-            tank: None,
-            marker_body_x_m: design.markers.as_ref().map(|m| m.body_x_m.clone()),
-            notes: None,
-            extra: toml::Table::new(),
-        },
-        kinematics: Kinematics {
-            columns: names.iter().map(|n| n.to_string()).zip(cols).collect(),
-        },
-    }
-}
+use common::{synthetic, synthetic_with};
 
 fn recording(run: &Run) -> Recording {
     Recording::from_run(

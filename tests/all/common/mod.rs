@@ -192,9 +192,21 @@ pub fn kinematics(
 
 /// A noisy simulated run (see [`kinematics`]).
 pub fn synthetic(design: &Design, name: &str, cmd: TailCommand, swim_s: f64, seed: u64) -> Run {
+    synthetic_with(design, name, cmd, swim_s, seed, 1.0)
+}
+
+/// [`synthetic`] at `noise` times the measurement noise (0: exact samples, none dropped).
+pub fn synthetic_with(
+    design: &Design,
+    name: &str,
+    cmd: TailCommand,
+    swim_s: f64,
+    seed: u64,
+    noise: f64,
+) -> Run {
     Run {
         meta: meta(design, name, "simulated by the tests' fixtures"),
-        kinematics: kinematics(design, cmd, swim_s, 1.0, seed),
+        kinematics: kinematics(design, cmd, swim_s, noise, seed),
     }
 }
 
