@@ -157,7 +157,7 @@ pub fn outputs(
     wall_s: f64,
     what: &str,
 ) -> Result<BTreeMap<String, Vec<u8>>> {
-    use caudal::report::diagnose as rd;
+    use caudal::report::diagnosis_report as rd;
     let force_png = rd::force_map_png(
         &d.gap_map,
         &format!(

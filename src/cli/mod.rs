@@ -1,25 +1,39 @@
-//! The command line: one function per command, which takes the command's arguments (clap
-//! `Args`, so `main.rs` only dispatches), runs the library, writes the output directory and
-//! prints the text summary a person reads.
+//! The command line: one file per command (`caudal fit` in `fit.rs`, `caudal identify
+//! volterra` in `volterra.rs`, `caudal gap-bench` in `gap_bench.rs`), each with the command's
+//! arguments (clap `Args`, so `main.rs` only dispatches) and the function that runs the
+//! library, writes the output directory and prints the text summary a person reads; helpers
+//! several commands share are here.
 
-mod batch;
-mod design;
+mod bench;
 mod diagnose;
 pub mod exit;
+mod fit;
 mod gap_bench;
+mod inspect;
+mod keys;
+mod merge;
 mod optimize;
-mod recorded;
+mod replay;
+mod simulate;
+mod sweep;
+mod track;
 mod truth;
+mod volterra;
 
-pub use batch::{BenchArgs, MergeArgs, SweepArgs, bench, merge, sweep};
-pub use design::{InspectArgs, KeysArgs, SimulateArgs, inspect, keys, simulate};
+pub use bench::{BenchArgs, bench};
 pub use diagnose::{DiagnoseArgs, diagnose};
+pub use fit::{FitArgs, fit};
 pub use gap_bench::{BelowAccuracy, GapBenchArgs, gap_bench};
+pub use inspect::{InspectArgs, inspect};
+pub use keys::{KeysArgs, keys};
+pub use merge::{MergeArgs, merge};
 pub use optimize::{OptimizeArgs, optimize_cmd as optimize};
-pub use recorded::{
-    FitArgs, ReplayArgs, TrackArgs, VolterraArgs, fit, identify_volterra, replay, track,
-};
+pub use replay::{ReplayArgs, replay};
+pub use simulate::{SimulateArgs, simulate};
+pub use sweep::{SweepArgs, sweep};
+pub use track::{TrackArgs, track};
 pub use truth::{TruthArgs, truth};
+pub use volterra::{VolterraArgs, identify_volterra};
 
 use anyhow::{Context, Result, bail};
 use caudal::design::Design;

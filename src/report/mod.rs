@@ -1,6 +1,6 @@
 //! What a person reads: plots, heatmaps, overlays, HTML reports and text summaries.
 
-pub mod diagnose;
+pub mod diagnosis_report;
 pub mod figures;
 pub mod optimize;
 pub mod plot;

@@ -1,0 +1,85 @@
+//! `caudal keys`: every numeric design key with its unit, bounds, default and meaning.
+
+use super::*;
+
+/// List every numeric design key: its unit, bounds, default and meaning.
+#[derive(Debug, Clone, clap::Args)]
+pub struct KeysArgs {
+    /// Print one JSON array (one object a key).
+    #[arg(long)]
+    json: bool,
+}
+
+/// `caudal keys`.
+pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
+    use caudal::design::keys::{KEYS, KeyDefault, default_of};
+    let rows: Vec<_> = KEYS.iter().map(|k| (k, default_of(k))).collect();
+    if args.json {
+        let v: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(k, d)| {
+                let (default, source) = match d {
+                    KeyDefault::Builtin(v) => (serde_json::json!(v), "builtin:mcmastercarp".into()),
+                    KeyDefault::Effect(v) => (serde_json::json!(v), "effect default".into()),
+                    KeyDefault::Derived { value, rule } => {
+                        (serde_json::json!(value), format!("derived: {rule}"))
+                    }
+                    KeyDefault::Absent => (
+                        serde_json::Value::Null,
+                        "absent from the built-in design".to_string(),
+                    ),
+                };
+                serde_json::json!({
+                    "key": k.name, "unit": k.unit, "lower": k.bounds[0], "upper": k.bounds[1],
+                    "lower_open": k.open_low, "narrowed_by_other_keys": k.dependent,
+                    "default": default, "default_source": source, "meaning": k.doc,
+                })
+            })
+            .collect();
+        writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+        return Ok(());
+    }
+    let width = rows.iter().map(|(k, _)| k.name.len()).max().unwrap_or(0);
+    writeln!(
+        out,
+        "{:width$}  {:6}  {:22}  {:>12}  meaning",
+        "key", "unit", "bounds", "default"
+    )?;
+    for (k, d) in &rows {
+        let [lo, hi] = k.bounds;
+        let bounds = format!(
+            "{}{}, {}]{}",
+            if k.open_low { "(" } else { "[" },
+            num(lo),
+            num(hi),
+            if k.dependent { "*" } else { "" }
+        );
+        let default = match d {
+            KeyDefault::Builtin(v) | KeyDefault::Effect(v) => num(*v),
+            KeyDefault::Derived { value, .. } => format!("{}†", num(*value)),
+            KeyDefault::Absent => "-".into(),
+        };
+        writeln!(
+            out,
+            "{:width$}  {:6}  {:22}  {:>12}  {}",
+            k.name, k.unit, bounds, default, k.doc
+        )?;
+    }
+    writeln!(
+        out,
+        "default: the built-in design's value, or for an effect's key the value its \
+         [effects.NAME] section takes when the key is left out.\n\
+         *: other keys narrow the range; validation names them.\n\
+         †: follows from the rest of the design (the built-in's value shown):"
+    )?;
+    for (key, rule) in caudal::design::DERIVED_DEFAULTS {
+        writeln!(out, "  {key} = {rule}")?;
+    }
+    Ok(())
+}
+
+/// A number as a person reads it: short, exact where it is short.
+fn num(v: f64) -> String {
+    let s = format!("{v}");
+    if s.len() <= 10 { s } else { format!("{v:.4e}") }
+}
