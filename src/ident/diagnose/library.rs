@@ -13,11 +13,13 @@
 //! | d(u)/dt | X | surge inertia (added mass) |
 //! | u, u\|u\| | X | linear and quadratic axial drag |
 //! | v², r², v·r | X | Munk and Coriolis products of the apparent masses |
-//! | θ², ḣ², θ·ḣ, u·θ² | X | the fin's thrust and induced drag from its pitch and heave |
+//! | θ², ḣ², θ·ḣ, u·θ², u²·θ², u·θ·ḣ | X | the fin's thrust and induced drag from its pitch and heave (the quasi-steady lift ∝ u²·(θ − ḣ/u) tilted by ḣ/u, and its square) |
+//! | θ̇·ḣ, θ̇² | X | the fin's reactive (added-mass) thrust |
 //! | d(v)/dt, d(r)/dt | Y, N | sway and yaw inertia |
 //! | v, r, v\|v\|, r\|r\|, u·v, u·r | Y, N | cross-flow drags, Munk moment, sideslip lift |
 //! | θ, θ̇, ḣ, d(ḣ)/dt | Y, N | the fin's quasi-static and reactive (added-mass) loads |
 //! | u·θ, u·ḣ, u²·θ, ḣ\|ḣ\| | Y, N | the fin's circulatory lift and cross-flow drag |
+//! | u·θ̇, d(u·θ)/dt | Y, N | the fin's reactive load convected by the flow (Lighthill's (∂/∂t + u ∂/∂x) of ḣ − u·θ) |
 //!
 //! θ and h are the tracked caudal fin's pitch and heave (θ_CF, h_CF), their rates the
 //! recording's differentiating filter's.
@@ -93,7 +95,7 @@ macro_rules! term {
 }
 
 /// The surge row's terms (even under the mirror).
-pub const EVEN: [Term; 10] = [
+pub const EVEN: [Term; 14] = [
     term!("d(u)/dt", true, |k, i| k.u[i]),
     term!("u", false, |k, i| k.u[i]),
     term!("u|u|", false, |k, i| k.u[i] * k.u[i].abs()),
@@ -104,10 +106,17 @@ pub const EVEN: [Term; 10] = [
     term!("hdot^2", false, |k, i| k.hd[i] * k.hd[i]),
     term!("theta*hdot", false, |k, i| k.th[i] * k.hd[i]),
     term!("u*theta^2", false, |k, i| k.u[i] * k.th[i] * k.th[i]),
+    term!("u^2*theta^2", false, |k, i| k.u[i]
+        * k.u[i]
+        * k.th[i]
+        * k.th[i]),
+    term!("u*theta*hdot", false, |k, i| k.u[i] * k.th[i] * k.hd[i]),
+    term!("thetadot*hdot", false, |k, i| k.thd[i] * k.hd[i]),
+    term!("thetadot^2", false, |k, i| k.thd[i] * k.thd[i]),
 ];
 
 /// The sway and yaw rows' terms (odd under the mirror).
-pub const ODD: [Term; 16] = [
+pub const ODD: [Term; 18] = [
     term!("d(v)/dt", true, |k, i| k.v[i]),
     term!("d(r)/dt", true, |k, i| k.r[i]),
     term!("v", false, |k, i| k.v[i]),
@@ -124,6 +133,8 @@ pub const ODD: [Term; 16] = [
     term!("u*hdot", false, |k, i| k.u[i] * k.hd[i]),
     term!("u^2*theta", false, |k, i| k.u[i] * k.u[i] * k.th[i]),
     term!("hdot|hdot|", false, |k, i| k.hd[i] * k.hd[i].abs()),
+    term!("u*theta_dot", false, |k, i| k.u[i] * k.thd[i]),
+    term!("d(u*theta)/dt", true, |k, i| k.u[i] * k.th[i]),
 ];
 
 /// The terms of force row `c` (0 X, 1 Y, 2 N).
