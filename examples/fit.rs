@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let fit = fit_collection(&request)?;
     println!(
         "fitted on {:?}, held out {:?} ({:.1} s)",
-        fit.runs.0, fit.runs.1, fit.wall_s
+        fit.report.train_runs, fit.report.heldout_runs, fit.report.wall_s
     );
     for (c, v) in fit.free.iter().zip(&fit.theta) {
         println!("  {:28} {v:8.4}  in [{}, {}]", c.name, c.lower, c.upper);

@@ -201,16 +201,17 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
         out,
         "fit of {} on {} ({} equations; Clarabel {}; output error {} iterations) in {:.1} s",
         d.name,
-        o.runs.0.join(", "),
+        o.report.train_runs.join(", "),
         o.qp.equations,
         o.qp.status,
         o.output_error.1,
-        o.wall_s
+        o.report.wall_s
     )?;
     writeln!(
         out,
         "  coefficient                  estimate ± std (residual autocorrelation {:.2}: variances x{:.1})",
-        o.uncertainty.residual_lag1_autocorrelation, o.uncertainty.autocorrelation_inflation
+        o.report.uncertainty.residual_lag1_autocorrelation,
+        o.report.uncertainty.autocorrelation_inflation
     )?;
     for (j, (c, v)) in o.free.iter().zip(&o.theta).enumerate() {
         let e = &o.qp.free[c.name];
@@ -219,8 +220,8 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             "  {:<28} {:>9.4} ± {:<8.4}{}  (QP {:>9.4} ± {:.4}){}",
             c.name,
             v,
-            o.uncertainty.std[j],
-            o.uncertainty.at_bound[j]
+            o.report.uncertainty.std[j],
+            o.report.uncertainty.at_bound[j]
                 .as_deref()
                 .map_or(String::new(), |b| format!(" at its {b} bound")),
             e.value,
@@ -230,12 +231,12 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
                 .map_or(String::new(), |n| format!("  QP: {n}"))
         )?;
     }
-    if o.directions.len() > 1 {
+    if o.report.directions.len() > 1 {
         writeln!(
             out,
             "  what the training runs determine (coefficients in their scale units, strongest first):"
         )?;
-        for d in &o.directions {
+        for d in &o.report.directions {
             if d.determined {
                 writeln!(
                     out,
@@ -253,19 +254,19 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             }
         }
     }
-    if !o.profiles.is_empty() {
+    if !o.report.profiles.is_empty() {
         writeln!(
             out,
             "  95 % profile-likelihood intervals of the least certain (others refitted at each point):"
         )?;
-        for p in &o.profiles {
+        for p in &o.report.profiles {
             writeln!(out, "    {:<28} {}", p.coefficient, p.describe())?;
         }
     }
     writeln!(
         out,
         "  held-out NRMSE ({}):   u      v      r      psi    x      y",
-        o.runs.1.join(", ")
+        o.report.heldout_runs.join(", ")
     )?;
     nrmse_rows(&o.heldout, out)?;
     writeln!(

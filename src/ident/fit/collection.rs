@@ -83,27 +83,17 @@ pub struct FitOutcome {
     pub output_error: (f64, usize),
     /// The fitted design (named `<design>-fitted`).
     pub fitted: Design,
-    /// Training and held-out run names.
-    pub runs: (Vec<String>, Vec<String>),
     /// Held-out NRMSE per channel, averaged over the held-out runs, per stage (nominal, qp,
     /// output_error).
     pub heldout: Vec<(&'static str, BTreeMap<String, f64>)>,
     /// The same in windows of [`FitRequest::window_s`] re-initialised from the recording.
     pub heldout_windowed: Vec<(&'static str, BTreeMap<String, f64>)>,
-    /// The `caudal-fit/1` report (`<stem>.fit.json`).
+    /// The `caudal-fit/1` report (`<stem>.fit.json`): run names, wall time, the directions,
+    /// uncertainty and profiles among the rest.
     pub report: FitReport,
     /// The first held-out recording with its nominal and fitted replays, if a run was held
     /// out.
     pub overlay: Option<(Recording, Vec<(String, replay::Replayed)>)>,
-    /// Wall time (s).
-    pub wall_s: f64,
-    /// The directions of the coefficients the training runs determine at the estimate, and
-    /// those they do not (held near the nominal design by the weak prior), strongest first.
-    pub directions: Vec<Direction>,
-    /// The output-error estimate's standard deviations, correlations and active bounds.
-    pub uncertainty: Uncertainty,
-    /// Profile-likelihood intervals of the two least certain coefficients.
-    pub profiles: Vec<Profile>,
 }
 
 /// Levenberg-Marquardt iterations for each profile point's refit (they start from the
@@ -325,13 +315,24 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         .zip(req.channels)
         .filter_map(|(c, on)| on.then_some(c))
         .collect();
+    // Per stage in the order of `designs` (the report's maps list them by name).
+    let heldout: Vec<_> = designs
+        .iter()
+        .map(|(n, _)| (*n, mean_nrmse(&held_r[*n])))
+        .collect();
+    let heldout_windowed: Vec<_> = designs
+        .iter()
+        .map(|(n, _)| (*n, mean_nrmse(&held_w[*n])))
+        .collect();
     let means = |m: &BTreeMap<String, BTreeMap<String, BTreeMap<String, f64>>>| -> StageNrmse {
         m.iter().map(|(k, v)| (k.clone(), mean_nrmse(v))).collect()
     };
+    let (heldout_means, heldout_windowed_means, train_means) =
+        (means(&held_r), means(&held_w), means(&train_r));
     let report = FitReport {
         channels: fitted_channels.iter().map(|c| c.to_string()).collect(),
         design: d.name.clone(),
-        directions: directions.clone(),
+        directions,
         drive: req.drive.name().to_string(),
         equation_residual_rms: EquationResidual {
             nominal: qp.residual_rms[0],
@@ -341,9 +342,9 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
         free: free_report,
         free_order: pb.free.iter().map(|c| c.name.to_string()).collect(),
         from_s: req.from_s,
-        heldout: means(&held_r),
-        heldout_runs: held_names.clone(),
-        heldout_windowed: means(&held_w),
+        heldout: heldout_means,
+        heldout_runs: held_names,
+        heldout_windowed: heldout_windowed_means,
         output_error: OutputErrorStage {
             adapter: req.backend.adapter(),
             backend: req.backend.name().to_string(),
@@ -351,20 +352,20 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             iterations: iters,
         },
         per_run: PerRun {
-            heldout: held_r.clone(),
-            heldout_windowed: held_w.clone(),
-            train: train_r.clone(),
+            heldout: held_r,
+            heldout_windowed: held_w,
+            train: train_r,
         },
-        profiles: profiles.clone(),
+        profiles,
         reference: req.reference.map(|p| p.display().to_string()),
         reference_design: req
             .reference
             .map(|_| req.reference_design.unwrap_or(req.design).name.clone()),
         shooting: req.shooting,
         solver_status: qp.status.clone(),
-        train: means(&train_r),
-        train_runs: train_names.clone(),
-        uncertainty: unc.clone(),
+        train: train_means,
+        train_runs: train_names,
+        uncertainty: unc,
         wall_s,
         window_s: req.window_s,
         ..FitReport::default()
@@ -372,25 +373,14 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
     let mut fitted = designs[2].1.clone();
     fitted.name = format!("{}-fitted", d.name);
     Ok(FitOutcome {
-        heldout: designs
-            .iter()
-            .map(|(n, _)| (*n, mean_nrmse(&held_r[*n])))
-            .collect(),
-        heldout_windowed: designs
-            .iter()
-            .map(|(n, _)| (*n, mean_nrmse(&held_w[*n])))
-            .collect(),
+        heldout,
+        heldout_windowed,
         free: pb.free.clone(),
         qp,
         theta,
         output_error: (oe_cost, iters),
         fitted,
-        runs: (train_names, held_names),
         report,
         overlay,
-        wall_s,
-        directions,
-        uncertainty: unc,
-        profiles,
     })
 }
