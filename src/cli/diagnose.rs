@@ -3,10 +3,9 @@
 
 use super::*;
 use caudal::engine::BackendChoice;
-use caudal::ident::diagnose::force::{self, CalibrationReport, Diagnosis, Options};
-use caudal::ident::diagnose::pipeline::{Fits, calibration_of, discrepancy_of, load_split};
-use caudal::ident::replay::{Drive, Recording};
-use caudal::io::run::Run;
+use caudal::ident::diagnose::force::Diagnosis;
+use caudal::ident::diagnose::pipeline::{DiagnoseRequest, Fits, calibrates, diagnose_collection};
+use caudal::ident::replay::Drive;
 
 /// Diagnose the sim-to-real gap of recorded runs in the force domain. From a design without a
 /// `[calibration]` (or with `--calibrate`) the collection is taken as effect-free and
@@ -65,135 +64,46 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     let design = load_design(&args.design)?;
     let t0 = std::time::Instant::now();
     let progress = |s: &str| eprintln!("[{:6.1} s] {s}", t0.elapsed().as_secs_f64());
-    let (tr, ho, noise) = load_split(&args.collection, &args.train, &args.test)?;
-    let calibrating = args.calibrate || design.calibration.is_none();
-    let what = args.collection.display().to_string();
-    let (cal, delta, report, in_sample) = if calibrating {
+    // A backend (and a GPU) is opened only for a calibration's parametric fit.
+    let backend = if calibrates(&design, args.calibrate) {
         let (backend, line) =
             caudal::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
         eprintln!("parametric fit: {line}");
-        let fits = Fits {
-            backend: &backend,
-            max_iter: args.fits.max_iter,
-            drive: args.fits.drive,
-        };
-        let all: Vec<(Recording, Run)> = tr.iter().chain(&ho).cloned().collect();
-        let (d, delta, report) = calibration_of(
-            &design,
-            &tr,
-            &all,
-            &vec![0; all.len()],
-            &fits,
-            args.seed,
-            &progress,
-        )?;
-        (d, delta, Some(report), true)
+        backend
     } else {
-        let delta = discrepancy_of(&design)?;
-        (design.clone(), delta, None, false)
+        caudal::engine::Backend::Cpu
     };
-    progress("force-domain diagnosis");
-    let opts = Options {
-        seed: args.seed,
-        ..Options::default()
-    };
-    let mut d =
-        force::diagnose(&cal, &delta, &tr, &ho, &noise, opts).map_err(|e| anyhow::anyhow!(e))?;
-    if in_sample {
-        d.verdict.words = format!(
-            "calibrated on these runs (the diagnosis below is in-sample): {}",
-            d.verdict.words
-        );
-    }
-    let wall = t0.elapsed().as_secs_f64();
-    let names = |r: &[(Recording, Run)]| r.iter().map(|r| r.0.name.clone()).collect::<Vec<_>>();
-    let (trn, hon) = (names(&tr), names(&ho));
-    let hrec: Vec<Recording> = ho.iter().map(|(r, _)| r.clone()).collect();
-    let mut files = outputs(&d, report.as_ref(), &hrec, (&trn, &hon), wall, &what)?;
-    let mut cal_design = d.calibrated.clone();
-    cal_design.name = format!("{}-calibrated", design.name.trim_end_matches("-calibrated"));
-    if calibrating {
-        cal_design = cal.clone();
-        cal_design.name = format!("{}-calibrated", design.name.trim_end_matches("-calibrated"));
-        files.insert(
-            "discrepancy.json".into(),
-            (serde_json::to_string_pretty(&delta)? + "\n").into_bytes(),
-        );
-    }
-    files.insert(
-        "calibrated.toml".to_string(),
-        format!(
-            "# {} by caudal diagnose on {what}: verdict {} {:?} (see diagnosis.json)\n{}",
-            if calibrating {
-                "Calibrated"
-            } else {
-                "Diagnosed"
+    let o = diagnose_collection(
+        &DiagnoseRequest {
+            collection: &args.collection,
+            design: &design,
+            train: &args.train,
+            test: &args.test,
+            calibrate: args.calibrate,
+            fits: Fits {
+                backend: &backend,
+                max_iter: args.fits.max_iter,
+                drive: args.fits.drive,
             },
-            d.verdict.kind,
-            d.verdict.effects,
-            cal_design.to_toml()
-        )
-        .into_bytes(),
-    );
+            seed: args.seed,
+            discrepancy: None,
+        },
+        &progress,
+    )?;
+    let files =
+        caudal::report::diagnosis_report::directory(&o, &args.collection.display().to_string())?;
     let refs: BTreeMap<&str, Vec<u8>> =
         files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
     write_dir_atomically(&args.out, &refs)?;
-    print_summary(&d, out)?;
+    print_summary(&o.diagnosis, out)?;
     writeln!(
         out,
-        "  wrote {}/{{{}}} in {wall:.1} s",
+        "  wrote {}/{{{}}} in {:.1} s",
         args.out.display(),
-        files.keys().cloned().collect::<Vec<_>>().join(", ")
+        files.keys().cloned().collect::<Vec<_>>().join(", "),
+        o.wall_s
     )?;
     Ok(())
-}
-
-/// The files of a diagnosis' output directory, less calibrated.toml and discrepancy.json.
-pub fn outputs(
-    d: &Diagnosis,
-    calibration: Option<&CalibrationReport>,
-    heldout: &[Recording],
-    runs: (&[String], &[String]),
-    wall_s: f64,
-    what: &str,
-) -> Result<BTreeMap<String, Vec<u8>>> {
-    use caudal::report::diagnosis_report as rd;
-    let force_png = rd::force_map_png(
-        &d.gap_map,
-        &format!(
-            "Force gap map of {what} (held out): share of each row's residual energy · energy a row"
-        ),
-    )?;
-    let motion_png = rd::gap_map_png(
-        &rd::cells(&d.motion.0, &d.motion.1),
-        &format!(
-            "Motion gap map of {what}: the calibrated model's free runs (share and x noise floor)"
-        ),
-    )?;
-    let overlay = heldout.first().and_then(|h| rd::overlay_png(d, h));
-    let mut files = BTreeMap::new();
-    files.insert(
-        "diagnosis.json".to_string(),
-        (serde_json::to_string_pretty(&rd::json(d, calibration, runs, wall_s))? + "\n")
-            .into_bytes(),
-    );
-    files.insert(
-        "report.html".to_string(),
-        rd::html(
-            d,
-            &force_png,
-            &motion_png,
-            overlay.as_deref(),
-            &format!("caudal diagnose: {what}"),
-        )
-        .into_bytes(),
-    );
-    files.insert("gap_map.png".to_string(), force_png);
-    files.insert("motion_gap_map.png".to_string(), motion_png);
-    if let Some(o) = overlay {
-        files.insert("overlay.png".to_string(), o);
-    }
-    Ok(files)
 }
 
 /// The verdict and the groups' table, for the terminal.

@@ -1,6 +1,6 @@
 //! `caudal gap-bench`: the force-domain diagnosis checked blind on truth-generator cases.
 
-use super::diagnose::{FitSettings, outputs};
+use super::diagnose::FitSettings;
 use super::*;
 use caudal::ident::diagnose::force::{self, Options};
 use caudal::ident::diagnose::pipeline::{Fits, calibration_of, load_split};
@@ -222,7 +222,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
             let names =
                 |r: &[(Recording, Run)]| r.iter().map(|r| r.0.name.clone()).collect::<Vec<_>>();
             let hrec: Vec<Recording> = ho.iter().map(|(r, _)| r.clone()).collect();
-            let files = outputs(
+            let files = caudal::report::diagnosis_report::files(
                 &d,
                 None,
                 &hrec,

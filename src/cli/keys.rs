@@ -15,27 +15,7 @@ pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
     use caudal::design::keys::{KEYS, KeyDefault, default_of};
     let rows: Vec<_> = KEYS.iter().map(|k| (k, default_of(k))).collect();
     if args.json {
-        let v: Vec<serde_json::Value> = rows
-            .iter()
-            .map(|(k, d)| {
-                let (default, source) = match d {
-                    KeyDefault::Builtin(v) => (serde_json::json!(v), "builtin:mcmastercarp".into()),
-                    KeyDefault::Effect(v) => (serde_json::json!(v), "effect default".into()),
-                    KeyDefault::Derived { value, rule } => {
-                        (serde_json::json!(value), format!("derived: {rule}"))
-                    }
-                    KeyDefault::Absent => (
-                        serde_json::Value::Null,
-                        "absent from the built-in design".to_string(),
-                    ),
-                };
-                serde_json::json!({
-                    "key": k.name, "unit": k.unit, "lower": k.bounds[0], "upper": k.bounds[1],
-                    "lower_open": k.open_low, "narrowed_by_other_keys": k.dependent,
-                    "default": default, "default_source": source, "meaning": k.doc,
-                })
-            })
-            .collect();
+        let v = caudal::design::keys::registry_json();
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }

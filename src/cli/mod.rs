@@ -39,7 +39,7 @@ use anyhow::{Context, Result, bail};
 use caudal::design::Design;
 use caudal::engine::Backend;
 use caudal::engine::record::to_run;
-use caudal::engine::simulate::{SimConfig, rest_state, simulate as run_simulation, summarize};
+use caudal::engine::simulate::{rest_state, simulate as run_simulation, summarize};
 use caudal::io::output::{check_dir, check_file, write_dir_atomically, write_files_atomically};
 use caudal::model::swimmer::Mode;
 use std::collections::BTreeMap;

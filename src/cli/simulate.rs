@@ -56,30 +56,22 @@ pub fn simulate(args: SimulateArgs, out: &mut dyn Write) -> Result<()> {
     let given_dt = dt_s.is_some();
     let dt_s = dt_s.unwrap_or(0.002);
     let d = load_design(&design)?;
-    let mut inputs = d.default_inputs();
-    if let Some(f) = freq_hz {
-        inputs.tail.freq_hz = f;
-    }
-    if let Some(a) = amp_deg {
-        inputs.tail.amp_rad = a.to_radians();
-    }
-    if let Some(b) = bias_deg {
-        inputs.tail.bias_rad = b.to_radians();
-    }
-    d.swimmer()
-        .transmission
-        .check(&inputs.tail, d.tail_length_m())
-        .map_err(|m| anyhow::anyhow!("--amp-deg/--bias-deg: {m}"))?;
-    let mut initial = rest_state();
-    initial[caudal::model::swimmer::idx::PSI] = heading_deg.to_radians();
-    let cfg = SimConfig {
+    let cfg = caudal::engine::simulate::SimRequest {
+        freq_hz,
+        amp_deg,
+        bias_deg,
         duration_s,
         dt_s,
         frame_rate_hz,
         mode: if planar { Mode::Planar } else { Mode::SixDof },
-        inputs,
-        initial,
-    };
+        heading_deg,
+    }
+    .config(&d)
+    .map_err(|m| {
+        // The library names the field (`amp_deg/bias_deg: ...`); the command line, its flags.
+        let (field, rest) = m.split_at(m.find([' ', ':']).unwrap_or(0));
+        anyhow::anyhow!("--{}{rest}", field.replace('_', "-").replace('/', "/--"))
+    })?;
     let (_, dt_used) = cfg.steps_per_frame();
     if given_dt && (dt_used - dt_s).abs() > 1e-9 * dt_s {
         eprintln!(

@@ -35,6 +35,88 @@ impl SimConfig {
     }
 }
 
+/// What `caudal simulate` (and `caudal.simulate` in Python) is asked for one design: the
+/// design's own command with any of its frequency, amplitude and bias replaced, held for the
+/// whole run from rest at a heading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimRequest {
+    /// Tail-beat frequency (Hz, 0 to 20); `None`: the design's `tail.freq_hz`.
+    pub freq_hz: Option<f64>,
+    /// Tail-plate amplitude (deg, 0 to 80); `None`: the design's `tail.amp_deg`.
+    pub amp_deg: Option<f64>,
+    /// Tail-plate bias (deg, -80 to 80; positive turns to port); `None`: the design's.
+    pub bias_deg: Option<f64>,
+    /// Simulated time (s, 1e-3 to 1e5).
+    pub duration_s: f64,
+    /// Requested RK4 step (s, 1e-6 to 0.1).
+    pub dt_s: f64,
+    /// Output frame rate (Hz, 0.1 to 1e4).
+    pub frame_rate_hz: f64,
+    /// Degrees of freedom.
+    pub mode: Mode,
+    /// Initial heading (deg from i x, -360 to 360).
+    pub heading_deg: f64,
+}
+
+impl Default for SimRequest {
+    /// The command line's defaults: the design's command, 30 s at 2 ms, 30 frames/s, 6-DOF.
+    fn default() -> Self {
+        SimRequest {
+            freq_hz: None,
+            amp_deg: None,
+            bias_deg: None,
+            duration_s: 30.0,
+            dt_s: 0.002,
+            frame_rate_hz: 30.0,
+            mode: Mode::SixDof,
+            heading_deg: 0.0,
+        }
+    }
+}
+
+impl SimRequest {
+    /// The simulation of `design` this asks for, or what is out of range: the field's name,
+    /// its value and the range expected, or the transmission's objection to the command.
+    pub fn config(&self, design: &Design) -> Result<SimConfig, String> {
+        let check = |name: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(v)
+            } else {
+                Err(format!("{name} = {v}: expected {lo} to {hi} {unit}"))
+            }
+        };
+        let mut inputs = design.default_inputs();
+        if let Some(f) = self.freq_hz {
+            inputs.tail.freq_hz = check("freq_hz", f, 0.0, 20.0, "Hz")?;
+        }
+        if let Some(a) = self.amp_deg {
+            inputs.tail.amp_rad = check("amp_deg", a, 0.0, 80.0, "deg")?.to_radians();
+        }
+        if let Some(b) = self.bias_deg {
+            inputs.tail.bias_rad = check("bias_deg", b, -80.0, 80.0, "deg")?.to_radians();
+        }
+        check("duration_s", self.duration_s, 1e-3, 1e5, "s")?;
+        check("dt_s", self.dt_s, 1e-6, 0.1, "s")?;
+        check("frame_rate_hz", self.frame_rate_hz, 0.1, 1e4, "Hz")?;
+        check("heading_deg", self.heading_deg, -360.0, 360.0, "deg")?;
+        design
+            .swimmer()
+            .transmission
+            .check(&inputs.tail, design.tail_length_m())
+            .map_err(|m| format!("amp_deg/bias_deg: {m}"))?;
+        let mut initial = rest_state();
+        initial[idx::PSI] = self.heading_deg.to_radians();
+        Ok(SimConfig {
+            duration_s: self.duration_s,
+            dt_s: self.dt_s,
+            frame_rate_hz: self.frame_rate_hz,
+            mode: self.mode,
+            inputs,
+            initial,
+        })
+    }
+}
+
 /// A simulated trajectory, one entry per frame, with the metrics accumulated at every step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {

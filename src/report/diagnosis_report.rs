@@ -5,6 +5,7 @@
 
 use crate::ident::diagnose::force::{CalibrationReport, Diagnosis, ForceCell};
 use crate::ident::diagnose::gap::{BANDS, Energies, PHASES};
+use crate::ident::diagnose::pipeline::DiagnoseOutcome;
 use crate::ident::replay::{CHANNELS, Recording};
 use crate::report::plot::{PlotError, encode_png, register_font};
 use plotters::prelude::*;
@@ -486,4 +487,90 @@ pub fn overlay_png(d: &Diagnosis, rec: &Recording) -> Option<Vec<u8>> {
         sims.push((&label, a));
     }
     crate::report::figures::overlay_png(&format!("{}: held out", rec.name), rec, &sims).ok()
+}
+
+/// The files of a diagnosis' output directory, less calibrated.toml and discrepancy.json.
+pub fn files(
+    d: &Diagnosis,
+    calibration: Option<&CalibrationReport>,
+    heldout: &[Recording],
+    runs: (&[String], &[String]),
+    wall_s: f64,
+    what: &str,
+) -> Result<std::collections::BTreeMap<String, Vec<u8>>, PlotError> {
+    let force_png = force_map_png(
+        &d.gap_map,
+        &format!(
+            "Force gap map of {what} (held out): share of each row's residual energy · energy a row"
+        ),
+    )?;
+    let motion_png = gap_map_png(
+        &cells(&d.motion.0, &d.motion.1),
+        &format!(
+            "Motion gap map of {what}: the calibrated model's free runs (share and x noise floor)"
+        ),
+    )?;
+    let overlay = heldout.first().and_then(|h| overlay_png(d, h));
+    let mut files = std::collections::BTreeMap::new();
+    files.insert(
+        "diagnosis.json".to_string(),
+        (serde_json::to_string_pretty(&json(d, calibration, runs, wall_s)).map_err(pe)? + "\n")
+            .into_bytes(),
+    );
+    files.insert(
+        "report.html".to_string(),
+        html(
+            d,
+            &force_png,
+            &motion_png,
+            overlay.as_deref(),
+            &format!("caudal diagnose: {what}"),
+        )
+        .into_bytes(),
+    );
+    files.insert("gap_map.png".to_string(), force_png);
+    files.insert("motion_gap_map.png".to_string(), motion_png);
+    if let Some(o) = overlay {
+        files.insert("overlay.png".to_string(), o);
+    }
+    Ok(files)
+}
+
+/// Every file of `caudal diagnose`'s output directory for `o` (a diagnosis of `what`):
+/// [`files`], `calibrated.toml` and, when it calibrated, `discrepancy.json`.
+pub fn directory(
+    o: &DiagnoseOutcome,
+    what: &str,
+) -> Result<std::collections::BTreeMap<String, Vec<u8>>, PlotError> {
+    let d = &o.diagnosis;
+    let mut files = files(
+        d,
+        o.calibration.as_ref(),
+        &o.heldout,
+        (&o.train_runs, &o.heldout_runs),
+        o.wall_s,
+        what,
+    )?;
+    if let Some(delta) = &o.discrepancy {
+        files.insert(
+            "discrepancy.json".into(),
+            (serde_json::to_string_pretty(delta).map_err(pe)? + "\n").into_bytes(),
+        );
+    }
+    files.insert(
+        "calibrated.toml".to_string(),
+        format!(
+            "# {} by caudal diagnose on {what}: verdict {} {:?} (see diagnosis.json)\n{}",
+            if o.discrepancy.is_some() {
+                "Calibrated"
+            } else {
+                "Diagnosed"
+            },
+            d.verdict.kind,
+            d.verdict.effects,
+            o.calibrated_design.to_toml()
+        )
+        .into_bytes(),
+    );
+    Ok(files)
 }

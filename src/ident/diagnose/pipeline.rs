@@ -128,3 +128,124 @@ pub fn discrepancy_of(design: &Design) -> Result<Discrepancy, DiagnoseError> {
     };
     Discrepancy::load(Path::new(&c.discrepancy)).map_err(DiagnoseError::Discrepancy)
 }
+
+/// What a diagnosis of one collection is asked: `caudal diagnose`'s arguments.
+pub struct DiagnoseRequest<'a> {
+    /// The collection (a folder of swimmer-run/1 runs).
+    pub collection: &'a Path,
+    /// The design: calibrated (its `[calibration]` names a discrepancy) to diagnose, or not, to
+    /// calibrate on this collection.
+    pub design: &'a Design,
+    /// Training runs (names); empty: all but the held-out ones.
+    pub train: &'a [String],
+    /// Held-out runs (names); empty: the last run.
+    pub test: &'a [String],
+    /// Calibrate on this collection even when the design carries a calibration.
+    pub calibrate: bool,
+    /// How a calibration's parametric fit runs (unused when the design is calibrated).
+    pub fits: Fits<'a>,
+    /// Seed of the bootstrap resamples and nulls.
+    pub seed: u64,
+    /// The calibrated design's discrepancy, when the caller holds it (a calibration made in
+    /// this process); `None` reads the file the design's `[calibration]` names.
+    pub discrepancy: Option<&'a Discrepancy>,
+}
+
+impl DiagnoseRequest<'_> {
+    /// Whether the request calibrates (and so runs the parametric fit on `fits.backend`).
+    pub fn calibrates(&self) -> bool {
+        calibrates(self.design, self.calibrate)
+    }
+}
+
+/// Whether a diagnosis from `design` calibrates (`calibrate`, or a design without one).
+pub fn calibrates(design: &Design, calibrate: bool) -> bool {
+    calibrate || design.calibration.is_none()
+}
+
+/// A diagnosis of a collection with what its output directory needs.
+pub struct DiagnoseOutcome {
+    /// The diagnosis.
+    pub diagnosis: force::Diagnosis,
+    /// The calibration's report, when this diagnosis calibrated.
+    pub calibration: Option<CalibrationReport>,
+    /// The discrepancy fitted, when this diagnosis calibrated (`discrepancy.json`).
+    pub discrepancy: Option<Discrepancy>,
+    /// The design to carry forward (`calibrated.toml`): the calibration when this diagnosis
+    /// calibrated, else the calibrated design with the chosen effects fitted; named
+    /// `<design>-calibrated`.
+    pub calibrated_design: Design,
+    /// Whether the diagnosis is of the runs it was calibrated on.
+    pub in_sample: bool,
+    /// The training runs.
+    pub train_runs: Vec<String>,
+    /// The held-out runs.
+    pub heldout_runs: Vec<String>,
+    /// The held-out recordings (for the overlay).
+    pub heldout: Vec<Recording>,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+/// The diagnosis `req` asks for; `progress` is told each stage.
+pub fn diagnose_collection(
+    req: &DiagnoseRequest,
+    progress: &dyn Fn(&str),
+) -> Result<DiagnoseOutcome, DiagnoseError> {
+    let t0 = std::time::Instant::now();
+    let (tr, ho, noise) = load_split(req.collection, req.train, req.test)?;
+    let calibrating = req.calibrates();
+    let (cal, delta, report) = if calibrating {
+        let all: Vec<(Recording, Run)> = tr.iter().chain(&ho).cloned().collect();
+        let (d, delta, report) = calibration_of(
+            req.design,
+            &tr,
+            &all,
+            &vec![0; all.len()],
+            &req.fits,
+            req.seed,
+            progress,
+        )?;
+        (d, delta, Some(report))
+    } else {
+        let delta = match req.discrepancy {
+            Some(d) if req.design.calibration.is_some() => d.clone(),
+            _ => discrepancy_of(req.design)?,
+        };
+        (req.design.clone(), delta, None)
+    };
+    progress("force-domain diagnosis");
+    let opts = force::Options {
+        seed: req.seed,
+        ..force::Options::default()
+    };
+    let mut diagnosis =
+        force::diagnose(&cal, &delta, &tr, &ho, &noise, opts).map_err(DiagnoseError::Runs)?;
+    if calibrating {
+        diagnosis.verdict.words = format!(
+            "calibrated on these runs (the diagnosis below is in-sample): {}",
+            diagnosis.verdict.words
+        );
+    }
+    let mut calibrated_design = if calibrating {
+        cal
+    } else {
+        diagnosis.calibrated.clone()
+    };
+    calibrated_design.name = format!(
+        "{}-calibrated",
+        req.design.name.trim_end_matches("-calibrated")
+    );
+    let names = |r: &[(Recording, Run)]| r.iter().map(|r| r.0.name.clone()).collect::<Vec<_>>();
+    Ok(DiagnoseOutcome {
+        train_runs: names(&tr),
+        heldout_runs: names(&ho),
+        heldout: ho.into_iter().map(|(r, _)| r).collect(),
+        diagnosis,
+        calibration: report,
+        discrepancy: calibrating.then_some(delta),
+        calibrated_design,
+        in_sample: calibrating,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
