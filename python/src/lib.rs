@@ -260,7 +260,7 @@ struct PyRun {
 #[pymethods]
 impl PyRun {
     /// A run from its metadata (the keys of `run.toml`: `name` and `frame_rate_hz` at
-    /// least) and kinematics (a column name to equal-length 1-D float arrays, `t_s` first),
+    /// least; `format` is swimmer-run/1) and kinematics (a column name to equal-length 1-D float arrays, `t_s` first),
     /// checked as a run read from disk is.
     #[new]
     fn new(meta: &Bound<'_, PyDict>, kinematics: &Bound<'_, PyDict>) -> PyResult<Self> {
@@ -269,8 +269,11 @@ impl PyRun {
             .import("json")?
             .call_method1("dumps", (meta,))?
             .extract::<String>()?;
-        let table: toml::Table = serde_json::from_str(&json)
+        let mut table: toml::Table = serde_json::from_str(&json)
             .map_err(|e| PyValueError::new_err(format!("Run meta: {e}")))?;
+        table
+            .entry("format")
+            .or_insert_with(|| toml::Value::String(caudal::io::run::FORMAT.into()));
         let text =
             toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("Run meta: {e}")))?;
         let meta = RunMeta::parse(&text, Path::new("<Run meta>")).map_err(caudal_err)?;

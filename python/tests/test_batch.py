@@ -1,0 +1,141 @@
+"""Batches and sweeps: the same numbers as `caudal sweep`, progress, the interpreter released."""
+
+import csv
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import caudal
+
+SWEEP = """format = "caudal-sweep/1"
+name = "py-1000"
+design = "builtin:mcmastercarp"
+mode = "planar"
+duration_s = 4.0
+dt_s = 0.002
+hold = "span"
+
+[[axis]]
+key = "caudal_fin.aspect_ratio"
+from = 2.0
+to = 12.0
+steps = 40
+
+[[axis]]
+key = "caudal_fin.sweep_le_deg"
+from = 0.0
+to = 60.0
+steps = 25
+"""
+
+AXES = ("caudal_fin.aspect_ratio", "caudal_fin.sweep_le_deg")
+
+
+def _results_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    num = lambda s: float(s) if s != "" else np.nan  # noqa: E731
+    return rows, num
+
+
+@pytest.fixture(scope="module")
+def cli_results(caudal_bin, tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "py-1000.toml").write_text(SWEEP)
+    subprocess.run(
+        [caudal_bin, "sweep", d / "py-1000.toml", "--backend", "cpu", "--out", d / "out"],
+        check=True, capture_output=True,
+    )
+    return _results_csv(d / "out" / "results.csv")
+
+
+def _designs(rows=None):
+    """The sweep's instances, at the axis values results.csv gives (or the same grid)."""
+    base = caudal.Design.builtin()
+    if rows is None:
+        points = [(ar, sw) for ar in np.linspace(2.0, 12.0, 40) for sw in np.linspace(0, 60, 25)]
+    else:
+        points = [(float(r[AXES[0]]), float(r[AXES[1]])) for r in rows]
+    return [base.replace(**{AXES[0]: ar, AXES[1]: sw}) for ar, sw in points]
+
+
+def _same(structured, rows, num):
+    assert len(structured) == len(rows)
+    for m in caudal.METRIC_COLUMNS:
+        want = np.array([num(r[m]) for r in rows])
+        np.testing.assert_array_equal(structured[m], want, err_msg=m)
+    assert list(structured["steady"]) == [r["steady"] == "true" for r in rows]
+    assert list(structured["diverged"]) == [r["diverged"] for r in rows]
+
+
+def test_a_batch_of_1000_designs_is_caudal_sweeps_results(cli_results):
+    rows, num = cli_results
+    designs = _designs(rows)
+    assert len(designs) == 1000
+    got = caudal.batch(designs, duration_s=4.0, dt_s=0.002, planar=True, backend="cpu")
+    assert list(got["index"]) == list(range(1000))
+    _same(got, rows, num)
+    assert np.all(got["steady_surge_speed_m_s"] > 0)
+
+
+def test_sweep_reads_a_file_or_its_text_as_caudal_sweep_does(cli_results, tmp_path):
+    rows, num = cli_results
+    from_text = caudal.sweep(SWEEP, backend="cpu")
+    _same(from_text, rows, num)
+    for a in AXES:
+        np.testing.assert_array_equal(from_text[a], [num(r[a]) for r in rows])
+    path = tmp_path / "s.toml"
+    path.write_text(SWEEP)
+    from_file = caudal.sweep(path, backend="cpu")
+    assert from_file.dtype == from_text.dtype
+    for name in from_text.dtype.names:
+        np.testing.assert_array_equal(from_file[name], from_text[name], err_msg=name)
+
+
+def test_progress_is_told_until_the_batch_is_done():
+    calls = []
+    caudal.batch(_designs()[:300], duration_s=2.0, backend="cpu",
+                 progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1] == (300, 300)
+    assert all(a <= b for (a, _), (b, _) in zip(calls, calls[1:]))
+
+
+def test_an_exception_in_progress_is_raised_after_the_batch():
+    def fail(done, total):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        caudal.batch(_designs()[:50], duration_s=1.0, backend="cpu", progress=fail)
+
+
+def test_the_interpreter_runs_other_threads_while_a_batch_runs():
+    designs = _designs()
+    done = threading.Event()
+    ticks = 0
+
+    def run():
+        caudal.batch(designs, duration_s=40.0, backend="cpu")
+        done.set()
+
+    t = threading.Thread(target=run)
+    start = time.perf_counter()
+    t.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    elapsed = time.perf_counter() - start
+    # Held, the interpreter would run this loop not at all until the batch returned.
+    assert elapsed > 0.2 and ticks > 50, (elapsed, ticks)
+
+
+def test_a_bad_backend_or_empty_batch_is_refused():
+    with pytest.raises(ValueError, match="backend"):
+        caudal.batch([caudal.Design.builtin()], backend="tpu")
+    with pytest.raises(ValueError, match="no designs"):
+        caudal.batch([])
+    with pytest.raises(caudal.CaudalError, match=r"<sweep text>.*line 19"):
+        caudal.sweep(SWEEP.replace("steps = 25", "steps = -1"))
