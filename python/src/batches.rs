@@ -1,0 +1,123 @@
+//! `caudal.batch` and `caudal.sweep`: designs as one batch, results as numpy columns.
+
+use crate::*;
+
+/// Metric columns of a batch, in `results.csv`'s order.
+#[pyfunction]
+pub(crate) fn metric_columns() -> Vec<&'static str> {
+    caudal::sweep::METRIC_COLUMNS.to_vec()
+}
+
+/// The results rows as columns: index, each axis, each metric (NaN where undefined), steady,
+/// diverged (the reason, empty where it did not).
+pub(crate) fn columns<'py>(
+    py: Python<'py>,
+    rows: &[caudal::sweep::Row],
+    axes: &[String],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let index: Vec<i64> = rows.iter().map(|r| r.index as i64).collect();
+    d.set_item("index", index.into_pyarray(py))?;
+    for (a, name) in axes.iter().enumerate() {
+        let v: Vec<f64> = rows.iter().map(|r| r.point[a]).collect();
+        d.set_item(name, v.into_pyarray(py))?;
+    }
+    for (m, name) in caudal::sweep::METRIC_COLUMNS.iter().enumerate() {
+        let v: Vec<f64> = rows
+            .iter()
+            .map(|r| r.values[m].unwrap_or(f64::NAN))
+            .collect();
+        d.set_item(*name, v.into_pyarray(py))?;
+    }
+    let steady: Vec<bool> = rows.iter().map(|r| r.steady).collect();
+    d.set_item("steady", PyArray1::from_vec(py, steady))?;
+    let diverged: Vec<String> = rows
+        .iter()
+        .map(|r| r.failure.clone().unwrap_or_default())
+        .collect();
+    d.set_item("diverged", PyList::new(py, diverged)?)?;
+    Ok(d)
+}
+
+/// Designs swum from rest with their own commands as one batch, as a sweep's instances are:
+/// the results columns and the backend's line.
+#[pyfunction]
+#[pyo3(signature = (designs, duration_s, dt_s, planar, backend, progress))]
+pub(crate) fn batch<'py>(
+    py: Python<'py>,
+    designs: Vec<PyRef<'py, PyDesign>>,
+    duration_s: f64,
+    dt_s: f64,
+    planar: bool,
+    backend: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(Bound<'py, PyDict>, String)> {
+    let designs: Vec<Design> = designs.iter().map(|d| d.inner.clone()).collect();
+    let Some(first) = designs.first() else {
+        return Err(PyValueError::new_err("batch: no designs"));
+    };
+    for (name, v, lo, hi) in [
+        ("duration_s", duration_s, 1e-3, 1e5),
+        ("dt_s", dt_s, 1e-6, 0.1),
+    ] {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(PyValueError::new_err(format!(
+                "{name} = {v}: expected {lo} to {hi} s"
+            )));
+        }
+    }
+    let (backend, line) = backend_of(backend, first)?;
+    let cfg = BatchConfig {
+        mode: if planar { Mode::Planar } else { Mode::SixDof },
+        dt_s,
+        duration_s,
+    };
+    let points = (0..designs.len()).map(|i| (i, Vec::new())).collect();
+    let progress = Progress::new(progress);
+    let rows = py.detach(|| {
+        caudal::sweep::run_designs("batch", &designs, points, &cfg, &backend, &|done, total| {
+            progress.tell(done, total)
+        })
+    });
+    progress.finish()?;
+    let rows = rows.map_err(caudal_err)?;
+    Ok((columns(py, &rows, &[])?, line))
+}
+
+/// A sweep file (or the built-in sweep when `path` is None) run as one batch: its axes, the
+/// results columns, and the backend's line.
+#[pyfunction]
+#[pyo3(signature = (path, text, backend, progress))]
+pub(crate) fn sweep<'py>(
+    py: Python<'py>,
+    path: Option<PathBuf>,
+    text: Option<&str>,
+    backend: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(Vec<String>, Bound<'py, PyDict>, String)> {
+    let sw = match text {
+        Some(t) => caudal::sweep::Sweep::parse(t, Path::new("<sweep text>")),
+        None => caudal::sweep::Sweep::load(path.as_deref()),
+    }
+    .map_err(|e| match &e {
+        caudal::sweep::SweepError::Io { source, .. }
+            if source.kind() == std::io::ErrorKind::NotFound =>
+        {
+            PyFileNotFoundError::new_err(message(&e))
+        }
+        _ => caudal_err(e),
+    })?;
+    let (backend, line) = backend_of(backend, &sw.base)?;
+    let which: Vec<usize> = (0..sw.len()).collect();
+    let progress = Progress::new(progress);
+    let rows = py.detach(|| {
+        caudal::sweep::run(&sw, &which, &backend, &|done, total| {
+            progress.tell(done, total)
+        })
+    });
+    progress.finish()?;
+    let rows = rows.map_err(caudal_err)?;
+    let axes: Vec<String> = sw.axes.iter().map(|(k, _)| k.clone()).collect();
+    let cols = columns(py, &rows, &axes)?;
+    Ok((axes, cols, line))
+}
