@@ -1,6 +1,7 @@
 """Batches and sweeps: the same numbers as `caudal sweep`, progress, the interpreter released."""
 
 import csv
+import os
 import subprocess
 import threading
 import time
@@ -139,3 +140,19 @@ def test_a_bad_backend_or_empty_batch_is_refused():
         caudal.batch([])
     with pytest.raises(caudal.CaudalError, match=r"<sweep text>.*line 19"):
         caudal.sweep(SWEEP.replace("steps = 25", "steps = -1"))
+
+
+def test_the_gpu_batch_agrees_with_the_cpu_batch():
+    # The WGSL kernel runs in f32: the GPU agreement tests' tolerances (tests/all/gpu_agreement.rs).
+    designs = _designs()[::16]
+    cpu = caudal.batch(designs, duration_s=4.0, backend="cpu")
+    try:
+        gpu = caudal.batch(designs, duration_s=4.0, backend="gpu")
+    except caudal.CaudalError as e:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip(f"no GPU adapter here: {e}")
+    np.testing.assert_allclose(gpu["steady_surge_speed_m_s"], cpu["steady_surge_speed_m_s"],
+                               rtol=1e-3, atol=0)
+    for m in ("propulsive_efficiency", "cost_of_transport_j_kg_m"):
+        np.testing.assert_allclose(gpu[m], cpu[m], rtol=2e-3, atol=1e-5, err_msg=m)
