@@ -128,6 +128,7 @@ def batch(
     dt_s: float = 0.002,
     planar: bool = True,
     backend: str = "auto",
+    precision: str = "f64",
     progress: Callable[[int, int], Any] | None = None,
 ) -> np.ndarray:
     """Designs swum from rest with their own tail commands as one batch, as a sweep's
@@ -137,14 +138,17 @@ def batch(
     :data:`METRIC_COLUMNS` (NaN where undefined), ``steady`` and ``diverged`` (why the
     instance diverged, empty where it did not: a diverging instance is flagged and the batch
     goes on). ``backend`` is ``"auto"`` (a real GPU if one opens, else the CPU), ``"gpu"``,
-    ``"cpu"`` or ``"cpu-scalar"``. The interpreter is released while the batch runs;
-    ``progress(done, total)`` is called at most ten times a second.
+    ``"cpu"`` or ``"cpu-scalar"``; ``precision="f32"`` runs the CPU runner in f32 lanes
+    (twice as many a register, within the GPU kernel's tolerances of the f64 reference). The
+    interpreter is released while the batch runs; ``progress(done, total)`` is called at most
+    ten times a second.
     """
     designs = list(designs)
     if not all(isinstance(d, Design) for d in designs):
         raise TypeError("batch: every design must be a caudal.Design")
     cols, line = _caudal.batch(
-        designs, float(duration_s), float(dt_s), bool(planar), str(backend), progress
+        designs, float(duration_s), float(dt_s), bool(planar), str(backend), str(precision),
+        progress,
     )
     _log.info("batch: %s", line)
     return _structured(cols, [])
@@ -154,6 +158,7 @@ def sweep(
     path_or_spec: str | os.PathLike | None = None,
     *,
     backend: str = "auto",
+    precision: str = "f64",
     progress: Callable[[int, int], Any] | None = None,
 ) -> np.ndarray:
     """A sweep file run as one batch, as ``caudal sweep`` runs it.
@@ -169,7 +174,7 @@ def sweep(
         text = path_or_spec
     elif path_or_spec is not None:
         path = os.fspath(path_or_spec)
-    axes, cols, line = _caudal.sweep(path, text, str(backend), progress)
+    axes, cols, line = _caudal.sweep(path, text, str(backend), str(precision), progress)
     _log.info("sweep: %s", line)
     return _structured(cols, axes)
 

@@ -98,12 +98,14 @@ def batch(
     dt_s: float,
     planar: bool,
     backend: str,
+    precision: str,
     progress: Callable[[int, int], Any] | None,
 ) -> tuple[dict[str, Any], str]: ...
 def sweep(
     path: str | None,
     text: str | None,
     backend: str,
+    precision: str,
     progress: Callable[[int, int], Any] | None,
 ) -> tuple[list[str], dict[str, Any], str]: ...
 def fit(

@@ -42,7 +42,11 @@ pub(crate) fn columns<'py>(
 /// Designs swum from rest with their own commands as one batch, as a sweep's instances are:
 /// the results columns and the backend's line.
 #[pyfunction]
-#[pyo3(signature = (designs, duration_s, dt_s, planar, backend, progress))]
+#[pyo3(signature = (designs, duration_s, dt_s, planar, backend, precision, progress))]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "caudal.batch's arguments, one each"
+)]
 pub(crate) fn batch<'py>(
     py: Python<'py>,
     designs: Vec<PyRef<'py, PyDesign>>,
@@ -50,6 +54,7 @@ pub(crate) fn batch<'py>(
     dt_s: f64,
     planar: bool,
     backend: &str,
+    precision: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Bound<'py, PyDict>, String)> {
     let designs: Vec<Design> = designs.iter().map(|d| d.inner.clone()).collect();
@@ -66,7 +71,7 @@ pub(crate) fn batch<'py>(
             )));
         }
     }
-    let (backend, line) = backend_of(backend, first)?;
+    let (backend, line) = backend_of(backend, precision, first)?;
     let cfg = BatchConfig {
         mode: if planar { Mode::Planar } else { Mode::SixDof },
         dt_s,
@@ -87,12 +92,13 @@ pub(crate) fn batch<'py>(
 /// A sweep file (or the built-in sweep when `path` is None) run as one batch: its axes, the
 /// results columns, and the backend's line.
 #[pyfunction]
-#[pyo3(signature = (path, text, backend, progress))]
+#[pyo3(signature = (path, text, backend, precision, progress))]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
     path: Option<PathBuf>,
     text: Option<&str>,
     backend: &str,
+    precision: &str,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Vec<String>, Bound<'py, PyDict>, String)> {
     let sw = match text {
@@ -107,7 +113,7 @@ pub(crate) fn sweep<'py>(
         }
         _ => caudal_err(e),
     })?;
-    let (backend, line) = backend_of(backend, &sw.base)?;
+    let (backend, line) = backend_of(backend, precision, &sw.base)?;
     let which: Vec<usize> = (0..sw.len()).collect();
     let progress = Progress::new(progress);
     let rows = py.detach(|| {

@@ -41,7 +41,7 @@ pub(crate) fn fit(
         _ => caudal_err(e),
     })?;
     let d = &design.inner;
-    let (backend, _) = backend_of(backend, d)?;
+    let (backend, _) = backend_of(backend, "f64", d)?;
     let o = py
         .detach(|| {
             caudal::fit_collection(&caudal::FitRequest {
@@ -147,7 +147,7 @@ pub(crate) fn diagnose(
     caudal::io::run::collection(&collection).map_err(caudal_err)?;
     let d = &design.inner;
     let backend = if calibrates(d, calibrate) {
-        backend_of(backend, d)?.0
+        backend_of(backend, "f64", d)?.0
     } else {
         Backend::Cpu
     };

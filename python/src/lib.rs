@@ -78,7 +78,11 @@ pub(crate) fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py,
     py.import("json")?.call_method1("loads", (text,))
 }
 
-pub(crate) fn backend_of(name: &str, design: &Design) -> PyResult<(Backend, String)> {
+pub(crate) fn backend_of(
+    name: &str,
+    precision: &str,
+    design: &Design,
+) -> PyResult<(Backend, String)> {
     let choice: BackendChoice = name.parse().map_err(|_| {
         PyValueError::new_err(format!(
             "backend = {name:?}: expected one of {}",
@@ -87,7 +91,15 @@ pub(crate) fn backend_of(name: &str, design: &Design) -> PyResult<(Backend, Stri
                 .join(", ")
         ))
     })?;
-    Backend::select_for(choice, &design.swimmer().transmission).map_err(caudal_err)
+    let precision: caudal::engine::simd::Precision = precision.parse().map_err(|_| {
+        PyValueError::new_err(format!(
+            "precision = {precision:?}: expected \"f64\" or \"f32\""
+        ))
+    })?;
+    let (b, line) =
+        Backend::select_for(choice, &design.swimmer().transmission).map_err(caudal_err)?;
+    b.at_precision(precision, line)
+        .map_err(|e| PyValueError::new_err(e.to_string().replace("--precision", "precision")))
 }
 
 /// A progress callback called from the batch's worker threads: attached to the interpreter,

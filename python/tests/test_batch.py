@@ -156,3 +156,18 @@ def test_the_gpu_batch_agrees_with_the_cpu_batch():
                                rtol=1e-3, atol=0)
     for m in ("propulsive_efficiency", "cost_of_transport_j_kg_m"):
         np.testing.assert_allclose(gpu[m], cpu[m], rtol=2e-3, atol=1e-5, err_msg=m)
+
+
+def test_f32_lanes_agree_with_the_f64_batch():
+    # The f32 lanes' tolerances are the GPU kernel's (tests/all/simd.rs checks 1,000 designs).
+    designs = _designs()[::8]
+    f64 = caudal.batch(designs, duration_s=4.0, backend="cpu")
+    f32 = caudal.batch(designs, duration_s=4.0, backend="cpu", precision="f32")
+    np.testing.assert_allclose(f32["steady_surge_speed_m_s"], f64["steady_surge_speed_m_s"],
+                               rtol=1e-3, atol=0)
+    np.testing.assert_allclose(f32["propulsive_efficiency"], f64["propulsive_efficiency"],
+                               rtol=2e-3, atol=1e-5)
+    with pytest.raises(ValueError, match="precision"):
+        caudal.batch(designs, backend="cpu-scalar", precision="f32")
+    with pytest.raises(ValueError, match="precision"):
+        caudal.batch(designs, precision="f16")

@@ -158,6 +158,7 @@ fn bench_on(
                 backends.push(b);
             }
             backends.push(Backend::Cpu);
+            backends.push(Backend::CpuF32);
             backends.push(Backend::CpuScalar);
         }
         other => {
@@ -194,6 +195,11 @@ fn bench_on(
             Backend::Cpu => format!(
                 "cpu simd, {} lanes of {}, {threads} threads",
                 isa.lanes(),
+                isa.name()
+            ),
+            Backend::CpuF32 => format!(
+                "cpu simd f32, {} lanes of {}, {threads} threads",
+                isa.lanes_of(caudal::engine::simd::Precision::F32),
                 isa.name()
             ),
             Backend::CpuScalar => format!("cpu scalar, {threads} threads"),

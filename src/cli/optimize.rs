@@ -23,6 +23,11 @@ pub struct OptimizeArgs {
     /// Vulkan driver included) or cpu.
     #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
+    /// The CPU runner's lanes for the generations: f64 (the reference's precision) or f32
+    /// (twice the lanes a register, checked at the GPU kernel's tolerances). A robust study's
+    /// fit was made in f64 either way.
+    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
+    precision: String,
     /// Output directory. Default: results/<name>/.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -120,13 +125,19 @@ pub fn optimize_cmd(args: OptimizeArgs, out: &mut dyn Write) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("results/{}", pb.spec.name)));
     check_dir(&dir)?;
     let (backend, line) = Backend::select_for(args.backend, &pb.base.swimmer().transmission)?;
+    let (backend, line) =
+        backend.at_precision(args.precision.parse().map_err(anyhow::Error::msg)?, line)?;
     eprintln!("{line}");
-    let identity = format!(
+    let mut identity = format!(
         "{}\n# base design\n{}\n# compare design\n{}",
         toml::to_string(&pb.spec)?,
         pb.base.to_toml(),
         pb.compare.as_ref().map_or(String::new(), |d| d.to_toml())
     );
+    if backend.name() == "cpu-f32" {
+        // A study resumed in the other precision would mix the two.
+        identity.push_str("\n# f32 lanes\n");
+    }
     let mut work = Work::open(&dir, &identity, args.resume)?;
     let o = optimize(&pb, &backend, &mut work, &|l| eprintln!("{l}"))?;
     let wall = started.elapsed().as_secs_f64();

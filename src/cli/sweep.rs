@@ -13,6 +13,11 @@ pub struct SweepArgs {
     /// Vulkan driver included) or cpu.
     #[arg(long, default_value_t = BackendChoice::Auto, value_parser = super::backend_choices())]
     backend: BackendChoice,
+    /// The CPU runner's lanes: f64 (the reference's precision) or f32 (twice the lanes a
+    /// register, checked against the reference at the GPU kernel's tolerances; the GPU is f32
+    /// either way).
+    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
+    precision: String,
     /// Output directory. Default: results/<name>/ (results/<name>-shard-I-of-N/ for a shard).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -39,6 +44,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     let SweepArgs {
         sweep,
         backend,
+        precision,
         out: out_dir,
         shard,
         trajectories,
@@ -77,6 +83,8 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     });
     check_dir(&dir)?;
     let (backend, line) = Backend::select_for(backend, &sw.base.swimmer().transmission)?;
+    let (backend, line) =
+        backend.at_precision(precision.parse().map_err(anyhow::Error::msg)?, line)?;
     eprintln!("{line}");
     let plan = caudal::sweep::plan(&sw, which.len(), chunk)?;
     let mut work =

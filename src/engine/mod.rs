@@ -128,6 +128,9 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
 pub enum Backend {
     /// The f64 rayon runner at SIMD width ([`simd`]).
     Cpu,
+    /// The same runner in f32 lanes, twice as many a register ([`simd::Precision::F32`]):
+    /// for sweeps and optimiser generations.
+    CpuF32,
     /// The scalar f64 rayon runner ([`cpu`]), the reference.
     CpuScalar,
     /// The wgpu runner on an adapter.
@@ -196,6 +199,11 @@ pub enum BackendError {
     /// The GPU failed while running.
     #[error(transparent)]
     Gpu(#[from] gpu::GpuError),
+    /// f32 was asked of the scalar runner, which is the f64 reference.
+    #[error(
+        "--precision f32: the scalar runner (cpu-scalar) is the f64 reference; f32 lanes run on --backend cpu (or auto), and the GPU kernel is f32"
+    )]
+    ScalarIsF64,
 }
 
 impl Backend {
@@ -250,6 +258,27 @@ impl Backend {
         }
     }
 
+    /// This backend with the CPU runner's lanes in `precision` (the GPU kernel is f32
+    /// whatever is asked), and the line that says so.
+    pub fn at_precision(
+        self,
+        precision: simd::Precision,
+        line: String,
+    ) -> Result<(Self, String), BackendError> {
+        match (self, precision) {
+            (Backend::Cpu, simd::Precision::F32) => {
+                let isa = simd::Isa::detect();
+                let lanes = isa.lanes_of(simd::Precision::F32);
+                Ok((
+                    Backend::CpuF32,
+                    format!("{line}; in f32 lanes ({lanes} of {})", isa.name()),
+                ))
+            }
+            (Backend::CpuScalar, simd::Precision::F32) => Err(BackendError::ScalarIsF64),
+            (b, _) => Ok((b, line)),
+        }
+    }
+
     /// As [`Backend::select`] for swimmers with `transmission`: the GPU kernel has the linear
     /// and recorded transmissions but no identified (Volterra) one, so for such a design
     /// `auto` takes the CPU and says why, and `gpu` is an error.
@@ -283,6 +312,7 @@ impl Backend {
     pub fn name(&self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
+            Backend::CpuF32 => "cpu-f32",
             Backend::CpuScalar => "cpu-scalar",
             Backend::Gpu(_) => "gpu",
         }
@@ -291,7 +321,7 @@ impl Backend {
     /// The adapter's name on the GPU.
     pub fn adapter(&self) -> Option<String> {
         match self {
-            Backend::Cpu | Backend::CpuScalar => None,
+            Backend::Cpu | Backend::CpuF32 | Backend::CpuScalar => None,
             Backend::Gpu(g) => Some(g.adapter_name()),
         }
     }
@@ -305,6 +335,13 @@ impl Backend {
     ) -> Result<Vec<Outcome>, BackendError> {
         match self {
             Backend::Cpu => Ok(simd::run(jobs, cfg, &|done| progress(done, jobs.len()))),
+            Backend::CpuF32 => Ok(simd::run_at(
+                simd::Isa::detect(),
+                simd::Precision::F32,
+                jobs,
+                cfg,
+                &|done| progress(done, jobs.len()),
+            )),
             Backend::CpuScalar => Ok(cpu::run(jobs, cfg, &|done| progress(done, jobs.len()))),
             Backend::Gpu(g) => Ok(g.run_with_progress(jobs, cfg, progress)?),
         }

@@ -263,6 +263,65 @@ fn bench_and_sweep_commands() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("0 <= I < N"));
 }
 
+/// `--precision f32` runs the sweep in f32 lanes (the summary says `cpu-f32`) with speeds
+/// within the GPU agreement's 1e-3 of the f64 run's; the scalar reference refuses it.
+#[test]
+fn a_sweep_in_f32_lanes_agrees_with_f64() {
+    let dir = tempfile::tempdir().unwrap();
+    let speeds = |precision: &str| -> Vec<f64> {
+        let res = dir.path().join(precision);
+        let out = caudal()
+            .args([
+                "sweep",
+                "tests/fixtures/small-sweep.toml",
+                "--backend",
+                "cpu",
+            ])
+            .args(["--precision", precision, "--out"])
+            .arg(&res)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let sum: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(res.join("summary.json")).unwrap())
+                .unwrap();
+        let want = if precision == "f32" { "cpu-f32" } else { "cpu" };
+        assert_eq!(sum["backend"], want);
+        let csv = std::fs::read_to_string(res.join("results.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let col = header
+            .iter()
+            .position(|h| *h == "steady_surge_speed_m_s")
+            .unwrap();
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (a, b) = (speeds("f64"), speeds("f32"));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-3 * x.abs(), "f64 {x} against f32 {y}");
+    }
+    let out = caudal()
+        .args([
+            "sweep",
+            "tests/fixtures/small-sweep.toml",
+            "--backend",
+            "cpu-scalar",
+        ])
+        .args(["--precision", "f32", "--out"])
+        .arg(dir.path().join("scalar"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("f64 reference"));
+}
+
 /// Replay and fit on the tests' own collection, and on the example collection where
 /// `../shared/data` is beside the checkout.
 #[test]

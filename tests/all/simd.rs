@@ -1,12 +1,13 @@
 //! The SIMD CPU batch (the generic step in vector lanes) against the scalar reference (the
 //! same generic step in f64): the tolerances of the GPU agreement (`tests/all/gpu_agreement.rs`)
-//! on 1,000 random designs, planar and 6-DOF, with and without every effect; every
+//! on 1,000 random designs, planar and 6-DOF, with and without every effect, in f64 lanes and
+//! in the sweeps' f32 lanes (whose rounding is the GPU kernel's); every
 //! instruction set this CPU has; divergence flagged at the same step with the neighbours
 //! untouched; packs that cannot form falling back to the scalar path; and the counting type's
 //! operation counts against the step's known structure.
 
 use caudal::design::Design;
-use caudal::engine::simd::{self, Isa};
+use caudal::engine::simd::{self, Isa, Precision};
 use caudal::engine::simulate::rest_state;
 use caudal::engine::{BatchConfig, Job, cpu};
 use caudal::model::num::{Gather, Lanes, Real};
@@ -34,6 +35,22 @@ fn agree(mode: Mode, seed: u64, effects: bool, duration_s: f64) {
         Isa::detect().name()
     );
     assert_agree(&jobs, &c, &v, mode, cfg.dt_s, "SIMD against scalar");
+    let t = std::time::Instant::now();
+    let f = simd::run_at(Isa::detect(), Precision::F32, &jobs, &cfg, &|_| {});
+    eprintln!(
+        "{mode:?} (effects {effects}): f32 lanes ({} of {}) {:.2} s",
+        Isa::detect().lanes_of(Precision::F32),
+        Isa::detect().name(),
+        t.elapsed().as_secs_f64()
+    );
+    assert_agree(
+        &jobs,
+        &c,
+        &f,
+        mode,
+        cfg.dt_s,
+        "f32 lanes against scalar f64",
+    );
 }
 
 #[test]
@@ -71,6 +88,15 @@ fn every_instruction_set_agrees() {
         }
         let v = simd::run_with(isa, &jobs, &cfg, &|_| {});
         assert_agree(&jobs, &c, &v, cfg.mode, cfg.dt_s, isa.name());
+        let f = simd::run_at(isa, Precision::F32, &jobs, &cfg, &|_| {});
+        assert_agree(
+            &jobs,
+            &c,
+            &f,
+            cfg.mode,
+            cfg.dt_s,
+            &format!("{} f32", isa.name()),
+        );
     }
 }
 

@@ -21,6 +21,7 @@ mod x86;
 use super::metrics::{Accumulator, Windows, step_terms};
 use super::{BatchConfig, Job, Outcome, run_one};
 use crate::model::num::{Gather, Lanes, Mask, Real, lane_of};
+use crate::model::swimmer::idx::PHASE;
 use crate::model::swimmer::{Inputs, STATE_LEN, State, StepError, Swimmer};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -77,11 +78,19 @@ impl Isa {
         if rank(self) > rank(best) { best } else { self }
     }
 
-    /// Instances a pack holds.
+    /// Instances an f64 pack holds.
     pub fn lanes(self) -> usize {
-        match self {
-            Isa::Avx512 => 8,
-            Isa::Avx2 | Isa::Baseline => 4,
+        self.lanes_of(Precision::F64)
+    }
+
+    /// Instances a pack of `precision` holds (the baseline has f64 lanes only).
+    pub fn lanes_of(self, precision: Precision) -> usize {
+        match (self, precision) {
+            (Isa::Avx512, Precision::F64) => 8,
+            (Isa::Avx512, Precision::F32) => 16,
+            (Isa::Avx2, Precision::F64) => 4,
+            (Isa::Avx2, Precision::F32) => 8,
+            (Isa::Baseline, _) => 4,
         }
     }
 
@@ -91,6 +100,42 @@ impl Isa {
             Isa::Avx512 => "avx512",
             Isa::Avx2 => "avx2",
             Isa::Baseline => "baseline",
+        }
+    }
+}
+
+/// The number type of a pack's lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// f64, the reference's (fits, replays and diagnoses always run in it).
+    #[default]
+    F64,
+    /// f32, as the GPU kernel: twice the lanes a register, for sweeps and optimiser
+    /// generations (on AVX-512 and AVX2; the baseline runs f64 lanes). The transcendental
+    /// functions are still `math`'s f64 polynomials of each lane.
+    F32,
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+
+    /// `f64` or `f32`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f64" => Ok(Precision::F64),
+            "f32" => Ok(Precision::F32),
+            _ => Err(format!("`{s}`: expected f64 or f32")),
+        }
+    }
+}
+
+impl Precision {
+    /// `f64` or `f32`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
         }
     }
 }
@@ -109,14 +154,25 @@ pub fn run_with(
     cfg: &BatchConfig,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Vec<Outcome> {
+    run_at(isa, Precision::F64, jobs, cfg, progress)
+}
+
+/// [`run_with`] in lanes of `precision`.
+pub fn run_at(
+    isa: Isa,
+    precision: Precision,
+    jobs: &[Job],
+    cfg: &BatchConfig,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<Outcome> {
     let isa = isa.within(Isa::best());
-    let n = isa.lanes();
+    let n = isa.lanes_of(precision);
     let done = AtomicUsize::new(0);
     let chunks: Vec<&[Job]> = jobs.chunks(n).collect();
     let per: Vec<Vec<Outcome>> = chunks
         .par_iter()
         .map(|chunk| {
-            let out = pack(chunk, cfg, isa);
+            let out = pack(chunk, cfg, isa, precision);
             progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
             out
         })
@@ -124,20 +180,36 @@ pub fn run_with(
     per.into_iter().flatten().collect()
 }
 
-/// One pack, with the lane type of `isa`.
-fn pack(chunk: &[Job], cfg: &BatchConfig, isa: Isa) -> Vec<Outcome> {
+/// One pack, with the lane type of `isa` and `precision`.
+fn pack(chunk: &[Job], cfg: &BatchConfig, isa: Isa, precision: Precision) -> Vec<Outcome> {
     #[cfg(target_arch = "x86_64")]
     {
-        match isa {
-            // SAFETY: `run_with` narrowed `isa` to what `Isa::best` found on this CPU.
-            Isa::Avx512 => return unsafe { pack_avx512(chunk, cfg) },
+        match (isa, precision) {
+            // SAFETY: `run_at` narrowed `isa` to what `Isa::best` found on this CPU.
+            (Isa::Avx512, Precision::F64) => return unsafe { pack_avx512(chunk, cfg) },
             // SAFETY: as above.
-            Isa::Avx2 => return unsafe { pack_avx2(chunk, cfg) },
-            Isa::Baseline => {}
+            (Isa::Avx512, Precision::F32) => return unsafe { pack_avx512_f32(chunk, cfg) },
+            // SAFETY: as above.
+            (Isa::Avx2, Precision::F64) => return unsafe { pack_avx2(chunk, cfg) },
+            // SAFETY: as above.
+            (Isa::Avx2, Precision::F32) => return unsafe { pack_avx2_f32(chunk, cfg) },
+            (Isa::Baseline, _) => {}
         }
     }
-    let _ = isa;
+    let _ = (isa, precision);
     pack_in::<Lanes<4>>(chunk, cfg)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+fn pack_avx512_f32(chunk: &[Job], cfg: &BatchConfig) -> Vec<Outcome> {
+    pack_in::<x86::F32x16>(chunk, cfg)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn pack_avx2_f32(chunk: &[Job], cfg: &BatchConfig) -> Vec<Outcome> {
+    pack_in::<x86::F32x8>(chunk, cfg)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -272,6 +344,18 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
             }
         }
         s = next;
+        if V::EPSILON > 1e-10 {
+            // In f32 lanes the tail phase is set from the step count, as the GPU kernel does:
+            // integrated, each step's increment would be rounded to a multiple of the phase's
+            // ulp (1.5e-5 rad at 30 s of a 1 Hz beat), the same way every step, a drift of
+            // 0.06 rad by the end. The f64 lanes integrate it, as the reference does.
+            let t = (k + 1) as f64 * dt;
+            s[PHASE] = V::from_lanes(|i| {
+                let j = p.jobs[i];
+                (j.initial[PHASE] + std::f64::consts::TAU * j.inputs.tail.freq_hz * t)
+                    .rem_euclid(std::f64::consts::TAU)
+            });
+        }
     }
     (0..p.real)
         .map(|i| {

@@ -24,37 +24,39 @@ use std::ops::{
 };
 
 macro_rules! lane_type {
-    ($t:ident, $m:ident, $reg:ty, $n:literal, $set1:ident, $load:ident, $add:ident, $sub:ident,
-     $mul:ident, $div:ident, $sqrt:ident, $min:ident, $max:ident, $xor:ident,
+    ($t:ident, $e:ident, $m:ident, $reg:ty, $n:literal, $set1:ident, $load:ident, $add:ident,
+     $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $min:ident, $max:ident, $xor:ident,
      $andnot:ident) => {
-        /// One vector register of f64 lanes.
+        /// One vector register of lanes (f64, or f32 for the sweeps' f32 path: every value
+        /// enters and leaves as an f64, the arithmetic is the register's own, the
+        /// transcendental functions are `math`'s f64 polynomials of each lane).
         #[derive(Clone, Copy)]
         #[repr(transparent)]
         pub(crate) struct $t(pub(crate) $reg);
 
         impl $t {
             #[inline(always)]
-            fn to_array(self) -> [f64; $n] {
+            fn to_array(self) -> [$e; $n] {
                 // SAFETY: the register and the array have the same size, every bit pattern is
-                // an f64.
-                unsafe { std::mem::transmute::<$reg, [f64; $n]>(self.0) }
+                // a float.
+                unsafe { std::mem::transmute::<$reg, [$e; $n]>(self.0) }
             }
             #[inline(always)]
-            fn from_array(a: [f64; $n]) -> Self {
+            fn from_array(a: [$e; $n]) -> Self {
                 // SAFETY: see the module note; an unaligned load of a local array.
                 $t(unsafe { $load(a.as_ptr()) })
             }
             #[inline(always)]
             fn splat(x: f64) -> $reg {
                 // SAFETY: see the module note.
-                unsafe { $set1(x) }
+                unsafe { $set1(x as $e) }
             }
             #[inline(always)]
             fn map(self, f: impl Fn(f64) -> f64) -> Self {
                 let a = self.to_array();
                 let mut o = [0.0; $n];
                 for i in 0..$n {
-                    o[i] = f(a[i]);
+                    o[i] = f(a[i] as f64) as $e;
                 }
                 Self::from_array(o)
             }
@@ -96,6 +98,7 @@ macro_rules! lane_type {
         impl Real for $t {
             type Mask = $m;
             const LANES: usize = $n;
+            const EPSILON: f64 = $e::EPSILON as f64;
 
             #[inline(always)]
             fn c(x: f64) -> Self {
@@ -103,11 +106,11 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn lane(self, i: usize) -> f64 {
-                self.to_array()[i]
+                self.to_array()[i] as f64
             }
             #[inline(always)]
-            fn from_lanes(f: impl FnMut(usize) -> f64) -> Self {
-                Self::from_array(std::array::from_fn(f))
+            fn from_lanes(mut f: impl FnMut(usize) -> f64) -> Self {
+                Self::from_array(std::array::from_fn(|i| f(i) as $e))
             }
             #[inline(always)]
             fn abs(self) -> Self {
@@ -124,7 +127,8 @@ macro_rules! lane_type {
                 let a = self.to_array();
                 let (mut s, mut c) = ([0.0; $n], [0.0; $n]);
                 for i in 0..$n {
-                    (s[i], c[i]) = math::sin_cos(a[i]);
+                    let (si, ci) = math::sin_cos(a[i] as f64);
+                    (s[i], c[i]) = (si as $e, ci as $e);
                 }
                 (Self::from_array(s), Self::from_array(c))
             }
@@ -133,7 +137,7 @@ macro_rules! lane_type {
                 let (a, b) = (self.to_array(), x.to_array());
                 let mut o = [0.0; $n];
                 for i in 0..$n {
-                    o[i] = math::atan2(a[i], b[i]);
+                    o[i] = math::atan2(a[i] as f64, b[i] as f64) as $e;
                 }
                 Self::from_array(o)
             }
@@ -202,6 +206,7 @@ macro_rules! lane_type {
 
 lane_type!(
     F64x8,
+    f64,
     M8,
     __m512d,
     8,
@@ -219,6 +224,7 @@ lane_type!(
 );
 lane_type!(
     F64x4,
+    f64,
     M4,
     __m256d,
     4,
@@ -233,6 +239,42 @@ lane_type!(
     _mm256_max_pd,
     _mm256_xor_pd,
     _mm256_andnot_pd
+);
+lane_type!(
+    F32x16,
+    f32,
+    M16,
+    __m512,
+    16,
+    _mm512_set1_ps,
+    _mm512_loadu_ps,
+    _mm512_add_ps,
+    _mm512_sub_ps,
+    _mm512_mul_ps,
+    _mm512_div_ps,
+    _mm512_sqrt_ps,
+    _mm512_min_ps,
+    _mm512_max_ps,
+    _mm512_xor_ps,
+    _mm512_andnot_ps
+);
+lane_type!(
+    F32x8,
+    f32,
+    M8s,
+    __m256,
+    8,
+    _mm256_set1_ps,
+    _mm256_loadu_ps,
+    _mm256_add_ps,
+    _mm256_sub_ps,
+    _mm256_mul_ps,
+    _mm256_div_ps,
+    _mm256_sqrt_ps,
+    _mm256_min_ps,
+    _mm256_max_ps,
+    _mm256_xor_ps,
+    _mm256_andnot_ps
 );
 
 /// AVX-512's lane mask: one bit a lane.
@@ -358,6 +400,151 @@ impl Mask for M4 {
     #[inline(always)]
     fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
         Self::of_bits((0..4).fold(0, |m, i| m | ((f(i) as i32) << i)))
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.bits() != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        (self.bits() >> i) & 1 == 1
+    }
+}
+
+/// AVX-512's mask of 16 f32 lanes, one bit a lane.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) struct M16(__mmask16);
+
+impl M16 {
+    #[inline(always)]
+    fn cmp_lt(a: __m512, b: __m512) -> Self {
+        // SAFETY: see the module note.
+        M16(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(a, b) })
+    }
+    #[inline(always)]
+    fn blend(self, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: see the module note (the blend takes its second operand where set).
+        unsafe { _mm512_mask_blend_ps(self.0, b, a) }
+    }
+}
+
+impl BitAnd for M16 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        M16(self.0 & o.0)
+    }
+}
+
+impl BitOr for M16 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        M16(self.0 | o.0)
+    }
+}
+
+impl Not for M16 {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        M16(!self.0)
+    }
+}
+
+impl Mask for M16 {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        M16(if b { 0xffff } else { 0 })
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        M16((0..16).fold(0, |m, i| m | ((f(i) as u16) << i)))
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0 != 0
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        (self.0 >> i) & 1 == 1
+    }
+}
+
+/// AVX2's mask of 8 f32 lanes: all ones or all zeros a lane.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M8s(__m256);
+
+impl M8s {
+    #[inline(always)]
+    fn cmp_lt(a: __m256, b: __m256) -> Self {
+        // SAFETY: see the module note.
+        M8s(unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(a, b) })
+    }
+    #[inline(always)]
+    fn blend(self, a: __m256, b: __m256) -> __m256 {
+        // SAFETY: see the module note (blendv takes its second operand where set).
+        unsafe { _mm256_blendv_ps(b, a, self.0) }
+    }
+    #[inline(always)]
+    fn bits(self) -> i32 {
+        // SAFETY: see the module note.
+        unsafe { _mm256_movemask_ps(self.0) }
+    }
+    #[inline(always)]
+    fn of_bits(b: i32) -> Self {
+        let l = |i: i32| if (b >> i) & 1 == 1 { -1i32 } else { 0 };
+        // SAFETY: see the module note.
+        M8s(unsafe {
+            _mm256_castsi256_ps(_mm256_set_epi32(
+                l(7),
+                l(6),
+                l(5),
+                l(4),
+                l(3),
+                l(2),
+                l(1),
+                l(0),
+            ))
+        })
+    }
+}
+
+impl BitAnd for M8s {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        // SAFETY: see the module note.
+        M8s(unsafe { _mm256_and_ps(self.0, o.0) })
+    }
+}
+
+impl BitOr for M8s {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        // SAFETY: see the module note.
+        M8s(unsafe { _mm256_or_ps(self.0, o.0) })
+    }
+}
+
+impl Not for M8s {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        // SAFETY: see the module note.
+        M8s(unsafe { _mm256_xor_ps(self.0, Self::of_bits(0xff).0) })
+    }
+}
+
+impl Mask for M8s {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        Self::of_bits(if b { 0xff } else { 0 })
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        Self::of_bits((0..8).fold(0, |m, i| m | ((f(i) as i32) << i)))
     }
     #[inline(always)]
     fn any(self) -> bool {

@@ -28,9 +28,9 @@ use std::ops::{
 pub use count::Counted;
 pub use lanes::Lanes;
 
-/// The most lanes a [`Real`] may hold (AVX-512's 8; checked at compile time where a lane
+/// The most lanes a [`Real`] may hold (AVX-512's 16 f32; checked at compile time where a lane
 /// buffer is kept on the stack).
-pub const MAX_LANES: usize = 8;
+pub const MAX_LANES: usize = 16;
 
 /// A lane mask: one bool per lane.
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
@@ -95,6 +95,8 @@ pub trait Real:
     type Mask: Mask;
     /// How many instances a value holds.
     const LANES: usize;
+    /// The lanes' machine epsilon (f64's, or f32's for the sweeps' f32 lanes).
+    const EPSILON: f64 = f64::EPSILON;
 
     /// `x` in every lane.
     fn c(x: f64) -> Self;
