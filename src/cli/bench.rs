@@ -254,12 +254,16 @@ fn bench_on(
                 }
                 let per_core = rate / threads as f64;
                 let flops = per_core * c.arithmetic() as f64;
+                // The f32 lanes' peak: the same FMA instructions on twice the lanes a register
+                // (taken as twice the measured f64 peak, not measured itself).
+                let scale = if bn == "cpu-f32" { 2.0 } else { 1.0 };
                 writeln!(
                     out,
-                    "         {bn:<10} {:.2e} arithmetic FLOP/s per core = {:.1} % of peak ({:.1} % of the no-FMA peak the step can reach)",
+                    "         {bn:<10} {:.2e} arithmetic FLOP/s per core = {:.1} % of {}peak ({:.1} % of the no-FMA peak the step can reach)",
                     flops,
-                    100.0 * flops / peak.flops,
-                    100.0 * flops / peak.unfused()
+                    100.0 * flops / (scale * peak.flops),
+                    if scale > 1.0 { "the f32 " } else { "" },
+                    100.0 * flops / (scale * peak.unfused())
                 )?;
             }
         }
