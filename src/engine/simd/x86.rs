@@ -23,13 +23,41 @@ use std::ops::{
     Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
 };
 
+/// A lane's element type and its own sin/cos and atan2 (`math`'s f64 or f32 polynomials).
+trait Elem: Sized {
+    fn sin_cos(x: Self) -> (Self, Self);
+    fn atan2(y: Self, x: Self) -> Self;
+}
+
+impl Elem for f64 {
+    #[inline(always)]
+    fn sin_cos(x: f64) -> (f64, f64) {
+        math::sin_cos(x)
+    }
+    #[inline(always)]
+    fn atan2(y: f64, x: f64) -> f64 {
+        math::atan2(y, x)
+    }
+}
+
+impl Elem for f32 {
+    #[inline(always)]
+    fn sin_cos(x: f32) -> (f32, f32) {
+        math::sin_cos_f32(x)
+    }
+    #[inline(always)]
+    fn atan2(y: f32, x: f32) -> f32 {
+        math::atan2_f32(y, x)
+    }
+}
+
 macro_rules! lane_type {
     ($t:ident, $e:ident, $m:ident, $reg:ty, $n:literal, $set1:ident, $load:ident, $add:ident,
      $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $min:ident, $max:ident, $xor:ident,
      $andnot:ident) => {
         /// One vector register of lanes (f64, or f32 for the sweeps' f32 path: every value
-        /// enters and leaves as an f64, the arithmetic is the register's own, the
-        /// transcendental functions are `math`'s f64 polynomials of each lane).
+        /// enters and leaves as an f64, the arithmetic is the register's own; sin/cos and
+        /// atan2 are `math`'s polynomials in the lanes' own type, exp and ln its f64 ones).
         #[derive(Clone, Copy)]
         #[repr(transparent)]
         pub(crate) struct $t(pub(crate) $reg);
@@ -127,8 +155,7 @@ macro_rules! lane_type {
                 let a = self.to_array();
                 let (mut s, mut c) = ([0.0; $n], [0.0; $n]);
                 for i in 0..$n {
-                    let (si, ci) = math::sin_cos(a[i] as f64);
-                    (s[i], c[i]) = (si as $e, ci as $e);
+                    (s[i], c[i]) = <$e as Elem>::sin_cos(a[i]);
                 }
                 (Self::from_array(s), Self::from_array(c))
             }
@@ -137,7 +164,7 @@ macro_rules! lane_type {
                 let (a, b) = (self.to_array(), x.to_array());
                 let mut o = [0.0; $n];
                 for i in 0..$n {
-                    o[i] = math::atan2(a[i] as f64, b[i] as f64) as $e;
+                    o[i] = <$e as Elem>::atan2(a[i], b[i]);
                 }
                 Self::from_array(o)
             }

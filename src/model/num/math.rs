@@ -168,6 +168,77 @@ pub fn ln(x: f64) -> f64 {
     ef * LN2_HI + (2.0 * s * p + ef * LN2_LO)
 }
 
+/// The f32 lanes' sin/cos: the same reduction with π/2 in three f32 pieces (Cephes' split,
+/// 8, 13 and 24 bits: q·π/2 exact for |q| < 2¹⁵, |x| < 5e4 rad), the series to r⁹ and r¹⁰
+/// (omitted terms below 3e-9 of the result, a twentieth of f32's ε).
+#[inline(always)]
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    const MAGIC32: f32 = 12582912.0; // 1.5·2²³
+    const P1: f32 = 1.5703125;
+    const P2: f32 = 4.837_513e-4;
+    const P3: f32 = 7.549_79e-8;
+    let t = x * std::f32::consts::FRAC_2_PI + MAGIC32;
+    let (q, qi) = (t - MAGIC32, t.to_bits().wrapping_sub(MAGIC32.to_bits()));
+    let r = ((x - q * P1) - q * P2) - q * P3;
+    let z = r * r;
+    let s = r
+        * (1.0 + z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (1.0 / 362880.0)))));
+    let c = 1.0
+        + z * (-0.5
+            + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (-1.0 / 3628800.0)))));
+    let swap = qi & 1 == 1;
+    let (sx, cx) = if swap { (c, s) } else { (s, c) };
+    let sin_neg = (qi & 2) << 30;
+    let cos_neg = (qi.wrapping_add(1) & 2) << 30;
+    (
+        f32::from_bits(sx.to_bits() ^ sin_neg),
+        f32::from_bits(cx.to_bits() ^ cos_neg),
+    )
+}
+
+/// The f32 lanes' atan2: [`atan2`]'s reduction to |b| ≤ tan(π/16), the series to b¹¹ (the
+/// omitted b¹³/13 is below 3e-10 of b).
+#[inline(always)]
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_8, PI};
+    const T1: f32 = 0.198_912_37;
+    const T3: f32 = 0.668_178_6;
+    const TAN_PI_8: f32 = 0.414_213_57;
+    let (ay, ax) = (y.abs(), x.abs());
+    let steep = ay > ax;
+    let (num, den) = if steep { (ax, ay) } else { (ay, ax) };
+    let hi = num > T3 * den;
+    let mid = num > T1 * den;
+    let c = if hi {
+        1.0
+    } else if mid {
+        TAN_PI_8
+    } else {
+        0.0
+    };
+    let offset = if hi {
+        FRAC_PI_4
+    } else if mid {
+        FRAC_PI_8
+    } else {
+        0.0
+    };
+    let (n, d) = (num - c * den, den + c * num);
+    let b = if d > 0.0 { n / d } else { 0.0 };
+    let z = b * b;
+    let p = 1.0
+        + z * (-1.0 / 3.0
+            + z * (1.0 / 5.0 + z * (-1.0 / 7.0 + z * (1.0 / 9.0 + z * (-1.0 / 11.0)))));
+    let t = offset + b * p;
+    let t = if steep { FRAC_PI_2 - t } else { t };
+    let t = if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
+        PI - t
+    } else {
+        t
+    };
+    f32::from_bits(t.to_bits() | (y.to_bits() & 0x8000_0000))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,5 +307,42 @@ mod tests {
             );
         }
         assert_eq!(ln(1.0), 0.0);
+    }
+
+    #[test]
+    fn the_f32_functions_agree_with_libm_to_a_few_f32_ulps() {
+        let eps = f32::EPSILON as f64;
+        for k in 0..200_001 {
+            let x = -500.0 + k as f64 * 0.005 + 1e-4 * (k as f64).sin();
+            let xf = x as f32;
+            let (s, c) = sin_cos_f32(xf);
+            let xr = xf as f64;
+            let tol = 3.0 * eps * xr.abs().max(1.0);
+            assert!(
+                (s as f64 - xr.sin()).abs() <= tol,
+                "sin {xf}: {s} vs {}",
+                xr.sin()
+            );
+            assert!(
+                (c as f64 - xr.cos()).abs() <= tol,
+                "cos {xf}: {c} vs {}",
+                xr.cos()
+            );
+        }
+        assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+        for i in 0..2000 {
+            for r in [1e-6f64, 0.01, 0.3, 1.0, 7.0, 1e4] {
+                let t = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / 2000.0 + 1e-4;
+                let (y, x) = ((r * t.sin()) as f32, (r * t.cos()) as f32);
+                let want = (y as f64).atan2(x as f64);
+                let got = atan2_f32(y, x) as f64;
+                assert!(
+                    (got - want).abs() <= 3.0 * eps * want.abs().max(1e-30) + 1e-7 * eps,
+                    "atan2({y}, {x}) = {got} vs {want}"
+                );
+            }
+        }
+        assert_eq!(atan2_f32(0.0, 0.0), 0.0);
+        assert_eq!(atan2_f32(1.0, 0.0), std::f32::consts::FRAC_PI_2);
     }
 }
