@@ -67,6 +67,13 @@ fn batch(c: &mut Criterion) {
             g.bench_function(format!("simd_{}_{threads}_threads", isa.name()), |b| {
                 b.iter(|| pool.install(|| simd::run(black_box(&jobs), &cfg, &|_| {})))
             });
+            g.bench_function(format!("simd_f32_{}_{threads}_threads", isa.name()), |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        simd::run_at(isa, simd::Precision::F32, black_box(&jobs), &cfg, &|_| {})
+                    })
+                })
+            });
         }
         g.finish();
     }
