@@ -174,6 +174,7 @@ pub(crate) fn diagnose(
                         backend: &backend,
                         max_iter,
                         drive,
+                        parametric: true,
                     },
                     seed,
                     discrepancy: design.discrepancy.as_deref(),

@@ -84,6 +84,7 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
                 backend: &backend,
                 max_iter: args.fits.max_iter,
                 drive: args.fits.drive,
+                parametric: true,
             },
             seed: args.seed,
             discrepancy: None,

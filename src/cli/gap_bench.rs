@@ -32,7 +32,9 @@ pub struct GapBenchArgs {
     #[arg(long)]
     min_accuracy: Option<f64>,
     /// Remove one part of the diagnosis, to measure what it is worth: `refit-delta` (δ refitted
-    /// on each case's training runs), `no-delta`, `no-stability` (one forward selection).
+    /// on each case's training runs), `no-delta`, `no-stability` (one forward selection),
+    /// `no-parametric-fit` (the calibration keeps the design's coefficients; δ and the nulls
+    /// as usual).
     #[arg(long)]
     ablate: Option<String>,
     /// Also keep each case's diagnosis (`cases/case-NNN/diagnosis.json`, its `report.html`)
@@ -103,8 +105,11 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
             no_stability: true,
             ..Options::default()
         },
+        Some("no-parametric-fit") => Options::default(),
         Some(other) => {
-            bail!("--ablate {other}: expected one of refit-delta, no-delta, no-stability")
+            bail!(
+                "--ablate {other}: expected one of refit-delta, no-delta, no-stability, no-parametric-fit"
+            )
         }
     };
     let design = Design::mcmastercarp();
@@ -118,6 +123,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         backend: &backend,
         max_iter: args.fits.max_iter,
         drive: args.fits.drive,
+        parametric: args.ablate.as_deref() != Some("no-parametric-fit"),
     };
     // A case whose swimmer would leave the tank is drawn again (new pilot and starts): the
     // truth generator's own error for it, matched by type.

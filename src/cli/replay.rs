@@ -50,7 +50,7 @@ pub fn replay(args: ReplayArgs, out: &mut dyn Write) -> Result<()> {
     let r = caudal::io::run::Run::load(&run)?;
     let rec = Recording::standard(&r)?;
     let sw = d.swimmer();
-    let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, d.caudal_fin.hc_x_m)?;
+    let (sw, inputs) = replay::prepare(&sw, &rec, drive_k, replay::FinStations::of(&d))?;
     let mode = if six_dof { Mode::SixDof } else { Mode::Planar };
     let steps = replay::steps_per_frame(&rec);
     let rp = match window_s {

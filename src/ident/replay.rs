@@ -295,20 +295,50 @@ impl Replayed {
     }
 }
 
-/// The swimmer and per-frame inputs for replaying `rec` with `drive`; `hc_x_m` is the fin's
-/// hydrodynamic centre (the recorded h_CF is at marker 7).
+/// Where the replayed fin's recorded heave is read and where it acts: the fin's hydrodynamic
+/// centre, and the design's marker 7 for runs whose run.toml gives no marker stations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinStations {
+    /// The caudal fin's hydrodynamic centre (body x, m).
+    pub hc_x_m: f64,
+    /// Marker 7's undeformed station on the design (body x, m), if the design has markers.
+    pub marker7_x_m: Option<f64>,
+}
+
+impl FinStations {
+    /// The stations of `design`.
+    pub fn of(design: &crate::design::Design) -> Self {
+        FinStations {
+            hc_x_m: design.caudal_fin.hc_x_m,
+            marker7_x_m: design
+                .markers
+                .as_ref()
+                .and_then(|m| m.body_x_m.get(6).copied()),
+        }
+    }
+}
+
+/// The swimmer and per-frame inputs for replaying `rec` with `drive`. The recorded h_CF is at
+/// marker 7: moved to the fin's hydrodynamic centre by the run's own marker stations, or the
+/// design's where the run gives none.
 pub fn prepare(
     sw: &Swimmer,
     rec: &Recording,
     drive: Drive,
-    hc_x_m: f64,
+    fin: FinStations,
 ) -> Result<(Swimmer, Vec<Inputs>), ReplayError> {
+    let hc_x_m = fin.hc_x_m;
     let err = |m: &str| ReplayError::Run {
         run: rec.name.clone(),
         message: m.to_string(),
     };
     let n = rec.len();
-    let d7 = rec.marker_body_x_m.as_ref().map_or(0.0, |m| hc_x_m - m[6]);
+    let marker7 = rec
+        .marker_body_x_m
+        .as_ref()
+        .map(|m| m[6])
+        .or(fin.marker7_x_m);
+    let d7 = marker7.map_or(0.0, |x7| hc_x_m - x7);
     let recorded = |theta: Vec<f64>, h7: Vec<f64>| {
         let h = theta
             .iter()
@@ -401,10 +431,10 @@ pub fn prepare_held(
     sw: &Swimmer,
     rec: &Recording,
     drive: Drive,
-    hc_x_m: f64,
+    fin: FinStations,
 ) -> Result<(Swimmer, Vec<Inputs>), ReplayError> {
     if drive != Drive::Commands {
-        return prepare(sw, rec, drive, hc_x_m);
+        return prepare(sw, rec, drive, fin);
     }
     let held = commanded(rec)?;
     if let Some(k) = held.iter().position(|i| {

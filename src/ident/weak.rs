@@ -156,7 +156,8 @@ pub fn frame_terms(design: &Design, rec: &Recording) -> FrameTerms {
         force: vec![[f64::NAN; 3]; n],
     };
     let sw0 = design.swimmer();
-    let Ok((sw, inputs)) = replay::prepare(&sw0, rec, Drive::Fin, design.caudal_fin.hc_x_m) else {
+    let Ok((sw, inputs)) = replay::prepare(&sw0, rec, Drive::Fin, replay::FinStations::of(design))
+    else {
         return nan;
     };
     let m = sw.apparent_mass();

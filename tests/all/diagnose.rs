@@ -164,6 +164,7 @@ fn fits(drive: caudal::ident::replay::Drive) -> caudal::ident::diagnose::pipelin
         backend: &caudal::engine::Backend::Cpu,
         max_iter: 30,
         drive,
+        parametric: true,
     }
 }
 
@@ -312,6 +313,7 @@ fn the_calibration_fits_with_the_drive_it_is_given() {
             backend: &caudal::engine::Backend::Cpu,
             max_iter: 6,
             drive,
+            parametric: true,
         };
         let (d, _, _) = caudal::ident::diagnose::pipeline::calibration_of(
             &start,

@@ -452,6 +452,48 @@ fn collinear_coefficients_are_reported_as_a_combination() {
 /// Multiple shooting: a replay in windows as long as the run is the free-running replay, bit
 /// for bit; in short windows re-initialised from the recording, a mis-specified design's
 /// heading error no longer accumulates over the run.
+/// A run whose run.toml gives no marker stations is replayed with the design's: the fin's
+/// recorded heave (at marker 7) is moved to its hydrodynamic centre the same way, so the fin
+/// is driven exactly as for the run with its stations; without either, it is taken where it
+/// was recorded, and the drive differs.
+#[test]
+fn a_run_without_marker_stations_takes_the_designs() {
+    use caudal::ident::replay::{self, Drive};
+    let recs = runs(&truth());
+    let nominal = Design::mcmastercarp();
+    let rec = &recs[0];
+    assert!(rec.marker_body_x_m.is_some());
+    let mut bare = rec.clone();
+    bare.marker_body_x_m = None;
+    let fin = replay::FinStations::of(&nominal);
+    let drive = |r: &caudal::ident::replay::Recording, fin| {
+        let (sw, inputs) = replay::prepare(&nominal.swimmer(), r, Drive::Fin, fin).unwrap();
+        let replayed = replay::replay(&sw, &inputs, r, Mode::Planar, replay::steps_per_frame(r));
+        assert!(replayed.failure.is_none());
+        replayed.states
+    };
+    let (with, without) = (drive(rec, fin), drive(&bare, fin));
+    assert_eq!(with.len(), without.len());
+    for (a, b) in with.iter().zip(&without) {
+        for (x, y) in a.iter().zip(b) {
+            assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()));
+        }
+    }
+    let nowhere = replay::FinStations {
+        marker7_x_m: None,
+        ..fin
+    };
+    let moved = drive(&bare, nowhere);
+    let differs = with
+        .iter()
+        .zip(&moved)
+        .any(|(a, b)| a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-9));
+    assert!(
+        differs,
+        "the lever arm from marker 7 to the fin's centre matters"
+    );
+}
+
 #[test]
 fn windowed_replays_reinitialise_from_the_recording() {
     use caudal::ident::replay::{self, Drive};
@@ -462,7 +504,7 @@ fn windowed_replays_reinitialise_from_the_recording() {
         &nominal.swimmer(),
         rec,
         Drive::Fin,
-        nominal.caudal_fin.hc_x_m,
+        replay::FinStations::of(&nominal),
     )
     .unwrap();
     let spf = replay::steps_per_frame(rec);
@@ -850,7 +892,8 @@ fn the_commands_drive_replays_the_commanded_fin() {
     for rec in &recs {
         let spf = replay::steps_per_frame(rec);
         let [a, b] = [replay::prepare, replay::prepare_held].map(|prep| {
-            let (s, inputs) = prep(&sw, rec, Drive::Commands, truth.caudal_fin.hc_x_m).unwrap();
+            let (s, inputs) =
+                prep(&sw, rec, Drive::Commands, replay::FinStations::of(&truth)).unwrap();
             replay::replay(&s, &inputs, rec, Mode::Planar, spf).states
         });
         let worst = a
@@ -879,7 +922,7 @@ fn the_commands_drive_replays_the_commanded_fin() {
     // A run without the command columns cannot be driven by them: an error naming the run.
     let mut bare = recs[0].clone();
     bare.commands = None;
-    let e = replay::prepare_held(&sw, &bare, Drive::Commands, truth.caudal_fin.hc_x_m)
+    let e = replay::prepare_held(&sw, &bare, Drive::Commands, replay::FinStations::of(&truth))
         .err()
         .unwrap()
         .to_string();

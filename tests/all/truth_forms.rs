@@ -437,7 +437,8 @@ fn on_its_arc_the_models_fin_meets_the_flow_as_the_tanks_does() {
             let mut d = Design::mcmastercarp();
             d.caudal_fin.arc = arc;
             let (sw, inputs) =
-                replay::prepare_held(&d.swimmer(), &rec, Drive::Fin, d.caudal_fin.hc_x_m).unwrap();
+                replay::prepare_held(&d.swimmer(), &rec, Drive::Fin, replay::FinStations::of(&d))
+                    .unwrap();
             let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
             let model: Vec<f64> = ks
                 .iter()

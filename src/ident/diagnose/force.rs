@@ -628,7 +628,8 @@ fn replays(
     let mut first = None;
     let n = runs.len() as f64;
     for (i, (rec, _)) in runs.iter().enumerate() {
-        let Ok((s, inputs)) = replay::prepare(&sw, rec, Drive::Fin, design.caudal_fin.hc_x_m)
+        let Ok((s, inputs)) =
+            replay::prepare(&sw, rec, Drive::Fin, replay::FinStations::of(design))
         else {
             continue;
         };

@@ -43,6 +43,9 @@ pub struct Fits<'a> {
     pub max_iter: usize,
     /// What drives the replayed fin.
     pub drive: Drive,
+    /// Whether the calibration fits the design's coefficients before δ (false: δ and the nulls
+    /// on the design as given, what `caudal gap-bench --ablate no-parametric-fit` measures).
+    pub parametric: bool,
 }
 
 /// The runs of a collection split into training and held-out runs as `caudal fit` splits them,
@@ -100,14 +103,19 @@ pub fn calibration_of(
         free.len(),
         recs.len()
     ));
-    let qp = equation_error(&pb)?;
-    let (theta, _, _) = output_error(
-        &pb,
-        &qp.theta,
-        &vec![true; free.len()],
-        fits.max_iter,
-        fits.backend,
-    )?;
+    let theta = if fits.parametric {
+        let qp = equation_error(&pb)?;
+        output_error(
+            &pb,
+            &qp.theta,
+            &vec![true; free.len()],
+            fits.max_iter,
+            fits.backend,
+        )?
+        .0
+    } else {
+        pb.start()
+    };
     let mut fitted = pb.design_with(&theta);
     progress(&format!(
         "frozen discrepancy and null distributions on {} runs",

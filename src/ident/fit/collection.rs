@@ -49,7 +49,7 @@ pub fn check_drive<'r>(
 ) -> Result<(), FitError> {
     let sw = design.swimmer();
     for r in recs {
-        replay::prepare_held(&sw, r, drive, design.caudal_fin.hc_x_m)?;
+        replay::prepare_held(&sw, r, drive, replay::FinStations::of(design))?;
     }
     Ok(())
 }
@@ -298,7 +298,8 @@ pub fn fit_collection(req: &FitRequest) -> Result<FitOutcome, FitError> {
             .filter(|(n, _)| *n != "qp")
             .filter_map(|(n, dd)| {
                 let (s, inp) =
-                    replay::prepare_held(&dd.swimmer(), h, req.drive, dd.caudal_fin.hc_x_m).ok()?;
+                    replay::prepare_held(&dd.swimmer(), h, req.drive, replay::FinStations::of(dd))
+                        .ok()?;
                 Some((
                     n.to_string(),
                     replay::replay(&s, &inp, h, Mode::Planar, steps_per_frame(h)),

@@ -35,7 +35,8 @@ fn equation_errors(design: &Design, recs: &[Recording], drive: Drive) -> Vec<[f6
     let rows = [0usize, 1, 5];
     let mut out = Vec::new();
     for rec in recs {
-        let Ok((swr, inputs)) = replay::prepare_held(&sw, rec, drive, design.caudal_fin.hc_x_m)
+        let Ok((swr, inputs)) =
+            replay::prepare_held(&sw, rec, drive, replay::FinStations::of(design))
         else {
             continue;
         };

@@ -403,7 +403,7 @@ pub fn report_driven(
     let sw: Swimmer = d.swimmer();
     recs.iter()
         .map(|rec| {
-            let e = match replay::prepare_held(&sw, rec, drive, d.caudal_fin.hc_x_m) {
+            let e = match replay::prepare_held(&sw, rec, drive, replay::FinStations::of(d)) {
                 Ok((s, inputs)) => match window_s {
                     None => replay::replay(&s, &inputs, rec, Mode::Planar, steps_per_frame(rec))
                         .nrmse(rec),

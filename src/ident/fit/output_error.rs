@@ -118,7 +118,7 @@ fn evaluate(
                 continue;
             };
             let Ok((sw, inputs)) =
-                replay::prepare_held(&d.swimmer(), rec, pb.drive, d.caudal_fin.hc_x_m)
+                replay::prepare_held(&d.swimmer(), rec, pb.drive, replay::FinStations::of(d))
             else {
                 out[i].cost = f64::INFINITY;
                 continue;

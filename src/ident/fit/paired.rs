@@ -68,7 +68,8 @@ pub fn subtract_reference_driven(
             // the run's do.
             let mut r = r.truncated(out.len());
             r.start = out.start;
-            let (s, inputs) = replay::prepare_held(&sw, &r, drive, design.caudal_fin.hc_x_m)?;
+            let (s, inputs) =
+                replay::prepare_held(&sw, &r, drive, replay::FinStations::of(design))?;
             let spf = replay::steps_per_frame(&r);
             let rep = match window_frames {
                 Some(w) => replay::replay_windowed(&s, &inputs, &r, Mode::Planar, spf, w),
