@@ -304,281 +304,191 @@ lane_type!(
     _mm256_andnot_ps
 );
 
-/// AVX-512's lane mask: one bit a lane.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub(crate) struct M8(__mmask8);
+/// An AVX-512 mask register type: one bit a lane.
+macro_rules! k_mask {
+    ($m:ident, $k:ty, $n:literal, $reg:ty, $cmp:ident, $blend:ident) => {
+        /// AVX-512's lane mask: one bit a lane.
+        #[derive(Clone, Copy, PartialEq, Eq, Debug)]
+        pub(crate) struct $m($k);
 
-impl M8 {
-    #[inline(always)]
-    fn cmp_lt(a: __m512d, b: __m512d) -> Self {
-        // SAFETY: see the module note.
-        M8(unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) })
-    }
-    #[inline(always)]
-    fn blend(self, a: __m512d, b: __m512d) -> __m512d {
-        // SAFETY: see the module note (mask_blend takes its second operand where set).
-        unsafe { _mm512_mask_blend_pd(self.0, b, a) }
-    }
+        impl $m {
+            #[inline(always)]
+            fn cmp_lt(a: $reg, b: $reg) -> Self {
+                // SAFETY: see the module note.
+                $m(unsafe { $cmp::<_CMP_LT_OQ>(a, b) })
+            }
+            #[inline(always)]
+            fn blend(self, a: $reg, b: $reg) -> $reg {
+                // SAFETY: see the module note (mask_blend takes its second operand where set).
+                unsafe { $blend(self.0, b, a) }
+            }
+        }
+
+        impl BitAnd for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitand(self, o: Self) -> Self {
+                $m(self.0 & o.0)
+            }
+        }
+
+        impl BitOr for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitor(self, o: Self) -> Self {
+                $m(self.0 | o.0)
+            }
+        }
+
+        impl Not for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn not(self) -> Self {
+                $m(!self.0)
+            }
+        }
+
+        impl Mask for $m {
+            #[inline(always)]
+            fn splat(b: bool) -> Self {
+                $m(if b { <$k>::MAX } else { 0 })
+            }
+            #[inline(always)]
+            fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+                $m((0..$n).fold(0, |m, i| m | ((f(i) as $k) << i)))
+            }
+            #[inline(always)]
+            fn any(self) -> bool {
+                self.0 != 0
+            }
+            #[inline(always)]
+            fn lane(self, i: usize) -> bool {
+                (self.0 >> i) & 1 == 1
+            }
+        }
+    };
 }
 
-impl BitAnd for M8 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitand(self, o: Self) -> Self {
-        M8(self.0 & o.0)
-    }
+/// An AVX2 mask in a vector register: all ones or all zeros a lane (`$int` the lane's width
+/// as an integer).
+macro_rules! vector_mask {
+    ($m:ident, $reg:ty, $int:ty, $n:literal, $cmp:ident, $blendv:ident, $movemask:ident,
+     $and:ident, $or:ident, $xor:ident) => {
+        /// AVX2's lane mask: all ones or all zeros a lane.
+        #[derive(Clone, Copy, Debug)]
+        pub(crate) struct $m($reg);
+
+        impl $m {
+            #[inline(always)]
+            fn cmp_lt(a: $reg, b: $reg) -> Self {
+                // SAFETY: see the module note.
+                $m(unsafe { $cmp::<_CMP_LT_OQ>(a, b) })
+            }
+            #[inline(always)]
+            fn blend(self, a: $reg, b: $reg) -> $reg {
+                // SAFETY: see the module note (blendv takes its second operand where set).
+                unsafe { $blendv(b, a, self.0) }
+            }
+            #[inline(always)]
+            fn bits(self) -> i32 {
+                // SAFETY: see the module note.
+                unsafe { $movemask(self.0) }
+            }
+            #[inline(always)]
+            fn of_bits(b: i32) -> Self {
+                let lanes: [$int; $n] =
+                    std::array::from_fn(|i| if (b >> i) & 1 == 1 { -1 } else { 0 });
+                // SAFETY: the array and the register have the same size; all-ones or zero lanes
+                // are the masks blendv and movemask read.
+                $m(unsafe { std::mem::transmute::<[$int; $n], $reg>(lanes) })
+            }
+        }
+
+        impl BitAnd for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitand(self, o: Self) -> Self {
+                // SAFETY: see the module note.
+                $m(unsafe { $and(self.0, o.0) })
+            }
+        }
+
+        impl BitOr for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitor(self, o: Self) -> Self {
+                // SAFETY: see the module note.
+                $m(unsafe { $or(self.0, o.0) })
+            }
+        }
+
+        impl Not for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn not(self) -> Self {
+                // SAFETY: see the module note.
+                $m(unsafe { $xor(self.0, Self::splat(true).0) })
+            }
+        }
+
+        impl Mask for $m {
+            #[inline(always)]
+            fn splat(b: bool) -> Self {
+                Self::of_bits(if b { (1 << $n) - 1 } else { 0 })
+            }
+            #[inline(always)]
+            fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+                Self::of_bits((0..$n).fold(0, |m, i| m | ((f(i) as i32) << i)))
+            }
+            #[inline(always)]
+            fn any(self) -> bool {
+                self.bits() != 0
+            }
+            #[inline(always)]
+            fn lane(self, i: usize) -> bool {
+                (self.bits() >> i) & 1 == 1
+            }
+        }
+    };
 }
 
-impl BitOr for M8 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitor(self, o: Self) -> Self {
-        M8(self.0 | o.0)
-    }
-}
-
-impl Not for M8 {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        M8(!self.0)
-    }
-}
-
-impl Mask for M8 {
-    #[inline(always)]
-    fn splat(b: bool) -> Self {
-        M8(if b { 0xff } else { 0 })
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        M8((0..8).fold(0, |m, i| m | ((f(i) as u8) << i)))
-    }
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.0 != 0
-    }
-    #[inline(always)]
-    fn lane(self, i: usize) -> bool {
-        (self.0 >> i) & 1 == 1
-    }
-}
-
-/// AVX2's lane mask: all ones or all zeros a lane.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct M4(__m256d);
-
-impl M4 {
-    #[inline(always)]
-    fn cmp_lt(a: __m256d, b: __m256d) -> Self {
-        // SAFETY: see the module note.
-        M4(unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a, b) })
-    }
-    #[inline(always)]
-    fn blend(self, a: __m256d, b: __m256d) -> __m256d {
-        // SAFETY: see the module note (blendv takes its second operand where set).
-        unsafe { _mm256_blendv_pd(b, a, self.0) }
-    }
-    #[inline(always)]
-    fn bits(self) -> i32 {
-        // SAFETY: see the module note.
-        unsafe { _mm256_movemask_pd(self.0) }
-    }
-    #[inline(always)]
-    fn of_bits(b: i32) -> Self {
-        let l = |i: i32| if (b >> i) & 1 == 1 { -1i64 } else { 0 };
-        // SAFETY: see the module note.
-        M4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(l(3), l(2), l(1), l(0))) })
-    }
-}
-
-impl BitAnd for M4 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitand(self, o: Self) -> Self {
-        // SAFETY: see the module note.
-        M4(unsafe { _mm256_and_pd(self.0, o.0) })
-    }
-}
-
-impl BitOr for M4 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitor(self, o: Self) -> Self {
-        // SAFETY: see the module note.
-        M4(unsafe { _mm256_or_pd(self.0, o.0) })
-    }
-}
-
-impl Not for M4 {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        // SAFETY: see the module note.
-        M4(unsafe { _mm256_xor_pd(self.0, Self::splat(true).0) })
-    }
-}
-
-impl Mask for M4 {
-    #[inline(always)]
-    fn splat(b: bool) -> Self {
-        Self::of_bits(if b { 0xf } else { 0 })
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        Self::of_bits((0..4).fold(0, |m, i| m | ((f(i) as i32) << i)))
-    }
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.bits() != 0
-    }
-    #[inline(always)]
-    fn lane(self, i: usize) -> bool {
-        (self.bits() >> i) & 1 == 1
-    }
-}
-
-/// AVX-512's mask of 16 f32 lanes, one bit a lane.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub(crate) struct M16(__mmask16);
-
-impl M16 {
-    #[inline(always)]
-    fn cmp_lt(a: __m512, b: __m512) -> Self {
-        // SAFETY: see the module note.
-        M16(unsafe { _mm512_cmp_ps_mask::<_CMP_LT_OQ>(a, b) })
-    }
-    #[inline(always)]
-    fn blend(self, a: __m512, b: __m512) -> __m512 {
-        // SAFETY: see the module note (the blend takes its second operand where set).
-        unsafe { _mm512_mask_blend_ps(self.0, b, a) }
-    }
-}
-
-impl BitAnd for M16 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitand(self, o: Self) -> Self {
-        M16(self.0 & o.0)
-    }
-}
-
-impl BitOr for M16 {
-    type Output = Self;
-    #[inline(always)]
-    fn bitor(self, o: Self) -> Self {
-        M16(self.0 | o.0)
-    }
-}
-
-impl Not for M16 {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        M16(!self.0)
-    }
-}
-
-impl Mask for M16 {
-    #[inline(always)]
-    fn splat(b: bool) -> Self {
-        M16(if b { 0xffff } else { 0 })
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        M16((0..16).fold(0, |m, i| m | ((f(i) as u16) << i)))
-    }
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.0 != 0
-    }
-    #[inline(always)]
-    fn lane(self, i: usize) -> bool {
-        (self.0 >> i) & 1 == 1
-    }
-}
-
-/// AVX2's mask of 8 f32 lanes: all ones or all zeros a lane.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct M8s(__m256);
-
-impl M8s {
-    #[inline(always)]
-    fn cmp_lt(a: __m256, b: __m256) -> Self {
-        // SAFETY: see the module note.
-        M8s(unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(a, b) })
-    }
-    #[inline(always)]
-    fn blend(self, a: __m256, b: __m256) -> __m256 {
-        // SAFETY: see the module note (blendv takes its second operand where set).
-        unsafe { _mm256_blendv_ps(b, a, self.0) }
-    }
-    #[inline(always)]
-    fn bits(self) -> i32 {
-        // SAFETY: see the module note.
-        unsafe { _mm256_movemask_ps(self.0) }
-    }
-    #[inline(always)]
-    fn of_bits(b: i32) -> Self {
-        let l = |i: i32| if (b >> i) & 1 == 1 { -1i32 } else { 0 };
-        // SAFETY: see the module note.
-        M8s(unsafe {
-            _mm256_castsi256_ps(_mm256_set_epi32(
-                l(7),
-                l(6),
-                l(5),
-                l(4),
-                l(3),
-                l(2),
-                l(1),
-                l(0),
-            ))
-        })
-    }
-}
-
-impl BitAnd for M8s {
-    type Output = Self;
-    #[inline(always)]
-    fn bitand(self, o: Self) -> Self {
-        // SAFETY: see the module note.
-        M8s(unsafe { _mm256_and_ps(self.0, o.0) })
-    }
-}
-
-impl BitOr for M8s {
-    type Output = Self;
-    #[inline(always)]
-    fn bitor(self, o: Self) -> Self {
-        // SAFETY: see the module note.
-        M8s(unsafe { _mm256_or_ps(self.0, o.0) })
-    }
-}
-
-impl Not for M8s {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        // SAFETY: see the module note.
-        M8s(unsafe { _mm256_xor_ps(self.0, Self::of_bits(0xff).0) })
-    }
-}
-
-impl Mask for M8s {
-    #[inline(always)]
-    fn splat(b: bool) -> Self {
-        Self::of_bits(if b { 0xff } else { 0 })
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-        Self::of_bits((0..8).fold(0, |m, i| m | ((f(i) as i32) << i)))
-    }
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.bits() != 0
-    }
-    #[inline(always)]
-    fn lane(self, i: usize) -> bool {
-        (self.bits() >> i) & 1 == 1
-    }
-}
+k_mask!(
+    M8,
+    __mmask8,
+    8,
+    __m512d,
+    _mm512_cmp_pd_mask,
+    _mm512_mask_blend_pd
+);
+k_mask!(
+    M16,
+    __mmask16,
+    16,
+    __m512,
+    _mm512_cmp_ps_mask,
+    _mm512_mask_blend_ps
+);
+vector_mask!(
+    M4,
+    __m256d,
+    i64,
+    4,
+    _mm256_cmp_pd,
+    _mm256_blendv_pd,
+    _mm256_movemask_pd,
+    _mm256_and_pd,
+    _mm256_or_pd,
+    _mm256_xor_pd
+);
+vector_mask!(
+    M8s,
+    __m256,
+    i32,
+    8,
+    _mm256_cmp_ps,
+    _mm256_blendv_ps,
+    _mm256_movemask_ps,
+    _mm256_and_ps,
+    _mm256_or_ps,
+    _mm256_xor_ps
+);
