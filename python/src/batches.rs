@@ -105,14 +105,7 @@ pub(crate) fn sweep<'py>(
         Some(t) => caudal::sweep::Sweep::parse(t, Path::new("<sweep text>")),
         None => caudal::sweep::Sweep::load(path.as_deref()),
     }
-    .map_err(|e| match &e {
-        caudal::sweep::SweepError::Io { source, .. }
-            if source.kind() == std::io::ErrorKind::NotFound =>
-        {
-            PyFileNotFoundError::new_err(message(&e))
-        }
-        _ => caudal_err(e),
-    })?;
+    .map_err(caudal_err)?;
     let (backend, line) = backend_of(backend, precision, &sw.base)?;
     let which: Vec<usize> = (0..sw.len()).collect();
     let progress = Progress::new(progress);

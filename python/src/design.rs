@@ -40,7 +40,7 @@ impl PyDesign {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         Ok(PyDesign::of(
-            caudal::load_design(&path).map_err(design_err)?,
+            caudal::load_design(&path).map_err(caudal_err)?,
         ))
     }
 
@@ -49,8 +49,8 @@ impl PyDesign {
     #[pyo3(signature = (text, origin = "<string>"))]
     fn from_toml(text: &str, origin: &str) -> PyResult<Self> {
         let origin = Path::new(origin);
-        let d = Design::parse(text, origin).map_err(design_err)?;
-        d.validate(origin).map_err(design_err)?;
+        let d = Design::parse(text, origin).map_err(caudal_err)?;
+        d.validate(origin).map_err(caudal_err)?;
         Ok(PyDesign::of(d))
     }
 

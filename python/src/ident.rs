@@ -22,24 +22,13 @@ pub(crate) fn fit(
     shooting: bool,
     drive: &str,
 ) -> PyResult<(String, PyDesign)> {
-    let drive: caudal::ident::replay::Drive = drive.parse().map_err(|_| {
-        PyValueError::new_err(format!(
-            "drive = {drive:?}: expected one of \"fin\", \"tail-plate\", \"commands\""
-        ))
-    })?;
+    let drive = drive_of(drive)?;
     if !(window_s.is_finite() && window_s >= 0.1) {
         return Err(PyValueError::new_err(format!(
             "window_s = {window_s}: expected at least 0.1 s"
         )));
     }
-    caudal::io::run::collection(&collection).map_err(|e| match &e {
-        caudal::io::run::RunError::Io { source, .. }
-            if source.kind() == std::io::ErrorKind::NotFound =>
-        {
-            PyFileNotFoundError::new_err(message(&e))
-        }
-        _ => caudal_err(e),
-    })?;
+    caudal::io::run::collection(&collection).map_err(caudal_err)?;
     let d = &design.inner;
     let (backend, _) = backend_of(backend, "f64", d)?;
     let o = py
@@ -139,11 +128,7 @@ pub(crate) fn diagnose(
     use caudal::ident::diagnose::pipeline::{
         DiagnoseRequest, Fits, calibrates, diagnose_collection,
     };
-    let drive: caudal::ident::replay::Drive = drive.parse().map_err(|_| {
-        PyValueError::new_err(format!(
-            "drive = {drive:?}: expected one of \"fin\", \"tail-plate\", \"commands\""
-        ))
-    })?;
+    let drive = drive_of(drive)?;
     caudal::io::run::collection(&collection).map_err(caudal_err)?;
     let d = &design.inner;
     let backend = if calibrates(d, calibrate) {

@@ -56,17 +56,28 @@ pub(crate) fn message(e: &dyn std::error::Error) -> String {
     m
 }
 
-pub(crate) fn caudal_err(e: impl std::error::Error) -> PyErr {
+/// A library error as Python's: `FileNotFoundError` where a file or folder it needed is
+/// missing (an I/O error of that kind among its causes), else [`CaudalError`].
+pub(crate) fn caudal_err(e: impl std::error::Error + 'static) -> PyErr {
+    let mut cause: Option<&dyn std::error::Error> = Some(&e);
+    while let Some(c) = cause {
+        if c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::NotFound)
+        {
+            return PyFileNotFoundError::new_err(message(&e));
+        }
+        cause = c.source();
+    }
     CaudalError::new_err(message(&e))
 }
 
-pub(crate) fn design_err(e: caudal::DesignError) -> PyErr {
-    match &e {
-        caudal::DesignError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(message(&e))
-        }
-        _ => caudal_err(e),
-    }
+/// The fin drive named `name` (`fin`, `tail-plate`, `commands`).
+pub(crate) fn drive_of(name: &str) -> PyResult<caudal::ident::replay::Drive> {
+    name.parse().map_err(|_| {
+        PyValueError::new_err(format!(
+            "drive = {name:?}: expected one of \"fin\", \"tail-plate\", \"commands\""
+        ))
+    })
 }
 
 pub(crate) fn key_err(e: caudal::design::keys::KeyError) -> PyErr {
