@@ -24,6 +24,7 @@ use crate::model::num::{Gather, Lanes, Mask, Real, lane_of};
 use crate::model::swimmer::idx::PHASE;
 use crate::model::swimmer::{Inputs, STATE_LEN, State, StepError, Swimmer};
 use rayon::prelude::*;
+use std::f64::consts::TAU;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The vector instruction set the pack loop runs with.
@@ -284,6 +285,9 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
     let mut s: [V; STATE_LEN] = std::array::from_fn(|k| V::from_lanes(|i| p.jobs[i].initial[k]));
     let mut alive = vec![true; n];
     let mut finals: Vec<State> = p.jobs.iter().map(|j| j.initial).collect();
+    // Each lane's tail phase at the start and its rate, for the f32 lanes' phase below.
+    let phase0: Vec<f64> = p.jobs.iter().map(|j| j.initial[PHASE]).collect();
+    let omega: Vec<f64> = p.jobs.iter().map(|j| TAU * j.inputs.tail.freq_hz).collect();
     for k in 0..steps {
         let st = p.sw.rk4(&s, &p.inp, cfg.mode, dt);
         let failed = st.gimbal_lock | st.non_finite;
@@ -351,9 +355,8 @@ fn advance_pack<V: Real>(p: &Pack<V>, cfg: &BatchConfig) -> Vec<Outcome> {
             // 0.06 rad by the end. The f64 lanes integrate it, as the reference does.
             let t = (k + 1) as f64 * dt;
             s[PHASE] = V::from_lanes(|i| {
-                let j = p.jobs[i];
-                (j.initial[PHASE] + std::f64::consts::TAU * j.inputs.tail.freq_hz * t)
-                    .rem_euclid(std::f64::consts::TAU)
+                let x = phase0[i] + omega[i] * t;
+                x - TAU * (x * (1.0 / TAU)).floor()
             });
         }
     }
