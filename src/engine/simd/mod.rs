@@ -131,16 +131,6 @@ impl std::str::FromStr for Precision {
     }
 }
 
-impl Precision {
-    /// `f64` or `f32`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Precision::F64 => "f64",
-            Precision::F32 => "f32",
-        }
-    }
-}
-
 /// Runs every job with the instruction set [`Isa::detect`] picks; `progress` is called with
 /// the number of instances finished so far. The outcomes are in the jobs' order.
 pub fn run(jobs: &[Job], cfg: &BatchConfig, progress: &(dyn Fn(usize) + Sync)) -> Vec<Outcome> {
