@@ -41,6 +41,12 @@ pub struct GapBenchArgs {
     /// and `labels.json`, to see why a case was missed.
     #[arg(long)]
     keep_diagnoses: bool,
+    /// Also keep each case's six runs (`cases/case-NNN/run-0K/`) and the bench's calibration
+    /// (`calibration/calibrated.toml`, `discrepancy.json`), so that a case can be diagnosed
+    /// again by hand: `caudal diagnose OUT/cases/case-NNN --design
+    /// OUT/calibration/calibrated.toml --train run-01 run-02 run-03 run-04 --test run-05 run-06`.
+    #[arg(long)]
+    keep_cases: bool,
     /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png).
     #[arg(long)]
     out: PathBuf,
@@ -186,6 +192,22 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     let mut rows = Vec::new();
     let mut results = Vec::new();
     let mut kept: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    if args.keep_cases {
+        kept.insert(
+            "calibration/discrepancy.json".into(),
+            (serde_json::to_string_pretty(&delta)? + "\n").into_bytes(),
+        );
+        kept.insert(
+            "calibration/calibrated.toml".into(),
+            format!(
+                "# Calibrated by caudal gap-bench (seed {}) on {} nominal collections\n{}",
+                args.seed,
+                args.nominal_draws,
+                calibrated.to_toml()
+            )
+            .into_bytes(),
+        );
+    }
     let train: Vec<String> = (1..=4).map(|i| format!("run-{i:02}")).collect();
     let test: Vec<String> = (5..=6).map(|i| format!("run-{i:02}")).collect();
     let mut diag_s = Vec::new();
@@ -224,7 +246,10 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
             "groups": d.groups, "shrinkage": d.shrinkage, "diagnosis_s": diag_s[i],
             "pilot": {"reaction_s": case.pilot.reaction_s, "irregularity": case.pilot.irregularity},
         }));
-        if args.keep_diagnoses {
+        if args.keep_cases {
+            keep_tree(&dir, &dir, &format!("cases/case-{:03}", i + 1), &mut kept)?;
+        }
+        if args.keep_diagnoses || args.keep_cases {
             let names =
                 |r: &[(Recording, Run)]| r.iter().map(|r| r.0.name.clone()).collect::<Vec<_>>();
             let hrec: Vec<Recording> = ho.iter().map(|(r, _)| r.clone()).collect();
@@ -297,6 +322,28 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         && accuracy < min
     {
         return Err(BelowAccuracy { accuracy, min }.into());
+    }
+    Ok(())
+}
+
+/// Every file under `dir` into `kept`, under `prefix` and its path from `root`.
+fn keep_tree(
+    root: &Path,
+    dir: &Path,
+    prefix: &str,
+    kept: &mut BTreeMap<String, Vec<u8>>,
+) -> Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if path.is_dir() {
+            keep_tree(root, &path, prefix, kept)?;
+        } else {
+            let rel = path
+                .strip_prefix(root)?
+                .to_string_lossy()
+                .replace('\\', "/");
+            kept.insert(format!("{prefix}/{rel}"), std::fs::read(&path)?);
+        }
     }
     Ok(())
 }
