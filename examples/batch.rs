@@ -3,8 +3,7 @@
 //!
 //!     cargo run --release --example batch
 
-use caudal::engine::simulate::summary_of;
-use caudal::{Backend, BatchConfig, Design, Job, Mode, key, rest_state};
+use caudal::{Backend, BatchConfig, Design, Job, Mode, key, rest_state, summary_of};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ar = key("caudal_fin.aspect_ratio")?;

@@ -6,8 +6,7 @@
 //!
 //! With a COLLECTION (a folder of swimmer-run/1 runs) it fits that instead.
 
-use caudal::ident::replay::Drive;
-use caudal::{Backend, Design, FitRequest, fit_collection};
+use caudal::{Backend, Design, Drive, FitRequest, TankCase, fit_collection, tank_runs};
 use std::path::{Path, PathBuf};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -17,10 +16,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => {
             let case_file =
                 Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth/nominal.toml");
-            let case = caudal::truth::Case::load(&case_file)?;
+            let case = TankCase::load(&case_file)?;
             scratch =
                 std::env::temp_dir().join(format!("caudal-example-fit-{}", std::process::id()));
-            for (name, bytes) in caudal::truth::generate(&case, 1)? {
+            for (name, bytes) in tank_runs(&case, 1)? {
                 let path = scratch.join(name);
                 std::fs::create_dir_all(path.parent().expect("a run file is in a run folder"))?;
                 std::fs::write(path, bytes)?;

@@ -1,37 +1,43 @@
 //! caudal: design, simulate and identify compliant thunniform swimmers.
 //!
 //! The physics is that of Wahab (2008), *A Framework for Design, Modeling, and Identification
-//! of Compliant Biomimetic Swimmers* (S.M. thesis, MIT), chapter 3: [`model`]. A swimmer is
-//! described by a [`design::Design`] (TOML), advanced by the one stepping loop of [`engine`]
-//! (one instance, or a batch on the CPU or GPU), and its runs are read and written in the
-//! swimmer-run/1 format of [`io::run`].
+//! of Compliant Biomimetic Swimmers* (S.M. thesis, MIT), chapter 3. A swimmer is described by
+//! a [`Design`] (TOML), lowered to a [`Swimmer`], advanced by one stepping loop (one instance,
+//! or a batch on the CPU or GPU), and its runs are read and written in the swimmer-run/1
+//! format ([`Run`]).
 //!
-//! From Rust, a design is loaded ([`design::load`], or [`design::Design::mcmastercarp`] for the
-//! built-in prototype), edited by key ([`design::keys`]), lowered to a
-//! [`model::swimmer::Swimmer`] and simulated ([`engine::simulate::simulate`]) or run as a batch
-//! ([`engine::Backend::run`] on [`engine::Job`]s); recorded collections are fitted by
-//! [`ident::fit::fit_collection`]. `examples/simulate.rs`, `examples/batch.rs` and
-//! `examples/fit.rs` do each (`cargo run --release --example simulate`).
+//! From Rust, a design is loaded ([`load_design`], or [`Design::mcmastercarp`] for the built-in
+//! prototype), edited by key ([`key`]), lowered ([`Design::swimmer`]) and simulated
+//! ([`simulate`], [`summarize`]) or run as a batch ([`Backend::run`] on [`Job`]s, a sweep file
+//! by [`run_sweep`]); a recorded collection is fitted by [`fit_collection`] and diagnosed by
+//! [`diagnose_collection`]; [`tank_runs`] records runs in caudal's independent tank model.
+//! `examples/simulate.rs`, `examples/batch.rs` and `examples/fit.rs` do each
+//! (`cargo run --release --example simulate`).
 //!
-//! Layers, each importing only from those above it in this list (checked by `tests/all/layers.rs`):
+//! **This face is the library's API.** Taken without default features (`caudal = { version =
+//! "0.1", default-features = false }`), the crate is these names alone, with none of the command
+//! line's dependencies. The `internals` feature (on by default, with the `cli` feature that
+//! builds the `caudal` binary) makes the layers beneath it public modules, for the command
+//! line, the Python package, the tests and the benchmarks; they carry no promise of stability.
+//! The layers, each importing only from those above it (checked by `tests/all/layers.rs`):
 //!
 //! | layer | job |
 //! |---|---|
-//! | [`model`] | the physics, one concept a file, and the state vector |
-//! | [`io`] | file formats and atomic output directories |
-//! | [`design`] | the design schema, validation, lowering to a swimmer, inspection, the key registry |
-//! | [`engine`] | jobs, backends, the stepping loop with observers, metrics, CPU and GPU runners |
-//! | [`track`] | vision, Savitzky-Golay, splines, marker tracking |
-//! | [`truth`] | the tank: a richer swimmer, pilot and rig that writes runs to test against (not the model) |
-//! | [`ident`] | replay, Volterra identification, the coefficient fit, the diagnosis |
-//! | [`study`] | the method against the tank: the gap-bench's cases and scoring, catalog equivalents |
-//! | [`sweep`] | sweep files, running them, results and merging |
-//! | [`optimize`] | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
-//! | [`report`] | plots, heatmaps, overlays and the HTML and text a person reads |
+//! | `model` | the physics, one concept a file, and the state vector |
+//! | `io` | file formats and atomic output directories |
+//! | `design` | the design schema, validation, lowering to a swimmer, inspection, the key registry |
+//! | `engine` | jobs, backends, the stepping loop with observers, metrics, CPU and GPU runners |
+//! | `track` | vision, Savitzky-Golay, splines, marker tracking |
+//! | `truth` | the tank: a richer swimmer, pilot and rig that writes runs to test against (not the model) |
+//! | `ident` | replay, Volterra identification, the coefficient fit, the diagnosis |
+//! | `study` | the method against the tank: the gap-bench's cases and scoring, catalog equivalents |
+//! | `sweep` | sweep files, running them, results and merging |
+//! | `optimize` | design optimisation (CMA-ES, NSGA-II) on the batch runner, robust mode |
+//! | `report` | plots, heatmaps, overlays and the HTML and text a person reads |
 //!
 //! The command line (`caudal`, its argument parsing, progress and exit codes) is the binary's
 //! own (`src/cli/`): the library parses no arguments, prints nothing, and returns typed errors.
-
+//!
 //! The names most programs need are re-exported here:
 //!
 //! ```
@@ -59,24 +65,47 @@
 //! ```
 
 #![warn(missing_docs)]
+// Without `internals` the layers are private and only what the face reaches is used: the
+// command line's own helpers are unreachable by design there, not dead.
+#![cfg_attr(not(feature = "internals"), allow(dead_code, unused_imports))]
 
-pub use design::keys::key;
+// Designs: loading, the built-in prototype, keys.
+pub use design::keys::{Key, key};
 pub use design::{Design, DesignError, load as load_design};
-pub use engine::simulate::{SimConfig, Summary, Trajectory, rest_state, simulate, summarize};
-pub use engine::{Backend, BackendChoice, BatchConfig, Job};
-pub use ident::diagnose::pipeline::{DiagnoseError, Fits, calibration_of, load_split};
-pub use ident::fit::{FitError, FitRequest, fit_collection};
-pub use io::run::Run;
+// One swimmer, simulated.
+pub use engine::simulate::{
+    SimConfig, SimRequest, Summary, Trajectory, rest_state, simulate, summarize, summary_of,
+};
 pub use model::swimmer::{Inputs, Mode, State, Swimmer};
+// Batches and sweeps.
+pub use engine::simd::Precision;
+pub use engine::{Backend, BackendChoice, BackendError, BatchConfig, Job, Outcome};
+pub use sweep::{METRIC_COLUMNS, Row, Sweep, SweepError, run as run_sweep, run_designs};
+// Recorded runs (swimmer-run/1) and the tank's truth generator.
+pub use io::run::{Kinematics, Run, RunError, collection as run_collection};
+pub use truth::{Case as TankCase, GenerateError, generate as tank_runs};
+// Fitting and diagnosing.
+pub use ident::diagnose::pipeline::{
+    DiagnoseError, DiagnoseOutcome, DiagnoseRequest, Fits, calibration_of, diagnose_collection,
+    load_split,
+};
+pub use ident::fit::{
+    DEFAULT_FREE, FIT_SCHEMA, FitError, FitOutcome, FitReport, FitRequest, fit_collection,
+};
+pub use ident::replay::Drive;
 
-pub mod design;
-pub mod engine;
-pub mod ident;
-pub mod io;
-pub mod model;
-pub mod optimize;
-pub mod report;
-pub mod study;
-pub mod sweep;
-pub mod track;
-pub mod truth;
+/// The layers: public modules with the `internals` feature (on by default, with the command
+/// line), private behind the re-exports above without it.
+macro_rules! layers {
+    ($($(#[$doc:meta])* $name:ident),* $(,)?) => {$(
+        $(#[$doc])*
+        #[cfg(feature = "internals")]
+        pub mod $name;
+        #[cfg(not(feature = "internals"))]
+        mod $name;
+    )*};
+}
+
+layers!(
+    design, engine, ident, io, model, optimize, report, study, sweep, track, truth
+);

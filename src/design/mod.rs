@@ -505,7 +505,7 @@ impl Design {
     }
 
     /// Parses and validates design text; `origin` names it in errors. Reads no file: a design
-    /// whose `[tail]` names Volterra series files is read with [`load`] or [`load_text`].
+    /// whose `[tail]` names Volterra series files is read with [`load`] or `load_text`.
     pub fn parse(text: &str, origin: &Path) -> Result<Self, DesignError> {
         let d = Self::parse_unresolved(text, origin)?;
         d.validate(origin)?;

@@ -126,12 +126,12 @@ pub fn run_one(job: &Job, cfg: &BatchConfig) -> Outcome {
 
 /// Where a batch runs.
 pub enum Backend {
-    /// The f64 rayon runner at SIMD width ([`simd`]).
+    /// The f64 rayon runner at SIMD width (`engine::simd`).
     Cpu,
     /// The same runner in f32 lanes, twice as many a register ([`simd::Precision::F32`]):
     /// for sweeps and optimiser generations.
     CpuF32,
-    /// The scalar f64 rayon runner ([`cpu`]), the reference.
+    /// The scalar f64 rayon runner (`engine::cpu`), the reference.
     CpuScalar,
     /// The wgpu runner on an adapter.
     Gpu(Box<gpu::GpuRunner>),

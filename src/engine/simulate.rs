@@ -138,7 +138,7 @@ pub struct Trajectory {
     pub windows: Windows,
 }
 
-/// Runs the simulation through the [`stepper`](super::stepper) with the metric and frame
+/// Runs the simulation through the stepper (`engine::stepper`) with the metric and frame
 /// observers; a step that fails ends the trajectory and is recorded, not raised.
 pub fn simulate(sw: &Swimmer, cfg: &SimConfig) -> Trajectory {
     let (per_frame, dt) = cfg.steps_per_frame();

@@ -243,7 +243,7 @@ impl Recording {
 
     /// The run from its first frame at or after `t0` (s from the first frame), its times
     /// counted from there: a coast cut from the swim before it. `None` if no frame is left.
-    pub fn from_time(&self, t0: f64) -> Option<Self> {
+    pub fn since(&self, t0: f64) -> Option<Self> {
         let k = self
             .t
             .iter()

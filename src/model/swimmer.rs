@@ -289,7 +289,7 @@ impl Swimmer {
     }
 }
 
-/// The per-step physics, once, for any [`Real`]: `f64` is the reference, [`super::num::Lanes`]
+/// The per-step physics, once, for any `Real`: `f64` is the reference, `Lanes`
 /// the same lines on N instances at once.
 impl<T: Real> Swimmer<T> {
     /// The catalog's additive effects.
@@ -435,7 +435,7 @@ impl<T: Real> Swimmer<T> {
     }
 
     /// The time derivative of the state, the loads it came from, and the lanes whose pitch
-    /// passed [`frames::PITCH_LIMIT_RAD`] (their derivative is meaningless).
+    /// passed `frames::PITCH_LIMIT_RAD` (their derivative is meaningless).
     #[inline(always)]
     pub fn derivative_lanes(
         &self,

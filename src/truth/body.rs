@@ -197,7 +197,7 @@ impl Pose {
     }
 
     /// Link k's frame vector `v` in the inertial frame.
-    pub fn from_link(&self, k: usize, v: [f64; 2]) -> [f64; 2] {
+    pub fn out_of_link(&self, k: usize, v: [f64; 2]) -> [f64; 2] {
         let [c, s] = self.e[k];
         [c * v[0] - s * v[1], s * v[0] + c * v[1]]
     }

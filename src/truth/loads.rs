@@ -241,7 +241,7 @@ impl Loads {
         let c = self.current_at(p);
         let [u, w] = pose.to_link(2, [v[0] - c[0], v[1] - c[1]]);
         let m = self.rho * std::f64::consts::PI * 0.25 * h * h;
-        Some((p, pose.from_link(2, [0.5 * m * w * w, -u * m * w])))
+        Some((p, pose.out_of_link(2, [0.5 * m * w * w, -u * m * w])))
     }
 
     /// The current at an inertial point (m/s).
@@ -305,7 +305,7 @@ impl Loads {
                         }
                     }
                 }
-                add_point_force(&mut q, &jac, pose.from_link(k, f));
+                add_point_force(&mut q, &jac, pose.out_of_link(k, f));
             }
         }
         // Axial pressure drag and wave drag of the fore-body, at its centre of mass.
@@ -321,7 +321,7 @@ impl Loads {
         add_point_force(
             &mut q,
             &jac,
-            pose.from_link(0, [-half_rho * cx * self.frontal_area * u.abs() * u, 0.0]),
+            pose.out_of_link(0, [-half_rho * cx * self.frontal_area * u.abs() * u, 0.0]),
         );
         if let Some([k_t, c_t, slack, anchor_x, attach_x]) = e.tether {
             let p = pose.point(0, attach_x);
@@ -377,7 +377,7 @@ impl Loads {
                 qa * (cl * lx + cd * dx),
                 qa * (cl * ly + cd * dy - CD90 * sa * sa.abs()),
             ];
-            add_point_force(q, &jac, pose.from_link(3, fl));
+            add_point_force(q, &jac, pose.out_of_link(3, fl));
         }
         FinState {
             alpha,

@@ -75,13 +75,28 @@ fn every_import_goes_down_a_layer() {
             }
         }
     }
-    // Every layer of lib.rs is in the table.
+    // lib.rs declares exactly the table's layers, in its `layers!(...)` list.
     let lib = std::fs::read_to_string(root.join("lib.rs")).unwrap();
-    for l in lib.lines().filter_map(|l| l.strip_prefix("pub mod ")) {
-        let l = l.trim_end_matches(';');
+    let list = lib
+        .split("\nlayers!(")
+        .nth(1)
+        .and_then(|rest| rest.split(')').next())
+        .expect("lib.rs declares its layers with `layers!(...)`");
+    let declared: Vec<&str> = list
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    for l in &declared {
         assert!(
-            ALLOWED.iter().any(|(n, _)| *n == l),
+            ALLOWED.iter().any(|(n, _)| n == l),
             "lib.rs declares `{l}`, which the layer table does not know"
+        );
+    }
+    for (n, _) in ALLOWED {
+        assert!(
+            declared.contains(&n),
+            "the layer table knows `{n}`, which lib.rs does not declare"
         );
     }
     assert!(

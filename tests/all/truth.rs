@@ -79,7 +79,7 @@ fn the_free_chain_conserves_energy_and_impulse() {
             let w = pose.beta_dot[k];
             let [m11, m22, m26, _] = l.added;
             let lin = [(l.mass + m11) * v[0], (l.mass + m22) * v[1] + m26 * w];
-            let i = pose.from_link(k, lin);
+            let i = pose.out_of_link(k, lin);
             p[0] += i[0];
             p[1] += i[1];
         }

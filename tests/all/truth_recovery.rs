@@ -861,14 +861,14 @@ fn a_longer_run_is_cut_and_a_run_without_its_twin_is_refused() {
     }
     // From a time on: the frames from there, their times rebased, nothing else changed.
     let r = &recs[0];
-    let later = r.from_time(5.0).unwrap();
+    let later = r.since(5.0).unwrap();
     let k = r.len() - later.len();
     assert!(r.t[k] >= 5.0 - 1e-9 && r.t[k - 1] < 5.0, "{}", r.t[k]);
     assert_eq!(later.t[0], 0.0);
     assert_eq!(later.pose[0], r.pose[0][k..]);
     assert_eq!(later.vel[2], r.vel[2][k..]);
     assert_eq!(later.start, 0);
-    assert!(r.from_time(r.t[r.len() - 1] + 1.0).is_none());
+    assert!(r.since(r.t[r.len() - 1] + 1.0).is_none());
     let err = fit::subtract_reference(&Design::mcmastercarp(), &recs[..1], &recs[1..], None)
         .unwrap_err()
         .to_string();

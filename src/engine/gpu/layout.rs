@@ -609,7 +609,7 @@ impl GpuState {
     }
 
     /// To an f64 state.
-    pub fn to_state(&self) -> State {
+    pub fn to_state(self) -> State {
         std::array::from_fn(|i| self.s[i] as f64)
     }
 }

@@ -24,7 +24,7 @@ pub struct FitRequest<'a> {
     /// Fit the output error on those windows (multiple shooting) instead of whole runs.
     pub shooting: bool,
     /// Paired runs: a collection of the same runs without the change under study; the
-    /// starting design's residual on each is subtracted from its twin ([`subtract_reference`]).
+    /// starting design's residual on each is subtracted from its twin (`ident::fit::subtract_reference`).
     pub reference: Option<&'a std::path::Path>,
     /// The design whose residual on the twins is subtracted; default: the starting design.
     /// It must be the model of the unchanged swimmer: where the change's coefficient cannot
@@ -33,9 +33,9 @@ pub struct FitRequest<'a> {
     /// Fit (and hold out) each run only from this time on (s from its first frame), its twin
     /// in `reference` cut alike: a coast without the swim before it.
     pub from_s: Option<f64>,
-    /// The channels u, v, r the fit compares ([`Problem::channels`]).
+    /// The channels u, v, r the fit compares (`Problem::channels`).
     pub channels: [bool; 3],
-    /// What drives the replayed fin ([`Problem::drive`]).
+    /// What drives the replayed fin (`Problem::drive`).
     pub drive: Drive,
 }
 
@@ -54,13 +54,13 @@ pub fn check_drive<'r>(
     Ok(())
 }
 
-/// Each run from `t0` on ([`Recording::from_time`]); a run with fewer than 10 frames left is
+/// Each run from `t0` on ([`Recording::since`]); a run with fewer than 10 frames left is
 /// an error that names it.
 pub fn cut_from(recs: Vec<Recording>, t0: f64, what: &str) -> Result<Vec<Recording>, FitError> {
     recs.into_iter()
         .map(|r| {
             let end = r.t.last().copied().unwrap_or(0.0);
-            match r.from_time(t0) {
+            match r.since(t0) {
                 Some(c) if c.len() >= 10 => Ok(c),
                 _ => Err(FitError::Settings(format!(
                     "--from-s {t0}: {what} run `{}` ends at {end:.2} s, leaving fewer than 10 frames",

@@ -35,7 +35,7 @@ pub struct FitReport {
     pub equations: usize,
     /// Per free coefficient: both stages' values, its bounds and flags.
     pub free: BTreeMap<String, FreeCoefficient>,
-    /// The free coefficients in the order of [`Uncertainty`]'s vectors.
+    /// The free coefficients in the order of the uncertainty's vectors.
     pub free_order: Vec<String>,
     /// The runs were cut from this time on (s from their first frame).
     pub from_s: Option<f64>,
