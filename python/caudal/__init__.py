@@ -278,7 +278,9 @@ class Diagnosis:
     """A diagnosis of the sim-to-real gap, as ``caudal diagnose`` makes it.
 
     ``verdict`` is one of ``effects``, ``parametric_only``, ``none`` and ``unexplained``;
-    ``effects`` the effects chosen; ``candidates`` each catalog group's statistic, null
+    ``effects`` the effects chosen; ``cautions`` what makes the verdict less certain (many
+    windows outside the calibration's envelope, a residual the effects leave above the null);
+    ``candidates`` each catalog group's statistic, null
     percentile and inclusion frequency; ``gap_map`` the held-out force residual energy per row
     as an array indexed [channel (X, Y, N), support, phase, before/after] with its labels in
     ``gap_map_axes``; ``calibrated_design`` the design to carry forward; ``report`` the whole
@@ -293,6 +295,7 @@ class Diagnosis:
         self.effects: list[str] = list(v["effects"])
         self.classes: list[list[str]] = [list(c) for c in v.get("classes", [])]
         self.words: str = v["words"]
+        self.cautions: list[str] = list(v.get("cautions", []))
         self.candidates: list[dict[str, Any]] = list(self.report["groups"])
         self.in_sample: bool = diagnosed.in_sample
         self.calibrated_design: Design = diagnosed.calibrated_design()

@@ -112,6 +112,9 @@ pub fn print_summary(d: &Diagnosis, out: &mut dyn Write) -> Result<()> {
     let v = &d.verdict;
     writeln!(out, "verdict: {} {:?}", v.kind, v.effects)?;
     writeln!(out, "  {}", v.words)?;
+    for c in &v.cautions {
+        writeln!(out, "  caution: {c}")?;
+    }
     writeln!(
         out,
         "  group                  statistic   null 99%   frequency   shape"

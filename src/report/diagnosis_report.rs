@@ -385,7 +385,7 @@ pub fn html(
     ));
     let v = &d.verdict;
     h.push_str(&format!(
-        "<div class=\"v\"><b>Verdict: {}</b>{}<br>{}</div>",
+        "<div class=\"v\"><b>Verdict: {}</b>{}<br>{}{}</div>",
         v.kind.replace('_', " "),
         if v.effects.is_empty() {
             String::new()
@@ -393,6 +393,10 @@ pub fn html(
             format!(": {}", esc(&v.effects.join(", ")))
         },
         esc(&v.words),
+        v.cautions
+            .iter()
+            .map(|c| format!("<br><b>Caution:</b> {}", esc(c)))
+            .collect::<String>(),
     ));
     h.push_str(&format!(
         "<p>{} training rows, {} held-out rows; windows outside the calibration's envelope: {} training, {} held out.</p>",

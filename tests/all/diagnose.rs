@@ -227,6 +227,8 @@ fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
         "false alarm: {:?} ({})",
         d.verdict.effects, d.verdict.words
     );
+    // Runs like the calibration's: nothing makes the verdict less certain.
+    assert!(d.verdict.cautions.is_empty(), "{:?}", d.verdict.cautions);
     let mut tethered = truth.clone();
     tethered.effects.tether = Some(TetherSpec {
         stiffness_n_m: 0.3,
@@ -249,6 +251,16 @@ fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
     // Without δ, on these runs of the calibrated model's own form, the same columns and fit
     // recover the tether and remove the held-out force residual.
     assert!(d.outside_envelope[0] > 0);
+    // ... and the verdict says so.
+    assert!(
+        d.verdict
+            .cautions
+            .iter()
+            .any(|c| c.contains("outside the calibration's envelope")),
+        "{:?} ({:?} windows outside)",
+        d.verdict.cautions,
+        d.outside_envelope
+    );
     let nd = diagnose(
         &cal,
         &delta,

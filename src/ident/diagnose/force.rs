@@ -158,6 +158,9 @@ pub struct Verdict {
     pub classes: Vec<Vec<String>>,
     /// The verdict in words.
     pub words: String,
+    /// What makes the verdict less certain than its frequencies say: many windows outside the
+    /// calibration's envelope, or a residual the chosen effects leave above the null.
+    pub cautions: Vec<String>,
 }
 
 /// A force-domain diagnosis.
@@ -378,7 +381,7 @@ pub fn diagnose(
     for &(g, s) in &chosen {
         idx.extend(&cols.at[g][s]);
     }
-    let (beta, _) = gm.fit(&idx, &pen, &cols.lower, &cols.upper);
+    let (beta, ss_all) = gm.fit(&idx, &pen, &cols.lower, &cols.upper);
     let boot_beta: Vec<Vec<f64>> = weights
         .iter()
         .map(|w| cols.gram(&z, w).fit(&idx, &pen, &cols.lower, &cols.upper).0)
@@ -422,12 +425,13 @@ pub fn diagnose(
         .iter()
         .map(|&(g, _)| cols.groups[g].name.clone())
         .collect();
-    let verdict = if !chosen.is_empty() {
+    let mut verdict = if !chosen.is_empty() {
         let shared: Vec<&Vec<String>> = classes.iter().filter(|c| c.len() > 1).collect();
         Verdict {
             kind: "effects",
             effects: effect_names.clone(),
             classes: classes.clone(),
+            cautions: Vec::new(),
             words: format!(
                 "{} explain{} the force residual (selected in {} of the resamples){}",
                 effect_names.join(" and "),
@@ -456,6 +460,7 @@ pub fn diagnose(
             kind: "unexplained",
             effects: Vec::new(),
             classes: Vec::new(),
+            cautions: Vec::new(),
             words: format!(
                 "structure above the null that no catalog group removes: {e_p:.2} noise floors² a row after the parametric group, against the effect-free runs' 99th percentile {:.2}",
                 delta.null_energy.p99
@@ -466,6 +471,7 @@ pub fn diagnose(
             kind: "parametric_only",
             effects: Vec::new(),
             classes: Vec::new(),
+            cautions: Vec::new(),
             words: format!(
                 "only the calibrated coefficients move: their shift is {:.1} prior standard deviations² (χ² 99 %: {chi:.1}) and removes {s_p:.2} a row (null 99 %: {:.2}); no effect beyond its null",
                 m2, delta.null_parametric.p99
@@ -476,6 +482,7 @@ pub fn diagnose(
             kind: "none",
             effects: Vec::new(),
             classes: Vec::new(),
+            cautions: Vec::new(),
             words: "nothing beyond what effect-free runs show: no group above its null, the parametric shift within its prior".into(),
         }
     };
@@ -577,6 +584,22 @@ pub fn diagnose(
             })
             .count()
     };
+    let outside_envelope = [outside(&tr), outside(&ho)];
+    let tr_windows = (0..p.layout.windows.len()).filter(|w| tr[3 * w]).count();
+    if 5 * outside_envelope[0] > tr_windows {
+        verdict.cautions.push(format!(
+            "{} of {tr_windows} training windows ({:.0} %) lie outside the calibration's envelope: there δ is held at the states it was fitted on, so the residual is partly the calibration's own error",
+            outside_envelope[0],
+            100.0 * outside_envelope[0] as f64 / tr_windows.max(1) as f64
+        ));
+    }
+    let e_after = ss_all / n_tr;
+    if !chosen.is_empty() && e_after > delta.null_energy.p99 {
+        verdict.cautions.push(format!(
+            "after the chosen effects the training residual is still {e_after:.2} noise floors² a row, against the effect-free runs' 99th percentile {:.2}: they explain part of the gap, not all of it",
+            delta.null_energy.p99
+        ));
+    }
     let n_rows = |w: &[f64]| {
         w.iter()
             .zip(&cols.ok)
@@ -597,7 +620,7 @@ pub fn diagnose(
             free_run: pair(free_b, free_a),
             windowed: pair(win_b, win_a),
         },
-        outside_envelope: [outside(&tr), outside(&ho)],
+        outside_envelope,
         rows: [n_rows(&w_tr), n_rows(&w_ho)],
         calibrated: after,
         before,
