@@ -53,6 +53,7 @@ def test_effect_free_runs_raise_no_alarm_from_memory_or_from_disk(calibration, t
     assert not d.in_sample
     assert d.verdict == "none", d.words
     assert d.effects == []
+    assert d.cautions == [], d.cautions
     calibration.write(tmp_path / "CAL")
     from_disk = caudal.diagnose(new, tmp_path / "CAL" / "calibrated.toml", seed=2)
     assert from_disk.report["groups"] == d.report["groups"]
