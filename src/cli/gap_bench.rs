@@ -247,7 +247,12 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
             "pilot": {"reaction_s": case.pilot.reaction_s, "irregularity": case.pilot.irregularity},
         }));
         if args.keep_cases {
-            keep_tree(&dir, &dir, &format!("cases/case-{:03}", i + 1), &mut kept)?;
+            for rel in caudal::io::output::files_under(&dir)? {
+                kept.insert(
+                    format!("cases/case-{:03}/{rel}", i + 1),
+                    std::fs::read(dir.join(&rel))?,
+                );
+            }
         }
         if args.keep_diagnoses || args.keep_cases {
             let names =
@@ -322,28 +327,6 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         && accuracy < min
     {
         return Err(BelowAccuracy { accuracy, min }.into());
-    }
-    Ok(())
-}
-
-/// Every file under `dir` into `kept`, under `prefix` and its path from `root`.
-fn keep_tree(
-    root: &Path,
-    dir: &Path,
-    prefix: &str,
-    kept: &mut BTreeMap<String, Vec<u8>>,
-) -> Result<()> {
-    for entry in std::fs::read_dir(dir)? {
-        let path = entry?.path();
-        if path.is_dir() {
-            keep_tree(root, &path, prefix, kept)?;
-        } else {
-            let rel = path
-                .strip_prefix(root)?
-                .to_string_lossy()
-                .replace('\\', "/");
-            kept.insert(format!("{prefix}/{rel}"), std::fs::read(&path)?);
-        }
     }
     Ok(())
 }

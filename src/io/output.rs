@@ -83,8 +83,8 @@ fn manifest_text(names: &BTreeSet<String>) -> String {
     out
 }
 
-/// Every file under `dir`, as `/`-separated paths relative to it.
-fn files_under(dir: &Path) -> Result<Vec<String>, OutputError> {
+/// Every file under `dir`, as `/`-separated paths relative to it, sorted.
+pub fn files_under(dir: &Path) -> Result<Vec<String>, OutputError> {
     let mut out = Vec::new();
     let mut stack = vec![PathBuf::new()];
     while let Some(rel) = stack.pop() {
