@@ -83,53 +83,13 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<()> {
     r
 }
 
-/// Every catalog effect on, at moderate coefficients, and the fin's large-angle law and arc,
-/// for `caudal bench --effects`.
+/// Every catalog effect on, at its moderate coefficients (`design::catalog::Effect::moderate`),
+/// and the fin's large-angle law and arc, for `caudal bench --effects`.
 fn every_effect(d: &mut Design) {
-    use caudal::design::*;
-    let e = &mut d.effects;
-    e.skin_friction = Some(SkinFrictionSpec {
-        scale: 1.0,
-        transition_re: 5e5,
-    });
-    e.body_sideslip_lift = Some(SideslipSpec {
-        cy_beta: 0.5,
-        x_cp_m: 0.02,
-    });
-    e.peduncle_drag = Some(PeduncleSpec {
-        cd: 1.2,
-        height_m: 0.01,
-    });
-    e.lift_stall = Some(StallSpec {
-        stall_deg: 15.0,
-        ..StallSpec::default()
-    });
-    e.tether = Some(TetherSpec {
-        stiffness_n_m: 0.0,
-        damping_n_s_m: 0.02,
-        anchor_x_m: 0.0,
-        attach_x_m: 0.02,
-        dolly_lag_s: 0.5,
-    });
-    e.wave_drag = Some(WaveDragSpec {
-        cw: 0.1,
-        depth_m: 0.05,
-    });
-    e.ambient_current = Some(CurrentSpec {
-        x_m_s: 0.005,
-        y_m_s: -0.005,
-    });
-    e.tail_inertia = Some(TailInertiaSpec {
-        mass_kg: 0.01,
-        fin_mass_kg: 0.02,
-    });
-    e.body_reactive_thrust = Some(ReactiveSpec {
-        height_m: 0.01,
-        scale: 1.0,
-    });
-    e.unsteady_lift = Some(UnsteadySpec {
-        lag_semichords: 2.0,
-    });
+    use caudal::design::LargeAngleSpec;
+    for e in &caudal::design::catalog::CATALOG {
+        (e.moderate)(d);
+    }
     d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
     d.caudal_fin.arc = true;
 }

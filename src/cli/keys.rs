@@ -55,6 +55,27 @@ pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
     for (key, rule) in caudal::design::DERIVED_DEFAULTS {
         writeln!(out, "  {key} = {rule}")?;
     }
+    writeln!(
+        out,
+        "\nthe effect catalog ([effects.NAME]; `caudal fit --free` takes the fittable keys, a \
+         diagnosis searches the plausible ranges):"
+    )?;
+    for e in &caudal::design::catalog::CATALOG {
+        let frame = match e.frame {
+            caudal::design::catalog::Frame::Body => "body frame",
+            caudal::design::catalog::Frame::World => "tank frame",
+        };
+        writeln!(out, "  {:20}  {frame}: {}", e.name, e.doc)?;
+        let fit: Vec<String> = e
+            .fittable
+            .iter()
+            .map(|k| match e.plausible_of(k) {
+                Some([lo, hi]) => format!("{k} (plausible {}..{})", num(lo), num(hi)),
+                None => k.to_string(),
+            })
+            .collect();
+        writeln!(out, "  {:20}  fittable: {}", "", fit.join(", "))?;
+    }
     Ok(())
 }
 

@@ -237,40 +237,13 @@ impl EffectsSpec {
         *self == Self::default()
     }
 
-    /// The names of those enabled.
+    /// The names of those enabled, in the catalog's order ([`super::catalog::CATALOG`]).
     pub fn enabled(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        if self.skin_friction.is_some() {
-            v.push("skin_friction");
-        }
-        if self.body_sideslip_lift.is_some() {
-            v.push("body_sideslip_lift");
-        }
-        if self.peduncle_drag.is_some() {
-            v.push("peduncle_drag");
-        }
-        if self.lift_stall.is_some() {
-            v.push("lift_stall");
-        }
-        if self.tether.is_some() {
-            v.push("tether");
-        }
-        if self.wave_drag.is_some() {
-            v.push("wave_drag");
-        }
-        if self.ambient_current.is_some() {
-            v.push("ambient_current");
-        }
-        if self.tail_inertia.is_some() {
-            v.push("tail_inertia");
-        }
-        if self.body_reactive_thrust.is_some() {
-            v.push("body_reactive_thrust");
-        }
-        if self.unsteady_lift.is_some() {
-            v.push("unsteady_lift");
-        }
-        v
+        super::catalog::CATALOG
+            .iter()
+            .filter(|e| e.is_on(self))
+            .map(|e| e.name)
+            .collect()
     }
 }
 

@@ -148,10 +148,12 @@ impl Design {
                     two_over_kc: 2.0 / (u.lag_semichords * cp.mac_m()),
                 }
             }),
-            large_angle: self
-                .caudal_fin
-                .large_angle
-                .map(|l| crate::model::caudal_fin::LargeAngle { k_v: l.k_v }),
+            law: match self.caudal_fin.large_angle {
+                None => crate::model::caudal_fin::FinLaw::Linear,
+                Some(l) => crate::model::caudal_fin::FinLaw::LargeAngle(
+                    crate::model::caudal_fin::LargeAngle { k_v: l.k_v },
+                ),
+            },
             arc: self
                 .caudal_fin
                 .arc

@@ -8,6 +8,7 @@
 //! mean hydrodynamic chord from the planform. See `designs/swimmer/mcmastercarp.toml` for every key
 //! with its meaning.
 
+pub mod catalog;
 mod effects;
 mod inspect;
 pub mod keys;

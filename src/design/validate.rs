@@ -247,99 +247,18 @@ impl Design {
                 45.0,
             )?;
         }
-        let e = &self.effects;
-        if let Some(s) = &e.skin_friction {
-            c.range("effects.skin_friction.scale", s.scale, 0.0, 10.0)?;
-            c.range(
-                "effects.skin_friction.transition_re",
-                s.transition_re,
-                1e4,
-                1e7,
-            )?;
-        }
-        if let Some(s) = &e.body_sideslip_lift {
-            c.range("effects.body_sideslip_lift.cy_beta", s.cy_beta, 0.0, 10.0)?;
-            c.range(
-                "effects.body_sideslip_lift.x_cp_m",
-                s.x_cp_m,
-                tail_end,
-                b.nose_x_m,
-            )?;
-        }
-        if let Some(p) = &e.peduncle_drag {
-            c.range("effects.peduncle_drag.cd", p.cd, 0.0, 5.0)?;
-            c.open_low(
-                "effects.peduncle_drag.height_m",
-                p.height_m,
-                0.0,
-                b.max_height_m,
-            )?;
-        }
-        if let Some(s) = &e.lift_stall {
-            c.range("effects.lift_stall.stall_deg", s.stall_deg, 5.0, 45.0)?;
-            c.range("effects.lift_stall.floor", s.floor, 0.0, 0.9)?;
-            c.range(
-                "effects.lift_stall.lag_semichords",
-                s.lag_semichords,
-                0.5,
-                20.0,
-            )?;
-        }
-        if let Some(t) = &e.tether {
-            c.range("effects.tether.stiffness_n_m", t.stiffness_n_m, 0.0, 100.0)?;
-            c.range("effects.tether.damping_n_s_m", t.damping_n_s_m, 0.0, 100.0)?;
-            c.range("effects.tether.anchor_x_m", t.anchor_x_m, -100.0, 100.0)?;
-            c.range("effects.tether.dolly_lag_s", t.dolly_lag_s, 0.0, 10.0)?;
-            c.range(
-                "effects.tether.attach_x_m",
-                t.attach_x_m,
-                tail_end,
-                b.nose_x_m,
-            )?;
-        }
-        if let Some(w) = &e.wave_drag {
-            c.range("effects.wave_drag.cw", w.cw, 0.0, 2.0)?;
-            c.open_low("effects.wave_drag.depth_m", w.depth_m, 0.0, 100.0)?;
-        }
-        if let Some(t) = &e.tail_inertia {
-            // At most the whole body's mass with its strip-theory lateral added mass (eq. 3.36).
-            let rho = self.fluid.density_kg_m3;
-            let lateral =
-                crate::model::added_mass::AddedMass::from_strip_theory(&self.hull(), rho, false).m
-                    [1][1];
-            c.open_low(
-                "effects.tail_inertia.mass_kg",
-                t.mass_kg,
-                0.0,
-                self.mass.mass_kg + lateral,
-            )?;
-            c.range(
-                "effects.tail_inertia.fin_mass_kg",
-                t.fin_mass_kg,
-                0.0,
-                self.mass.mass_kg,
-            )?;
-        }
-        if let Some(r) = &e.body_reactive_thrust {
-            c.open_low(
-                "effects.body_reactive_thrust.height_m",
-                r.height_m,
-                0.0,
-                b.max_height_m,
-            )?;
-            c.range("effects.body_reactive_thrust.scale", r.scale, 0.0, 5.0)?;
-        }
-        if let Some(u) = &e.unsteady_lift {
-            c.range(
-                "effects.unsteady_lift.lag_semichords",
-                u.lag_semichords,
-                0.1,
-                20.0,
-            )?;
-        }
-        if let Some(a) = &e.ambient_current {
-            c.range("effects.ambient_current.x_m_s", a.x_m_s, -2.0, 2.0)?;
-            c.range("effects.ambient_current.y_m_s", a.y_m_s, -2.0, 2.0)?;
+        // The catalog's keys, each within its bounds in this design (the registry's, narrowed
+        // by the keys they depend on: `catalog::bounds_in`).
+        for effect in super::catalog::CATALOG.iter().filter(|e| e.is_on(&self.effects)) {
+            for k in effect.keys() {
+                let Some(v) = k.get(self) else { continue };
+                let [lo, hi] = super::catalog::bounds_in(self, k);
+                if k.open_low {
+                    c.open_low(k.name, v, lo, hi)?;
+                } else {
+                    c.range(k.name, v, lo, hi)?;
+                }
+            }
         }
         if let Some(s) = &self.servo {
             c.open_low("servo.torque_limit_n_m", s.torque_limit_n_m, 0.0, 100.0)?;

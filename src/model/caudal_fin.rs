@@ -1,8 +1,8 @@
 //! The caudal fin: a swept, tapered lifting surface driven in heave and pitch (thesis section
 //! 3.6), and its loads.
 //!
-//! The tail command and the transmission that turns it into fin motion are in
-//! [`transmission`](super::transmission) (eq. 3.44-3.45).
+//! The tail command and the transmission that turns it into fin motion, and the tail's
+//! geometry, are in [`tail`](super::tail) (eq. 3.44-3.45).
 //!
 //! ## Loads
 //!
@@ -14,8 +14,10 @@
 //! −V, both on `½ρ|V|²S`. Projected onto the body axes the force acts at the hydrodynamic
 //! centre, so its yaw moment about O_b is `N = x_T·F_y − h_T·F_x`: the recoil that yaws the
 //! body. The fin is a vertical surface; flow along its span (heave w, pitch q) is ignored.
-//! A design may replace the linear law with the large-angle one ([`LargeAngle`]: lift
-//! (a/2)·sin 2α and a cross-flow normal force on the chord, the same slope at α → 0).
+//! The force law is a [`FinLaw`]: the thesis' linear law, or the large-angle one
+//! ([`LargeAngle`]: lift (a/2)·sin 2α and a cross-flow normal force on the chord, the same
+//! slope at α → 0). A new law is one variant, its WGSL twin (`fin_coefficients` in
+//! `shaders/step.wgsl`) and its test.
 //!
 //! ## Reference
 //!
@@ -23,14 +25,118 @@
 
 use super::lifting_surface::induced_drag_coefficient;
 use super::num::Real;
-pub use super::transmission::{
+use super::num::Gather;
+pub use super::tail::FinArc;
+pub use super::tail::transmission::{
     FinMotion, LinearTransmission, MAX_LAGS, RecordedFin, TailCommand, Transmission,
     VolterraKernel, VolterraTransmission,
 };
 pub use crate::model::effects::fin::{
-    DEFAULT_STALL_FLOOR, DEFAULT_STALL_LAG_SEMICHORDS, FinArc, LargeAngle, STALL_SHARPNESS, Stall,
-    Unsteady, WAGNER_INSTANT,
+    DEFAULT_STALL_FLOOR, DEFAULT_STALL_LAG_SEMICHORDS, STALL_SHARPNESS, Stall, Unsteady,
+    WAGNER_INSTANT,
 };
+
+/// The fin's force law: its lift and drag coefficients at an angle of attack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FinLaw<T = f64> {
+    /// The thesis' C_L = a·α with its induced drag C_D = C_D0 + C_L²/(π e AR) (eq. 3.51-3.53),
+    /// for small angles.
+    Linear,
+    /// [`LargeAngle`] (`[caudal_fin.large_angle]`).
+    LargeAngle(LargeAngle<T>),
+}
+
+impl Gather for FinLaw<f64> {
+    type Packed<V: Real> = FinLaw<V>;
+    /// A pack holds one law.
+    fn gather<V: Real>(items: &[&Self]) -> Option<FinLaw<V>> {
+        let large: Vec<&LargeAngle> = items
+            .iter()
+            .filter_map(|l| match l {
+                FinLaw::LargeAngle(la) => Some(la),
+                FinLaw::Linear => None,
+            })
+            .collect();
+        if large.is_empty() {
+            Some(FinLaw::Linear)
+        } else if large.len() == items.len() {
+            LargeAngle::gather::<V>(&large).map(FinLaw::LargeAngle)
+        } else {
+            None
+        }
+    }
+}
+
+impl<T: Real> FinLaw<T> {
+    /// C_L and C_D at angle of attack `alpha` for lift slope `a`, profile drag `cd0`, aspect
+    /// ratio `ar` and Oswald factor `e`, the potential lift at `effective` where
+    /// `unsteady_lift` gives an effective angle.
+    #[inline(always)]
+    pub fn coefficients(&self, alpha: T, effective: Option<T>, a: T, cd0: T, ar: T, e: T) -> (T, T) {
+        match self {
+            Self::Linear => {
+                let cl = a * effective.unwrap_or(alpha);
+                (cl, cd0 + induced_drag_coefficient(cl, ar, e))
+            }
+            Self::LargeAngle(la) => la.coefficients(
+                alpha,
+                effective,
+                a,
+                cd0,
+                induced_drag_coefficient(T::c(1.0), ar, e),
+            ),
+        }
+    }
+}
+
+/// The fin's lift at large angles of attack (`[caudal_fin.large_angle]`, a design option of the
+/// base model, not a catalog effect): the thesis' C_L = a·α (eq. 3.52) holds for small α only,
+/// and a fin starting from rest, or turning hard, meets the flow at tens of degrees. A flapping
+/// low-aspect-ratio wing keeps a leading-edge vortex attached through its stroke, so it does not
+/// stall in the steady wing's way: its measured quasi-steady lift goes as sin 2α, peaking near
+/// 45° (Dickinson, Lehmann & Sane 1999, Science 284, fig. 3; Wang, Birch & Dickinson 2004,
+/// J. Exp. Biol. 207, eq. 4: C_L = 1.2·sin 2α), and a tuna-like caudal fin carries such a
+/// vortex too (Borazjani & Daghooghi 2013, Proc. R. Soc. B 280, 20122071). The law keeps the
+/// thesis' slope a (eq. 3.51) at α → 0 in a lift (a/2)·sin 2α perpendicular to the flow with its
+/// induced drag (eq. 3.53), and adds the separated cross-flow's normal force on the chord
+/// (Polhamus 1966, NASA TN D-3767, its vortex term K_v·sin² α; Hoerner 1965, ch. 3, in its
+/// cross-flow form), odd in α, whose drag is its own component along the flow:
+///
+/// ```text
+/// C_L,p = a·sin α·cos α,   C_N,v = K_v·sin α·|sin α|
+/// C_L = C_L,p + C_N,v·cos α,   C_D = C_D0 + C_L,p²/(π e AR) + C_N,v·sin α
+/// ```
+///
+/// At 90° the fin is a plate broadside to the flow, C_L = 0 and C_D = C_D0 + K_v, so K_v is
+/// also its broadside normal force coefficient (Hoerner 1965, *Fluid-Dynamic Drag*, ch. 3: 1.2
+/// for a finite plate to 2 in 2-D). With `lift_stall` on, the stall scales this law's potential
+/// lift (the slope `a` passed in carries its factor) and leaves K_v's normal force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LargeAngle<T = f64> {
+    /// Polhamus' vortex-lift (cross-flow normal force) coefficient K_v (≥ 0).
+    pub k_v: T,
+}
+
+crate::model::num::gather_fields!(LargeAngle { k_v });
+
+impl<T: Real> LargeAngle<T> {
+    /// C_L and C_D at angle `alpha` for lift slope `a`, profile drag `cd0` and induced-drag
+    /// factor `1/(π e AR)` = `k_i`, the potential lift at `effective`, the effective angle
+    /// where `unsteady_lift` gives one (at `alpha` otherwise). Wagner's lag is the
+    /// circulation's; the separated flow's normal force is not circulatory and stays at the
+    /// instantaneous angle, as the attached and vortex parts are split in Beddoes-Leishman's
+    /// model (Leishman 2006, §10.7).
+    #[inline(always)]
+    pub fn coefficients(&self, alpha: T, effective: Option<T>, a: T, cd0: T, k_i: T) -> (T, T) {
+        let (s, c) = alpha.sin_cos();
+        let (sp, cp) = effective.map_or((s, c), |e| e.sin_cos());
+        let cl_p = a * sp * cp;
+        let cn_v = self.k_v * s * s.abs();
+        (cl_p + cn_v * c, cd0 + k_i * cl_p * cl_p + cn_v * s)
+    }
+}
+
+
 
 /// The caudal fin's precomputed constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,8 +159,8 @@ pub struct CaudalFin<T = f64> {
     pub stall: Option<Stall<T>>,
     /// The `unsteady_lift` effect, if the design enables it.
     pub unsteady: Option<Unsteady<T>>,
-    /// The large-angle law (`[caudal_fin.large_angle]`), if the design chooses it.
-    pub large_angle: Option<LargeAngle<T>>,
+    /// The force law (`[caudal_fin.large_angle]` chooses the large-angle one).
+    pub law: FinLaw<T>,
     /// The centre's arc (`caudal_fin.arc`), if the design chooses it.
     pub arc: Option<FinArc<T>>,
 }
@@ -69,7 +175,7 @@ crate::model::num::gather_fields!(CaudalFin {
     pivot_x_m,
     stall,
     unsteady,
-    large_angle,
+    law,
     arc,
 });
 
@@ -172,22 +278,9 @@ impl<T: Real> CaudalFin<T> {
             }
             None => (self.lift_slope_per_rad, T::zero()),
         };
-        let (cl, cd) = match &self.large_angle {
-            None => {
-                let cl = a * al;
-                (
-                    cl,
-                    self.cd0 + induced_drag_coefficient(cl, self.aspect_ratio, self.oswald),
-                )
-            }
-            Some(la) => la.coefficients(
-                alpha,
-                effective,
-                a,
-                self.cd0,
-                induced_drag_coefficient(T::c(1.0), self.aspect_ratio, self.oswald),
-            ),
-        };
+        let (cl, cd) =
+            self.law
+                .coefficients(alpha, effective, a, self.cd0, self.aspect_ratio, self.oswald);
         // Lift along the motion direction turned +90° about b z: (−e_y, e_x); drag along −e,
         // on q = ½ρS|V|², with e = V/|V|: q·e = ½ρS|V|·V, no division.
         let k = self.half_rho_s * speed;
@@ -267,12 +360,79 @@ mod tests {
         assert_relative_eq!(ahead.speed, vx.hypot(m.h_dot), max_relative = 1e-12);
     }
 
+    /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift
+    /// a/2 + K_v·sin² α·cos α at 45°, where without the vortex term it peaks (as the flapping
+    /// wings' measured sin 2α does), a broadside plate (C_L = 0, C_D = C_D0 + K_v) at 90°, lift
+    /// odd and drag even in α, and the vortex term's force normal to the chord.
+    #[test]
+    fn large_angle_law_keeps_the_thesis_slope_and_turns_broadside() {
+        let (a, cd0, ar, e) = (4.0, 0.01, 6.0, 0.8);
+        let k_i = 1.0 / (PI * e * ar);
+        let la = LargeAngle { k_v: 1.2 };
+        let (cl, cd) = la.coefficients(1e-4, None, a, cd0, k_i);
+        assert_relative_eq!(cl, a * 1e-4, max_relative = 1e-4);
+        assert_relative_eq!(cd, cd0 + k_i * (a * 1e-4f64).powi(2), max_relative = 1e-6);
+        let h = 0.5f64.sqrt();
+        let (cl45, cd45) = la.coefficients(PI / 4.0, None, a, cd0, k_i);
+        assert_relative_eq!(cl45, 0.5 * a + 1.2 * 0.5 * h, max_relative = 1e-12);
+        assert_relative_eq!(
+            cd45,
+            cd0 + k_i * (0.5 * a).powi(2) + 1.2 * 0.5 * h,
+            max_relative = 1e-12
+        );
+        let potential = LargeAngle { k_v: 0.0 };
+        let peak = (0..1500)
+            .map(|k| k as f64 * 0.001)
+            .max_by(|x, y| {
+                let c = |al: f64| potential.coefficients(al, None, a, cd0, k_i).0;
+                c(*x).total_cmp(&c(*y))
+            })
+            .unwrap();
+        assert!((peak - PI / 4.0).abs() < 2e-3, "peak at {peak}");
+        let (cl90, cd90) = la.coefficients(PI / 2.0, None, a, cd0, k_i);
+        assert!(cl90.abs() < 1e-12);
+        assert_relative_eq!(cd90, cd0 + 1.2, max_relative = 1e-12);
+        for al in [0.1, 0.7, 2.0] {
+            let (p, q) = (
+                la.coefficients(al, None, a, cd0, k_i),
+                la.coefficients(-al, None, a, cd0, k_i),
+            );
+            assert_relative_eq!(p.0, -q.0, max_relative = 1e-12);
+            assert_relative_eq!(p.1, q.1, max_relative = 1e-12);
+            // The vortex term alone (a = 0, C_D0 = 0), with the flow along x and lift along
+            // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and
+            // points along its normal (−sin α, cos α).
+            let (l, d) = la.coefficients(al, None, 0.0, 0.0, k_i);
+            assert!((-d * al.cos() + l * al.sin()).abs() < 1e-12);
+            assert!(l * al.cos() + d * al.sin() > 0.0);
+        }
+    }
+
+    /// Under `unsteady_lift` only the potential lift takes the effective angle: the vortex
+    /// term alone does not see it, and the potential part alone sees nothing else.
+    #[test]
+    fn the_lag_reaches_the_potential_lift_only() {
+        let (a, cd0, k_i) = (4.0, 0.01, 0.05);
+        let (vortex, potential) = (LargeAngle { k_v: 1.2 }, LargeAngle { k_v: 0.0 });
+        for (al, ae) in [(0.6, 0.35), (-0.9, -0.2), (0.2, 0.5)] {
+            let (l, d) = vortex.coefficients(al, Some(ae), 0.0, 0.0, k_i);
+            let (l0, d0) = vortex.coefficients(al, None, 0.0, 0.0, k_i);
+            assert_relative_eq!(l, l0, max_relative = 1e-12);
+            assert_relative_eq!(d, d0, max_relative = 1e-12);
+            let (l, d) = potential.coefficients(al, Some(ae), a, cd0, k_i);
+            let (l1, d1) = potential.coefficients(ae, None, a, cd0, k_i);
+            assert_relative_eq!(l, l1, max_relative = 1e-12);
+            assert_relative_eq!(d, d1, max_relative = 1e-12);
+            assert_relative_eq!(l, a * ae.sin() * ae.cos(), max_relative = 1e-12);
+        }
+    }
+
     fn fin() -> CaudalFin {
         CaudalFin {
             pivot_x_m: -0.05,
             stall: None,
             unsteady: None,
-            large_angle: None,
+            law: FinLaw::Linear,
             arc: None,
             x_m: -0.15,
             half_rho_s: 0.5 * 1000.0 * 0.0012,

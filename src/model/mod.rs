@@ -14,4 +14,5 @@ pub mod pectoral_fin;
 pub mod rigid_body;
 pub mod state;
 pub mod swimmer;
-pub mod transmission;
+pub mod tail;
+pub use tail::transmission;

@@ -407,20 +407,13 @@ fn effect_errors_name_the_key() {
     let again = Design::parse(&d.to_toml(), Path::new("t.toml")).unwrap();
     assert_eq!(again.effects, d.effects);
     assert_eq!(again.caudal_fin.large_angle, d.caudal_fin.large_angle);
+    // Every section is on, named in the catalog's order.
     assert_eq!(
         d.effects.enabled(),
-        [
-            "skin_friction",
-            "body_sideslip_lift",
-            "peduncle_drag",
-            "lift_stall",
-            "tether",
-            "wave_drag",
-            "ambient_current",
-            "tail_inertia",
-            "body_reactive_thrust",
-            "unsteady_lift"
-        ]
+        caudal::design::catalog::CATALOG
+            .iter()
+            .map(|e| e.name)
+            .collect::<Vec<_>>()
     );
 }
 
@@ -544,7 +537,11 @@ fn empty_effect_sections_take_their_defaults() {
         text.push_str(&format!("\n[effects.{s}]\n"));
     }
     let d = Design::parse(&text, Path::new("every.toml")).unwrap();
-    assert_eq!(d.effects.enabled(), sections);
+    let mut on = d.effects.enabled();
+    on.sort_unstable();
+    let mut want = sections.to_vec();
+    want.sort_unstable();
+    assert_eq!(on, want);
     let e = &d.effects;
     let (l, nose, w, h) = (
         d.body.length_m,

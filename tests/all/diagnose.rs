@@ -293,17 +293,20 @@ fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
 
 #[test]
 fn each_candidate_knows_whether_a_design_enables_it() {
-    for c in &caudal::ident::diagnose::CANDIDATES {
+    for e in &caudal::design::catalog::CATALOG {
         let mut d = Design::mcmastercarp();
-        assert!(!c.enabled(&d), "{} enabled in the built-in design", c.name);
-        (c.enable)(&mut d, 0.3);
-        assert!(c.enabled(&d), "{} not enabled after enable", c.name);
         assert!(
-            caudal::ident::diagnose::base_free(&d)
-                .iter()
-                .any(|k| k == c.keys[0]),
+            !e.is_on(&d.effects),
+            "{} enabled in the built-in design",
+            e.name
+        );
+        (e.start)(&mut d, 0.3);
+        assert!(e.is_on(&d.effects), "{} not enabled after start", e.name);
+        let free = caudal::ident::diagnose::base_free(&d);
+        assert!(
+            e.calibrated.iter().all(|k| free.iter().any(|f| f == k)),
             "{}'s keys are not fitted once it is on",
-            c.name
+            e.name
         );
     }
 }
@@ -376,4 +379,82 @@ fn the_calibration_fits_with_the_drive_it_is_given() {
             .any(|(a, b)| (a - b).abs() > 1e-4),
         "{diagnosed:?} {fin:?}"
     );
+}
+
+/// The catalog's one description holds everywhere: `caudal fit`'s bounds on each effect key
+/// are the registry's as the design narrows them, each candidate group's bounds on a key are
+/// its plausible range inside them, and whatever coefficients a group is fitted to (its bounds'
+/// corners, and far outside them), the design it writes validates and loads back from TOML.
+#[test]
+fn every_effects_bounds_agree_and_every_calibrated_design_loads() {
+    use caudal::design::catalog::{CATALOG, bounds_in};
+    use caudal::design::keys::key;
+    use caudal::ident::diagnose::groups::effect_groups;
+    use caudal::ident::diagnose::select::Prepared;
+    let base = Design::mcmastercarp();
+    for e in &CATALOG {
+        let mut on = base.clone();
+        (e.start)(&mut on, 0.3);
+        for k in e.fittable {
+            let c = caudal::ident::fit::KNOWN
+                .iter()
+                .find(|c| c.name == *k)
+                .unwrap_or_else(|| panic!("{k} not fittable"));
+            let reg = key(k).unwrap();
+            assert_eq!([c.lower, c.upper], reg.bounds, "{k}: fit and registry");
+            let p = caudal::ident::fit::Problem::new(&on, &[k.to_string()], &[]);
+            assert!(p.is_err(), "no runs is an error");
+            let [lo, hi] = bounds_in(&on, reg);
+            assert!(reg.bounds[0] <= lo && hi <= reg.bounds[1], "{k}");
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (k, name) in ["run-01", "run-02"].iter().enumerate() {
+        common::synthetic(&base, name, straight(), 3.0, 7 + k as u64)
+            .save(&dir.path().join(name), &[])
+            .unwrap();
+    }
+    let (tr, ho, _) = runs(dir.path());
+    let all: Runs = tr.into_iter().chain(ho).collect();
+    let p = Prepared::new(&base, &all, 1);
+    let y = caudal::ident::weak::residual(&base, &p.recs, &p.layout);
+    let groups = effect_groups(&base, &p.recs, &p.layout, &y, 0.2);
+    let names: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
+    let want: Vec<&str> = CATALOG.iter().map(|e| e.name).collect();
+    assert_eq!(
+        names, want,
+        "a group for every effect, in the catalog's order"
+    );
+    for g in &groups {
+        let e = caudal::design::catalog::effect(&g.name).unwrap();
+        for (j, c) in g.coefficients.iter().enumerate() {
+            if let Some([lo, hi]) = e.plausible_of(c) {
+                assert_eq!([g.lower[j], g.upper[j]], [lo, hi], "{c}");
+                assert!(key(c).unwrap().admits(lo) || key(c).unwrap().open_low);
+            }
+        }
+        assert!(
+            g.shapes
+                .iter()
+                .all(|s| s.cols.len() == g.coefficients.len())
+        );
+        let n = g.coefficients.len();
+        for s in 0..g.shapes.len() {
+            for corner in 0..(1usize << n) + 2 {
+                let beta: Vec<f64> = (0..n)
+                    .map(|j| match corner {
+                        c if c == 1 << n => -1e6,
+                        c if c == (1 << n) + 1 => 1e6,
+                        c if c & (1 << j) != 0 => g.upper[j],
+                        _ => g.lower[j],
+                    })
+                    .collect();
+                let d = g.applied(s, &beta, &base, 0.2);
+                assert!(e.is_on(&d.effects), "{}", g.name);
+                let text = d.to_toml();
+                caudal::design::Design::parse(&text, std::path::Path::new("calibrated.toml"))
+                    .unwrap_or_else(|err| panic!("{} at shape {s}, β {beta:?}: {err}", g.name));
+            }
+        }
+    }
 }

@@ -259,7 +259,11 @@ fn angle_floors(j: &Job) -> (f64, f64, f64, f64) {
     let vy = s[idx::V] + s[idx::R] * cf.x_m + m.h_dot;
     // The large-angle law's normal force adds at most 2·K_v to the load's slope in α (its
     // lift K_v·sin α·|sin α|·cos α and drag K_v·|sin α|³ each change by under 1.2·K_v per rad).
-    let slope = cf.lift_slope_per_rad + cf.large_angle.map_or(0.0, |l| 2.0 * l.k_v);
+    let slope = cf.lift_slope_per_rad
+        + match cf.law {
+            caudal::model::caudal_fin::FinLaw::Linear => 0.0,
+            caudal::model::caudal_fin::FinLaw::LargeAngle(l) => 2.0 * l.k_v,
+        };
     let caudal = cf.half_rho_s * (vx * vx + vy * vy) * slope * DALPHA;
     // The lag rate (α − α_e)·U·2/(k c̄) carries α's error times its gain U·2/(k c̄). The
     // derivative takes the fin's motion from its own fin_motion, allowed 1e-4 of the pitch and

@@ -781,3 +781,19 @@ fn the_tanks_sideslip_derivatives_are_its_fins_lift_and_its_links_munk_couples()
         "{with} {without} {fin_core}"
     );
 }
+
+/// The tank's effects and the bench's ranges are named as the catalog names them, in its
+/// order (the tank's forms are its own: only the names are shared).
+#[test]
+fn the_tank_and_the_bench_name_the_catalogs_effects() {
+    let catalog: Vec<&str> = caudal::design::catalog::CATALOG
+        .iter()
+        .map(|e| e.name)
+        .collect();
+    assert_eq!(caudal::truth::EFFECT_NAMES.to_vec(), catalog);
+    let bench: Vec<&str> = caudal::study::gap_bench::RANGES
+        .iter()
+        .map(|r| r.0)
+        .collect();
+    assert_eq!(bench, catalog);
+}

@@ -247,30 +247,33 @@ gpu_struct! {
     }
 }
 
-/// [`EffectsGpu::flags`] bit of `skin_friction`.
-pub const EFFECT_SKIN_FRICTION: u32 = 1;
+/// [`EffectsGpu::flags`] bit of `skin_friction` (the bits are `model::effects::flags`, which
+/// the effect catalog's descriptions name).
+pub const EFFECT_SKIN_FRICTION: u32 = flags::SKIN_FRICTION;
 /// Of `body_sideslip_lift`.
-pub const EFFECT_SIDESLIP: u32 = 2;
+pub const EFFECT_SIDESLIP: u32 = flags::SIDESLIP;
 /// Of `peduncle_drag`.
-pub const EFFECT_PEDUNCLE: u32 = 4;
+pub const EFFECT_PEDUNCLE: u32 = flags::PEDUNCLE;
 /// Of `lift_stall`.
-pub const EFFECT_STALL: u32 = 8;
+pub const EFFECT_STALL: u32 = flags::STALL;
 /// Of `tether`.
-pub const EFFECT_TETHER: u32 = 16;
+pub const EFFECT_TETHER: u32 = flags::TETHER;
 /// Of `wave_drag`.
-pub const EFFECT_WAVE: u32 = 32;
+pub const EFFECT_WAVE: u32 = flags::WAVE;
 /// Of `ambient_current`.
-pub const EFFECT_CURRENT: u32 = 64;
+pub const EFFECT_CURRENT: u32 = flags::CURRENT;
 /// Of `tail_inertia`.
-pub const EFFECT_TAIL_INERTIA: u32 = 128;
+pub const EFFECT_TAIL_INERTIA: u32 = flags::TAIL_INERTIA;
 /// Of `body_reactive_thrust`.
-pub const EFFECT_REACTIVE: u32 = 256;
+pub const EFFECT_REACTIVE: u32 = flags::REACTIVE;
 /// Of `unsteady_lift`.
-pub const EFFECT_UNSTEADY: u32 = 512;
+pub const EFFECT_UNSTEADY: u32 = flags::UNSTEADY;
 /// Of the caudal fin's large-angle law (`[caudal_fin.large_angle]`, not a catalog effect).
-pub const EFFECT_LARGE_ANGLE: u32 = 1024;
+pub const EFFECT_LARGE_ANGLE: u32 = flags::LARGE_ANGLE;
 /// Of the caudal fin's arc (`caudal_fin.arc`, not a catalog effect).
-pub const EFFECT_FIN_ARC: u32 = 2048;
+pub const EFFECT_FIN_ARC: u32 = flags::FIN_ARC;
+use crate::model::caudal_fin::FinLaw;
+use crate::model::effects::flags;
 
 gpu_struct! {
     /// Per-instance constants.
@@ -587,9 +590,12 @@ fn effects_gpu(sw: &crate::model::swimmer::Swimmer) -> EffectsGpu {
         g.stall_loss = s.loss as f32;
         g.stall_two_over_tc = s.two_over_tc as f32;
     }
-    if let Some(l) = &sw.caudal_fin.large_angle {
-        g.flags |= EFFECT_LARGE_ANGLE;
-        g.large_angle_k_v = l.k_v as f32;
+    match &sw.caudal_fin.law {
+        FinLaw::Linear => {}
+        FinLaw::LargeAngle(l) => {
+            g.flags |= EFFECT_LARGE_ANGLE;
+            g.large_angle_k_v = l.k_v as f32;
+        }
     }
     if let Some(a) = &sw.caudal_fin.arc {
         g.flags |= EFFECT_FIN_ARC;

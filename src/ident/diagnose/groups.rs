@@ -7,10 +7,9 @@
 //! grid of shapes, each a column set of its own; selection takes the best shape, and the null
 //! distribution is computed the same way, so the grid's extra freedom is paid for.
 
-use crate::design::{
-    CurrentSpec, Design, PeduncleSpec, ReactiveSpec, SideslipSpec, SkinFrictionSpec, StallSpec,
-    TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
-};
+use crate::design::Design;
+use crate::design::catalog::{CATALOG, Columns, Effect, bounds_in};
+use crate::design::keys::{self, Key};
 use crate::ident::replay::Recording;
 use crate::ident::weak::{Layout, residual};
 
@@ -37,51 +36,82 @@ pub struct Group {
     pub upper: Vec<f64>,
     /// Its shapes.
     pub shapes: Vec<Shape>,
-    /// How a fitted shape and coefficients set the design: `(shape, β, design)`.
-    apply: fn(usize, &[f64], &mut Design, f64),
+    /// The catalog effect (none for the parametric group, whose shifts are applied by
+    /// [`shifted`]).
+    effect: Option<&'static Effect>,
+}
+
+fn key(name: &str) -> &'static Key {
+    keys::key(name).expect("a catalog key is registered")
+}
+
+fn put(d: &mut Design, name: &str, v: f64) {
+    // The effect is on (its start ran), so each of its keys has a place.
+    let _ = key(name).set(d, v);
 }
 
 impl Group {
-    /// `design` with the group at shape `s` and coefficients `beta` (clamped to the bounds).
+    /// `design` with the group at shape `s` and coefficients `beta` (clamped to the bounds),
+    /// every key it sets within its bounds in the design, so that the result validates.
     pub fn applied(&self, s: usize, beta: &[f64], design: &Design, mean_x: f64) -> Design {
         let mut d = design.clone();
+        let Some(e) = self.effect else {
+            return d;
+        };
         let b: Vec<f64> = beta
             .iter()
             .zip(self.lower.iter().zip(&self.upper))
             .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
             .collect();
-        (self.apply)(s, &b, &mut d, mean_x);
+        at_shape(e, &mut d, s, mean_x);
+        let plausible: Vec<&str> = e.plausible.iter().map(|p| p.0).collect();
+        match e.columns {
+            Columns::Linear { .. } | Columns::Central { .. } => {
+                for (k, v) in plausible.iter().zip(&b) {
+                    put(&mut d, k, *v);
+                }
+            }
+            Columns::Amplitude { .. } => {}
+            Columns::Lever {
+                station,
+                from_mean_x,
+                ..
+            } => {
+                let origin = if from_mean_x { mean_x } else { 0.0 };
+                put(&mut d, plausible[0], b[0]);
+                put(
+                    &mut d,
+                    station,
+                    if b[0] > 1e-9 { origin + b[1] / b[0] } else { origin },
+                );
+                for (k, v) in plausible[1..].iter().zip(&b[2..]) {
+                    put(&mut d, k, *v);
+                }
+            }
+        }
+        for k in e.keys() {
+            if let Some(v) = k.get(&d) {
+                let [lo, hi] = bounds_in(&d, k);
+                // An open lower bound (a mass, a height) keeps a millionth of the range above it.
+                let lo = if k.open_low { lo + 1e-6 * (hi - lo) } else { lo };
+                let _ = k.set(&mut d, v.clamp(lo, hi));
+            }
+        }
         d
     }
 }
 
-/// The grid of the stall's static angle (deg).
-pub const STALL_GRID_DEG: [f64; 8] = [8.0, 10.0, 12.0, 14.0, 17.0, 20.0, 24.0, 28.0];
-/// The grid of the circulation lag's length (semichords).
-pub const LAG_GRID: [f64; 4] = [0.5, 1.0, 2.0, 4.0];
-/// The grid of the dolly's lag behind the tether's attachment (s).
-pub const DOLLY_GRID_S: [f64; 2] = [0.0, 0.6];
-
-fn stall(d: &mut Design, deg: f64) {
-    d.effects.lift_stall = Some(StallSpec {
-        stall_deg: deg,
-        ..StallSpec::default()
-    });
+/// `d` with effect `e` on at its neutral start and its grid's shape `s`.
+fn at_shape(e: &Effect, d: &mut Design, s: usize, mean_x: f64) {
+    (e.start)(d, mean_x);
+    if let Some((k, grid)) = e.grid {
+        put(d, k, grid[s]);
+    }
 }
 
-fn tether(d: &mut Design, k: f64, c: f64, anchor: f64, lag: f64) {
-    d.effects.tether = Some(TetherSpec {
-        stiffness_n_m: k,
-        damping_n_s_m: c,
-        anchor_x_m: anchor,
-        attach_x_m: 0.04,
-        dolly_lag_s: lag,
-    });
-}
-
-/// The effect groups a design does not already enable, with their columns along `recs`;
-/// `base_rows` are the design's own residual rows, `mean_x` the runs' mean i x (the tether's
-/// anchor's reference).
+/// The effect groups a design does not already enable, in the catalog's order, with their
+/// columns along `recs`; `base_rows` are the design's own residual rows, `mean_x` the runs'
+/// mean i x (the tether's anchor's reference).
 pub fn effect_groups(
     design: &Design,
     recs: &[Recording],
@@ -89,11 +119,27 @@ pub fn effect_groups(
     base_rows: &[f64],
     mean_x: f64,
 ) -> Vec<Group> {
+    CATALOG
+        .iter()
+        .filter(|e| !e.is_on(&design.effects))
+        .map(|e| effect_group(e, design, recs, layout, base_rows, mean_x))
+        .collect()
+}
+
+/// Effect `e`'s group on `design` (which does not have it on).
+fn effect_group(
+    e: &'static Effect,
+    design: &Design,
+    recs: &[Recording],
+    layout: &Layout,
+    base_rows: &[f64],
+    mean_x: f64,
+) -> Group {
+    // The residual moves by −ΔF (r = ∫φ(M·ν̇ − F)): a column is the load's change, so a
+    // residual the effect explains is the column times its coefficient.
     let col = |f: &dyn Fn(&mut Design), scale: f64| -> Vec<f64> {
         let mut d = design.clone();
         f(&mut d);
-        // The residual moves by −ΔF (r = ∫φ(M·ν̇ − F)): a column is the load's change, so a
-        // residual the effect explains is the column times its coefficient.
         residual(&d, recs, layout)
             .iter()
             .zip(base_rows)
@@ -103,257 +149,94 @@ pub fn effect_groups(
     let diff = |a: &[f64], b: &[f64], h: f64| -> Vec<f64> {
         a.iter().zip(b).map(|(x, y)| (x - y) / h).collect()
     };
-    let one = |cols: Vec<Vec<f64>>| {
-        vec![Shape {
-            label: String::new(),
-            cols,
-        }]
+    let plausible: Vec<&str> = e.plausible.iter().map(|p| p.0).collect();
+    // Every plausible key at `v[j]`, on shape `s`.
+    let set = |d: &mut Design, s: usize, v: &[f64]| {
+        at_shape(e, d, s, mean_x);
+        for (k, x) in plausible.iter().zip(v) {
+            put(d, k, *x);
+        }
     };
-    let e = &design.effects;
-    let mut out = Vec::new();
-    if e.skin_friction.is_none() {
-        out.push(Group {
-            name: "skin_friction".into(),
-            coefficients: vec!["effects.skin_friction.scale".into()],
-            lower: vec![0.0],
-            upper: vec![20.0],
-            shapes: one(vec![col(
-                &|d| {
-                    d.effects.skin_friction = Some(SkinFrictionSpec {
-                        scale: 1.0,
-                        transition_re: 5e5,
-                    })
-                },
-                1.0,
-            )]),
-            apply: |_, b, d, _| {
-                d.effects.skin_friction = Some(SkinFrictionSpec {
-                    scale: b[0],
-                    transition_re: 5e5,
-                })
-            },
-        });
-    }
-    if e.lift_stall.is_none() {
-        out.push(Group {
-            name: "lift_stall".into(),
-            coefficients: vec!["amplitude (1 = the catalog's stall)".into()],
-            lower: vec![0.0],
-            upper: vec![2.0],
-            shapes: STALL_GRID_DEG
-                .iter()
-                .map(|&deg| Shape {
-                    label: format!("stall_deg = {deg}"),
-                    cols: vec![col(&|d| stall(d, deg), 1.0)],
+    let unit_vec = |j: usize, u: f64| -> Vec<f64> {
+        (0..plausible.len())
+            .map(|i| if i == j { u } else { 0.0 })
+            .collect()
+    };
+    let (mut coefficients, mut lower, mut upper): (Vec<String>, Vec<f64>, Vec<f64>) = (
+        plausible.iter().map(|k| k.to_string()).collect(),
+        e.plausible.iter().map(|p| p.1).collect(),
+        e.plausible.iter().map(|p| p.2).collect(),
+    );
+    let n_shapes = e.grid.map_or(1, |(_, g)| g.len());
+    let shape_cols = |s: usize| -> Vec<Vec<f64>> {
+        match e.columns {
+            Columns::Linear { unit } => (0..plausible.len())
+                .map(|j| col(&|d| set(d, s, &unit_vec(j, unit)), unit))
+                .collect(),
+            Columns::Amplitude { .. } => vec![col(&|d| at_shape(e, d, s, mean_x), 1.0)],
+            Columns::Central { h } => (0..plausible.len())
+                .map(|j| {
+                    diff(
+                        &col(&|d| set(d, s, &unit_vec(j, h)), 1.0),
+                        &col(&|d| set(d, s, &unit_vec(j, -h)), 1.0),
+                        2.0 * h,
+                    )
                 })
                 .collect(),
-            apply: |s, _, d, _| stall(d, STALL_GRID_DEG[s]),
-        });
-    }
-    if e.unsteady_lift.is_none() {
-        out.push(Group {
-            name: "unsteady_lift".into(),
-            coefficients: vec!["amplitude (1 = the catalog's lag)".into()],
-            lower: vec![0.0],
-            upper: vec![2.0],
-            shapes: LAG_GRID
-                .iter()
-                .map(|&l| Shape {
-                    label: format!("lag_semichords = {l}"),
-                    cols: vec![col(
-                        &|d| d.effects.unsteady_lift = Some(UnsteadySpec { lag_semichords: l }),
-                        1.0,
-                    )],
-                })
-                .collect(),
-            apply: |s, _, d, _| {
-                d.effects.unsteady_lift = Some(UnsteadySpec {
-                    lag_semichords: LAG_GRID[s],
-                })
-            },
-        });
-    }
-    if e.body_sideslip_lift.is_none() {
-        let side = |d: &mut Design, x: f64| {
-            d.effects.body_sideslip_lift = Some(SideslipSpec {
-                cy_beta: 1.0,
-                x_cp_m: x,
-            })
-        };
-        let a = col(&|d| side(d, 0.0), 1.0);
-        let b = col(&|d| side(d, 0.1), 1.0);
-        out.push(Group {
-            name: "body_sideslip_lift".into(),
-            coefficients: vec![
-                "effects.body_sideslip_lift.cy_beta".into(),
-                "cy_beta × x_cp_m (m)".into(),
-            ],
-            lower: vec![0.0, -5.0],
-            upper: vec![20.0, 5.0],
-            shapes: one(vec![a.clone(), diff(&b, &a, 0.1)]),
-            apply: |_, b, d, _| {
-                d.effects.body_sideslip_lift = Some(SideslipSpec {
-                    cy_beta: b[0],
-                    x_cp_m: if b[0] > 1e-9 { b[1] / b[0] } else { 0.0 },
-                })
-            },
-        });
-    }
-    if e.tether.is_none() {
-        out.push(Group {
-            name: "tether".into(),
-            coefficients: vec![
-                "effects.tether.stiffness_n_m".into(),
-                "stiffness × anchor offset from the runs' mean x (N)".into(),
-                "effects.tether.damping_n_s_m".into(),
-            ],
-            lower: vec![0.0, -2.0, 0.0],
-            upper: vec![5.0, 2.0, 5.0],
-            shapes: DOLLY_GRID_S
-                .iter()
-                .map(|&lag| {
-                    let k = col(&|d| tether(d, 1.0, 0.0, mean_x, lag), 1.0);
-                    let ka = col(&|d| tether(d, 1.0, 0.0, mean_x + 0.1, lag), 1.0);
-                    let c = col(&|d| tether(d, 0.0, 1.0, mean_x, lag), 1.0);
-                    Shape {
-                        label: format!("dolly_lag_s = {lag}"),
-                        cols: vec![k.clone(), diff(&ka, &k, 0.1), c],
+            Columns::Lever {
+                station,
+                from_mean_x,
+                ..
+            } => {
+                let origin = if from_mean_x { mean_x } else { 0.0 };
+                let at = |d: &mut Design, first: f64, offset: f64, j: Option<usize>| {
+                    let mut v = unit_vec(usize::MAX, 0.0);
+                    v[0] = first;
+                    if let Some(j) = j {
+                        v[j] = 1.0;
                     }
-                })
-                .collect(),
-            apply: |s, b, d, x| {
-                let anchor = if b[0] > 1e-9 { x + b[1] / b[0] } else { x };
-                tether(d, b[0], b[2], anchor, DOLLY_GRID_S[s]);
-            },
-        });
+                    set(d, s, &v);
+                    put(d, station, origin + offset);
+                };
+                let a = col(&|d| at(d, 1.0, 0.0, None), 1.0);
+                let b = col(&|d| at(d, 1.0, 0.1, None), 1.0);
+                let mut cols = vec![a.clone(), diff(&b, &a, 0.1)];
+                for j in 1..plausible.len() {
+                    cols.push(col(&|d| at(d, 0.0, 0.0, Some(j)), 1.0));
+                }
+                cols
+            }
+        }
+    };
+    match e.columns {
+        Columns::Amplitude { max } => {
+            coefficients = vec![format!("amplitude (1 = the catalog's {})", e.name)];
+            lower = vec![0.0];
+            upper = vec![max];
+        }
+        Columns::Lever { lever, label, .. } => {
+            coefficients.insert(1, label.to_string());
+            lower.insert(1, lever[0]);
+            upper.insert(1, lever[1]);
+        }
+        _ => {}
     }
-    if e.ambient_current.is_none() {
-        let cur = |d: &mut Design, x: f64, y: f64| {
-            d.effects.ambient_current = Some(CurrentSpec { x_m_s: x, y_m_s: y })
-        };
-        let h = 0.01;
-        let cx = diff(
-            &col(&|d| cur(d, h, 0.0), 1.0),
-            &col(&|d| cur(d, -h, 0.0), 1.0),
-            2.0 * h,
-        );
-        let cy = diff(
-            &col(&|d| cur(d, 0.0, h), 1.0),
-            &col(&|d| cur(d, 0.0, -h), 1.0),
-            2.0 * h,
-        );
-        out.push(Group {
-            name: "ambient_current".into(),
-            coefficients: vec![
-                "effects.ambient_current.x_m_s".into(),
-                "effects.ambient_current.y_m_s".into(),
-            ],
-            lower: vec![-0.1, -0.1],
-            upper: vec![0.1, 0.1],
-            shapes: one(vec![cx, cy]),
-            apply: |_, b, d, _| {
-                d.effects.ambient_current = Some(CurrentSpec {
-                    x_m_s: b[0],
-                    y_m_s: b[1],
-                })
-            },
-        });
+    let shapes = (0..n_shapes)
+        .map(|s| Shape {
+            label: e.grid.map_or(String::new(), |(k, g)| {
+                format!("{} = {}", k.rsplit('.').next().unwrap_or(k), g[s])
+            }),
+            cols: shape_cols(s),
+        })
+        .collect();
+    Group {
+        name: e.name.to_string(),
+        coefficients,
+        lower,
+        upper,
+        shapes,
+        effect: Some(e),
     }
-    if e.wave_drag.is_none() {
-        out.push(Group {
-            name: "wave_drag".into(),
-            coefficients: vec!["effects.wave_drag.cw".into()],
-            lower: vec![0.0],
-            upper: vec![10.0],
-            shapes: one(vec![col(
-                &|d| {
-                    d.effects.wave_drag = Some(WaveDragSpec {
-                        cw: 1.0,
-                        depth_m: 0.02,
-                    })
-                },
-                1.0,
-            )]),
-            apply: |_, b, d, _| {
-                d.effects.wave_drag = Some(WaveDragSpec {
-                    cw: b[0],
-                    depth_m: 0.02,
-                })
-            },
-        });
-    }
-    if e.body_reactive_thrust.is_none() {
-        out.push(Group {
-            name: "body_reactive_thrust".into(),
-            coefficients: vec!["effects.body_reactive_thrust.scale".into()],
-            lower: vec![0.0],
-            upper: vec![10.0],
-            shapes: one(vec![col(
-                &|d| {
-                    d.effects.body_reactive_thrust = Some(ReactiveSpec {
-                        height_m: 0.015,
-                        scale: 1.0,
-                    })
-                },
-                1.0,
-            )]),
-            apply: |_, b, d, _| {
-                d.effects.body_reactive_thrust = Some(ReactiveSpec {
-                    height_m: 0.015,
-                    scale: b[0],
-                })
-            },
-        });
-    }
-    if e.tail_inertia.is_none() {
-        let m = 0.01;
-        let ti = |d: &mut Design, a: f64, b: f64| {
-            d.effects.tail_inertia = Some(TailInertiaSpec {
-                mass_kg: a,
-                fin_mass_kg: b,
-            })
-        };
-        out.push(Group {
-            name: "tail_inertia".into(),
-            coefficients: vec![
-                "effects.tail_inertia.mass_kg".into(),
-                "effects.tail_inertia.fin_mass_kg".into(),
-            ],
-            lower: vec![0.0, 0.0],
-            upper: vec![0.2, 0.2],
-            shapes: one(vec![col(&|d| ti(d, m, 0.0), m), col(&|d| ti(d, 0.0, m), m)]),
-            apply: |_, b, d, _| {
-                d.effects.tail_inertia = Some(TailInertiaSpec {
-                    mass_kg: b[0],
-                    fin_mass_kg: b[1],
-                })
-            },
-        });
-    }
-    if e.peduncle_drag.is_none() {
-        out.push(Group {
-            name: "peduncle_drag".into(),
-            coefficients: vec!["effects.peduncle_drag.cd".into()],
-            lower: vec![0.0],
-            upper: vec![20.0],
-            shapes: one(vec![col(
-                &|d| {
-                    d.effects.peduncle_drag = Some(PeduncleSpec {
-                        cd: 1.0,
-                        height_m: 0.015,
-                    })
-                },
-                1.0,
-            )]),
-            apply: |_, b, d, _| {
-                d.effects.peduncle_drag = Some(PeduncleSpec {
-                    cd: b[0],
-                    height_m: 0.015,
-                })
-            },
-        });
-    }
-    out
 }
 
 /// The parametric group: a column per free coefficient of `free` (design keys), the rows'
@@ -397,7 +280,7 @@ pub fn parametric_group(
             label: String::new(),
             cols,
         }],
-        apply: |_, _, _, _| {},
+        effect: None,
     }
 }
 

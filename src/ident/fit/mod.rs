@@ -88,7 +88,7 @@ pub struct Coefficient {
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale
 /// is set per design, a0/a); Oswald factor in [0.3, 1].
-pub const KNOWN: [Coefficient; 29] = [
+const BASE: [Coefficient; 11] = [
     Coefficient {
         name: "drag.axial_scale",
         lower: 0.0,
@@ -139,103 +139,31 @@ pub const KNOWN: [Coefficient; 29] = [
         lower: 0.0,
         upper: 1.0,
     },
-    // The effect catalog's coefficients (the design must enable the effect).
-    Coefficient {
-        name: "effects.skin_friction.scale",
-        lower: 0.0,
-        upper: 10.0,
-    },
-    Coefficient {
-        name: "effects.body_sideslip_lift.cy_beta",
-        lower: 0.0,
-        upper: 10.0,
-    },
-    Coefficient {
-        name: "effects.body_sideslip_lift.x_cp_m",
-        lower: -20.0,
-        upper: 20.0,
-    },
-    Coefficient {
-        name: "effects.peduncle_drag.cd",
-        lower: 0.0,
-        upper: 5.0,
-    },
-    Coefficient {
-        name: "effects.lift_stall.stall_deg",
-        lower: 5.0,
-        upper: 45.0,
-    },
-    Coefficient {
-        name: "effects.lift_stall.floor",
-        lower: 0.0,
-        upper: 0.9,
-    },
-    Coefficient {
-        name: "effects.lift_stall.lag_semichords",
-        lower: 0.5,
-        upper: 20.0,
-    },
-    Coefficient {
-        name: "effects.tether.stiffness_n_m",
-        lower: 0.0,
-        upper: 100.0,
-    },
-    Coefficient {
-        name: "effects.tether.damping_n_s_m",
-        lower: 0.0,
-        upper: 100.0,
-    },
-    Coefficient {
-        name: "effects.tether.anchor_x_m",
-        lower: -100.0,
-        upper: 100.0,
-    },
-    Coefficient {
-        name: "effects.tether.dolly_lag_s",
-        lower: 0.0,
-        upper: 10.0,
-    },
-    Coefficient {
-        name: "effects.wave_drag.cw",
-        lower: 0.0,
-        upper: 2.0,
-    },
-    Coefficient {
-        name: "effects.ambient_current.x_m_s",
-        lower: -2.0,
-        upper: 2.0,
-    },
-    Coefficient {
-        name: "effects.ambient_current.y_m_s",
-        lower: -2.0,
-        upper: 2.0,
-    },
-    Coefficient {
-        name: "effects.tail_inertia.mass_kg",
-        lower: 0.0,
-        upper: 10.0,
-    },
-    Coefficient {
-        name: "effects.tail_inertia.fin_mass_kg",
-        lower: 0.0,
-        upper: 10.0,
-    },
-    Coefficient {
-        name: "effects.body_reactive_thrust.scale",
-        lower: 0.0,
-        upper: 5.0,
-    },
-    Coefficient {
-        name: "effects.unsteady_lift.lag_semichords",
-        lower: 0.1,
-        upper: 20.0,
-    },
     Coefficient {
         name: "caudal_fin.large_angle.k_v",
         lower: 0.0,
         upper: 3.0,
     },
 ];
+
+/// Every coefficient `caudal fit --free` takes: the base model's ([`DEFAULT_FREE`] and the
+/// rest above) and each catalog effect's fittable keys
+/// (`design::catalog::Effect::fittable`) at their registry bounds, narrowed per design where
+/// other keys set them ([`Problem::new`]).
+pub static KNOWN: std::sync::LazyLock<Vec<Coefficient>> = std::sync::LazyLock::new(|| {
+    let mut v = BASE.to_vec();
+    for e in &crate::design::catalog::CATALOG {
+        for &name in e.fittable {
+            let k = keys::key(name).expect("a catalog key is registered");
+            v.push(Coefficient {
+                name: k.name,
+                lower: k.bounds[0],
+                upper: k.bounds[1],
+            });
+        }
+    }
+    v
+});
 
 /// The default free set: what a user should fit first. The body's axial and cross-flow drag
 /// (surge and sway/yaw damping), the caudal fin's lift slope (its thrust and side force), and
@@ -333,10 +261,11 @@ impl<'a> Problem<'a> {
                     "--free {name}: the design does not enable [effects.{effect}]"
                 )));
             }
-            if c.name == "effects.body_sideslip_lift.x_cp_m" {
+            if c.name == "effects.body_sideslip_lift.x_cp_m"
+                && let Ok(k) = keys::key(name)
+            {
                 // On the body.
-                c.lower = design.body.nose_x_m - design.body.length_m;
-                c.upper = design.body.nose_x_m;
+                [c.lower, c.upper] = crate::design::catalog::bounds_in(design, k);
             }
             if c.name == "caudal_fin.lift_slope_scale" {
                 let p = design.caudal_planform();

@@ -1,6 +1,7 @@
 //! The catalog's two changes to the caudal fin's own load (`caudal_fin.rs`
-//! `CaudalFin::load_at`), `lift_stall` and `unsteady_lift`, and the fin's large-angle law
-//! ([`LargeAngle`], `[caudal_fin.large_angle]`), a design option of the base model.
+//! `CaudalFin::load_at`): `lift_stall` and `unsteady_lift`. The fin's force laws themselves
+//! (the thesis' linear law and the large-angle law, base-model options) are
+//! `caudal_fin::FinLaw`.
 
 use crate::model::num::Real;
 
@@ -36,11 +37,6 @@ use crate::model::num::Real;
 /// curve's slope is then least near α_s (at 6.2° for α_s = 5°, r = 1/2). Under the large-angle
 /// law's (a/2)·sin 2α the maximum falls 0.1° below α_s at 10°, 0.4° at 20°, 1° at 30° and
 /// 3.4° at 45°, where sin 2α itself peaks.
-///
-/// (The catalog's first form blended the whole coefficient at once, without a lag, towards a
-/// flat plate's C_D,90·sin α normal to the chord, with α_s the blend's midpoint. Set beside the
-/// tank's separated lift on the tank's own flume runs, its best angle read 4-12° away from the
-/// tank's stall angle and its misfit stayed at 0.2-0.6 of the stall's change (`tests/all/truth_forms.rs`).)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stall<T = f64> {
     /// The logistic's centre α_c (rad), from the stall angle ([`Stall::centre_for`]).
@@ -108,87 +104,6 @@ impl<T: Real> Stall<T> {
     #[inline(always)]
     pub fn factor(&self, sep: T) -> T {
         T::c(1.0) - self.loss * sep
-    }
-}
-
-/// The fin's lift at large angles of attack (`[caudal_fin.large_angle]`, a design option of the
-/// base model, not a catalog effect): the thesis' C_L = a·α (eq. 3.52) holds for small α only,
-/// and a fin starting from rest, or turning hard, meets the flow at tens of degrees. A flapping
-/// low-aspect-ratio wing keeps a leading-edge vortex attached through its stroke, so it does not
-/// stall in the steady wing's way: its measured quasi-steady lift goes as sin 2α, peaking near
-/// 45° (Dickinson, Lehmann & Sane 1999, Science 284, fig. 3; Wang, Birch & Dickinson 2004,
-/// J. Exp. Biol. 207, eq. 4: C_L = 1.2·sin 2α), and a tuna-like caudal fin carries such a
-/// vortex too (Borazjani & Daghooghi 2013, Proc. R. Soc. B 280, 20122071). The law keeps the
-/// thesis' slope a (eq. 3.51) at α → 0 in a lift (a/2)·sin 2α perpendicular to the flow with its
-/// induced drag (eq. 3.53), and adds the separated cross-flow's normal force on the chord
-/// (Polhamus 1966, NASA TN D-3767, its vortex term K_v·sin² α; Hoerner 1965, ch. 3, in its
-/// cross-flow form), odd in α, whose drag is its own component along the flow:
-///
-/// ```text
-/// C_L,p = a·sin α·cos α,   C_N,v = K_v·sin α·|sin α|
-/// C_L = C_L,p + C_N,v·cos α,   C_D = C_D0 + C_L,p²/(π e AR) + C_N,v·sin α
-/// ```
-///
-/// At 90° the fin is a plate broadside to the flow, C_L = 0 and C_D = C_D0 + K_v, so K_v is
-/// also its broadside normal force coefficient (Hoerner 1965, *Fluid-Dynamic Drag*, ch. 3: 1.2
-/// for a finite plate to 2 in 2-D). With `lift_stall` on, the stall scales this law's potential
-/// lift (the slope `a` passed in carries its factor) and leaves K_v's normal force.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LargeAngle<T = f64> {
-    /// Polhamus' vortex-lift (cross-flow normal force) coefficient K_v (≥ 0).
-    pub k_v: T,
-}
-
-crate::model::num::gather_fields!(LargeAngle { k_v });
-
-/// The fin's hydrodynamic centre on an arc (`caudal_fin.arc = true`). Eq. 3.44-3.46 heave the
-/// centre along b y at a fixed x_T, which holds for small tail angles only. A tail of length
-/// L_t swung about the tail plate's pivot carries it on the circle (x_p − x)² + h² = L_t², so
-/// relative to the body it also moves forward as it heaves, at
-///
-/// ```text
-/// ẋ = h·ḣ / √(L_t² − h²)
-/// ```
-///
-/// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
-/// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s (estimated from the recorded
-/// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
-/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t). Against
-/// `caudal truth`'s tank, whose fin core swings on its links, the model's angle of attack
-/// follows the tank's at its centre at a correlation of 0.99 with the arc and 0.90 without.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FinArc<T = f64> {
-    /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).
-    pub radius_m: T,
-}
-
-crate::model::num::gather_fields!(FinArc { radius_m });
-
-impl<T: Real> FinArc<T> {
-    /// ẋ of the centre at heave `h` and rate `h_dot` (the root clamped at 10⁻³ L_t, past
-    /// which a heave as large as the tail is not a swing).
-    #[inline(always)]
-    pub fn x_dot(&self, h: T, h_dot: T) -> T {
-        let r2 = self.radius_m * self.radius_m;
-        let c = (r2 - h * h).max(r2 * 1e-6).sqrt();
-        h * h_dot / c
-    }
-}
-
-impl<T: Real> LargeAngle<T> {
-    /// C_L and C_D at angle `alpha` for lift slope `a`, profile drag `cd0` and induced-drag
-    /// factor `1/(π e AR)` = `k_i`, the potential lift at `effective`, the effective angle
-    /// where `unsteady_lift` gives one (at `alpha` otherwise). Wagner's lag is the
-    /// circulation's; the separated flow's normal force is not circulatory and stays at the
-    /// instantaneous angle, as the attached and vortex parts are split in Beddoes-Leishman's
-    /// model (Leishman 2006, §10.7).
-    #[inline(always)]
-    pub fn coefficients(&self, alpha: T, effective: Option<T>, a: T, cd0: T, k_i: T) -> (T, T) {
-        let (s, c) = alpha.sin_cos();
-        let (sp, cp) = effective.map_or((s, c), |e| e.sin_cos());
-        let cl_p = a * sp * cp;
-        let cn_v = self.k_v * s * s.abs();
-        (cl_p + cn_v * c, cd0 + k_i * cl_p * cl_p + cn_v * s)
     }
 }
 
@@ -352,73 +267,6 @@ mod tests {
                 (x - target * (1.0 - (-s / tau).exp())).abs() < 1e-6,
                 "at {s}"
             );
-        }
-    }
-
-    /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift
-    /// a/2 + K_v·sin² α·cos α at 45°, where without the vortex term it peaks (as the flapping
-    /// wings' measured sin 2α does), a broadside plate (C_L = 0, C_D = C_D0 + K_v) at 90°, lift
-    /// odd and drag even in α, and the vortex term's force normal to the chord.
-    #[test]
-    fn large_angle_law_keeps_the_thesis_slope_and_turns_broadside() {
-        let (a, cd0, ar, e) = (4.0, 0.01, 6.0, 0.8);
-        let k_i = 1.0 / (PI * e * ar);
-        let la = LargeAngle { k_v: 1.2 };
-        let (cl, cd) = la.coefficients(1e-4, None, a, cd0, k_i);
-        assert_relative_eq!(cl, a * 1e-4, max_relative = 1e-4);
-        assert_relative_eq!(cd, cd0 + k_i * (a * 1e-4f64).powi(2), max_relative = 1e-6);
-        let h = 0.5f64.sqrt();
-        let (cl45, cd45) = la.coefficients(PI / 4.0, None, a, cd0, k_i);
-        assert_relative_eq!(cl45, 0.5 * a + 1.2 * 0.5 * h, max_relative = 1e-12);
-        assert_relative_eq!(
-            cd45,
-            cd0 + k_i * (0.5 * a).powi(2) + 1.2 * 0.5 * h,
-            max_relative = 1e-12
-        );
-        let potential = LargeAngle { k_v: 0.0 };
-        let peak = (0..1500)
-            .map(|k| k as f64 * 0.001)
-            .max_by(|x, y| {
-                let c = |al: f64| potential.coefficients(al, None, a, cd0, k_i).0;
-                c(*x).total_cmp(&c(*y))
-            })
-            .unwrap();
-        assert!((peak - PI / 4.0).abs() < 2e-3, "peak at {peak}");
-        let (cl90, cd90) = la.coefficients(PI / 2.0, None, a, cd0, k_i);
-        assert!(cl90.abs() < 1e-12);
-        assert_relative_eq!(cd90, cd0 + 1.2, max_relative = 1e-12);
-        for al in [0.1, 0.7, 2.0] {
-            let (p, q) = (
-                la.coefficients(al, None, a, cd0, k_i),
-                la.coefficients(-al, None, a, cd0, k_i),
-            );
-            assert_relative_eq!(p.0, -q.0, max_relative = 1e-12);
-            assert_relative_eq!(p.1, q.1, max_relative = 1e-12);
-            // The vortex term alone (a = 0, C_D0 = 0), with the flow along x and lift along
-            // +y: its force (−C_D, C_L) has no component along the chord (cos α, sin α), and
-            // points along its normal (−sin α, cos α).
-            let (l, d) = la.coefficients(al, None, 0.0, 0.0, k_i);
-            assert!((-d * al.cos() + l * al.sin()).abs() < 1e-12);
-            assert!(l * al.cos() + d * al.sin() > 0.0);
-        }
-    }
-
-    /// Under `unsteady_lift` only the potential lift takes the effective angle: the vortex
-    /// term alone does not see it, and the potential part alone sees nothing else.
-    #[test]
-    fn the_lag_reaches_the_potential_lift_only() {
-        let (a, cd0, k_i) = (4.0, 0.01, 0.05);
-        let (vortex, potential) = (LargeAngle { k_v: 1.2 }, LargeAngle { k_v: 0.0 });
-        for (al, ae) in [(0.6, 0.35), (-0.9, -0.2), (0.2, 0.5)] {
-            let (l, d) = vortex.coefficients(al, Some(ae), 0.0, 0.0, k_i);
-            let (l0, d0) = vortex.coefficients(al, None, 0.0, 0.0, k_i);
-            assert_relative_eq!(l, l0, max_relative = 1e-12);
-            assert_relative_eq!(d, d0, max_relative = 1e-12);
-            let (l, d) = potential.coefficients(al, Some(ae), a, cd0, k_i);
-            let (l1, d1) = potential.coefficients(ae, None, a, cd0, k_i);
-            assert_relative_eq!(l, l1, max_relative = 1e-12);
-            assert_relative_eq!(d, d1, max_relative = 1e-12);
-            assert_relative_eq!(l, a * ae.sin() * ae.cos(), max_relative = 1e-12);
         }
     }
 

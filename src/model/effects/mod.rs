@@ -38,6 +38,35 @@ pub use tail::{ReactiveThrust, TailInertia};
 pub use tether::Tether;
 pub use wave_drag::WaveDrag;
 
+/// Each term's bit in the GPU kernel's effect flags (`engine::gpu::layout::EffectsGpu::flags`;
+/// the WGSL constants are generated from these).
+pub mod flags {
+    /// `skin_friction`.
+    pub const SKIN_FRICTION: u32 = 1;
+    /// `body_sideslip_lift`.
+    pub const SIDESLIP: u32 = 2;
+    /// `peduncle_drag`.
+    pub const PEDUNCLE: u32 = 4;
+    /// `lift_stall`.
+    pub const STALL: u32 = 8;
+    /// `tether`.
+    pub const TETHER: u32 = 16;
+    /// `wave_drag`.
+    pub const WAVE: u32 = 32;
+    /// `ambient_current`.
+    pub const CURRENT: u32 = 64;
+    /// `tail_inertia`.
+    pub const TAIL_INERTIA: u32 = 128;
+    /// `body_reactive_thrust`.
+    pub const REACTIVE: u32 = 256;
+    /// `unsteady_lift`.
+    pub const UNSTEADY: u32 = 512;
+    /// The caudal fin's large-angle law (a base-model option, not a catalog effect).
+    pub const LARGE_ANGLE: u32 = 1024;
+    /// The caudal fin's arc (a base-model option, not a catalog effect).
+    pub const FIN_ARC: u32 = 2048;
+}
+
 /// The additive effects a swimmer has enabled (`lift_stall` lives in the caudal fin).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Effects<T = f64> {

@@ -2,7 +2,7 @@
 //! The linear law of thesis section 3.6.2, the identified Volterra series of section 5.3, and a
 //! recorded fin motion for replays (Catmull-Rom between samples); the tables are read lane by
 //! lane in a SIMD pack ([`Transmission::motion`]). The fin's loads are in
-//! [`caudal_fin`](super::caudal_fin).
+//! [`caudal_fin`](crate::model::caudal_fin).
 //!
 //! ## Kinematics (eq. 3.44-3.46)
 //!
@@ -25,7 +25,7 @@
 //!
 //! Wahab (2008), sections 3.6.2, 5.3 and 5.4 (figure 5-15).
 
-use super::num::{Gather, Real};
+use crate::model::num::{Gather, Real};
 
 /// The pilot's tail command.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
