@@ -160,13 +160,22 @@ def sweep(
     backend: str = "auto",
     precision: str = "f64",
     progress: Callable[[int, int], Any] | None = None,
+    out: str | os.PathLike | None = None,
+    resume: bool = False,
+    chunk: int | None = None,
 ) -> np.ndarray:
-    """A sweep file run as one batch, as ``caudal sweep`` runs it.
+    """A sweep file run as ``caudal sweep`` runs it: in chunks, by the same orchestration.
 
     ``path_or_spec`` is a caudal-sweep/1 file's path, the file's TOML text (a string with a
     newline), or None for the built-in ``designs/sweep/ar-sweep.toml``. Returns a structured
     array with ``index``, one field per axis (the design key), the metrics, ``steady`` and
     ``diverged``: the columns of the command's ``results.csv``.
+
+    With ``out`` the command's files (``results.csv``, ``summary.json``, heatmaps) are written
+    to that directory, and each finished chunk is kept beside it until they are: a run stopped
+    between chunks (an exception raised by ``progress``, or Ctrl-C) raises that exception and
+    finishes later with ``resume=True``, as ``caudal sweep --resume`` does. ``chunk`` sets the
+    instances per chunk (default: what fits half the available memory, at most 16384).
     """
     text = None
     path = None
@@ -174,7 +183,10 @@ def sweep(
         text = path_or_spec
     elif path_or_spec is not None:
         path = os.fspath(path_or_spec)
-    axes, cols, line = _caudal.sweep(path, text, str(backend), str(precision), progress)
+    axes, cols, line = _caudal.sweep(
+        path, text, str(backend), str(precision), progress,
+        None if out is None else os.fspath(out), bool(resume), chunk,
+    )
     _log.info("sweep: %s", line)
     return _structured(cols, axes)
 

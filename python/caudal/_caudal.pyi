@@ -107,6 +107,9 @@ def sweep(
     backend: str,
     precision: str,
     progress: Callable[[int, int], Any] | None,
+    out: str | None = None,
+    resume: bool = False,
+    chunk: int | None = None,
 ) -> tuple[list[str], dict[str, Any], str]: ...
 def fit(
     collection: str,

@@ -89,10 +89,17 @@ pub(crate) fn batch<'py>(
     Ok((columns(py, &rows, &[])?, line))
 }
 
-/// A sweep file (or the built-in sweep when `path` is None) run as one batch: its axes, the
-/// results columns, and the backend's line.
+/// A sweep file (or the built-in sweep when `path` is None) run through the library's sweep
+/// orchestration (`caudal::sweep::execute`), as `caudal sweep` runs it: its axes, the results
+/// columns, and the backend's line. With `out` the command's files are written there and each
+/// finished chunk is kept beside it until they are, so that a run stopped between chunks (an
+/// exception in `progress`, Ctrl-C) resumes with `resume`.
 #[pyfunction]
-#[pyo3(signature = (path, text, backend, precision, progress))]
+#[pyo3(signature = (path, text, backend, precision, progress, out=None, resume=false, chunk=None))]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "caudal.sweep's arguments, one each"
+)]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
     path: Option<PathBuf>,
@@ -100,23 +107,102 @@ pub(crate) fn sweep<'py>(
     backend: &str,
     precision: &str,
     progress: Option<Py<PyAny>>,
+    out: Option<PathBuf>,
+    resume: bool,
+    chunk: Option<usize>,
 ) -> PyResult<(Vec<String>, Bound<'py, PyDict>, String)> {
     let sw = match text {
         Some(t) => caudal::sweep::Sweep::parse(t, Path::new("<sweep text>")),
         None => caudal::sweep::Sweep::load(path.as_deref()),
     }
     .map_err(caudal_err)?;
+    if chunk == Some(0) {
+        return Err(PyValueError::new_err(
+            "chunk = 0: expected at least 1 instance a chunk",
+        ));
+    }
     let (backend, line) = backend_of(backend, precision, &sw.base)?;
-    let which: Vec<usize> = (0..sw.len()).collect();
     let progress = Progress::new(progress);
+    // Progress over the whole sweep on the CPU (instances), within a chunk on the GPU (steps).
+    let chunk_size = std::sync::atomic::AtomicUsize::new(0);
+    let instances = std::sync::atomic::AtomicUsize::new(0);
+    let signal: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let on_gpu = backend.name() == "gpu";
     let rows = py.detach(|| {
-        caudal::sweep::run(&sw, &which, &backend, &|done, total| {
-            progress.tell(done, total)
-        })
+        let on_event = |e: caudal::sweep::Event| match e {
+            caudal::sweep::Event::Planned {
+                plan, instances: n, ..
+            } => {
+                chunk_size.store(plan.chunk, std::sync::atomic::Ordering::Relaxed);
+                instances.store(n, std::sync::atomic::Ordering::Relaxed);
+            }
+            caudal::sweep::Event::Progress { chunk, done, total } if !on_gpu => {
+                let c = chunk_size.load(std::sync::atomic::Ordering::Relaxed);
+                let n = instances.load(std::sync::atomic::Ordering::Relaxed);
+                progress.tell(chunk * c + done, n.max(total));
+            }
+            caudal::sweep::Event::Progress { done, total, .. } => progress.tell(done, total),
+            caudal::sweep::Event::ChunkDone { .. } => {}
+        };
+        // Between chunks: stop when the callback has raised or the interpreter has a signal
+        // (Ctrl-C) pending; its exception is raised once the finished chunks are kept.
+        let cancelled = || {
+            if progress.failed() {
+                return true;
+            }
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => false,
+                Err(e) => {
+                    *signal.lock().expect("never poisoned") = Some(e);
+                    true
+                }
+            }
+        };
+        let finished = caudal::sweep::execute(
+            &sw,
+            &caudal::sweep::Settings {
+                backend: &backend,
+                shard: None,
+                chunk,
+                out: out.as_deref(),
+                resume,
+            },
+            &on_event,
+            &cancelled,
+        )
+        .map_err(SweepFailure::Sweep)?;
+        if let Some(dir) = &out {
+            caudal::report::sweep::write_results_with_runs(
+                dir,
+                &sw,
+                &finished.rows,
+                finished.wall_s,
+                backend.name(),
+                backend.adapter(),
+                None,
+                &[],
+            )
+            .map_err(SweepFailure::Report)?;
+        }
+        let rows = finished.rows.clone();
+        finished.close().map_err(SweepFailure::Sweep)?;
+        Ok(rows)
     });
     progress.finish()?;
-    let rows = rows.map_err(caudal_err)?;
+    if let Some(e) = signal.into_inner().expect("never poisoned") {
+        return Err(e);
+    }
+    let rows = rows.map_err(|e| match e {
+        SweepFailure::Sweep(e) => caudal_err(e),
+        SweepFailure::Report(e) => caudal_err(e),
+    })?;
     let axes: Vec<String> = sw.axes.iter().map(|(k, _)| k.clone()).collect();
     let cols = columns(py, &rows, &axes)?;
     Ok((axes, cols, line))
+}
+
+/// What stopped a sweep: the run, or writing its results.
+enum SweepFailure {
+    Sweep(caudal::sweep::SweepError),
+    Report(caudal::report::ReportError),
 }

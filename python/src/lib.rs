@@ -146,6 +146,15 @@ impl Progress {
         }
     }
 
+    /// Whether the callback has raised.
+    pub(crate) fn failed(&self) -> bool {
+        self.last
+            .lock()
+            .expect("the progress lock is never poisoned")
+            .1
+            .is_some()
+    }
+
     pub(crate) fn finish(self) -> PyResult<()> {
         match self
             .last

@@ -171,3 +171,31 @@ def test_f32_lanes_agree_with_the_f64_batch():
         caudal.batch(designs, backend="cpu-scalar", precision="f32")
     with pytest.raises(ValueError, match="precision"):
         caudal.batch(designs, precision="f16")
+
+
+def test_a_sweep_stopped_between_chunks_resumes_to_the_commands_results(caudal_bin, tmp_path):
+    """Python's sweep is the command's orchestration: stopped by its progress callback after
+    the first chunk, the finished chunk is kept; resumed, it writes the results the command
+    writes for the same sweep and chunks, byte for byte."""
+    spec = tmp_path / "py-1000.toml"
+    spec.write_text(SWEEP)
+    subprocess.run(
+        [caudal_bin, "sweep", spec, "--backend", "cpu", "--chunk", "300", "--out", tmp_path / "cli"],
+        check=True, capture_output=True,
+    )
+
+    def stop_in_the_second_chunk(done, total):
+        if done > 300:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "py"
+    with pytest.raises(KeyboardInterrupt):
+        caudal.sweep(spec, backend="cpu", chunk=300, out=out, progress=stop_in_the_second_chunk)
+    work = tmp_path / ".py.sweep-work"
+    assert (work / "checkpoint.json").is_file() and not (out / "results.csv").exists()
+    # Without resume the kept chunks are not thrown away.
+    with pytest.raises(caudal.CaudalError, match="resume"):
+        caudal.sweep(spec, backend="cpu", chunk=300, out=out)
+    got = caudal.sweep(spec, backend="cpu", chunk=300, out=out, resume=True)
+    assert len(got) == 1000 and not work.exists()
+    assert (out / "results.csv").read_bytes() == (tmp_path / "cli" / "results.csv").read_bytes()

@@ -59,10 +59,6 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             sw.len()
         );
     }
-    let which: Vec<usize> = match shard {
-        Some((i, n)) => sw.shard(i, n),
-        None => (0..sw.len()).collect(),
-    };
     // A shard writes the trajectories of its own instances only; merge joins them.
     let trajectories: Vec<usize> = match shard {
         Some((i, n)) => {
@@ -86,63 +82,6 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
     let (backend, line) =
         backend.at_precision(precision.parse().map_err(anyhow::Error::msg)?, line)?;
     eprintln!("{line}");
-    let plan = caudal::sweep::plan(&sw, which.len(), chunk)?;
-    let mut work =
-        caudal::sweep::checkpoint::Work::open(&dir, &sw, shard, plan.chunk, plan.chunks, resume)?;
-    let steps = caudal::engine::BatchConfig {
-        mode: sw.mode,
-        dt_s: sw.spec.dt_s,
-        duration_s: sw.spec.duration_s,
-    }
-    .steps();
-    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
-    eprintln!(
-        "{} instances x {steps} steps in {} chunk(s) of up to {}; {:.1} MiB per chunk and {:.1} MiB of results in memory (budget {:.0} MiB){}",
-        which.len(),
-        plan.chunks,
-        plan.chunk,
-        mib(plan.bytes_per_instance * plan.chunk as u64),
-        mib(plan.result_bytes),
-        mib(plan.budget),
-        if work.checkpoint.done > 0 {
-            format!(
-                "; resuming after {} finished chunk(s)",
-                work.checkpoint.done
-            )
-        } else {
-            String::new()
-        }
-    );
-    // A time estimate before the work starts, timed on this machine: one instance's first
-    // steps on the CPU (the GPU's rate is known after its first chunk).
-    if backend.name() == "cpu" && work.checkpoint.done < plan.chunks {
-        let d = sw.design_of(which[0])?;
-        let job = caudal::engine::Job::new(d.swimmer(), d.default_inputs(), rest_state());
-        let cal = steps.min(2000);
-        let t0 = std::time::Instant::now();
-        caudal::engine::run_one(
-            &job,
-            &caudal::engine::BatchConfig {
-                mode: sw.mode,
-                dt_s: sw.spec.dt_s,
-                duration_s: cal as f64 * sw.spec.dt_s,
-            },
-        );
-        let per_step = t0.elapsed().as_secs_f64() / cal as f64;
-        let left = which.len() - work.rows.len();
-        let est = per_step * steps as f64 * left as f64 / rayon::current_num_threads() as f64;
-        eprintln!(
-            "estimated {} on {} CPU threads (timed from one instance's first {cal} steps)",
-            if est < 120.0 {
-                format!("{est:.0} s")
-            } else if est < 7200.0 {
-                format!("{:.0} min", est / 60.0)
-            } else {
-                format!("{:.1} h", est / 3600.0)
-            },
-            rayon::current_num_threads()
-        );
-    }
     let unit = if backend.name() == "gpu" {
         "steps of the chunk"
     } else {
@@ -157,51 +96,99 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         .expect("a valid template")
         .progress_chars("#> "),
     );
-    let progress = |done: usize, total: usize| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    };
-    let started = std::time::Instant::now();
-    let first = work.checkpoint.done;
-    for (c, ids) in which.chunks(plan.chunk).enumerate().skip(first) {
-        bar.set_prefix(format!("{}/{}", c + 1, plan.chunks));
-        let t0 = std::time::Instant::now();
-        let rows = caudal::sweep::run(&sw, ids, &backend, &progress)?;
-        let dt = t0.elapsed().as_secs_f64();
-        work.finish_chunk(&sw, rows, dt)?;
-        let done = c + 1 - first;
-        let left = plan.chunks - c - 1;
-        let elapsed = started.elapsed().as_secs_f64();
-        let line = format!(
-            "sweep {}: chunk {}/{} done ({} of {} instances) in {dt:.1} s; {elapsed:.0} s elapsed, about {:.0} s left",
-            sw.spec.name,
-            c + 1,
-            plan.chunks,
-            work.rows.len(),
-            which.len(),
-            elapsed / done as f64 * left as f64
-        );
-        if tty {
-            bar.println(line);
-        } else {
-            eprintln!("{line}");
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    let name = &sw.spec.name;
+    let steps = sw.batch_config().steps();
+    let on_event = |e: caudal::sweep::Event| match e {
+        caudal::sweep::Event::Planned {
+            plan,
+            instances,
+            resumed,
+            estimate_s,
+        } => {
+            eprintln!(
+                "{instances} instances x {steps} steps in {} chunk(s) of up to {}; {:.1} MiB per chunk and {:.1} MiB of results in memory (budget {:.0} MiB){}",
+                plan.chunks,
+                plan.chunk,
+                mib(plan.bytes_per_instance * plan.chunk as u64),
+                mib(plan.result_bytes),
+                mib(plan.budget),
+                if resumed > 0 {
+                    format!("; resuming after {resumed} finished chunk(s)")
+                } else {
+                    String::new()
+                }
+            );
+            if let Some(est) = estimate_s {
+                eprintln!(
+                    "estimated {} on {} CPU threads (timed from a small batch of the first instances)",
+                    duration(est),
+                    rayon::current_num_threads()
+                );
+            }
         }
-    }
+        caudal::sweep::Event::Progress { chunk, done, total } => {
+            bar.set_prefix(format!("{}", chunk + 1));
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+        caudal::sweep::Event::ChunkDone {
+            chunk,
+            chunks,
+            rows,
+            instances,
+            wall_s,
+            elapsed_s,
+            left_s,
+        } => {
+            let line = format!(
+                "sweep {name}: chunk {}/{chunks} done ({rows} of {instances} instances) in {wall_s:.1} s; {elapsed_s:.0} s elapsed, about {left_s:.0} s left",
+                chunk + 1
+            );
+            if tty {
+                bar.println(line);
+            } else {
+                eprintln!("{line}");
+            }
+        }
+    };
+    let finished = caudal::sweep::execute(
+        &sw,
+        &caudal::sweep::Settings {
+            backend: &backend,
+            shard,
+            chunk,
+            out: Some(&dir),
+            resume,
+        },
+        &on_event,
+        &|| false,
+    )?;
     bar.finish_and_clear();
-    let wall = work.checkpoint.wall_s;
-    let rows = std::mem::take(&mut work.rows);
+    let wall = finished.wall_s;
     let runs = caudal::report::sweep::trajectory_files(&sw, &trajectories)?;
     let sum = caudal::report::sweep::write_results_with_runs(
         &dir,
         &sw,
-        &rows,
+        &finished.rows,
         wall,
         backend.name(),
         backend.adapter(),
         shard,
         &runs,
     )?;
-    work.remove()?;
+    finished.close()?;
     print_sweep(&sum, &dir, shard.is_some(), out)?;
     Ok(())
+}
+
+/// Seconds as a person reads them.
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
 }

@@ -30,6 +30,10 @@ pub struct Checkpoint {
     pub done: usize,
     /// Seconds spent simulating the finished chunks.
     pub wall_s: f64,
+    /// The backend the chunks ran on (`cpu`, `cpu-f32`, `gpu`, ...): a resume on another
+    /// would mix its numbers with theirs.
+    #[serde(default)]
+    pub backend: String,
 }
 
 const FORMAT: &str = "caudal-sweep-checkpoint/1";
@@ -40,7 +44,8 @@ pub struct Work {
     dir: PathBuf,
     /// Its checkpoint.
     pub checkpoint: Checkpoint,
-    /// The rows of the finished chunks.
+    /// The rows of the chunks a stopped run finished, as opened (later chunks' rows are the
+    /// caller's).
     pub rows: Vec<Row>,
 }
 
@@ -88,6 +93,7 @@ impl Work {
         shard: Option<(usize, usize)>,
         chunk: usize,
         chunks: usize,
+        backend: &str,
         resume: bool,
     ) -> Result<Self, SweepError> {
         let dir = work_dir(out);
@@ -100,6 +106,7 @@ impl Work {
             chunks,
             done: 0,
             wall_s: 0.0,
+            backend: backend.to_string(),
         };
         if dir.exists() {
             if !resume {
@@ -124,6 +131,15 @@ impl Work {
                 return Err(SweepError::Resume(format!(
                     "{} belongs to another sweep, shard or chunk size than this one: resume with the same sweep file and options, or delete it to start over",
                     dir.display()
+                )));
+            }
+            if cp.backend != want.backend {
+                return Err(SweepError::Resume(format!(
+                    "{} holds chunks run on {}, and this run is on {}: their numbers would mix; resume on {} (--backend/--precision), or delete it to start over",
+                    dir.display(),
+                    if cp.backend.is_empty() { "an unrecorded backend" } else { &cp.backend },
+                    want.backend,
+                    if cp.backend.is_empty() { "the same" } else { &cp.backend },
                 )));
             }
             let rows_path = dir.join("rows.csv");
@@ -179,11 +195,11 @@ impl Work {
     pub fn finish_chunk(
         &mut self,
         sweep: &Sweep,
-        rows: Vec<Row>,
+        rows: &[Row],
         wall_s: f64,
     ) -> Result<(), SweepError> {
         let p = self.dir.join("rows.csv");
-        let csv = results_csv(sweep, &rows);
+        let csv = results_csv(sweep, rows);
         let body = csv.split_once('\n').map_or("", |(_, b)| b);
         let mut f = std::fs::OpenOptions::new()
             .append(true)
@@ -191,7 +207,6 @@ impl Work {
             .map_err(io(&p))?;
         f.write_all(body.as_bytes()).map_err(io(&p))?;
         f.sync_all().map_err(io(&p))?;
-        self.rows.extend(rows);
         self.checkpoint.done += 1;
         self.checkpoint.wall_s += wall_s;
         self.save_checkpoint()

@@ -25,6 +25,7 @@
 //! unsharded results.
 
 pub mod checkpoint;
+pub mod execute;
 mod results;
 mod run;
 
@@ -32,6 +33,7 @@ pub use results::{
     Best, Merged, ShardInfo, SweepSummary, best_by, merge_shards, parse_results, results_csv,
     summary,
 };
+pub use execute::{Event, Finished, Settings, execute};
 pub use run::{
     InstanceTrajectory, METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan,
     run, run_cpu, run_designs, trajectories,
@@ -81,6 +83,19 @@ pub enum SweepError {
     /// The backend failed while running the batch.
     #[error(transparent)]
     Backend(#[from] crate::engine::BackendError),
+    /// The output directory cannot be written.
+    #[error(transparent)]
+    Output(#[from] crate::io::output::OutputError),
+    /// The caller cancelled the run between chunks.
+    #[error("cancelled after {done} of {chunks} chunk(s){}", kept.as_ref().map(|k| format!("; the finished chunks are kept in {}: run the same sweep again with resume (--resume) to finish it", k.display())).unwrap_or_default())]
+    Cancelled {
+        /// Chunks finished.
+        done: usize,
+        /// Chunks in all.
+        chunks: usize,
+        /// Where the finished chunks are kept, if anywhere.
+        kept: Option<PathBuf>,
+    },
 }
 
 /// One axis.

@@ -189,3 +189,77 @@ fn what_cannot_fit_is_refused_before_it_starts() {
     assert!(err.contains("GiB"), "{err}");
     assert!(started.elapsed() < Duration::from_secs(20));
 }
+
+/// The library's orchestration, as Python calls it: cancelled between chunks it keeps the
+/// finished ones; a resume on another backend (the f32 lanes) is refused, since its numbers
+/// would mix with theirs; resumed on the same one, it gives exactly an uninterrupted run's rows.
+#[test]
+fn a_cancelled_sweep_resumes_only_on_its_own_backend() {
+    use caudal::engine::Backend;
+    use caudal::sweep::{Settings, SweepError, execute};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let t = tempfile::tempdir().unwrap();
+    let sw = caudal::sweep::Sweep::parse(
+        &SWEEP.replace("duration_s = 30.0", "duration_s = 4.0"),
+        Path::new("resume.toml"),
+    )
+    .unwrap();
+    let out = t.path().join("out");
+    let settings = |backend, resume| Settings {
+        backend,
+        shard: None,
+        chunk: Some(50),
+        out: Some(&out),
+        resume,
+    };
+    let asked = AtomicUsize::new(0);
+    let stop_at_third = || asked.fetch_add(1, Ordering::Relaxed) >= 2;
+    let err = execute(
+        &sw,
+        &settings(&Backend::Cpu, false),
+        &|_| {},
+        &stop_at_third,
+    )
+    .unwrap_err();
+    match &err {
+        SweepError::Cancelled { done, chunks, kept } => {
+            assert_eq!((*done, *chunks), (2, 8));
+            assert_eq!(
+                kept.as_deref(),
+                Some(t.path().join(".out.sweep-work").as_path())
+            );
+        }
+        e => panic!("{e}"),
+    }
+    assert!(err.to_string().contains("resume"), "{err}");
+    let f32_resume = execute(&sw, &settings(&Backend::CpuF32, true), &|_| {}, &|| false);
+    match f32_resume {
+        Err(SweepError::Resume(m)) => assert!(m.contains("cpu-f32") && m.contains("cpu"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    let chunks = AtomicUsize::new(0);
+    let count = |e: caudal::sweep::Event| {
+        if let caudal::sweep::Event::ChunkDone { .. } = e {
+            chunks.fetch_add(1, Ordering::Relaxed);
+        }
+    };
+    let resumed = execute(&sw, &settings(&Backend::Cpu, true), &count, &|| false).unwrap();
+    assert_eq!(
+        chunks.load(Ordering::Relaxed),
+        6,
+        "the two finished chunks are not run again"
+    );
+    let whole = execute(
+        &sw,
+        &Settings {
+            out: None,
+            ..settings(&Backend::Cpu, false)
+        },
+        &|_| {},
+        &|| false,
+    )
+    .unwrap();
+    assert_eq!(resumed.rows, whole.rows);
+    resumed.close().unwrap();
+    assert!(!t.path().join(".out.sweep-work").exists());
+}

@@ -1,0 +1,221 @@
+//! A sweep run to its end: the instances of a shard (or all) planned into chunks that fit the
+//! machine's memory, each chunk run as one batch, each finished chunk kept on disk beside the
+//! output ([`checkpoint`](super::checkpoint)) so that a run stopped by a kill, a failed node
+//! or a cancellation resumes after it, with progress told to the caller and cancellation
+//! asked between chunks. `caudal sweep` and Python's `caudal.sweep` both run this; the caller
+//! writes the results (`report::sweep`) and then closes the run ([`Finished::close`]), which
+//! removes the kept chunks.
+
+use super::checkpoint::Work;
+use super::{Plan, Row, Sweep, SweepError, plan, run};
+use crate::engine::simulate::rest_state;
+use crate::engine::{Backend, BatchConfig, Job};
+use std::path::Path;
+use std::time::Instant;
+
+/// How to run a sweep.
+#[derive(Clone, Copy)]
+pub struct Settings<'a> {
+    /// The backend every chunk runs on.
+    pub backend: &'a Backend,
+    /// Only shard `(I, N)`: the instances whose number is I modulo N.
+    pub shard: Option<(usize, usize)>,
+    /// Instances per chunk (default: as many as fit half the available memory, at most 16384).
+    pub chunk: Option<usize>,
+    /// The output directory, beside which the finished chunks are kept; `None` keeps nothing
+    /// (the rows are returned, and a stopped run starts afresh).
+    pub out: Option<&'a Path>,
+    /// Finish the run a stopped one of the same sweep, shard, chunk size and backend left
+    /// (with nothing to resume, start).
+    pub resume: bool,
+}
+
+/// What a running sweep tells its caller.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    /// The plan, before any chunk runs.
+    Planned {
+        /// Chunks and memory.
+        plan: &'a Plan,
+        /// Instances of this run (the shard's).
+        instances: usize,
+        /// Chunks a stopped run had finished, which are not run again.
+        resumed: usize,
+        /// Seconds the chunks left should take, timed on this machine from a small batch of
+        /// the first instances (CPU backends; `None` on the GPU or with nothing left).
+        estimate_s: Option<f64>,
+    },
+    /// A chunk's progress: `done` of `total` (instances on the CPU, steps on the GPU).
+    Progress {
+        /// The chunk (0-based).
+        chunk: usize,
+        /// Done.
+        done: usize,
+        /// Of.
+        total: usize,
+    },
+    /// A chunk finished and, with an output, kept.
+    ChunkDone {
+        /// The chunk (0-based).
+        chunk: usize,
+        /// Chunks in all.
+        chunks: usize,
+        /// Instances finished so far.
+        rows: usize,
+        /// Instances in all.
+        instances: usize,
+        /// Seconds the chunk took.
+        wall_s: f64,
+        /// Seconds since this run started.
+        elapsed_s: f64,
+        /// Seconds the chunks left should take, at this run's rate so far.
+        left_s: f64,
+    },
+}
+
+/// A sweep run to its end: its rows, and the kept chunks until [`Finished::close`].
+#[derive(Debug)]
+pub struct Finished {
+    /// Every instance's row, in instance order.
+    pub rows: Vec<Row>,
+    /// Seconds spent simulating, over every run that finished a chunk of it.
+    pub wall_s: f64,
+    work: Option<Work>,
+}
+
+impl Finished {
+    /// Removes the kept chunks: call once the results are written.
+    pub fn close(self) -> Result<(), SweepError> {
+        match self.work {
+            Some(w) => w.remove(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Sweep {
+    /// The batch settings of every instance.
+    pub fn batch_config(&self) -> BatchConfig {
+        BatchConfig {
+            mode: self.mode,
+            dt_s: self.spec.dt_s,
+            duration_s: self.spec.duration_s,
+        }
+    }
+
+    /// The instances of shard `shard` (all without one).
+    pub fn instances(&self, shard: Option<(usize, usize)>) -> Vec<usize> {
+        match shard {
+            Some((i, n)) => self.shard(i, n),
+            None => (0..self.len()).collect(),
+        }
+    }
+}
+
+/// Runs `sweep` as `settings` say, telling `on_event` how it goes; `cancelled` is asked before
+/// each chunk, and a yes stops the run with [`SweepError::Cancelled`], the finished chunks kept
+/// for a resume.
+pub fn execute(
+    sweep: &Sweep,
+    settings: &Settings,
+    on_event: &(dyn Fn(Event) + Sync),
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Result<Finished, SweepError> {
+    let which = sweep.instances(settings.shard);
+    let plan = plan(sweep, which.len(), settings.chunk)?;
+    let mut work = match settings.out {
+        Some(dir) => {
+            crate::io::output::check_dir(dir)?;
+            Some(Work::open(
+                dir,
+                sweep,
+                settings.shard,
+                plan.chunk,
+                plan.chunks,
+                settings.backend.name(),
+                settings.resume,
+            )?)
+        }
+        None => None,
+    };
+    let resumed = work.as_ref().map_or(0, |w| w.checkpoint.done);
+    let (mut rows, mut wall_s) = match work.as_mut() {
+        Some(w) => (std::mem::take(&mut w.rows), w.checkpoint.wall_s),
+        None => (Vec::new(), 0.0),
+    };
+    let estimate_s = (resumed < plan.chunks)
+        .then(|| estimate(sweep, &which[resumed * plan.chunk..], settings.backend))
+        .flatten();
+    on_event(Event::Planned {
+        plan: &plan,
+        instances: which.len(),
+        resumed,
+        estimate_s,
+    });
+    let started = Instant::now();
+    for (c, ids) in which.chunks(plan.chunk).enumerate().skip(resumed) {
+        if cancelled() {
+            return Err(SweepError::Cancelled {
+                done: c,
+                chunks: plan.chunks,
+                kept: work.as_ref().map(|w| w.dir().to_path_buf()),
+            });
+        }
+        let t0 = Instant::now();
+        let chunk_rows = run(sweep, ids, settings.backend, &|done, total| {
+            on_event(Event::Progress {
+                chunk: c,
+                done,
+                total,
+            })
+        })?;
+        let dt = t0.elapsed().as_secs_f64();
+        match work.as_mut() {
+            Some(w) => {
+                w.finish_chunk(sweep, &chunk_rows, dt)?;
+                wall_s = w.checkpoint.wall_s;
+            }
+            None => wall_s += dt,
+        }
+        rows.extend(chunk_rows);
+        let elapsed_s = started.elapsed().as_secs_f64();
+        on_event(Event::ChunkDone {
+            chunk: c,
+            chunks: plan.chunks,
+            rows: rows.len(),
+            instances: which.len(),
+            wall_s: dt,
+            elapsed_s,
+            left_s: elapsed_s / (c + 1 - resumed) as f64 * (plan.chunks - c - 1) as f64,
+        });
+    }
+    Ok(Finished { rows, wall_s, work })
+}
+
+/// Seconds `left` should take on a CPU `backend`: a batch of up to 64 of them (enough to fill
+/// the SIMD lanes of every thread) timed for a tenth of their steps (at most 2000), scaled.
+fn estimate(sweep: &Sweep, left: &[usize], backend: &Backend) -> Option<f64> {
+    if backend.name().starts_with("gpu") || left.is_empty() {
+        return None;
+    }
+    let cfg = sweep.batch_config();
+    let steps = cfg.steps();
+    let cal_steps = (steps / 10).clamp(1, 2000);
+    let n = left.len().min(64);
+    let jobs: Vec<Job> = left[..n]
+        .iter()
+        .filter_map(|&i| sweep.design_of(i).ok())
+        .map(|d| Job::new(d.swimmer(), d.default_inputs(), rest_state()))
+        .collect();
+    if jobs.is_empty() {
+        return None;
+    }
+    let cal = BatchConfig {
+        duration_s: cal_steps as f64 * cfg.dt_s,
+        ..cfg
+    };
+    let t0 = Instant::now();
+    backend.run(&jobs, &cal, &|_, _| {}).ok()?;
+    let per_instance_step = t0.elapsed().as_secs_f64() / (jobs.len() as f64 * cal_steps as f64);
+    Some(per_instance_step * steps as f64 * left.len() as f64)
+}
