@@ -22,12 +22,12 @@ pub(crate) fn columns<'py>(
         let v: Vec<f64> = rows.iter().map(|r| r.point[a]).collect();
         d.set_item(name, v.into_pyarray(py))?;
     }
-    for (m, name) in caudal::sweep::METRIC_COLUMNS.iter().enumerate() {
-        let v: Vec<f64> = rows
-            .iter()
-            .map(|r| r.values[m].unwrap_or(f64::NAN))
-            .collect();
-        d.set_item(*name, v.into_pyarray(py))?;
+    for (c, name) in caudal::sweep::Column::ALL
+        .iter()
+        .zip(caudal::sweep::METRIC_COLUMNS)
+    {
+        let v: Vec<f64> = rows.iter().map(|r| r.get(*c).unwrap_or(f64::NAN)).collect();
+        d.set_item(name, v.into_pyarray(py))?;
     }
     let steady: Vec<bool> = rows.iter().map(|r| r.steady).collect();
     d.set_item("steady", PyArray1::from_vec(py, steady))?;

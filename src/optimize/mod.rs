@@ -23,7 +23,7 @@ pub mod work;
 use crate::design::{Design, keys};
 use crate::ident::fit::FitReport;
 use crate::model::swimmer::Mode;
-use crate::sweep::{Hold, apply_hold, col};
+use crate::sweep::{Column, Hold, apply_hold};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -89,14 +89,14 @@ pub enum Metric {
 
 impl Metric {
     /// Its column of the results rows and whether it is maximised.
-    pub fn column(self) -> (usize, bool) {
+    pub fn column(self) -> (Column, bool) {
         match self {
-            Self::Speed => (col::SPEED, true),
-            Self::Efficiency => (col::EFFICIENCY, true),
-            Self::CostOfTransport => (col::COT, false),
-            Self::TurningRadius => (col::RADIUS, false),
-            Self::TimeTo90pct => (col::T90, false),
-            Self::ServoTorque => (col::TORQUE, false),
+            Self::Speed => (Column::SteadySurgeSpeed, true),
+            Self::Efficiency => (Column::PropulsiveEfficiency, true),
+            Self::CostOfTransport => (Column::CostOfTransport, false),
+            Self::TurningRadius => (Column::TurningRadius, false),
+            Self::TimeTo90pct => (Column::TimeTo90pct, false),
+            Self::ServoTorque => (Column::ServoTorque, false),
         }
     }
 

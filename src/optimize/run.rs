@@ -7,7 +7,7 @@ pub use super::work::{Work, work_dir};
 use super::{Metric, OptimizeError, Problem, Statistic};
 use crate::design::Design;
 use crate::engine::{Backend, BatchConfig};
-use crate::sweep::{Row, col, run_designs};
+use crate::sweep::{Column, Row, run_designs};
 use serde::Serialize;
 
 /// The constraint values of one evaluation (under the nominal coefficients).
@@ -133,17 +133,17 @@ fn statistic(v: &[f64], s: Statistic, q: f64) -> f64 {
 impl Evaluator<'_> {
     fn metric(&self, row: &Row, m: Metric) -> Option<f64> {
         let (c, _) = m.column();
-        row.values[c].filter(|x| x.is_finite())
+        row.get(c).filter(|x| x.is_finite())
     }
 
     fn violation(&self, d: &Design, row: &Row) -> (f64, Constraints) {
         let c = &self.pb.spec.constraints;
         let nan = f64::NAN;
         let cons = Constraints {
-            strouhal: row.values[col::STROUHAL].unwrap_or(nan),
+            strouhal: row.get(Column::StrouhalConventional).unwrap_or(nan),
             fin_area_m2: d.caudal_planform().area_m2,
-            servo_torque_n_m: row.values[col::TORQUE].unwrap_or(nan),
-            servo_rate_rad_s: row.values[col::RATE].unwrap_or(nan),
+            servo_torque_n_m: row.get(Column::ServoTorque).unwrap_or(nan),
+            servo_rate_rad_s: row.get(Column::ServoRate).unwrap_or(nan),
         };
         let band = |x: f64, b: Option<[f64; 2]>| match b {
             None => 0.0,

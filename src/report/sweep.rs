@@ -3,7 +3,7 @@
 
 use crate::io::output::write_dir_atomically;
 use crate::report::{ReportError, plot};
-use crate::sweep::{AR_KEY, Row, SWEEP_KEY, ShardInfo, Sweep, SweepError, SweepSummary, col};
+use crate::sweep::{AR_KEY, Row, SWEEP_KEY, ShardInfo, Sweep, SweepError, SweepSummary, Column};
 use crate::sweep::{best_by, results_csv, summary, trajectories};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -25,13 +25,13 @@ fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, Repor
     for (file, column, label, maximise) in [
         (
             "heatmap_speed.png",
-            col::SPEED,
+            Column::SteadySurgeSpeed,
             "steady surge speed [m/s]",
             true,
         ),
         (
             "heatmap_efficiency.png",
-            col::EFFICIENCY,
+            Column::PropulsiveEfficiency,
             "propulsive efficiency",
             true,
         ),
@@ -58,7 +58,7 @@ fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, Repor
             let ix = xs.iter().position(|x| *x == r.point[ar]);
             let iy = ys.iter().position(|y| *y == r.point[sw]);
             if let (Some(ix), Some(iy)) = (ix, iy) {
-                grid[ix * ys.len() + iy] = r.values[column];
+                grid[ix * ys.len() + iy] = r.get(column);
             }
         }
         let title = format!(

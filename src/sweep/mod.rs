@@ -35,7 +35,7 @@ pub use results::{
 };
 pub use execute::{Event, Finished, Settings, execute};
 pub use run::{
-    InstanceTrajectory, METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, col, plan,
+    Column, InstanceTrajectory, METRIC_COLUMNS, Plan, Row, available_memory, bytes_per_instance, plan,
     run, run_cpu, run_designs, trajectories,
 };
 

@@ -1,8 +1,7 @@
 //! `results.csv`, `summary.json` and `shard.json`: written, read back, and shards joined.
 
-use super::run::{METRIC_COLUMNS, Row, col};
+use super::run::{Column, METRIC_COLUMNS, Row};
 use super::{Sweep, SweepError, SweepSpec};
-use crate::engine::BatchConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -152,11 +151,11 @@ pub struct SweepSummary {
 /// The row of `rows` with the largest (`maximise`) or smallest value in metric `column`, among
 /// those that did not diverge and have one (a cost of transport only where positive), with its
 /// point on `sweep`'s axes; the first such row on a tie.
-pub fn best_by(sweep: &Sweep, rows: &[Row], column: usize, maximise: bool) -> Option<Best> {
+pub fn best_by(sweep: &Sweep, rows: &[Row], column: Column, maximise: bool) -> Option<Best> {
     rows.iter()
         .filter(|r| r.failure.is_none())
-        .filter_map(|r| r.values[column].map(|v| (r, v)))
-        .filter(|(_, v)| column != col::COT || *v > 0.0)
+        .filter_map(|r| r.get(column).map(|v| (r, v)))
+        .filter(|(_, v)| column != Column::CostOfTransport || *v > 0.0)
         .reduce(|a, b| {
             if (b.1 > a.1) == maximise && b.1 != a.1 {
                 b
@@ -184,12 +183,7 @@ pub fn summary(
     backend: &str,
     adapter: Option<String>,
 ) -> SweepSummary {
-    let steps = BatchConfig {
-        mode: sweep.mode,
-        dt_s: sweep.spec.dt_s,
-        duration_s: sweep.spec.duration_s,
-    }
-    .steps();
+    let steps = sweep.batch_config().steps();
     let mut best = BTreeMap::new();
     let mut put = |k: &str, b: Option<Best>| {
         if let Some(b) = b {
@@ -198,18 +192,18 @@ pub fn summary(
     };
     put(
         "steady_surge_speed_m_s",
-        best_by(sweep, rows, col::SPEED, true),
+        best_by(sweep, rows, Column::SteadySurgeSpeed, true),
     );
     put(
         "propulsive_efficiency",
-        best_by(sweep, rows, col::EFFICIENCY, true),
+        best_by(sweep, rows, Column::PropulsiveEfficiency, true),
     );
     put(
         "cost_of_transport_j_kg_m",
-        best_by(sweep, rows, col::COT, false),
+        best_by(sweep, rows, Column::CostOfTransport, false),
     );
-    put("turning_radius_m", best_by(sweep, rows, col::RADIUS, false));
-    put("time_to_90pct_s", best_by(sweep, rows, col::T90, false));
+    put("turning_radius_m", best_by(sweep, rows, Column::TurningRadius, false));
+    put("time_to_90pct_s", best_by(sweep, rows, Column::TimeTo90pct, false));
     SweepSummary {
         name: sweep.spec.name.clone(),
         design: sweep.base.name.clone(),

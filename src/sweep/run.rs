@@ -5,40 +5,67 @@ use crate::design::Design;
 use crate::engine::simulate::{Summary, rest_state, summary_of};
 use crate::engine::{Backend, BatchConfig, Job, Outcome};
 
-/// The metric columns of `results.csv`, in order (then `steady` and `diverged`).
-pub const METRIC_COLUMNS: [&str; 12] = [
-    "steady_surge_speed_m_s",
-    "steady_surge_speed_bl_s",
-    "strouhal_thesis",
-    "strouhal_conventional",
-    "reynolds_length",
-    "propulsive_efficiency",
-    "cost_of_transport_j_kg_m",
-    "turning_radius_m",
-    "mean_yaw_rate_rad_s",
-    "time_to_90pct_s",
-    "servo_torque_n_m",
-    "servo_rate_rad_s",
-];
+/// The results columns, each named once: its variant, its `results.csv` header and the
+/// [`Summary`] value it takes.
+macro_rules! columns {
+    ($($(#[$doc:meta])* $v:ident = $name:literal, |$s:ident| $e:expr;)*) => {
+        /// A metric column of `results.csv` (the columns after the axes, before `steady` and
+        /// `diverged`), in order.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Column {
+            $($(#[$doc])* $v,)*
+        }
 
-/// Column numbers into [`Row::values`].
-pub mod col {
+        /// The metric columns' headers, in [`Column`]'s order.
+        pub const METRIC_COLUMNS: [&str; Column::ALL.len()] = [$($name),*];
+
+        impl Column {
+            /// Every column, in order.
+            pub const ALL: [Column; [$($name),*].len()] = [$(Column::$v),*];
+
+            /// Its value in `s` (`None` where undefined: no bias, diverged).
+            fn of(self, s: &Summary) -> Option<f64> {
+                match self {
+                    $(Column::$v => {
+                        let $s = s;
+                        $e
+                    })*
+                }
+            }
+        }
+    };
+}
+
+/// `x` where it is a number.
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+columns! {
     /// Steady surge speed (m/s).
-    pub const SPEED: usize = 0;
-    /// Propulsive efficiency.
-    pub const EFFICIENCY: usize = 5;
-    /// Cost of transport.
-    pub const COT: usize = 6;
-    /// Turning radius.
-    pub const RADIUS: usize = 7;
-    /// Rise time.
-    pub const T90: usize = 9;
-    /// Peak servo torque.
-    pub const TORQUE: usize = 10;
-    /// Peak servo rate.
-    pub const RATE: usize = 11;
+    SteadySurgeSpeed = "steady_surge_speed_m_s", |s| finite(s.steady_surge_speed_m_s);
+    /// Steady surge speed (body lengths a second).
+    SteadySurgeSpeedBl = "steady_surge_speed_bl_s", |s| finite(s.steady_surge_speed_bl_s);
+    /// The thesis' Strouhal number.
+    StrouhalThesis = "strouhal_thesis", |s| finite(s.strouhal_thesis);
     /// The Strouhal number 2fH/ū.
-    pub const STROUHAL: usize = 3;
+    StrouhalConventional = "strouhal_conventional", |s| finite(s.strouhal_conventional);
+    /// The length Reynolds number.
+    ReynoldsLength = "reynolds_length", |s| finite(s.reynolds_length);
+    /// Propulsive efficiency.
+    PropulsiveEfficiency = "propulsive_efficiency", |s| finite(s.propulsive_efficiency);
+    /// Cost of transport (J/(kg m)).
+    CostOfTransport = "cost_of_transport_j_kg_m", |s| finite(s.cost_of_transport_j_kg_m);
+    /// Turning radius (m; none without a bias).
+    TurningRadius = "turning_radius_m", |s| s.turning_radius_m;
+    /// Mean yaw rate (rad/s).
+    MeanYawRate = "mean_yaw_rate_rad_s", |s| finite(s.mean_yaw_rate_rad_s);
+    /// Time to 90 % of the steady speed (s).
+    TimeTo90pct = "time_to_90pct_s", |s| s.time_to_90pct_s;
+    /// Peak servo torque (N m).
+    ServoTorque = "servo_torque_n_m", |s| finite(s.servo_torque_n_m);
+    /// Peak servo rate (rad/s).
+    ServoRate = "servo_rate_rad_s", |s| finite(s.servo_rate_rad_s);
 }
 
 /// One row of `results.csv`.
@@ -48,8 +75,8 @@ pub struct Row {
     pub index: usize,
     /// Axis values.
     pub point: Vec<f64>,
-    /// The metrics of [`METRIC_COLUMNS`]; `None` where undefined (no bias, diverged).
-    pub values: [Option<f64>; 12],
+    /// The metrics, in [`Column`]'s order ([`Row::get`] by name).
+    pub values: [Option<f64>; Column::ALL.len()],
     /// Whether the speed had settled.
     pub steady: bool,
     /// Why it diverged, if it did.
@@ -59,27 +86,18 @@ pub struct Row {
 impl Row {
     /// Instance `index` at `point` on the axes, from its summary `s`.
     pub fn new(index: usize, point: Vec<f64>, s: &Summary) -> Self {
-        let f = |x: f64| x.is_finite().then_some(x);
         Self {
             index,
             point,
-            values: [
-                f(s.steady_surge_speed_m_s),
-                f(s.steady_surge_speed_bl_s),
-                f(s.strouhal_thesis),
-                f(s.strouhal_conventional),
-                f(s.reynolds_length),
-                f(s.propulsive_efficiency),
-                f(s.cost_of_transport_j_kg_m),
-                s.turning_radius_m,
-                f(s.mean_yaw_rate_rad_s),
-                s.time_to_90pct_s,
-                f(s.servo_torque_n_m),
-                f(s.servo_rate_rad_s),
-            ],
+            values: Column::ALL.map(|c| c.of(s)),
             steady: s.steady,
             failure: s.failure.as_ref().map(|f| f.replace(',', ";")),
         }
+    }
+
+    /// Its value in column `c`.
+    pub fn get(&self, c: Column) -> Option<f64> {
+        self.values[c as usize]
     }
 }
 
@@ -103,11 +121,7 @@ pub fn run(
         .iter()
         .map(|&i| sweep.design_of(i))
         .collect::<Result<_, _>>()?;
-    let cfg = BatchConfig {
-        mode: sweep.mode,
-        dt_s: sweep.spec.dt_s,
-        duration_s: sweep.spec.duration_s,
-    };
+    let cfg = sweep.batch_config();
     let points: Vec<(usize, Vec<f64>)> = which.iter().map(|&i| (i, sweep.point(i))).collect();
     run_designs(&sweep.base.name, &designs, points, &cfg, backend, progress)
 }
@@ -185,12 +199,7 @@ pub fn bytes_per_instance(steps: u64, dt_s: f64) -> u64 {
 /// available memory, at most 16384), or why it cannot fit.
 pub fn plan(sweep: &Sweep, instances: usize, chunk: Option<usize>) -> Result<Plan, SweepError> {
     let budget = available_memory() / 2;
-    let steps = BatchConfig {
-        mode: sweep.mode,
-        dt_s: sweep.spec.dt_s,
-        duration_s: sweep.spec.duration_s,
-    }
-    .steps();
+    let steps = sweep.batch_config().steps();
     let per = bytes_per_instance(steps, sweep.spec.dt_s);
     let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
     if per > budget {

@@ -6,7 +6,7 @@ use caudal::engine::Backend;
 use caudal::ident::fit::{FitReport, FreeCoefficient, Uncertainty};
 use caudal::optimize::Problem;
 use caudal::optimize::run::{Outcome, Work, optimize};
-use caudal::sweep::{Sweep, col};
+use caudal::sweep::{Column, Sweep};
 use std::path::Path;
 
 use crate::common;
@@ -86,12 +86,12 @@ fn grid() -> Vec<(f64, f64, f64, f64, bool)> {
         .unwrap()
         .into_iter()
         .map(|r| {
-            let st = r.values[col::STROUHAL].unwrap_or(f64::NAN);
+            let st = r.get(Column::StrouhalConventional).unwrap_or(f64::NAN);
             (
                 r.point[0],
                 r.point[2],
-                r.values[col::SPEED].unwrap_or(f64::NAN),
-                r.values[col::COT].unwrap_or(f64::NAN),
+                r.get(Column::SteadySurgeSpeed).unwrap_or(f64::NAN),
+                r.get(Column::CostOfTransport).unwrap_or(f64::NAN),
                 (0.2..=0.45).contains(&st) && r.failure.is_none(),
             )
         })

@@ -37,7 +37,7 @@ fn shards_merge_into_the_unsharded_results() {
     // Biased instances have a turning radius, straight ones none.
     assert!(
         rows.iter()
-            .all(|r| r.values[caudal::sweep::col::RADIUS].is_some() == (r.point[2] != 0.0))
+            .all(|r| r.get(caudal::sweep::Column::TurningRadius).is_some() == (r.point[2] != 0.0))
     );
     let whole = dir.path().join("whole");
     write_results(&whole, &s, &rows, 1.0, "cpu", None, None).unwrap();
