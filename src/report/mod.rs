@@ -2,6 +2,7 @@
 
 pub mod diagnosis_report;
 pub mod figures;
+pub mod gap_bench;
 pub mod optimize;
 pub mod plot;
 pub mod sweep;

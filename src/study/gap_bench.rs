@@ -345,6 +345,7 @@ pub struct Scores {
 }
 
 /// One scored case: its kind, true effects, the verdict's kind and effects.
+#[derive(Debug, Clone)]
 pub struct Outcome {
     /// The case kind ([`KINDS`]).
     pub kind: String,

@@ -3,5 +3,6 @@
 //! catalog's equivalent of a tank effect where no closed form maps one onto the other. Above
 //! `truth` and `ident`, which it pits against each other; below `report`, which draws it.
 
+pub mod bench;
 pub mod equivalent;
 pub mod gap_bench;

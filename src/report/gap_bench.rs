@@ -1,0 +1,241 @@
+//! What `caudal gap-bench` writes: `gap-bench.json` (every case's verdict, groups and
+//! shrinkage, the scores, the calibration), `results.csv` (a row a case), `summary.md` (the
+//! scores by kind, per effect and as a confusion matrix, then every case), `accuracy.png`
+//! (exact-set accuracy against the effect's size), and with the bench's keep settings each
+//! case's runs, diagnosis and labels and the calibration.
+
+use super::ReportError;
+use crate::study::bench::Bench;
+use crate::study::gap_bench as gb;
+use std::collections::BTreeMap;
+
+/// A case as `gap-bench.json` lists it.
+fn case_json(i: usize, c: &crate::study::bench::CaseResult) -> serde_json::Value {
+    let d = &c.diagnosis;
+    serde_json::json!({
+        "case": i + 1, "kind": c.kind, "withheld": c.withheld, "labels": c.labels,
+        "signal_over_noise": c.signal_over_noise, "verdict": d.verdict, "predicted": d.verdict.effects,
+        "exact": gb::exact(&c.outcome),
+        "groups": d.groups, "shrinkage": d.shrinkage, "diagnosis_s": c.diagnosis_s,
+        "pilot": {"reaction_s": c.pilot.0, "irregularity": c.pilot.1},
+    })
+}
+
+/// Every file of the bench's output directory, by its relative name: `seed` and `ablate` as
+/// the bench ran, `nominal_draws` its calibration's collections.
+pub fn files(
+    b: &Bench,
+    seed: u64,
+    ablate: Option<&str>,
+    nominal_draws: usize,
+) -> Result<BTreeMap<String, Vec<u8>>, ReportError> {
+    let rows: Vec<serde_json::Value> = b
+        .cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| case_json(i, c))
+        .collect();
+    let delta = &b.delta;
+    let diag_s: Vec<f64> = b.cases.iter().map(|c| c.diagnosis_s).collect();
+    let json = serde_json::json!({
+        "format": "caudal-gap-bench/2", "seed": seed, "ablate": ablate, "cases": rows, "scores": b.scores,
+        "exact_set_accuracy": b.accuracy(), "calibration": b.calibration,
+        "discrepancy": {"prior_std": delta.prior_std, "parametric": delta.parametric, "row_inflation": delta.row_inflation, "leftover_energy": delta.leftover_energy, "ridge": delta.ridge,
+            "null_p99": delta.null_groups.iter().map(|(k, n)| (k.clone(), n.p99)).collect::<BTreeMap<_, _>>(), "null_parametric_p99": delta.null_parametric.p99, "null_energy_p99": delta.null_energy.p99},
+        "ranges": gb::RANGES.iter().map(|(n, k, lo, hi)| serde_json::json!({"effect": n, "key": k, "from": lo, "to": hi})).collect::<Vec<_>>(),
+        "wall_s": b.wall_s,
+    });
+    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    files.insert(
+        "gap-bench.json".into(),
+        (serde_json::to_string_pretty(&json).expect("serialises") + "\n").into_bytes(),
+    );
+    files.insert(
+        "summary.md".into(),
+        bench_summary(&b.scores, &rows, b.wall_s, &diag_s).into_bytes(),
+    );
+    let mut csv =
+        String::from("case,kind,withheld,true_effects,signal_over_noise,verdict,predicted,exact\n");
+    for (r, c) in rows.iter().zip(&b.cases) {
+        let o = &c.outcome;
+        csv.push_str(&format!(
+            "{},{},\"{}\",{},{:.1},{},{},{}\n",
+            r["case"],
+            o.kind,
+            c.withheld,
+            o.truth.join("+"),
+            c.signal_over_noise,
+            o.verdict,
+            o.predicted.join("+"),
+            gb::exact(o)
+        ));
+    }
+    files.insert("results.csv".into(), csv.into_bytes());
+    files.insert("accuracy.png".into(), accuracy_png(&rows)?);
+    for (i, c) in b.cases.iter().enumerate() {
+        let Some(k) = &c.kept else { continue };
+        let case = format!("cases/case-{:03}", i + 1);
+        for (rel, bytes) in &k.files {
+            files.insert(format!("{case}/{rel}"), bytes.clone());
+        }
+        let report = super::diagnosis_report::files(
+            &c.diagnosis,
+            None,
+            &k.heldout,
+            (&k.names.0, &k.names.1),
+            c.diagnosis_s,
+            &format!("case {}", i + 1),
+        )?;
+        for name in ["diagnosis.json", "report.html"] {
+            files.insert(format!("{case}/{name}"), report[name].clone());
+        }
+        files.insert(
+            format!("{case}/labels.json"),
+            serde_json::to_vec_pretty(
+                &serde_json::json!({"kind": c.kind, "withheld": c.withheld, "labels": c.labels}),
+            )
+            .expect("serialises"),
+        );
+    }
+    if b.keep_calibration {
+        files.insert(
+            "calibration/discrepancy.json".into(),
+            (serde_json::to_string_pretty(&b.delta).expect("serialises") + "\n").into_bytes(),
+        );
+        files.insert(
+            "calibration/calibrated.toml".into(),
+            format!(
+                "# Calibrated by caudal gap-bench (seed {seed}) on {nominal_draws} nominal collections\n{}",
+                b.calibrated.to_toml()
+            )
+            .into_bytes(),
+        );
+    }
+    Ok(files)
+}
+
+/// `summary.md`.
+pub fn bench_summary(
+    s: &gb::Scores,
+    rows: &[serde_json::Value],
+    wall: f64,
+    diag_s: &[f64],
+) -> String {
+    let mean_diag = diag_s.iter().sum::<f64>() / diag_s.len().max(1) as f64;
+    let max_diag = diag_s.iter().copied().fold(0.0, f64::max);
+    let mut t = format!(
+        "# caudal gap-bench\n\n{} cases in {:.0} s (a diagnosis: mean {:.1} s, longest {:.1} s): exact-set accuracy {}/{} = {:.2}; false alarms {}/{} effect-free cases\n\n",
+        s.cases,
+        wall,
+        mean_diag,
+        max_diag,
+        s.exact,
+        s.cases,
+        s.exact as f64 / s.cases.max(1) as f64,
+        s.false_alarms,
+        s.effect_free
+    );
+    t.push_str("Verdicts by case kind (expected: none -> none, one and two -> effects, parameters -> parametric_only, outside -> unexplained):\n\n| kind | cases | none | effects | parametric_only | unexplained |\n|---|---|---|---|---|---|\n");
+    for (kind, _) in gb::KINDS {
+        let Some(m) = s.verdicts.get(kind) else {
+            continue;
+        };
+        let n: usize = m.values().sum();
+        let g = |v: &str| m.get(v).copied().unwrap_or(0);
+        t.push_str(&format!(
+            "| {kind} | {n} | {} | {} | {} | {} |\n",
+            g("none"),
+            g("effects"),
+            g("parametric_only"),
+            g("unexplained")
+        ));
+    }
+    t.push_str("\n| effect | cases with it | detected |\n|---|---|---|\n");
+    for (e, (n, k)) in &s.per_effect {
+        t.push_str(&format!("| {e} | {n} | {k} |\n"));
+    }
+    t.push_str("\nConfusion (rows: true effects, columns: predicted; \"none\" for no effect):\n\n");
+    let cols: std::collections::BTreeSet<&String> =
+        s.confusion.values().flat_map(|m| m.keys()).collect();
+    t.push_str("| true \\ predicted |");
+    for c in &cols {
+        t.push_str(&format!(" {c} |"));
+    }
+    t.push_str("\n|---|");
+    for _ in &cols {
+        t.push_str("---|");
+    }
+    t.push('\n');
+    for (r, m) in &s.confusion {
+        t.push_str(&format!("| {r} |"));
+        for c in &cols {
+            t.push_str(&format!(" {} |", m.get(*c).copied().unwrap_or(0)));
+        }
+        t.push('\n');
+    }
+    t.push_str("\n| case | kind | withheld | signal / noise | verdict | exact |\n|---|---|---|---|---|---|\n");
+    for r in rows {
+        t.push_str(&format!(
+            "| {} | {} | {} | {:.0} | {} {} | {} |\n",
+            r["case"],
+            r["kind"].as_str().unwrap_or(""),
+            r["withheld"].as_str().unwrap_or(""),
+            r["signal_over_noise"].as_f64().unwrap_or(f64::NAN),
+            r["verdict"]["kind"].as_str().unwrap_or(""),
+            r["predicted"],
+            if r["exact"].as_bool().unwrap_or(false) {
+                "yes"
+            } else {
+                "no"
+            }
+        ));
+    }
+    t
+}
+
+fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>, ReportError> {
+    // Per effect case: (log10 signal over noise, 1 if its set was found exactly).
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r["labels"].as_array().is_some_and(|a| !a.is_empty()))
+        .filter_map(|r| {
+            let snr = r["signal_over_noise"].as_f64()?;
+            let mut t: Vec<String> = r["labels"]
+                .as_array()?
+                .iter()
+                .filter_map(|l| l["name"].as_str().map(String::from))
+                .collect();
+            let mut p: Vec<String> = r["predicted"]
+                .as_array()?
+                .iter()
+                .filter_map(|x| x.as_str().map(String::from))
+                .collect();
+            t.sort();
+            p.sort();
+            Some((snr.max(1e-3).log10(), if t == p { 1.0 } else { 0.0 }))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Accuracy in bins of about four cases along the signal.
+    let binned: Vec<(f64, f64)> = pts
+        .chunks(4)
+        .map(|c| {
+            let n = c.len() as f64;
+            (
+                c.iter().map(|p| p.0).sum::<f64>() / n,
+                c.iter().map(|p| p.1).sum::<f64>() / n,
+            )
+        })
+        .collect();
+    let groups = vec![
+        ("each case (1 found, 0 not)".to_string(), None, 4, pts),
+        ("accuracy in bins of 4".to_string(), Some(0), 6, binned),
+    ];
+    Ok(super::plot::scatter_png(
+        "gap-bench: exact-set accuracy against the effect's size",
+        "log10 (effect's path difference / position noise)",
+        "found",
+        &groups,
+        true,
+    )?)
+}
