@@ -205,7 +205,7 @@ fn caudal_load(u: f32, v: f32, r: f32, m: Motion, lagged: f32, separated: f32) -
     var cl: f32;
     var cd: f32;
     if ((effect_flags() & EFFECT_LARGE_ANGLE) != 0u) {
-        // effects/fin.rs LargeAngle::coefficients ([caudal_fin.large_angle]): the potential
+        // caudal_fin.rs FinLaw::LargeAngle ([caudal_fin.large_angle]): the potential
         // lift at the effective angle, the vortex term at the instantaneous one
         let sa = sin(alpha);
         let ca = cos(alpha);

@@ -122,5 +122,5 @@ impl PyDesign {
 /// `default_source` and `meaning`.
 #[pyfunction]
 pub(crate) fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    from_json(py, &caudal::design::keys::registry_json().to_string())
+    from_json(py, &caudal::design::registry_json().to_string())
 }

@@ -141,8 +141,9 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
     };
     if reference.is_some() && reference_design.is_none() {
         // The twins' residual is the starting design's: an effect it already carries is then
-        // taken to be in the nominal runs too (measured on the tank's flume: a sideslip fitted
-        // from 0.5 with the residual at 0.5 read 1.29 of its equivalent, from 0 1.01).
+        // taken to be in the nominal runs too, which biases its estimate (on the tank's flume a
+        // sideslip fitted from 0.5 with the residual at 0.5 reads 1.29 of its equivalent, from 0
+        // 1.01).
         for name in free.iter().filter(|n| n.starts_with("effects.")) {
             let start = caudal::design::keys::key(name).ok().and_then(|k| k.get(&d));
             if let Some(v) = start.filter(|v| *v != 0.0) {

@@ -15,7 +15,7 @@ pub fn keys(args: KeysArgs, out: &mut dyn Write) -> Result<()> {
     use caudal::design::keys::{KEYS, KeyDefault, default_of};
     let rows: Vec<_> = KEYS.iter().map(|k| (k, default_of(k))).collect();
     if args.json {
-        let v = caudal::design::keys::registry_json();
+        let v = caudal::design::registry_json();
         writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }

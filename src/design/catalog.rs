@@ -124,6 +124,17 @@ impl Effect {
     }
 }
 
+impl EffectsSpec {
+    /// The names of those enabled, in the catalog's order ([`CATALOG`]).
+    pub fn enabled(&self) -> Vec<&'static str> {
+        CATALOG
+            .iter()
+            .filter(|e| e.is_on(self))
+            .map(|e| e.name)
+            .collect()
+    }
+}
+
 /// The effect named `name`.
 pub fn effect(name: &str) -> Option<&'static Effect> {
     CATALOG.iter().find(|e| e.name == name)

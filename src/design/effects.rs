@@ -237,14 +237,6 @@ impl EffectsSpec {
         *self == Self::default()
     }
 
-    /// The names of those enabled, in the catalog's order ([`super::catalog::CATALOG`]).
-    pub fn enabled(&self) -> Vec<&'static str> {
-        super::catalog::CATALOG
-            .iter()
-            .filter(|e| e.is_on(self))
-            .map(|e| e.name)
-            .collect()
-    }
 }
 
 /// The coefficients whose default follows from the rest of the design, and the rule.

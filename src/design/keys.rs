@@ -338,37 +338,3 @@ pub fn default_of(k: &Key) -> KeyDefault {
         (None, _) => KeyDefault::Absent,
     }
 }
-
-/// The registry as `caudal keys --json` prints it: one object a key with its `key`, `unit`,
-/// `lower`, `upper`, `lower_open`, `narrowed_by_other_keys`, `default` (null where the built-in
-/// design has none), `default_source`, `meaning`, and for a catalog effect's key its `effect`
-/// and the diagnosis' `plausible` range (null otherwise).
-pub fn registry_json() -> serde_json::Value {
-    let rows = KEYS
-        .iter()
-        .map(|k| {
-            let (default, source) = match default_of(k) {
-                KeyDefault::Builtin(v) => (serde_json::json!(v), "builtin:mcmastercarp".into()),
-                KeyDefault::Effect(v) => (serde_json::json!(v), "effect default".into()),
-                KeyDefault::Derived { value, rule } => {
-                    (serde_json::json!(value), format!("derived: {rule}"))
-                }
-                KeyDefault::Absent => (
-                    serde_json::Value::Null,
-                    "absent from the built-in design".to_string(),
-                ),
-            };
-            let effect = super::catalog::CATALOG
-                .iter()
-                .find(|e| e.keys().any(|o| o.name == k.name));
-            serde_json::json!({
-                "key": k.name, "unit": k.unit, "lower": k.bounds[0], "upper": k.bounds[1],
-                "lower_open": k.open_low, "narrowed_by_other_keys": k.dependent,
-                "default": default, "default_source": source, "meaning": k.doc,
-                "effect": effect.map(|e| e.name),
-                "plausible": effect.and_then(|e| e.plausible_of(k.name)),
-            })
-        })
-        .collect();
-    serde_json::Value::Array(rows)
-}

@@ -20,7 +20,7 @@ pub use effects::{
     CurrentSpec, DERIVED_DEFAULTS, EffectsSpec, PeduncleSpec, ReactiveSpec, SideslipSpec,
     SkinFrictionSpec, StallSpec, TailInertiaSpec, TetherSpec, UnsteadySpec, WaveDragSpec,
 };
-pub use inspect::{FinReport, Inspection};
+pub use inspect::{FinReport, Inspection, registry_json};
 pub use load::{load, load_text};
 
 use serde::{Deserialize, Serialize};

@@ -4,5 +4,6 @@
 pub mod diagnose;
 pub mod fit;
 pub mod replay;
+pub mod run_phases;
 pub mod volterra;
 pub mod weak;

@@ -15,11 +15,11 @@
 //!   tail-beat band and slow effects), centres T/2 apart.
 //! - **Noise floor**: each row's standard deviation under the tracking noise, propagated by
 //!   Monte Carlo: white noise at each raw column's own measured level
-//!   ([`crate::ident::diagnose::gap::raw_noise`]) added to the recorded kinematics, the
+//!   ([`crate::ident::run_phases::raw_noise`]) added to the recorded kinematics, the
 //!   recording prepared again with the same filters, the rows recomputed.
 
 use crate::design::Design;
-use crate::ident::diagnose::gap;
+use crate::ident::run_phases;
 use crate::ident::replay::{self, Drive, Recording};
 use crate::io::rng::Rng;
 use crate::io::run::{REQUIRED_COLUMNS, Run};
@@ -50,7 +50,7 @@ pub struct Window {
     pub phi: Vec<f64>,
     /// φ̇ at the same frames (1/s²).
     pub dphi: Vec<f64>,
-    /// The run's phase at the centre (index into [`gap::PHASES`]).
+    /// The run's phase at the centre (index into [`run_phases::PHASES`]).
     pub phase: usize,
     /// Centre time (s from the run's first frame).
     pub centre_s: f64,
@@ -72,7 +72,7 @@ impl Layout {
         let mut windows = Vec::new();
         for (run, rec) in recs.iter().enumerate() {
             let dt = rec.period_s;
-            let phases = gap::phases(rec);
+            let phases = run_phases::phases(rec);
             let lo = rec.start;
             let hi = rec.len().saturating_sub(rec.start + 1);
             for (support, &t_s) in SUPPORTS_S.iter().enumerate() {
@@ -339,7 +339,7 @@ fn perturbed(rec: &Recording, run: &Run, rng: &mut Rng) -> Recording {
         if !REQUIRED_COLUMNS[1..].contains(&name.as_str()) {
             continue;
         }
-        let s = gap::raw_noise(col, dt);
+        let s = run_phases::raw_noise(col, dt);
         for v in col.iter_mut() {
             if v.is_finite() {
                 *v += s * rng.normal();

@@ -13,7 +13,7 @@
 //! Undistortion inverts this by fixed-point iteration (Bouguet's `comp_distortion_oulu`, as
 //! OpenCV's `undistortPoints` does), run here to convergence.
 
-use super::run::RunError;
+use super::table::RunError;
 use std::path::Path;
 
 /// Which inertial axis an image direction runs along.

@@ -1,7 +1,7 @@
 //! `markers.csv`: raw marker blobs in distorted pixels, one row a blob, in frame order; a
 //! frame with no rows was dropped.
 
-use super::run::RunError;
+use super::table::RunError;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -31,7 +31,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Blob>, RunError> {
         column,
         message,
     };
-    let (names, lines) = super::run::csv_lines(text, path)?;
+    let (names, lines) = super::table::csv_lines(text, path)?;
     let header = names.join(",");
     let col = |n: &str| names.iter().position(|h| *h == n);
     let idx: Vec<usize> = ["frame", "t_s", "px", "py", "area_px"]
@@ -51,7 +51,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Blob>, RunError> {
         .collect::<Result<_, _>>()?;
     let mut out: Vec<Blob> = Vec::new();
     for (lineno, line) in lines {
-        let f = super::run::csv_fields(&line, lineno, names.len(), path)?;
+        let f = super::table::csv_fields(&line, lineno, names.len(), path)?;
         let num = |k: usize| -> Result<f64, RunError> {
             let c = idx[k];
             let s = f[c].trim();

@@ -7,4 +7,5 @@ pub mod nullable;
 pub mod output;
 pub mod rng;
 pub mod run;
+pub mod table;
 pub mod volterra;

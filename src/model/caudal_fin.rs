@@ -265,9 +265,9 @@ impl<T: Real> CaudalFin<T> {
         let al = effective.unwrap_or(alpha);
         // lift_stall: the potential lift's slope carries the separation's factor, at its
         // steady share where no state is given (the quasi-steady load), and the share's rate,
-        // driven by the angle the potential lift sees (α_e under unsteady_lift). (Computed
-        // here, beside the load, rather than in the derivative: there the stall's code, though
-        // not run, cost 10 % more instructions a SIMD step with every effect off.)
+        // driven by the angle the potential lift sees (α_e under unsteady_lift). Computed here,
+        // beside the load, not in the derivative, where the stall's code, though not run, costs
+        // about 10 % more instructions a SIMD step with every effect off.
         let (a, separation_rate) = match &self.stall {
             Some(st) => {
                 let x = separated.unwrap_or_else(|| st.steady(al));

@@ -142,7 +142,7 @@ pub fn measure(frames: &[TruthFrame], m: &Measurement, cam: &Camera, rng: &mut R
 /// body markers `body` (tank frame, m) and the tank LEDs in view, each projected through the
 /// camera's lens model (`Camera::distort`) with `pixel_noise_px` of noise, appended to `blobs`
 /// as frame `at.0` at time `at.1`. A marker outside the image is not seen, and a body marker in
-/// the LED margin is not reported (DATA_FORMAT.md).
+/// the LED margin is not reported (docs/run-format.md).
 pub fn photograph(
     body: &[[f64; 2]],
     cam: &Camera,

@@ -204,3 +204,155 @@ fn the_library_holds_no_command_line() {
         bad.join("\n")
     );
 }
+
+/// The sibling modules a source file names: `super::NAME` (at the top level, `super::{a, b}`
+/// groups too) and `crate::PATH::NAME` where PATH is the file's own parent module, outside its
+/// `#[cfg(test)]` module.
+fn siblings_named(text: &str, parent: &str, siblings: &[String]) -> Vec<String> {
+    let text = text.split("#[cfg(test)]\nmod tests").next().unwrap_or(text);
+    // Comments name modules without importing them.
+    let code: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let text = code.as_str();
+    let mut out = Vec::new();
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut names = Vec::new();
+    for (prefix, _) in text.match_indices("super::") {
+        let after = &text[prefix + 7..];
+        if let Some(group) = after.strip_prefix('{') {
+            let mut depth = 0;
+            let mut start = true;
+            for (i, c) in group.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => break,
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => start = true,
+                    c if start && (c.is_alphanumeric() || c == '_') => {
+                        names.push(ident(&group[i..]));
+                        start = false;
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            names.push(ident(after));
+        }
+    }
+    let own = format!("crate::{parent}::");
+    for (i, _) in text.match_indices(&own) {
+        names.push(ident(&text[i + own.len()..]));
+    }
+    for n in names {
+        if siblings.contains(&n) && !out.contains(&n) {
+            out.push(n);
+        }
+    }
+    out
+}
+
+/// No import circle among the files of one folder (`mod.rs` aside, which declares them): a
+/// file that names a sibling never is named back by it, directly or through others.
+#[test]
+fn no_import_circle_among_sibling_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut dirs = vec![root.clone()];
+    let mut circles = Vec::new();
+    let mut edges_seen = 0;
+    while let Some(dir) = dirs.pop() {
+        let mut stems = Vec::new();
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p.clone());
+                stems.push(p.file_name().unwrap().to_string_lossy().into_owned());
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+                if !["mod", "lib", "main"].contains(&stem.as_str()) {
+                    stems.push(stem);
+                }
+            }
+        }
+        let parent = dir
+            .strip_prefix(&root)
+            .unwrap()
+            .to_string_lossy()
+            .replace('/', "::");
+        if parent.is_empty() || parent == "cli" {
+            continue;
+        }
+        let text_of = |stem: &str| -> String {
+            let file = dir.join(format!("{stem}.rs"));
+            let mut t = std::fs::read_to_string(&file).unwrap_or_default();
+            if t.is_empty() {
+                // A folder module: every file in it speaks for it.
+                let mut fs = Vec::new();
+                files(&dir.join(stem), &mut fs);
+                for f in fs {
+                    let inner: String = std::fs::read_to_string(&f)
+                        .unwrap()
+                        .split("#[cfg(test)]\nmod tests")
+                        .next()
+                        .unwrap_or_default()
+                        .lines()
+                        .filter(|l| !l.trim_start().starts_with("//"))
+                        .map(|l| format!("{l}\n"))
+                        .collect();
+                    // Inside the folder, `super::` is the folder itself; only the
+                    // `crate::PATH::` form names its siblings.
+                    let own = format!("crate::{parent}::");
+                    for (i, _) in inner.match_indices(&own) {
+                        t.push_str(&inner[i..(i + own.len() + 40).min(inner.len())]);
+                        t.push('\n');
+                    }
+                }
+            }
+            t
+        };
+        let graph: Vec<(String, Vec<String>)> = stems
+            .iter()
+            .map(|s| {
+                let named = siblings_named(&text_of(s), &parent, &stems);
+                (s.clone(), named.into_iter().filter(|n| n != s).collect())
+            })
+            .collect();
+        edges_seen += graph.iter().map(|(_, v)| v.len()).sum::<usize>();
+        // A circle: a sibling that reaches itself.
+        for (start, _) in &graph {
+            let mut stack: Vec<(String, Vec<String>)> = vec![(start.clone(), vec![start.clone()])];
+            let mut seen = std::collections::BTreeSet::new();
+            while let Some((node, path)) = stack.pop() {
+                let next = &graph.iter().find(|(n, _)| *n == node).unwrap().1;
+                for n in next {
+                    if n == start {
+                        let mut p = path.clone();
+                        p.push(n.clone());
+                        circles.push(format!("{parent}: {}", p.join(" -> ")));
+                    } else if seen.insert(n.clone()) {
+                        let mut p = path.clone();
+                        p.push(n.clone());
+                        stack.push((n.clone(), p));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        edges_seen > 20,
+        "only {edges_seen} sibling imports seen: is the scan broken?"
+    );
+    circles.sort();
+    circles.dedup();
+    assert!(
+        circles.is_empty(),
+        "import circles:\n{}",
+        circles.join("\n")
+    );
+}

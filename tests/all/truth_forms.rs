@@ -174,13 +174,12 @@ fn the_trailing_edge_slips_little_once_the_recoil_counts() {
 /// to it, follows the tank's surge force, side force and yaw moment, and like the tank's gives
 /// a mean thrust over the swim; its second form, the whole cross-flow −Σk|w|w along the body's
 /// y (w = v + x r + s ḣ), had no surge force, and its first, the increment over the rigid hull
-/// −Σk(|w|w − |w⁰|w⁰), ran against the tank. (Measured when written: the stations'
-/// correlation 0.95-1.00; this form at 0.91, 0.99 and 0.98 in X, Y and N, least-squares C_d
-/// 1.83, 1.78 and 1.65 for the tank's 1.9, mean X 6.1e-5 N at 1.9 against the tank's 1.55e-4;
-/// the second form at 0.97 and 0.95 in Y and N, C_d 1.60 and 1.45; the increment at −0.99
-/// and −0.99, C_d −0.29 and −0.20. An earlier version of this check read the plate end's
-/// velocity less O_b's translation but not the yaw's r·x, and took the body's recoil for the
-/// plate swinging against the fin.)
+/// −Σk(|w|w − |w⁰|w⁰), runs against the tank. (On these frames: the stations' correlation
+/// 0.95-1.00; this form at 0.91, 0.99 and 0.98 in X, Y and N, least-squares C_d 1.83, 1.78 and
+/// 1.65 for the tank's 1.9, mean X 6.1e-5 N at 1.9 against the tank's 1.55e-4; the
+/// cross-flow-only form at 0.97 and 0.95 in Y and N, C_d 1.60 and 1.45; the increment at −0.99
+/// and −0.99, C_d −0.29 and −0.20. The plate end's velocity must include the yaw's r·x, or the
+/// body's recoil reads as the plate swinging against the fin.)
 #[test]
 fn the_catalogs_peduncle_drag_follows_the_tanks() {
     let h = 0.02;

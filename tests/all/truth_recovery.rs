@@ -126,12 +126,11 @@ fn the_tank_calibrates_to_physical_coefficients_once_the_tail_recoils() {
 /// The tank's tail (links 1-3, mass and lateral added mass, the fin's 0.091 kg of it) recoils
 /// like a catalog rod of 0.22 kg by its side force (0.26 kg by its yaw moment), where the
 /// calibration reads 0.065-0.09 kg. Held at 0.22 kg, the calibration fits worse and leaves the
-/// physical range (measured when written: cost 5.73 against 5.16, axial drag 0.48, lift slope
-/// 1.33, sway and yaw added mass 3.7 and 4.3), so the model's rigid body with a quasi-steady
-/// fin does not answer the tail's accelerations as the tank's chain does. On the way one of
-/// the output error's step QPs stalled (Clarabel: "insufficient progress"), which used to end
-/// the whole fit with that error; a damping whose step does not solve is now left out of the
-/// trials, and this fit completes.
+/// physical range (cost 5.73 against 5.16, axial drag 0.48, lift slope 1.33, sway and yaw added
+/// mass 3.7 and 4.3), so the model's rigid body with a quasi-steady fin does not answer the
+/// tail's accelerations as the tank's chain does. One of this fit's output-error step QPs
+/// stalls (Clarabel: "insufficient progress"): a damping whose step does not solve is left out
+/// of the trials, and the fit completes.
 #[test]
 fn the_tails_physical_mass_fits_the_tank_worse_and_a_stalled_step_does_not_end_the_fit() {
     let dir = tempfile::tempdir().unwrap();

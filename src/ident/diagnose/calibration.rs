@@ -2,7 +2,7 @@
 //! fitted on an effect-free collection, and with it the envelope, the parametric prior and the
 //! null distribution of every selection statistic from block cross-validation.
 
-use super::force::{NULL_QUANTILE, RIDGE_GRID};
+use super::settings::{NULL_QUANTILE, RIDGE_GRID};
 use super::groups;
 use super::library::{self, ENVELOPE, Kin};
 use super::select::{Columns, Prepared, best_shape, penalties};

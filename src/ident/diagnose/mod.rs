@@ -12,6 +12,7 @@ pub mod groups;
 pub mod library;
 pub mod pipeline;
 pub mod select;
+pub mod settings;
 pub mod stats;
 
 use crate::design::Design;

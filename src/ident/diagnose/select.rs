@@ -2,7 +2,7 @@
 //! terms), every candidate column flattened against the noise-scaled residual, the
 //! parametric prior as a penalty, grouped forward selection, and the isolability table.
 
-use super::force::{BLOCK_S, FOLD_BLOCK_S, FOLDS, MAX_GROUPS, MIN_SHARE};
+use super::settings::{BLOCK_S, FOLD_BLOCK_S, FOLDS, MAX_GROUPS, MIN_SHARE};
 use super::groups::Group;
 use super::library::{self, Kin};
 use super::stats::Gram;

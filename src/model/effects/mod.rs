@@ -26,7 +26,7 @@ pub mod tail;
 pub mod tether;
 pub mod wave_drag;
 
-use crate::model::caudal_fin::FinMotion;
+use crate::model::tail::transmission::FinMotion;
 use crate::model::frames::Mat3;
 use crate::model::num::Real;
 

@@ -25,16 +25,13 @@
 //! scale to 0 and leaves the whole aft cross-flow to this term; one with a keel or a deeper
 //! peduncle than the hull's keeps both.
 //!
-//! (Two earlier forms. The first was the increment over the rigid hull,
-//! −Σ½ρC_d h_pΔx(|w_i|w_i − |w⁰_i|w⁰_i) with w⁰_i = v + x_i·r, so that a still tail added
-//! nothing. Set beside the drag of `caudal truth`'s moving tail links on the tank's own
-//! frames, it ran against it (correlation −0.99, a least-squares C_d of −0.29 for the tank's
-//! 1.9). The second took the whole cross-flow, −Σ½ρC_d h_pΔx|w_i|w_i along the body's y, and
-//! followed the tank's side force and yaw moment (0.97 and 0.95, C_d 1.60 and 1.45), but it had
-//! no axial force: the tank's tail links, each pushed normal to its own axis, give a mean
-//! thrust of 1.6e-4 N on a straight swim, and its swimmer swims 2-4 mm/s faster with the drag,
-//! where the second form slowed the model. This form follows the tank's X, Y and N at 0.91,
-//! 0.99 and 0.98, C_d 1.83, 1.78 and 1.65: `tests/all/truth_forms.rs`.)
+//! Beside the drag of `caudal truth`'s moving tail links on the tank's own frames, this form
+//! follows the tank's X, Y and N at correlations of 0.91, 0.99 and 0.98, with least-squares C_d
+//! of 1.83, 1.78 and 1.65 for the tank's 1.9 (`tests/all/truth_forms.rs`). Its axial force
+//! matters: the tank's links, each pushed normal to its own axis, give a mean thrust of
+//! 1.6e-4 N on a straight swim, and the tank's swimmer swims 2-4 mm/s faster with the drag. An
+//! increment over the rigid hull's drag (zero for a still tail) runs against the tank's
+//! (correlation −0.99), and the whole cross-flow along the body's y alone has no thrust.
 
 use crate::model::num::Real;
 
