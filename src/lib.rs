@@ -8,9 +8,9 @@
 //!
 //! From Rust, a design is loaded ([`load_design`], or [`Design::mcmastercarp`] for the built-in
 //! prototype), edited by key ([`key`]), lowered ([`Design::swimmer`]) and simulated
-//! ([`simulate`], [`summarize`]) or run as a batch ([`Backend::run`] on [`Job`]s, a sweep file
-//! by [`run_sweep`]); a recorded collection is fitted by [`fit_collection`] and diagnosed by
-//! [`diagnose_collection`]; [`tank_runs`] records runs in caudal's independent tank model.
+//! ([`simulate`], [`summarize`]) or run as a batch ([`Backend::run`] on [`Job`]s, a sweep file's
+//! instances by [`run_sweep`], a whole sweep in checkpointed chunks by [`execute_sweep`]); a
+//! recorded collection is fitted by [`fit_collection`] and diagnosed by [`diagnose_collection`]; [`tank_runs`] records runs in caudal's independent tank model.
 //! `examples/simulate.rs`, `examples/batch.rs` and `examples/fit.rs` do each
 //! (`cargo run --release --example simulate`).
 //!
@@ -80,7 +80,11 @@ pub use model::swimmer::{Inputs, Mode, State, Swimmer};
 // Batches and sweeps.
 pub use engine::simd::Precision;
 pub use engine::{Backend, BackendChoice, BackendError, BatchConfig, Job, Outcome};
-pub use sweep::{METRIC_COLUMNS, Row, Sweep, SweepError, run as run_sweep, run_designs};
+pub use sweep::{Column, METRIC_COLUMNS, Row, Sweep, SweepError, run as run_sweep, run_designs};
+pub use sweep::{
+    Event as SweepEvent, Finished as SweepFinished, Settings as SweepSettings,
+    execute::execute as execute_sweep,
+};
 // Recorded runs (swimmer-run/1) and the tank's truth generator.
 pub use io::run::{Kinematics, Run, RunError, collection as run_collection};
 pub use truth::{Case as TankCase, GenerateError, generate as tank_runs};

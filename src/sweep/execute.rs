@@ -1,6 +1,6 @@
 //! A sweep run to its end: the instances of a shard (or all) planned into chunks that fit the
 //! machine's memory, each chunk run as one batch, each finished chunk kept on disk beside the
-//! output ([`checkpoint`](super::checkpoint)) so that a run stopped by a kill, a failed node
+//! output (`sweep::checkpoint`) so that a run stopped by a kill, a failed node
 //! or a cancellation resumes after it, with progress told to the caller and cancellation
 //! asked between chunks. `caudal sweep` and Python's `caudal.sweep` both run this; the caller
 //! writes the results (`report::sweep`) and then closes the run ([`Finished::close`]), which
