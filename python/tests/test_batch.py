@@ -1,6 +1,7 @@
 """Batches and sweeps: the same numbers as `caudal sweep`, progress, the interpreter released."""
 
 import csv
+import json
 import os
 import subprocess
 import threading
@@ -174,9 +175,9 @@ def test_f32_lanes_agree_with_the_f64_batch():
 
 
 def test_a_sweep_stopped_between_chunks_resumes_to_the_commands_results(caudal_bin, tmp_path):
-    """Python's sweep is the command's orchestration: stopped by its progress callback after
-    the first chunk, the finished chunk is kept; resumed, it writes the results the command
-    writes for the same sweep and chunks, byte for byte."""
+    """Python's sweep is the command's orchestration: stopped by its progress callback in its
+    first chunk (the first call is never held back), the finished chunk is kept; resumed, it
+    writes the results the command writes for the same sweep and chunks, byte for byte."""
     spec = tmp_path / "py-1000.toml"
     spec.write_text(SWEEP)
     subprocess.run(
@@ -184,15 +185,15 @@ def test_a_sweep_stopped_between_chunks_resumes_to_the_commands_results(caudal_b
         check=True, capture_output=True,
     )
 
-    def stop_in_the_second_chunk(done, total):
-        if done > 300:
-            raise KeyboardInterrupt
+    def stop_in_the_first_chunk(done, total):
+        raise KeyboardInterrupt
 
     out = tmp_path / "py"
     with pytest.raises(KeyboardInterrupt):
-        caudal.sweep(spec, backend="cpu", chunk=300, out=out, progress=stop_in_the_second_chunk)
+        caudal.sweep(spec, backend="cpu", chunk=300, out=out, progress=stop_in_the_first_chunk)
     work = tmp_path / ".py.sweep-work"
     assert (work / "checkpoint.json").is_file() and not (out / "results.csv").exists()
+    assert json.loads((work / "checkpoint.json").read_text())["done"] == 1
     # Without resume the kept chunks are not thrown away.
     with pytest.raises(caudal.CaudalError, match="resume"):
         caudal.sweep(spec, backend="cpu", chunk=300, out=out)
