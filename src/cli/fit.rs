@@ -35,7 +35,7 @@ pub struct FitArgs {
     /// in windows of this length, each re-initialised from the recorded state (multiple
     /// shooting), which shows the local dynamics without the heading drift of a whole open-loop
     /// run. Default: 3 s, between two and three tail beats.
-    #[arg(long, default_value_t = 3.0, value_parser = finite(0.1, 1e4))]
+    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true, value_parser = finite(0.1, 1e4))]
     window_s: f64,
     /// Fit the output error on those windows, each re-initialised from the recorded state
     /// (multiple shooting), instead of on whole free-running replays.
@@ -57,7 +57,7 @@ pub struct FitArgs {
     /// Fit and hold out each run (and its twin in --reference) only from this time on (s
     /// from its first frame): the coast of a swim-then-coast run, whose deceleration reads
     /// the body's drag without the fin's thrust.
-    #[arg(long, value_parser = finite(0.0, 1e5))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(0.0, 1e5))]
     from_s: Option<f64>,
     /// The channels the fit compares, comma-separated (u, v, r). A straight coast's sway and
     /// yaw barely vary, so their normalised errors are mostly noise: fit a coast on u.

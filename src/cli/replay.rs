@@ -23,7 +23,7 @@ pub struct ReplayArgs {
     /// Replay in windows of this length (s), each re-initialised from the recorded state
     /// (multiple shooting: the local dynamics without the heading drift of a whole open-loop
     /// run). Default: one free-running replay of the whole run.
-    #[arg(long, value_parser = finite(0.1, 1e4))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(0.1, 1e4))]
     window_s: Option<f64>,
     /// Output directory. Default: results/replay-<run name>/.
     #[arg(long)]

@@ -8,30 +8,30 @@ pub struct SimulateArgs {
     /// Design file (TOML). Default: the built-in McMasterCarp.
     design: Option<PathBuf>,
     /// Tail beat frequency (Hz). Default: the design's [tail] freq_hz.
-    #[arg(long, value_parser = finite(0.0, 20.0))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(0.0, 20.0))]
     freq_hz: Option<f64>,
     /// Tail plate amplitude (deg). Default: the design's [tail] amp_deg.
-    #[arg(long, value_parser = finite(0.0, 80.0))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(0.0, 80.0))]
     amp_deg: Option<f64>,
     /// Tail plate bias (deg). Positive bends the tail towards port (−b y), so the swimmer
     /// turns to port (negative yaw rate). Default: the design's [tail] bias_deg.
-    #[arg(long, value_parser = finite(-80.0, 80.0))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(-80.0, 80.0))]
     bias_deg: Option<f64>,
     /// Simulated time (s).
-    #[arg(long, default_value_t = 30.0, value_parser = finite(1e-3, 1e5))]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true, value_parser = finite(1e-3, 1e5))]
     duration_s: f64,
     /// RK4 step (s, default 0.002); rounded down so whole steps span a frame (and said so when
     /// a given step is changed).
-    #[arg(long, value_parser = finite(1e-6, 0.1))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(1e-6, 0.1))]
     dt_s: Option<f64>,
     /// Output frame rate (Hz).
-    #[arg(long, default_value_t = 30.0, value_parser = finite(0.1, 1e4))]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true, value_parser = finite(0.1, 1e4))]
     frame_rate_hz: f64,
     /// Hold heave, roll and pitch (surge, sway and yaw only), as in the thesis' tank.
     #[arg(long)]
     planar: bool,
     /// Initial heading (deg from i x).
-    #[arg(long, default_value_t = 0.0, value_parser = finite(-360.0, 360.0))]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = finite(-360.0, 360.0))]
     heading_deg: f64,
     /// Output run directory: new, empty, or one caudal wrote (replaced atomically).
     #[arg(long)]

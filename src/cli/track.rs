@@ -15,7 +15,7 @@ pub struct TrackArgs {
     from_frames: bool,
     /// The camera's i y at the first frame (m); the LEDs give it only to a multiple of
     /// their spacing. Default: the first frame's camera position is put in [0, spacing).
-    #[arg(long, value_parser = finite(-1e3, 1e3))]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite(-1e3, 1e3))]
     camera_y0_m: Option<f64>,
     /// Output directory. Default: results/track-<run name>/.
     #[arg(long)]

@@ -634,3 +634,44 @@ fn keys_lists_every_key_with_its_default() {
         assert!(text.lines().any(|l| l.starts_with(name)), "{name}");
     }
 }
+
+/// A negative number is a value, not a flag: `--bias-deg -5` turns the swimmer the other way
+/// from `--bias-deg 5` (positive bias turns to port, a negative yaw rate), and a negative value out of range is the range's error.
+#[test]
+fn negative_numbers_are_flag_values() {
+    let t = tempfile::tempdir().unwrap();
+    let yaw_rate = |bias: &str| -> f64 {
+        let out = t.path().join(format!("bias{bias}"));
+        let o = caudal()
+            .args([
+                "simulate",
+                "--planar",
+                "--duration-s",
+                "6",
+                "--bias-deg",
+                bias,
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        s["mean_yaw_rate_rad_s"].as_f64().unwrap()
+    };
+    let (minus, plus) = (yaw_rate("-5"), yaw_rate("5"));
+    assert!(minus > 0.0 && plus < 0.0, "{minus} {plus}");
+    let o = caudal()
+        .args(["simulate", "--freq-hz", "-1", "--out"])
+        .arg(t.path().join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--freq-hz -1: expected a finite number in [0, 20]"),
+        "{err}"
+    );
+}
