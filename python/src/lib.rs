@@ -61,6 +61,9 @@ pub(crate) fn message(e: &dyn std::error::Error) -> String {
 pub(crate) fn caudal_err(e: impl std::error::Error + 'static) -> PyErr {
     let mut cause: Option<&dyn std::error::Error> = Some(&e);
     while let Some(c) = cause {
+        if let Some(caudal::FitError::UnknownCoefficient { .. }) = c.downcast_ref() {
+            return PyKeyError::new_err(c.to_string());
+        }
         if c.downcast_ref::<std::io::Error>()
             .is_some_and(|io| io.kind() == std::io::ErrorKind::NotFound)
         {

@@ -52,5 +52,6 @@ def test_a_missing_collection_or_run_is_named(collection, tmp_path):
         caudal.fit(tmp_path / "nowhere")
     with pytest.raises(caudal.CaudalError, match="run-09"):
         caudal.fit(collection, test=["run-09"], backend="cpu")
-    with pytest.raises(caudal.CaudalError, match="drag.axial_scal: expected"):
+    # An unknown coefficient is a KeyError naming the nearest one, as an unknown design key is.
+    with pytest.raises(KeyError, match="did you mean `drag.axial_scale`"):
         caudal.fit(collection, free=["drag.axial_scal"], backend="cpu")

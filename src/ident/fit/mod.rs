@@ -186,6 +186,14 @@ pub enum FitError {
     /// Bad settings.
     #[error("{0}")]
     Settings(String),
+    /// A free coefficient the fit does not know.
+    #[error("free coefficient `{name}`: not one caudal fit knows{}; it knows {}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default(), KNOWN.iter().map(|c| c.name).collect::<Vec<_>>().join(", "))]
+    UnknownCoefficient {
+        /// The name given.
+        name: String,
+        /// The closest fittable name, if one is close.
+        suggestion: Option<String>,
+    },
     /// A run cannot be used.
     #[error(transparent)]
     Replay(#[from] replay::ReplayError),
@@ -242,10 +250,15 @@ impl<'a> Problem<'a> {
         let mut out = Vec::new();
         for name in free {
             let Some(mut c) = KNOWN.iter().copied().find(|c| c.name == name) else {
-                return Err(FitError::Settings(format!(
-                    "--free {name}: expected some of {}",
-                    KNOWN.iter().map(|c| c.name).collect::<Vec<_>>().join(", ")
-                )));
+                return Err(FitError::UnknownCoefficient {
+                    name: name.clone(),
+                    suggestion: KNOWN
+                        .iter()
+                        .map(|c| (keys::edit_distance(c.name, name), c.name))
+                        .filter(|(d, k)| *d <= 3.max(k.len() / 5))
+                        .min()
+                        .map(|(_, k)| k.to_string()),
+                });
             };
             if name.starts_with("pectoral_fins") && design.pectoral_fins.is_none() {
                 return Err(FitError::Settings(format!(
