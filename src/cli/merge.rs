@@ -19,6 +19,6 @@ pub fn merge(args: MergeArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&out_dir)?;
     let sum = caudal::report::sweep::merge(&dirs, &out_dir)?;
     writeln!(out, "merged {} shards", dirs.len())?;
-    print_sweep(&sum, &out_dir, false, out)?;
+    print_sweep(&sum, &out_dir, out)?;
     Ok(())
 }

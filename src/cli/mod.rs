@@ -250,12 +250,7 @@ fn print_inspection(d: &Design, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-fn print_sweep(
-    s: &caudal::sweep::SweepSummary,
-    dir: &Path,
-    shard: bool,
-    out: &mut dyn Write,
-) -> Result<()> {
+fn print_sweep(s: &caudal::sweep::SweepSummary, dir: &Path, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
         "sweep {} over {} ({}): {} instances x {} steps on {} in {:.2} s = {:.3e} instance-steps/s; {} diverged",
@@ -278,12 +273,36 @@ fn print_sweep(
             at.join(", ")
         )?;
     }
-    let files = if shard {
-        "results.csv, summary.json, shard.json"
-    } else {
-        "results.csv, summary.json, heatmap_speed.png, heatmap_efficiency.png"
+    // What was written, as its manifest lists it (the trajectories' runs counted, not listed).
+    let listed = caudal::io::output::manifest(dir).unwrap_or_default();
+    let order = |n: &String| match n.as_str() {
+        "results.csv" => 0,
+        "summary.json" => 1,
+        "shard.json" => 2,
+        _ if n.starts_with("heatmap_speed") || n.starts_with("line_speed") => 3,
+        _ => 4,
     };
-    writeln!(out, "  wrote {}/{{{files}}}", dir.display())?;
+    let mut files: Vec<&String> = listed.iter().filter(|n| !n.starts_with("runs/")).collect();
+    files.sort_by_key(|n| order(n));
+    let runs = listed
+        .iter()
+        .filter(|n| n.starts_with("runs/") && n.ends_with("/run.toml"))
+        .count();
+    writeln!(
+        out,
+        "  wrote {}/{{{}}}{}",
+        dir.display(),
+        files
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        if runs > 0 {
+            format!(" and {runs} trajectories under runs/")
+        } else {
+            String::new()
+        }
+    )?;
     Ok(())
 }
 

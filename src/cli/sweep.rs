@@ -178,7 +178,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
         &runs,
     )?;
     finished.close()?;
-    print_sweep(&sum, &dir, shard.is_some(), out)?;
+    print_sweep(&sum, &dir, out)?;
     Ok(())
 }
 

@@ -1,5 +1,5 @@
-//! A sweep's output directory: `results.csv`, `summary.json`, heatmaps of speed and
-//! efficiency over aspect ratio × sweep, `shard.json` for a shard, and chosen trajectories.
+//! A sweep's output directory: `results.csv`, `summary.json`, plots of speed and efficiency
+//! (heatmaps over two axes, lines over one), `shard.json` for a shard, and chosen trajectories.
 
 use crate::io::output::write_dir_atomically;
 use crate::report::{ReportError, plot};
@@ -8,34 +8,66 @@ use crate::sweep::{best_by, results_csv, summary, trajectories};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Heatmaps of speed and efficiency over aspect ratio × sweep, other axes at the best
-/// instance's values (named in the title).
+/// An axis' label on a plot: its meaning where it is the fin's planform, else its key and unit.
+fn axis_label(sweep: &Sweep, k: usize) -> String {
+    let (key, _) = &sweep.axes[k];
+    match key.as_str() {
+        AR_KEY => "caudal fin aspect ratio".into(),
+        SWEEP_KEY => "leading-edge sweep [deg]".into(),
+        _ => format!("{key} [{}]", sweep.keys[k].unit),
+    }
+}
+
+/// The plots of speed and efficiency: over one axis a line (`line_speed.png`,
+/// `line_efficiency.png`); over two or more, heatmaps (`heatmap_*.png`) over aspect ratio ×
+/// sweep where both are swept, else the first two axes, other axes at the best instance's
+/// values (named in the title).
 fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
-    let ar = sweep
-        .axes
-        .iter()
-        .position(|(k, _)| k == AR_KEY)
-        .expect("required axis");
-    let sw = sweep
-        .axes
-        .iter()
-        .position(|(k, _)| k == SWEEP_KEY)
-        .expect("required axis");
-    let mut out = Vec::new();
-    for (file, column, label, maximise) in [
+    let metrics = [
         (
-            "heatmap_speed.png",
+            "speed",
             Column::SteadySurgeSpeed,
             "steady surge speed [m/s]",
             true,
         ),
         (
-            "heatmap_efficiency.png",
+            "efficiency",
             Column::PropulsiveEfficiency,
             "propulsive efficiency",
             true,
         ),
-    ] {
+    ];
+    if sweep.axes.len() == 1 {
+        let mut out = Vec::new();
+        for (name, column, label, _) in metrics {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.failure.is_none())
+                .filter_map(|r| r.get(column).map(|v| (r.point[0], v)))
+                .collect();
+            let title = format!(
+                "{}: {label}, {} ({})",
+                sweep.spec.name, sweep.base.name, sweep.spec.mode
+            );
+            let png = plot::scatter_png(
+                &title,
+                &axis_label(sweep, 0),
+                label,
+                &[(label.to_string(), Some(0), 4, pts)],
+                true,
+            )?;
+            out.push((format!("line_{name}.png"), png));
+        }
+        return Ok(out);
+    }
+    let pos = |key: &str| sweep.axes.iter().position(|(k, _)| k == key);
+    let (ar, sw) = match (pos(AR_KEY), pos(SWEEP_KEY)) {
+        (Some(a), Some(s)) => (a, s),
+        _ => (0, 1),
+    };
+    let mut out = Vec::new();
+    for (name, column, label, maximise) in metrics {
+        let file = format!("heatmap_{name}.png");
         let best = best_by(sweep, rows, column, maximise);
         let anchor: Vec<f64> = best
             .as_ref()
@@ -81,15 +113,15 @@ fn heatmaps(sweep: &Sweep, rows: &[Row]) -> Result<Vec<(String, Vec<u8>)>, Repor
         });
         let png = plot::heatmap_png(
             &title,
-            "caudal fin aspect ratio",
+            &axis_label(sweep, ar),
             xs,
-            "leading-edge sweep [deg]",
+            &axis_label(sweep, sw),
             ys,
             &grid,
             label,
             best_cell,
         )?;
-        out.push((file.to_string(), png));
+        out.push((file, png));
     }
     Ok(out)
 }

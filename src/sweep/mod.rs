@@ -1,6 +1,7 @@
-//! Design sweeps: a base design, axes over any numeric design key (caudal fin aspect ratio
-//! and leading-edge sweep required), every combination simulated as one batch, and results a
-//! person can read at a glance (`results.csv`, `summary.json`, heatmaps).
+//! Design sweeps: a base design, axes over any numeric design key (the caudal fin's aspect
+//! ratio and leading-edge sweep in the built-in one), every combination simulated in batches,
+//! and results a person can read at a glance (`results.csv`, `summary.json`, heatmaps over two
+//! axes or line plots over one).
 //!
 //! The sweep file (TOML):
 //!
@@ -11,7 +12,7 @@
 //! mode = "planar"               # or "6dof"
 //! duration_s = 30.0
 //! dt_s = 0.002
-//! hold = "span"                 # what the caudal fin keeps while its aspect ratio varies: span or area
+//! hold = "span"                 # with an aspect-ratio axis: what the fin keeps, span or area
 //!
 //! [[axis]]
 //! key = "caudal_fin.aspect_ratio"
@@ -134,9 +135,12 @@ pub struct SweepSpec {
     pub duration_s: f64,
     /// RK4 step (s).
     pub dt_s: f64,
-    /// `span` or `area`: what the caudal fin keeps while its aspect ratio varies.
-    pub hold: Hold,
+    /// `span` or `area`: what the caudal fin keeps while its aspect ratio varies (required
+    /// with a `caudal_fin.aspect_ratio` axis, and only there).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold: Option<Hold>,
     /// The axes.
+    #[serde(default)]
     pub axis: Vec<AxisSpec>,
 }
 
@@ -155,9 +159,10 @@ pub const MAX_AXIS_VALUES: usize = 10_000_000;
 /// Instances one sweep may have (their results are kept until written: about 200 bytes each).
 pub const MAX_INSTANCES: usize = 1_000_000_000;
 
-/// The required axes.
+/// The caudal fin's aspect ratio, the axis a `hold` goes with.
 pub const AR_KEY: &str = "caudal_fin.aspect_ratio";
-/// The required axes.
+/// The caudal fin's leading-edge sweep, the heatmaps' second axis when it is swept with the
+/// aspect ratio.
 pub const SWEEP_KEY: &str = "caudal_fin.sweep_le_deg";
 
 /// A sweep ready to run: the base design and every axis' values.
@@ -274,7 +279,33 @@ impl Sweep {
         mode: Mode,
         origin: &Path,
     ) -> Result<Self, SweepError> {
-        apply_hold(&mut base, spec.hold);
+        if spec.axis.is_empty() {
+            return Err(spec_err(
+                origin,
+                "no [[axis]]: a sweep needs at least one axis (key = a numeric design key, see `caudal keys`)".into(),
+            ));
+        }
+        let sweeps_ar = spec.axis.iter().any(|a| a.key == AR_KEY);
+        match (spec.hold, sweeps_ar) {
+            (Some(h), true) => apply_hold(&mut base, h),
+            (None, false) => {}
+            (None, true) => {
+                return Err(spec_err(
+                    origin,
+                    format!(
+                        "key `hold`: an axis on `{AR_KEY}` needs hold = \"span\" or \"area\", what the fin keeps while its aspect ratio varies"
+                    ),
+                ));
+            }
+            (Some(_), false) => {
+                return Err(spec_err(
+                    origin,
+                    format!(
+                        "key `hold`: it says what the fin keeps while its aspect ratio varies, and no axis is on `{AR_KEY}`: remove it"
+                    ),
+                ));
+            }
+        }
         let mut axes = Vec::new();
         let mut axis_keys = Vec::new();
         for (i, a) in spec.axis.iter().enumerate() {
@@ -320,11 +351,12 @@ impl Sweep {
                 return Err(spec_err(
                     origin,
                     format!(
-                        "{key}: `{}` has no value in the base design (after hold = \"{}\")",
+                        "{key}: `{}` has no value in the base design{}",
                         a.key,
                         match spec.hold {
-                            Hold::Span => "span",
-                            Hold::Area => "area",
+                            Some(Hold::Span) => " (after hold = \"span\")",
+                            Some(Hold::Area) => " (after hold = \"area\")",
+                            None => "",
                         }
                     ),
                 ));
@@ -352,14 +384,6 @@ impl Sweep {
                         "the axes make {} instances: at most {MAX_INSTANCES} in one sweep file (split it into several, or shard a smaller grid)",
                         total.map_or("more than 2^64".to_string(), |n| n.to_string())
                     ),
-                ));
-            }
-        }
-        for req in [AR_KEY, SWEEP_KEY] {
-            if !axes.iter().any(|(k, _)| k == req) {
-                return Err(spec_err(
-                    origin,
-                    format!("the sweep needs an axis with key = \"{req}\""),
                 ));
             }
         }

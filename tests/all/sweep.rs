@@ -91,13 +91,66 @@ fn err(text: &str) -> String {
 
 const AXES: &str = "[[axis]]\nkey = \"caudal_fin.aspect_ratio\"\nvalues = [5.0]\n[[axis]]\nkey = \"caudal_fin.sweep_le_deg\"\nvalues = [10.0]\n";
 
+/// A sweep file's text with `head` after its common keys (no `hold`) and then `axes`.
+fn spec(head: &str, axes: &str) -> String {
+    format!(
+        "format = \"caudal-sweep/1\"\nname = \"t\"\ndesign = \"builtin:mcmastercarp\"\nmode = \"planar\"\nduration_s = 3.0\ndt_s = 0.004\n{head}{axes}"
+    )
+}
+
+const FREQ_AMP: &str = "[[axis]]\nkey = \"tail.freq_hz\"\nvalues = [0.6, 1.0, 1.4]\n[[axis]]\nkey = \"tail.amp_deg\"\nvalues = [15.0, 25.0]\n";
+
+/// Any one or two numeric axes: `hold` only with an aspect-ratio axis, where it is required;
+/// the plots are over the sweep's own axes (a heatmap over two, a line over one).
+#[test]
+fn any_numeric_axes_and_hold_only_with_the_aspect_ratio() {
+    let parse = |text: &str| Sweep::parse(text, Path::new("s.toml"));
+    let two = parse(&spec("", FREQ_AMP)).unwrap();
+    assert_eq!(two.len(), 6);
+    assert_eq!(two.spec.hold, None);
+    let one = parse(&spec(
+        "",
+        "[[axis]]\nkey = \"tail.freq_hz\"\nvalues = [0.6, 1.2]\n",
+    ))
+    .unwrap();
+    let e = parse(&spec("hold = \"span\"\n", FREQ_AMP))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("key `hold`") && e.contains("remove it"), "{e}");
+    let e = parse(&spec(
+        "",
+        "[[axis]]\nkey = \"caudal_fin.aspect_ratio\"\nvalues = [4.0]\n",
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("key `hold`") && e.contains("span"), "{e}");
+    let e = parse(&spec("", "")).unwrap_err().to_string();
+    assert!(e.contains("at least one axis"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    for (sw, name, want) in [
+        (&two, "two", ["heatmap_speed.png", "heatmap_efficiency.png"]),
+        (&one, "one", ["line_speed.png", "line_efficiency.png"]),
+    ] {
+        let rows = run_cpu(sw, &(0..sw.len()).collect::<Vec<_>>(), &|_| {}).unwrap();
+        let out = dir.path().join(name);
+        write_results(&out, sw, &rows, 0.0, "cpu", None, None).unwrap();
+        for f in want {
+            let png = std::fs::read(out.join(f)).unwrap();
+            assert_eq!(&png[1..4], b"PNG", "{name}: {f}");
+        }
+        // Speed rises with the tail-beat frequency, the first axis of both.
+        let speed = |f: f64| {
+            rows.iter()
+                .filter(|r| r.point[0] == f)
+                .filter_map(|r| r.get(caudal::sweep::Column::SteadySurgeSpeed))
+                .fold(0.0, f64::max)
+        };
+        assert!(speed(1.2_f64.min(sw.axes[0].1[1])) > speed(0.6), "{name}");
+    }
+}
+
 #[test]
 fn sweep_file_errors() {
-    let e = err("[[axis]]\nkey = \"caudal_fin.aspect_ratio\"\nvalues = [5.0]\n");
-    assert!(
-        e.contains("s.toml") && e.contains("caudal_fin.sweep_le_deg"),
-        "{e}"
-    );
     let e = err(&format!(
         "{AXES}[[axis]]\nkey = \"tail.colour\"\nvalues = [1.0]\n"
     ));
