@@ -3,10 +3,18 @@
 import os
 import pathlib
 import shutil
+import sys
 
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
+
+# Run from python/ (`python -m pytest`), the source folder `caudal/` is first on the path and
+# would shadow the installed package; without its compiled half (`maturin develop` puts one
+# there, `pip install` does not) the tests are to import the installed one.
+_SOURCE = pathlib.Path(__file__).resolve().parents[1]
+if not any(p.suffix in (".so", ".pyd") for p in (_SOURCE / "caudal").glob("_caudal*")):
+    sys.path[:] = [p for p in sys.path if pathlib.Path(p or os.curdir).resolve() != _SOURCE]
 
 
 def _binary() -> pathlib.Path | None:
