@@ -271,7 +271,10 @@ fn bad_runs_and_settings_are_clear_errors() {
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("--free drag.colour"), "{e}");
+    assert!(
+        e.contains("free coefficient `drag.colour`") && e.contains("drag.axial_scale"),
+        "{e}"
+    );
 }
 
 /// Markers in distorted pixels of a simulated run, as the thesis' rig would record them (see
