@@ -36,6 +36,19 @@ pub fn code(e: &anyhow::Error) -> i32 {
         if cause.is::<caudal::io::output::OutputError>() {
             return OUTPUT;
         }
+        // The output's errors inside a sweep's or an optimisation's (transparent, so not in
+        // the chain themselves).
+        use caudal::optimize::OptimizeError;
+        use caudal::sweep::SweepError;
+        let sweep = cause.downcast_ref::<SweepError>().or_else(|| {
+            match cause.downcast_ref::<OptimizeError>() {
+                Some(OptimizeError::Sweep(s)) => Some(s),
+                _ => None,
+            }
+        });
+        if matches!(sweep, Some(SweepError::Output(_))) {
+            return OUTPUT;
+        }
         if cause.is::<crate::cli::BelowAccuracy>() {
             return SOLVER;
         }

@@ -43,6 +43,103 @@ pub enum OutputError {
         /// The cause.
         source: std::io::Error,
     },
+    /// Another running process holds the work directory.
+    #[error(
+        "{path} is in use by a running caudal ({holder}): wait for it to finish, or give another --out"
+    )]
+    Busy {
+        /// The work directory.
+        path: PathBuf,
+        /// Who holds it: its pid, host and start time, as it wrote them.
+        holder: String,
+    },
+}
+
+/// The lock file in a work directory.
+pub const LOCK: &str = "lock";
+
+/// An exclusive advisory lock on a work directory (its file [`LOCK`]), held until dropped.
+/// The operating system releases it when the process ends, however it ends, so a killed run
+/// never leaves a stale lock; its file says who holds it.
+#[derive(Debug)]
+pub struct WorkLock {
+    _file: std::fs::File,
+}
+
+/// Takes the lock of the work directory `dir` (made if absent), or says who holds it.
+pub fn lock_work_dir(dir: &Path) -> Result<WorkLock, OutputError> {
+    use std::io::{Read, Seek, Write};
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let path = dir.join(LOCK);
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io_err(&path))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = file.read_to_string(&mut holder);
+            return Err(OutputError::Busy {
+                path: dir.to_path_buf(),
+                holder: match holder.trim() {
+                    "" => "holder unknown".into(),
+                    h => h.to_string(),
+                },
+            });
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io_err(&path)(e)),
+    }
+    let since = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let text = format!(
+        "pid {} on {} since {}",
+        std::process::id(),
+        host_name(),
+        utc(since)
+    );
+    file.set_len(0).map_err(io_err(&path))?;
+    file.rewind().map_err(io_err(&path))?;
+    file.write_all(text.as_bytes()).map_err(io_err(&path))?;
+    file.sync_all().map_err(io_err(&path))?;
+    Ok(WorkLock { _file: file })
+}
+
+/// This machine's name, as the kernel gives it (else the environment's).
+fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .or_else(|| std::env::var("COMPUTERNAME").ok())
+        .unwrap_or_else(|| "this host".into())
+}
+
+/// Seconds since 1970 as `YYYY-MM-DD HH:MM:SS UTC` (the proleptic Gregorian calendar; Howard
+/// Hinnant's days-from-civil inverse).
+pub fn utc(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02} UTC",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 fn io_err(p: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {

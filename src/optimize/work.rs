@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 /// The batches run so far and those cached by an interrupted run.
 pub struct Work {
     dir: PathBuf,
+    lock: Option<crate::io::output::WorkLock>,
     cached: Vec<(Vec<Vec<f64>>, Vec<Row>)>,
     next: usize,
     /// Batches taken from the cache.
@@ -63,7 +64,12 @@ impl Work {
         let dir = work_dir(out);
         let id_path = dir.join("identity.toml");
         let b_path = dir.join("batches.jsonl");
-        if dir.exists() {
+        // Locked first: one another running process holds is refused, naming it; one with no
+        // finished batch (stopped before its first) starts afresh.
+        let lock = crate::io::output::lock_work_dir(&dir)
+            .map_err(|e| OptimizeError::Sweep(crate::sweep::SweepError::Output(e)))?;
+        let finished = std::fs::metadata(&b_path).is_ok_and(|m| m.len() > 0);
+        if id_path.exists() && finished {
             if !resume {
                 return Err(OptimizeError::Resume(format!(
                     "{} holds the batches of an interrupted run: pass --resume to finish it, or delete that directory to start over",
@@ -114,6 +120,7 @@ impl Work {
             std::fs::rename(&tmp, &b_path).map_err(io(&b_path))?;
             return Ok(Self {
                 dir,
+                lock: Some(lock),
                 cached,
                 next: 0,
                 resumed: 0,
@@ -121,11 +128,11 @@ impl Work {
         }
         // `resume` with nothing to resume starts the run: a requeued cluster task passes
         // --resume on every start, its first included.
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         std::fs::write(&id_path, identity).map_err(io(&id_path))?;
         std::fs::write(&b_path, "").map_err(io(&b_path))?;
         Ok(Self {
             dir,
+            lock: Some(lock),
             cached: Vec::new(),
             next: 0,
             resumed: 0,
@@ -133,8 +140,14 @@ impl Work {
     }
 
     /// Removes the work directory once the results are written.
-    pub fn remove(self) -> Result<(), OptimizeError> {
-        for name in ["identity.toml", "batches.jsonl", "batches.jsonl.tmp"] {
+    pub fn remove(mut self) -> Result<(), OptimizeError> {
+        drop(self.lock.take());
+        for name in [
+            "identity.toml",
+            "batches.jsonl",
+            "batches.jsonl.tmp",
+            crate::io::output::LOCK,
+        ] {
             let p = self.dir.join(name);
             if p.exists() {
                 std::fs::remove_file(&p).map_err(io(&p))?;

@@ -38,10 +38,11 @@ pub struct Checkpoint {
 
 const FORMAT: &str = "caudal-sweep-checkpoint/1";
 
-/// An open work directory.
+/// An open work directory, locked against other processes while it is open.
 #[derive(Debug)]
 pub struct Work {
     dir: PathBuf,
+    lock: Option<crate::io::output::WorkLock>,
     /// Its checkpoint.
     pub checkpoint: Checkpoint,
     /// The rows of the chunks a stopped run finished, as opened (later chunks' rows are the
@@ -85,8 +86,10 @@ fn identity(sweep: &Sweep) -> String {
 
 impl Work {
     /// Opens the work directory for writing `out`: a new one, or with `resume` the one an
-    /// interrupted run of the same sweep, shard and chunk size left. An existing one without
-    /// `resume` is refused (so it is never thrown away unasked); `resume` without one starts afresh.
+    /// interrupted run of the same sweep, shard, chunk size and backend left. It is locked
+    /// first: one another running process holds is refused, naming it. One with finished
+    /// chunks is refused without `resume` (so it is never thrown away unasked); one with none
+    /// (a run stopped before its first chunk) starts afresh, as `resume` without one does.
     pub fn open(
         out: &Path,
         sweep: &Sweep,
@@ -108,7 +111,12 @@ impl Work {
             wall_s: 0.0,
             backend: backend.to_string(),
         };
-        if dir.exists() {
+        let lock = crate::io::output::lock_work_dir(&dir)?;
+        let finished = std::fs::read_to_string(&cp_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Checkpoint>(&t).ok())
+            .is_none_or(|cp| cp.done > 0);
+        if cp_path.exists() && finished {
             if !resume {
                 return Err(SweepError::Resume(format!(
                     "{} holds the finished chunks of an interrupted run: pass --resume to finish it, or delete that directory to start over",
@@ -150,6 +158,7 @@ impl Work {
             let rows = all.into_iter().take(keep).collect();
             let w = Self {
                 dir,
+                lock: Some(lock),
                 checkpoint: cp,
                 rows,
             };
@@ -158,9 +167,9 @@ impl Work {
         }
         // `resume` with nothing to resume starts the run: a requeued cluster task passes
         // --resume on every start, its first included.
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let w = Self {
             dir,
+            lock: Some(lock),
             checkpoint: want,
             rows: Vec::new(),
         };
@@ -213,12 +222,14 @@ impl Work {
     }
 
     /// Removes the work directory once the results are written.
-    pub fn remove(self) -> Result<(), SweepError> {
+    pub fn remove(mut self) -> Result<(), SweepError> {
+        drop(self.lock.take());
         for name in [
             "rows.csv",
             "checkpoint.json",
             "rows.csv.tmp",
             "checkpoint.json.tmp",
+            crate::io::output::LOCK,
         ] {
             let p = self.dir.join(name);
             if p.exists() {

@@ -496,3 +496,27 @@ fn resume_after_a_kill_writes_what_an_uninterrupted_run_writes() {
     }
     assert!(!dir.path().join(".twice.optimize-work").exists());
 }
+
+/// The optimiser's work directory is locked as the sweep's is: while one run holds it, another
+/// is refused naming the holder; released, a work directory with no finished batch starts
+/// afresh without --resume.
+#[test]
+fn an_optimisations_work_directory_is_held_by_one_run() {
+    use caudal::optimize::work::Work;
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("opt");
+    let first = Work::open(&out, "identity", false).unwrap();
+    let e = match Work::open(&out, "identity", true) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a second open of a held work directory succeeded"),
+    };
+    assert!(
+        e.contains("in use by a running caudal")
+            && e.contains(&format!("pid {}", std::process::id())),
+        "{e}"
+    );
+    drop(first);
+    let again = Work::open(&out, "another identity", false).unwrap();
+    again.remove().unwrap();
+    assert_eq!(std::fs::read_dir(t.path()).unwrap().count(), 0, "no litter");
+}

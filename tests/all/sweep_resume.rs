@@ -263,3 +263,60 @@ fn a_cancelled_sweep_resumes_only_on_its_own_backend() {
     resumed.close().unwrap();
     assert!(!t.path().join(".out.sweep-work").exists());
 }
+
+/// One process at a time: a second sweep onto an output a running one is writing is refused at
+/// start, naming the holder (with or without --resume), and the running one is unharmed;
+/// killed, its lock goes with it and --resume finishes the run. A run stopped before its first
+/// chunk leaves nothing to resume: the next one starts without --resume.
+#[test]
+fn a_second_sweep_onto_a_running_ones_output_is_refused_naming_it() {
+    let t = tempfile::tempdir().unwrap();
+    let file = t.path().join("resume.toml");
+    std::fs::write(&file, SWEEP).unwrap();
+    let out = t.path().join("out");
+    let mut child = caudal()
+        .arg("sweep")
+        .arg(&file)
+        .args(["--backend", "cpu", "--chunk", "10", "--out"])
+        .arg(&out)
+        .stderr(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let work = t.path().join(".out.sweep-work");
+    let started = Instant::now();
+    while !work.join("checkpoint.json").is_file() {
+        assert!(started.elapsed() < Duration::from_secs(60), "no checkpoint");
+        assert!(child.try_wait().unwrap().is_none(), "finished too soon");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    for extra in [&[][..], &["--resume"][..]] {
+        let o = sweep(&file, &out, extra);
+        assert_eq!(o.status.code(), Some(5), "{extra:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("in use by a running caudal")
+                && err.contains(&format!("pid {}", child.id()))
+                && err.contains(" UTC"),
+            "{err}"
+        );
+    }
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the running sweep was disturbed"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = sweep(&file, &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!work.exists() && out.join("results.csv").is_file());
+
+    // A work directory with no finished chunk is not an interrupted run.
+    let sw = caudal::sweep::Sweep::load(Some(&file)).unwrap();
+    let other = t.path().join("other");
+    let w = caudal::sweep::checkpoint::Work::open(&other, &sw, None, 10, 40, "cpu", false).unwrap();
+    drop(w);
+    assert!(t.path().join(".other.sweep-work").is_dir());
+    let o = sweep(&file, &other, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
