@@ -77,15 +77,43 @@ pub(crate) fn batch<'py>(
         dt_s,
         duration_s,
     };
-    let points = (0..designs.len()).map(|i| (i, Vec::new())).collect();
+    let n = designs.len();
     let progress = Progress::new(progress);
-    let rows = py.detach(|| {
-        caudal::sweep::run_designs("batch", &designs, points, &cfg, &backend, &|done, total| {
-            progress.tell(done, total)
-        })
+    // In slices of about a fifth of a second each (the first of 64 designs, then sized from
+    // the last one's time), with the interpreter's signals checked between them, so that
+    // Ctrl-C stops the batch within about that, before any array is built; the rows are those
+    // of one whole batch (each instance is its own lane).
+    let rows = py.detach(|| -> PyResult<Vec<caudal::sweep::Row>> {
+        let mut rows = Vec::with_capacity(n);
+        let mut size = 64usize;
+        while rows.len() < n {
+            Python::attach(|py| py.check_signals())?;
+            if progress.failed() {
+                break;
+            }
+            let start = rows.len();
+            let end = (start + size).min(n);
+            let points = (start..end).map(|i| (i, Vec::new())).collect();
+            let t0 = std::time::Instant::now();
+            let part = caudal::sweep::run_designs(
+                "batch",
+                &designs[start..end],
+                points,
+                &cfg,
+                &backend,
+                &|done, _| progress.tell(start + done, n),
+            )
+            .map_err(caudal_err)?;
+            rows.extend(part);
+            let took = t0.elapsed().as_secs_f64().max(1e-4);
+            // A multiple of 64 designs, so the SIMD packs are those of one whole batch.
+            size = ((size as f64 * 0.2 / took) as usize).clamp(64, 1 << 16) / 64 * 64;
+        }
+        Python::attach(|py| py.check_signals())?;
+        Ok(rows)
     });
     progress.finish()?;
-    let rows = rows.map_err(caudal_err)?;
+    let rows = rows?;
     Ok((columns(py, &rows, &[])?, line))
 }
 

@@ -4,6 +4,7 @@ import csv
 import json
 import os
 import subprocess
+import sys
 import threading
 import time
 
@@ -200,3 +201,32 @@ def test_a_sweep_stopped_between_chunks_resumes_to_the_commands_results(caudal_b
     got = caudal.sweep(spec, backend="cpu", chunk=300, out=out, resume=True)
     assert len(got) == 1000 and not work.exists()
     assert (out / "results.csv").read_bytes() == (tmp_path / "cli" / "results.csv").read_bytes()
+
+
+def test_ctrl_c_stops_a_batch_within_half_a_second(tmp_path):
+    """SIGINT during a long batch raises KeyboardInterrupt (catchable, no panic) within about
+    half a second, in a fresh interpreter."""
+    script = tmp_path / "long_batch.py"
+    script.write_text(
+        "import sys, time\n"
+        "import caudal\n"
+        "designs = [caudal.Design.builtin()] * 20000\n"
+        "print('ready', flush=True)\n"
+        "try:\n"
+        "    caudal.batch(designs, duration_s=60.0, backend='cpu')\n"
+        "    print('finished')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', time.monotonic(), flush=True)\n"
+    )
+    import signal
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(1.5)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert "interrupted" in out, (out, err)
+    stopped = float(out.split("interrupted")[1].split()[0])
+    assert stopped - sent < 0.5, stopped - sent
+    assert "panic" not in err.lower(), err
