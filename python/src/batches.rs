@@ -194,6 +194,9 @@ pub(crate) fn sweep<'py>(
                 chunk,
                 out: out.as_deref(),
                 resume,
+                // Slices on the CPU, so that Ctrl-C stops within about half a second; the
+                // GPU's chunks stay whole dispatches.
+                slice_s: (!on_gpu).then_some(0.2),
             },
             &on_event,
             &cancelled,

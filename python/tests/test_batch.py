@@ -175,26 +175,31 @@ def test_f32_lanes_agree_with_the_f64_batch():
         caudal.batch(designs, precision="f16")
 
 
-def test_a_sweep_stopped_between_chunks_resumes_to_the_commands_results(caudal_bin, tmp_path):
-    """Python's sweep is the command's orchestration: stopped by its progress callback in its
-    first chunk (the first call is never held back), the finished chunk is kept; resumed, it
-    writes the results the command writes for the same sweep and chunks, byte for byte."""
+def test_a_stopped_sweep_keeps_its_finished_chunks_and_resumes_to_the_commands_results(
+        caudal_bin, tmp_path):
+    """Python's sweep is the command's orchestration: stopped by its progress callback part way
+    (the unfinished chunk dropped), the finished chunks are kept; resumed, it writes the
+    results the command writes for the same sweep and chunks, byte for byte."""
     spec = tmp_path / "py-1000.toml"
-    spec.write_text(SWEEP)
+    # Long enough a run that the callback, called at most ten times a second, is called
+    # within its later chunks.
+    spec.write_text(SWEEP.replace("duration_s = 4.0", "duration_s = 60.0"))
     subprocess.run(
         [caudal_bin, "sweep", spec, "--backend", "cpu", "--chunk", "300", "--out", tmp_path / "cli"],
         check=True, capture_output=True,
     )
 
-    def stop_in_the_first_chunk(done, total):
-        raise KeyboardInterrupt
+    def stop_after_the_first_chunk(done, total):
+        if done >= 300:
+            raise KeyboardInterrupt
 
     out = tmp_path / "py"
     with pytest.raises(KeyboardInterrupt):
-        caudal.sweep(spec, backend="cpu", chunk=300, out=out, progress=stop_in_the_first_chunk)
+        caudal.sweep(spec, backend="cpu", chunk=300, out=out, progress=stop_after_the_first_chunk)
     work = tmp_path / ".py.sweep-work"
     assert (work / "checkpoint.json").is_file() and not (out / "results.csv").exists()
-    assert json.loads((work / "checkpoint.json").read_text())["done"] == 1
+    kept = json.loads((work / "checkpoint.json").read_text())["done"]
+    assert 1 <= kept < 4, kept
     # Without resume the kept chunks are not thrown away.
     with pytest.raises(caudal.CaudalError, match="resume"):
         caudal.sweep(spec, backend="cpu", chunk=300, out=out)

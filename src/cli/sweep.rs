@@ -160,6 +160,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             chunk,
             out: Some(&dir),
             resume,
+            slice_s: None,
         },
         &on_event,
         &|| false,

@@ -28,6 +28,10 @@ pub struct Settings<'a> {
     /// Finish the run a stopped one of the same sweep, shard, chunk size and backend left
     /// (with nothing to resume, start).
     pub resume: bool,
+    /// Run each chunk in slices of about this many seconds, asking `cancelled` between them as
+    /// well as between chunks (an interactive caller's Ctrl-C); the rows are the same. `None`:
+    /// each chunk as one batch (the GPU's best).
+    pub slice_s: Option<f64>,
 }
 
 /// What a running sweep tells its caller.
@@ -162,13 +166,46 @@ pub fn execute(
             });
         }
         let t0 = Instant::now();
-        let chunk_rows = run(sweep, ids, settings.backend, &|done, total| {
-            on_event(Event::Progress {
-                chunk: c,
-                done,
-                total,
-            })
-        })?;
+        let mut chunk_rows = Vec::with_capacity(ids.len());
+        match settings.slice_s {
+            None => {
+                chunk_rows = run(sweep, ids, settings.backend, &|done, total| {
+                    on_event(Event::Progress {
+                        chunk: c,
+                        done,
+                        total,
+                    })
+                })?;
+            }
+            Some(target) => {
+                // Slices of a multiple of 64 instances from the chunk's start, so the SIMD
+                // packs are the whole chunk's and so are the rows; a cancellation between
+                // slices drops the unfinished chunk.
+                let mut size = 64usize;
+                while chunk_rows.len() < ids.len() {
+                    if !chunk_rows.is_empty() && cancelled() {
+                        return Err(SweepError::Cancelled {
+                            done: c,
+                            chunks: plan.chunks,
+                            kept: work.as_ref().map(|w| w.dir().to_path_buf()),
+                        });
+                    }
+                    let start = chunk_rows.len();
+                    let end = (start + size).min(ids.len());
+                    let ts = Instant::now();
+                    let part = run(sweep, &ids[start..end], settings.backend, &|done, _| {
+                        on_event(Event::Progress {
+                            chunk: c,
+                            done: start + done,
+                            total: ids.len(),
+                        })
+                    })?;
+                    chunk_rows.extend(part);
+                    let took = ts.elapsed().as_secs_f64().max(1e-4);
+                    size = ((size as f64 * target / took) as usize).clamp(64, 1 << 16) / 64 * 64;
+                }
+            }
+        }
         let dt = t0.elapsed().as_secs_f64();
         match work.as_mut() {
             Some(w) => {

@@ -211,6 +211,7 @@ fn a_cancelled_sweep_resumes_only_on_its_own_backend() {
         chunk: Some(50),
         out: Some(&out),
         resume,
+        slice_s: None,
     };
     let asked = AtomicUsize::new(0);
     let stop_at_third = || asked.fetch_add(1, Ordering::Relaxed) >= 2;
@@ -262,6 +263,38 @@ fn a_cancelled_sweep_resumes_only_on_its_own_backend() {
     assert_eq!(resumed.rows, whole.rows);
     resumed.close().unwrap();
     assert!(!t.path().join(".out.sweep-work").exists());
+
+    // In slices of 64 (the shortest), the rows are the whole batch's; a cancellation inside
+    // the first chunk keeps nothing of it, and the next run starts afresh without resume.
+    fn sliced(out: Option<&Path>, chunk: usize) -> Settings<'_> {
+        Settings {
+            backend: &Backend::Cpu,
+            shard: None,
+            chunk: Some(chunk),
+            out,
+            resume: false,
+            slice_s: Some(1e-9),
+        }
+    }
+    let s = execute(&sw, &sliced(None, 400), &|_| {}, &|| false).unwrap();
+    assert_eq!(s.rows, whole.rows);
+    let asked = AtomicUsize::new(0);
+    let second = || asked.fetch_add(1, Ordering::Relaxed) >= 1;
+    let e = execute(&sw, &sliced(Some(&out), 200), &|_| {}, &second).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SweepError::Cancelled {
+                done: 0,
+                chunks: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let again = execute(&sw, &sliced(Some(&out), 200), &|_| {}, &|| false).unwrap();
+    assert_eq!(again.rows, whole.rows);
+    again.close().unwrap();
 }
 
 /// One process at a time: a second sweep onto an output a running one is writing is refused at
