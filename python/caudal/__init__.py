@@ -26,6 +26,28 @@ from . import _caudal
 from ._caudal import CaudalError, Design, DivergedError, Run, read_run
 
 __version__ = _caudal.__version__
+
+
+class _NoDisplay:
+    """Around a call that may open the GPU: on a headless machine Mesa's Vulkan drivers probe
+    for a Wayland display and print "XDG_RUNTIME_DIR is invalid or not set" twice when that
+    variable is unset. caudal never opens a display: for the call's length an absolute path
+    that does not exist makes the probe fail quietly (as the command line does); a value the
+    user set is left alone."""
+
+    _PATH = "/nonexistent/caudal-has-no-display"
+
+    def __init__(self, backend: str) -> None:
+        self.set = backend != "cpu" and "XDG_RUNTIME_DIR" not in os.environ
+
+    def __enter__(self) -> None:
+        if self.set:
+            os.environ["XDG_RUNTIME_DIR"] = self._PATH
+
+    def __exit__(self, *exc: object) -> None:
+        if self.set and os.environ.get("XDG_RUNTIME_DIR") == self._PATH:
+            del os.environ["XDG_RUNTIME_DIR"]
+
 __all__ = [
     "CaudalError",
     "Design",
@@ -146,10 +168,11 @@ def batch(
     designs = list(designs)
     if not all(isinstance(d, Design) for d in designs):
         raise TypeError("batch: every design must be a caudal.Design")
-    cols, line = _caudal.batch(
-        designs, float(duration_s), float(dt_s), bool(planar), str(backend), str(precision),
-        progress,
-    )
+    with _NoDisplay(str(backend)):
+        cols, line = _caudal.batch(
+            designs, float(duration_s), float(dt_s), bool(planar), str(backend), str(precision),
+            progress,
+        )
     _log.info("batch: %s", line)
     return _structured(cols, [])
 
@@ -183,10 +206,11 @@ def sweep(
         text = path_or_spec
     elif path_or_spec is not None:
         path = os.fspath(path_or_spec)
-    axes, cols, line = _caudal.sweep(
-        path, text, str(backend), str(precision), progress,
-        None if out is None else os.fspath(out), bool(resume), chunk,
-    )
+    with _NoDisplay(str(backend)):
+        axes, cols, line = _caudal.sweep(
+            path, text, str(backend), str(precision), progress,
+            None if out is None else os.fspath(out), bool(resume), chunk,
+        )
     _log.info("sweep: %s", line)
     return _structured(cols, axes)
 
@@ -271,18 +295,19 @@ def fit(
     names the design keys to fit (default: the axial and lateral drag scales, the fin's lift
     slope scale, the sway and yaw added-mass scales). Returns a :class:`FitReport`.
     """
-    text, fitted = _caudal.fit(
-        os.fspath(collection),
-        _design(design),
-        _names(train),
-        _names(test),
-        _names(free),
-        int(max_iter),
-        str(backend),
-        float(window_s),
-        bool(shooting),
-        str(drive),
-    )
+    with _NoDisplay(str(backend)):
+        text, fitted = _caudal.fit(
+            os.fspath(collection),
+            _design(design),
+            _names(train),
+            _names(test),
+            _names(free),
+            int(max_iter),
+            str(backend),
+            float(window_s),
+            bool(shooting),
+            str(drive),
+        )
     return FitReport(json.loads(text), fitted)
 
 
@@ -360,16 +385,17 @@ def diagnose(
     (``Diagnosis.calibrated_design`` of a calibration, or a ``calibrated.toml``) it
     diagnoses the collection against it. ``progress(stage)`` is told each stage's name.
     """
-    diagnosed = _caudal.diagnose(
-        os.fspath(collection),
-        _design(design),
-        _names(train),
-        _names(test),
-        bool(calibrate),
-        int(seed),
-        str(backend),
-        int(max_iter),
-        str(drive),
-        progress,
-    )
+    with _NoDisplay(str(backend)):
+        diagnosed = _caudal.diagnose(
+            os.fspath(collection),
+            _design(design),
+            _names(train),
+            _names(test),
+            bool(calibrate),
+            int(seed),
+            str(backend),
+            int(max_iter),
+            str(drive),
+            progress,
+        )
     return Diagnosis(diagnosed)

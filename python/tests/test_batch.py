@@ -235,3 +235,23 @@ def test_ctrl_c_stops_a_batch_within_half_a_second(tmp_path):
     stopped = float(out.split("interrupted")[1].split()[0])
     assert stopped - sent < 0.5, stopped - sent
     assert "panic" not in err.lower(), err
+
+
+def test_a_gpu_call_prints_nothing_about_a_display(tmp_path):
+    """Without XDG_RUNTIME_DIR (a headless machine), a GPU batch prints no display warnings on
+    stderr, and leaves the variable unset."""
+    script = tmp_path / "gpu_quiet.py"
+    script.write_text(
+        "import os, caudal\n"
+        "try:\n"
+        "    caudal.batch([caudal.Design.builtin()] * 8, duration_s=0.2, backend='gpu')\n"
+        "except caudal.CaudalError as e:\n"
+        "    print('no adapter:', e)\n"
+        "print('XDG_RUNTIME_DIR' in os.environ)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
+    done = subprocess.run([sys.executable, str(script)], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().endswith("False"), done.stdout
+    assert "XDG_RUNTIME_DIR" not in done.stderr, done.stderr
