@@ -4,7 +4,17 @@
 # which must be byte-identical to one unsharded run of the same sweep.
 #
 #   .ci/slurm-test.sh [CAUDAL_BINARY]     (as root; .ci/run calls it after the tests)
+#
+# It replaces /etc/slurm/slurm.conf and stops any running munged, slurmctld and slurmd: it
+# runs only under CI=true or with CAUDAL_SLURM_TEST_OWNS_MACHINE=1, on a machine whose Slurm
+# is its to replace.
 set -euo pipefail
+if [ "${CI:-}" != "true" ] && [ "${CAUDAL_SLURM_TEST_OWNS_MACHINE:-}" != "1" ]; then
+    echo "slurm-test: refusing to run: it replaces /etc/slurm/slurm.conf and stops the machine's" \
+        "munged, slurmctld and slurmd. Run it under CI=true, or set" \
+        "CAUDAL_SLURM_TEST_OWNS_MACHINE=1 on a machine whose Slurm it may replace." >&2
+    exit 2
+fi
 cd "$(dirname "$0")/.."
 root=$(pwd)
 bin=$(realpath "${1:-target/debug/caudal}")

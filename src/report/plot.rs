@@ -212,6 +212,14 @@ pub fn heatmap_png(
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(pe)?;
+        let titled;
+        let title = match best {
+            Some(_) => {
+                titled = format!("{title} (red: the best)");
+                titled.as_str()
+            }
+            None => title,
+        };
         let root = root.titled(title, ("sans-serif", 18)).map_err(pe)?;
         let (main, bar) = root.split_horizontally(960);
         let edges = |v: &[f64]| -> Vec<f64> {
@@ -255,22 +263,13 @@ pub fn heatmap_png(
                     }),
             )
             .map_err(pe)?;
+        // The best cell outlined in red; the title says so, no legend over the data.
         if let Some((ix, iy)) = best {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])],
                     RED.stroke_width(3),
                 )))
-                .map_err(pe)?
-                .label("best")
-                .legend(|(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 12, y + 6)], RED.stroke_width(2))
-                });
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .label_font(("sans-serif", 14))
-                .draw()
                 .map_err(pe)?;
         }
         let mut cb = ChartBuilder::on(&bar)
