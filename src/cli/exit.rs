@@ -49,6 +49,13 @@ pub fn code(e: &anyhow::Error) -> i32 {
         if matches!(sweep, Some(SweepError::Output(_))) {
             return OUTPUT;
         }
+        use caudal::report::ReportError;
+        match cause.downcast_ref::<ReportError>() {
+            Some(ReportError::Write(_) | ReportError::Sweep(SweepError::Output(_))) => {
+                return OUTPUT;
+            }
+            _ => {}
+        }
         if cause.is::<crate::cli::BelowAccuracy>() {
             return SOLVER;
         }

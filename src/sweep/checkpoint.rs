@@ -50,6 +50,17 @@ pub struct Work {
     pub rows: Vec<Row>,
 }
 
+/// A failed write of the work directory: the output's error (a full disk, a read-only mount),
+/// naming the file.
+fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
+    move |source| {
+        SweepError::Output(crate::io::output::OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
     move |source| SweepError::Io {
         path: path.to_path_buf(),
@@ -152,9 +163,12 @@ impl Work {
             }
             let rows_path = dir.join("rows.csv");
             let text = std::fs::read_to_string(&rows_path).map_err(io(&rows_path))?;
-            // Rows past the checkpoint (a chunk killed before its checkpoint) are dropped.
+            // Rows past the checkpoint (a chunk killed, or stopped by a full disk, before its
+            // checkpoint, its last line perhaps cut short) are dropped unread.
+            let keep = cp.done * chunk;
+            let text: String = text.lines().take(1 + keep).flat_map(|l| [l, "\n"]).collect();
             let all = parse_results(sweep, &text, &rows_path)?;
-            let keep = (cp.done * chunk).min(all.len());
+            let keep = keep.min(all.len());
             let rows = all.into_iter().take(keep).collect();
             let w = Self {
                 dir,
@@ -187,16 +201,16 @@ impl Work {
     fn rewrite_rows(&self, sweep: &Sweep) -> Result<(), SweepError> {
         let p = self.dir.join("rows.csv");
         let tmp = self.dir.join("rows.csv.tmp");
-        std::fs::write(&tmp, results_csv(sweep, &self.rows)).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &p).map_err(io(&p))
+        std::fs::write(&tmp, results_csv(sweep, &self.rows)).map_err(write_err(&tmp))?;
+        std::fs::rename(&tmp, &p).map_err(write_err(&p))
     }
 
     fn save_checkpoint(&self) -> Result<(), SweepError> {
         let p = self.dir.join("checkpoint.json");
         let tmp = self.dir.join("checkpoint.json.tmp");
         let text = serde_json::to_string_pretty(&self.checkpoint).expect("serialises") + "\n";
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &p).map_err(io(&p))
+        std::fs::write(&tmp, text).map_err(write_err(&tmp))?;
+        std::fs::rename(&tmp, &p).map_err(write_err(&p))
     }
 
     /// Records a finished chunk: its rows appended (and flushed to disk) first, then the
@@ -213,9 +227,9 @@ impl Work {
         let mut f = std::fs::OpenOptions::new()
             .append(true)
             .open(&p)
-            .map_err(io(&p))?;
-        f.write_all(body.as_bytes()).map_err(io(&p))?;
-        f.sync_all().map_err(io(&p))?;
+            .map_err(write_err(&p))?;
+        f.write_all(body.as_bytes()).map_err(write_err(&p))?;
+        f.sync_all().map_err(write_err(&p))?;
         self.checkpoint.done += 1;
         self.checkpoint.wall_s += wall_s;
         self.save_checkpoint()

@@ -353,3 +353,83 @@ fn a_second_sweep_onto_a_running_ones_output_is_refused_naming_it() {
     let o = sweep(&file, &other, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A disk that fills mid-sweep: the sweep stops with the output's error naming the file and
+/// "No space left on device" (exit 5), writes no results, and keeps its finished chunks; with
+/// room again, --resume finishes it to exactly an uninterrupted run's results. A small tmpfs is
+/// the disk: mounting one needs root, which CI has (under CI=true a failed mount fails the
+/// test; elsewhere it says it did not run).
+#[test]
+fn a_full_disk_stops_a_sweep_cleanly_and_resume_finishes_it_once_there_is_room() {
+    let t = tempfile::tempdir().unwrap();
+    let disk = t.path().join("disk");
+    std::fs::create_dir(&disk).unwrap();
+    let mount = |opts: &str| {
+        Command::new("mount")
+            .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
+            .arg(&disk)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !mount("size=48k") {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI: could not mount a tmpfs for the full-disk test (it needs root)"
+        );
+        eprintln!("not run: mounting a small tmpfs needs root (CI runs this test)");
+        return;
+    }
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _unmount = Unmount(&disk);
+    let file = t.path().join("resume.toml");
+    std::fs::write(
+        &file,
+        SWEEP.replace("duration_s = 30.0", "duration_s = 4.0"),
+    )
+    .unwrap();
+    let whole = t.path().join("whole");
+    let o = sweep(&file, &whole, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let out = disk.join("out");
+    let o = sweep(&file, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(5), "{err}");
+    assert!(
+        err.contains("No space left on device") && err.contains(&disk.display().to_string()),
+        "{err}"
+    );
+    assert!(!out.exists(), "results were written");
+    let work = disk.join(".out.sweep-work");
+    let cp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert!(cp["done"].as_u64().unwrap() > 0, "no chunk was kept: {cp}");
+
+    assert!(
+        Command::new("mount")
+            .args(["-o", "remount,size=16m"])
+            .arg(&disk)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = sweep(&file, &out, &["--resume"]);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && log.contains("resuming after"),
+        "{log}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("results.csv")).unwrap(),
+        std::fs::read(whole.join("results.csv")).unwrap()
+    );
+    assert!(!work.exists());
+}
