@@ -50,11 +50,10 @@ pub fn code(e: &anyhow::Error) -> i32 {
             return OUTPUT;
         }
         use caudal::report::ReportError;
-        match cause.downcast_ref::<ReportError>() {
-            Some(ReportError::Write(_) | ReportError::Sweep(SweepError::Output(_))) => {
-                return OUTPUT;
-            }
-            _ => {}
+        if let Some(ReportError::Write(_) | ReportError::Sweep(SweepError::Output(_))) =
+            cause.downcast_ref::<ReportError>()
+        {
+            return OUTPUT;
         }
         if cause.is::<crate::cli::BelowAccuracy>() {
             return SOLVER;
