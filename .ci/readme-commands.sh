@@ -1,22 +1,22 @@
 #!/usr/bin/env bash
 # Every caudal command the README shows, run as written: the `$ caudal ...` lines of its text
 # blocks and the `caudal ...` lines of its sh blocks (with their continuation lines). An example
-# whose shown output is an error must fail with that error. They run in a scratch folder beside
-# a link to ../shared, so their outputs (results/, CAL/, D/) never touch the checkout.
+# whose shown output is an error must fail with that error. They run in order in a scratch
+# folder, so their outputs (data/, results/, CAL/, D/) never touch the checkout, and need
+# nothing but the checkout: the data they read is made by the README's own `caudal truth`
+# lines.
 #
-#   .ci/readme-commands.sh [CAUDAL_BINARY]     (needs ../shared/data, as CI has it)
+#   .ci/readme-commands.sh [CAUDAL_BINARY]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 bin=$(realpath "${1:-target/debug/caudal}")
 [ -x "$bin" ] || { echo "readme-commands: no caudal binary at $bin" >&2; exit 1; }
-[ -d ../shared/data ] || { echo "readme-commands: the README's examples read ../shared/data, which is absent" >&2; exit 1; }
 
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 mkdir -p "$scratch/bin" "$scratch/work/repo"
 ln -s "$bin" "$scratch/bin/caudal"
-ln -s "$(realpath ../shared)" "$scratch/work/shared"
 ln -s "$root/designs" "$scratch/work/repo/designs"
 export PATH="$scratch/bin:$PATH"
 

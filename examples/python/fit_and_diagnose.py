@@ -2,7 +2,7 @@
 
     python examples/python/fit_and_diagnose.py [COLLECTION] [--out DIR]
 
-With a COLLECTION (a folder of swimmer-run/1 runs, e.g. ../shared/data/open-nominal) it fits
+With a COLLECTION (a folder of swimmer-run/1 runs, e.g. data/nominal from `caudal truth designs/truth/nominal.toml --out data/nominal`) it fits
 and calibrates on that. Without one it makes a stand-in: four runs of a swimmer whose drags
 and fin differ from the built-in design, swum by the model with a tracking rig's noise added.
 The fit's estimates and held-out errors are printed; the diagnosis (a calibration, in-sample

@@ -120,11 +120,20 @@ pub fn print_summary(d: &Diagnosis, out: &mut dyn Write) -> Result<()> {
         "  group                  statistic   null 99%   frequency   shape"
     )?;
     for g in &d.groups {
-        writeln!(
-            out,
-            "  {:<22} {:>9.3} {:>10.3} {:>11.2}   {}",
-            g.name, g.statistic, g.null_p99, g.inclusion_frequency, g.shape
-        )?;
+        // A group with no null leaves no trace on these runs (wave drag at this Froude number).
+        if g.null_p99.is_finite() {
+            writeln!(
+                out,
+                "  {:<22} {:>9.3} {:>10.3} {:>11.2}   {}",
+                g.name, g.statistic, g.null_p99, g.inclusion_frequency, g.shape
+            )?;
+        } else {
+            writeln!(
+                out,
+                "  {:<22}   not observable on these runs (its load leaves no trace)",
+                g.name
+            )?;
+        }
     }
     writeln!(
         out,

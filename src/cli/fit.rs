@@ -248,7 +248,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             } else {
                 writeln!(
                     out,
-                    "    NOT determined {:>8.1e}  {}  (held near the nominal design by the weak prior)",
+                    "    NOT determined {:>8.1e}  {}  (the runs barely change the fit along it: its estimate there is not to be trusted)",
                     d.relative_sensitivity,
                     d.describe(),
                 )?;

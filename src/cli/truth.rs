@@ -102,8 +102,9 @@ pub fn truth(args: TruthArgs, out: &mut dyn Write) -> Result<()> {
     write_dir_atomically(&args.out, &all)?;
     writeln!(
         out,
-        "wrote {} runs ({} files) to {} in {:.1} s (seed {seed})",
+        "wrote {} run{} ({} files) to {} in {:.1} s (seed {seed})",
         case.runs.len(),
+        if case.runs.len() == 1 { "" } else { "s" },
         all.len(),
         args.out.display(),
         t0.elapsed().as_secs_f64()

@@ -424,6 +424,14 @@ pub fn html(
     }
     h.push_str("<h2>Candidate groups</h2><div class=\"t\"><table><tr><th>group</th><th>statistic</th><th>null 99 %</th><th>null percentile</th><th>inclusion frequency</th><th>bootstrap z</th><th>best shape</th><th>chosen</th></tr>");
     for g in &d.groups {
+        if !g.null_p99.is_finite() {
+            // No null: its load leaves no trace on these runs (wave drag at this Froude number).
+            h.push_str(&format!(
+                "<tr><td class=\"l\">{}</td><td colspan=\"7\" class=\"l\">not observable on these runs (its load leaves no trace)</td></tr>",
+                esc(&g.name)
+            ));
+            continue;
+        }
         h.push_str(&format!(
             "<tr><td class=\"l\">{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.2}</td><td>{:.1}</td><td class=\"l\">{}</td><td>{}</td></tr>",
             esc(&g.name), g.statistic, g.null_p99, g.null_percentile, g.inclusion_frequency, g.bootstrap_z, esc(&g.shape), if g.chosen { "yes" } else { "" }
