@@ -110,16 +110,64 @@ pub fn in_words(cells: &[Cell]) -> Vec<String> {
         .map(|(c, x)| {
             let p = PHASES.iter().position(|n| *n == x.phase).unwrap_or(0);
             let b = BANDS.iter().position(|n| *n == x.band).unwrap_or(0);
+            let over = if x.over_noise < OVER_NOISE_SHOWN {
+                format!("{:.0}x the noise floor", x.over_noise)
+            } else {
+                "more than 10⁴ times the noise floor".to_string()
+            };
             format!(
-                "{:.0} % of the {} error is {} {}, {:.0}x the noise floor",
+                "{:.0} % of the {} error is {} {}, {over}",
                 100.0 * x.share,
                 channel_word(*c),
                 band_word(b),
                 phase_word(p),
-                x.over_noise
             )
         })
         .collect()
+}
+
+/// Past this multiple of its noise floor a cell is reported only as "over" it: where the
+/// recording's filters all but remove the noise (a position's slow drift, a rate's coast) the
+/// floor is near zero and the ratio says nothing more.
+const OVER_NOISE_SHOWN: f64 = 1e4;
+
+/// A multiple of the noise floor as a cell of a map has room for: `3.2x`, `48x`, `>1e4x`.
+fn times(x: f64) -> String {
+    if !x.is_finite() {
+        "-".into()
+    } else if x < 10.0 {
+        format!("{x:.1}x")
+    } else if x < OVER_NOISE_SHOWN {
+        format!("{x:.0}x")
+    } else {
+        ">1e4x".into()
+    }
+}
+
+/// An energy as a cell has room for: `0.42`, `87.3`, `4e7`.
+fn short(x: f64) -> String {
+    if !x.is_finite() {
+        "-".into()
+    } else if x.abs() < 1000.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.0e}")
+    }
+}
+
+/// The change of a residual from `before` to `after` as a share: `−42%` removed, `+17%`
+/// added, `+>999%` past that.
+fn change(before: f64, after: f64) -> String {
+    let r = after / before - 1.0;
+    if !r.is_finite() {
+        "-".into()
+    } else if r <= 0.0 {
+        format!("−{:.0}%", -100.0 * r)
+    } else if r < 9.995 {
+        format!("+{:.0}%", 100.0 * r)
+    } else {
+        "+>999%".into()
+    }
 }
 
 /// The gap map as a heatmap: a row per channel, a column per phase and band, each cell's
@@ -191,11 +239,7 @@ pub fn gap_map_png(cells: &[Cell], title: &str) -> Result<Vec<u8>, PlotError> {
                             ("sans-serif", 13),
                         ))
                         .map_err(pe)?;
-                        let over = if cell.over_noise.is_finite() {
-                            format!("{:.0}x", cell.over_noise)
-                        } else {
-                            "-".into()
-                        };
+                        let over = times(cell.over_noise);
                         root.draw(&Text::new(over, (x0 + 4, y0 + ch / 2), ("sans-serif", 12)))
                             .map_err(pe)?;
                     }
@@ -302,14 +346,14 @@ pub fn force_map_png(cells: &[ForceCell], title: &str) -> Result<Vec<u8>, PlotEr
                     ))
                     .map_err(pe)?;
                     root.draw(&Text::new(
-                        format!("{:.0}% · {:.1}", 100.0 * share, cell.before),
+                        format!("{:.0}% · {}", 100.0 * share.clamp(0.0, 1.0), short(cell.before)),
                         (x0 + 4, y0 + 6),
                         ("sans-serif", 13),
                     ))
                     .map_err(pe)?;
                     if cell.before > 0.0 {
                         root.draw(&Text::new(
-                            format!("−{:.0}%", 100.0 * (1.0 - cell.after / cell.before)),
+                            change(cell.before, cell.after),
                             (x0 + 4, y0 + ch / 2),
                             ("sans-serif", 12),
                         ))
@@ -442,8 +486,12 @@ pub fn html(
         d.parametric[0], d.parametric[1], d.parametric[2], d.parametric[3]
     ));
     h.push_str("<h2>Isolability</h2><p>Cosine of the smallest angle between two groups' columns on the training runs, the parametric group projected out: at 0.95 or more the two are one equivalence class here.</p><div class=\"t\"><table><tr><th></th>");
+    // Column heads written upwards, so the table is as narrow as its numbers.
     for n in &d.isolability_names {
-        h.push_str(&format!("<th>{}</th>", esc(n)));
+        h.push_str(&format!(
+            "<th style=\"writing-mode:vertical-rl;transform:rotate(180deg);text-align:left\">{}</th>",
+            esc(n)
+        ));
     }
     h.push_str("</tr>");
     for (n, row) in d.isolability_names.iter().zip(&d.isolability) {
@@ -454,15 +502,36 @@ pub fn html(
             } else {
                 ""
             };
-            h.push_str(&format!("<td{bg}>{c:.2}</td>"));
+            if c.is_finite() {
+                h.push_str(&format!("<td{bg}>{c:.2}</td>"));
+            } else {
+                // A group not observable on these runs.
+                h.push_str("<td>–</td>");
+            }
         }
         h.push_str("</tr>");
     }
-    h.push_str("</table></div><h2>Fitted coefficients</h2><div class=\"t\"><table><tr><th>group</th><th>coefficient</th><th>value</th><th>5-95 %</th></tr>");
+    h.push_str("</table></div><h2>Fitted coefficients</h2><p>The parametric group's are shifts from the calibrated design's values (calibrated.toml holds the values).</p><div class=\"t\"><table><tr><th>group</th><th>coefficient</th><th>value</th><th>5-95 %</th></tr>");
     for c in &d.coefficients {
+        let (name, value, lo, hi) = if c.group == "parametric" {
+            (
+                format!("{} (shift)", c.name),
+                format!("{:+.4}", c.value),
+                format!("{:+.4}", c.interval[0]),
+                format!("{:+.4}", c.interval[1]),
+            )
+        } else {
+            (
+                c.name.clone(),
+                format!("{:.4}", c.value),
+                format!("{:.4}", c.interval[0]),
+                format!("{:.4}", c.interval[1]),
+            )
+        };
         h.push_str(&format!(
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>[{:.4}, {:.4}]</td></tr>",
-            esc(&c.group), esc(&c.name), c.value, c.interval[0], c.interval[1]
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{value}</td><td>[{lo}, {hi}]</td></tr>",
+            esc(&c.group),
+            esc(&name)
         ));
     }
     h.push_str("</table></div><h2>How far it shrinks (held-out runs)</h2><div class=\"t\"><table><tr><th>channel</th><th>before</th><th>after</th></tr>");

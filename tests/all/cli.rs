@@ -675,3 +675,53 @@ fn negative_numbers_are_flag_values() {
         "{err}"
     );
 }
+
+/// The diagnosis' report reads as a page: no NaN (an unobservable group says so), no
+/// magnitude too long for its cell (a ratio to a near-zero noise floor is "over" it), and the
+/// parametric group's coefficients said to be shifts, as calibrated.toml holds the values.
+#[test]
+fn the_diagnosis_report_prints_no_nan_no_runaway_numbers_and_names_the_shifts() {
+    let t = tempfile::tempdir().unwrap();
+    let data = t.path().join("nominal");
+    let o = caudal()
+        .args(["truth", "designs/truth/nominal.toml", "--out"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cal = t.path().join("CAL");
+    let o = caudal()
+        .arg("diagnose")
+        .arg(&data)
+        .args(["--backend", "cpu", "--out"])
+        .arg(&cal)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!stdout.contains("NaN"), "{stdout}");
+    let html = std::fs::read_to_string(cal.join("report.html")).unwrap();
+    // The page's text, figures (base64) left out.
+    let text: String = html
+        .split("data:image/png;base64,")
+        .enumerate()
+        .map(|(i, part)| {
+            if i == 0 {
+                part
+            } else {
+                part.split_once('"').map_or("", |p| p.1)
+            }
+        })
+        .collect();
+    assert!(!text.contains("NaN"), "NaN in report.html");
+    let longest = text
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map(|w| w.split('.').next().unwrap_or("").len())
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 6, "a number of {longest} digits in report.html");
+    assert!(
+        text.contains("drag.axial_scale (shift)"),
+        "the shifts are not named"
+    );
+}
