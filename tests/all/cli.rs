@@ -725,3 +725,24 @@ fn the_diagnosis_report_prints_no_nan_no_runaway_numbers_and_names_the_shifts() 
         "the shifts are not named"
     );
 }
+
+/// The Slurm test replaces the machine's Slurm configuration and daemons: outside CI, without
+/// being told it may, it refuses and says why, touching nothing.
+#[test]
+fn the_slurm_test_refuses_a_machine_it_does_not_own() {
+    let before = std::fs::read("/etc/slurm/slurm.conf").ok();
+    let o = Command::new("bash")
+        .arg(".ci/slurm-test.sh")
+        .arg(env!("CARGO_BIN_EXE_caudal"))
+        .env_remove("CI")
+        .env_remove("CAUDAL_SLURM_TEST_OWNS_MACHINE")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("refusing") && err.contains("CAUDAL_SLURM_TEST_OWNS_MACHINE"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read("/etc/slurm/slurm.conf").ok(), before);
+}
