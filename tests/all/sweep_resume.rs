@@ -355,8 +355,9 @@ fn a_second_sweep_onto_a_running_ones_output_is_refused_naming_it() {
 }
 
 /// A disk that fills mid-sweep: the sweep stops with the output's error naming the file and
-/// "No space left on device" (exit 5), writes no results, and keeps its finished chunks; with
-/// room again, --resume finishes it to exactly an uninterrupted run's results. A small tmpfs is
+/// "No space left on device" (exit 5), writes no results, and keeps its finished chunks; made
+/// read-only, a resume is refused the same way and loses nothing; writable with room again,
+/// --resume finishes it to exactly an uninterrupted run's results. A small tmpfs is
 /// the disk: mounting one needs root, which CI has (under CI=true a failed mount fails the
 /// test; elsewhere it says it did not run).
 #[test]
@@ -413,14 +414,27 @@ fn a_full_disk_stops_a_sweep_cleanly_and_resume_finishes_it_once_there_is_room()
             .unwrap();
     assert!(cp["done"].as_u64().unwrap() > 0, "no chunk was kept: {cp}");
 
-    assert!(
-        Command::new("mount")
-            .args(["-o", "remount,size=16m"])
-            .arg(&disk)
-            .status()
-            .unwrap()
-            .success()
-    );
+    let remount = |opts: &str| {
+        assert!(
+            Command::new("mount")
+                .args(["-o", &format!("remount,{opts}")])
+                .arg(&disk)
+                .status()
+                .unwrap()
+                .success()
+        )
+    };
+    // Read-only now: the resume is refused with the output's error, and loses nothing.
+    remount("ro");
+    let o = sweep(&file, &out, &["--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(5), "{err}");
+    assert!(err.contains("Read-only file system"), "{err}");
+    let cp2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert_eq!(cp2["done"], cp["done"]);
+    remount("rw,size=16m");
     let o = sweep(&file, &out, &["--resume"]);
     let log = String::from_utf8_lossy(&o.stderr);
     assert!(
