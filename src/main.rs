@@ -56,6 +56,14 @@ enum Command {
     /// calibrated one, select catalog effects against the null with stability selection and
     /// report the verdict, gap maps, isolability table and held-out shrinkage.
     Diagnose(cmd::DiagnoseArgs),
+    /// Calibrate a design on a lab's effect-free campaign (the parametric fit on every run, the
+    /// frozen discrepancy and the nulls a diagnosis needs); with --check, how it carries over
+    /// to an effect-free collection it never saw.
+    Calibrate(cmd::CalibrateArgs),
+    /// How a calibrated design carries over to effect-free runs it was never fitted on: every
+    /// force gap-map cell on the calibration's fixed noise floor, beside the band the model's
+    /// own runs of the same programme leave.
+    Transfer(cmd::TransferArgs),
     /// Check the diagnosis on data whose effect is withheld: truth-generator cases (none, one or
     /// two effects, parameters only, outside the catalog), calibrated on nominal draws,
     /// diagnosed blind, scored.
@@ -97,6 +105,8 @@ fn run() -> anyhow::Result<()> {
         Command::Merge(a) => cmd::merge(a, &mut out),
         Command::Truth(a) => cmd::truth(a, &mut out),
         Command::Diagnose(a) => cmd::diagnose(a, &mut out),
+        Command::Calibrate(a) => cmd::calibrate(a, &mut out),
+        Command::Transfer(a) => cmd::transfer(a, &mut out),
         Command::GapBench(a) => cmd::gap_bench(a, &mut out),
     }
 }

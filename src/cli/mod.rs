@@ -5,6 +5,7 @@
 //! several commands share are here.
 
 mod bench;
+mod calibrate;
 mod diagnose;
 pub mod exit;
 mod fit;
@@ -21,6 +22,7 @@ mod truth;
 mod volterra;
 
 pub use bench::{BenchArgs, bench};
+pub use calibrate::{CalibrateArgs, TransferArgs, calibrate, transfer_cmd as transfer};
 pub use diagnose::{DiagnoseArgs, diagnose};
 pub use fit::{FitArgs, fit};
 pub use gap_bench::{BelowAccuracy, GapBenchArgs, gap_bench};

@@ -15,8 +15,14 @@
 //!   tail-beat band and slow effects), centres T/2 apart.
 //! - **Noise floor**: each row's standard deviation under the tracking noise, propagated by
 //!   Monte Carlo: white noise at each raw column's own measured level
-//!   ([`crate::ident::run_phases::raw_noise`]) added to the recorded kinematics, the
-//!   recording prepared again with the same filters, the rows recomputed.
+//!   ([`crate::ident::run_phases::raw_noise`]) added to the recorded kinematics, as many more
+//!   frames dropped as the run itself lost (at random, so the gap filling's error is in the
+//!   floor too), the recording prepared again with the same filters, the rows recomputed.
+//!   [`NOISE_REPLICATES`] replicates: a row's variance from them is known to about
+//!   √(2/32) = 25 %, to about 11 % after the smoothing over five neighbouring windows, and a
+//!   gap-map cell's (a mean over tens of rows) to a few per cent. The floor is a yardstick:
+//!   callers evaluate it on one reference design ([`floor_design`]), so that two model
+//!   structures compared on a run are measured against the same floor.
 
 use crate::design::Design;
 use crate::ident::run_phases;
@@ -35,7 +41,7 @@ const ROWS: [usize; 3] = [0, 1, 5];
 /// Euler sub-steps a frame for the auxiliary states.
 const AUX_SUBSTEPS: usize = 8;
 /// Monte Carlo replicates of the noise floor.
-const NOISE_REPLICATES: usize = 4;
+pub const NOISE_REPLICATES: usize = 32;
 
 /// One test function on one recording.
 #[derive(Debug, Clone)]
@@ -229,6 +235,12 @@ pub fn residual(design: &Design, recs: &[Recording], layout: &Layout) -> Vec<f64
     })
 }
 
+/// The inertial part of the rows, −∫φ̇·M·ν (N, N m): the load a row's residual is a share of.
+pub fn inertial(design: &Design, recs: &[Recording], layout: &Layout) -> Vec<f64> {
+    let terms: Vec<FrameTerms> = recs.par_iter().map(|r| frame_terms(design, r)).collect();
+    rows_of(&terms, recs, layout, |t, k, c| (t.momentum[k][c], 0.0))
+}
+
 /// Rows from per-frame (momentum, force) pairs: −∫φ̇·p − ∫φ·f.
 fn rows_of(
     terms: &[FrameTerms],
@@ -330,18 +342,48 @@ pub fn noise_floor(
     out
 }
 
-/// `rec` prepared again from `run` with white noise at each column's measured level added.
+/// The reference design a noise floor is evaluated on: `design` without its catalog effects
+/// and calibration, each coefficient of `reference` (key, value) at that value, the fin's
+/// thesis (linear) law. Every model structure built on one starting design then shares one
+/// floor: a structure steep in a noisy input (a tail recoil term in the tail's acceleration)
+/// does not raise its own yardstick.
+pub fn floor_design(design: &Design, reference: &[(String, f64)]) -> Design {
+    let mut d = design.clone();
+    d.effects = Default::default();
+    d.calibration = None;
+    d.caudal_fin.large_angle = None;
+    for (k, v) in reference {
+        if let Ok(key) = crate::design::keys::key(k) {
+            // A reference value the key refuses keeps the design's own (the floor is then
+            // that design's, as before).
+            let _ = key.set(&mut d, *v);
+        }
+    }
+    d
+}
+
+/// `rec` prepared again from `run` with white noise at each column's measured level added and
+/// as many further frames dropped, at random, as the run lost.
 fn perturbed(rec: &Recording, run: &Run, rng: &mut Rng) -> Recording {
     let mut run = run.clone();
     let dt = rec.period_s;
+    let n = run.kinematics.len();
+    let lost = run
+        .kinematics
+        .column("x_m")
+        .map_or(0, |c| c.iter().filter(|v| !v.is_finite()).count());
+    let rate = lost as f64 / n.max(1) as f64;
+    let dropped: Vec<bool> = (0..n).map(|_| rng.uniform() < rate).collect();
     for (name, col) in run.kinematics.columns.iter_mut() {
         // Every measured column (all but the time).
         if !REQUIRED_COLUMNS[1..].contains(&name.as_str()) {
             continue;
         }
         let s = run_phases::raw_noise(col, dt);
-        for v in col.iter_mut() {
-            if v.is_finite() {
+        for (v, drop) in col.iter_mut().zip(&dropped) {
+            if *drop {
+                *v = f64::NAN;
+            } else if v.is_finite() {
                 *v += s * rng.normal();
             }
         }

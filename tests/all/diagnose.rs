@@ -458,3 +458,86 @@ fn every_effects_bounds_agree_and_every_calibrated_design_loads() {
         }
     }
 }
+
+/// The transfer check's known answer: a calibration on runs the model made carries over to
+/// fresh runs of the same model near the reference's level (the mean near the model's own
+/// runs'), another swimmer's physics far above it, and the noise floor it measures on is a
+/// fixed yardstick, known to about 10 % a cell (two Monte Carlo seeds agree).
+#[test]
+fn a_calibration_on_the_models_own_runs_transfers_at_the_reference() {
+    use caudal::ident::diagnose::force::Prepared;
+    use caudal::ident::diagnose::transfer::{default_splits, transfer};
+    let truth = common::other_swimmer();
+    let cal_dir = tempfile::tempdir().unwrap();
+    collection(&truth, cal_dir.path(), 40);
+    let (tr, ho, _) = runs(cal_dir.path());
+    let all: Runs = tr.iter().chain(&ho).cloned().collect();
+    let (cal, delta, _) = caudal::ident::diagnose::pipeline::calibration_of(
+        &truth,
+        &all,
+        &all,
+        &vec![0; all.len()],
+        &fits(caudal::ident::replay::Drive::Fin),
+        1,
+        &|_| {},
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    collection(&truth, dir.path(), 70);
+    let (tr, ho, _) = runs(dir.path());
+    let check: Runs = tr.into_iter().chain(ho).collect();
+    let t = transfer(&cal, &delta, &check, &default_splits(check.len()), 5).unwrap();
+    assert_eq!(t.diverged[0], 0);
+    // Physics the runs do not have (the tail's recoil and the peduncle's drag, moderate), on the
+    // same runs, analysed the same way.
+    let mut wrong = cal.clone();
+    for e in ["tail_inertia", "peduncle_drag"] {
+        (caudal::design::catalog::effect(e).unwrap().moderate)(&mut wrong);
+    }
+    let other = transfer(&wrong, &delta, &check, &default_splits(check.len()), 5).unwrap();
+    for (s, o) in t.splits.iter().zip(&other.splits) {
+        eprintln!(
+            "test {:?}: mean {:.2} against the reference's {:.2}, {:?} cells outside; a wrong structure {:.2}",
+            s.test, s.mean, s.reference_mean, s.outside, o.mean
+        );
+        // Near what the model's own runs leave (measured: 1.1-1.8x on these fixtures, the
+        // reference reading low in the 1.5 s surge rows), and far from a wrong structure.
+        assert!(
+            (0.5..2.0).contains(&s.mean_ratio),
+            "mean {:.2} against the reference's {:.2}",
+            s.mean,
+            s.reference_mean
+        );
+        assert!(
+            o.mean > 2.0 * s.mean && o.mean_ratio > 2.5,
+            "{} against {}",
+            o.mean,
+            s.mean
+        );
+        assert!(3 * o.outside[0] > o.outside[1], "{:?}", o.outside);
+    }
+    // The floor: a fixed yardstick, known to about 10 % in every cell of 20 rows or more (two
+    // independent estimates then differ by about √2 · 10 %).
+    let floor = caudal::ident::weak::floor_design(&cal, &delta.floor);
+    let (a, b) = (
+        Prepared::with_floor(&floor, &check, 11),
+        Prepared::with_floor(&floor, &check, 12),
+    );
+    let mut cells: std::collections::BTreeMap<(usize, usize, usize), [f64; 3]> = Default::default();
+    for (w, win) in a.layout.windows.iter().enumerate() {
+        for c in 0..3 {
+            let e = cells.entry((c, win.support, win.phase)).or_default();
+            e[0] += a.sigma[3 * w + c].powi(2);
+            e[1] += b.sigma[3 * w + c].powi(2);
+            e[2] += 1.0;
+        }
+    }
+    for ((c, s, p), [x, y, n]) in cells {
+        if n >= 20.0 {
+            assert!(
+                (x / y - 1.0).abs() < 0.1 * 2f64.sqrt(),
+                "floor of cell {c} {s} {p}: {x:.3e} and {y:.3e} from two seeds"
+            );
+        }
+    }
+}

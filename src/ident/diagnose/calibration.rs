@@ -68,6 +68,12 @@ pub struct Discrepancy {
     pub null_energy: Null,
     /// Null of each effect group's statistic.
     pub null_groups: BTreeMap<String, Null>,
+    /// The noise floor's reference: the starting design's free coefficients (key, value),
+    /// which [`weak::floor_design`] sets on the calibrated design, its effects removed, so that
+    /// every structure built on this calibration is measured on one floor. Empty in a file
+    /// written before it: the floor is then the calibrated design's, effects removed.
+    #[serde(default)]
+    pub floor: Vec<(String, f64)>,
 }
 
 impl Discrepancy {
@@ -270,11 +276,12 @@ pub struct CalibrationReport {
 }
 
 /// Calibrates on effect-free runs: `design` is the parametric fit's, `free` its free
-/// coefficients, `collection` each run's collection (all 0 for one): with several, each is a
+/// coefficients, `floor` the noise floor's reference coefficients (the starting design's), `collection` each run's collection (all 0 for one): with several, each is a
 /// cross-validation fold, so the null is measured on runs of another draw than δ's.
 pub fn calibrate(
     design: &Design,
     free: &[String],
+    floor: &[(String, f64)],
     runs: &[(Recording, Run)],
     collection: &[usize],
     seed: u64,
@@ -282,7 +289,7 @@ pub fn calibrate(
     if runs.is_empty() || collection.len() != runs.len() {
         return Err("a calibration needs runs, each with its collection".into());
     }
-    let mut p = Prepared::new(design, runs, seed);
+    let mut p = Prepared::with_floor(&weak::floor_design(design, floor), runs, seed);
     p.collection = collection.to_vec();
     let y = weak::residual(design, &p.recs, &p.layout);
     let all = vec![true; y.len()];
@@ -337,6 +344,7 @@ pub fn calibrate(
         null_parametric: Null::of(Vec::new()),
         null_energy: Null::of(Vec::new()),
         null_groups: BTreeMap::new(),
+        floor: floor.to_vec(),
     };
     let fitted_rows = delta_all.predict(&p);
     let after: Vec<f64> = y.iter().zip(&fitted_rows).map(|(a, b)| a - b).collect();

@@ -201,7 +201,7 @@ pub fn diagnose(
     }
     let free: Vec<String> = delta.parametric.iter().map(|(n, _)| n.clone()).collect();
     let all: Vec<(Recording, Run)> = train.iter().chain(heldout).cloned().collect();
-    let p = Prepared::new(design, &all, opts.seed);
+    let p = Prepared::with_floor(&weak::floor_design(design, &delta.floor), &all, opts.seed);
     let tr_runs: Vec<usize> = (0..train.len()).collect();
     let ho_runs: Vec<usize> = (train.len()..all.len()).collect();
     let tr = p.rows_of_runs(&tr_runs);

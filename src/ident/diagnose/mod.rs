@@ -14,6 +14,7 @@ pub mod pipeline;
 pub mod select;
 pub mod settings;
 pub mod stats;
+pub mod transfer;
 
 use crate::design::Design;
 use crate::design::catalog::CATALOG;

@@ -121,12 +121,23 @@ pub fn calibration_of(
         "frozen discrepancy and null distributions on {} runs",
         all_runs.len()
     ));
-    let (delta, report) = force::calibrate(&fitted, &free, all_runs, collection, seed)
+    let floor = reference_values(&base, &free);
+    let (delta, report) = force::calibrate(&fitted, &free, &floor, all_runs, collection, seed)
         .map_err(DiagnoseError::Calibration)?;
     fitted.calibration = Some(crate::design::Calibration {
         discrepancy: "discrepancy.json".into(),
     });
     Ok((fitted, delta, report))
+}
+
+/// The values of `free` on `design` (the noise floor's reference, [`Discrepancy::floor`]).
+pub fn reference_values(design: &Design, free: &[String]) -> Vec<(String, f64)> {
+    free.iter()
+        .filter_map(|k| {
+            let v = crate::design::keys::key(k).ok()?.get(design)?;
+            Some((k.clone(), v))
+        })
+        .collect()
 }
 
 /// The discrepancy a calibrated design names.

@@ -28,11 +28,18 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Lays out `runs`, propagates their noise (seeded) and evaluates the library.
+    /// Lays out `runs`, propagates their noise (seeded) and evaluates the library, the noise
+    /// floor on `design`'s reference ([`weak::floor_design`] at its own coefficients).
     pub fn new(design: &Design, runs: &[(Recording, Run)], seed: u64) -> Self {
+        Self::with_floor(&weak::floor_design(design, &[]), runs, seed)
+    }
+
+    /// As [`new`](Self::new), the noise floor evaluated on `floor` (a reference design that
+    /// stays the same for every structure compared on these runs).
+    pub fn with_floor(floor: &Design, runs: &[(Recording, Run)], seed: u64) -> Self {
         let recs: Vec<Recording> = runs.iter().map(|(r, _)| r.clone()).collect();
         let layout = Layout::new(&recs);
-        let sigma = weak::noise_floor(design, runs, &layout, seed);
+        let sigma = weak::noise_floor(floor, runs, &layout, seed);
         let kin: Vec<Kin> = recs.iter().map(Kin::of).collect();
         let feats = std::array::from_fn(|c| {
             library::terms(c)
