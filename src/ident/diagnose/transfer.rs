@@ -206,21 +206,16 @@ pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) ->
     // Frames before the replay's start hold its first state.
     let k0 = rec.start.min(rec.len().saturating_sub(1));
     let states: Vec<_> = (0..rec.len()).map(|k| rep.states[k.max(k0)]).collect();
-    let states = &states;
-    let pose = |i: usize| -> Box<dyn Fn(usize) -> f64 + '_> { Box::new(move |k| states[k][i]) };
-    let tail = |j: usize| -> Box<dyn Fn(usize) -> f64 + '_> {
-        let t = &light.tail[j];
-        Box::new(move |k| t[k])
-    };
     use crate::model::swimmer::idx;
-    let clean: [(&str, Box<dyn Fn(usize) -> f64 + '_>); 7] = [
+    let pose = |i: usize| states.iter().map(|s| s[i]).collect::<Vec<f64>>();
+    let clean: [(&str, Vec<f64>); 7] = [
         ("x_m", pose(idx::X)),
         ("y_m", pose(idx::Y)),
         ("psi_rad", pose(idx::PSI)),
-        ("theta_tp_rad", tail(0)),
-        ("h_tp_m", tail(1)),
-        ("theta_cf_rad", tail(2)),
-        ("h_cf_m", tail(3)),
+        ("theta_tp_rad", light.tail[0].clone()),
+        ("h_tp_m", light.tail[1].clone()),
+        ("theta_cf_rad", light.tail[2].clone()),
+        ("h_cf_m", light.tail[3].clone()),
     ];
     let mut out = run.clone();
     for (name, value) in clean {
@@ -230,7 +225,7 @@ pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) ->
         let s = raw_noise(col, rec.period_s);
         for (k, v) in col.iter_mut().enumerate() {
             if v.is_finite() {
-                *v = value(k) + s * rng.normal();
+                *v = value[k] + s * rng.normal();
             }
         }
     }
