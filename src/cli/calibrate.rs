@@ -311,7 +311,7 @@ fn print_transfer(t: &Transfer, out: &mut dyn Write) -> Result<()> {
     for s in &t.splits {
         writeln!(
             out,
-            "split: test {} | mean {:.2} against the reference's {:.2}: {:.2}x (less δ {:.2}); {} of {} cells outside the band; cells of {}+ rows: worst {:.2}, mean {:.2}",
+            "split: test {} | mean {:.2} against the reference's {:.2}: {:.2}x (less δ {:.2}); {} of {} cells outside the band; {}",
             s.test.join(", "),
             s.mean,
             s.reference_mean,
@@ -319,9 +319,16 @@ fn print_transfer(t: &Transfer, out: &mut dyn Write) -> Result<()> {
             s.mean_with_delta,
             s.outside[0],
             s.outside[1],
-            transfer::MIN_ROWS,
-            s.absolute[0],
-            s.absolute[1]
+            if s.absolute[0].is_finite() {
+                format!(
+                    "cells of {}+ rows: worst {:.2}, mean {:.2}",
+                    transfer::MIN_ROWS,
+                    s.absolute[0],
+                    s.absolute[1]
+                )
+            } else {
+                format!("no cell of {}+ rows", transfer::MIN_ROWS)
+            }
         )?;
         writeln!(
             out,

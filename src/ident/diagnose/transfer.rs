@@ -83,7 +83,8 @@ pub struct TransferSplit {
     pub mean_ratio: f64,
     /// Cells outside the band, of all.
     pub outside: [usize; 2],
-    /// Over cells of at least [`MIN_ROWS`] rows: the worst and the row-weighted mean.
+    /// Over cells of at least [`MIN_ROWS`] rows: the worst and the row-weighted mean (NaN, null
+    /// in JSON, where no cell has that many).
     pub absolute: [f64; 2],
 }
 
@@ -427,7 +428,11 @@ pub fn transfer(
                 reference_mean,
                 mean_ratio: mean / reference_mean,
                 outside: [outside, cells.len()],
-                absolute: [abs_worst, abs_sum / abs_n.max(1.0)],
+                absolute: if abs_n > 0.0 {
+                    [abs_worst, abs_sum / abs_n]
+                } else {
+                    [f64::NAN; 2]
+                },
                 cells,
             }
         })
