@@ -746,3 +746,53 @@ fn the_slurm_test_refuses_a_machine_it_does_not_own() {
     );
     assert_eq!(std::fs::read("/etc/slurm/slurm.conf").ok(), before);
 }
+
+/// `caudal calibrate --check` and `caudal transfer` refuse a split that names a run the check
+/// collection lacks, or that leaves no run to fit on, before any work, naming the flag, the run
+/// and the runs there are; nothing is written.
+#[test]
+fn a_transfer_split_naming_a_missing_run_is_refused_before_work() {
+    let own = tempfile::tempdir().unwrap();
+    let data = common::collection(own.path());
+    let out_dir = own.path().join("cal");
+    let out = caudal()
+        .arg("calibrate")
+        .arg(&data)
+        .arg("--check")
+        .arg(&data)
+        .args(["--split", "run-01,run-09", "--backend", "cpu", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--split run-01,run-09")
+            && err.contains("`run-09`")
+            && err.contains("run-01, run-02, run-03"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+    let out = caudal()
+        .arg("calibrate")
+        .arg(&data)
+        .arg("--check")
+        .arg(&data)
+        .args([
+            "--split",
+            "run-01,run-02,run-03",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("every run is a test run"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out_dir.exists());
+}
