@@ -120,8 +120,8 @@ fn host_name() -> String {
         .unwrap_or_else(|| "this host".into())
 }
 
-/// Seconds since 1970 as `YYYY-MM-DD HH:MM:SS UTC` (the proleptic Gregorian calendar; Howard
-/// Hinnant's days-from-civil inverse).
+/// A Unix time (s) as `YYYY-MM-DD HH:MM:SS UTC` (the proleptic Gregorian calendar, by Howard
+/// Hinnant's civil-from-days algorithm).
 pub fn utc(secs: u64) -> String {
     let days = (secs / 86_400) as i64;
     let rem = secs % 86_400;
