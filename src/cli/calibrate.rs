@@ -123,12 +123,9 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         .parametric
         .iter()
         .filter(|(k, v)| {
-            caudal::ident::fit::KNOWN.iter().any(|c| {
-                c.name == k.as_str() && {
-                    let w = 1e-3 * (c.upper - c.lower).min(1.0);
-                    *v <= c.lower + w || *v >= c.upper - w
-                }
-            })
+            caudal::ident::fit::KNOWN
+                .iter()
+                .any(|c| c.name == k.as_str() && c.bound_side(*v).is_some())
         })
         .map(|(k, _)| k.as_str())
         .collect();
@@ -186,14 +183,10 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         "calibration.json".into(),
         (serde_json::to_string_pretty(&summary)? + "\n").into_bytes(),
     );
-    let refs: BTreeMap<&str, Vec<u8>> =
-        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-    write_dir_atomically(&args.out, &refs)?;
+    let wrote = write_named(&args.out, &files)?;
     writeln!(
         out,
-        "  wrote {}/{{{}}} in {:.1} s",
-        args.out.display(),
-        files.keys().cloned().collect::<Vec<_>>().join(", "),
+        "  wrote {wrote} in {:.1} s",
         t0.elapsed().as_secs_f64()
     )?;
     Ok(())
@@ -213,14 +206,10 @@ pub fn transfer_cmd(args: TransferArgs, out: &mut dyn Write) -> Result<()> {
     print_transfer(&t, out)?;
     let mut files = BTreeMap::new();
     transfer_files(&t, &mut files)?;
-    let refs: BTreeMap<&str, Vec<u8>> =
-        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-    write_dir_atomically(&args.out, &refs)?;
+    let wrote = write_named(&args.out, &files)?;
     writeln!(
         out,
-        "  wrote {}/{{{}}} in {:.1} s",
-        args.out.display(),
-        files.keys().cloned().collect::<Vec<_>>().join(", "),
+        "  wrote {wrote} in {:.1} s",
         t0.elapsed().as_secs_f64()
     )?;
     Ok(())

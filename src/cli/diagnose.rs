@@ -93,17 +93,9 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     )?;
     let files =
         caudal::report::diagnosis_report::directory(&o, &args.collection.display().to_string())?;
-    let refs: BTreeMap<&str, Vec<u8>> =
-        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-    write_dir_atomically(&args.out, &refs)?;
+    let wrote = write_named(&args.out, &files)?;
     print_summary(&o.diagnosis, out)?;
-    writeln!(
-        out,
-        "  wrote {}/{{{}}} in {:.1} s",
-        args.out.display(),
-        files.keys().cloned().collect::<Vec<_>>().join(", "),
-        o.wall_s
-    )?;
+    writeln!(out, "  wrote {wrote} in {:.1} s", o.wall_s)?;
     Ok(())
 }
 

@@ -93,9 +93,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         args.nominal_draws,
     )?;
     let summary = String::from_utf8_lossy(&files["summary.md"]).into_owned();
-    let refs: BTreeMap<&str, Vec<u8>> =
-        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-    write_dir_atomically(&args.out, &refs)?;
+    write_named(&args.out, &files)?;
     write!(out, "{summary}")?;
     let accuracy = bench.accuracy();
     if let Some(min) = args.min_accuracy

@@ -48,6 +48,20 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// Writes `files` as the directory `dir` ([`write_dir_atomically`]: through a temporary
+/// sibling, refused where something caudal did not write is in the way) and returns the
+/// listing a command prints, `dir/{a, b, ...}`.
+fn write_named(dir: &Path, files: &BTreeMap<String, Vec<u8>>) -> Result<String> {
+    let refs: BTreeMap<&str, Vec<u8>> =
+        files.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+    write_dir_atomically(dir, &refs)?;
+    Ok(format!(
+        "{}/{{{}}}",
+        dir.display(),
+        files.keys().cloned().collect::<Vec<_>>().join(", ")
+    ))
+}
+
 /// `--backend`'s values, each with its help line.
 fn backend_choices() -> impl clap::builder::TypedValueParser<Value = caudal::engine::BackendChoice>
 {

@@ -84,6 +84,21 @@ pub struct Coefficient {
     pub upper: f64,
 }
 
+impl Coefficient {
+    /// `lower` or `upper` where `v` sits on that physical bound (within a millionth of the
+    /// range), else `None`.
+    pub fn bound_side(&self, v: f64) -> Option<&'static str> {
+        let tol = 1e-6 * (self.upper - self.lower);
+        if v <= self.lower + tol {
+            Some("lower")
+        } else if v >= self.upper - tol {
+            Some("upper")
+        } else {
+            None
+        }
+    }
+}
+
 /// The coefficients `caudal fit` knows, with their physical bounds: drags non-negative; added-
 /// mass scales non-negative (the apparent mass matrix M_RB + D^½ M_A D^½ then stays positive
 /// definite); the caudal fin's lift slope at most its section's (the upper bound on its scale

@@ -234,16 +234,7 @@ pub fn uncertainty_of(pb: &Problem, theta: &[f64], jac: Option<&Jacobian>) -> Un
         .free
         .iter()
         .zip(theta)
-        .map(|(c, v)| {
-            let tol = 1e-6 * (c.upper - c.lower);
-            if *v <= c.lower + tol {
-                Some("lower".to_string())
-            } else if *v >= c.upper - tol {
-                Some("upper".to_string())
-            } else {
-                None
-            }
-        })
+        .map(|(c, v)| c.bound_side(*v).map(str::to_string))
         .collect();
     let Some(Jacobian {
         residuals: r,
