@@ -235,10 +235,20 @@ pub fn residual(design: &Design, recs: &[Recording], layout: &Layout) -> Vec<f64
     })
 }
 
-/// The inertial part of the rows, −∫φ̇·M·ν (N, N m): the load a row's residual is a share of.
-pub fn inertial(design: &Design, recs: &[Recording], layout: &Layout) -> Vec<f64> {
+/// [`residual`] and the rows' inertial part, −∫φ̇·M·ν (N, N m: the load a row's residual is a
+/// share of), from one evaluation of the model's terms.
+pub fn residual_and_load(
+    design: &Design,
+    recs: &[Recording],
+    layout: &Layout,
+) -> (Vec<f64>, Vec<f64>) {
     let terms: Vec<FrameTerms> = recs.par_iter().map(|r| frame_terms(design, r)).collect();
-    rows_of(&terms, recs, layout, |t, k, c| (t.momentum[k][c], 0.0))
+    (
+        rows_of(&terms, recs, layout, |t, k, c| {
+            (t.momentum[k][c], t.force[k][c])
+        }),
+        rows_of(&terms, recs, layout, |t, k, c| (t.momentum[k][c], 0.0)),
+    )
 }
 
 /// Rows from per-frame (momentum, force) pairs: −∫φ̇·p − ∫φ·f.

@@ -123,9 +123,9 @@ fn split_sums(
     let floor = weak::floor_design(design, &delta.floor);
     let p = Prepared::with_floor(&floor, runs, seed);
     let free: Vec<String> = delta.parametric.iter().map(|(n, _)| n.clone()).collect();
-    let y = weak::residual(design, &p.recs, &p.layout);
-    let load = weak::inertial(design, &p.recs, &p.layout);
+    let (y, load) = weak::residual_and_load(design, &p.recs, &p.layout);
     let d_rows = delta.predict(&p);
+    let g = groups::parametric_group(design, &free, &p.recs, &p.layout, &y);
     use_delta
         .iter()
         .map(|&with| {
@@ -133,8 +133,7 @@ fn split_sums(
                 .map(|i| if with { y[i] - d_rows[i] } else { y[i] })
                 .collect();
             let z: Vec<f64> = (0..y.len()).map(|i| target[i] / p.sigma[i]).collect();
-            let g = groups::parametric_group(design, &free, &p.recs, &p.layout, &y);
-            let cols = Columns::new(vec![g], &p, &target);
+            let cols = Columns::new(vec![g.clone()], &p, &target);
             let pen = penalties(
                 &cols,
                 &delta.prior_std,
@@ -178,28 +177,14 @@ fn split_sums(
 }
 
 /// The calibrated design's own run of `rec`'s programme (`run` its file): from the recorded
-/// start, driven by the recorded fin (under the narrower pose smoother), its pose and that fin
-/// written as a camera would, with white noise at the recorded columns' own levels and the
+/// start, driven by the recorded (smoothed) fin, its pose and that fin written as a camera would, with white noise at the recorded columns' own levels and the
 /// recording's dropped frames dropped: the analysis then meets the fin's tracking and smoothing
 /// error about as it does on the recorded run. `None` if the replay diverged.
 pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) -> Option<Run> {
-    use crate::track::savgol::SMOOTH;
     let sw0 = design.swimmer();
-    // The fin that drives it: the recorded one under the pose's narrower smoother, so that the
-    // analysis' wider one meets about the smoothing error it meets on the recorded fin.
-    let light = Recording::from_run(run, SMOOTH, SMOOTH).ok()?;
-    // Sampled at every replay step by a cubic through the frames, so that the fin's rates
-    // change within a frame as a real fin's do (a fin held linear between frames would make a
-    // thrust the frame-sampled analysis does not see in a real run).
+    let (sw, inputs) =
+        replay::prepare(&sw0, rec, Drive::Fin, replay::FinStations::of(design)).ok()?;
     let spf = replay::steps_per_frame(rec);
-    let mut fine = light.clone();
-    fine.period_s = rec.period_s / spf as f64;
-    for ch in fine.tail.iter_mut() {
-        *ch = upsampled(ch, spf);
-    }
-    let (sw, mut inputs) =
-        replay::prepare(&sw0, &fine, Drive::Fin, replay::FinStations::of(design)).ok()?;
-    inputs.truncate(rec.len());
     let rep = replay::replay(&sw, &inputs, rec, Mode::Planar, spf);
     if rep.failure.is_some() {
         return None;
@@ -213,10 +198,10 @@ pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) ->
         ("x_m", pose(idx::X)),
         ("y_m", pose(idx::Y)),
         ("psi_rad", pose(idx::PSI)),
-        ("theta_tp_rad", light.tail[0].clone()),
-        ("h_tp_m", light.tail[1].clone()),
-        ("theta_cf_rad", light.tail[2].clone()),
-        ("h_cf_m", light.tail[3].clone()),
+        ("theta_tp_rad", rec.tail[0].clone()),
+        ("h_tp_m", rec.tail[1].clone()),
+        ("theta_cf_rad", rec.tail[2].clone()),
+        ("h_cf_m", rec.tail[3].clone()),
     ];
     let mut out = run.clone();
     for (name, value) in clean {
@@ -231,29 +216,6 @@ pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) ->
         }
     }
     Some(out)
-}
-
-/// `x` at `k` points a sample (Catmull-Rom cubic through the samples), the last sample last.
-fn upsampled(x: &[f64], k: usize) -> Vec<f64> {
-    let n = x.len();
-    let at = |i: isize| x[i.clamp(0, n as isize - 1) as usize];
-    let mut out = Vec::with_capacity((n.saturating_sub(1)) * k + 1);
-    for i in 0..n.saturating_sub(1) {
-        let (p0, p1, p2, p3) = (at(i as isize - 1), at(i as isize), at(i as isize + 1), at(i as isize + 2));
-        for j in 0..k {
-            let t = j as f64 / k as f64;
-            out.push(
-                0.5 * (2.0 * p1
-                    + (p2 - p0) * t
-                    + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t * t
-                    + (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t * t * t),
-            );
-        }
-    }
-    if let Some(&l) = x.last() {
-        out.push(l);
-    }
-    out
 }
 
 /// The `(1 − a)` quantile of the standard normal (Acklam's rational approximation, relative
@@ -486,21 +448,6 @@ mod tests {
             .count();
         assert!((1800..=1990).contains(&inside), "{inside} of 2000 in {b:?}");
         assert!((b[0] - 1.0).abs() < 0.15, "{b:?}");
-    }
-
-    #[test]
-    fn the_cubic_goes_through_the_samples_and_is_exact_on_a_parabola() {
-        let x: Vec<f64> = (0..10).map(|i| (i as f64).powi(2)).collect();
-        let u = upsampled(&x, 4);
-        assert_eq!(u.len(), 9 * 4 + 1);
-        for (i, v) in x.iter().enumerate() {
-            assert!((u[4 * i] - v).abs() < 1e-12);
-        }
-        // Catmull-Rom reproduces a quadratic inside (away from the clamped ends).
-        for (j, v) in u.iter().enumerate().take(8 * 4).skip(4) {
-            let t = j as f64 / 4.0;
-            assert!((v - t * t).abs() < 1e-9, "{t}: {v}");
-        }
     }
 
     #[test]
