@@ -177,9 +177,10 @@ fn split_sums(
 }
 
 /// The calibrated design's own run of `rec`'s programme (`run` its file): from the recorded
-/// start, driven by the recorded (smoothed) fin, its pose and that fin written as a camera would, with white noise at the recorded columns' own levels and the
-/// recording's dropped frames dropped: the analysis then meets the fin's tracking and smoothing
-/// error about as it does on the recorded run. `None` if the replay diverged.
+/// start, driven by the recorded (smoothed) fin, its pose and that fin written as a camera
+/// would, with white noise at the recorded columns' own levels and the recording's dropped
+/// frames dropped: the analysis then meets the fin's tracking error as it does on the recorded
+/// run. `None` if the replay diverged.
 pub fn model_made(design: &Design, rec: &Recording, run: &Run, rng: &mut Rng) -> Option<Run> {
     let sw0 = design.swimmer();
     let (sw, inputs) =
