@@ -213,8 +213,11 @@ def test_ctrl_c_stops_a_batch_within_half_a_second(tmp_path):
     half a second, in a fresh interpreter."""
     script = tmp_path / "long_batch.py"
     script.write_text(
-        "import sys, time\n"
+        "import signal, sys, time\n"
         "import caudal\n"
+        # A shell that starts a job in the background (nohup, `&`) ignores SIGINT in it, and
+        # Python then leaves it ignored: restore Python's own handler.
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "designs = [caudal.Design.builtin()] * 20000\n"
         "print('ready', flush=True)\n"
         "try:\n"

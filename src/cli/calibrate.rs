@@ -5,6 +5,7 @@
 use super::diagnose::FitSettings;
 use super::*;
 use caudal::ident::diagnose::pipeline::{calibration_of, discrepancy_of};
+use caudal::ident::diagnose::structure;
 use caudal::ident::diagnose::transfer::{self, Transfer};
 use caudal::ident::fit::recordings;
 use caudal::ident::replay::Recording;
@@ -27,13 +28,27 @@ pub struct CalibrateArgs {
     /// parametric shift fitted on the others. Default: every third run held out in turn.
     #[arg(long)]
     split: Vec<String>,
+    /// Decide first which base options the campaign needs beyond the design as given, each
+    /// structure fitted on some runs and scored on the others (forward selection with the
+    /// one-standard-error rule; `ident::diagnose::structure`), then calibrate the selected one.
+    #[arg(long)]
+    select: bool,
+    /// The selection's folds: each value the runs held out together (comma-separated names).
+    /// Default: the campaign's two halves (its two draws, recorded in order), or each run alone
+    /// below four runs.
+    #[arg(long, requires = "select")]
+    fold: Vec<String>,
+    /// The options the selection may add (comma-separated). Default: all of tail_inertia,
+    /// peduncle_drag, caudal_fin.arc, caudal_fin.large_angle.
+    #[arg(long, requires = "select", value_delimiter = ',')]
+    options: Vec<String>,
     #[command(flatten)]
     fits: FitSettings,
     /// Seed of the noise propagation, the null resamples and the reference's noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Output directory (calibrated.toml, discrepancy.json, calibration.json; with --check
-    /// transfer.json and transfer.csv).
+    /// transfer.json, transfer.csv and windows.csv; with --select selection.json).
     #[arg(long)]
     out: PathBuf,
 }
@@ -68,13 +83,21 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         caudal::io::run::collection(c)?;
     }
     check_dir(&args.out)?;
-    let design = load_design(&args.design)?;
+    let mut design = load_design(&args.design)?;
+    for o in &args.options {
+        if !structure::OPTIONS.contains(&o.as_str()) {
+            bail!(
+                "--options {o}: not a base option (expected one of {})",
+                structure::OPTIONS.join(", ")
+            );
+        }
+    }
     let t0 = std::time::Instant::now();
     let progress = |s: &str| eprintln!("[{:6.1} s] {s}", t0.elapsed().as_secs_f64());
     let check = match &args.check {
         Some(c) => {
             let runs = recordings(c)?;
-            let splits = splits_of(&runs, &args.split, c)?;
+            let splits = splits_of(&runs, &args.split, c, "--split")?;
             Some((runs, splits))
         }
         None => None,
@@ -89,6 +112,30 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         drive: args.fits.drive,
         parametric: true,
     };
+    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let mut selection = None;
+    if args.select {
+        let folds = if args.fold.is_empty() {
+            structure::default_folds(runs.len())
+        } else {
+            splits_of(&runs, &args.fold, &args.collection, "--fold")?
+        };
+        let options: Vec<&str> = if args.options.is_empty() {
+            structure::OPTIONS.to_vec()
+        } else {
+            args.options.iter().map(|s| s.as_str()).collect()
+        };
+        let sel = structure::select(
+            &design, &runs, &folds, &options, &fits, args.seed, &progress,
+        )?;
+        print_selection(&sel, out)?;
+        design = structure::apply(&design, &sel).map_err(|e| anyhow::anyhow!(e))?;
+        files.insert(
+            "selection.json".into(),
+            (serde_json::to_string_pretty(&sel)? + "\n").into_bytes(),
+        );
+        selection = Some(sel);
+    }
     let (mut cal, delta, report) = calibration_of(
         &design,
         &runs,
@@ -99,7 +146,6 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         &progress,
     )?;
     cal.name = format!("{}-calibrated", design.name.trim_end_matches("-calibrated"));
-    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
     files.insert(
         "calibrated.toml".into(),
         format!(
@@ -158,6 +204,13 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         "coefficients": coefficients,
         "at_bound": at_bound,
     });
+    if let Some(sel) = &selection {
+        summary["selected"] = serde_json::json!(sel.selected);
+        summary["held_out"] = serde_json::json!({
+            "start": sel.start.held_out,
+            "selected": sel.selected_score.held_out,
+        });
+    }
     if let Some((check_runs, splits)) = &check {
         progress(&format!(
             "transfer check on {} ({} splits, {} reference draws)",
@@ -192,6 +245,72 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// The selection's steps for the terminal, then its verdict in one sentence.
+fn print_selection(sel: &structure::Selection, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "structure selection (folds held out in turn: {}; noise floors² a row on held-out runs, fixed floor)",
+        sel.folds
+            .iter()
+            .map(|f| f.join(","))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    )?;
+    writeln!(out, "  as given{:>30.2}", sel.start.held_out)?;
+    for (k, st) in sel.steps.iter().enumerate() {
+        for c in &st.tried {
+            let bound = if c.at_bound.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "   at a bound: {}",
+                    c.at_bound
+                        .iter()
+                        .map(|(n, s)| format!("{n} ({s})"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            writeln!(
+                out,
+                "  step {} + {:<28} {:>8.2}{bound}",
+                k + 1,
+                c.options.last().map_or("", |s| s.as_str()),
+                c.held_out
+            )?;
+        }
+        writeln!(
+            out,
+            "  step {}: best {} gains {:.2} (its score's standard error {:.2}): {}",
+            k + 1,
+            st.best,
+            st.gain,
+            st.gain_se,
+            if st.kept {
+                "kept"
+            } else {
+                "not kept (within one standard error)"
+            }
+        )?;
+    }
+    if sel.selected.is_empty() {
+        writeln!(
+            out,
+            "the effect-free runs need no base option beyond the design as given: it leaves {:.2} noise floors² a row on runs it was not fitted to",
+            sel.start.held_out
+        )?;
+    } else {
+        writeln!(
+            out,
+            "the effect-free runs need {}: the design as given leaves {:.2} noise floors² a row on runs it was not fitted to, the selected one {:.2}",
+            sel.selected.join(" and "),
+            sel.start.held_out,
+            sel.selected_score.held_out
+        )?;
+    }
+    Ok(())
+}
+
 /// `caudal transfer`.
 pub fn transfer_cmd(args: TransferArgs, out: &mut dyn Write) -> Result<()> {
     caudal::io::run::collection(&args.collection)?;
@@ -200,7 +319,7 @@ pub fn transfer_cmd(args: TransferArgs, out: &mut dyn Write) -> Result<()> {
     let delta = discrepancy_of(&design)?;
     let t0 = std::time::Instant::now();
     let runs = recordings(&args.collection)?;
-    let splits = splits_of(&runs, &args.split, &args.collection)?;
+    let splits = splits_of(&runs, &args.split, &args.collection, "--split")?;
     let t = transfer::transfer(&design, &delta, &runs, &splits, args.seed)
         .map_err(|e| anyhow::anyhow!(e))?;
     print_transfer(&t, out)?;
@@ -216,7 +335,12 @@ pub fn transfer_cmd(args: TransferArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 /// The splits `--split` names (test runs of each, by name), or the default ones.
-fn splits_of(runs: &[(Recording, Run)], given: &[String], c: &Path) -> Result<Vec<Vec<usize>>> {
+fn splits_of(
+    runs: &[(Recording, Run)],
+    given: &[String],
+    c: &Path,
+    flag: &str,
+) -> Result<Vec<Vec<usize>>> {
     if given.is_empty() {
         let s = transfer::default_splits(runs.len());
         if s.is_empty() {
@@ -236,15 +360,18 @@ fn splits_of(runs: &[(Recording, Run)], given: &[String], c: &Path) -> Result<Ve
                     let n = n.trim();
                     runs.iter().position(|(r, _)| r.name == n).with_context(|| {
                         format!(
-                            "--split {g}: run `{n}` is not in {} (its runs: {})",
+                            "{flag} {g}: run `{n}` is not in {} (its runs: {})",
                             c.display(),
-                            runs.iter().map(|r| r.0.name.as_str()).collect::<Vec<_>>().join(", ")
+                            runs.iter()
+                                .map(|r| r.0.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         )
                     })
                 })
                 .collect::<Result<_>>()?;
             if idx.len() >= runs.len() {
-                bail!("--split {g}: every run is a test run; leave some to fit the parametric shift on");
+                bail!("{flag} {g}: every run is held out; leave some to fit on");
             }
             Ok(idx)
         })
@@ -280,6 +407,27 @@ fn transfer_files(t: &Transfer, files: &mut BTreeMap<String, Vec<u8>>) -> Result
         }
     }
     files.insert("transfer.csv".into(), csv.into_bytes());
+    let mut w = format!(
+        "split,run,centre_s,support_s,phase,channel,z,{}\n",
+        caudal::ident::diagnose::attribution::FEATURES.join(",")
+    );
+    for r in &t.windows {
+        w.push_str(&format!(
+            "{},{},{:.4},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.5}\n",
+            r.split,
+            r.run,
+            r.centre_s,
+            r.support_s,
+            r.phase,
+            r.channel,
+            r.z,
+            r.features[0],
+            r.features[1],
+            r.features[2],
+            r.features[3]
+        ));
+    }
+    files.insert("windows.csv".into(), w.into_bytes());
     Ok(())
 }
 
@@ -339,6 +487,30 @@ fn print_transfer(t: &Transfer, out: &mut dyn Write) -> Result<()> {
                 100.0 * c.share_of_load,
                 c.with_delta,
                 if c.inside { "" } else { "  outside" }
+            )?;
+        }
+    }
+    if !t.attribution.is_empty() {
+        writeln!(
+            out,
+            "where the residual lies (every split's test rows; noise floors² a row by quartile of the window's state, low to high; ρ: Spearman, state against energy)"
+        )?;
+        for a in &t.attribution {
+            let q: Vec<String> = a
+                .bins
+                .iter()
+                .map(|b| format!("{:>7.2}", b.energy))
+                .collect();
+            writeln!(
+                out,
+                "  {:<3} {:>4.1} s {:<15} ρ {:>5.2} | {} | {:.3} to {:.3}",
+                a.channel,
+                a.support_s,
+                a.feature,
+                a.rho,
+                q.join(" "),
+                a.bins.first().map_or(f64::NAN, |b| b.lo),
+                a.bins.last().map_or(f64::NAN, |b| b.hi),
             )?;
         }
     }

@@ -790,7 +790,7 @@ fn a_transfer_split_naming_a_missing_run_is_refused_before_work() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("every run is a test run"),
+        String::from_utf8_lossy(&out.stderr).contains("every run is held out"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

@@ -541,3 +541,80 @@ fn a_calibration_on_the_models_own_runs_transfers_at_the_reference() {
         }
     }
 }
+
+/// The structure selection's known answer: on runs a thesis-structure swimmer made, neither the
+/// tail's recoil nor the peduncle's drag earns its place on held-out runs; on runs a swimmer
+/// with both made, it keeps what they need (measured: the recoil, 7.5 -> 2.1 floors² a row,
+/// after which the moderate peduncle drag gains nothing the refitted coefficients had not
+/// taken) and nothing else.
+#[test]
+fn a_structure_selection_adds_nothing_to_the_models_own_runs_and_finds_a_missing_recoil() {
+    use caudal::ident::diagnose::structure::{default_folds, select};
+    let options = ["tail_inertia", "peduncle_drag"];
+    let made_by = |truth: &Design| -> Runs {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        collection(truth, a.path(), 40);
+        collection(truth, b.path(), 70);
+        let (tr, ho, _) = runs(a.path());
+        let (tr2, ho2, _) = runs(b.path());
+        tr.into_iter().chain(ho).chain(tr2).chain(ho2).collect()
+    };
+    let fits = fits(caudal::ident::replay::Drive::Fin);
+    let thesis = common::other_swimmer();
+    let own = made_by(&thesis);
+    let sel = select(
+        &thesis,
+        &own,
+        &default_folds(own.len()),
+        &options,
+        &fits,
+        1,
+        &|_| {},
+    )
+    .unwrap();
+    eprintln!(
+        "thesis runs: as given {:.2}, tried {:?}",
+        sel.start.held_out,
+        sel.steps[0]
+            .tried
+            .iter()
+            .map(|c| (c.options.clone(), c.held_out))
+            .collect::<Vec<_>>()
+    );
+    assert!(sel.selected.is_empty(), "selected {:?}", sel.selected);
+    assert!(sel.start.held_out < 3.0, "{}", sel.start.held_out);
+
+    let mut recoil = thesis.clone();
+    for e in options {
+        (caudal::design::catalog::effect(e).unwrap().moderate)(&mut recoil);
+    }
+    let theirs = made_by(&recoil);
+    let sel = select(
+        &thesis,
+        &theirs,
+        &default_folds(theirs.len()),
+        &options,
+        &fits,
+        1,
+        &|_| {},
+    )
+    .unwrap();
+    eprintln!(
+        "recoiling runs: as given {:.2}, selected {:?} at {:.2}; steps {:?}",
+        sel.start.held_out,
+        sel.selected,
+        sel.selected_score.held_out,
+        sel.steps
+            .iter()
+            .map(|s| (s.best.clone(), s.gain, s.gain_se))
+            .collect::<Vec<_>>()
+    );
+    assert!(!sel.selected.is_empty());
+    assert!(sel.selected.iter().all(|s| options.contains(&s.as_str())));
+    assert!(
+        sel.selected_score.held_out < 0.5 * sel.start.held_out,
+        "{} against {}",
+        sel.selected_score.held_out,
+        sel.start.held_out
+    );
+}

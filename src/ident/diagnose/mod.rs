@@ -5,6 +5,7 @@
 //! selected by null-calibrated forward selection with stability selection ([`stats`]). The
 //! motion-domain gap map of the calibrated model's free runs is [`gap`]'s.
 
+pub mod attribution;
 pub mod calibration;
 pub mod force;
 pub mod gap;
@@ -14,6 +15,7 @@ pub mod pipeline;
 pub mod select;
 pub mod settings;
 pub mod stats;
+pub mod structure;
 pub mod transfer;
 
 use crate::design::Design;

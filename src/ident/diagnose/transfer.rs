@@ -20,6 +20,7 @@
 //!   variance), and the band is that distribution's Bonferroni interval over the split's cells:
 //!   a simultaneous 95 % band.
 
+use super::attribution::{self, Attribution, WindowResidual};
 use super::calibration::Discrepancy;
 use super::groups;
 use super::select::{Columns, Prepared, penalties};
@@ -99,10 +100,18 @@ pub struct Transfer {
     pub diverged: [usize; 2],
     /// The design checked.
     pub design: String,
+    /// Where the test rows' residual lies in the swimmer's state ([`attribution`]).
+    pub attribution: Vec<Attribution>,
+    /// Every test row's residual and its window's state (`windows.csv`, not in the JSON).
+    #[serde(skip)]
+    pub windows: Vec<WindowResidual>,
 }
 
 /// Per cell, over the test rows: Σz², rows, Σ residual², Σ load².
 type Sums = Vec<[f64; 4]>;
+
+/// A test row's residual: split, window, force row, z.
+type RowResidual = (usize, usize, usize, f64);
 
 fn cell_index(c: usize, s: usize, ph: usize) -> usize {
     (c * SUPPORTS_S.len() + s) * PHASES.len() + ph
@@ -111,7 +120,8 @@ fn cell_index(c: usize, s: usize, ph: usize) -> usize {
 const CELLS: usize = 3 * SUPPORTS_S.len() * PHASES.len();
 
 /// The cell sums of every split on one collection: `design`'s residual (less δ when given)
-/// with the parametric shift fitted on each split's training runs.
+/// with the parametric shift fitted on each split's training runs; with `rows`, each test
+/// row's residual of the pass without δ, and the prepared collection.
 fn split_sums(
     design: &Design,
     delta: &Discrepancy,
@@ -119,6 +129,7 @@ fn split_sums(
     runs: &[(Recording, Run)],
     tests: &[Vec<usize>],
     seed: u64,
+    mut rows: Option<&mut (Vec<RowResidual>, Option<Prepared>)>,
 ) -> Vec<Vec<Sums>> {
     let floor = weak::floor_design(design, &delta.floor);
     let p = Prepared::with_floor(&floor, runs, seed);
@@ -126,7 +137,7 @@ fn split_sums(
     let (y, load) = weak::residual_and_load(design, &p.recs, &p.layout);
     let d_rows = delta.predict(&p);
     let g = groups::parametric_group(design, &free, &p.recs, &p.layout, &y);
-    use_delta
+    let out = use_delta
         .iter()
         .map(|&with| {
             let target: Vec<f64> = (0..y.len())
@@ -142,7 +153,8 @@ fn split_sums(
             let base = cols.at[0][0].clone();
             tests
                 .iter()
-                .map(|test| {
+                .enumerate()
+                .map(|(s, test)| {
                     let train: Vec<usize> = (0..runs.len()).filter(|r| !test.contains(r)).collect();
                     let tr = p.rows_of_runs(&train);
                     let ho = p.rows_of_runs(test);
@@ -162,6 +174,9 @@ fn split_sums(
                                     .zip(&beta)
                                     .map(|(&j, b)| b * cols.cols[j][i])
                                     .sum::<f64>();
+                            if !with && let Some((r_out, _)) = rows.as_deref_mut() {
+                                r_out.push((s, wi, c, r));
+                            }
                             let e = &mut sums[cell_index(c, win.support, win.phase)];
                             e[0] += r * r;
                             e[1] += 1.0;
@@ -173,7 +188,11 @@ fn split_sums(
                 })
                 .collect()
         })
-        .collect()
+        .collect();
+    if let Some((_, prep)) = rows {
+        *prep = Some(p);
+    }
+    out
 }
 
 /// The calibrated design's own run of `rec`'s programme (`run` its file): from the recorded
@@ -302,7 +321,9 @@ pub fn transfer(
     if tests.is_empty() || tests.iter().any(|t| t.is_empty() || t.len() >= runs.len()) {
         return Err("a transfer check needs splits, each with test runs and training runs".into());
     }
-    let measured = split_sums(design, delta, &[true, false], runs, tests, seed);
+    let mut rows = (Vec::new(), None);
+    let measured = split_sums(design, delta, &[true, false], runs, tests, seed, Some(&mut rows));
+    let windows = window_residuals(design, &rows.0, rows.1.as_ref());
     let mut rng = Rng::new(seed ^ 0x7a5f);
     let mut diverged = [0usize, 0];
     let made: Vec<Vec<Option<(Recording, Run)>>> = (0..REPLICATES)
@@ -326,7 +347,7 @@ pub fn transfer(
         .filter_map(|(k, reps)| {
             // A replicate with a diverged run is left out whole: its splits would differ.
             let runs: Vec<(Recording, Run)> = reps.iter().cloned().collect::<Option<_>>()?;
-            Some(split_sums(design, delta, &[false], &runs, tests, seed + 1 + k as u64).remove(0))
+            Some(split_sums(design, delta, &[false], &runs, tests, seed + 1 + k as u64, None).remove(0))
         })
         .collect();
     let names = |ix: &[usize]| ix.iter().map(|&i| runs[i].0.name.clone()).collect::<Vec<_>>();
@@ -405,7 +426,34 @@ pub fn transfer(
         replicates: reference.len(),
         diverged,
         design: design.name.clone(),
+        attribution: attribution::attribute(&windows),
+        windows,
     })
+}
+
+/// The test rows' residuals with their windows' features.
+fn window_residuals(
+    design: &Design,
+    rows: &[RowResidual],
+    p: Option<&Prepared>,
+) -> Vec<WindowResidual> {
+    let Some(p) = p else { return Vec::new() };
+    rows.iter()
+        .map(|&(s, wi, c, z)| {
+            let w = &p.layout.windows[wi];
+            let rec = &p.recs[w.run];
+            WindowResidual {
+                split: s,
+                run: rec.name.clone(),
+                centre_s: w.centre_s,
+                support_s: SUPPORTS_S[w.support],
+                phase: PHASES[w.phase],
+                channel: FORCE_CHANNELS[c],
+                z,
+                features: attribution::features(rec, w, design.caudal_fin.hc_x_m),
+            }
+        })
+        .collect()
 }
 
 /// The default splits of `n` runs: every third run held out in turn (runs 1, 4, ...; 2, 5,
