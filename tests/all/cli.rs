@@ -796,3 +796,36 @@ fn a_transfer_split_naming_a_missing_run_is_refused_before_work() {
     );
     assert!(!out_dir.exists());
 }
+
+/// A selection's bad option or fold is refused before any fit, naming the flag and what it
+/// expected.
+#[test]
+fn a_selection_naming_an_unknown_option_or_a_missing_run_is_refused_before_work() {
+    let own = tempfile::tempdir().unwrap();
+    let data = common::collection(own.path());
+    let out_dir = own.path().join("cal");
+    for (args, expect) in [
+        (
+            vec!["--select", "--options", "tail_inertia,tail_inrtia"],
+            vec!["--options tail_inrtia", "tail_inertia, peduncle_drag"],
+        ),
+        (
+            vec!["--select", "--fold", "run-09"],
+            vec!["--fold run-09", "`run-09`", "run-01, run-02, run-03"],
+        ),
+    ] {
+        let out = caudal()
+            .arg("calibrate")
+            .arg(&data)
+            .args(&args)
+            .args(["--backend", "cpu", "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(expect.iter().all(|e| err.contains(e)), "{args:?}: {err}");
+        assert!(!err.contains("structure:"), "{args:?} started work: {err}");
+        assert!(!out_dir.exists());
+    }
+}
