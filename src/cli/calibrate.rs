@@ -271,12 +271,18 @@ fn print_selection(sel: &structure::Selection, out: &mut dyn Write) -> Result<()
                         .join(", ")
                 )
             };
+            // A structure whose fits or replays run away leaves a residual many orders above
+            // any other: say so rather than print the number as a score.
+            let score = if c.held_out.is_finite() && c.held_out < 1e6 {
+                format!("{:>8.2}", c.held_out)
+            } else {
+                format!("  ran away ({:.1e})", c.held_out)
+            };
             writeln!(
                 out,
-                "  step {} + {:<28} {:>8.2}{bound}",
+                "  step {} + {:<28} {score}{bound}",
                 k + 1,
                 c.options.last().map_or("", |s| s.as_str()),
-                c.held_out
             )?;
         }
         writeln!(
