@@ -103,8 +103,16 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         None => None,
     };
     let runs = recordings(&args.collection)?;
+    // The backend of every structure the selection may fit (the arc's replays are the CPU's).
+    let widest = if args.select
+        && (args.options.is_empty() || args.options.iter().any(|o| o == "caudal_fin.arc"))
+    {
+        structure::with_option(&design, "caudal_fin.arc").map_err(|e| anyhow::anyhow!(e))?
+    } else {
+        design.clone()
+    };
     let (backend, line) =
-        caudal::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
+        caudal::engine::Backend::select_for_replays(args.fits.backend, &widest.swimmer())?;
     eprintln!("parametric fit: {line}");
     let fits = caudal::ident::diagnose::pipeline::Fits {
         backend: &backend,

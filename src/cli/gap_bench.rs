@@ -70,7 +70,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
     check_dir(&args.out)?;
     let design = Design::mcmastercarp();
     let (backend, line) =
-        caudal::engine::Backend::select_for(args.fits.backend, &design.swimmer().transmission)?;
+        caudal::engine::Backend::select_for_replays(args.fits.backend, &design.swimmer())?;
     eprintln!("parametric fit: {line}");
     let bench = caudal::study::bench::run(
         &Settings {

@@ -379,8 +379,9 @@ pub struct CaudalFinSpec {
     /// linear one (see `model::caudal_fin::LargeAngle`); absent, the thesis' law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub large_angle: Option<LargeAngleSpec>,
-    /// The fin's hydrodynamic centre carried on an arc of the tail's length about the tail
-    /// plate's pivot, so that it also moves along x as it heaves (see
+    /// The fin's hydrodynamic centre moving fore and aft as the tail bends: on the recorded
+    /// tail's chain in a replay of a run whose markers give it (its station and its surge),
+    /// else on an arc of the tail's length about the tail plate's pivot (its surge; see
     /// `model::caudal_fin::FinArc`); false, the thesis' straight heave at a fixed x.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub arc: bool,

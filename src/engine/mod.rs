@@ -286,25 +286,46 @@ impl Backend {
         choice: BackendChoice,
         transmission: &crate::model::caudal_fin::Transmission,
     ) -> Result<(Self, String), BackendError> {
-        if !matches!(
+        if matches!(
             transmission,
             crate::model::caudal_fin::Transmission::Volterra(_)
         ) {
-            return Self::select(choice);
+            return Self::select_cpu_for(choice, "the design's identified (Volterra) transmission");
         }
+        Self::select(choice)
+    }
+
+    /// As [`Backend::select_for`] for the replays of recorded runs a fit makes with `swimmer`:
+    /// the fin's centre on a recorded tail's chain (`caudal_fin.arc`) is the CPU's alone.
+    pub fn select_for_replays(
+        choice: BackendChoice,
+        swimmer: &crate::model::swimmer::Swimmer,
+    ) -> Result<(Self, String), BackendError> {
+        if swimmer.caudal_fin.arc.is_some() {
+            return Self::select_cpu_for(
+                choice,
+                "the fin's centre on the recorded tail's chain (caudal_fin.arc)",
+            );
+        }
+        Self::select_for(choice, &swimmer.transmission)
+    }
+
+    /// The CPU for `auto` and `cpu`, saying that `what` is not in the GPU kernel; `gpu` an
+    /// error saying so.
+    fn select_cpu_for(choice: BackendChoice, what: &str) -> Result<(Self, String), BackendError> {
         match choice {
             BackendChoice::CpuScalar => Self::select(choice),
             BackendChoice::Auto | BackendChoice::Cpu => Ok((
                 Backend::Cpu,
                 format!(
-                    "backend {}: cpu ({} threads); the design's identified (Volterra) transmission is not in the GPU kernel",
+                    "backend {}: cpu ({} threads); {what} is not in the GPU kernel",
                     choice.name(),
                     rayon::current_num_threads()
                 ),
             )),
-            BackendChoice::Gpu => Err(BackendError::NoGpu(gpu::GpuError::Unsupported(
-                "the design's identified (Volterra) transmission is not in the GPU kernel: use --backend cpu or auto".into(),
-            ))),
+            BackendChoice::Gpu => Err(BackendError::NoGpu(gpu::GpuError::Unsupported(format!(
+                "{what} is not in the GPU kernel: use --backend cpu or auto"
+            )))),
         }
     }
 

@@ -339,6 +339,11 @@ pub fn prepare(
         .map(|m| m[6])
         .or(fin.marker7_x_m);
     let d7 = marker7.map_or(0.0, |x7| hc_x_m - x7);
+    // The tail plate's marker (5) to the fin's root marker (7), and that to the centre.
+    let links_m = match (rec.marker_body_x_m.as_ref().and_then(|m| m.get(4)), marker7) {
+        (Some(x5), Some(x7)) => [x5 - x7, x7 - hc_x_m],
+        _ => [0.0; 2],
+    };
     let recorded = |theta: Vec<f64>, h7: Vec<f64>| {
         let h = theta
             .iter()
@@ -352,6 +357,7 @@ pub fn prepare(
                 theta_tp: rec.tail[0].clone(),
                 theta,
                 h,
+                links_m,
             },
             n,
         )
@@ -474,6 +480,7 @@ pub fn prepare_held(
         theta_tp,
         theta,
         h,
+        links_m: [0.0; 2],
     };
     Ok(driven_by(sw, fin, held.len()))
 }

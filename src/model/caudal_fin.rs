@@ -245,10 +245,14 @@ impl<T: Real> CaudalFin<T> {
     ) -> FinLoad<T> {
         use std::f64::consts::PI;
         let mut vx = u - r * m.h;
+        let mut x_m = self.x_m;
         if let Some(a) = &self.arc {
-            vx += a.x_dot(m.h, m.h_dot);
+            // On the recorded chain where the motion carries one, else on the single hinge's
+            // circle.
+            vx += m.x_dot + (T::c(1.0) - m.chain) * a.x_dot(m.h, m.h_dot);
+            x_m += m.x;
         }
-        let vy = v + r * self.x_m + m.h_dot;
+        let vy = v + r * x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
         // A fin at rest in the water has no load (a lane select: the other lanes go on).
         let still = v2.lt(T::c(1e-24));
@@ -290,7 +294,7 @@ impl<T: Real> CaudalFin<T> {
         FinLoad {
             fx: T::select(still, z, fx),
             fy: T::select(still, z, fy),
-            n: T::select(still, z, self.x_m * fy - m.h * fx),
+            n: T::select(still, z, x_m * fy - m.h * fx),
             alpha: T::select(still, z, alpha),
             speed: T::select(still, z, speed),
             separation_rate: T::select(still, z, separation_rate),
@@ -315,6 +319,7 @@ mod tests {
             h: 0.012,
             h_dot: 0.08,
             theta: 0.15,
+            ..Default::default()
         };
         let l = f.load(0.3, 0.01, 0.2, &m);
         let want = (f.x_m - f.pivot_x_m) * l.fy - m.h * l.fx;
@@ -334,6 +339,7 @@ mod tests {
             h: l * phi.sin(),
             h_dot: l * phi.cos() * phi_dot,
             theta,
+            ..Default::default()
         };
         let line = fin();
         let arc = CaudalFin {
@@ -358,6 +364,47 @@ mod tests {
         let ahead = arc.load_at(0.1, 0.0, 0.0, &m, None, None);
         let vx = 0.1 + l * phi_dot * phi.sin();
         assert_relative_eq!(ahead.speed, vx.hypot(m.h_dot), max_relative = 1e-12);
+    }
+
+    /// On a recorded chain the centre's own surge and station replace the single hinge's: the
+    /// load is that of a fin on the thesis' line at the shifted station x_T + x, met by the
+    /// flow at u + ẋ.
+    #[test]
+    fn on_a_recorded_chain_the_centre_surges_and_moves_as_the_chain_says() {
+        let chained = FinMotion {
+            theta_tp: 0.6,
+            h: 0.07,
+            h_dot: 0.15,
+            theta: 0.9,
+            x: 0.02,
+            x_dot: 0.06,
+            chain: 1.0,
+        };
+        let arc = CaudalFin {
+            arc: Some(FinArc { radius_m: 0.0856 }),
+            ..fin()
+        };
+        let shifted = CaudalFin {
+            x_m: fin().x_m + chained.x,
+            ..fin()
+        };
+        let plain = FinMotion {
+            x: 0.0,
+            x_dot: 0.0,
+            chain: 0.0,
+            ..chained
+        };
+        for (u, v, r) in [(0.05, 0.01, 0.3), (0.0, 0.0, 0.0), (0.12, -0.02, -0.5)] {
+            let a = arc.load_at(u, v, r, &chained, None, None);
+            let b = shifted.load_at(u + chained.x_dot, v, r, &plain, None, None);
+            for (x, y) in [(a.fx, b.fx), (a.fy, b.fy), (a.n, b.n), (a.alpha, b.alpha)] {
+                assert_relative_eq!(x, y, max_relative = 1e-12, epsilon = 1e-15);
+            }
+        }
+        // Without the option the chain is not used.
+        let off = fin().load_at(0.05, 0.0, 0.0, &chained, None, None);
+        let line = fin().load_at(0.05, 0.0, 0.0, &plain, None, None);
+        assert_eq!((off.fx, off.fy, off.n), (line.fx, line.fy, line.n));
     }
 
     /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift
@@ -451,6 +498,7 @@ mod tests {
             h: 0.01,
             h_dot: 0.08,
             theta: 0.3,
+            ..Default::default()
         };
         let l = fin().load(0.1, 0.0, 0.0, &m);
         assert_relative_eq!(
@@ -469,6 +517,7 @@ mod tests {
             h: -0.02,
             h_dot: -0.1,
             theta: 0.4,
+            ..Default::default()
         };
         let (u, v, r) = (0.07, 0.01, -0.3);
         let f = fin();
@@ -516,6 +565,7 @@ mod tests {
             theta_tp: vec![0.0; 40],
             theta: h.clone(),
             h,
+            links_m: [0.0; 2],
         }));
         let cmd = TailCommand {
             freq_hz: 1.0 / std::f64::consts::TAU,
@@ -526,6 +576,34 @@ mod tests {
         assert!((m.h - (0.5f64 * 1.23).sin()).abs() < 1e-4);
         assert!((m.h_dot - 0.5 * (0.5f64 * 1.23).cos()).abs() < 2e-3);
         assert_relative_eq!(t.motion(&cmd, 2.0).h, (1.0f64).sin(), max_relative = 1e-12);
+    }
+
+    /// A recorded tail's chain: the tail plate's link at θ_TP and the fin's at θ_T put the
+    /// centre L_p(1 − cos θ_TP) + L_f(1 − cos θ_T) ahead of its station, moving at that
+    /// expression's rate; with no links, no chain.
+    #[test]
+    fn a_recorded_chain_shortens_as_its_links_turn() {
+        let (period, lp, lf) = (1.0 / 30.0, 0.065, 0.02075);
+        let tp = |t: f64| 0.9 * (2.0 * t).sin();
+        let th = |t: f64| 1.4 * (2.0 * t + 0.7).sin();
+        let fin = |links_m| RecordedFin {
+            period_s: period,
+            theta_tp: (0..120).map(|k| tp(k as f64 * period)).collect(),
+            theta: (0..120).map(|k| th(k as f64 * period)).collect(),
+            h: vec![0.0; 120],
+            links_m,
+        };
+        let chain = fin([lp, lf]);
+        let x = |t: f64| lp * (1.0 - tp(t).cos()) + lf * (1.0 - th(t).cos());
+        for t in [0.5, 1.234, 2.9] {
+            let m = chain.motion(t);
+            assert_eq!(m.chain, 1.0);
+            assert!((m.x - x(t)).abs() < 2e-4, "x at {t}: {} against {}", m.x, x(t));
+            let rate = (x(t + 1e-5) - x(t - 1e-5)) / 2e-5;
+            assert!((m.x_dot - rate).abs() < 0.02 * rate.abs().max(0.01), "ẋ at {t}: {} against {rate}", m.x_dot);
+        }
+        let none = fin([0.0; 2]).motion(1.234);
+        assert_eq!((none.x, none.x_dot, none.chain), (0.0, 0.0, 0.0));
     }
 
     #[test]

@@ -131,6 +131,7 @@ fn jobs(n: usize, seed: u64) -> Vec<Job> {
                 sw.transmission = Transmission::Recorded(Box::new(RecordedFin {
                     period_s: period,
                     theta_tp: vec![0.0; k],
+                    links_m: [0.0; 2],
                     theta: (0..k).map(|j| a * (0.4 * j as f64 + c).sin()).collect(),
                     h: (0..k)
                         .map(|j| b * (0.4 * j as f64 + c + 1.5).cos())

@@ -24,8 +24,20 @@ use crate::model::num::Real;
 ///
 /// which adds to the centre's speed through the water, `V_x = u − r·h + ẋ`. At McMasterCarp's
 /// heave (h up to 0.3 L_t) and speed that is up to about 4 cm/s (estimated from the recorded
-/// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is kept: the centre's x and the lever arm of its
-/// force stay x_T, a change of L_t·(1 − cos) (under 5 % of L_t at 0.3 L_t).
+/// heave, 17 mm RMS at 0.85 Hz), as large as the forward speed it adds to. Only the velocity is
+/// kept: the centre's x and the lever arm of its force stay x_T, a change of L_t·(1 − cos)
+/// (under 5 % of L_t at 0.3 L_t).
+///
+/// A recorded tail is not one hinge: its markers give a chain of two straight links, the tail
+/// plate's (marker 5 to the fin's root, marker 7, at θ_TP: the recorded h_7 − h_5 follows
+/// −L_p·sin θ_TP with a least-squares gain of 1.03-1.10 and 1.5-2.2 mm RMS left, against 14-26
+/// mm of signal, on three runs of `../shared/data/nominal-campaign`) and
+/// the fin's (marker 7 to the centre, at θ_T), and its fin heaves further than L_t in a turn,
+/// where the single hinge has no solution. In a replay of such a run (`transmission::RecordedFin`
+/// with `links_m`), the centre lies `x = L_p(1 − cos θ_TP) + L_f(1 − cos θ_T)` ahead of x_T and
+/// surges at `ẋ = L_p sin θ_TP·θ̇_TP + L_f sin θ_T·θ̇_T`: both are kept, x in the lever arm of the
+/// fin's force as well, and replace the arc's (`CaudalFin::load_at`). A transmission has no
+/// chain, and the arc's ẋ stands there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinArc<T = f64> {
     /// The arc's radius L_t, the pivot to the hydrodynamic centre (m, > 0).

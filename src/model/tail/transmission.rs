@@ -67,6 +67,14 @@ pub struct FinMotion<T = f64> {
     pub h_dot: T,
     /// Pitch θ_T (rad).
     pub theta: T,
+    /// Forward shift of the hydrodynamic centre from its station x_T as the tail bends (m; 0
+    /// where the motion carries no chain geometry).
+    pub x: T,
+    /// Its rate (m/s).
+    pub x_dot: T,
+    /// 1 where `x` and `x_dot` come from the tail's recorded chain (which then replaces the
+    /// single hinge's arc, `FinArc`), 0 elsewhere.
+    pub chain: T,
 }
 
 impl<T: Real> FinMotion<T> {
@@ -83,6 +91,9 @@ impl<T: Real> FinMotion<T> {
             h: T::from_lanes(|i| m[i].h),
             h_dot: T::from_lanes(|i| m[i].h_dot),
             theta: T::from_lanes(|i| m[i].theta),
+            x: T::from_lanes(|i| m[i].x),
+            x_dot: T::from_lanes(|i| m[i].x_dot),
+            chain: T::from_lanes(|i| m[i].chain),
         }
     }
 
@@ -94,6 +105,9 @@ impl<T: Real> FinMotion<T> {
             h: self.h.lane(i),
             h_dot: self.h_dot.lane(i),
             theta: self.theta.lane(i),
+            x: self.x.lane(i),
+            x_dot: self.x_dot.lane(i),
+            chain: self.chain.lane(i),
         }
     }
 }
@@ -174,6 +188,9 @@ impl<T: Real> Transmission<T> {
                         * cmd.amp_rad
                         * (s * t.pitch_phase_cos + c * t.pitch_phase_sin)
                         + t.pitch_bias_gain * cmd.bias_rad,
+                    x: T::zero(),
+                    x_dot: T::zero(),
+                    chain: T::zero(),
                 }
             }
             Transmission::Recorded(r) => FinMotion::from_lanes(|i| r.motion(phase.lane(i))),
@@ -359,6 +376,10 @@ pub struct RecordedFin {
     pub theta: Vec<f64>,
     /// Heave of the hydrodynamic centre h_T per sample (m).
     pub h: Vec<f64>,
+    /// The tail's chain, where the recording gives it: the tail plate's link (its marker to
+    /// the fin's root marker, m) and the fin's (the root marker to the hydrodynamic centre,
+    /// m); 0 for none.
+    pub links_m: [f64; 2],
 }
 
 /// The segment of a Catmull-Rom spline through samples `v` (period `period`) that holds time
@@ -428,6 +449,9 @@ impl VolterraTransmission {
             h: h7 + self.marker7_to_hc_m * st,
             h_dot: h7_dot + self.marker7_to_hc_m * ct * theta_dot,
             theta,
+            x: 0.0,
+            x_dot: 0.0,
+            chain: 0.0,
         }
     }
 
@@ -444,14 +468,22 @@ impl VolterraTransmission {
 impl RecordedFin {
     /// The recorded motion at time `t` (s) from the first sample.
     pub fn motion(&self, t: f64) -> FinMotion {
-        let (theta, _) = catmull_rom(&self.theta, self.period_s, t);
+        let (theta, theta_dot) = catmull_rom(&self.theta, self.period_s, t);
         let (h, h_dot) = catmull_rom(&self.h, self.period_s, t);
-        let (theta_tp, _) = catmull_rom(&self.theta_tp, self.period_s, t);
+        let (theta_tp, theta_tp_dot) = catmull_rom(&self.theta_tp, self.period_s, t);
+        // The centre of a chain of two straight links, the tail plate's at θ_TP and the fin's
+        // at θ_T, lies L_p(1 − cos θ_TP) + L_f(1 − cos θ_T) ahead of its straight-tail station.
+        let [lp, lf] = self.links_m;
+        let (stp, ctp) = theta_tp.sin_cos();
+        let (st, ct) = theta.sin_cos();
         FinMotion {
             theta_tp,
             h,
             h_dot,
             theta,
+            x: lp * (1.0 - ctp) + lf * (1.0 - ct),
+            x_dot: lp * stp * theta_tp_dot + lf * st * theta_dot,
+            chain: if lp > 0.0 || lf > 0.0 { 1.0 } else { 0.0 },
         }
     }
 }
