@@ -39,7 +39,7 @@ pub struct CalibrateArgs {
     #[arg(long, requires = "select")]
     fold: Vec<String>,
     /// The options the selection may add (comma-separated). Default: all of tail_inertia,
-    /// peduncle_drag, caudal_fin.arc, caudal_fin.large_angle.
+    /// peduncle_drag, caudal_fin.arc, caudal_fin.chain, caudal_fin.large_angle.
     #[arg(long, requires = "select", value_delimiter = ',')]
     options: Vec<String>,
     #[command(flatten)]
@@ -103,16 +103,15 @@ pub fn calibrate(args: CalibrateArgs, out: &mut dyn Write) -> Result<()> {
         None => None,
     };
     let runs = recordings(&args.collection)?;
-    // The backend of every structure the selection may fit (the arc's replays are the CPU's).
+    // The backend of every structure the selection may fit (the chain's replays are the CPU's).
     let widest = if args.select
-        && (args.options.is_empty() || args.options.iter().any(|o| o == "caudal_fin.arc"))
+        && (args.options.is_empty() || args.options.iter().any(|o| o == "caudal_fin.chain"))
     {
-        structure::with_option(&design, "caudal_fin.arc").map_err(|e| anyhow::anyhow!(e))?
+        structure::with_option(&design, "caudal_fin.chain").map_err(|e| anyhow::anyhow!(e))?
     } else {
         design.clone()
     };
-    let (backend, line) =
-        caudal::engine::Backend::select_for_replays(args.fits.backend, &widest.swimmer())?;
+    let (backend, line) = caudal::engine::Backend::select_for_replays(args.fits.backend, &widest)?;
     eprintln!("parametric fit: {line}");
     let fits = caudal::ident::diagnose::pipeline::Fits {
         backend: &backend,

@@ -67,7 +67,7 @@ pub fn diagnose(args: DiagnoseArgs, out: &mut dyn Write) -> Result<()> {
     // A backend (and a GPU) is opened only for a calibration's parametric fit.
     let backend = if calibrates(&design, args.calibrate) {
         let (backend, line) =
-            caudal::engine::Backend::select_for_replays(args.fits.backend, &design.swimmer())?;
+            caudal::engine::Backend::select_for_replays(args.fits.backend, &design)?;
         eprintln!("parametric fit: {line}");
         backend
     } else {

@@ -154,7 +154,7 @@ pub fn fit(args: FitArgs, out: &mut dyn Write) -> Result<()> {
             }
         }
     }
-    let (fit_backend, line) = Backend::select_for_replays(backend, &d.swimmer())?;
+    let (fit_backend, line) = Backend::select_for_replays(backend, &d)?;
     eprintln!("output-error stage: {line}");
     let o = caudal::ident::fit::fit_collection(&caudal::ident::fit::FitRequest {
         collection: &collection,

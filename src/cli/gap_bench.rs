@@ -69,8 +69,7 @@ pub fn gap_bench(args: GapBenchArgs, out: &mut dyn Write) -> Result<()> {
         .transpose()?;
     check_dir(&args.out)?;
     let design = Design::mcmastercarp();
-    let (backend, line) =
-        caudal::engine::Backend::select_for_replays(args.fits.backend, &design.swimmer())?;
+    let (backend, line) = caudal::engine::Backend::select_for_replays(args.fits.backend, &design)?;
     eprintln!("parametric fit: {line}");
     let bench = caudal::study::bench::run(
         &Settings {

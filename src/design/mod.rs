@@ -90,7 +90,7 @@ const FIN_KEYS: [&str; 10] = [
 
 /// The fin tables and their own keys beside the planform's.
 const FIN_TABLES: &[(&str, &[&str])] = &[
-    ("caudal_fin", &["hc_x_m", "large_angle", "arc"]),
+    ("caudal_fin", &["hc_x_m", "large_angle", "arc", "chain"]),
     (
         "pectoral_fins",
         &["hc_m", "plate_cd", "collective_deg", "differential_deg"],
@@ -379,12 +379,17 @@ pub struct CaudalFinSpec {
     /// linear one (see `model::caudal_fin::LargeAngle`); absent, the thesis' law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub large_angle: Option<LargeAngleSpec>,
-    /// The fin's hydrodynamic centre moving fore and aft as the tail bends: on the recorded
-    /// tail's chain in a replay of a run whose markers give it (its station and its surge),
-    /// else on an arc of the tail's length about the tail plate's pivot (its surge; see
+    /// The fin's hydrodynamic centre carried on an arc of the tail's length about the tail
+    /// plate's pivot, so that it also moves along x as it heaves (see
     /// `model::caudal_fin::FinArc`); false, the thesis' straight heave at a fixed x.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub arc: bool,
+    /// In replays of recorded runs whose markers give the tail's two links (the tail plate's
+    /// and the fin's), the fin's centre at its place on that chain, moving with it (see
+    /// `model::tail`); it replaces the arc there. The batch runners' transmissions have no
+    /// chain: it changes fits, diagnoses and transfer checks, not free simulations.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub chain: bool,
 }
 
 /// `[caudal_fin.large_angle]`.

@@ -295,19 +295,19 @@ impl Backend {
         Self::select(choice)
     }
 
-    /// As [`Backend::select_for`] for the replays of recorded runs a fit makes with `swimmer`:
-    /// the fin's centre on a recorded tail's chain (`caudal_fin.arc`) is the CPU's alone.
+    /// As [`Backend::select_for`] for the replays of recorded runs a fit makes with `design`:
+    /// the fin's centre on a recorded tail's chain (`caudal_fin.chain`) is the CPU's alone.
     pub fn select_for_replays(
         choice: BackendChoice,
-        swimmer: &crate::model::swimmer::Swimmer,
+        design: &crate::design::Design,
     ) -> Result<(Self, String), BackendError> {
-        if swimmer.caudal_fin.arc.is_some() {
+        if design.caudal_fin.chain {
             return Self::select_cpu_for(
                 choice,
-                "the fin's centre on the recorded tail's chain (caudal_fin.arc)",
+                "the fin's centre on the recorded tail's chain (caudal_fin.chain)",
             );
         }
-        Self::select_for(choice, &swimmer.transmission)
+        Self::select_for(choice, &design.swimmer().transmission)
     }
 
     /// The CPU for `auto` and `cpu`, saying that `what` is not in the GPU kernel; `gpu` an

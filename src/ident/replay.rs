@@ -303,6 +303,8 @@ pub struct FinStations {
     pub hc_x_m: f64,
     /// Marker 7's undeformed station on the design (body x, m), if the design has markers.
     pub marker7_x_m: Option<f64>,
+    /// Whether the fin's centre follows the recorded tail's chain (`caudal_fin.chain`).
+    pub chain: bool,
 }
 
 impl FinStations {
@@ -314,6 +316,7 @@ impl FinStations {
                 .markers
                 .as_ref()
                 .and_then(|m| m.body_x_m.get(6).copied()),
+            chain: design.caudal_fin.chain,
         }
     }
 }
@@ -341,7 +344,7 @@ pub fn prepare(
     let d7 = marker7.map_or(0.0, |x7| hc_x_m - x7);
     // The tail plate's marker (5) to the fin's root marker (7), and that to the centre.
     let links_m = match (rec.marker_body_x_m.as_ref().and_then(|m| m.get(4)), marker7) {
-        (Some(x5), Some(x7)) => [x5 - x7, x7 - hc_x_m],
+        (Some(x5), Some(x7)) if fin.chain => [x5 - x7, x7 - hc_x_m],
         _ => [0.0; 2],
     };
     let recorded = |theta: Vec<f64>, h7: Vec<f64>| {

@@ -244,13 +244,12 @@ impl<T: Real> CaudalFin<T> {
         separated: Option<T>,
     ) -> FinLoad<T> {
         use std::f64::consts::PI;
-        let mut vx = u - r * m.h;
-        let mut x_m = self.x_m;
+        // On a recorded chain (`caudal_fin.chain`) the centre's station and surge are the
+        // chain's (0 for any other motion), and replace the single hinge's arc.
+        let mut vx = u - r * m.h + m.x_dot;
+        let x_m = self.x_m + m.x;
         if let Some(a) = &self.arc {
-            // On the recorded chain where the motion carries one, else on the single hinge's
-            // circle.
-            vx += m.x_dot + (T::c(1.0) - m.chain) * a.x_dot(m.h, m.h_dot);
-            x_m += m.x;
+            vx += (T::c(1.0) - m.chain) * a.x_dot(m.h, m.h_dot);
         }
         let vy = v + r * x_m + m.h_dot;
         let v2 = vx * vx + vy * vy;
@@ -368,7 +367,7 @@ mod tests {
 
     /// On a recorded chain the centre's own surge and station replace the single hinge's: the
     /// load is that of a fin on the thesis' line at the shifted station x_T + x, met by the
-    /// flow at u + ẋ.
+    /// flow at u + ẋ, with or without the arc.
     #[test]
     fn on_a_recorded_chain_the_centre_surges_and_moves_as_the_chain_says() {
         let chained = FinMotion {
@@ -395,16 +394,14 @@ mod tests {
             ..chained
         };
         for (u, v, r) in [(0.05, 0.01, 0.3), (0.0, 0.0, 0.0), (0.12, -0.02, -0.5)] {
-            let a = arc.load_at(u, v, r, &chained, None, None);
             let b = shifted.load_at(u + chained.x_dot, v, r, &plain, None, None);
-            for (x, y) in [(a.fx, b.fx), (a.fy, b.fy), (a.n, b.n), (a.alpha, b.alpha)] {
-                assert_relative_eq!(x, y, max_relative = 1e-12, epsilon = 1e-15);
+            for f in [&arc, &fin()] {
+                let a = f.load_at(u, v, r, &chained, None, None);
+                for (x, y) in [(a.fx, b.fx), (a.fy, b.fy), (a.n, b.n), (a.alpha, b.alpha)] {
+                    assert_relative_eq!(x, y, max_relative = 1e-12, epsilon = 1e-15);
+                }
             }
         }
-        // Without the option the chain is not used.
-        let off = fin().load_at(0.05, 0.0, 0.0, &chained, None, None);
-        let line = fin().load_at(0.05, 0.0, 0.0, &plain, None, None);
-        assert_eq!((off.fx, off.fy, off.n), (line.fx, line.fy, line.n));
     }
 
     /// The large-angle law: the thesis' a·α and its induced drag as α → 0, the lift

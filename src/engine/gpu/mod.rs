@@ -175,12 +175,11 @@ impl GpuRunner {
             )));
         }
         if let Some(k) = jobs.iter().position(|j| {
-            j.swimmer.caudal_fin.arc.is_some()
-                && matches!(&j.swimmer.transmission,
-                    crate::model::caudal_fin::Transmission::Recorded(r) if r.links_m.iter().any(|&l| l > 0.0))
+            matches!(&j.swimmer.transmission,
+                crate::model::caudal_fin::Transmission::Recorded(r) if r.links_m.iter().any(|&l| l > 0.0))
         }) {
             return Err(GpuError::Unsupported(format!(
-                "instance {k} replays a recorded tail's chain with the fin's centre on it (caudal_fin.arc); the GPU kernel's recorded fin has no chain: use --backend cpu"
+                "instance {k} replays a recorded tail's chain with the fin's centre on it (caudal_fin.chain); the GPU kernel's recorded fin has no chain: use --backend cpu"
             )));
         }
         let steps = cfg.steps();

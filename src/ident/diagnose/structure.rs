@@ -2,8 +2,8 @@
 //! prediction on runs each fit did not see.
 //!
 //! A structure is the design with a set of base options on ([`OPTIONS`]: the tail's recoil
-//! and the peduncle's cross-flow drag, the fin's centre on its arc, the fin's large-angle
-//! force law). For each fold (by default the collection's two halves: the two draws of a
+//! and the peduncle's cross-flow drag, the fin's centre on its arc or on the recorded tail's
+//! chain, the fin's large-angle force law). For each fold (by default the collection's two halves: the two draws of a
 //! campaign recorded in order) the structure's coefficients are fitted on the other runs (the
 //! parametric fit of `caudal fit`: equation error, then output error) and its weak-form force
 //! residual is scored on the fold's runs, in noise floors² a row on one fixed floor (the
@@ -33,10 +33,11 @@ use serde::Serialize;
 
 /// The base options a selection may add: two catalog terms the tail's own loads need, and two
 /// forms of the fin's kinematics and force law.
-pub const OPTIONS: [&str; 4] = [
+pub const OPTIONS: [&str; 5] = [
     "tail_inertia",
     "peduncle_drag",
     "caudal_fin.arc",
+    "caudal_fin.chain",
     "caudal_fin.large_angle",
 ];
 
@@ -49,6 +50,7 @@ pub const LARGE_ANGLE_K_V: f64 = 1.2;
 pub fn is_on(d: &Design, option: &str) -> bool {
     match option {
         "caudal_fin.arc" => d.caudal_fin.arc,
+        "caudal_fin.chain" => d.caudal_fin.chain,
         "caudal_fin.large_angle" => d.caudal_fin.large_angle.is_some(),
         name => CATALOG
             .iter()
@@ -62,6 +64,7 @@ pub fn with_option(d: &Design, option: &str) -> Result<Design, String> {
     let mut d = d.clone();
     match option {
         "caudal_fin.arc" => d.caudal_fin.arc = true,
+        "caudal_fin.chain" => d.caudal_fin.chain = true,
         "caudal_fin.large_angle" => {
             d.caudal_fin.large_angle = Some(LargeAngleSpec {
                 k_v: LARGE_ANGLE_K_V,
