@@ -46,7 +46,12 @@ pub fn code(e: &anyhow::Error) -> i32 {
                 _ => None,
             }
         });
-        if matches!(sweep, Some(SweepError::Output(_))) {
+        if matches!(sweep, Some(SweepError::Output(_)))
+            || matches!(
+                cause.downcast_ref::<OptimizeError>(),
+                Some(OptimizeError::Output(_))
+            )
+        {
             return OUTPUT;
         }
         use caudal::report::ReportError;

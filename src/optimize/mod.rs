@@ -52,6 +52,9 @@ pub enum OptimizeError {
     /// `--resume` cannot go on.
     #[error("{0}")]
     Resume(String),
+    /// Writing the optimisation's work directory failed (a full or read-only disk).
+    #[error(transparent)]
+    Output(#[from] crate::io::output::OutputError),
 }
 
 /// A variable.

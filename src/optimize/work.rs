@@ -29,6 +29,16 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
     }
 }
 
+/// A failed write of the work directory: the output's error (exit 5), naming the file.
+fn written(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
+    move |source| {
+        OptimizeError::Output(crate::io::output::OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
 /// The work directory of the output `out`.
 pub fn work_dir(out: &Path) -> PathBuf {
     crate::sweep::checkpoint::hidden_sibling(out, "optimize-work")
@@ -116,8 +126,8 @@ impl Work {
                 keep.push('\n');
             }
             let tmp = dir.join("batches.jsonl.tmp");
-            std::fs::write(&tmp, keep).map_err(io(&tmp))?;
-            std::fs::rename(&tmp, &b_path).map_err(io(&b_path))?;
+            std::fs::write(&tmp, keep).map_err(written(&tmp))?;
+            std::fs::rename(&tmp, &b_path).map_err(written(&b_path))?;
             return Ok(Self {
                 dir,
                 lock: Some(lock),
@@ -128,8 +138,8 @@ impl Work {
         }
         // `resume` with nothing to resume starts the run: a requeued cluster task passes
         // --resume on every start, its first included.
-        std::fs::write(&id_path, identity).map_err(io(&id_path))?;
-        std::fs::write(&b_path, "").map_err(io(&b_path))?;
+        std::fs::write(&id_path, identity).map_err(written(&id_path))?;
+        std::fs::write(&b_path, "").map_err(written(&b_path))?;
         Ok(Self {
             dir,
             lock: Some(lock),
@@ -181,9 +191,9 @@ impl Work {
         let mut f = std::fs::OpenOptions::new()
             .append(true)
             .open(&path)
-            .map_err(io(&path))?;
-        f.write_all(line.as_bytes()).map_err(io(&path))?;
-        f.sync_all().map_err(io(&path))?;
+            .map_err(written(&path))?;
+        f.write_all(line.as_bytes()).map_err(written(&path))?;
+        f.sync_all().map_err(written(&path))?;
         Ok(rows)
     }
 }

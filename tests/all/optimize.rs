@@ -520,3 +520,58 @@ fn an_optimisations_work_directory_is_held_by_one_run() {
     again.remove().unwrap();
     assert_eq!(std::fs::read_dir(t.path()).unwrap().count(), 0, "no litter");
 }
+
+/// A disk that fills during an optimisation: it stops with the output's error naming the batch
+/// log and "No space left on device" (exit 5, as a sweep's), and writes no results. A small
+/// tmpfs is the disk: mounting one needs root, which CI has (under CI=true a failed mount fails
+/// the test; elsewhere it says it did not run).
+#[test]
+fn a_full_disk_stops_an_optimisation_with_the_outputs_error() {
+    use std::process::{Command, Stdio};
+    let t = tempfile::tempdir().unwrap();
+    let disk = t.path().join("disk");
+    std::fs::create_dir(&disk).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=12k", "tmpfs"])
+        .arg(&disk)
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI: could not mount a tmpfs for the full-disk test (it needs root)"
+        );
+        eprintln!("not run: mounting a small tmpfs needs root (CI runs this test)");
+        return;
+    }
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _unmount = Unmount(&disk);
+    let file = t.path().join("opt.toml");
+    std::fs::write(&file, GRID.replace("duration_s = 10.0", "duration_s = 2.0")).unwrap();
+    let out = disk.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_caudal"))
+        .args([
+            "optimize",
+            file.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(5), "{err}");
+    assert!(
+        err.contains("No space left on device") && err.contains("batches.jsonl"),
+        "{err}"
+    );
+    assert!(!out.exists(), "results were written");
+}
