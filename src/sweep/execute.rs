@@ -148,7 +148,14 @@ pub fn execute(
         None => (Vec::new(), 0.0),
     };
     let estimate_s = (resumed < plan.chunks)
-        .then(|| estimate(sweep, &which[resumed * plan.chunk..], settings.backend))
+        .then(|| {
+            estimate(
+                sweep,
+                &which[resumed * plan.chunk..],
+                plan.chunks - resumed,
+                settings.backend,
+            )
+        })
         .flatten();
     on_event(Event::Planned {
         plan: &plan,
@@ -230,14 +237,18 @@ pub fn execute(
 }
 
 /// Seconds `left` should take on a CPU `backend`: a batch of up to 64 of them (enough to fill
-/// the SIMD lanes of every thread) timed for a tenth of their steps (at most 2000), scaled.
-fn estimate(sweep: &Sweep, left: &[usize], backend: &Backend) -> Option<f64> {
+/// the SIMD lanes of every thread) run for k and then 3k steps (k a tenth of a run's steps, at
+/// most 1000), the step's cost the difference of the two times over 2k steps, so that what a
+/// batch costs whatever its length (lowering the designs, starting the threads, warming the
+/// caches) does not count as stepping: on short calibration batches it is most of the time.
+/// That fixed cost is counted once for each of the `chunks` left.
+fn estimate(sweep: &Sweep, left: &[usize], chunks: usize, backend: &Backend) -> Option<f64> {
     if backend.name().starts_with("gpu") || left.is_empty() {
         return None;
     }
     let cfg = sweep.batch_config();
     let steps = cfg.steps();
-    let cal_steps = (steps / 10).clamp(1, 2000);
+    let k = (steps / 10).clamp(1, 1000);
     let n = left.len().min(64);
     let jobs: Vec<Job> = left[..n]
         .iter()
@@ -247,12 +258,22 @@ fn estimate(sweep: &Sweep, left: &[usize], backend: &Backend) -> Option<f64> {
     if jobs.is_empty() {
         return None;
     }
-    let cal = BatchConfig {
-        duration_s: cal_steps as f64 * cfg.dt_s,
-        ..cfg
+    let timed = |steps: u64| -> Option<f64> {
+        let cal = BatchConfig {
+            duration_s: steps as f64 * cfg.dt_s,
+            ..cfg
+        };
+        let t0 = Instant::now();
+        backend.run(&jobs, &cal, &|_, _| {}).ok()?;
+        Some(t0.elapsed().as_secs_f64())
     };
-    let t0 = Instant::now();
-    backend.run(&jobs, &cal, &|_, _| {}).ok()?;
-    let per_instance_step = t0.elapsed().as_secs_f64() / (jobs.len() as f64 * cal_steps as f64);
-    Some(per_instance_step * steps as f64 * left.len() as f64)
+    let (short, long) = (timed(k)?, timed(3 * k)?);
+    // A noisy pair (the long batch no slower) falls back to the long batch's own rate.
+    let per_step = if long > short {
+        (long - short) / (2 * k) as f64
+    } else {
+        long / (3 * k) as f64
+    };
+    let fixed = (short - per_step * k as f64).max(0.0);
+    Some(per_step / jobs.len() as f64 * steps as f64 * left.len() as f64 + fixed * chunks as f64)
 }

@@ -447,3 +447,48 @@ fn a_full_disk_stops_a_sweep_cleanly_and_resume_finishes_it_once_there_is_room()
     );
     assert!(!work.exists());
 }
+
+/// The time a sweep announces before it starts is about what its chunks then take: timed in
+/// the same moment on the same machine, within a factor of 2.5 either way (measured here: 1.0
+/// for this 1 s sweep, 0.5-0.7 for a 0.1 s one, whose fixed costs per instance the short
+/// calibration batches cannot tell from their steps).
+#[test]
+fn a_sweeps_time_estimate_is_about_what_it_then_takes() {
+    use caudal::engine::Backend;
+    use caudal::sweep::{Event, Settings, Sweep, execute};
+    use std::sync::Mutex;
+    let sw = Sweep::parse(
+        &SWEEP.replace("duration_s = 30.0", "duration_s = 120.0"),
+        Path::new("estimate.toml"),
+    )
+    .unwrap();
+    let settings = Settings {
+        backend: &Backend::Cpu,
+        shard: None,
+        chunk: None,
+        out: None,
+        resume: false,
+        slice_s: None,
+    };
+    let estimate = Mutex::new(None);
+    let on_event = |e: Event| {
+        if let Event::Planned { estimate_s, .. } = e {
+            *estimate.lock().unwrap() = estimate_s;
+        }
+    };
+    let done = execute(&sw, &settings, &on_event, &|| false).unwrap();
+    let est = estimate
+        .lock()
+        .unwrap()
+        .expect("a CPU sweep announces its time");
+    let ratio = est / done.wall_s;
+    eprintln!(
+        "estimated {est:.2} s, took {:.2} s: {ratio:.2}",
+        done.wall_s
+    );
+    assert!(
+        (0.4..2.5).contains(&ratio),
+        "estimated {est:.2} s, took {:.2} s",
+        done.wall_s
+    );
+}
