@@ -121,7 +121,7 @@ pub fn sweep(args: SweepArgs, out: &mut dyn Write) -> Result<()> {
             );
             if let Some(est) = estimate_s {
                 eprintln!(
-                    "estimated {} on {} CPU threads (timed from a small batch of the first instances)",
+                    "estimated {} on {} CPU threads (timed from two short batches of the first instances)",
                     duration(est),
                     rayon::current_num_threads()
                 );
