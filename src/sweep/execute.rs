@@ -45,7 +45,7 @@ pub enum Event<'a> {
         instances: usize,
         /// Chunks a stopped run had finished, which are not run again.
         resumed: usize,
-        /// Seconds the chunks left should take, timed on this machine from a small batch of
+        /// Seconds the chunks left should take, timed on this machine from two short batches of
         /// the first instances (CPU backends; `None` on the GPU or with nothing left).
         estimate_s: Option<f64>,
     },
