@@ -527,32 +527,13 @@ fn an_optimisations_work_directory_is_held_by_one_run() {
 /// the test; elsewhere it says it did not run).
 #[test]
 fn a_full_disk_stops_an_optimisation_with_the_outputs_error() {
-    use std::process::{Command, Stdio};
+    use std::process::Command;
     let t = tempfile::tempdir().unwrap();
     let disk = t.path().join("disk");
     std::fs::create_dir(&disk).unwrap();
-    let mounted = Command::new("mount")
-        .args(["-t", "tmpfs", "-o", "size=12k", "tmpfs"])
-        .arg(&disk)
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !mounted {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "CI: could not mount a tmpfs for the full-disk test (it needs root)"
-        );
-        eprintln!("not run: mounting a small tmpfs needs root (CI runs this test)");
+    let Some(_unmount) = common::small_tmpfs(&disk, "12k") else {
         return;
-    }
-    struct Unmount<'a>(&'a Path);
-    impl Drop for Unmount<'_> {
-        fn drop(&mut self) {
-            let _ = Command::new("umount").arg(self.0).status();
-        }
-    }
-    let _unmount = Unmount(&disk);
+    };
     let file = t.path().join("opt.toml");
     std::fs::write(&file, GRID.replace("duration_s = 10.0", "duration_s = 2.0")).unwrap();
     let out = disk.join("out");

@@ -365,30 +365,9 @@ fn a_full_disk_stops_a_sweep_cleanly_and_resume_finishes_it_once_there_is_room()
     let t = tempfile::tempdir().unwrap();
     let disk = t.path().join("disk");
     std::fs::create_dir(&disk).unwrap();
-    let mount = |opts: &str| {
-        Command::new("mount")
-            .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
-            .arg(&disk)
-            .stderr(Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    if !mount("size=48k") {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "CI: could not mount a tmpfs for the full-disk test (it needs root)"
-        );
-        eprintln!("not run: mounting a small tmpfs needs root (CI runs this test)");
+    let Some(_unmount) = crate::common::small_tmpfs(&disk, "48k") else {
         return;
-    }
-    struct Unmount<'a>(&'a Path);
-    impl Drop for Unmount<'_> {
-        fn drop(&mut self) {
-            let _ = Command::new("umount").arg(self.0).status();
-        }
-    }
-    let _unmount = Unmount(&disk);
+    };
     let file = t.path().join("resume.toml");
     std::fs::write(
         &file,

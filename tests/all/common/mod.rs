@@ -33,6 +33,37 @@ pub fn shared(rel: &str) -> Option<PathBuf> {
     p.exists().then_some(p)
 }
 
+/// A small tmpfs of `size` (mount's `size=` option) mounted on the empty directory `dir`, for
+/// the full-disk tests, unmounted when the guard drops. Mounting needs root, which CI has: under
+/// `CI=true` a failed mount fails the test; elsewhere it says the test did not run (None).
+pub fn small_tmpfs(dir: &Path, size: &str) -> Option<Unmount> {
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+        .arg(dir)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "CI: could not mount a tmpfs for the full-disk test (it needs root)"
+        );
+        eprintln!("not run: mounting a small tmpfs needs root (CI runs this test)");
+        return None;
+    }
+    Some(Unmount(dir.to_path_buf()))
+}
+
+/// Unmounts its directory when dropped.
+pub struct Unmount(PathBuf);
+
+impl Drop for Unmount {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
 /// The GPU runner for the tests of `what`: under `CI=true` a missing adapter fails the test
 /// (CI installs lavapipe); elsewhere the test says loudly that it did not run.
 pub fn gpu_runner(what: &str) -> Option<caudal::engine::gpu::GpuRunner> {
