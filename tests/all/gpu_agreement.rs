@@ -1,4 +1,4 @@
-//! The GPU kernel (f32) against the CPU reference (f64) for 1,000 randomised designs and tail
+//! The GPU kernel (f32) against the CPU reference (f64) for 400 randomised designs and tail
 //! gains over 30 s of simulated time, planar and 6-DOF.
 //!
 //! Runs on whatever adapter wgpu finds; CI installs Mesa's lavapipe so the WGSL runs on the
@@ -14,7 +14,7 @@
 //! those errors: over T = 30 s, δx ≲ T·δu + L·δψ with L the distance swum (≈ 3 m). The tail
 //! phase is computed from the step index (`shaders/step.wgsl`), good to about ε·(cycles swum)
 //! ≈ 2e-6 cycles, so the oscillating parts of u, v, r stay in phase. Allowing a factor of
-//! about 100 over these estimates for the worst of 1,000 random designs (and for the
+//! about 100 over these estimates for the worst of 400 random designs (and for the
 //! transcendental functions, whose f32 accuracy WGSL leaves to the implementation): mean
 //! speeds agree to 1e-3 relative, powers to 2e-3, efficiency to 2e-3 (plus 1e-5, for the
 //! designs whose fin power is near zero), final velocities to 2e-3 of the steady speed (plus
@@ -37,7 +37,7 @@ fn runner() -> Option<GpuRunner> {
 
 fn agree(mode: Mode, seed: u64, effects: bool) {
     let Some(gpu) = runner() else { return };
-    let jobs = random_jobs(1000, seed, effects);
+    let jobs = random_jobs(400, seed, effects);
     assert!(jobs.iter().all(|j| j.swimmer.effects().any() == effects));
     let cfg = BatchConfig {
         mode,

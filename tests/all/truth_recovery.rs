@@ -15,6 +15,7 @@ use caudal::io::rng::Rng;
 use caudal::truth::Case;
 use caudal::truth::loads::TankEffects;
 use std::path::Path;
+use std::sync::OnceLock;
 
 /// Shooting windows of 3 s at the rig's 30 frames per second, `caudal fit`'s default.
 const WINDOW: usize = 90;
@@ -88,12 +89,56 @@ fn calibration_set(with_tail: bool) -> (Design, Vec<String>) {
 /// The lab's base calibration of an effect's protocol: the default free set and the tail's
 /// mass, the hull aft of the tail plate left to the tail, fitted on `nominal` in 3 s windows.
 fn calibrated_base(nominal: &[Recording]) -> Design {
+    base_fit(nominal).0
+}
+
+/// The base calibration's design and output-error cost.
+fn base_fit(nominal: &[Recording]) -> (Design, f64) {
     let (mut d, free) = calibration_set(true);
     d.drag.aft_scale = 0.0;
-    let (theta, _) = fit(&d, &free, nominal, Some(WINDOW));
-    Problem::new(&d, &free, nominal)
+    let (theta, cost) = fit(&d, &free, nominal, Some(WINDOW));
+    let design = Problem::new(&d, &free, nominal)
         .unwrap()
-        .design_with(&theta)
+        .design_with(&theta);
+    (design, cost)
+}
+
+/// The nominal free swims of draws 5-7 and their base calibration, which most protocols here
+/// start from: made once for all of them (the draws and the fit are deterministic, so each
+/// test sees what it would make itself).
+struct Nominal {
+    runs: Vec<Recording>,
+    base: Design,
+    base_cost: f64,
+}
+
+/// The base calibration with the fin's large-angle law (k_v 1.2) on the same free swims: its
+/// estimate, cost and design, made once.
+fn large_angle_base() -> &'static (Vec<f64>, f64, Design) {
+    static LARGE: OnceLock<(Vec<f64>, f64, Design)> = OnceLock::new();
+    LARGE.get_or_init(|| {
+        let runs = &nominal_free_swims().runs;
+        let (mut d, free) = calibration_set(true);
+        d.drag.aft_scale = 0.0;
+        d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
+        let (theta, cost) = fit(&d, &free, runs, Some(WINDOW));
+        let design = Problem::new(&d, &free, runs).unwrap().design_with(&theta);
+        (theta, cost, design)
+    })
+}
+
+fn nominal_free_swims() -> &'static Nominal {
+    static NOMINAL: OnceLock<Nominal> = OnceLock::new();
+    NOMINAL.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let runs = pooled(&TankEffects::default(), &[5, 6, 7], dir.path());
+        let (base, base_cost) = base_fit(&runs);
+        Nominal {
+            runs,
+            base,
+            base_cost,
+        }
+    })
 }
 
 /// The tank's tail is four links whose lateral accelerations recoil on the body; the model's
@@ -133,22 +178,24 @@ fn the_tank_calibrates_to_physical_coefficients_once_the_tail_recoils() {
 /// of the trials, and the fit completes.
 #[test]
 fn the_tails_physical_mass_fits_the_tank_worse_and_a_stalled_step_does_not_end_the_fit() {
-    let dir = tempfile::tempdir().unwrap();
-    let nominal = pooled(&TankEffects::default(), &[5, 6, 7], dir.path());
+    let Nominal {
+        runs: nominal,
+        base_cost: free_cost,
+        ..
+    } = nominal_free_swims();
     let (mut d, mut free) = calibration_set(true);
     d.drag.aft_scale = 0.0;
-    let (_, free_cost) = fit(&d, &free, &nominal, Some(WINDOW));
     free.pop();
     d.effects.tail_inertia = Some(TailInertiaSpec {
         mass_kg: 0.22,
         fin_mass_kg: 0.0,
     });
-    let (theta, held_cost) = fit(&d, &free, &nominal, Some(WINDOW));
+    let (theta, held_cost) = fit(&d, &free, nominal, Some(WINDOW));
     eprintln!(
         "tail mass free: cost {free_cost:.3}; held at 0.22 kg: {theta:.3?}, cost {held_cost:.3}"
     );
     assert!(
-        held_cost.is_finite() && held_cost > free_cost,
+        held_cost.is_finite() && held_cost > *free_cost,
         "{held_cost} {free_cost}"
     );
 }
@@ -227,14 +274,11 @@ fn leaving_the_hull_aft_of_the_tail_plate_to_the_tail_calibrates_the_lateral_dra
 /// still recovered from paired runs, the tether is not.
 #[test]
 fn the_fins_large_angle_law_calibrates_the_tank_closer() {
-    let dir = tempfile::tempdir().unwrap();
-    let nominal = pooled(&TankEffects::default(), &[5, 6, 7], dir.path());
-    let (mut d, free) = calibration_set(true);
-    d.drag.aft_scale = 0.0;
-    let (linear, linear_cost) = fit(&d, &free, &nominal, Some(WINDOW));
-    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
-    let (large, large_cost) = fit(&d, &free, &nominal, Some(WINDOW));
-    eprintln!("linear lift: {linear:.3?}, cost {linear_cost:.3}");
+    let (_, free) = calibration_set(true);
+    let linear_cost = nominal_free_swims().base_cost;
+    let (large, large_cost, _) = large_angle_base();
+    let large_cost = *large_cost;
+    eprintln!("linear lift: cost {linear_cost:.3}");
     eprintln!("large-angle lift: {large:.3?}, cost {large_cost:.3}");
     assert!(
         large_cost < 0.85 * linear_cost,
@@ -324,8 +368,11 @@ fn on_the_kutta_tank_the_fins_own_recoil_calibrates_it_closer() {
 fn paired_runs_recover_a_cross_current_and_a_tether_from_the_tank() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
-    let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
-    let calibrated = calibrated_base(&nominal);
+    let Nominal {
+        runs: nominal,
+        base: calibrated,
+        ..
+    } = nominal_free_swims();
     type Setup = fn(&mut TankEffects, &mut Design, f64);
     let cases: [(&str, Setup, f64, f64); 2] = [
         (
@@ -366,7 +413,7 @@ fn paired_runs_recover_a_cross_current_and_a_tether_from_the_tank() {
         setup(&mut TankEffects::default(), &mut from, start);
         let free = vec![key.to_string()];
         let (unpaired, _) = fit(&from, &free, &recs, Some(WINDOW));
-        let twins = fit::subtract_reference(&calibrated, &nominal, &recs, Some(WINDOW)).unwrap();
+        let twins = fit::subtract_reference(calibrated, nominal, &recs, Some(WINDOW)).unwrap();
         let (paired, _) = fit(&from, &free, &twins, Some(WINDOW));
         eprintln!(
             "{key}: tank {truth}, paired {:.4}, unpaired {:.4}",
@@ -679,12 +726,7 @@ fn a_flume_recovers_the_sideslip_lift() {
     let cy = 3.0;
     let mut yawed_case = nominal_case.clone();
     yawed_case.effects.body_sideslip_lift = Some(cy);
-    let free_swims = pooled(
-        &TankEffects::default(),
-        &[5, 6, 7],
-        &dir.path().join("free"),
-    );
-    let base = in_the_flume(&calibrated_base(&free_swims), &nominal_case);
+    let base = in_the_flume(&nominal_free_swims().base, &nominal_case);
     let nominal = recordings(&nominal_case, &dir.path().join("nominal"));
     let yawed = recordings(&yawed_case, &dir.path().join("yawed"));
     let t = caudal::truth::tank(&nominal_case.design, &yawed_case.effects);
@@ -737,19 +779,7 @@ fn a_slow_flume_reads_the_stall_angle_in_order() {
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/truth");
     let nominal_case = Case::load(&root.join("flume-stall.toml")).unwrap();
-    let free_swims = pooled(
-        &TankEffects::default(),
-        &[5, 6, 7],
-        &dir.path().join("free"),
-    );
-    let (mut d, free) = calibration_set(true);
-    d.drag.aft_scale = 0.0;
-    d.caudal_fin.large_angle = Some(LargeAngleSpec { k_v: 1.2 });
-    let (theta, _) = fit(&d, &free, &free_swims, Some(WINDOW));
-    let calibrated = Problem::new(&d, &free, &free_swims)
-        .unwrap()
-        .design_with(&theta);
-    let base = in_the_flume(&calibrated, &nominal_case);
+    let base = in_the_flume(&large_angle_base().2, &nominal_case);
     let nominal = recordings(&nominal_case, &dir.path().join("nominal"));
     let mut from = base.clone();
     from.effects.lift_stall = Some(StallSpec {
@@ -801,8 +831,11 @@ fn a_slow_flume_reads_the_stall_angle_in_order() {
 fn a_weighed_ballast_on_the_fin_reads_as_the_tails_recoil_mass() {
     let dir = tempfile::tempdir().unwrap();
     let draws = [5, 6, 7];
-    let nominal = pooled(&TankEffects::default(), &draws, &dir.path().join("nominal"));
-    let calibrated = calibrated_base(&nominal);
+    let Nominal {
+        runs: nominal,
+        base: calibrated,
+        ..
+    } = nominal_free_swims();
     let tail_mass = |d: &Design| d.effects.tail_inertia.as_ref().unwrap().mass_kg;
     let m = 0.02;
     let ballasted = TankEffects {
@@ -825,13 +858,13 @@ fn a_weighed_ballast_on_the_fin_reads_as_the_tails_recoil_mass() {
         mass_kg: m,
         position_m: [x_b, 0.0, 0.0],
     });
-    let twins = fit::subtract_reference(&calibrated, &nominal, &recs, Some(WINDOW)).unwrap();
+    let twins = fit::subtract_reference(calibrated, nominal, &recs, Some(WINDOW)).unwrap();
     let key = vec!["effects.tail_inertia.mass_kg".to_string()];
     let (paired, _) = fit(&from, &key, &twins, Some(WINDOW));
-    let rise = paired[0] - tail_mass(&calibrated);
+    let rise = paired[0] - tail_mass(calibrated);
     eprintln!(
         "tail mass {:.4} + {rise:.4} kg; a rod's equivalent by the side force {by_side_force:.4}, by the yaw moment {by_yaw_moment:.4}",
-        tail_mass(&calibrated)
+        tail_mass(calibrated)
     );
     assert!(
         by_yaw_moment > 1.2 * by_side_force,
