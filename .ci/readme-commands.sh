@@ -62,11 +62,13 @@ while IFS=$'\t' read -r kind a b; do
     n=$((n + 1))
     if [ "$kind" = ok ]; then
         echo "readme-commands [$n/$count]: $a"
+        started=$SECONDS
         if ! bash -c "$a" > "$scratch/out" 2> "$scratch/err"; then
             echo "readme-commands: \`$a\` failed:" >&2
             tail -n 20 "$scratch/err" >&2
             exit 1
         fi
+        echo "readme-commands [$n/$count]: done in $((SECONDS - started)) s"
     else
         echo "readme-commands [$n/$count]: $b (must fail: $a)"
         if bash -c "$b" > "$scratch/out" 2> "$scratch/err"; then

@@ -268,6 +268,20 @@ fn estimate(sweep: &Sweep, left: &[usize], chunks: usize, backend: &Backend) -> 
         Some(t0.elapsed().as_secs_f64())
     };
     let (short, long) = (timed(k)?, timed(3 * k)?);
+    Some(extrapolate(
+        [short, long],
+        k,
+        jobs.len(),
+        steps * left.len() as u64,
+        chunks,
+    ))
+}
+
+/// The seconds of `instance_steps` run in `chunks` batches, from a batch of `jobs` instances
+/// timed at k and 3k steps (`timed` = [short, long]): the step's cost per instance from the
+/// difference, the fixed cost of a batch from what the short one took beyond its steps.
+fn extrapolate(timed: [f64; 2], k: u64, jobs: usize, instance_steps: u64, chunks: usize) -> f64 {
+    let [short, long] = timed;
     // A noisy pair (the long batch no slower) falls back to the long batch's own rate.
     let per_step = if long > short {
         (long - short) / (2 * k) as f64
@@ -275,5 +289,31 @@ fn estimate(sweep: &Sweep, left: &[usize], chunks: usize, backend: &Backend) -> 
         long / (3 * k) as f64
     };
     let fixed = (short - per_step * k as f64).max(0.0);
-    Some(per_step / jobs.len() as f64 * steps as f64 * left.len() as f64 + fixed * chunks as f64)
+    per_step / jobs as f64 * instance_steps as f64 + fixed * chunks as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::extrapolate;
+
+    /// Batches that cost a fixed 0.4 s plus 2 µs an instance-step: the two timings give the
+    /// whole sweep's time exactly, where the short batch's own rate (fixed cost counted as
+    /// stepping) would read it several times too long.
+    #[test]
+    fn the_estimate_separates_a_batchs_fixed_cost_from_its_steps() {
+        let (fixed, per, jobs, k) = (0.4, 2e-6, 64usize, 500u64);
+        let batch = |steps: u64| fixed + per * (jobs as u64 * steps) as f64;
+        let (instance_steps, chunks) = (273 * 7500u64, 5);
+        let exact = per * instance_steps as f64 + fixed * chunks as f64;
+        let got = extrapolate([batch(k), batch(3 * k)], k, jobs, instance_steps, chunks);
+        assert!((got / exact - 1.0).abs() < 1e-9, "{got} against {exact}");
+        let naive = batch(k) / (jobs as u64 * k) as f64 * instance_steps as f64;
+        assert!(naive > 4.0 * exact, "{naive} against {exact}");
+        // A pair whose long batch came out no slower steps at the long batch's rate, the short
+        // one's excess over it a fixed cost.
+        let noisy = extrapolate([1.0, 0.9], k, jobs, instance_steps, chunks);
+        let rate = 0.9 / (3 * k * jobs as u64) as f64;
+        let by_long = rate * instance_steps as f64 + (1.0 - 0.3) * chunks as f64;
+        assert!((noisy / by_long - 1.0).abs() < 1e-9, "{noisy} against {by_long}");
+    }
 }

@@ -79,7 +79,7 @@ pub struct FinMotion<T = f64> {
 
 impl<T: Real> FinMotion<T> {
     /// From each lane's motion (on the stack: the scalar replay calls this every evaluation).
-    #[inline]
+    #[inline(always)]
     pub fn from_lanes(f: impl Fn(usize) -> FinMotion) -> Self {
         const { assert!(T::LANES <= crate::model::num::MAX_LANES) };
         let mut m = [FinMotion::default(); crate::model::num::MAX_LANES];
@@ -94,6 +94,20 @@ impl<T: Real> FinMotion<T> {
             x: T::from_lanes(|i| m[i].x),
             x_dot: T::from_lanes(|i| m[i].x_dot),
             chain: T::from_lanes(|i| m[i].chain),
+        }
+    }
+
+    /// `m` in every lane.
+    #[inline(always)]
+    pub fn splat(m: FinMotion) -> Self {
+        Self {
+            theta_tp: T::c(m.theta_tp),
+            h: T::c(m.h),
+            h_dot: T::c(m.h_dot),
+            theta: T::c(m.theta),
+            x: T::c(m.x),
+            x_dot: T::c(m.x_dot),
+            chain: T::c(m.chain),
         }
     }
 
@@ -193,7 +207,12 @@ impl<T: Real> Transmission<T> {
                     chain: T::zero(),
                 }
             }
-            Transmission::Recorded(r) => FinMotion::from_lanes(|i| r.motion(phase.lane(i))),
+            // A pack replays one recording; its lanes (candidate designs of a fit) usually
+            // share the time, and then read the splines once.
+            Transmission::Recorded(r) => match same_in_every_lane(phase) {
+                Some(t) => FinMotion::splat(r.motion(t)),
+                None => FinMotion::from_lanes(|i| r.motion(phase.lane(i))),
+            },
             Transmission::Volterra(v) => {
                 FinMotion::from_lanes(|i| v.motion(&cmd.lane(i), phase.lane(i)))
             }
@@ -210,14 +229,24 @@ impl<T: Real> Transmission<T> {
                 let omega = cmd.freq_hz * (2.0 * std::f64::consts::PI);
                 t.tail_length_m * cmd.amp_rad * omega * omega * phase.sin()
             }
-            Transmission::Recorded(r) => {
-                T::from_lanes(|i| catmull_rom_second(&r.h, r.period_s, phase.lane(i)))
-            }
+            Transmission::Recorded(r) => match same_in_every_lane(phase) {
+                Some(t) => T::c(catmull_rom_second(&r.h, r.period_s, t)),
+                None => T::from_lanes(|i| catmull_rom_second(&r.h, r.period_s, phase.lane(i))),
+            },
             Transmission::Volterra(v) => {
                 T::from_lanes(|i| v.heave_acceleration(&cmd.lane(i), phase.lane(i)))
             }
         }
     }
+}
+
+/// The value of `x` if every lane holds the same.
+#[inline(always)]
+fn same_in_every_lane<T: Real>(x: T) -> Option<f64> {
+    let first = x.lane(0);
+    (1..T::LANES)
+        .all(|i| x.lane(i).to_bits() == first.to_bits())
+        .then_some(first)
 }
 
 impl Gather for Transmission {
@@ -471,19 +500,23 @@ impl RecordedFin {
         let (theta, theta_dot) = catmull_rom(&self.theta, self.period_s, t);
         let (h, h_dot) = catmull_rom(&self.h, self.period_s, t);
         let (theta_tp, theta_tp_dot) = catmull_rom(&self.theta_tp, self.period_s, t);
-        // The centre of a chain of two straight links, the tail plate's at θ_TP and the fin's
-        // at θ_T, lies L_p(1 − cos θ_TP) + L_f(1 − cos θ_T) ahead of its straight-tail station.
-        let [lp, lf] = self.links_m;
-        let (stp, ctp) = theta_tp.sin_cos();
-        let (st, ct) = theta.sin_cos();
-        FinMotion {
+        let mut m = FinMotion {
             theta_tp,
             h,
             h_dot,
             theta,
-            x: lp * (1.0 - ctp) + lf * (1.0 - ct),
-            x_dot: lp * stp * theta_tp_dot + lf * st * theta_dot,
-            chain: if lp > 0.0 || lf > 0.0 { 1.0 } else { 0.0 },
+            ..Default::default()
+        };
+        // The centre of a chain of two straight links, the tail plate's at θ_TP and the fin's
+        // at θ_T, lies L_p(1 − cos θ_TP) + L_f(1 − cos θ_T) ahead of its straight-tail station.
+        let [lp, lf] = self.links_m;
+        if lp > 0.0 || lf > 0.0 {
+            let (stp, ctp) = theta_tp.sin_cos();
+            let (st, ct) = theta.sin_cos();
+            m.x = lp * (1.0 - ctp) + lf * (1.0 - ct);
+            m.x_dot = lp * stp * theta_tp_dot + lf * st * theta_dot;
+            m.chain = 1.0;
         }
+        m
     }
 }
