@@ -25,11 +25,17 @@ use std::ops::{
 
 /// A lane's element type and its own sin/cos and atan2 (`math`'s f64 or f32 polynomials).
 trait Elem: Sized {
+    /// Whether the lane type takes `math`'s lane forms (`sin_cos_lanes`, `atan2_lanes`)
+    /// rather than a loop of the scalar functions over its lanes: the f64 ones, whose integer
+    /// steps AVX2 has no 64-bit lanes for (LLVM leaves such a loop scalar there). f32 loops
+    /// vectorise on both sets.
+    const LANE_FORMS: bool;
     fn sin_cos(x: Self) -> (Self, Self);
     fn atan2(y: Self, x: Self) -> Self;
 }
 
 impl Elem for f64 {
+    const LANE_FORMS: bool = true;
     #[inline(always)]
     fn sin_cos(x: f64) -> (f64, f64) {
         math::sin_cos(x)
@@ -41,6 +47,7 @@ impl Elem for f64 {
 }
 
 impl Elem for f32 {
+    const LANE_FORMS: bool = false;
     #[inline(always)]
     fn sin_cos(x: f32) -> (f32, f32) {
         math::sin_cos_f32(x)
@@ -152,6 +159,9 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
+                if <$e as Elem>::LANE_FORMS {
+                    return math::sin_cos_lanes(self);
+                }
                 let a = self.to_array();
                 let (mut s, mut c) = ([0.0; $n], [0.0; $n]);
                 for i in 0..$n {
@@ -161,6 +171,9 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn atan2(self, x: Self) -> Self {
+                if <$e as Elem>::LANE_FORMS {
+                    return math::atan2_lanes(self, x);
+                }
                 let (a, b) = (self.to_array(), x.to_array());
                 let mut o = [0.0; $n];
                 for i in 0..$n {
@@ -202,6 +215,13 @@ macro_rules! lane_type {
             #[inline(always)]
             fn is_finite(self) -> $m {
                 $m::cmp_lt(self.abs().0, Self::splat(f64::INFINITY))
+            }
+            #[inline(always)]
+            fn copysign(self, sign: Self) -> Self {
+                // |self| xor the sign bit alone of `sign` (sign xor |sign|).
+                let s = sign.0;
+                // SAFETY: see the module note.
+                $t(unsafe { $xor(self.abs().0, $xor(s, sign.abs().0)) })
             }
         }
     };

@@ -18,6 +18,8 @@
 //! Rounding to an integer is the "magic number" add of 1.5·2⁵² (round to nearest, even), which
 //! also leaves the integer in the low bits of the sum.
 
+use super::Real;
+
 const MAGIC: f64 = 6755399441055744.0; // 1.5·2⁵²
 
 /// Nearest integer to `x` (|x| < 2⁵¹) as an f64, and its low bits.
@@ -111,6 +113,77 @@ pub fn atan2(y: f64, x: f64) -> f64 {
         t
     };
     f64::from_bits(t.to_bits() | (y.to_bits() & SIGN))
+}
+
+/// [`sin_cos`] in a lane type's own arithmetic, compares and selects (no integer operations,
+/// which instruction sets without 64-bit integer lanes, AVX2's, leave to scalar code): the
+/// same reduction and series, the quadrant q mod 4 as m = q − 4·round(q/4) in {−2, ..., 2}, so
+/// that every lane gets [`sin_cos`]'s result bit for bit.
+#[inline(always)]
+pub fn sin_cos_lanes<T: Real>(x: T) -> (T, T) {
+    let t = x * std::f64::consts::FRAC_2_PI + MAGIC;
+    let q = t - MAGIC;
+    let r = ((x - q * PIO2_1) - q * PIO2_2) - q * PIO2_3;
+    let z = r * r;
+    let (z2, z4) = (z * z, z * z * (z * z));
+    let z8 = z4 * z4;
+    let one = T::c(1.0);
+    let s = r
+        * ((one - z * (1.0 / 6.0) + z2 * (T::c(1.0 / 120.0) - z * (1.0 / 5040.0)))
+            + z4 * ((T::c(1.0 / 362880.0) - z * (1.0 / 39916800.0))
+                + z2 * (T::c(1.0 / 6227020800.0) - z * (1.0 / 1307674368000.0)))
+            + z8 * (1.0 / 355687428096000.0));
+    let c = (one - z * 0.5 + z2 * (T::c(1.0 / 24.0) - z * (1.0 / 720.0)))
+        + z4 * ((T::c(1.0 / 40320.0) - z * (1.0 / 3628800.0))
+            + z2 * (T::c(1.0 / 479001600.0) - z * (1.0 / 87178291200.0)))
+        + z8 * (T::c(1.0 / 20922789888000.0) - z * (1.0 / 6402373705728000.0));
+    // q/4 is exact, its rounding by the magic number too.
+    let m = q - ((q * 0.25 + MAGIC) - MAGIC) * 4.0;
+    let am = m.abs();
+    let swap = am.gt(T::c(0.5)) & am.lt(T::c(1.5));
+    let (sx, cx) = (T::select(swap, c, s), T::select(swap, s, c));
+    // sin < 0 in quadrants 2 and 3 (m = ±2, −1), cos < 0 in 1 and 2 (m = 1, ±2).
+    let sin_neg = m.gt(T::c(1.5)) | m.lt(T::c(-0.5));
+    let cos_neg = m.gt(T::c(0.5)) | m.lt(T::c(-1.5));
+    (
+        T::select(sin_neg, -sx, sx),
+        T::select(cos_neg, -cx, cx),
+    )
+}
+
+/// [`atan2`] in a lane type's own arithmetic, compares and selects, as [`sin_cos_lanes`] is
+/// [`sin_cos`]'s: every lane gets [`atan2`]'s result bit for bit.
+#[inline(always)]
+pub fn atan2_lanes<T: Real>(y: T, x: T) -> T {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_8, PI};
+    const T1: f64 = 0.198_912_367_379_658;
+    const T3: f64 = 0.668_178_637_919_298_9;
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+    let (ay, ax) = (y.abs(), x.abs());
+    let steep = ay.gt(ax);
+    let (num, den) = (T::select(steep, ax, ay), T::select(steep, ay, ax));
+    let hi = num.gt(den * T3);
+    let mid = num.gt(den * T1);
+    let zero = T::zero();
+    let c = T::select(hi, T::c(1.0), T::select(mid, T::c(TAN_PI_8), zero));
+    let offset = T::select(hi, T::c(FRAC_PI_4), T::select(mid, T::c(FRAC_PI_8), zero));
+    let (n, d) = (num - c * den, den + c * num);
+    let b = T::select(d.gt(zero), n / d, zero);
+    let z = b * b;
+    let (z2, z4) = (z * z, z * z * (z * z));
+    let z8 = z4 * z4;
+    let p = ((T::c(1.0) - z * (1.0 / 3.0)) + z2 * (T::c(1.0 / 5.0) - z * (1.0 / 7.0)))
+        + z4 * ((T::c(1.0 / 9.0) - z * (1.0 / 11.0)) + z2 * (T::c(1.0 / 13.0) - z * (1.0 / 15.0)))
+        + z8 * ((T::c(1.0 / 17.0) - z * (1.0 / 19.0))
+            + z2 * (T::c(1.0 / 21.0) - z * (1.0 / 23.0))
+            + z4 * (1.0 / 25.0));
+    let t = offset + b * p;
+    let t = T::select(steep, T::c(FRAC_PI_2) - t, t);
+    // x < 0, or a zero x with its sign bit set (the smallest subnormal is above every zero).
+    let x_zero = ax.lt(T::c(f64::from_bits(1)));
+    let x_neg = x.lt(zero) | (x_zero & T::c(1.0).copysign(x).lt(zero));
+    // t is never negative: y's sign bit onto it is a copysign.
+    T::select(x_neg, T::c(PI) - t, t).copysign(y)
 }
 
 const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
@@ -265,6 +338,58 @@ mod tests {
         }
         assert!(worst < 2.0, "{worst} ε");
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    /// The lane forms give the scalar functions' results bit for bit, lane by lane, over
+    /// every quadrant and octant, at the reduction's boundaries, and for signed zeros.
+    #[test]
+    fn the_lane_forms_are_the_scalar_functions_bit_for_bit() {
+        use crate::model::num::Lanes;
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let mut xs: Vec<f64> = (0..40_001)
+            .map(|k| -2000.0 + k as f64 * 0.1 + 1e-3 * (k as f64).sin())
+            .collect();
+        // Multiples of π/4 (the quadrants' and the q/4 rounding's ties) and their neighbours.
+        for k in -64..=64 {
+            let x = k as f64 * std::f64::consts::FRAC_PI_4;
+            xs.extend([x, x.next_up(), x.next_down()]);
+        }
+        xs.extend([0.0, -0.0, 1e-300, -1e-300, 1e6, -1e6]);
+        for x in xs.chunks_exact(4) {
+            let (s, c) = sin_cos_lanes(Lanes::<4>(x.try_into().unwrap()));
+            for (i, &xi) in x.iter().enumerate() {
+                let (s1, c1) = sin_cos(xi);
+                assert!(same(s.0[i], s1) && same(c.0[i], c1), "sin_cos {xi}");
+            }
+        }
+        let mut pairs = Vec::new();
+        for i in 0..4000 {
+            let a = i as f64 * (std::f64::consts::TAU / 4000.0) - std::f64::consts::PI;
+            for r in [1e-9, 0.3, 1.0, 1e4] {
+                pairs.push((r * a.sin(), r * a.cos()));
+            }
+        }
+        for y in [0.0, -0.0, 1.0, -1.0] {
+            for x in [0.0, -0.0, 1.0, -1.0] {
+                pairs.push((y, x));
+            }
+        }
+        // tan(π/16), tan(3π/16): the reduction's thresholds.
+        for t in [0.198_912_367_379_658, 0.668_178_637_919_298_9] {
+            pairs.extend([(t, 1.0), (1.0, t), (-t, -1.0)]);
+        }
+        while pairs.len() % 4 != 0 {
+            pairs.push((0.5, 0.5));
+        }
+        for p in pairs.chunks_exact(4) {
+            let y = Lanes::<4>(std::array::from_fn(|i| p[i].0));
+            let x = Lanes::<4>(std::array::from_fn(|i| p[i].1));
+            let t = atan2_lanes(y, x);
+            for (i, &(yi, xi)) in p.iter().enumerate() {
+                let want = atan2(yi, xi);
+                assert!(same(t.0[i], want), "atan2({yi}, {xi}): {} vs {want}", t.0[i]);
+            }
+        }
     }
 
     #[test]

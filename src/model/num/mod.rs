@@ -129,6 +129,11 @@ pub trait Real:
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
     /// Whether finite, per lane.
     fn is_finite(self) -> Self::Mask;
+    /// |self| with the sign of `sign`, per lane.
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        Self::from_lanes(|i| self.lane(i).copysign(sign.lane(i)))
+    }
 
     /// sin x.
     #[inline(always)]
@@ -218,6 +223,10 @@ impl Real for f64 {
     #[inline(always)]
     fn is_finite(self) -> bool {
         f64::is_finite(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
     }
 }
 
