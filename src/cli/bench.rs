@@ -185,9 +185,69 @@ fn bench_on(
             )?;
         }
     }
+    // What this machine does, one table: each CPU path's instruction set and lanes, its cost
+    // per instance-step on one thread, and how it scales to the pool's threads.
+    let cpu: Vec<&Backend> = backends.iter().filter(|b| b.name() != "gpu").collect();
+    if !cpu.is_empty() {
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .stack_size(caudal::engine::WORKER_STACK_BYTES)
+            .build()?;
+        let (mode, name) = modes[0];
+        writeln!(
+            out,
+            "{:<22}{:<12} {:>8} {:>6} {:>14} {:>13} {:>14} {:>9}",
+            format!("this machine, {name}:"),
+            "path",
+            "isa",
+            "lanes",
+            "1 thread /s",
+            "ns a step",
+            format!("{threads} threads /s"),
+            "scaling"
+        )?;
+        for b in cpu {
+            let cfg = caudal::engine::BatchConfig {
+                mode,
+                dt_s: BENCH_DT_S,
+                duration_s: steps as f64 * BENCH_DT_S,
+            };
+            let started = std::time::Instant::now();
+            one.install(|| b.run(&jobs, &cfg, &|_, _| {}))?;
+            let single = instances as f64 * cfg.steps() as f64 / started.elapsed().as_secs_f64();
+            let pooled = rates
+                .iter()
+                .find(|(bn, m, _)| *bn == b.name() && *m == mode)
+                .map_or(f64::NAN, |r| r.2);
+            let (isa_name, lanes) = match b {
+                Backend::Cpu => (isa.name(), isa.lanes()),
+                Backend::CpuF32 => (
+                    isa.name(),
+                    isa.lanes_of(caudal::engine::simd::Precision::F32),
+                ),
+                _ => ("scalar", 1),
+            };
+            writeln!(
+                out,
+                "{:<22}{:<12} {isa_name:>8} {lanes:>6} {single:>14.3e} {:>13.1} {pooled:>14.3e} {:>8.2}x",
+                "",
+                b.name(),
+                1e9 / single,
+                pooled / single
+            )?;
+        }
+    }
     if roofline {
         let sw = &jobs[0].swimmer;
         let peak = caudal::engine::roofline::peak_flops(isa);
+        if threads > 1 {
+            let all = caudal::engine::roofline::peak_flops_threads(isa, threads);
+            writeln!(
+                out,
+                "peak of {threads} threads at once: {all:.2e} FLOP/s = {:.2}x one thread's (the ceiling of any step's thread scaling here)",
+                all / peak.flops
+            )?;
+        }
         writeln!(
             out,
             "roofline (one core; peak {:.2e} FLOP/s measured with {} {} lanes of {}, {:.2e} without FMA):",

@@ -95,6 +95,25 @@ pub fn peak_flops(isa: Isa) -> Peak {
     }
 }
 
+/// The summed peak of `threads` cores at once (each running [`peak_flops`]'s loop, started
+/// together): the ceiling a batch's thread scaling is judged against, since cores that share
+/// vector units, power or memory bandwidth cannot scale past it.
+pub fn peak_flops_threads(isa: Isa, threads: usize) -> f64 {
+    let threads = threads.max(1);
+    let barrier = std::sync::Barrier::new(threads);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    barrier.wait();
+                    peak_flops(isa).flops
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or(0.0)).sum()
+    })
+}
+
 /// Independent accumulators: enough to cover an FMA's latency (4 cycles) on two ports.
 const CHAINS: usize = 12;
 
