@@ -206,6 +206,14 @@ fn bench_and_sweep_commands() {
         text.contains("planar") && text.contains("6-DOF") && text.contains("instance-steps/s"),
         "{text}"
     );
+    // The machine's table: a row for each CPU path, after its header.
+    let table = text
+        .split("this machine, planar:")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no machine table in {text}"));
+    for path in ["cpu ", "cpu-f32 ", "cpu-scalar "] {
+        assert!(table.contains(path), "{path}: {text}");
+    }
     // An unknown backend is a usage error naming the choices, not a silent CPU run.
     let out = caudal()
         .args(["sweep", "--backend", "quantum"])
