@@ -396,6 +396,22 @@ fn bad_files_name_the_key() {
     }
 }
 
+/// `caudal optimize FILE --backend cpu [EXTRA...] --out OUT`, to be run.
+fn optimize_on_cpu(
+    file: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_caudal"));
+    c.arg("optimize")
+        .arg(file)
+        .args(["--backend", "cpu"])
+        .args(extra)
+        .arg("--out")
+        .arg(out);
+    c
+}
+
 /// Killed half way, `--resume` finishes from the batches the first run finished and writes
 /// exactly what an uninterrupted run writes; without `--resume` the leftover work is refused.
 #[test]
@@ -409,34 +425,15 @@ fn resume_after_a_kill_writes_what_an_uninterrupted_run_writes() {
             .replace("max_evaluations = 150", "max_evaluations = 120"),
     )
     .unwrap();
-    let bin = env!("CARGO_BIN_EXE_caudal");
     let once = dir.path().join("once");
-    let st = std::process::Command::new(bin)
-        .args([
-            "optimize",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(&once)
-        .output()
-        .unwrap();
+    let st = optimize_on_cpu(&file, &once, &[]).output().unwrap();
     assert!(
         st.status.success(),
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
     let twice = dir.path().join("twice");
-    let mut child = std::process::Command::new(bin)
-        .args([
-            "optimize",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(&twice)
+    let mut child = optimize_on_cpu(&file, &twice, &[])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -449,29 +446,10 @@ fn resume_after_a_kill_writes_what_an_uninterrupted_run_writes() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!twice.exists(), "no half-written output");
-    let again = std::process::Command::new(bin)
-        .args([
-            "optimize",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(&twice)
-        .output()
-        .unwrap();
+    let again = optimize_on_cpu(&file, &twice, &[]).output().unwrap();
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
-    let resumed = std::process::Command::new(bin)
-        .args([
-            "optimize",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--resume",
-            "--out",
-        ])
-        .arg(&twice)
+    let resumed = optimize_on_cpu(&file, &twice, &["--resume"])
         .output()
         .unwrap();
     assert!(
@@ -527,7 +505,6 @@ fn an_optimisations_work_directory_is_held_by_one_run() {
 /// the test; elsewhere it says it did not run).
 #[test]
 fn a_full_disk_stops_an_optimisation_with_the_outputs_error() {
-    use std::process::Command;
     let t = tempfile::tempdir().unwrap();
     let disk = t.path().join("disk");
     std::fs::create_dir(&disk).unwrap();
@@ -537,17 +514,7 @@ fn a_full_disk_stops_an_optimisation_with_the_outputs_error() {
     let file = t.path().join("opt.toml");
     std::fs::write(&file, GRID.replace("duration_s = 10.0", "duration_s = 2.0")).unwrap();
     let out = disk.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_caudal"))
-        .args([
-            "optimize",
-            file.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = optimize_on_cpu(&file, &out, &[]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(5), "{err}");
     assert!(
