@@ -421,12 +421,12 @@ fn transfer_files(t: &Transfer, files: &mut BTreeMap<String, Vec<u8>>) -> Result
     }
     files.insert("transfer.csv".into(), csv.into_bytes());
     let mut w = format!(
-        "split,run,centre_s,support_s,phase,channel,z,{}\n",
+        "split,run,centre_s,support_s,phase,channel,z,{},residual,acceleration,velocity_product\n",
         caudal::ident::diagnose::attribution::FEATURES.join(",")
     );
     for r in &t.windows {
         w.push_str(&format!(
-            "{},{},{:.4},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.5}\n",
+            "{},{},{:.4},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.5},{:.6e},{:.6e},{:.6e}\n",
             r.split,
             r.run,
             r.centre_s,
@@ -437,7 +437,10 @@ fn transfer_files(t: &Transfer, files: &mut BTreeMap<String, Vec<u8>>) -> Result
             r.features[0],
             r.features[1],
             r.features[2],
-            r.features[3]
+            r.features[3],
+            r.residual,
+            r.terms[0],
+            r.terms[1]
         ));
     }
     files.insert("windows.csv".into(), w.into_bytes());
@@ -524,6 +527,25 @@ fn print_transfer(t: &Transfer, out: &mut dyn Write) -> Result<()> {
                 q.join(" "),
                 a.bins.first().map_or(f64::NAN, |b| b.lo),
                 a.bins.last().map_or(f64::NAN, |b| b.hi),
+            )?;
+        }
+    }
+    if !t.follows.is_empty() {
+        writeln!(
+            out,
+            "what the residual follows (every split's test rows; the signed residual against the row's acceleration and velocity product: the model's inertia on the term above what the runs show, r its correlation, and the share of the row's residual energy it removes)"
+        )?;
+        for f in &t.follows {
+            writeln!(
+                out,
+                "  {:<3} {:>4.1} s {:<6} {:>+10.4} {:<7} r {:>5.2}  removes {:>5.1} %",
+                f.channel,
+                f.support_s,
+                f.term,
+                f.coefficient,
+                f.unit,
+                f.correlation,
+                100.0 * f.share,
             )?;
         }
     }

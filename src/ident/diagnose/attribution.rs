@@ -7,6 +7,16 @@
 //! Per force row and support, the windows are split into quartiles of each feature and the
 //! residual energy a row (noise floors²) is given per quartile, with Spearman's rank
 //! correlation between the feature and the row's energy (ties take their mean rank).
+//!
+//! And the signed residual against the row's own rigid-body terms ([`follow`]): the planar
+//! rows of thesis eq. 3.56-3.61 are M·ν̇ + (velocity products) = F, so the weak residual
+//! r = ∫φ(M·ν̇ − F) of a model whose inertia on a term exceeds the runs' by c (or whose loads
+//! fall short of them in proportion to that term) is c times the window's mean of the term.
+//! Per row, the two terms: the row's acceleration (u̇, v̇, ṙ, as the weak form takes it,
+//! −∫φ̇·ν) and its velocity product (v·r in surge, u·r in sway: the centripetal terms whose
+//! coefficients are the sway and surge inertia; u·v in yaw, Munk's moment). For each, the
+//! least-squares coefficient through the origin in physical units (kg, kg·m²), the Pearson
+//! correlation and the share of the row's residual energy it removes.
 
 use crate::ident::replay::Recording;
 use crate::ident::weak::{FORCE_CHANNELS, SUPPORTS_S, Window};
@@ -38,6 +48,123 @@ pub struct WindowResidual {
     pub z: f64,
     /// [`FEATURES`].
     pub features: [f64; 4],
+    /// Signed residual in the row's units (N or N·m): `z` times the row's noise floor.
+    pub residual: f64,
+    /// The window's means of the row's two rigid-body terms ([`TERMS`]).
+    pub terms: [f64; 2],
+}
+
+/// Each force row's two rigid-body terms (X, Y, N): its acceleration and its velocity product.
+pub const TERMS: [[&str; 2]; 3] = [["u_dot", "v_r"], ["v_dot", "u_r"], ["r_dot", "u_v"]];
+/// The unit of the coefficient on each of [`TERMS`].
+pub const TERM_UNITS: [[&str; 2]; 3] = [["kg", "kg"], ["kg", "kg"], ["kg m^2", "kg m"]];
+
+/// The means over window `w` of `rec` of force row `row`'s two [`TERMS`]: the acceleration as
+/// the weak form integrates it, −∫φ̇·ν dt, and the velocity product ∫φ·(product) dt.
+pub fn terms(rec: &Recording, w: &Window, row: usize) -> [f64; 2] {
+    let n = rec.t.len();
+    let dt = rec.period_s;
+    let [u, v, r] = &rec.vel;
+    let (a, (p, q)) = match row {
+        0 => (u, (v, r)),
+        1 => (v, (u, r)),
+        _ => (r, (u, v)),
+    };
+    let (mut acc, mut prod) = (0.0, 0.0);
+    for (j, (phi, dphi)) in w.phi.iter().zip(&w.dphi).enumerate() {
+        let k = w.first + j;
+        if k >= n {
+            break;
+        }
+        acc -= dphi * a[k] * dt;
+        prod += phi * p[k] * q[k] * dt;
+    }
+    [acc, prod]
+}
+
+/// The signed residual of one force row at one support against one of its rigid-body terms.
+#[derive(Debug, Clone, Serialize)]
+pub struct Follow {
+    /// X, Y or N.
+    pub channel: &'static str,
+    /// Support (s).
+    pub support_s: f64,
+    /// One of [`TERMS`].
+    pub term: &'static str,
+    /// Its coefficient's unit.
+    pub unit: &'static str,
+    /// Windows.
+    pub rows: usize,
+    /// Least-squares coefficient through the origin, Σ r·a / Σ a²: how far the model's
+    /// inertia on the term exceeds what the runs show (or its loads fall short).
+    pub coefficient: f64,
+    /// Pearson's correlation of the signed residual and the term.
+    pub correlation: f64,
+    /// Share of the row's residual energy the coefficient removes, (Σ r·a)² / (Σ a²·Σ r²).
+    pub share: f64,
+}
+
+/// The residual of `windows` against each row's [`TERMS`], per row and support.
+pub fn follow(windows: &[WindowResidual]) -> Vec<Follow> {
+    let mut out = Vec::new();
+    for (c, channel) in FORCE_CHANNELS.iter().enumerate() {
+        for support_s in SUPPORTS_S {
+            let ws: Vec<&WindowResidual> = windows
+                .iter()
+                .filter(|w| w.channel == *channel && w.support_s == support_s)
+                .filter(|w| w.residual.is_finite() && w.terms.iter().all(|t| t.is_finite()))
+                .collect();
+            if ws.len() < 3 {
+                continue;
+            }
+            let r: Vec<f64> = ws.iter().map(|w| w.residual).collect();
+            for t in 0..2 {
+                let a: Vec<f64> = ws.iter().map(|w| w.terms[t]).collect();
+                let (sra, saa, srr) = r.iter().zip(&a).fold((0.0, 0.0, 0.0), |s, (x, y)| {
+                    (s.0 + x * y, s.1 + y * y, s.2 + x * x)
+                });
+                let (coefficient, share) = if saa > 0.0 && srr > 0.0 {
+                    (sra / saa, sra * sra / (saa * srr))
+                } else {
+                    (f64::NAN, f64::NAN)
+                };
+                out.push(Follow {
+                    channel,
+                    support_s,
+                    term: TERMS[c][t],
+                    unit: TERM_UNITS[c][t],
+                    rows: ws.len(),
+                    coefficient,
+                    correlation: pearson(&a, &r),
+                    share,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Pearson's correlation of `a` and `b` (NaN for fewer than three pairs or a constant).
+pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 3 {
+        return f64::NAN;
+    }
+    let (ma, mb) = (
+        a[..n].iter().sum::<f64>() / n as f64,
+        b[..n].iter().sum::<f64>() / n as f64,
+    );
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    if saa <= 0.0 || sbb <= 0.0 {
+        return f64::NAN;
+    }
+    sab / (saa * sbb).sqrt()
 }
 
 /// One quartile of a feature.
@@ -214,6 +341,8 @@ mod tests {
                 channel: "X",
                 z: if i >= 30 { 4.0 } else { 1.0 },
                 features: [((i * 7) % 40) as f64, i as f64, 0.3, ((i * 13) % 40) as f64],
+                residual: f64::NAN,
+                terms: [f64::NAN; 2],
             })
             .collect();
         let t = attribute(&ws);
@@ -227,5 +356,83 @@ mod tests {
         assert!(alpha.rho > 0.7, "{}", alpha.rho);
         let speed = t.iter().find(|a| a.feature == "speed_m_s").unwrap();
         assert!(speed.rho.is_nan());
+    }
+
+    #[test]
+    fn the_terms_are_the_windows_means_of_the_closed_form_acceleration_and_products() {
+        // u = 0.05 + 0.02·t², v = 0.01·t, r = 0.3: u̇ = 0.04·t and v·r = 0.003·t, whose means
+        // over a window symmetric about its centre c are 0.04·c and 0.003·c; v̇ = 0.01,
+        // u·r = 0.3·(0.05 + 0.02·(c² + var)), ṙ = 0.
+        let period_s = 1.0 / 30.0;
+        let n = 300;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * period_s).collect();
+        let u: Vec<f64> = t.iter().map(|t| 0.05 + 0.02 * t * t).collect();
+        let v: Vec<f64> = t.iter().map(|t| 0.01 * t).collect();
+        let rec = Recording {
+            name: "r".into(),
+            period_s,
+            t: t.clone(),
+            pose: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            vel: [u, v, vec![0.3; n]],
+            acc: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            tail: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            commands: None,
+            marker_body_x_m: None,
+            filled: vec![false; n],
+            start: 0,
+        };
+        let layout = crate::ident::weak::Layout::new(std::slice::from_ref(&rec));
+        assert!(layout.windows.len() > 10);
+        for w in &layout.windows {
+            let c = w.centre_s;
+            let x = terms(&rec, w, 0);
+            // The sum by parts of a sampled window is exact to its quadrature's error (a
+            // 17-frame window's: 3e-4 of the value).
+            assert!((x[0] - 0.04 * c).abs() < 1e-3 * 0.04 * c, "u̇ {} at {c}", x[0]);
+            assert!((x[1] - 0.003 * c).abs() < 1e-9 * (1.0 + c), "v·r {} at {c}", x[1]);
+            let y = terms(&rec, w, 1);
+            assert!((y[0] - 0.01).abs() < 1e-3 * 0.01, "v̇ {}", y[0]);
+            let nn = terms(&rec, w, 2);
+            assert!(nn[0].abs() < 1e-9, "ṙ {}", nn[0]);
+            // u·v = 0.01·t·(0.05 + 0.02·t²): its mean exceeds its value at c by the
+            // window's spread, never falls below it for c > 0.
+            assert!(nn[1] >= 0.01 * c * (0.05 + 0.02 * c * c) - 1e-12);
+        }
+    }
+
+    #[test]
+    fn follow_recovers_a_planted_inertia_and_ignores_an_unrelated_term() {
+        // Residual 0.2 kg × u̇ plus a small part along a second, independent pattern.
+        let ws: Vec<WindowResidual> = (0..60)
+            .map(|i| {
+                let a = ((i as f64) * 0.7).sin() * 0.03;
+                let b = ((i as f64) * 1.9 + 0.4).cos() * 0.01;
+                let wiggle = if i % 2 == 0 { 1e-4 } else { -1e-4 };
+                WindowResidual {
+                    split: 0,
+                    run: "r".into(),
+                    centre_s: i as f64,
+                    support_s: SUPPORTS_S[1],
+                    phase: "steady",
+                    channel: "X",
+                    z: f64::NAN,
+                    features: [0.0; 4],
+                    residual: 0.2 * a + wiggle,
+                    terms: [a, b],
+                }
+            })
+            .collect();
+        let f = follow(&ws);
+        assert_eq!(f.len(), 2);
+        let (acc, prod) = (&f[0], &f[1]);
+        assert_eq!((acc.term, acc.unit, acc.rows), ("u_dot", "kg", 60));
+        assert!((acc.coefficient - 0.2).abs() < 0.01, "{}", acc.coefficient);
+        assert!(acc.share > 0.95 && acc.correlation > 0.97, "{acc:?}");
+        assert_eq!(prod.term, "v_r");
+        assert!(prod.share < 0.1 && prod.correlation.abs() < 0.3, "{prod:?}");
+        // Pearson against a hand count: (1,2,3) with (2,4,7) has deviations (−1,0,1) and
+        // (−7/3,−1/3,8/3): Σxy = 5, Σx² = 2, Σy² = 114/9.
+        let p = pearson(&[1.0, 2.0, 3.0], &[2.0, 4.0, 7.0]);
+        assert!((p - 5.0 / (2.0f64 * 114.0 / 9.0).sqrt()).abs() < 1e-12, "{p}");
     }
 }

@@ -20,7 +20,7 @@
 //!   variance), and the band is that distribution's Bonferroni interval over the split's cells:
 //!   a simultaneous 95 % band.
 
-use super::attribution::{self, Attribution, WindowResidual};
+use super::attribution::{self, Attribution, Follow, WindowResidual};
 use super::calibration::Discrepancy;
 use super::groups;
 use super::select::{Columns, Prepared, penalties};
@@ -102,6 +102,9 @@ pub struct Transfer {
     pub design: String,
     /// Where the test rows' residual lies in the swimmer's state ([`attribution`]).
     pub attribution: Vec<Attribution>,
+    /// The test rows' signed residual against each row's rigid-body terms
+    /// ([`attribution::follow`]).
+    pub follows: Vec<Follow>,
     /// Every test row's residual and its window's state (`windows.csv`, not in the JSON).
     #[serde(skip)]
     pub windows: Vec<WindowResidual>,
@@ -110,8 +113,8 @@ pub struct Transfer {
 /// Per cell, over the test rows: Σz², rows, Σ residual², Σ load².
 type Sums = Vec<[f64; 4]>;
 
-/// A test row's residual: split, window, force row, z.
-type RowResidual = (usize, usize, usize, f64);
+/// A test row's residual: split, window, force row, z, the row's noise floor.
+type RowResidual = (usize, usize, usize, f64, f64);
 
 fn cell_index(c: usize, s: usize, ph: usize) -> usize {
     (c * SUPPORTS_S.len() + s) * PHASES.len() + ph
@@ -175,7 +178,7 @@ fn split_sums(
                                     .map(|(&j, b)| b * cols.cols[j][i])
                                     .sum::<f64>();
                             if !with && let Some((r_out, _)) = rows.as_deref_mut() {
-                                r_out.push((s, wi, c, r));
+                                r_out.push((s, wi, c, r, p.sigma[i]));
                             }
                             let e = &mut sums[cell_index(c, win.support, win.phase)];
                             e[0] += r * r;
@@ -427,6 +430,7 @@ pub fn transfer(
         diverged,
         design: design.name.clone(),
         attribution: attribution::attribute(&windows),
+        follows: attribution::follow(&windows),
         windows,
     })
 }
@@ -439,7 +443,7 @@ fn window_residuals(
 ) -> Vec<WindowResidual> {
     let Some(p) = p else { return Vec::new() };
     rows.iter()
-        .map(|&(s, wi, c, z)| {
+        .map(|&(s, wi, c, z, sigma)| {
             let w = &p.layout.windows[wi];
             let rec = &p.recs[w.run];
             WindowResidual {
@@ -451,6 +455,8 @@ fn window_residuals(
                 channel: FORCE_CHANNELS[c],
                 z,
                 features: attribution::features(rec, w, design.caudal_fin.hc_x_m),
+                residual: z * sigma,
+                terms: attribution::terms(rec, w, c),
             }
         })
         .collect()
