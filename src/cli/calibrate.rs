@@ -533,7 +533,7 @@ fn print_transfer(t: &Transfer, out: &mut dyn Write) -> Result<()> {
     if !t.follows.is_empty() {
         writeln!(
             out,
-            "what the residual follows (every split's test rows; the signed residual against the row's acceleration and velocity product: the model's inertia on the term above what the runs show, r its correlation, and the share of the row's residual energy it removes)"
+            "what the residual follows (every split's test rows; the signed residual against the row's acceleration and velocity product: the coefficient through the origin, as if the model's inertia on the term exceeded the runs' by it or its loads fell short in proportion, r its correlation, and the share of the row's residual energy it removes)"
         )?;
         for f in &t.follows {
             writeln!(

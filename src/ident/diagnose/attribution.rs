@@ -12,6 +12,9 @@
 //! rows of thesis eq. 3.56-3.61 are M·ν̇ + (velocity products) = F, so the weak residual
 //! r = ∫φ(M·ν̇ − F) of a model whose inertia on a term exceeds the runs' by c (or whose loads
 //! fall short of them in proportion to that term) is c times the window's mean of the term.
+//! The two readings are one on the force rows alone: a model whose surge thrust and drag are
+//! both too weak by a factor leaves the same residual along u̇ as one too heavy; a replay's
+//! time constants (`caudal replay`) tell them apart.
 //! Per row, the two terms: the row's acceleration (u̇, v̇, ṙ, as the weak form takes it,
 //! −∫φ̇·ν) and its velocity product (v·r in surge, u·r in sway: the centripetal terms whose
 //! coefficients are the sway and surge inertia; u·v in yaw, Munk's moment). For each, the
