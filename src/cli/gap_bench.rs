@@ -8,8 +8,9 @@ use caudal::study::bench::NOMINAL_DRAWS;
 /// generator in the kinds a lab meets (no effect, one, two, parameters only, an error outside
 /// the catalog; random magnitudes and pilots), calibrate on two nominal collections, diagnose
 /// each case from the calibrated design without its labels (training on runs 1-4, holding out
-/// 5-6), and score (verdicts per kind, confusion matrix, exact-set accuracy, false alarms,
-/// accuracy against the effect's size in noise units).
+/// 5-6), and score (verdicts and exact-set accuracy per kind and overall, the isolation matrix
+/// of true against named effects, false alarms, accuracy against the effect's size in noise
+/// units).
 #[derive(Debug, Clone, clap::Args)]
 pub struct GapBenchArgs {
     /// Cases to generate and diagnose.
@@ -44,7 +45,7 @@ pub struct GapBenchArgs {
     /// OUT/calibration/calibrated.toml --train run-01 run-02 run-03 run-04 --test run-05 run-06`.
     #[arg(long)]
     keep_cases: bool,
-    /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png).
+    /// Output directory (gap-bench.json, results.csv, summary.md, accuracy.png, isolation.png).
     #[arg(long)]
     out: PathBuf,
 }

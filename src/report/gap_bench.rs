@@ -1,7 +1,7 @@
 //! What `caudal gap-bench` writes: `gap-bench.json` (every case's verdict, groups and
 //! shrinkage, the scores, the calibration), `results.csv` (a row a case), `summary.md` (the
-//! scores by kind, per effect and as a confusion matrix, then every case), `accuracy.png`
-//! (exact-set accuracy against the effect's size), and with the bench's keep settings each
+//! scores by kind, per effect and as an isolation matrix, then every case), `accuracy.png`
+//! (exact-set accuracy against the effect's size), `isolation.png` (the isolation matrix), and with the bench's keep settings each
 //! case's runs, diagnosis and labels and the calibration.
 
 use super::ReportError;
@@ -38,7 +38,7 @@ pub fn files(
     let delta = &b.delta;
     let diag_s: Vec<f64> = b.cases.iter().map(|c| c.diagnosis_s).collect();
     let json = serde_json::json!({
-        "format": "caudal-gap-bench/2", "seed": seed, "ablate": ablate, "cases": rows, "scores": b.scores,
+        "format": "caudal-gap-bench/3", "seed": seed, "ablate": ablate, "cases": rows, "scores": b.scores,
         "exact_set_accuracy": b.accuracy(), "calibration": b.calibration,
         "discrepancy": {"prior_std": delta.prior_std, "parametric": delta.parametric, "row_inflation": delta.row_inflation, "leftover_energy": delta.leftover_energy, "ridge": delta.ridge,
             "null_p99": delta.null_groups.iter().map(|(k, n)| (k.clone(), n.p99)).collect::<BTreeMap<_, _>>(), "null_parametric_p99": delta.null_parametric.p99, "null_energy_p99": delta.null_energy.p99},
@@ -72,6 +72,7 @@ pub fn files(
     }
     files.insert("results.csv".into(), csv.into_bytes());
     files.insert("accuracy.png".into(), accuracy_png(&rows)?);
+    files.insert("isolation.png".into(), isolation_png(&b.scores)?);
     for (i, c) in b.cases.iter().enumerate() {
         let Some(k) = &c.kept else { continue };
         let case = format!("cases/case-{:03}", i + 1);
@@ -123,8 +124,12 @@ pub fn bench_summary(
 ) -> String {
     let mean_diag = diag_s.iter().sum::<f64>() / diag_s.len().max(1) as f64;
     let max_diag = diag_s.iter().copied().fold(0.0, f64::max);
+    let by_kind: Vec<String> = gb::KINDS
+        .iter()
+        .filter_map(|(k, _)| s.per_kind.get(*k).map(|(n, e)| format!("{k} {e}/{n}")))
+        .collect();
     let mut t = format!(
-        "# caudal gap-bench\n\n{} cases in {:.0} s (a diagnosis: mean {:.1} s, longest {:.1} s): exact-set accuracy {}/{} = {:.2}; false alarms {}/{} effect-free cases\n\n",
+        "# caudal gap-bench\n\n{} cases in {:.0} s (a diagnosis: mean {:.1} s, longest {:.1} s): exact-set accuracy {}/{} = {:.2} ({}); false alarms {}/{} effect-free cases\n\n",
         s.cases,
         wall,
         mean_diag,
@@ -132,10 +137,11 @@ pub fn bench_summary(
         s.exact,
         s.cases,
         s.exact as f64 / s.cases.max(1) as f64,
+        by_kind.join(", "),
         s.false_alarms,
         s.effect_free
     );
-    t.push_str("Verdicts by case kind (expected: none -> none, one and two -> effects, parameters -> parametric_only, outside -> unexplained):\n\n| kind | cases | none | effects | parametric_only | unexplained |\n|---|---|---|---|---|---|\n");
+    t.push_str("Verdicts by case kind (expected: none -> none, one and two -> effects, parameters -> parametric_only, outside -> unexplained):\n\n| kind | cases | none | effects | parametric_only | unexplained | exact |\n|---|---|---|---|---|---|---|\n");
     for (kind, _) in gb::KINDS {
         let Some(m) = s.verdicts.get(kind) else {
             continue;
@@ -143,33 +149,32 @@ pub fn bench_summary(
         let n: usize = m.values().sum();
         let g = |v: &str| m.get(v).copied().unwrap_or(0);
         t.push_str(&format!(
-            "| {kind} | {n} | {} | {} | {} | {} |\n",
+            "| {kind} | {n} | {} | {} | {} | {} | {} |\n",
             g("none"),
             g("effects"),
             g("parametric_only"),
-            g("unexplained")
+            g("unexplained"),
+            s.per_kind.get(kind).map_or(0, |k| k.1)
         ));
     }
     t.push_str("\n| effect | cases with it | detected |\n|---|---|---|\n");
     for (e, (n, k)) in &s.per_effect {
         t.push_str(&format!("| {e} | {n} | {k} |\n"));
     }
-    t.push_str("\nConfusion (rows: true effects, columns: predicted; \"none\" for no effect):\n\n");
-    let cols: std::collections::BTreeSet<&String> =
-        s.confusion.values().flat_map(|m| m.keys()).collect();
-    t.push_str("| true \\ predicted |");
-    for c in &cols {
+    let (rows_l, cols_l, counts) = isolation_table(s);
+    t.push_str("\nIsolation (rows: the true effects, or the case's kind where it holds none; columns: the named effects, or the verdict where it names none; a case with two counts in every pair):\n\n| true \\ named |");
+    for c in &cols_l {
         t.push_str(&format!(" {c} |"));
     }
     t.push_str("\n|---|");
-    for _ in &cols {
+    for _ in &cols_l {
         t.push_str("---|");
     }
     t.push('\n');
-    for (r, m) in &s.confusion {
+    for (r, row) in rows_l.iter().zip(&counts) {
         t.push_str(&format!("| {r} |"));
-        for c in &cols {
-            t.push_str(&format!(" {} |", m.get(*c).copied().unwrap_or(0)));
+        for n in row {
+            t.push_str(&format!(" {n} |"));
         }
         t.push('\n');
     }
@@ -191,6 +196,56 @@ pub fn bench_summary(
         ));
     }
     t
+}
+
+/// The isolation matrix's labels and counts: rows and columns in a fixed order (the
+/// no-effect classes first, then every effect that occurs on either side, alphabetically), so
+/// that a label is on the diagonal where it is both a true and a named class.
+fn isolation_table(s: &gb::Scores) -> (Vec<String>, Vec<String>, Vec<Vec<usize>>) {
+    let effects: std::collections::BTreeSet<String> = s
+        .isolation
+        .iter()
+        .flat_map(|(r, m)| std::iter::once(r.clone()).chain(m.keys().cloned()))
+        .filter(|l| !NO_EFFECT.contains(&l.as_str()))
+        .collect();
+    let rows: Vec<String> = ["none", "parameters", "outside"]
+        .iter()
+        .map(|l| l.to_string())
+        .filter(|l| s.isolation.contains_key(l))
+        .chain(effects.iter().filter(|e| s.isolation.contains_key(*e)).cloned())
+        .collect();
+    let named: std::collections::BTreeSet<&String> =
+        s.isolation.values().flat_map(|m| m.keys()).collect();
+    let cols: Vec<String> = ["none", "parametric_only", "unexplained"]
+        .iter()
+        .map(|l| l.to_string())
+        .filter(|l| named.contains(l))
+        .chain(effects.iter().filter(|e| named.contains(e)).cloned())
+        .collect();
+    let counts = rows
+        .iter()
+        .map(|r| {
+            cols.iter()
+                .map(|c| s.isolation.get(r).and_then(|m| m.get(c)).copied().unwrap_or(0))
+                .collect()
+        })
+        .collect();
+    (rows, cols, counts)
+}
+
+/// The classes of a case that holds, or a verdict that names, no effect.
+const NO_EFFECT: [&str; 5] = ["none", "parameters", "outside", "parametric_only", "unexplained"];
+
+fn isolation_png(s: &gb::Scores) -> Result<Vec<u8>, ReportError> {
+    let (rows, cols, counts) = isolation_table(s);
+    Ok(super::plot::matrix_png(
+        "gap-bench: isolation (true class against named class)",
+        "true effect, or the case's kind",
+        &rows,
+        "named effect, or the verdict",
+        &cols,
+        &counts,
+    )?)
 }
 
 fn accuracy_png(rows: &[serde_json::Value]) -> Result<Vec<u8>, ReportError> {

@@ -429,3 +429,76 @@ pub fn scatter_png(
     }
     encode_png(&buf, w, h)
 }
+
+/// A labelled count matrix (rows × columns of `counts`), each cell shaded by its share of its
+/// row and printed with its count, the diagonal (a row and a column of one label) outlined,
+/// as PNG bytes: a confusion or isolation matrix.
+pub fn matrix_png(
+    title: &str,
+    row_desc: &str,
+    rows: &[String],
+    col_desc: &str,
+    cols: &[String],
+    counts: &[Vec<usize>],
+) -> Result<Vec<u8>, PlotError> {
+    register_font();
+    let (left, top, cell_w, cell_h) = (190i32, 150i32, 96i32, 40i32);
+    let w = (left + cell_w * cols.len().max(1) as i32 + 30) as u32;
+    let h = (top + cell_h * rows.len().max(1) as i32 + 60) as u32;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let text = |size: u32| TextStyle::from(("sans-serif", size).into_font());
+        root.draw(&Text::new(title.to_string(), (12, 10), text(18)))
+            .map_err(pe)?;
+        root.draw(&Text::new(
+            format!("rows: {row_desc}; columns: {col_desc}; shade: share of the row"),
+            (12, 36),
+            text(13),
+        ))
+        .map_err(pe)?;
+        for (j, c) in cols.iter().enumerate() {
+            let x = left + cell_w * j as i32 + 6;
+            let style = text(13).transform(FontTransform::Rotate270);
+            root.draw(&Text::new(c.clone(), (x + cell_w / 2 - 8, top - 6), style))
+                .map_err(pe)?;
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let y = top + cell_h * i as i32;
+            root.draw(&Text::new(r.clone(), (12, y + cell_h / 2 - 7), text(14)))
+                .map_err(pe)?;
+            let total: usize = counts[i].iter().sum();
+            for (j, c) in cols.iter().enumerate() {
+                let n = counts[i].get(j).copied().unwrap_or(0);
+                let share = if total > 0 { n as f64 / total as f64 } else { 0.0 };
+                let x = left + cell_w * j as i32;
+                let shade = (255.0 - 200.0 * share).round() as u8;
+                let fill = RGBColor(shade, shade, 255);
+                root.draw(&Rectangle::new(
+                    [(x, y), (x + cell_w - 2, y + cell_h - 2)],
+                    fill.filled(),
+                ))
+                .map_err(pe)?;
+                if r == c {
+                    root.draw(&Rectangle::new(
+                        [(x, y), (x + cell_w - 2, y + cell_h - 2)],
+                        RGBColor(200, 30, 30).stroke_width(2),
+                    ))
+                    .map_err(pe)?;
+                }
+                if n > 0 {
+                    let colour = if share > 0.6 { WHITE } else { BLACK };
+                    root.draw(&Text::new(
+                        n.to_string(),
+                        (x + cell_w / 2 - 6, y + cell_h / 2 - 8),
+                        text(16).color(&colour),
+                    ))
+                    .map_err(pe)?;
+                }
+            }
+        }
+        root.present().map_err(pe)?;
+    }
+    encode_png(&buf, w, h)
+}

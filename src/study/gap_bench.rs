@@ -338,10 +338,49 @@ pub struct Scores {
     pub false_alarms: usize,
     /// Per effect: (cases with it, cases where it was predicted).
     pub per_effect: std::collections::BTreeMap<String, (usize, usize)>,
-    /// Confusion counts: (true, predicted) over the effects and "none".
-    pub confusion: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
+    /// Fault isolation (Frisk, Krysander and Jung 2017, the Fault Diagnosis Toolbox's
+    /// isolation-performance matrix on test-cell data): true class -> named class -> count.
+    /// A case's true classes are its catalog effects, or its kind where it holds none
+    /// (`none`, `parameters`, `outside`); its named classes are the verdict's effects, or the
+    /// verdict where it names none (`none`, `parametric_only`, `unexplained`). A case with
+    /// two true or two named classes counts in every pair.
+    pub isolation: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
     /// Per case kind: verdict kind -> cases.
     pub verdicts: std::collections::BTreeMap<String, std::collections::BTreeMap<String, usize>>,
+    /// Per case kind: (cases, exact).
+    pub per_kind: std::collections::BTreeMap<String, (usize, usize)>,
+}
+
+/// A case's true classes for [`Scores::isolation`].
+pub fn true_classes(o: &Outcome) -> Vec<String> {
+    let mut t = o.truth.clone();
+    t.sort();
+    if t.is_empty() {
+        let kind = if o.kind == "one" || o.kind == "two" {
+            "none"
+        } else {
+            o.kind.as_str()
+        };
+        vec![kind.to_string()]
+    } else {
+        t
+    }
+}
+
+/// A case's named classes for [`Scores::isolation`].
+pub fn named_classes(o: &Outcome) -> Vec<String> {
+    let mut p = o.predicted.clone();
+    p.sort();
+    if p.is_empty() {
+        let v = if o.verdict == "effects" {
+            "none"
+        } else {
+            o.verdict.as_str()
+        };
+        vec![v.to_string()]
+    } else {
+        p
+    }
 }
 
 /// One scored case: its kind, true effects, the verdict's kind and effects.
@@ -376,16 +415,21 @@ pub fn score(results: &[Outcome]) -> Scores {
         effect_free: 0,
         false_alarms: 0,
         per_effect: BTreeMap::new(),
-        confusion: BTreeMap::new(),
+        isolation: BTreeMap::new(),
         verdicts: BTreeMap::new(),
+        per_kind: BTreeMap::new(),
     };
     for o in results {
         let (mut t, mut p) = (o.truth.clone(), o.predicted.clone());
         t.sort();
         p.sort();
-        if exact(o) {
+        let hit = exact(o);
+        if hit {
             s.exact += 1;
         }
+        let k = s.per_kind.entry(o.kind.clone()).or_insert((0, 0));
+        k.0 += 1;
+        k.1 += usize::from(hit);
         *s.verdicts
             .entry(o.kind.clone())
             .or_default()
@@ -404,16 +448,9 @@ pub fn score(results: &[Outcome]) -> Scores {
                 entry.1 += 1;
             }
         }
-        let none = vec!["none".to_string()];
-        let tt = if t.is_empty() { &none } else { &t };
-        let pp = if p.is_empty() { &none } else { &p };
-        for a in tt {
-            for b in pp {
-                *s.confusion
-                    .entry(a.clone())
-                    .or_default()
-                    .entry(b.clone())
-                    .or_default() += 1;
+        for a in true_classes(o) {
+            for b in named_classes(o) {
+                *s.isolation.entry(a.clone()).or_default().entry(b).or_default() += 1;
             }
         }
     }
@@ -444,15 +481,32 @@ mod tests {
                 &["skin_friction"],
             ),
             o("parameters", &[], "none", &[]),
+            o("outside", &[], "unexplained", &[]),
+            o("one", &["current"], "parametric_only", &[]),
         ];
         let sc = score(&r);
         assert_eq!(
             (sc.cases, sc.exact, sc.effect_free, sc.false_alarms),
-            (5, 2, 2, 1)
+            (7, 3, 2, 1)
         );
         assert_eq!(sc.verdicts["parameters"]["none"], 1);
         assert_eq!(sc.per_effect["tether"], (2, 1));
-        assert_eq!(sc.confusion["none"]["tether"], 1);
-        assert_eq!(sc.confusion["tether"]["skin_friction"], 1);
+        assert_eq!(sc.isolation["none"]["tether"], 1);
+        assert_eq!(sc.isolation["none"]["none"], 1);
+        assert_eq!(sc.isolation["tether"]["tether"], 1);
+        assert_eq!(sc.isolation["tether"]["skin_friction"], 1);
+        assert_eq!(sc.isolation["skin_friction"]["skin_friction"], 1);
+        // A parameters-only case read as `none` is its own row, not an effect-free one.
+        assert_eq!(sc.isolation["parameters"]["none"], 1);
+        assert_eq!(sc.isolation["none"].values().sum::<usize>(), 2);
+        // Exact per kind: both effect-free cases counted, one exact; the two-effect case not.
+        assert_eq!(sc.per_kind["none"], (2, 1));
+        assert_eq!(sc.per_kind["two"], (1, 0));
+        assert_eq!(sc.per_kind["parameters"], (1, 0));
+        assert_eq!(sc.per_kind["outside"], (1, 1));
+        assert_eq!(sc.per_kind["one"], (2, 1));
+        // Verdicts that name no effect are their own columns.
+        assert_eq!(sc.isolation["outside"]["unexplained"], 1);
+        assert_eq!(sc.isolation["current"]["parametric_only"], 1);
     }
 }

@@ -55,6 +55,41 @@ fn a_small_gap_bench_runs_blind_and_raises_no_false_alarm() {
                 && c["verdict"]["kind"].is_string())
     );
     assert!(dir.join("accuracy.png").is_file() && dir.join("summary.md").is_file());
+    assert!(dir.join("isolation.png").is_file());
+    // Scored per kind as well as overall, and every case in the isolation matrix: each
+    // case's true classes (its effects, or its kind) times its named ones.
+    let per_kind = j["scores"]["per_kind"].as_object().unwrap();
+    assert_eq!(
+        per_kind
+            .values()
+            .map(|v| v[0].as_u64().unwrap())
+            .sum::<u64>(),
+        5
+    );
+    let exact: u64 = per_kind.values().map(|v| v[1].as_u64().unwrap()).sum();
+    assert_eq!(exact, j["scores"]["exact"].as_u64().unwrap());
+    let pairs: u64 = j["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let t = c["labels"].as_array().unwrap().len().max(1) as u64;
+            let p = c["predicted"].as_array().unwrap().len().max(1) as u64;
+            t * p
+        })
+        .sum();
+    let counted: u64 = j["scores"]["isolation"]
+        .as_object()
+        .unwrap()
+        .values()
+        .flat_map(|m| m.as_object().unwrap().values())
+        .map(|n| n.as_u64().unwrap())
+        .sum();
+    assert_eq!(counted, pairs);
+    assert!(
+        text.contains("exact-set accuracy") && text.contains("Isolation"),
+        "{text}"
+    );
     // The kept runs and calibration give each case's verdict again through `caudal diagnose`,
     // as a user rediagnosing a missed case would (the bench diagnoses from memory).
     for case in j["cases"].as_array().unwrap() {
