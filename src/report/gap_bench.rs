@@ -238,6 +238,19 @@ const NO_EFFECT: [&str; 5] = ["none", "parameters", "outside", "parametric_only"
 
 fn isolation_png(s: &gb::Scores) -> Result<Vec<u8>, ReportError> {
     let (rows, cols, counts) = isolation_table(s);
+    // Each row's right answer: an effect named as itself, an effect-free case as `none`, the
+    // tank's own coefficients as `parametric_only`, an error outside the catalog as
+    // `unexplained`.
+    let expected: Vec<Option<usize>> = rows
+        .iter()
+        .map(|r| {
+            let want = gb::KINDS
+                .iter()
+                .find(|k| k.0 == r.as_str() && k.0 != "one" && k.0 != "two")
+                .map_or(r.as_str(), |k| k.1);
+            cols.iter().position(|c| c == want)
+        })
+        .collect();
     Ok(super::plot::matrix_png(
         "gap-bench: isolation (true class against named class)",
         "true effect, or the case's kind",
@@ -245,6 +258,7 @@ fn isolation_png(s: &gb::Scores) -> Result<Vec<u8>, ReportError> {
         "named effect, or the verdict",
         &cols,
         &counts,
+        &expected,
     )?)
 }
 

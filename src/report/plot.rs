@@ -431,8 +431,8 @@ pub fn scatter_png(
 }
 
 /// A labelled count matrix (rows × columns of `counts`), each cell shaded by its share of its
-/// row and printed with its count, the diagonal (a row and a column of one label) outlined,
-/// as PNG bytes: a confusion or isolation matrix.
+/// row and printed with its count, each row's right answer (`expected`, a column index)
+/// outlined, as PNG bytes: a confusion or isolation matrix.
 pub fn matrix_png(
     title: &str,
     row_desc: &str,
@@ -440,6 +440,7 @@ pub fn matrix_png(
     col_desc: &str,
     cols: &[String],
     counts: &[Vec<usize>],
+    expected: &[Option<usize>],
 ) -> Result<Vec<u8>, PlotError> {
     register_font();
     let (left, top, cell_w, cell_h) = (190i32, 150i32, 96i32, 40i32);
@@ -453,7 +454,9 @@ pub fn matrix_png(
         root.draw(&Text::new(title.to_string(), (12, 10), text(18)))
             .map_err(pe)?;
         root.draw(&Text::new(
-            format!("rows: {row_desc}; columns: {col_desc}; shade: share of the row"),
+            format!(
+                "rows: {row_desc}; columns: {col_desc}; shade: share of the row; outlined: the right answer"
+            ),
             (12, 36),
             text(13),
         ))
@@ -466,10 +469,11 @@ pub fn matrix_png(
         }
         for (i, r) in rows.iter().enumerate() {
             let y = top + cell_h * i as i32;
+            let right = expected.get(i).copied().flatten();
             root.draw(&Text::new(r.clone(), (12, y + cell_h / 2 - 7), text(14)))
                 .map_err(pe)?;
             let total: usize = counts[i].iter().sum();
-            for (j, c) in cols.iter().enumerate() {
+            for j in 0..cols.len() {
                 let n = counts[i].get(j).copied().unwrap_or(0);
                 let share = if total > 0 { n as f64 / total as f64 } else { 0.0 };
                 let x = left + cell_w * j as i32;
@@ -480,7 +484,7 @@ pub fn matrix_png(
                     fill.filled(),
                 ))
                 .map_err(pe)?;
-                if r == c {
+                if right == Some(j) {
                     root.draw(&Rectangle::new(
                         [(x, y), (x + cell_w - 2, y + cell_h - 2)],
                         RGBColor(200, 30, 30).stroke_width(2),
