@@ -56,6 +56,12 @@ fn a_small_gap_bench_runs_blind_and_raises_no_false_alarm() {
     );
     assert!(dir.join("accuracy.png").is_file() && dir.join("summary.md").is_file());
     assert!(dir.join("isolation.png").is_file());
+    // Calibrated on four nominal collections, its nulls leave each collection out in turn.
+    let cal: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("calibration/discrepancy.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(cal["null_folds"], "collections");
     // Scored per kind as well as overall, and every case in the isolation matrix: each
     // case's true classes (its effects, or its kind) times its named ones.
     let per_kind = j["scores"]["per_kind"].as_object().unwrap();

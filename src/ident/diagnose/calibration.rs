@@ -74,6 +74,10 @@ pub struct Discrepancy {
     /// written before it: the floor is then the calibrated design's, effects removed.
     #[serde(default)]
     pub floor: Vec<(String, f64)>,
+    /// What the nulls' cross-validation folds held out ([`super::select::NullFolds::name`]):
+    /// `collections`, `runs` or `blocks` (empty in a file written before it: blocks).
+    #[serde(default)]
+    pub null_folds: String,
 }
 
 impl Discrepancy {
@@ -345,11 +349,12 @@ pub fn calibrate(
         null_energy: Null::of(Vec::new()),
         null_groups: BTreeMap::new(),
         floor: floor.to_vec(),
+        null_folds: p.null_folds().name().into(),
     };
     let fitted_rows = delta_all.predict(&p);
     let after: Vec<f64> = y.iter().zip(&fitted_rows).map(|(a, b)| a - b).collect();
-    // Block cross-validation: each fold held out, δ refitted on the others with the same
-    // ridge.
+    // Cross-validation: each fold (a collection, a run, or blocks of a single run) held out,
+    // δ refitted on the others with the same ridge.
     let mut folds: Vec<(Vec<f64>, Vec<bool>)> = Vec::new();
     let mut held_before_after = [0.0, 0.0];
     let n_folds = p.folds();

@@ -118,8 +118,9 @@ pub fn calibration_of(
     };
     let mut fitted = pb.design_with(&theta);
     progress(&format!(
-        "frozen discrepancy and null distributions on {} runs",
-        all_runs.len()
+        "frozen discrepancy and null distributions on {} runs ({})",
+        all_runs.len(),
+        super::select::NullFolds::of(collection).words()
     ));
     let floor = reference_values(&base, &free);
     let (delta, report) = force::calibrate(&fitted, &free, &floor, all_runs, collection, seed)

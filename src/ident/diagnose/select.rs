@@ -79,22 +79,32 @@ impl Prepared {
             .collect()
     }
 
-    /// Each window's cross-validation fold: its run's collection where the runs come from
-    /// more than one (each collection's pilot and draws unseen by the others), else contiguous
-    /// blocks of [`FOLD_BLOCK_S`] of every run dealt to [`FOLDS`] folds in turn, so each fold
-    /// holds a part of every run.
+    /// Each window's cross-validation fold, so that what a fold leaves is what a run the
+    /// calibration never saw leaves ([`NullFolds`]): its run's collection where the runs come
+    /// from more than one (each collection's pilot and draws unseen by the others), else its
+    /// run where there are several (a run and its manoeuvre unseen), else contiguous blocks of
+    /// [`FOLD_BLOCK_S`] of the one run dealt to [`FOLDS`] folds in turn.
     pub(super) fn fold(&self, w: usize) -> usize {
         let win = &self.layout.windows[w];
-        if self.folds() > FOLDS || self.collection.iter().any(|&c| c > 0) {
-            return self.collection[win.run];
+        match self.null_folds() {
+            NullFolds::Collections => self.collection[win.run],
+            NullFolds::Runs => win.run,
+            NullFolds::Blocks => (win.centre_s / FOLD_BLOCK_S) as usize % FOLDS,
         }
-        (win.run * 3 + (win.centre_s / FOLD_BLOCK_S) as usize) % FOLDS
+    }
+
+    /// What the cross-validation folds hold out.
+    pub(super) fn null_folds(&self) -> NullFolds {
+        NullFolds::of(&self.collection)
     }
 
     /// The number of cross-validation folds.
     pub(super) fn folds(&self) -> usize {
-        let n = self.collection.iter().copied().max().unwrap_or(0) + 1;
-        if n > 1 { n } else { FOLDS }
+        match self.null_folds() {
+            NullFolds::Collections => self.collection.iter().copied().max().unwrap_or(0) + 1,
+            NullFolds::Runs => self.recs.len(),
+            NullFolds::Blocks => FOLDS,
+        }
     }
 
     pub(super) fn mean_x(&self) -> f64 {
@@ -104,6 +114,49 @@ impl Prepared {
             .flat_map(|r| r.pose[0].iter().copied())
             .collect();
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
+    }
+}
+
+/// What the calibration's cross-validation folds hold out, and so what its nulls measure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NullFolds {
+    /// Each collection (draw) in turn: the draw-to-draw error of a new campaign's runs.
+    Collections,
+    /// Each run in turn: a run of the programme the calibration did not see.
+    Runs,
+    /// Time blocks of a single run: the same run's error, which understates a new run's.
+    Blocks,
+}
+
+impl NullFolds {
+    /// The folds of runs from collections `collection` (each run's index): the collections
+    /// where there are several, else the runs where there are several, else blocks.
+    pub fn of(collection: &[usize]) -> Self {
+        if collection.iter().any(|&c| c > 0) {
+            Self::Collections
+        } else if collection.len() > 1 {
+            Self::Runs
+        } else {
+            Self::Blocks
+        }
+    }
+
+    /// What a fold holds out, for a person.
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Collections => "each collection left out in turn",
+            Self::Runs => "each run left out in turn",
+            Self::Blocks => "4 s blocks of the one run left out in turn",
+        }
+    }
+
+    /// Its name in `discrepancy.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Collections => "collections",
+            Self::Runs => "runs",
+            Self::Blocks => "blocks",
+        }
     }
 }
 
@@ -308,4 +361,20 @@ pub(super) fn isolability(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NullFolds;
+
+    #[test]
+    fn the_null_leaves_out_collections_then_runs_then_blocks() {
+        assert_eq!(NullFolds::of(&[0, 0, 1, 1, 2]), NullFolds::Collections);
+        assert_eq!(NullFolds::of(&[0, 0, 0]), NullFolds::Runs);
+        assert_eq!(NullFolds::of(&[0]), NullFolds::Blocks);
+        assert_eq!(
+            [NullFolds::Collections, NullFolds::Runs, NullFolds::Blocks].map(NullFolds::name),
+            ["collections", "runs", "blocks"]
+        );
+    }
 }
