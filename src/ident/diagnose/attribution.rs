@@ -257,19 +257,8 @@ pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
     if n < 3 {
         return f64::NAN;
     }
-    let (ra, rb) = (ranks(&a[..n]), ranks(&b[..n]));
-    let m = (n as f64 + 1.0) / 2.0;
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let (x, y) = (ra[i] - m, rb[i] - m);
-        sab += x * y;
-        saa += x * x;
-        sbb += y * y;
-    }
-    if saa <= 0.0 || sbb <= 0.0 {
-        return f64::NAN;
-    }
-    sab / (saa * sbb).sqrt()
+    // Pearson's correlation of the ranks.
+    pearson(&ranks(&a[..n]), &ranks(&b[..n]))
 }
 
 /// The attribution table of `windows`: per force row, support and feature.
