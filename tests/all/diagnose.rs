@@ -229,7 +229,10 @@ fn a_tether_is_found_from_a_calibration_and_effect_free_runs_raise_no_alarm() {
     );
     // Runs like the calibration's: nothing makes the verdict less certain. Its null left each
     // of its runs out in turn (one collection).
-    assert_eq!(delta.null_folds, "runs");
+    assert_eq!(
+        delta.null_folds,
+        caudal::ident::diagnose::select::NullFolds::Runs
+    );
     assert!(d.verdict.cautions.is_empty(), "{:?}", d.verdict.cautions);
     let mut tethered = truth.clone();
     tethered.effects.tether = Some(TetherSpec {

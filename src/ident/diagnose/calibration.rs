@@ -5,7 +5,7 @@
 use super::settings::{NULL_QUANTILE, RIDGE_GRID};
 use super::groups;
 use super::library::{self, ENVELOPE, Kin};
-use super::select::{Columns, Prepared, best_shape, penalties};
+use super::select::{Columns, NullFolds, Prepared, best_shape, penalties};
 use super::stats::{self, Gram};
 use crate::design::Design;
 use crate::ident::replay::Recording;
@@ -74,10 +74,9 @@ pub struct Discrepancy {
     /// written before it: the floor is then the calibrated design's, effects removed.
     #[serde(default)]
     pub floor: Vec<(String, f64)>,
-    /// What the nulls' cross-validation folds held out ([`super::select::NullFolds::name`]):
-    /// `collections`, `runs` or `blocks` (empty in a file written before it: blocks).
+    /// What the nulls' cross-validation folds held out.
     #[serde(default)]
-    pub null_folds: String,
+    pub null_folds: NullFolds,
 }
 
 impl Discrepancy {
@@ -349,7 +348,7 @@ pub fn calibrate(
         null_energy: Null::of(Vec::new()),
         null_groups: BTreeMap::new(),
         floor: floor.to_vec(),
-        null_folds: p.null_folds().name().into(),
+        null_folds: p.null_folds(),
     };
     let fitted_rows = delta_all.predict(&p);
     let after: Vec<f64> = y.iter().zip(&fitted_rows).map(|(a, b)| a - b).collect();

@@ -574,7 +574,7 @@ pub fn diagnose(
             100.0 * outside_envelope[0] as f64 / tr_windows.max(1) as f64
         ));
     }
-    if !matches!(delta.null_folds.as_str(), "collections" | "runs") {
+    if delta.null_folds == super::select::NullFolds::Blocks {
         verdict.cautions.push(
             "the null comes from time blocks of the calibration's one run: it understates what a new run leaves, so a verdict other than `none` may be the base model's transfer error (calibrate on several runs, best two draws or more of the programme)"
                 .into(),

@@ -117,14 +117,18 @@ impl Prepared {
     }
 }
 
-/// What the calibration's cross-validation folds hold out, and so what its nulls measure.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What the calibration's cross-validation folds hold out, and so what its nulls measure
+/// (`discrepancy.json`'s `null_folds`: `collections`, `runs` or `blocks`; a file written
+/// before it reads as blocks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum NullFolds {
     /// Each collection (draw) in turn: the draw-to-draw error of a new campaign's runs.
     Collections,
     /// Each run in turn: a run of the programme the calibration did not see.
     Runs,
     /// Time blocks of a single run: the same run's error, which understates a new run's.
+    #[default]
     Blocks,
 }
 
@@ -150,14 +154,6 @@ impl NullFolds {
         }
     }
 
-    /// Its name in `discrepancy.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Collections => "collections",
-            Self::Runs => "runs",
-            Self::Blocks => "blocks",
-        }
-    }
 }
 
 /// Every group's columns, flattened: the noise-scaled target and columns over all rows, and
@@ -372,9 +368,10 @@ mod tests {
         assert_eq!(NullFolds::of(&[0, 0, 1, 1, 2]), NullFolds::Collections);
         assert_eq!(NullFolds::of(&[0, 0, 0]), NullFolds::Runs);
         assert_eq!(NullFolds::of(&[0]), NullFolds::Blocks);
-        assert_eq!(
-            [NullFolds::Collections, NullFolds::Runs, NullFolds::Blocks].map(NullFolds::name),
-            ["collections", "runs", "blocks"]
-        );
+        // As discrepancy.json spells them; a file without the key reads as blocks.
+        let names = [NullFolds::Collections, NullFolds::Runs, NullFolds::Blocks]
+            .map(|f| serde_json::to_string(&f).unwrap());
+        assert_eq!(names, ["\"collections\"", "\"runs\"", "\"blocks\""]);
+        assert_eq!(NullFolds::default(), NullFolds::Blocks);
     }
 }
