@@ -1,8 +1,9 @@
 //! What `caudal gap-bench` writes: `gap-bench.json` (every case's verdict, groups and
 //! shrinkage, the scores, the calibration), `results.csv` (a row a case), `summary.md` (the
 //! scores by kind, per effect and as an isolation matrix, then every case), `accuracy.png`
-//! (exact-set accuracy against the effect's size), `isolation.png` (the isolation matrix), and with the bench's keep settings each
-//! case's runs, diagnosis and labels and the calibration.
+//! (exact-set accuracy against the effect's size), `isolation.png` (the isolation matrix),
+//! and with the bench's keep settings each case's runs, diagnosis and labels and the
+//! calibration.
 
 use super::ReportError;
 use crate::study::bench::Bench;
@@ -198,29 +199,33 @@ pub fn bench_summary(
     t
 }
 
-/// The isolation matrix's labels and counts: rows and columns in a fixed order (the
-/// no-effect classes first, then every effect that occurs on either side, alphabetically), so
-/// that a label is on the diagonal where it is both a true and a named class.
+/// The isolation matrix's labels and counts: the no-effect classes first in [`gb::KINDS`]
+/// order (rows: the kinds; columns: their verdicts), then every effect that occurs on either
+/// side, alphabetically, so that an effect is on the diagonal where it is both true and named.
 fn isolation_table(s: &gb::Scores) -> (Vec<String>, Vec<String>, Vec<Vec<usize>>) {
-    let effects: std::collections::BTreeSet<String> = s
+    let no_effect = |l: &str| gb::KINDS.iter().any(|(k, v)| l == *k || l == *v);
+    let effects: std::collections::BTreeSet<&String> = s
         .isolation
         .iter()
-        .flat_map(|(r, m)| std::iter::once(r.clone()).chain(m.keys().cloned()))
-        .filter(|l| !NO_EFFECT.contains(&l.as_str()))
-        .collect();
-    let rows: Vec<String> = ["none", "parameters", "outside"]
-        .iter()
-        .map(|l| l.to_string())
-        .filter(|l| s.isolation.contains_key(l))
-        .chain(effects.iter().filter(|e| s.isolation.contains_key(*e)).cloned())
+        .flat_map(|(r, m)| std::iter::once(r).chain(m.keys()))
+        .filter(|l| !no_effect(l))
         .collect();
     let named: std::collections::BTreeSet<&String> =
         s.isolation.values().flat_map(|m| m.keys()).collect();
-    let cols: Vec<String> = ["none", "parametric_only", "unexplained"]
+    let mut verdicts: Vec<&str> = gb::KINDS.iter().map(|k| k.1).collect();
+    verdicts.dedup();
+    let rows: Vec<String> = gb::KINDS
         .iter()
-        .map(|l| l.to_string())
-        .filter(|l| named.contains(l))
-        .chain(effects.iter().filter(|e| named.contains(e)).cloned())
+        .map(|k| k.0)
+        .chain(effects.iter().map(|e| e.as_str()))
+        .filter(|l| s.isolation.contains_key(*l))
+        .map(String::from)
+        .collect();
+    let cols: Vec<String> = verdicts
+        .into_iter()
+        .chain(effects.iter().map(|e| e.as_str()))
+        .filter(|l| named.iter().any(|n| n == l))
+        .map(String::from)
         .collect();
     let counts = rows
         .iter()
@@ -233,20 +238,15 @@ fn isolation_table(s: &gb::Scores) -> (Vec<String>, Vec<String>, Vec<Vec<usize>>
     (rows, cols, counts)
 }
 
-/// The classes of a case that holds, or a verdict that names, no effect.
-const NO_EFFECT: [&str; 5] = ["none", "parameters", "outside", "parametric_only", "unexplained"];
-
 fn isolation_png(s: &gb::Scores) -> Result<Vec<u8>, ReportError> {
     let (rows, cols, counts) = isolation_table(s);
-    // Each row's right answer: an effect named as itself, an effect-free case as `none`, the
-    // tank's own coefficients as `parametric_only`, an error outside the catalog as
-    // `unexplained`.
+    // Each row's right answer: a kind's expected verdict, an effect named as itself.
     let expected: Vec<Option<usize>> = rows
         .iter()
         .map(|r| {
             let want = gb::KINDS
                 .iter()
-                .find(|k| k.0 == r.as_str() && k.0 != "one" && k.0 != "two")
+                .find(|k| k.0 == r)
                 .map_or(r.as_str(), |k| k.1);
             cols.iter().position(|c| c == want)
         })

@@ -351,36 +351,20 @@ pub struct Scores {
     pub per_kind: std::collections::BTreeMap<String, (usize, usize)>,
 }
 
-/// A case's true classes for [`Scores::isolation`].
+/// A case's true classes for [`Scores::isolation`]: its effects, or its kind where it holds
+/// none.
 pub fn true_classes(o: &Outcome) -> Vec<String> {
     let mut t = o.truth.clone();
     t.sort();
-    if t.is_empty() {
-        let kind = if o.kind == "one" || o.kind == "two" {
-            "none"
-        } else {
-            o.kind.as_str()
-        };
-        vec![kind.to_string()]
-    } else {
-        t
-    }
+    if t.is_empty() { vec![o.kind.clone()] } else { t }
 }
 
-/// A case's named classes for [`Scores::isolation`].
+/// A case's named classes for [`Scores::isolation`]: the verdict's effects, or the verdict
+/// where it names none.
 pub fn named_classes(o: &Outcome) -> Vec<String> {
     let mut p = o.predicted.clone();
     p.sort();
-    if p.is_empty() {
-        let v = if o.verdict == "effects" {
-            "none"
-        } else {
-            o.verdict.as_str()
-        };
-        vec![v.to_string()]
-    } else {
-        p
-    }
+    if p.is_empty() { vec![o.verdict.clone()] } else { p }
 }
 
 /// One scored case: its kind, true effects, the verdict's kind and effects.
